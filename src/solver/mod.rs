@@ -1,0 +1,1 @@
+//! Stiff ODE integration (placeholder: implemented in the solver work).
