@@ -7,5 +7,6 @@
 //! ([`simulation`]: state, inputs and the stiff integrator of [`solver`]),
 //! and the plant ([`plant`]: bond-graph sub-models of the seed paper).
 
+pub mod config;
 pub mod plant;
 pub mod solver;

@@ -1,0 +1,339 @@
+//! The simulation: the plant's state, its inputs held (or ramped) over a
+//! communication step, and the stiff integrator that advances them to
+//! exactly the next communication point. The FMU, the command line, the
+//! benchmarks and the diagnosis all drive the plant through this one type.
+
+use nalgebra::SVector;
+use thiserror::Error;
+
+use crate::plant::interface::clamp_command;
+use crate::plant::{
+    check_state, Effects, Inputs, Outputs, Parameters, Plant, PlantError, PowerFlows, State,
+    StoredEnergy, STATES,
+};
+use crate::solver::{IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics};
+
+/// The default relative tolerance of the integrator.
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+/// The admissible range of the relative tolerance.
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
+
+/// Errors of the simulation layer.
+#[derive(Error, Debug, Clone, PartialEq)]
+pub enum SimulationError {
+    /// The plant refused its parameters, effects or an input.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// The integrator failed; the state is unchanged.
+    #[error("integration failed: {0}")]
+    Solver(#[from] SolverError),
+    /// A relative tolerance outside [`TOLERANCE_RANGE`].
+    #[error("relative tolerance {0} is out of range: it must be in [1e-12, 1e-2]")]
+    InvalidTolerance(f64),
+    /// A step that is not positive and finite.
+    #[error("step size {0} is invalid: it must be finite and > 0")]
+    InvalidStep(f64),
+}
+
+/// Which commands were clamped to the amplifiers' range by a
+/// [`Simulation::set_inputs`] call.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Clamped {
+    /// Um was outside [-2.5, 2.5] V.
+    pub um: bool,
+    /// Ut was outside [-2.5, 2.5] V.
+    pub ut: bool,
+}
+
+/// The inputs over the current step: u(t) = value + slope (t - t_ref),
+/// clamped to the amplifiers' range at every instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InputSignal {
+    /// The commands at t_ref, V (as set, before clamping).
+    pub value: Inputs,
+    /// dUm/dt, dUt/dt, V/s (zero: held constant, the co-simulation default).
+    pub slope: [f64; 2],
+    /// The time the value refers to, s.
+    pub t_ref: f64,
+}
+
+impl InputSignal {
+    /// The clamped commands at time `t`.
+    pub fn at(&self, t: f64) -> Inputs {
+        let dt = t - self.t_ref;
+        Inputs {
+            um: clamp_command(self.value.um + self.slope[0] * dt).0,
+            ut: clamp_command(self.value.ut + self.slope[1] * dt).0,
+        }
+    }
+}
+
+/// The plant with its inputs, as an ODE for the integrator.
+struct PlantOde<'a> {
+    plant: &'a Plant,
+    input: InputSignal,
+}
+
+impl OdeSystem<STATES> for PlantOde<'_> {
+    fn rhs(&self, t: f64, x: &State) -> State {
+        self.plant.derivatives(x, &self.input.at(t))
+    }
+
+    fn time_derivative(&self, t: f64, x: &State, fx: &State) -> State {
+        if self.input.slope == [0.0, 0.0] {
+            // Held inputs: the plant is autonomous.
+            State::zeros()
+        } else {
+            let dt = f64::EPSILON.sqrt() * t.abs().max(1.0);
+            (self.rhs(t + dt, x) - fx) / dt
+        }
+    }
+}
+
+/// A plain-data copy of everything that determines the simulation's
+/// future: restoring it reproduces the trajectory to the last bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// The parameters.
+    pub parameters: Parameters,
+    /// The effects switched on.
+    pub effects: Effects,
+    /// The relative tolerance.
+    pub rtol: f64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// The state.
+    pub state: State,
+    /// The inputs over the current step.
+    pub input: InputSignal,
+    /// The integrator's step-size memory.
+    pub integrator: IntegratorMemory,
+    /// The integrator's cumulative counts.
+    pub statistics: Statistics,
+}
+
+/// A running simulation of the plant.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    plant: Plant,
+    time: f64,
+    state: State,
+    input: InputSignal,
+    integrator: Rosenbrock<STATES>,
+}
+
+impl Simulation {
+    /// A simulation at time `t0` from state `x0` with inputs zero.
+    pub fn new(plant: Plant, x0: State, t0: f64, rtol: f64) -> Result<Self, SimulationError> {
+        check_state(&x0)?;
+        if !t0.is_finite() {
+            return Err(PlantError::NonFinite { name: "start time", value: t0 }.into());
+        }
+        let integrator = Rosenbrock::new(solver_settings(&plant, rtol)?)?;
+        Ok(Simulation {
+            plant,
+            time: t0,
+            state: x0,
+            input: InputSignal { t_ref: t0, ..InputSignal::default() },
+            integrator,
+        })
+    }
+
+    /// A simulation from the plant's rest state at t = 0.
+    pub fn at_rest(plant: Plant, rtol: f64) -> Result<Self, SimulationError> {
+        let x0 = plant.rest_state();
+        Self::new(plant, x0, 0.0, rtol)
+    }
+
+    /// Sets the commands (V), held from now on. Non-finite commands are
+    /// refused and nothing changes; commands outside [-2.5, 2.5] V are
+    /// clamped (reported, so the caller can warn). A change of the inputs
+    /// restarts the integrator's step-size control, since the currents
+    /// jump.
+    pub fn set_inputs(&mut self, um: f64, ut: f64) -> Result<Clamped, SimulationError> {
+        for (name, value) in [("Um", um), ("Ut", ut)] {
+            if !value.is_finite() {
+                return Err(PlantError::NonFinite { name, value }.into());
+            }
+        }
+        let new = InputSignal { value: Inputs { um, ut }, slope: self.input.slope, t_ref: self.time };
+        if new.at(self.time) != self.input.at(self.time) {
+            self.integrator.restart();
+        }
+        self.input = new;
+        Ok(Clamped { um: clamp_command(um).1, ut: clamp_command(ut).1 })
+    }
+
+    /// Sets the inputs' slopes (V/s) over the coming step(s), so a master
+    /// that knows the input derivatives gets a ramp instead of a held value
+    /// (FMI 2.0 fmi2SetRealInputDerivatives, first order). Non-finite
+    /// slopes are refused.
+    pub fn set_input_slopes(&mut self, dum: f64, dut: f64) -> Result<(), SimulationError> {
+        for (name, value) in [("der(Um)", dum), ("der(Ut)", dut)] {
+            if !value.is_finite() {
+                return Err(PlantError::NonFinite { name, value }.into());
+            }
+        }
+        let (um, ut) = (
+            self.input.value.um + self.input.slope[0] * (self.time - self.input.t_ref),
+            self.input.value.ut + self.input.slope[1] * (self.time - self.input.t_ref),
+        );
+        self.input = InputSignal { value: Inputs { um, ut }, slope: [dum, dut], t_ref: self.time };
+        Ok(())
+    }
+
+    /// Advances the simulation by `h` seconds, landing exactly on
+    /// `time + h`. On error the state and time are unchanged.
+    pub fn step(&mut self, h: f64) -> Result<Statistics, SimulationError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SimulationError::InvalidStep(h));
+        }
+        let t_end = self.time + h;
+        let ode = PlantOde { plant: &self.plant, input: self.input };
+        let mut x = self.state;
+        let stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
+        self.state = x;
+        self.time = t_end;
+        Ok(stats)
+    }
+
+    /// Advances to `t_end` (> time) in one call.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<Statistics, SimulationError> {
+        self.step(t_end - self.time)
+    }
+
+    /// Switches effects at run time: the plant is rebuilt as parts, and the
+    /// state carried over (see [`Plant::carry_state`]).
+    pub fn set_effects(&mut self, effects: Effects) -> Result<(), SimulationError> {
+        if effects == self.plant.effects() {
+            return Ok(());
+        }
+        let plant = Plant::new(*self.plant.parameters(), effects)?;
+        self.state = plant.carry_state(&self.plant, &self.state, &self.input.at(self.time));
+        self.plant = plant;
+        self.integrator.restart();
+        Ok(())
+    }
+
+    /// Sets the relative tolerance (the absolute ones follow it).
+    pub fn set_tolerance(&mut self, rtol: f64) -> Result<(), SimulationError> {
+        let memory = self.integrator.memory();
+        let statistics = self.integrator.statistics();
+        self.integrator = Rosenbrock::new(solver_settings(&self.plant, rtol)?)?;
+        self.integrator.set_memory(memory);
+        self.integrator.set_statistics(statistics);
+        Ok(())
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The commands now, V, clamped.
+    pub fn inputs(&self) -> Inputs {
+        self.input.at(self.time)
+    }
+
+    /// The relative tolerance.
+    pub fn tolerance(&self) -> f64 {
+        self.integrator.settings().rtol
+    }
+
+    /// The outputs now.
+    pub fn outputs(&self) -> Outputs {
+        self.plant.outputs(&self.state, &self.inputs())
+    }
+
+    /// The stored energy now, by element.
+    pub fn stored_energy(&self) -> StoredEnergy {
+        self.plant.stored_energy(&self.state)
+    }
+
+    /// The power flows now.
+    pub fn power_flows(&self) -> PowerFlows {
+        let u = self.inputs();
+        let v = self.plant.port_variables(&self.state, &u);
+        self.plant.power_flows(&self.state, &v)
+    }
+
+    /// The integrator's cumulative counts.
+    pub fn statistics(&self) -> Statistics {
+        self.integrator.statistics()
+    }
+
+    /// Everything that determines the future, as plain data.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            parameters: *self.plant.parameters(),
+            effects: self.plant.effects(),
+            rtol: self.tolerance(),
+            time: self.time,
+            state: self.state,
+            input: self.input,
+            integrator: self.integrator.memory(),
+            statistics: self.integrator.statistics(),
+        }
+    }
+
+    /// Rebuilds a simulation from a snapshot, validating every part of it
+    /// (a snapshot may come from a file).
+    pub fn restore(snapshot: &Snapshot) -> Result<Self, SimulationError> {
+        let plant = Plant::new(snapshot.parameters, snapshot.effects)?;
+        let mut sim = Simulation::new(plant, snapshot.state, snapshot.time, snapshot.rtol)?;
+        let i = &snapshot.input;
+        for (name, value) in [
+            ("Um", i.value.um),
+            ("Ut", i.value.ut),
+            ("der(Um)", i.slope[0]),
+            ("der(Ut)", i.slope[1]),
+            ("input time", i.t_ref),
+        ] {
+            if !value.is_finite() {
+                return Err(PlantError::NonFinite { name, value }.into());
+            }
+        }
+        sim.input = snapshot.input;
+        sim.integrator.set_memory(snapshot.integrator);
+        sim.integrator.set_statistics(snapshot.statistics);
+        Ok(sim)
+    }
+}
+
+/// The integrator's settings for a plant: the relative tolerance, and
+/// absolute tolerances scaled to each state's natural size (1 rad for
+/// angles, the momentum of 1 rad/s for the beam, of 10 rad/s for the
+/// rotors, 1 A for currents), times rtol.
+fn solver_settings(plant: &Plant, rtol: f64) -> Result<SolverSettings<STATES>, SimulationError> {
+    if !(rtol.is_finite() && rtol >= TOLERANCE_RANGE.0 && rtol <= TOLERANCE_RANGE.1) {
+        return Err(SimulationError::InvalidTolerance(rtol));
+    }
+    let b = plant.beam();
+    let p = plant.parameters();
+    let scale = SVector::<f64, STATES>::from([
+        1.0,
+        1.0,
+        b.iy,
+        b.iz,
+        10.0 * p.Jmrz,
+        10.0 * p.Jtry,
+        1.0,
+        1.0,
+    ]);
+    Ok(SolverSettings {
+        rtol,
+        atol: scale * rtol,
+        max_step: f64::INFINITY,
+        max_steps_per_call: 1_000_000,
+    })
+}
