@@ -1,0 +1,501 @@
+//! The Rodas4 integrator: stages, error control, step-size selection.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::lu::Lu;
+use super::tableau::{RODAS4, STAGES};
+use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
+
+/// Safety factor of the step-size controller (`rodas.f`: `SAFE = 0.9`).
+const SAFETY: f64 = 0.9;
+/// Largest growth of the step from one step to the next (`rodas.f`: 6).
+const MAX_GROWTH: f64 = 6.0;
+/// Largest shrink factor after a rejection (`rodas.f`: 1/5).
+const MAX_SHRINK: f64 = 0.2;
+/// The last step of a call may be up to this factor longer than proposed,
+/// so that no tiny sliver remains before `t_end`.
+const STRETCH: f64 = 1.1;
+/// Floor of the previous error in Gustafsson's controller (`rodas.f`).
+const MIN_PREVIOUS_ERROR: f64 = 1e-2;
+/// Consecutive exactly singular iteration matrices tolerated (`rodas.f`: 5).
+const MAX_SINGULAR: u32 = 5;
+/// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
+const MIN_STEP_ULPS: f64 = 10.0;
+
+/// Controller exponent `1/(q+1)`, `q` = order of the embedded solution.
+const ERROR_EXPONENT: f64 = 1.0 / (RODAS4.embedded_order + 1) as f64;
+
+/// The Rodas4 integrator (see the module [`crate::solver`]): settings,
+/// memory between calls, and cumulative statistics. Construct once; every
+/// [`Rosenbrock::integrate`] call then runs on the stack only.
+#[derive(Clone, Debug)]
+pub struct Rosenbrock<const N: usize> {
+    settings: SolverSettings<N>,
+    memory: IntegratorMemory,
+    statistics: Statistics,
+}
+
+/// Outcome of one step attempt.
+enum Attempt<const N: usize> {
+    /// All stages finite: the new state and its weighted error norm.
+    Done { x_new: SVector<f64, N>, err: f64 },
+    /// Some stage value, the new state or the error estimate is non-finite.
+    NonFinite,
+    /// `I/(h gamma) - J` is exactly singular.
+    Singular,
+}
+
+/// Data at the start of a step, shared by all its attempts.
+struct StepStart<const N: usize> {
+    t: f64,
+    x: SVector<f64, N>,
+    fx: SVector<f64, N>,
+    jacobian: SMatrix<f64, N, N>,
+    dfdt: SVector<f64, N>,
+}
+
+fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+/// Weighted RMS norm `sqrt(1/N sum (e_i / sc_i)^2)` with
+/// `sc_i = atol_i + rtol max(|x_i|, |x_new_i|)` (Hairer-Nørsett-Wanner I,
+/// Sect. II.4).
+fn error_norm<const N: usize>(
+    settings: &SolverSettings<N>,
+    x: &SVector<f64, N>,
+    x_new: &SVector<f64, N>,
+    e: &SVector<f64, N>,
+) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..N {
+        let sc = settings.atol[i] + settings.rtol * x[i].abs().max(x_new[i].abs());
+        let r = e[i] / sc;
+        sum += r * r;
+    }
+    (sum / N as f64).sqrt()
+}
+
+/// Step actually attempted from the proposal `h` (already capped by
+/// `max_step`) when `remaining = t_end - t` is left: `(h_try, last)`.
+/// If the rest fits in `STRETCH * h` (and in `max_step`) it is taken in
+/// one step that lands exactly on `t_end`; if it is below `2 h` it is split
+/// in two equal halves; otherwise `h` is taken unchanged.
+fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) {
+    if remaining <= STRETCH * h && remaining <= max_step {
+        (remaining, true)
+    } else if remaining < 2.0 * h {
+        (0.5 * remaining, false)
+    } else {
+        (h, false)
+    }
+}
+
+/// Divisor `h / h_new` of the standard controller
+/// `h_new = h * SAFETY * err^(-1/(q+1))`, limited to
+/// `[1/MAX_GROWTH, 1/MAX_SHRINK]` (Hairer-Wanner II, Sect. IV.8).
+fn step_divisor(err: f64) -> f64 {
+    (err.powf(ERROR_EXPONENT) / SAFETY).clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK)
+}
+
+/// Next step after an accepted step of size `h` with error `err`: the
+/// standard controller combined with Gustafsson's predictive controller
+/// (Hairer-Wanner II, Sect. IV.8, as in `rodas.f`; the smaller proposal
+/// wins), and no growth after a rejection of this step. Updates the
+/// controller history in `memory`.
+fn accepted_step(memory: &mut IntegratorMemory, h: f64, err: f64, after_rejection: bool) -> f64 {
+    let mut divisor = step_divisor(err);
+    let (h_prev, err_prev) = (memory.previous_step, memory.previous_error);
+    if h_prev.is_finite() && h_prev > 0.0 && err_prev.is_finite() && err_prev > 0.0 {
+        let gustafsson = (h_prev / h) * (err * err / err_prev).powf(ERROR_EXPONENT) / SAFETY;
+        divisor = divisor.max(gustafsson.clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK));
+    }
+    memory.previous_step = h;
+    memory.previous_error = err.max(MIN_PREVIOUS_ERROR);
+    let h_new = h / divisor;
+    if after_rejection {
+        h_new.min(h)
+    } else {
+        h_new
+    }
+}
+
+impl<const N: usize> Rosenbrock<N> {
+    /// An integrator with validated `settings`, no step-size history and
+    /// zero statistics.
+    pub fn new(settings: SolverSettings<N>) -> Result<Self, SolverError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            memory: IntegratorMemory::default(),
+            statistics: Statistics::default(),
+        })
+    }
+
+    /// Advances `x` from `t0` to exactly `t_end` with error control.
+    ///
+    /// Steps are Rodas4 steps (Hairer-Wanner II, eq. (7.4) in the
+    /// transformed form of Sect. IV.7, one Jacobian and one LU per step
+    /// attempt). The last step is chosen to land on `t_end` exactly: its
+    /// final stages are evaluated at `t_end` itself, not at `t + h`, and no
+    /// sliver step remains (see `choose_step`). The step-size proposal is
+    /// carried over in [`IntegratorMemory`], so consecutive short calls on a
+    /// smooth problem take one internal step each.
+    ///
+    /// A step attempt whose stages are non-finite is rejected and retried
+    /// with a step 5 times smaller; it becomes an error only when the step
+    /// gets too small.
+    ///
+    /// `t_end == t0` is a no-op returning zero statistics. Returns the
+    /// statistics of this call (they are also added to the cumulative
+    /// [`Rosenbrock::statistics`], even on error).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidInterval`] for `t_end < t0` or a non-finite
+    /// bound; [`SolverError::NonFiniteState`], [`SolverError::StepSizeTooSmall`],
+    /// [`SolverError::TooManySteps`], [`SolverError::SingularMatrix`]. On any
+    /// error the call is a transaction that did not happen: `x` and the
+    /// integrator memory are left exactly as they were on entry, so the
+    /// caller keeps its last valid state.
+    pub fn integrate<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        x: &mut SVector<f64, N>,
+        t_end: f64,
+    ) -> Result<Statistics, SolverError> {
+        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+            return Err(SolverError::InvalidInterval { t0, t_end });
+        }
+        if t_end == t0 {
+            return Ok(Statistics::default());
+        }
+        let mut stats = Statistics::default();
+        let mut memory = self.memory;
+        let result = self.run(system, t0, *x, t_end, &mut memory, &mut stats);
+        self.statistics += stats;
+        let x_end = result?;
+        *x = x_end;
+        self.memory = memory;
+        Ok(stats)
+    }
+
+    /// The step loop of [`Rosenbrock::integrate`] on a copy of the state.
+    fn run<S: OdeSystem<N>>(
+        &self,
+        system: &S,
+        t0: f64,
+        x0: SVector<f64, N>,
+        t_end: f64,
+        memory: &mut IntegratorMemory,
+        stats: &mut Statistics,
+    ) -> Result<SVector<f64, N>, SolverError> {
+        let max_step = self.settings.max_step;
+        let h_min = MIN_STEP_ULPS * f64::EPSILON * t0.abs().max(t_end.abs());
+        let (mut t, mut x) = (t0, x0);
+        let mut h = memory.next_step;
+        let mut attempts = 0usize;
+        loop {
+            // Step start: f, J and f_t at the accepted point (t, x).
+            if !all_finite(&x) {
+                return Err(SolverError::NonFiniteState { t });
+            }
+            stats.rhs_evaluations += 1;
+            let fx = system.rhs(t, &x);
+            if !all_finite(&fx) {
+                return Err(SolverError::NonFiniteState { t });
+            }
+            if !(h.is_finite() && h > 0.0) {
+                h = self.initial_step(system, t, &x, &fx, t_end - t, stats);
+            }
+            stats.jacobian_evaluations += 1;
+            let jacobian = system.jacobian(t, &x, &fx);
+            let dfdt = system.time_derivative(t, &x, &fx);
+            if !(jacobian.iter().all(|v| v.is_finite()) && all_finite(&dfdt)) {
+                return Err(SolverError::NonFiniteState { t });
+            }
+            let start = StepStart {
+                t,
+                x,
+                fx,
+                jacobian,
+                dfdt,
+            };
+
+            // Attempts until one is accepted.
+            let mut rejected = false;
+            let mut singular = 0u32;
+            loop {
+                if attempts >= self.settings.max_steps_per_call {
+                    return Err(SolverError::TooManySteps { t, steps: attempts });
+                }
+                attempts += 1;
+                h = h.min(max_step);
+                let (h_try, last) = choose_step(h, t_end - t, max_step);
+                if !last && h_try < h_min {
+                    return Err(SolverError::StepSizeTooSmall { t, h: h_try });
+                }
+                let t_next = if last { t_end } else { t + h_try };
+                match self.attempt(system, &start, h_try, t_next, stats) {
+                    Attempt::Done { x_new, err } if err <= 1.0 => {
+                        stats.steps += 1;
+                        let h_new = accepted_step(memory, h_try, err, rejected);
+                        // A step shortened only to meet t_end says nothing
+                        // against the longer proposal: keep it.
+                        h = if h_try < h && !rejected {
+                            h_new.max(h)
+                        } else {
+                            h_new
+                        };
+                        t = t_next;
+                        x = x_new;
+                        if last {
+                            memory.next_step = h;
+                            return Ok(x);
+                        }
+                        break;
+                    }
+                    Attempt::Done { err, .. } => h = h_try / step_divisor(err),
+                    Attempt::NonFinite => h = h_try * MAX_SHRINK,
+                    Attempt::Singular => {
+                        singular += 1;
+                        if singular >= MAX_SINGULAR {
+                            return Err(SolverError::SingularMatrix { t });
+                        }
+                        h = h_try * 0.5;
+                    }
+                }
+                stats.rejected += 1;
+                rejected = true;
+            }
+        }
+    }
+
+    /// One Rodas4 step of size `h` from `start`, its last stages evaluated
+    /// at `t_next` (= `t + h`, or exactly `t_end` for the last step).
+    /// Stages in the transformed form of Hairer-Wanner II, Sect. IV.7:
+    /// `(I/(h gamma) - J) u_i = f(t + c_i h, x + sum a_ij u_j)
+    ///  + sum (C_ij/h) u_j + h d_i f_t`.
+    fn attempt<S: OdeSystem<N>>(
+        &self,
+        system: &S,
+        start: &StepStart<N>,
+        h: f64,
+        t_next: f64,
+        stats: &mut Statistics,
+    ) -> Attempt<N> {
+        let tab = &RODAS4;
+        let mut matrix = -start.jacobian;
+        let diagonal = 1.0 / (h * tab.gamma);
+        for i in 0..N {
+            matrix[(i, i)] += diagonal;
+        }
+        stats.lu_decompositions += 1;
+        let Some(lu) = Lu::factor(matrix) else {
+            return Attempt::Singular;
+        };
+        let mut u = [SVector::<f64, N>::zeros(); STAGES];
+        for i in 0..STAGES {
+            let mut rhs = if i == 0 {
+                // Stage 1: c_1 = 0 and no earlier stages, so f(t, x).
+                start.fx
+            } else {
+                let mut arg = start.x;
+                for (j, uj) in u.iter().enumerate().take(i) {
+                    if tab.a[i][j] != 0.0 {
+                        arg.axpy(tab.a[i][j], uj, 1.0);
+                    }
+                }
+                let t_stage = if tab.nodes[i] == 1.0 {
+                    t_next
+                } else {
+                    start.t + tab.nodes[i] * h
+                };
+                stats.rhs_evaluations += 1;
+                let f = system.rhs(t_stage, &arg);
+                if !all_finite(&f) {
+                    return Attempt::NonFinite;
+                }
+                f
+            };
+            for (j, uj) in u.iter().enumerate().take(i) {
+                rhs.axpy(tab.c[i][j] / h, uj, 1.0);
+            }
+            if tab.gamma_sums[i] != 0.0 {
+                rhs.axpy(h * tab.gamma_sums[i], &start.dfdt, 1.0);
+            }
+            lu.solve_in_place(&mut rhs);
+            u[i] = rhs;
+        }
+        let mut x_new = start.x;
+        let mut estimate = SVector::<f64, N>::zeros();
+        for (i, ui) in u.iter().enumerate() {
+            x_new.axpy(tab.m[i], ui, 1.0);
+            if tab.e[i] != 0.0 {
+                estimate.axpy(tab.e[i], ui, 1.0);
+            }
+        }
+        if !(all_finite(&x_new) && all_finite(&estimate)) {
+            return Attempt::NonFinite;
+        }
+        let err = error_norm(&self.settings, &start.x, &x_new, &estimate);
+        if err.is_finite() {
+            Attempt::Done { x_new, err }
+        } else {
+            Attempt::NonFinite
+        }
+    }
+
+    /// Starting step size, Hairer-Nørsett-Wanner I, Sect. II.4 ("Starting
+    /// step size"): with `d0 = |x0|`, `d1 = |f0|` (weighted norms, weights
+    /// `atol_i + rtol |x0_i|`), `h0 = 0.01 d0/d1` (or `1e-6` if either is
+    /// below `1e-5`); one explicit Euler step gives `d2 = |f1 - f0| / h0`;
+    /// `h1 = (0.01 / max(d1, d2))^(1/(q+1))` (or `max(1e-6, 1e-3 h0)` if
+    /// `max(d1, d2) <= 1e-15`); result `min(100 h0, h1)`, capped by
+    /// `max_step` and the interval. `q + 1 = 4` is the order of the local
+    /// error estimate of Rodas4.
+    fn initial_step<S: OdeSystem<N>>(
+        &self,
+        system: &S,
+        t: f64,
+        x: &SVector<f64, N>,
+        fx: &SVector<f64, N>,
+        span: f64,
+        stats: &mut Statistics,
+    ) -> f64 {
+        let s = &self.settings;
+        let norm = |v: &SVector<f64, N>| -> f64 {
+            let mut sum = 0.0;
+            for i in 0..N {
+                let r = v[i] / (s.atol[i] + s.rtol * x[i].abs());
+                sum += r * r;
+            }
+            (sum / N as f64).sqrt()
+        };
+        let cap = s.max_step.min(span);
+        let (d0, d1) = (norm(x), norm(fx));
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        }
+        .min(cap);
+        let x1 = x + fx * h0;
+        stats.rhs_evaluations += 1;
+        let f1 = system.rhs(t + h0, &x1);
+        let d2 = norm(&(f1 - fx)) / h0;
+        let d12 = d1.max(d2);
+        let h1 = if d12 <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d12).powf(ERROR_EXPONENT)
+        };
+        let h = (100.0 * h0).min(h1).min(cap);
+        // A non-finite f1 (d2 = NaN or inf) gives no information: fall back
+        // on h0, which the error control then corrects.
+        if h.is_finite() && h > 0.0 {
+            h
+        } else {
+            h0
+        }
+    }
+
+    /// Forgets the step-size history: the next call chooses a fresh
+    /// starting step (Hairer-Nørsett-Wanner I, Sect. II.4). Call it when
+    /// inputs jump, so that the discontinuity is not stepped over with a
+    /// step tuned for the smooth past.
+    pub fn restart(&mut self) {
+        self.memory = IntegratorMemory::default();
+    }
+
+    /// Snapshot of the memory between calls (for FMU state save).
+    pub fn memory(&self) -> IntegratorMemory {
+        self.memory
+    }
+
+    /// Restores a snapshot from [`Rosenbrock::memory`]; with the same state
+    /// and settings the continuation is bit-exact. Invalid values are
+    /// harmless (they mean "no history").
+    pub fn set_memory(&mut self, memory: IntegratorMemory) {
+        self.memory = memory;
+    }
+
+    /// Cumulative statistics since construction.
+    pub fn statistics(&self) -> Statistics {
+        self.statistics
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SolverSettings<N> {
+        &self.settings
+    }
+
+    /// Changes the relative tolerance (validated as in
+    /// [`SolverSettings::validate`]); the step-size history is kept.
+    pub fn set_rtol(&mut self, rtol: f64) -> Result<(), SolverError> {
+        check_rtol(rtol)?;
+        self.settings.rtol = rtol;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn choose_step_avoids_slivers() {
+        // Fits within 10 %: one stretched step that is the last.
+        assert_eq!(choose_step(1.0, 1.05, f64::INFINITY), (1.05, true));
+        assert_eq!(choose_step(1.0, 0.3, f64::INFINITY), (0.3, true));
+        // Between 1.1 h and 2 h: two equal halves instead of h + sliver.
+        assert_eq!(choose_step(1.0, 1.5, f64::INFINITY), (0.75, false));
+        // Far away: the proposal unchanged.
+        assert_eq!(choose_step(1.0, 5.0, f64::INFINITY), (1.0, false));
+        // Stretching never exceeds max_step.
+        assert_eq!(choose_step(1.0, 1.05, 1.0), (0.525, false));
+    }
+
+    #[test]
+    fn controller_limits_and_no_growth_after_rejection() {
+        let mut m = IntegratorMemory::default();
+        // Zero error: growth limited to MAX_GROWTH.
+        assert_eq!(accepted_step(&mut m, 1.0, 0.0, false), MAX_GROWTH);
+        let mut m = IntegratorMemory::default();
+        // Same, but after a rejection: no growth.
+        assert_eq!(accepted_step(&mut m, 1.0, 0.0, true), 1.0);
+        // Rejection with a huge error: shrink limited to MAX_SHRINK.
+        assert_eq!(1.0 / step_divisor(1e30), MAX_SHRINK);
+        // err = 1: h_new = SAFETY * h (standard controller, no history).
+        let mut m = IntegratorMemory::default();
+        let h = accepted_step(&mut m, 2.0, 1.0, false);
+        assert!((h - 2.0 * SAFETY).abs() < 1e-15);
+        assert_eq!((m.previous_step, m.previous_error), (2.0, 1.0));
+        // Gustafsson: error growing from 0.01 to 0.5 at equal h predicts a
+        // smaller step than the standard controller would.
+        let mut m = IntegratorMemory {
+            next_step: 1.0,
+            previous_step: 1.0,
+            previous_error: 0.01,
+        };
+        let standard = 1.0 / step_divisor(0.5);
+        let predictive = accepted_step(&mut m, 1.0, 0.5, false);
+        assert!(predictive < standard, "{predictive} vs {standard}");
+    }
+
+    #[test]
+    fn error_norm_is_weighted_rms() {
+        let s = SolverSettings::<2> {
+            rtol: 1e-2,
+            atol: SVector::from([1.0, 2.0]),
+            ..SolverSettings::default()
+        };
+        let x = SVector::from([100.0, 0.0]);
+        let x_new = SVector::from([0.0, -200.0]);
+        // Weights 1 + 1 = 2 and 2 + 2 = 4; errors 2 and 4 -> ratios 1, 1.
+        let e = SVector::from([2.0, -4.0]);
+        assert!((error_norm(&s, &x, &x_new, &e) - 1.0).abs() < 1e-15);
+        let e = SVector::from([0.0, 4.0 * 2f64.sqrt()]);
+        assert!((error_norm(&s, &x, &x_new, &e) - 1.0).abs() < 1e-15);
+    }
+}
