@@ -9,4 +9,5 @@
 
 pub mod config;
 pub mod plant;
+pub mod simulation;
 pub mod solver;

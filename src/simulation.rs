@@ -11,7 +11,9 @@ use crate::plant::{
     check_state, Effects, Inputs, Outputs, Parameters, Plant, PlantError, PowerFlows, State,
     StoredEnergy, STATES,
 };
-use crate::solver::{IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics};
+use crate::solver::{
+    IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
+};
 
 /// The default relative tolerance of the integrator.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -120,6 +122,7 @@ pub struct Simulation {
     state: State,
     input: InputSignal,
     integrator: Rosenbrock<STATES>,
+    statistics: Statistics,
 }
 
 impl Simulation {
@@ -127,15 +130,23 @@ impl Simulation {
     pub fn new(plant: Plant, x0: State, t0: f64, rtol: f64) -> Result<Self, SimulationError> {
         check_state(&x0)?;
         if !t0.is_finite() {
-            return Err(PlantError::NonFinite { name: "start time", value: t0 }.into());
+            return Err(PlantError::NonFinite {
+                name: "start time",
+                value: t0,
+            }
+            .into());
         }
         let integrator = Rosenbrock::new(solver_settings(&plant, rtol)?)?;
         Ok(Simulation {
             plant,
             time: t0,
             state: x0,
-            input: InputSignal { t_ref: t0, ..InputSignal::default() },
+            input: InputSignal {
+                t_ref: t0,
+                ..InputSignal::default()
+            },
             integrator,
+            statistics: Statistics::default(),
         })
     }
 
@@ -156,12 +167,19 @@ impl Simulation {
                 return Err(PlantError::NonFinite { name, value }.into());
             }
         }
-        let new = InputSignal { value: Inputs { um, ut }, slope: self.input.slope, t_ref: self.time };
+        let new = InputSignal {
+            value: Inputs { um, ut },
+            slope: self.input.slope,
+            t_ref: self.time,
+        };
         if new.at(self.time) != self.input.at(self.time) {
             self.integrator.restart();
         }
         self.input = new;
-        Ok(Clamped { um: clamp_command(um).1, ut: clamp_command(ut).1 })
+        Ok(Clamped {
+            um: clamp_command(um).1,
+            ut: clamp_command(ut).1,
+        })
     }
 
     /// Sets the inputs' slopes (V/s) over the coming step(s), so a master
@@ -178,7 +196,11 @@ impl Simulation {
             self.input.value.um + self.input.slope[0] * (self.time - self.input.t_ref),
             self.input.value.ut + self.input.slope[1] * (self.time - self.input.t_ref),
         );
-        self.input = InputSignal { value: Inputs { um, ut }, slope: [dum, dut], t_ref: self.time };
+        self.input = InputSignal {
+            value: Inputs { um, ut },
+            slope: [dum, dut],
+            t_ref: self.time,
+        };
         Ok(())
     }
 
@@ -189,11 +211,15 @@ impl Simulation {
             return Err(SimulationError::InvalidStep(h));
         }
         let t_end = self.time + h;
-        let ode = PlantOde { plant: &self.plant, input: self.input };
+        let ode = PlantOde {
+            plant: &self.plant,
+            input: self.input,
+        };
         let mut x = self.state;
         let stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
         self.state = x;
         self.time = t_end;
+        self.statistics += stats;
         Ok(stats)
     }
 
@@ -218,10 +244,8 @@ impl Simulation {
     /// Sets the relative tolerance (the absolute ones follow it).
     pub fn set_tolerance(&mut self, rtol: f64) -> Result<(), SimulationError> {
         let memory = self.integrator.memory();
-        let statistics = self.integrator.statistics();
         self.integrator = Rosenbrock::new(solver_settings(&self.plant, rtol)?)?;
         self.integrator.set_memory(memory);
-        self.integrator.set_statistics(statistics);
         Ok(())
     }
 
@@ -267,9 +291,9 @@ impl Simulation {
         self.plant.power_flows(&self.state, &v)
     }
 
-    /// The integrator's cumulative counts.
+    /// The integrator's counts since the simulation was made.
     pub fn statistics(&self) -> Statistics {
-        self.integrator.statistics()
+        self.statistics
     }
 
     /// Everything that determines the future, as plain data.
@@ -282,7 +306,7 @@ impl Simulation {
             state: self.state,
             input: self.input,
             integrator: self.integrator.memory(),
-            statistics: self.integrator.statistics(),
+            statistics: self.statistics,
         }
     }
 
@@ -305,7 +329,7 @@ impl Simulation {
         }
         sim.input = snapshot.input;
         sim.integrator.set_memory(snapshot.integrator);
-        sim.integrator.set_statistics(snapshot.statistics);
+        sim.statistics = snapshot.statistics;
         Ok(sim)
     }
 }
