@@ -140,7 +140,7 @@ impl<const N: usize> SolverSettings<N> {
         {
             return Err(SolverError::InvalidAbsoluteTolerance { index, value });
         }
-        if !(self.max_step > 0.0) {
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(SolverError::InvalidMaxStep {
                 max_step: self.max_step,
             });

@@ -47,7 +47,7 @@ pub(crate) struct Tableau {
 const A51: f64 = 1.221_224_509_226_641;
 const A52: f64 = 6.019_134_481_288_629;
 const A53: f64 = 12.537_083_329_320_87;
-const A54: f64 = -0.687_886_036_105_895_0;
+const A54: f64 = -0.687_886_036_105_895;
 
 /// Rodas4 (Hairer & Wanner II, Sect. VI.4; `rodas.f`, `ROCOE`, `METH = 1`).
 /// Stiffly accurate (both solutions are stage arguments at `t + h`) and
@@ -170,23 +170,23 @@ mod tests {
         let alpha_i = V6::from_fn(|i, _| (0..s).map(|j| al[(i, j)]).sum());
         let beta_i = V6::from_fn(|i, _| (0..s).map(|j| beta[(i, j)]).sum());
         let g = gamma;
-        let mut r = Vec::new();
-        r.push((1, b.sum() - 1.0));
-        r.push((2, b.dot(&beta_i) - (0.5 - g)));
-        r.push((3, b.dot(&alpha_i.component_mul(&alpha_i)) - 1.0 / 3.0));
-        r.push((3, b.dot(&(beta * beta_i)) - (1.0 / 6.0 - g + g * g)));
         let a2 = alpha_i.component_mul(&alpha_i);
-        r.push((4, b.dot(&a2.component_mul(&alpha_i)) - 0.25));
-        r.push((
-            4,
-            b.dot(&alpha_i.component_mul(&(al * beta_i))) - (1.0 / 8.0 - g / 3.0),
-        ));
-        r.push((4, b.dot(&(beta * a2)) - (1.0 / 12.0 - g / 3.0)));
-        r.push((
-            4,
-            b.dot(&(beta * (beta * beta_i))) - (1.0 / 24.0 - g / 2.0 + 1.5 * g * g - g * g * g),
-        ));
-        r
+        vec![
+            (1, b.sum() - 1.0),
+            (2, b.dot(&beta_i) - (0.5 - g)),
+            (3, b.dot(&a2) - 1.0 / 3.0),
+            (3, b.dot(&(beta * beta_i)) - (1.0 / 6.0 - g + g * g)),
+            (4, b.dot(&a2.component_mul(&alpha_i)) - 0.25),
+            (
+                4,
+                b.dot(&alpha_i.component_mul(&(al * beta_i))) - (1.0 / 8.0 - g / 3.0),
+            ),
+            (4, b.dot(&(beta * a2)) - (1.0 / 12.0 - g / 3.0)),
+            (
+                4,
+                b.dot(&(beta * (beta * beta_i))) - (1.0 / 24.0 - g / 2.0 + 1.5 * g * g - g * g * g),
+            ),
+        ]
     }
 
     #[test]
