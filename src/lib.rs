@@ -8,6 +8,8 @@
 //! and the plant ([`plant`]: bond-graph sub-models of the seed paper).
 
 pub mod config;
+pub mod experiment;
 pub mod plant;
+pub mod plot;
 pub mod simulation;
 pub mod solver;

@@ -1,0 +1,246 @@
+//! `trms`: the command line of the TRMS plant model. It drives the same
+//! `simulation` and `plant` as the FMU.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use trms::config::Config;
+use trms::experiment::{self, InputSignal, Motor, Sample};
+use trms::plot::{Figure, Panel, Series};
+use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
+
+/// The twin-rotor MIMO system (Feedback Instruments 33-220) plant model:
+/// simulate it, package it as an FMI 2.0 Co-Simulation FMU.
+#[derive(Parser)]
+#[command(name = "trms", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a step, a sine or a CSV input table; write CSV and a PNG plot.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SignalKind {
+    /// A constant command from t = 0.
+    Step,
+    /// amplitude * sin(2 pi f t), held over each output interval.
+    Sine,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MotorChoice {
+    /// Um (main rotor, pitch).
+    Main,
+    /// Ut (tail rotor, yaw).
+    Tail,
+    /// Um and Ut alike.
+    Both,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// The generated signal (ignored with --inputs).
+    #[arg(long, value_enum, default_value = "step")]
+    signal: SignalKind,
+    /// Which motor the generated signal drives.
+    #[arg(long, value_enum, default_value = "main")]
+    motor: MotorChoice,
+    /// Step level or sine amplitude, V (commands are clamped to [-2.5, 2.5] V).
+    #[arg(long, default_value_t = 1.2, allow_negative_numbers = true)]
+    amplitude: f64,
+    /// Sine frequency, Hz.
+    #[arg(long, default_value_t = 0.16)]
+    frequency: f64,
+    /// Inputs from a CSV file with header `time,Um,Ut` (other columns
+    /// ignored), each row held until the next, as a co-simulation master
+    /// holds inputs over a step. The run starts at t = 0; before the
+    /// first row's time, the first row applies.
+    #[arg(long, value_name = "FILE")]
+    inputs: Option<PathBuf>,
+    /// Simulated time, s (default: 60, or the last row's time with --inputs).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Output interval and communication step, s.
+    #[arg(long, default_value_t = 0.01)]
+    interval: f64,
+    /// Model configuration (TOML: [parameters] by MODEL.md names, [effects] by id).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Relative tolerance of the stiff integrator, in [1e-12, 1e-2].
+    #[arg(long, default_value_t = DEFAULT_TOLERANCE)]
+    tolerance: f64,
+    /// Output CSV; the plot is written beside it with the extension .png.
+    #[arg(long, value_name = "FILE", default_value = "results/simulation.csv")]
+    out: PathBuf,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("trms: error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load_config(path: Option<&Path>) -> Result<Config, String> {
+    path.map_or(Ok(Config::default()), |p| {
+        Config::load(p).map_err(|e| e.to_string())
+    })
+}
+
+/// A progress line on stderr, redrawn at most every percent, shown only
+/// when stderr is a terminal (logs and pipes get the summary alone).
+fn progress_bar(label: &str) -> impl FnMut(f64) + '_ {
+    let mut last = -1i64;
+    let shown = std::io::stderr().is_terminal();
+    move |fraction: f64| {
+        let percent = (fraction * 100.0).floor() as i64;
+        if shown && percent != last {
+            last = percent;
+            eprint!("\r{label}: {percent:3}%");
+            if percent >= 100 {
+                eprintln!();
+            }
+            let _ = std::io::stderr().flush();
+        }
+    }
+}
+
+fn simulate(args: &SimulateArgs) -> Result<(), String> {
+    let config = load_config(args.config.as_deref())?;
+    let motor = match args.motor {
+        MotorChoice::Main => Motor::Main,
+        MotorChoice::Tail => Motor::Tail,
+        MotorChoice::Both => Motor::Both,
+    };
+    let (signal, default_duration) = match &args.inputs {
+        Some(path) => {
+            let signal = InputSignal::from_csv(path).map_err(|e| e.to_string())?;
+            let last = match &signal {
+                InputSignal::Table(rows) => rows.last().map_or(0.0, |r| r.0),
+                _ => 0.0,
+            };
+            (signal, last)
+        }
+        None => {
+            let amplitude = args.amplitude;
+            let signal = match args.signal {
+                SignalKind::Step => InputSignal::Step { motor, amplitude },
+                SignalKind::Sine => InputSignal::Sine {
+                    motor,
+                    amplitude,
+                    frequency: args.frequency,
+                },
+            };
+            (signal, 60.0)
+        }
+    };
+    for (name, value) in [("amplitude", args.amplitude), ("frequency", args.frequency)] {
+        if !value.is_finite() {
+            return Err(format!("--{name} {value} is not a finite number"));
+        }
+    }
+    let duration = args.duration.unwrap_or(default_duration);
+    let plant = config.plant().map_err(|e| e.to_string())?;
+    let mut sim = Simulation::at_rest(plant, args.tolerance).map_err(|e| e.to_string())?;
+    let started = std::time::Instant::now();
+    let samples = experiment::run(
+        &mut sim,
+        &signal,
+        duration,
+        args.interval,
+        progress_bar("simulating"),
+    )
+    .map_err(|e| e.to_string())?;
+    let elapsed = started.elapsed().as_secs_f64();
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    experiment::write_csv(&args.out, &samples).map_err(|e| e.to_string())?;
+    let png = args.out.with_extension("png");
+    response_figure(&samples, &describe(&signal))
+        .save_png(&png)
+        .map_err(|e| e.to_string())?;
+    let stats = sim.statistics();
+    let last = samples.last().map(|s| s.outputs).unwrap_or_default();
+    eprintln!(
+        "simulated {duration} s in {elapsed:.3} s ({:.0}x real time), {} internal steps, {} rejected",
+        duration / elapsed.max(1e-9),
+        stats.steps,
+        stats.rejected
+    );
+    eprintln!(
+        "final: pitch {:.4} rad, yaw {:.4} rad, omega_main {:.1} rad/s, omega_tail {:.1} rad/s",
+        last.pitch, last.yaw, last.omega_main, last.omega_tail
+    );
+    eprintln!("wrote {} and {}", args.out.display(), png.display());
+    Ok(())
+}
+
+fn describe(signal: &InputSignal) -> String {
+    let motor = |m: &Motor| match m {
+        Motor::Main => "Um",
+        Motor::Tail => "Ut",
+        Motor::Both => "Um = Ut",
+    };
+    match signal {
+        InputSignal::Step {
+            motor: m,
+            amplitude,
+        } => format!("TRMS: step {} = {amplitude} V", motor(m)),
+        InputSignal::Sine {
+            motor: m,
+            amplitude,
+            frequency,
+        } => {
+            format!("TRMS: sine {} = {amplitude} V at {frequency} Hz", motor(m))
+        }
+        InputSignal::Table(rows) => format!("TRMS: input table ({} rows)", rows.len()),
+    }
+}
+
+/// Pitch and yaw, the rotor speeds, and the commands over time.
+fn response_figure(samples: &[Sample], caption: &str) -> Figure {
+    let series = |name: &str, f: &dyn Fn(&Sample) -> f64| Series {
+        name: name.to_string(),
+        points: samples.iter().map(|s| (s.time, f(s))).collect(),
+    };
+    Figure {
+        caption: caption.to_string(),
+        x_label: "time (s)".into(),
+        panels: vec![
+            Panel {
+                title: "angles (rad)".into(),
+                series: vec![
+                    series("pitch", &|s| s.outputs.pitch),
+                    series("yaw", &|s| s.outputs.yaw),
+                ],
+            },
+            Panel {
+                title: "rotor speeds relative to the beam (rad/s)".into(),
+                series: vec![
+                    series("omega_main", &|s| s.outputs.omega_main),
+                    series("omega_tail", &|s| s.outputs.omega_tail),
+                ],
+            },
+            Panel {
+                title: "commands (V)".into(),
+                series: vec![series("Um", &|s| s.um), series("Ut", &|s| s.ut)],
+            },
+        ],
+    }
+}
