@@ -3,7 +3,9 @@
 //! rotor-beam 0-junctions that couple the rotors' spin momenta into it.
 //!
 //! The seed paper builds the beam from 6-DOF Euler junction structures
-//! (seed 002 section 5.5) joined by stiff pads; with roll locked and the
+//! (seed 002 section 5.5; seed 000 Figure 12, the support beam, with the
+//! coordinate transforms of Figures 10-11, eqs. 13-14, and the support
+//! column of Figure 13) joined by stiff pads; with roll locked and the
 //! pads made rigid (MODEL.md section 7) the junction structure reduces to
 //! the I-field below, whose kinetic energy (MODEL.md section 4) is
 //!

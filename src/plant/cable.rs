@@ -1,6 +1,8 @@
 //! The flat cable: a nonlinear C element on the yaw 1-junction, with
-//! stiffness K(psi) = K3|psi|^3 + K2|psi|^2 + K1|psi| + K0 (seed eq. 10,
-//! signs restored in MODEL.md section 2).
+//! stiffness K(psi) = K3|psi|^3 + K2|psi|^2 + K1|psi| + K0 (seed section
+//! 2.4, eq. 10, signs restored in MODEL.md section 2: the seed says the
+//! stiffness falls up to about 1.4 rad and rises after, which these signs
+//! give, with the minimum at 1.36 rad).
 
 /// The cable's stiffness coefficients.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,6 +1,6 @@
 //! The interface (power amplifier) between the controller's command U and
 //! the motor voltage: a modulated effort source after a static gain,
-//! seed paper section 2.2 (a 4th-order polynomial per motor; MODEL.md
+//! seed paper section 2.2 and Figures 3-5 (a 4th-order polynomial per motor; MODEL.md
 //! section 2 gives the coefficients that meet the seed's surviving ranges).
 
 /// The command range of the rig's amplifiers, V (MODEL.md section 2).

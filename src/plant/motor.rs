@@ -1,6 +1,7 @@
 //! The DC motor: an electrical 1-junction (effort source V, resistance Ra,
 //! inductance La) joined to the rotor's mechanical port by a gyrator of
-//! modulus Ka (seed Fig. 17/18, the motor part of the rotor sub-models).
+//! modulus Ka (seed Figures 15/16, the motor-and-shield sub-models, and
+//! the motor part of the rotor sub-models of Figures 17/18).
 //!
 //! Ports: electrical (V, i), mechanical (Ka i, W) with W the shaft speed
 //! relative to the beam. The gyrator is power-conserving: Ka i W flows
