@@ -3,7 +3,7 @@
 //! exactly the next communication point. The FMU, the command line, the
 //! benchmarks and the diagnosis all drive the plant through this one type.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
 use crate::plant::interface::clamp_command;
@@ -79,6 +79,10 @@ struct PlantOde<'a> {
 impl OdeSystem<STATES> for PlantOde<'_> {
     fn rhs(&self, t: f64, x: &State) -> State {
         self.plant.derivatives(x, &self.input.at(t))
+    }
+
+    fn jacobian(&self, t: f64, x: &State, _fx: &State) -> SMatrix<f64, STATES, STATES> {
+        self.plant.jacobian(x, &self.input.at(t))
     }
 
     fn time_derivative(&self, t: f64, x: &State, fx: &State) -> State {

@@ -20,6 +20,7 @@ pub mod cable;
 pub mod damping;
 pub mod effects;
 pub mod interface;
+pub mod jacobian;
 pub mod motor;
 pub mod parameters;
 pub mod rotor;

@@ -1,0 +1,191 @@
+//! The analytic Jacobian d(dx/dt)/dx of the plant, by the chain rule
+//! through the same junction structure as [`Plant::rates`]: each port
+//! variable carries its gradient with respect to the eight states. The
+//! stiff integrator needs it at every step; computed analytically it costs
+//! about two right-hand-side evaluations instead of the eight of finite
+//! differences, and it is exact.
+
+use nalgebra::SMatrix;
+
+use super::{index::*, Inputs, Plant, State, STATES};
+
+/// The Jacobian matrix type, J[i][j] = d(dx_i/dt)/dx_j.
+pub type Jacobian = SMatrix<f64, STATES, STATES>;
+
+/// A gradient with respect to the state.
+type Gradient = State;
+
+fn unit(k: usize) -> Gradient {
+    let mut g = Gradient::zeros();
+    g[k] = 1.0;
+    g
+}
+
+/// d(c w|w|)/dw = 2 c |w|, with the coefficient of the sign of w.
+fn quadratic_slope(coefficient: f64, w: f64) -> f64 {
+    2.0 * coefficient * w.abs()
+}
+
+impl Plant {
+    /// The analytic Jacobian of [`Plant::derivatives`] at (x, u).
+    pub fn jacobian(&self, x: &State, u: &Inputs) -> Jacobian {
+        let v = self.port_variables(x, u);
+        let b = &self.beam;
+        let theta = x[THETA];
+        let (s, c) = theta.sin_cos();
+        let yaw_inertia = b.yaw_inertia(theta);
+        let d_yaw_inertia = 2.0 * (b.ix - b.iz) * s * c;
+        let coupled = b.rotor_coupling;
+
+        // Beam flows (the I-field law with its 0-junctions).
+        let mut g_pitch_rate = unit(P_THETA) / b.iy;
+        let mut g_yaw_rate = unit(P_PSI) / yaw_inertia;
+        g_yaw_rate[THETA] = -v.yaw_rate * d_yaw_inertia / yaw_inertia;
+        if coupled {
+            g_pitch_rate[H_T] = 1.0 / b.iy;
+            g_yaw_rate[H_M] = -c / yaw_inertia;
+            g_yaw_rate[THETA] += x[H_M] * s / yaw_inertia;
+        }
+        // Rotor spins and speeds relative to the beam.
+        let g_spin = [
+            unit(H_M) / self.rotor[0].spin_inertia,
+            unit(H_T) / self.rotor[1].spin_inertia,
+        ];
+        let g_relative = if coupled {
+            let mut main = g_spin[0] - g_yaw_rate * c;
+            main[THETA] += v.yaw_rate * s;
+            [main, g_spin[1] + g_pitch_rate]
+        } else {
+            g_spin
+        };
+        // Currents: states, or quasi-static (V - Ka W)/Ra.
+        let g_current = [(I_M, 0), (I_T, 1)].map(|(i, k)| {
+            let motor = &self.motor[k];
+            match motor.inductance {
+                Some(_) => unit(i),
+                None => g_relative[k] * (-motor.torque_constant / motor.resistance),
+            }
+        });
+        // Rotor efforts.
+        let g_thrust = [0, 1].map(|k| {
+            let r = &self.rotor[k];
+            let coefficient = if v.spin[k] >= 0.0 {
+                r.thrust_forward
+            } else {
+                r.thrust_reverse
+            };
+            g_spin[k] * quadratic_slope(coefficient, v.spin[k])
+        });
+        let g_drag = [0, 1].map(|k| {
+            g_spin[k]
+                * self.rotor[k]
+                    .drag
+                    .map_or(0.0, |cd| quadratic_slope(cd, v.spin[k]))
+        });
+        let g_bearing = [0, 1].map(|k| g_relative[k] * self.rotor[k].bearing_friction);
+        // Beam losses.
+        let rates = [(v.pitch_rate, g_pitch_rate), (v.yaw_rate, g_yaw_rate)];
+        let g_loss = [0, 1].map(|k| {
+            let (rate, g) = rates[k];
+            let viscous = self.damping[k].map_or(0.0, |d| d.coefficient);
+            let coulomb = self.friction[k].map_or(0.0, |f| {
+                let sech = 1.0 / (rate / f.rate_scale).cosh();
+                f.torque_level / f.rate_scale * sech * sech
+            });
+            g * (viscous + coulomb)
+        });
+
+        let mut jac = Jacobian::zeros();
+        jac.set_row(THETA, &g_pitch_rate.transpose());
+        jac.set_row(PSI, &g_yaw_rate.transpose());
+
+        // Pitch: centrifugal, gyroscopic, gravity, thrust, tail drag reaction, losses.
+        let centrifugal = b.ix - b.iz;
+        let mut g = g_yaw_rate * (2.0 * centrifugal * v.yaw_rate * s * c);
+        g[THETA] += centrifugal * v.yaw_rate * v.yaw_rate * (c * c - s * s);
+        if coupled {
+            g -= g_yaw_rate * (x[H_M] * s);
+            g[H_M] -= v.yaw_rate * s;
+            g[THETA] -= x[H_M] * v.yaw_rate * c;
+            g += g_drag[1];
+        }
+        g[THETA] += b.g1 * s - b.g2 * c;
+        g += g_thrust[0] * b.lm;
+        g -= g_loss[0];
+        jac.set_row(P_THETA, &g.transpose());
+
+        // Yaw: tail thrust, main drag reaction, losses, cable.
+        let mut g = g_thrust[1] * (b.lt * c);
+        g[THETA] -= b.lt * v.thrust[1] * s;
+        if coupled {
+            g -= g_drag[0] * c;
+            g[THETA] += v.drag[0] * s;
+        }
+        g -= g_loss[1];
+        g[PSI] -= self.cable.map_or(0.0, |cable| cable.stiffness(x[PSI]));
+        jac.set_row(P_PSI, &g.transpose());
+
+        // Rotors and armatures.
+        for (k, (h, i)) in [(H_M, I_M), (H_T, I_T)].into_iter().enumerate() {
+            let motor = &self.motor[k];
+            let g = g_current[k] * motor.torque_constant - g_bearing[k] - g_drag[k];
+            jac.set_row(h, &g.transpose());
+            if let Some(la) = motor.inductance {
+                let g =
+                    (g_current[k] * motor.resistance + g_relative[k] * motor.torque_constant) / -la;
+                jac.set_row(i, &g.transpose());
+            }
+        }
+        jac
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::{Effect, Effects, Parameters};
+
+    /// Central differences of the rates, an independent check.
+    fn numeric(p: &Plant, x: &State, u: &Inputs) -> Jacobian {
+        let mut j = Jacobian::zeros();
+        for k in 0..STATES {
+            let h = 1e-6 * x[k].abs().max(1e-3);
+            let (mut a, mut b) = (*x, *x);
+            a[k] += h;
+            b[k] -= h;
+            j.set_column(
+                k,
+                &((p.derivatives(&a, u) - p.derivatives(&b, u)) / (2.0 * h)),
+            );
+        }
+        j
+    }
+
+    #[test]
+    fn matches_central_differences_for_every_effect_combination() {
+        let states = [
+            State::from([0.31, -0.7, 0.013, -0.021, 0.041, -0.0047, 0.37, -0.22]),
+            State::from([-0.9, 1.8, -0.02, 0.05, -0.03, 0.006, -0.5, 0.4]),
+        ];
+        let u = Inputs { um: 1.7, ut: -1.1 };
+        for bits in 0..(1u16 << Effect::ALL.len()) {
+            let effects = Effects::from_bits(bits).unwrap();
+            let p = Plant::new(Parameters::default(), effects).unwrap();
+            for x in &states {
+                let a = p.jacobian(x, &u);
+                let n = numeric(&p, x, &u);
+                for i in 0..STATES {
+                    for j in 0..STATES {
+                        let scale = n.row(i).amax().max(1e-9);
+                        assert!(
+                            (a[(i, j)] - n[(i, j)]).abs() <= 1e-6 * scale,
+                            "{effects:?} J[{i}][{j}]: {} vs {}",
+                            a[(i, j)],
+                            n[(i, j)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
