@@ -10,6 +10,16 @@ fn trms(args: &[&str]) -> Output {
         .expect("trms runs")
 }
 
+/// Runs trms and requires success, showing its stderr otherwise.
+fn trms_ok(args: &[&str]) {
+    let out = trms(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -50,7 +60,7 @@ fn help_explains_every_option() {
 fn a_step_writes_the_documented_csv_and_a_png() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("step.csv");
-    let out = trms(&[
+    trms_ok(&[
         "simulate",
         "--signal",
         "step",
@@ -65,11 +75,6 @@ fn a_step_writes_the_documented_csv_and_a_png() {
         "--out",
         csv.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let (header, rows) = read_csv(&csv);
     assert_eq!(
         header.join(","),
@@ -90,7 +95,7 @@ fn csv_inputs_are_held_from_each_row_time() {
     let inputs = dir.path().join("in.csv");
     std::fs::write(&inputs, "time,Um,Ut\n0,0.5,0\n0.25,1.5,-0.5\n1.0,3.0,0\n").unwrap();
     let csv = dir.path().join("out.csv");
-    let out = trms(&[
+    trms_ok(&[
         "simulate",
         "--inputs",
         inputs.to_str().unwrap(),
@@ -101,11 +106,6 @@ fn csv_inputs_are_held_from_each_row_time() {
         "--out",
         csv.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let (_, rows) = read_csv(&csv);
     for r in &rows {
         let t = r[0];
@@ -198,15 +198,7 @@ fn a_config_changes_the_model() {
         if let Some(c) = config {
             args.extend(["--config", c.to_str().unwrap()]);
         }
-        let out = Command::new(env!("CARGO_BIN_EXE_trms"))
-            .args(&args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        trms_ok(&args);
         read_csv(&csv).1.last().unwrap()[4]
     };
     let free = run(Some(&config), "free.csv");
