@@ -8,5 +8,7 @@
 //! and the plant ([`plant`]: bond-graph sub-models of the seed paper).
 
 pub mod config;
+pub mod fmi2;
 pub mod plant;
 pub mod solver;
+pub mod variables;

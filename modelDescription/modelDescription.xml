@@ -1,0 +1,390 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{31cb1309-9014-edaf-7da0-d42a7140948e}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TRMS" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1"/>
+    <Unit name="1/V">
+      <BaseUnit kg="-1" m="-2" s="3" A="1"/>
+    </Unit>
+    <Unit name="1/V2">
+      <BaseUnit kg="-2" m="-4" s="6" A="2"/>
+    </Unit>
+    <Unit name="1/V3">
+      <BaseUnit kg="-3" m="-6" s="9" A="3"/>
+    </Unit>
+    <Unit name="A">
+      <BaseUnit A="1"/>
+    </Unit>
+    <Unit name="H">
+      <BaseUnit kg="1" m="2" s="-2" A="-2"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m.s2/rad2">
+      <BaseUnit kg="1" m="2" rad="-2"/>
+    </Unit>
+    <Unit name="N.m/A">
+      <BaseUnit kg="1" m="2" s="-2" A="-1"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/rad2">
+      <BaseUnit kg="1" m="2" s="-2" rad="-2"/>
+    </Unit>
+    <Unit name="N.m/rad3">
+      <BaseUnit kg="1" m="2" s="-2" rad="-3"/>
+    </Unit>
+    <Unit name="N.m/rad4">
+      <BaseUnit kg="1" m="2" s="-2" rad="-4"/>
+    </Unit>
+    <Unit name="N.s2/rad2">
+      <BaseUnit kg="1" m="1" rad="-2"/>
+    </Unit>
+    <Unit name="Ohm">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Life-cycle events: instantiation, initialization, reset, termination, effect switches, FMU-state save and restore"/>
+    <Category name="logStatusWarning" description="Messages of calls that return fmi2Warning (always logged)"/>
+    <Category name="logStatusError" description="Messages of calls that return fmi2Error (always logged)"/>
+    <Category name="logAll" description="All categories"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="60.0" tolerance="1e-6" stepSize="0.01"/>
+  <ModelVariables>
+    <ScalarVariable name="Um" valueReference="0" description="Command to the main motor&apos;s amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates" causality="input" variability="continuous">
+      <Real unit="V" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ut" valueReference="1" description="Command to the tail motor&apos;s amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates" causality="input" variability="continuous">
+      <Real unit="V" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="pitch" valueReference="2" description="Pitch theta: elevation of the main-rotor end of the beam above the horizontal (&gt; 0: main rotor up)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw" valueReference="3" description="Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="pitch_rate" valueReference="4" description="Pitch rate theta&apos;" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw_rate" valueReference="5" description="Yaw rate psi&apos;" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_main" valueReference="6" description="Main motor speed relative to the beam (the tachometer&apos;s)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_tail" valueReference="7" description="Tail motor speed relative to the beam (the tachometer&apos;s)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="i_main" valueReference="8" description="Main armature current (depends directly on Um when armature_inductance is off)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="i_tail" valueReference="9" description="Tail armature current (depends directly on Ut when armature_inductance is off)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_main" valueReference="10" description="Main rotor thrust, along +z_b" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_tail" valueReference="11" description="Tail rotor thrust (&gt; 0: positive yaw moment)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="stored_energy" valueReference="12" description="Stored energy H: kinetic, gravitational, cable and magnetic" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="electrical_power" valueReference="13" description="Electrical power delivered by the amplifiers, Vm i_m + Vt i_t" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <ScalarVariable name="lm" valueReference="14" description="Distance from the pivot to the main rotor" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.246"/>
+    </ScalarVariable>
+    <ScalarVariable name="lt" valueReference="15" description="Distance from the pivot to the tail rotor" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.282"/>
+    </ScalarVariable>
+    <ScalarVariable name="lcb" valueReference="16" description="Distance from the pivot to the counterweight" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.2182"/>
+    </ScalarVariable>
+    <ScalarVariable name="lb" valueReference="17" description="Offset of the support beam&apos;s centre of mass from the pivot, towards the tail" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.018"/>
+    </ScalarVariable>
+    <ScalarVariable name="mm" valueReference="18" description="Mass of the main shield and motor" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="0.4199"/>
+    </ScalarVariable>
+    <ScalarVariable name="mmr" valueReference="19" description="Mass of the main rotor" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="0.0385"/>
+    </ScalarVariable>
+    <ScalarVariable name="mt" valueReference="20" description="Mass of the tail shield and motor" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="0.3358"/>
+    </ScalarVariable>
+    <ScalarVariable name="mtr" valueReference="21" description="Mass of the tail rotor" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="0.01426"/>
+    </ScalarVariable>
+    <ScalarVariable name="mcb" valueReference="22" description="Mass of the counterweight" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="0.0686"/>
+    </ScalarVariable>
+    <ScalarVariable name="mb" valueReference="23" description="Mass of the counterweight beam" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="0.01782"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jbx" valueReference="24" description="Support beam inertia about x_b (own centre of mass)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.42e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jby" valueReference="25" description="Support beam inertia about y_b (own centre of mass; also sets its mass)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0007066"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jbz" valueReference="26" description="Support beam inertia about z_b (own centre of mass)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0007066"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jcx" valueReference="27" description="Counterweight inertia about x_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.000322"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jcy" valueReference="28" description="Counterweight inertia about y_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.000322"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jcz" valueReference="29" description="Counterweight inertia about z_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="3.51e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jmx" valueReference="30" description="Main shield and motor inertia about x_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.002679"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jmy" valueReference="31" description="Main shield and motor inertia about y_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.002679"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jmz" valueReference="32" description="Main shield and motor inertia about z_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.005226"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jtx" valueReference="33" description="Tail shield and motor inertia about x_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0006457"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jty" valueReference="34" description="Tail shield and motor inertia about y_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0001209"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jtz" valueReference="35" description="Tail shield and motor inertia about z_b" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0006457"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jmrx" valueReference="36" description="Main rotor inertia about x_b (transverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="2.02e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jmry" valueReference="37" description="Main rotor inertia about y_b (transverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.000252"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jmrz" valueReference="38" description="Main rotor spin inertia about z_b (the rotor port&apos;s J_m)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.000254"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jtrx" valueReference="39" description="Tail rotor inertia about x_b (transverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="3.9e-7"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jtry" valueReference="40" description="Tail rotor spin inertia about y_b (the rotor port&apos;s J_t)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="3.39e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="Jtrz" valueReference="41" description="Tail rotor inertia about z_b (transverse)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="3.37e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cmtp" valueReference="42" description="Main rotor thrust coefficient, forward rotation" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s2/rad2" min="0.0" start="1.2e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cmtn" valueReference="43" description="Main rotor thrust coefficient, reverse rotation" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s2/rad2" min="0.0" start="6.8e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cttp" valueReference="44" description="Tail rotor thrust coefficient, forward rotation" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s2/rad2" min="0.0" start="4e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cttn" valueReference="45" description="Tail rotor thrust coefficient, reverse rotation" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s2/rad2" min="0.0" start="2.48e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cdm" valueReference="46" description="Main rotor aerodynamic drag coefficient" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s2/rad2" min="0.0" start="2.4e-7"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cdt" valueReference="47" description="Tail rotor aerodynamic drag coefficient" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s2/rad2" min="0.0" start="1.08e-8"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cmv" valueReference="48" description="Main rotor bearing viscous friction" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="3.8e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ctv" valueReference="49" description="Tail rotor bearing viscous friction" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="2e-5"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ram" valueReference="50" description="Main motor armature resistance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0.0" start="8.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Rat" valueReference="51" description="Tail motor armature resistance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" min="0.0" start="8.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Lam" valueReference="52" description="Main motor armature inductance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" min="0.0" start="0.00086"/>
+    </ScalarVariable>
+    <ScalarVariable name="Lat" valueReference="53" description="Tail motor armature inductance" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="H" min="0.0" start="0.00086"/>
+    </ScalarVariable>
+    <ScalarVariable name="Kam" valueReference="54" description="Main motor torque (and back-EMF) constant" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/A" min="0.0" start="0.0202"/>
+    </ScalarVariable>
+    <ScalarVariable name="Kat" valueReference="55" description="Tail motor torque (and back-EMF) constant" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/A" min="0.0" start="0.0202"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_theta" valueReference="56" description="Viscous damping of the beam in pitch" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0048"/>
+    </ScalarVariable>
+    <ScalarVariable name="r_psi" valueReference="57" description="Viscous damping of the beam in yaw" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.022"/>
+    </ScalarVariable>
+    <ScalarVariable name="K3" valueReference="58" description="Flat-cable stiffness coefficient of |psi|^3 (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad4" start="0.0046"/>
+    </ScalarVariable>
+    <ScalarVariable name="K2" valueReference="59" description="Flat-cable stiffness coefficient of |psi|^2 (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad3" start="-0.0016"/>
+    </ScalarVariable>
+    <ScalarVariable name="K1" valueReference="60" description="Flat-cable stiffness coefficient of |psi| (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad2" start="-0.021"/>
+    </ScalarVariable>
+    <ScalarVariable name="K0" valueReference="61" description="Flat-cable stiffness at psi = 0 (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" start="0.032"/>
+    </ScalarVariable>
+    <ScalarVariable name="a1" valueReference="62" description="Main interface gain, coefficient of U" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="6.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="a2" valueReference="63" description="Main interface gain, coefficient of U^2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/V" start="0.3928"/>
+    </ScalarVariable>
+    <ScalarVariable name="a3" valueReference="64" description="Main interface gain, coefficient of U^3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/V2" start="-0.072"/>
+    </ScalarVariable>
+    <ScalarVariable name="a4" valueReference="65" description="Main interface gain, coefficient of U^4" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/V3" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="b1" valueReference="66" description="Tail interface gain, coefficient of U" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="5.3"/>
+    </ScalarVariable>
+    <ScalarVariable name="b2" valueReference="67" description="Tail interface gain, coefficient of U^2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/V" start="0.0344"/>
+    </ScalarVariable>
+    <ScalarVariable name="b3" valueReference="68" description="Tail interface gain, coefficient of U^3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/V2" start="-0.0483"/>
+    </ScalarVariable>
+    <ScalarVariable name="b4" valueReference="69" description="Tail interface gain, coefficient of U^4" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/V3" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Fc_yaw" valueReference="70" description="Coulomb (dry) friction torque at the yaw bearing" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="0.004"/>
+    </ScalarVariable>
+    <ScalarVariable name="Fc_pitch" valueReference="71" description="Coulomb (dry) friction torque at the pitch bearing" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="0.002"/>
+    </ScalarVariable>
+    <ScalarVariable name="w_c" valueReference="72" description="Rate scale of the smoothed Coulomb friction tanh(rate/w_c)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" min="0.0" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="73" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0.0" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="reaction_torque.enabled" valueReference="74" description="Switch of the effect &apos;DC-motor reaction torque and rotor gyroscopics (rotor-beam 0-junctions)&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="cable_stiffness.enabled" valueReference="75" description="Switch of the effect &apos;flat-cable restoring torque on yaw&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="pitch_damping.enabled" valueReference="76" description="Switch of the effect &apos;viscous damping of the beam in pitch&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw_damping.enabled" valueReference="77" description="Switch of the effect &apos;viscous damping of the beam in yaw&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="rotor_drag.enabled" valueReference="78" description="Switch of the effect &apos;aerodynamic drag torque of the rotors&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="thrust_asymmetry.enabled" valueReference="79" description="Switch of the effect &apos;weaker thrust in reverse rotation&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="interface_nonlinearity.enabled" valueReference="80" description="Switch of the effect &apos;nonlinear amplifier gain&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="armature_inductance.enabled" valueReference="81" description="Switch of the effect &apos;motor armature inductance&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="yaw_coulomb_friction.enabled" valueReference="82" description="Switch of the effect &apos;dry friction at the yaw bearing&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="pitch_coulomb_friction.enabled" valueReference="83" description="Switch of the effect &apos;dry friction at the pitch bearing&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="tolerance" valueReference="84" description="Relative tolerance of the stiff integrator (a tolerance given to fmi2SetupExperiment replaces it)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="1e-12" max="0.01" start="1e-6"/>
+    </ScalarVariable>
+    <ScalarVariable name="start_at_rest" valueReference="85" description="Start at the computed rest state (pitch = rest_pitch, yaw = 0, all at rest); false: start at initial_pitch, initial_yaw" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_pitch" valueReference="86" description="Initial pitch when start_at_rest is false (beam, rotors and currents at rest)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="initial_yaw" valueReference="87" description="Initial yaw when start_at_rest is false (beam, rotors and currents at rest)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="rest_pitch" valueReference="88" description="Computed rest pitch at zero input, atan2(-G1, G2)" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies="1"/>
+      <Unknown index="10" dependencies="2"/>
+      <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
+      <Unknown index="13" dependencies=""/>
+      <Unknown index="14" dependencies="1 2"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="89"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,438 @@
+//! The FMU's variables: one table that drives fmi2Get*/fmi2Set* (through
+//! the [`Access`] of each row, dispatched by the fmi2 layer) and generates
+//! `modelDescription.xml` ([`model_description`]), so the two cannot
+//! disagree (DESIGN.md, "variables table").
+//!
+//! Value references are the rows' indices (0-based); the model
+//! description's ModelVariables index of a row is its value reference + 1.
+//! Reordering or adding a row changes the interface, hence the GUID
+//! ([`model_description::guid`]).
+
+pub mod model_description;
+pub mod units;
+
+use crate::config::Config;
+use crate::plant::parameters::{Bound, ParameterSpec};
+use crate::plant::{Effect, Outputs, PARAMETERS};
+
+/// The integrator's default relative tolerance: the start value of the
+/// `tolerance` parameter (FMI 2.0 section 2.2.5 DefaultExperiment leaves
+/// it to the FMU).
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+/// The admissible range of `tolerance` (its min and max).
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
+
+/// The base type of a variable (FMI 2.0 section 2.2.7, the element inside
+/// ScalarVariable).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Type {
+    /// `<Real>`.
+    Real,
+    /// `<Integer>`.
+    Integer,
+    /// `<Boolean>`.
+    Boolean,
+    /// `<String>`.
+    String,
+}
+
+impl Type {
+    /// The element name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Type::Real => "Real",
+            Type::Integer => "Integer",
+            Type::Boolean => "Boolean",
+            Type::String => "String",
+        }
+    }
+}
+
+/// `causality` (section 2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Independent parameter, set by the user before initialization.
+    Parameter,
+    /// Computed from the parameters during initialization.
+    CalculatedParameter,
+    /// Set by the master at communication points.
+    Input,
+    /// Read by the master.
+    Output,
+}
+
+impl Causality {
+    /// The attribute value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+/// `variability` (section 2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    /// Fixed after initialization.
+    Fixed,
+    /// May change at communication points (Set* in stepComplete).
+    Tunable,
+    /// Changes only at communication points (non-Real inputs).
+    Discrete,
+    /// Changes continuously (Real only).
+    Continuous,
+}
+
+impl Variability {
+    /// The attribute value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// `initial` (section 2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    /// The start value is used as it is.
+    Exact,
+    /// The start value is an iteration start (not used here).
+    Approx,
+    /// Computed during initialization; no start value.
+    Calculated,
+}
+
+impl Initial {
+    /// The attribute value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// A variable's value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    /// An fmi2Real.
+    Real(f64),
+    /// An fmi2Boolean.
+    Boolean(bool),
+}
+
+/// What a row reads or writes in an instance (dispatched by the fmi2 layer:
+/// the table itself holds no instance, so it also serves the generator).
+#[derive(Clone, Copy, Debug)]
+pub enum Access {
+    /// Command `k` (0: Um, 1: Ut).
+    Input(usize),
+    /// An output, read from the plant's outputs.
+    Output(fn(&Outputs) -> f64),
+    /// A plant parameter of [`PARAMETERS`].
+    Parameter(&'static ParameterSpec),
+    /// An effect switch `<id>.enabled`.
+    Effect(Effect),
+    /// The integrator's relative tolerance.
+    Tolerance,
+    /// Start at the computed rest state (else at initial_pitch, initial_yaw).
+    StartAtRest,
+    /// The initial pitch when not starting at rest.
+    InitialPitch,
+    /// The initial yaw when not starting at rest.
+    InitialYaw,
+    /// The computed rest pitch atan2(-G1, G2).
+    RestPitch,
+}
+
+/// The defaults an instance starts from (and returns to on fmi2Reset):
+/// the configuration baked into the FMU and the other parameters' starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Defaults {
+    /// Plant parameters and effect switches.
+    pub config: Config,
+    /// `tolerance`.
+    pub tolerance: f64,
+    /// `start_at_rest`.
+    pub start_at_rest: bool,
+    /// `initial_pitch`, rad.
+    pub initial_pitch: f64,
+    /// `initial_yaw`, rad.
+    pub initial_yaw: f64,
+}
+
+impl Defaults {
+    /// The defaults for a configuration.
+    pub fn new(config: Config) -> Defaults {
+        Defaults {
+            config,
+            tolerance: DEFAULT_TOLERANCE,
+            start_at_rest: true,
+            initial_pitch: 0.0,
+            initial_yaw: 0.0,
+        }
+    }
+}
+
+/// One row of the table: a ScalarVariable of FMI 2.0 section 2.2.7.
+#[derive(Clone, Debug)]
+pub struct Variable {
+    /// The name (structured naming: effect switches are `<id>.enabled`).
+    pub name: String,
+    /// The value reference (= the row's index).
+    pub value_reference: u32,
+    /// The base type.
+    pub ty: Type,
+    /// `causality`.
+    pub causality: Causality,
+    /// `variability`.
+    pub variability: Variability,
+    /// `initial`, when written (inputs have none).
+    pub initial: Option<Initial>,
+    /// SI unit (Real only).
+    pub unit: Option<&'static str>,
+    /// Display unit (Real only; `deg` for angles).
+    pub display_unit: Option<&'static str>,
+    /// What the variable is.
+    pub description: String,
+    /// Declared minimum (Real only).
+    pub min: Option<f64>,
+    /// Declared maximum (Real only).
+    pub max: Option<f64>,
+    /// For outputs: the inputs (0: Um, 1: Ut) it may depend on directly
+    /// (ModelStructure/Outputs dependencies).
+    pub depends_on: &'static [usize],
+    /// What the row reads or writes.
+    pub access: Access,
+}
+
+impl Variable {
+    /// Whether the standard requires a start value (initial exact or
+    /// approx, and every input).
+    pub fn has_start(&self) -> bool {
+        self.causality == Causality::Input
+            || matches!(self.initial, Some(Initial::Exact | Initial::Approx))
+    }
+
+    /// The start value from `defaults`, for rows that have one.
+    pub fn start(&self, defaults: &Defaults) -> Option<Value> {
+        if !self.has_start() {
+            return None;
+        }
+        Some(match self.access {
+            Access::Input(_) => Value::Real(0.0),
+            Access::Parameter(spec) => Value::Real((spec.get)(&defaults.config.parameters)),
+            Access::Effect(e) => Value::Boolean(defaults.config.effects.is_on(e)),
+            Access::Tolerance => Value::Real(defaults.tolerance),
+            Access::StartAtRest => Value::Boolean(defaults.start_at_rest),
+            Access::InitialPitch => Value::Real(defaults.initial_pitch),
+            Access::InitialYaw => Value::Real(defaults.initial_yaw),
+            Access::Output(_) | Access::RestPitch => return None,
+        })
+    }
+}
+
+/// The input names, by index of [`Access::Input`].
+pub const INPUT_NAMES: [&str; 2] = ["Um", "Ut"];
+
+type OutputRow = (
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    fn(&Outputs) -> f64,
+    &'static [usize],
+    &'static str,
+);
+
+/// The outputs: name, unit, display unit, accessor, direct dependencies on
+/// the inputs, description.
+const OUTPUTS: [OutputRow; 12] = [
+    ("pitch", "rad", Some("deg"), |o| o.pitch, &[], "Pitch theta: elevation of the main-rotor end of the beam above the horizontal (> 0: main rotor up)"),
+    ("yaw", "rad", Some("deg"), |o| o.yaw, &[], "Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above"),
+    ("pitch_rate", "rad/s", None, |o| o.pitch_rate, &[], "Pitch rate theta'"),
+    ("yaw_rate", "rad/s", None, |o| o.yaw_rate, &[], "Yaw rate psi'"),
+    ("omega_main", "rad/s", None, |o| o.omega_main, &[], "Main motor speed relative to the beam (the tachometer's)"),
+    ("omega_tail", "rad/s", None, |o| o.omega_tail, &[], "Tail motor speed relative to the beam (the tachometer's)"),
+    ("i_main", "A", None, |o| o.i_main, &[0], "Main armature current (depends directly on Um when armature_inductance is off)"),
+    ("i_tail", "A", None, |o| o.i_tail, &[1], "Tail armature current (depends directly on Ut when armature_inductance is off)"),
+    ("thrust_main", "N", None, |o| o.thrust_main, &[], "Main rotor thrust, along +z_b"),
+    ("thrust_tail", "N", None, |o| o.thrust_tail, &[], "Tail rotor thrust (> 0: positive yaw moment)"),
+    ("stored_energy", "J", None, |o| o.stored_energy, &[], "Stored energy H: kinetic, gravitational, cable and magnetic"),
+    ("electrical_power", "W", None, |o| o.electrical_power, &[0, 1], "Electrical power delivered by the amplifiers, Vm i_m + Vt i_t"),
+];
+
+/// The variable table, in value-reference order: inputs, outputs, plant
+/// parameters (MODEL.md order), effect switches (MODEL.md section 6
+/// order), the simulation parameters, the calculated rest pitch.
+///
+/// Choices (FMI 2.0 section 2.2.7):
+/// - `Um`, `Ut` declare no min/max: the amplifiers saturate, and the FMU
+///   clamps commands outside [-2.5, 2.5] V with fmi2Warning. Declaring the
+///   range would make such values a contract violation for the importer
+///   (some importers refuse or clip them themselves), while the rig
+///   accepts them.
+/// - Plant parameters bounded below declare `min="0"`. A strictly
+///   positive bound cannot be written as an exclusive minimum in FMI 2.0,
+///   so 0 passes the declaration and the FMU refuses it with a logged
+///   message naming the parameter.
+/// - Effect switches are tunable: setting one in stepComplete rebuilds the
+///   plant as parts (`Simulation::set_effects`). Every other parameter is
+///   fixed.
+pub fn table() -> Vec<Variable> {
+    let mut rows: Vec<Variable> = Vec::new();
+    let mut push = |mut v: Variable| {
+        // Row counts are small (under a hundred): the cast cannot truncate.
+        v.value_reference = rows.len() as u32;
+        rows.push(v);
+    };
+    let real = |name: &str,
+                causality,
+                variability,
+                initial,
+                unit: &'static str,
+                access,
+                description: &str| Variable {
+        name: name.to_string(),
+        value_reference: 0,
+        ty: Type::Real,
+        causality,
+        variability,
+        initial,
+        unit: Some(unit),
+        display_unit: None,
+        description: description.to_string(),
+        min: None,
+        max: None,
+        depends_on: &[],
+        access,
+    };
+    for (k, name) in INPUT_NAMES.into_iter().enumerate() {
+        let motor = if k == 0 { "main" } else { "tail" };
+        push(real(
+            name,
+            Causality::Input,
+            Variability::Continuous,
+            None,
+            "V",
+            Access::Input(k),
+            &format!("Command to the {motor} motor's amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates"),
+        ));
+    }
+    for (name, unit, display, get, deps, description) in OUTPUTS {
+        push(Variable {
+            display_unit: display,
+            depends_on: deps,
+            ..real(
+                name,
+                Causality::Output,
+                Variability::Continuous,
+                Some(Initial::Calculated),
+                unit,
+                Access::Output(get),
+                description,
+            )
+        });
+    }
+    for spec in PARAMETERS {
+        push(Variable {
+            min: match spec.bound {
+                Bound::Free => None,
+                Bound::Positive | Bound::NonNegative => Some(0.0),
+            },
+            ..real(
+                spec.name,
+                Causality::Parameter,
+                Variability::Fixed,
+                Some(Initial::Exact),
+                spec.unit,
+                Access::Parameter(spec),
+                spec.description,
+            )
+        });
+    }
+    for effect in Effect::ALL {
+        push(Variable {
+            name: format!("{}.enabled", effect.id()),
+            ty: Type::Boolean,
+            unit: None,
+            description: format!(
+                "Switch of the effect '{}' (MODEL.md section 6); tunable",
+                effect.name()
+            ),
+            ..real(
+                "",
+                Causality::Parameter,
+                Variability::Tunable,
+                Some(Initial::Exact),
+                "",
+                Access::Effect(effect),
+                "",
+            )
+        });
+    }
+    push(Variable {
+        min: Some(TOLERANCE_RANGE.0),
+        max: Some(TOLERANCE_RANGE.1),
+        unit: None,
+        ..real(
+            "tolerance",
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Initial::Exact),
+            "",
+            Access::Tolerance,
+            "Relative tolerance of the stiff integrator (a tolerance given to fmi2SetupExperiment replaces it)",
+        )
+    });
+    push(Variable {
+        ty: Type::Boolean,
+        unit: None,
+        ..real(
+            "start_at_rest",
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Initial::Exact),
+            "",
+            Access::StartAtRest,
+            "Start at the computed rest state (pitch = rest_pitch, yaw = 0, all at rest); false: start at initial_pitch, initial_yaw",
+        )
+    });
+    for (name, access, what) in [
+        ("initial_pitch", Access::InitialPitch, "pitch"),
+        ("initial_yaw", Access::InitialYaw, "yaw"),
+    ] {
+        push(Variable {
+            display_unit: Some("deg"),
+            ..real(
+                name,
+                Causality::Parameter,
+                Variability::Fixed,
+                Some(Initial::Exact),
+                "rad",
+                access,
+                &format!("Initial {what} when start_at_rest is false (beam, rotors and currents at rest)"),
+            )
+        });
+    }
+    push(Variable {
+        display_unit: Some("deg"),
+        ..real(
+            "rest_pitch",
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+            Some(Initial::Calculated),
+            "rad",
+            Access::RestPitch,
+            "Computed rest pitch at zero input, atan2(-G1, G2)",
+        )
+    });
+    rows
+}

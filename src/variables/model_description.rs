@@ -1,0 +1,290 @@
+//! `modelDescription.xml` (FMI 2.0 section 2.2), generated from the
+//! variable table, so the description and the binary cannot disagree.
+//!
+//! Element and attribute order follow `fmi2ModelDescription.xsd`:
+//! CoSimulation, UnitDefinitions, LogCategories, DefaultExperiment,
+//! ModelVariables, ModelStructure (Outputs, InitialUnknowns). The text is
+//! deterministic (no generation date), so the committed file can be
+//! compared byte for byte.
+
+use std::collections::BTreeSet;
+use std::fmt::Write;
+
+use quick_xml::escape::escape;
+
+use super::units::{exponents, UnknownUnit, BASE_NAMES};
+use super::{table, Causality, Defaults, Initial, Type, Value, Variable};
+use crate::config::Config;
+use crate::fmi2::logging::Category;
+
+/// The model identifier: the binary's name (`binaries/linux64/TRMS.so`)
+/// and the CoSimulation element's attribute.
+pub const MODEL_IDENTIFIER: &str = "TRMS";
+/// The model name.
+pub const MODEL_NAME: &str = "TRMS";
+/// The DefaultExperiment (section 2.2.5): start, stop, communication step.
+pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 60.0, 0.01);
+/// One degree in radians' display factor: deg = factor * rad.
+pub const DEG_PER_RAD: f64 = 57.29577951308232;
+
+/// FNV-1a, 64 bit, from a given offset basis.
+fn fnv1a(basis: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(basis, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The model's GUID: a 128-bit hash of the interface (every row's name,
+/// value reference, type, causality, variability, initial and unit, and
+/// the model identifier), formatted as `{8-4-4-4-12}` hex digits. It is
+/// stable across builds and changes exactly when the interface changes;
+/// it does not depend on start values, so an FMU packaged with a
+/// calibrated configuration has the same GUID (its start values differ,
+/// its interface does not).
+pub fn guid() -> String {
+    let mut text = format!("{MODEL_IDENTIFIER} FMI 2.0 CS\n");
+    for v in table() {
+        let _ = writeln!(
+            text,
+            "{} {} {} {} {} {} {}",
+            v.name,
+            v.value_reference,
+            v.ty.name(),
+            v.causality.name(),
+            v.variability.name(),
+            v.initial.map_or("-", Initial::name),
+            v.unit.unwrap_or("-"),
+        );
+    }
+    let a = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
+    let b = fnv1a(0x6c62_272e_07bb_0142, text.as_bytes());
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
+/// Formats a Real for XML: the shortest text that reads back to the same
+/// double (Rust's `Debug` of f64 is round-trip exact, and is a valid
+/// xs:double: `0.246`, `8.0`, `1e-6`).
+pub fn real(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// A tiny indenting writer of elements with escaped attributes.
+struct Xml {
+    out: String,
+    depth: usize,
+}
+
+impl Xml {
+    fn tag(&mut self, name: &str, attributes: &[(&str, String)], close: bool) {
+        let _ = write!(self.out, "{:width$}<{name}", "", width = 2 * self.depth);
+        for (key, value) in attributes {
+            let _ = write!(self.out, " {key}=\"{}\"", escape(value.as_str()));
+        }
+        self.out.push_str(if close { "/>\n" } else { ">\n" });
+        if !close {
+            self.depth += 1;
+        }
+    }
+
+    fn open(&mut self, name: &str, attributes: &[(&str, String)]) {
+        self.tag(name, attributes, false);
+    }
+
+    fn empty(&mut self, name: &str, attributes: &[(&str, String)]) {
+        self.tag(name, attributes, true);
+    }
+
+    fn close(&mut self, name: &str) {
+        self.depth -= 1;
+        let _ = writeln!(self.out, "{:width$}</{name}>", "", width = 2 * self.depth);
+    }
+}
+
+fn yes(b: bool) -> String {
+    b.to_string()
+}
+
+/// The model description for a configuration (start values from it).
+///
+/// Fails only if a unit of the table cannot be decomposed (a programming
+/// error caught by the tests).
+pub fn model_description_xml(config: &Config) -> Result<String, UnknownUnit> {
+    let defaults = Defaults::new(*config);
+    let rows = table();
+    let mut x = Xml {
+        out: String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"),
+        depth: 0,
+    };
+    x.open(
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0".into()),
+            ("modelName", MODEL_NAME.into()),
+            ("guid", guid()),
+            (
+                "description",
+                "Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside".into(),
+            ),
+            ("version", env!("CARGO_PKG_VERSION").into()),
+            ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),
+            ("variableNamingConvention", "structured".into()),
+            ("numberOfEventIndicators", "0".into()),
+        ],
+    );
+    x.empty(
+        "CoSimulation",
+        &[
+            ("modelIdentifier", MODEL_IDENTIFIER.into()),
+            ("needsExecutionTool", yes(false)),
+            ("canHandleVariableCommunicationStepSize", yes(true)),
+            ("canInterpolateInputs", yes(true)),
+            ("maxOutputDerivativeOrder", "0".into()),
+            ("canRunAsynchronuously", yes(false)),
+            ("canBeInstantiatedOnlyOncePerProcess", yes(false)),
+            ("canNotUseMemoryManagementFunctions", yes(true)),
+            ("canGetAndSetFMUstate", yes(true)),
+            ("canSerializeFMUstate", yes(true)),
+            ("providesDirectionalDerivative", yes(false)),
+        ],
+    );
+    unit_definitions(&mut x, &rows)?;
+    x.open("LogCategories", &[]);
+    for c in Category::ALL {
+        x.empty(
+            "Category",
+            &[
+                ("name", c.name().into()),
+                ("description", c.description().into()),
+            ],
+        );
+    }
+    x.close("LogCategories");
+    let (start, stop, step) = DEFAULT_EXPERIMENT;
+    x.empty(
+        "DefaultExperiment",
+        &[
+            ("startTime", real(start)),
+            ("stopTime", real(stop)),
+            ("tolerance", real(defaults.tolerance)),
+            ("stepSize", real(step)),
+        ],
+    );
+    x.open("ModelVariables", &[]);
+    for v in &rows {
+        scalar_variable(&mut x, v, &defaults);
+    }
+    x.close("ModelVariables");
+    model_structure(&mut x, &rows);
+    x.close("fmiModelDescription");
+    Ok(x.out)
+}
+
+fn unit_definitions(x: &mut Xml, rows: &[Variable]) -> Result<(), UnknownUnit> {
+    let units: BTreeSet<&str> = rows.iter().filter_map(|v| v.unit).collect();
+    x.open("UnitDefinitions", &[]);
+    for unit in units {
+        let e = exponents(unit)?;
+        let base: Vec<(&str, String)> = BASE_NAMES
+            .iter()
+            .zip(e)
+            .filter(|(_, p)| *p != 0)
+            .map(|(n, p)| (*n, p.to_string()))
+            .collect();
+        let displays: BTreeSet<&str> = rows
+            .iter()
+            .filter(|v| v.unit == Some(unit))
+            .filter_map(|v| v.display_unit)
+            .collect();
+        if base.is_empty() && displays.is_empty() {
+            x.empty("Unit", &[("name", unit.into())]);
+            continue;
+        }
+        x.open("Unit", &[("name", unit.into())]);
+        if !base.is_empty() {
+            x.empty("BaseUnit", &base);
+        }
+        for d in displays {
+            // Only angles have a display unit (deg).
+            x.empty(
+                "DisplayUnit",
+                &[("name", d.into()), ("factor", real(DEG_PER_RAD))],
+            );
+        }
+        x.close("Unit");
+    }
+    x.close("UnitDefinitions");
+    Ok(())
+}
+
+fn scalar_variable(x: &mut Xml, v: &Variable, defaults: &Defaults) {
+    let mut attributes = vec![
+        ("name", v.name.clone()),
+        ("valueReference", v.value_reference.to_string()),
+        ("description", v.description.clone()),
+        ("causality", v.causality.name().into()),
+        ("variability", v.variability.name().into()),
+    ];
+    if let Some(initial) = v.initial {
+        attributes.push(("initial", initial.name().into()));
+    }
+    x.open("ScalarVariable", &attributes);
+    let mut inner: Vec<(&str, String)> = Vec::new();
+    if v.ty == Type::Real {
+        if let Some(u) = v.unit {
+            inner.push(("unit", u.into()));
+        }
+        if let Some(d) = v.display_unit {
+            inner.push(("displayUnit", d.into()));
+        }
+        if let Some(m) = v.min {
+            inner.push(("min", real(m)));
+        }
+        if let Some(m) = v.max {
+            inner.push(("max", real(m)));
+        }
+    }
+    match v.start(defaults) {
+        Some(Value::Real(s)) => inner.push(("start", real(s))),
+        Some(Value::Boolean(b)) => inner.push(("start", yes(b))),
+        None => {}
+    }
+    x.empty(v.ty.name(), &inner);
+    x.close("ScalarVariable");
+}
+
+fn model_structure(x: &mut Xml, rows: &[Variable]) {
+    let index = |v: &Variable| (v.value_reference + 1).to_string();
+    let input_index = |k: usize| {
+        rows.iter()
+            .find(|v| matches!(v.access, super::Access::Input(j) if j == k))
+            .map_or(String::new(), index)
+    };
+    x.open("ModelStructure", &[]);
+    x.open("Outputs", &[]);
+    for v in rows.iter().filter(|v| v.causality == Causality::Output) {
+        let deps: Vec<String> = v.depends_on.iter().map(|&k| input_index(k)).collect();
+        x.empty(
+            "Unknown",
+            &[("index", index(v)), ("dependencies", deps.join(" "))],
+        );
+    }
+    x.close("Outputs");
+    x.open("InitialUnknowns", &[]);
+    // Rows are in value-reference order, so the indices come out sorted.
+    for v in rows.iter().filter(|v| {
+        (v.causality == Causality::Output
+            && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+            || v.causality == Causality::CalculatedParameter
+    }) {
+        x.empty("Unknown", &[("index", index(v))]);
+    }
+    x.close("InitialUnknowns");
+    x.close("ModelStructure");
+}
