@@ -10,5 +10,6 @@
 pub mod config;
 pub mod fmi2;
 pub mod plant;
+pub mod simulation;
 pub mod solver;
 pub mod variables;
