@@ -2,6 +2,15 @@
 //!
 //! - [`types`]: the C types of the standard's headers.
 //! - [`logging`]: messages through the importer's logger callback.
+//! - [`instance`]: one instance: the state machine of section 4.2.4, the
+//!   settings, the simulation, the variables' Get/Set.
+//! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
+//! - [`exports`]: the exported C functions, guarding every call.
+//! - [`error`]: the layer's errors, each an fmi2Error with a logged reason.
 
+pub mod error;
+pub mod exports;
+pub mod fmu_state;
+pub mod instance;
 pub mod logging;
 pub mod types;

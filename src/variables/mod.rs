@@ -15,12 +15,7 @@ use crate::config::Config;
 use crate::plant::parameters::{Bound, ParameterSpec};
 use crate::plant::{Effect, Outputs, PARAMETERS};
 
-/// The integrator's default relative tolerance: the start value of the
-/// `tolerance` parameter (FMI 2.0 section 2.2.5 DefaultExperiment leaves
-/// it to the FMU).
-pub const DEFAULT_TOLERANCE: f64 = 1e-6;
-/// The admissible range of `tolerance` (its min and max).
-pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
+pub use crate::simulation::{DEFAULT_TOLERANCE, TOLERANCE_RANGE};
 
 /// The base type of a variable (FMI 2.0 section 2.2.7, the element inside
 /// ScalarVariable).

@@ -1,0 +1,422 @@
+//! FMU states (FMI 2.0 section 2.1.8): a saved copy of an instance, and
+//! its serialized byte form.
+//!
+//! A saved state is plain data (no pointers): the state machine, the
+//! settings, and the simulation's [`Snapshot`]. Restoring it rebuilds the
+//! simulation with `Simulation::restore`, which reproduces the trajectory
+//! to the last bit.
+//!
+//! Byte format, version 1, every number little-endian:
+//!
+//! | field | bytes |
+//! | --- | --- |
+//! | magic `TRMSFMU\0` | 8 |
+//! | format version (u32) | 4 |
+//! | GUID length (u32), GUID (ASCII) | 4 + n |
+//! | payload length (u64) | 8 |
+//! | payload | see [`Saved::write`] |
+//! | FNV-1a 64 of every byte before it (u64) | 8 |
+//!
+//! FNV-1a is written by hand (ten lines, no dependency): each step
+//! `h = (h ^ byte) * prime` is a bijection of `h` for a fixed byte (the
+//! prime is odd), so changing any single byte always changes the hash;
+//! with the exact-length checks, a corrupted or truncated string is
+//! refused. (It detects accidents, not forgery: FMU states are not a
+//! security boundary.)
+
+use thiserror::Error;
+
+use crate::plant::{Effects, Inputs, State, PARAMETERS, STATES};
+use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot};
+use crate::solver::{IntegratorMemory, Statistics};
+
+use super::instance::{MachineState, Settings};
+
+/// The magic at the start of a serialized state.
+pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
+/// The format version written (and the only one read).
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Why a saved or serialized state is refused.
+#[derive(Error, Debug, Clone, PartialEq)]
+pub enum FmuStateError {
+    /// The FMUstate pointer is none this instance handed out.
+    #[error("the FMUstate {0:#x} was not created by this instance (or was freed)")]
+    Foreign(usize),
+    /// The bytes end too early or have bytes left over.
+    #[error("serialized FMU state: {0}")]
+    Length(String),
+    /// Not a TRMS FMU state.
+    #[error("serialized FMU state: bad magic (not a TRMS FMU state)")]
+    Magic,
+    /// Another format version.
+    #[error("serialized FMU state: format version {0} (this FMU reads version 1)")]
+    Version(u32),
+    /// From another model (interface).
+    #[error("serialized FMU state: it belongs to the model with GUID {0}")]
+    Guid(String),
+    /// The checksum does not match: corrupted bytes.
+    #[error("serialized FMU state: checksum mismatch (corrupted)")]
+    Checksum,
+    /// A value that no state can have.
+    #[error("FMU state: {0}")]
+    Invalid(String),
+    /// The simulation refused the snapshot.
+    #[error("FMU state: {0}")]
+    Simulation(#[from] SimulationError),
+}
+
+/// A saved instance state (what an fmi2FMUstate points to).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Saved {
+    /// The state machine's state.
+    pub machine: MachineState,
+    /// The settings.
+    pub settings: Settings,
+    /// The simulation, once initialized.
+    pub snapshot: Option<Snapshot>,
+}
+
+/// FNV-1a, 64 bit.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, x: u8) {
+        self.0.push(x);
+    }
+    fn u16(&mut self, x: u16) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u32(&mut self, x: u32) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u64(&mut self, x: u64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn f64(&mut self, x: f64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn bool(&mut self, b: bool) {
+        self.u8(u8::from(b));
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], FmuStateError> {
+        let end = self
+            .at
+            .checked_add(n)
+            .filter(|&e| e <= self.bytes.len())
+            .ok_or_else(|| {
+                FmuStateError::Length(format!(
+                    "truncated: {} bytes, more needed at offset {}",
+                    self.bytes.len(),
+                    self.at
+                ))
+            })?;
+        let s = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], FmuStateError> {
+        let mut a = [0; N];
+        a.copy_from_slice(self.take(N)?);
+        Ok(a)
+    }
+    fn u8(&mut self) -> Result<u8, FmuStateError> {
+        Ok(self.array::<1>()?[0])
+    }
+    fn u16(&mut self) -> Result<u16, FmuStateError> {
+        Ok(u16::from_le_bytes(self.array()?))
+    }
+    fn u32(&mut self) -> Result<u32, FmuStateError> {
+        Ok(u32::from_le_bytes(self.array()?))
+    }
+    fn u64(&mut self) -> Result<u64, FmuStateError> {
+        Ok(u64::from_le_bytes(self.array()?))
+    }
+    fn f64(&mut self) -> Result<f64, FmuStateError> {
+        Ok(f64::from_le_bytes(self.array()?))
+    }
+    fn bool(&mut self) -> Result<bool, FmuStateError> {
+        match self.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(FmuStateError::Invalid(format!(
+                "boolean byte {b} at offset {}",
+                self.at - 1
+            ))),
+        }
+    }
+}
+
+fn effects(bits: u16) -> Result<Effects, FmuStateError> {
+    Effects::from_bits(bits).map_err(|e| FmuStateError::Invalid(e.to_string()))
+}
+
+impl Saved {
+    /// Checks the state and rebuilds its simulation (if any): every value
+    /// is validated, since a state may come from bytes.
+    pub fn check(&self) -> Result<Option<Simulation>, FmuStateError> {
+        self.settings.validate().map_err(FmuStateError::Invalid)?;
+        let needs_simulation = matches!(
+            self.machine,
+            MachineState::StepComplete | MachineState::StepFailed | MachineState::Terminated
+        );
+        let forbids_simulation = matches!(
+            self.machine,
+            MachineState::Instantiated | MachineState::InitializationMode
+        );
+        match (&self.snapshot, needs_simulation, forbids_simulation) {
+            (None, true, _) => Err(FmuStateError::Invalid(format!(
+                "state {} without a simulation",
+                self.machine.name()
+            ))),
+            (Some(_), _, true) => Err(FmuStateError::Invalid(format!(
+                "state {} with a simulation",
+                self.machine.name()
+            ))),
+            (Some(s), _, _) => Ok(Some(Simulation::restore(s)?)),
+            (None, _, _) => Ok(None),
+        }
+    }
+
+    /// The payload: machine state code (u8); the settings (parameter count
+    /// u32 and values f64 in table order, effect bits u16, tolerance,
+    /// start_at_rest u8, initial pitch and yaw, inputs, slopes, start time,
+    /// stop time defined u8 and value); snapshot present u8, and then the
+    /// snapshot (parameters as above, effect bits, rtol, time, the 8
+    /// states, input values, slopes, reference time, integrator memory
+    /// next/previous step and previous error, the 5 statistics counters
+    /// u64).
+    fn write(&self, w: &mut Writer) {
+        w.u8(self.machine as u8);
+        let s = &self.settings;
+        write_parameters(w, &s.config.parameters);
+        w.u16(s.config.effects.bits());
+        w.f64(s.tolerance);
+        w.bool(s.start_at_rest);
+        for x in [
+            s.initial_pitch,
+            s.initial_yaw,
+            s.inputs[0],
+            s.inputs[1],
+            s.slopes[0],
+            s.slopes[1],
+            s.start_time,
+        ] {
+            w.f64(x);
+        }
+        w.bool(s.stop_time.is_some());
+        w.f64(s.stop_time.unwrap_or(0.0));
+        w.bool(self.snapshot.is_some());
+        if let Some(n) = &self.snapshot {
+            write_parameters(w, &n.parameters);
+            w.u16(n.effects.bits());
+            w.f64(n.rtol);
+            w.f64(n.time);
+            for x in n.state.iter() {
+                w.f64(*x);
+            }
+            let i = &n.input;
+            for x in [i.value.um, i.value.ut, i.slope[0], i.slope[1], i.t_ref] {
+                w.f64(x);
+            }
+            let m = &n.integrator;
+            for x in [m.next_step, m.previous_step, m.previous_error] {
+                w.f64(x);
+            }
+            let c = &n.statistics;
+            for x in [
+                c.steps,
+                c.rejected,
+                c.rhs_evaluations,
+                c.jacobian_evaluations,
+                c.lu_decompositions,
+            ] {
+                w.u64(x);
+            }
+        }
+    }
+
+    fn read(r: &mut Reader) -> Result<Saved, FmuStateError> {
+        let code = r.u8()?;
+        let machine = *MachineState::ALL
+            .get(usize::from(code))
+            .ok_or_else(|| FmuStateError::Invalid(format!("state machine code {code}")))?;
+        let mut settings = Settings {
+            config: crate::config::Config {
+                parameters: read_parameters(r)?,
+                effects: effects(r.u16()?)?,
+            },
+            tolerance: r.f64()?,
+            start_at_rest: r.bool()?,
+            initial_pitch: 0.0,
+            initial_yaw: 0.0,
+            inputs: [0.0; 2],
+            slopes: [0.0; 2],
+            start_time: 0.0,
+            stop_time: None,
+        };
+        settings.initial_pitch = r.f64()?;
+        settings.initial_yaw = r.f64()?;
+        settings.inputs = [r.f64()?, r.f64()?];
+        settings.slopes = [r.f64()?, r.f64()?];
+        settings.start_time = r.f64()?;
+        let stop_defined = r.bool()?;
+        let stop = r.f64()?;
+        settings.stop_time = stop_defined.then_some(stop);
+        let snapshot = if r.bool()? {
+            let parameters = read_parameters(r)?;
+            let effects = effects(r.u16()?)?;
+            let rtol = r.f64()?;
+            let time = r.f64()?;
+            let mut state = State::zeros();
+            for k in 0..STATES {
+                state[k] = r.f64()?;
+            }
+            let input = InputSignal {
+                value: Inputs {
+                    um: r.f64()?,
+                    ut: r.f64()?,
+                },
+                slope: [r.f64()?, r.f64()?],
+                t_ref: r.f64()?,
+            };
+            let integrator = IntegratorMemory {
+                next_step: r.f64()?,
+                previous_step: r.f64()?,
+                previous_error: r.f64()?,
+            };
+            let statistics = Statistics {
+                steps: r.u64()?,
+                rejected: r.u64()?,
+                rhs_evaluations: r.u64()?,
+                jacobian_evaluations: r.u64()?,
+                lu_decompositions: r.u64()?,
+            };
+            Some(Snapshot {
+                parameters,
+                effects,
+                rtol,
+                time,
+                state,
+                input,
+                integrator,
+                statistics,
+            })
+        } else {
+            None
+        };
+        Ok(Saved {
+            machine,
+            settings,
+            snapshot,
+        })
+    }
+
+    /// The serialized bytes, for the model with `guid`.
+    pub fn serialize(&self, guid: &str) -> Vec<u8> {
+        let mut payload = Writer(Vec::new());
+        self.write(&mut payload);
+        let mut w = Writer(Vec::with_capacity(payload.0.len() + 64));
+        w.0.extend_from_slice(&MAGIC);
+        w.u32(FORMAT_VERSION);
+        // GUIDs are 38 characters and payloads under a kilobyte: the casts
+        // cannot truncate.
+        w.u32(guid.len() as u32);
+        w.0.extend_from_slice(guid.as_bytes());
+        w.u64(payload.0.len() as u64);
+        w.0.extend_from_slice(&payload.0);
+        let sum = fnv1a64(&w.0);
+        w.u64(sum);
+        w.0
+    }
+
+    /// Reads and checks serialized bytes: magic, version, GUID, lengths,
+    /// checksum, then every value (see [`Saved::check`]).
+    pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
+        if bytes.len() < 8 {
+            return Err(FmuStateError::Length(format!(
+                "{} bytes is too short",
+                bytes.len()
+            )));
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        let mut r = Reader { bytes: body, at: 0 };
+        if r.array::<8>()? != MAGIC {
+            return Err(FmuStateError::Magic);
+        }
+        let sum_ok = fnv1a64(body).to_le_bytes() == sum;
+        let version = r.u32()?;
+        if version != FORMAT_VERSION {
+            return Err(if sum_ok {
+                FmuStateError::Version(version)
+            } else {
+                FmuStateError::Checksum
+            });
+        }
+        let n = r.u32()? as usize;
+        let theirs = r.take(n)?;
+        if theirs != guid.as_bytes() {
+            return Err(if sum_ok {
+                FmuStateError::Guid(String::from_utf8_lossy(theirs).into_owned())
+            } else {
+                FmuStateError::Checksum
+            });
+        }
+        let len = r.u64()?;
+        let rest = body.len() - r.at;
+        if len != rest as u64 {
+            return Err(FmuStateError::Length(format!(
+                "the payload should have {len} bytes, {rest} are there"
+            )));
+        }
+        if !sum_ok {
+            return Err(FmuStateError::Checksum);
+        }
+        let saved = Saved::read(&mut r)?;
+        if r.at != body.len() {
+            return Err(FmuStateError::Length(format!(
+                "{} bytes left over",
+                body.len() - r.at
+            )));
+        }
+        saved.check()?;
+        Ok(saved)
+    }
+}
+
+fn write_parameters(w: &mut Writer, p: &crate::plant::Parameters) {
+    // The table has 60 rows: the cast cannot truncate.
+    w.u32(PARAMETERS.len() as u32);
+    for spec in PARAMETERS {
+        w.f64((spec.get)(p));
+    }
+}
+
+fn read_parameters(r: &mut Reader) -> Result<crate::plant::Parameters, FmuStateError> {
+    let n = r.u32()? as usize;
+    if n != PARAMETERS.len() {
+        return Err(FmuStateError::Invalid(format!(
+            "{n} parameters, this FMU has {}",
+            PARAMETERS.len()
+        )));
+    }
+    let mut p = crate::plant::Parameters::default();
+    for spec in PARAMETERS {
+        (spec.set)(&mut p, r.f64()?);
+    }
+    Ok(p)
+}

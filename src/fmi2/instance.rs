@@ -1,0 +1,715 @@
+//! One FMU instance: the state machine of FMI 2.0 Co-Simulation (section
+//! 4.2.4), the model's settings before initialization, the running
+//! [`Simulation`] after it, and the Get/Set dispatch of the variables
+//! table. No C here: the exported functions in [`super::exports`] check
+//! pointers and call these methods.
+//!
+//! Choices, each documented where it is made:
+//! - Every call that returns fmi2Error moves the instance to the `error`
+//!   state (section 2.1.3: the simulation cannot continue with it); from
+//!   there fmi2Reset, fmi2SetFMUstate (to a state saved earlier),
+//!   fmi2FreeInstance, Get* (for debugging) and fmi2SetDebugLogging work.
+//! - The FMU's time is its own: fmi2DoStep advances it by exactly h from
+//!   where it is (`Simulation::step`), and `currentCommunicationPoint` is
+//!   only checked against it within [`time_tolerance`], so a master's
+//!   accumulated rounding is tolerated but never fed into the model.
+//! - A new fmi2SetReal of an input resets that input's slope to 0: the
+//!   derivatives of fmi2SetRealInputDerivatives hold for the step that
+//!   follows them (section 4.2.1), and a master that interpolates sets
+//!   them again before every step.
+
+use crate::config::Config;
+use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
+use crate::plant::{Effect, Inputs, Outputs, Plant, State, PARAMETERS};
+use crate::simulation::{Simulation, TOLERANCE_RANGE};
+use crate::variables::model_description::guid;
+use crate::variables::{
+    table, Access, Causality, Defaults, Initial, Type, Value, Variability, Variable, INPUT_NAMES,
+};
+
+use super::error::FmuError;
+use super::fmu_state::Saved;
+use super::logging::{Category, Logger};
+use super::types::Fmi2Status;
+
+/// The states of FMI 2.0 CS (section 4.2.4) that this FMU can be in.
+/// stepInProgress and stepCanceled never occur (fmi2DoStep is
+/// synchronous), nor does fatal (no error corrupts the process).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MachineState {
+    /// After fmi2Instantiate or fmi2Reset.
+    Instantiated,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    InitializationMode,
+    /// Ready for fmi2DoStep.
+    StepComplete,
+    /// After an fmi2DoStep that returned fmi2Discard (never: a failed step
+    /// returns fmi2Error); kept for the masks of section 4.2.4.
+    StepFailed,
+    /// After fmi2Terminate.
+    Terminated,
+    /// After any fmi2Error.
+    Error,
+}
+
+impl MachineState {
+    /// Every state, in code order (also the serialized code).
+    pub const ALL: [MachineState; 6] = [
+        MachineState::Instantiated,
+        MachineState::InitializationMode,
+        MachineState::StepComplete,
+        MachineState::StepFailed,
+        MachineState::Terminated,
+        MachineState::Error,
+    ];
+
+    /// The state's bit in a [`Mask`].
+    pub fn bit(self) -> Mask {
+        1 << (self as u32)
+    }
+
+    /// The state's name in the standard.
+    pub fn name(self) -> &'static str {
+        match self {
+            MachineState::Instantiated => "instantiated",
+            MachineState::InitializationMode => "initializationMode",
+            MachineState::StepComplete => "stepComplete",
+            MachineState::StepFailed => "stepFailed",
+            MachineState::Terminated => "terminated",
+            MachineState::Error => "error",
+        }
+    }
+}
+
+/// A set of states in which a function may be called.
+pub type Mask = u32;
+
+/// The allowed-state masks of section 4.2.4 (Co-Simulation).
+pub mod mask {
+    use super::{MachineState::*, Mask};
+    /// Every state (SetDebugLogging, Reset, FreeInstance, FMU-state functions).
+    pub const ANY: Mask = (1 << 6) - 1;
+    /// fmi2SetupExperiment, fmi2EnterInitializationMode.
+    pub const INSTANTIATED: Mask = 1 << Instantiated as u32;
+    /// fmi2ExitInitializationMode.
+    pub const INITIALIZATION: Mask = 1 << InitializationMode as u32;
+    /// fmi2DoStep.
+    pub const STEP_COMPLETE: Mask = 1 << StepComplete as u32;
+    /// fmi2Terminate.
+    pub const TERMINATE: Mask = STEP_COMPLETE | 1 << StepFailed as u32;
+    /// fmi2Get*: initializationMode (initial values), stepComplete and
+    /// terminated, and stepFailed/error for debugging.
+    pub const GET: Mask = INITIALIZATION | TERMINATE | 1 << Terminated as u32 | 1 << Error as u32;
+    /// fmi2Set*, fmi2SetRealInputDerivatives.
+    pub const SET: Mask = INSTANTIATED | INITIALIZATION | STEP_COMPLETE;
+    /// fmi2GetRealOutputDerivatives, fmi2GetDirectionalDerivative.
+    pub const GET_DERIVATIVES: Mask = GET;
+    /// fmi2Get*Status.
+    pub const STATUS: Mask = TERMINATE | 1 << Terminated as u32;
+    /// Functions never allowed (Model Exchange, fmi2CancelStep).
+    pub const NONE: Mask = 0;
+}
+
+/// Everything of an instance besides the running simulation: the
+/// parameters set so far, the inputs before initialization, the
+/// experiment. Plain data, saved as it is in FMU states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Parameters and effect switches (mirrors the simulation's once running).
+    pub config: Config,
+    /// Relative tolerance.
+    pub tolerance: f64,
+    /// Start at the computed rest state.
+    pub start_at_rest: bool,
+    /// Initial pitch otherwise, rad.
+    pub initial_pitch: f64,
+    /// Initial yaw otherwise, rad.
+    pub initial_yaw: f64,
+    /// Commands as set before initialization, V (unclamped).
+    pub inputs: [f64; 2],
+    /// Their slopes, V/s.
+    pub slopes: [f64; 2],
+    /// fmi2SetupExperiment's startTime.
+    pub start_time: f64,
+    /// fmi2SetupExperiment's stopTime, if defined.
+    pub stop_time: Option<f64>,
+}
+
+impl Settings {
+    /// The settings right after instantiation.
+    pub fn new(defaults: &Defaults) -> Settings {
+        Settings {
+            config: defaults.config,
+            tolerance: defaults.tolerance,
+            start_at_rest: defaults.start_at_rest,
+            initial_pitch: defaults.initial_pitch,
+            initial_yaw: defaults.initial_yaw,
+            inputs: [0.0; 2],
+            slopes: [0.0; 2],
+            start_time: 0.0,
+            stop_time: None,
+        }
+    }
+
+    /// The initial state of `plant` these settings ask for.
+    pub fn initial_state(&self, plant: &Plant) -> State {
+        if self.start_at_rest {
+            plant.rest_state()
+        } else {
+            plant.state_at_rest(self.initial_pitch, self.initial_yaw)
+        }
+    }
+
+    /// Checks every value (for restored states: a byte string may lie).
+    pub fn validate(&self) -> Result<(), String> {
+        for spec in PARAMETERS {
+            let v = (spec.get)(&self.config.parameters);
+            if !spec.bound.admits(v) {
+                return Err(format!(
+                    "parameter {} = {v} is not {}",
+                    spec.name,
+                    spec.bound.describe()
+                ));
+            }
+        }
+        let (lo, hi) = TOLERANCE_RANGE;
+        if !(self.tolerance >= lo && self.tolerance <= hi) {
+            return Err(format!(
+                "tolerance {} is outside [1e-12, 1e-2]",
+                self.tolerance
+            ));
+        }
+        let reals = [
+            ("initial_pitch", self.initial_pitch),
+            ("initial_yaw", self.initial_yaw),
+            ("Um", self.inputs[0]),
+            ("Ut", self.inputs[1]),
+            ("der(Um)", self.slopes[0]),
+            ("der(Ut)", self.slopes[1]),
+            ("start time", self.start_time),
+            ("stop time", self.stop_time.unwrap_or(0.0)),
+        ];
+        match reals.iter().find(|(_, v)| !v.is_finite()) {
+            Some((name, v)) => Err(format!("{name} = {v} is not finite")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The relative tolerance of communication-point comparisons:
+/// 1e-9 max(1, |t|) (a master adding 1e6 steps of 0.01 s accumulates
+/// about 1e-10 relative error; a wrong point is off by a whole step).
+pub fn time_tolerance(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
+/// One FMU instance.
+#[derive(Debug)]
+pub struct Instance {
+    /// The importer's logger and debug-logging settings.
+    pub logger: Logger,
+    defaults: Defaults,
+    variables: Vec<Variable>,
+    machine: MachineState,
+    settings: Settings,
+    simulation: Option<Simulation>,
+    // Boxed: the importer holds the addresses, which must not move when
+    // the vector grows.
+    #[allow(clippy::vec_box)]
+    saved: Vec<Box<Saved>>,
+    guid: String,
+}
+
+/// Which variables each state lets fmi2Set* change (section 4.2.4).
+const SETTABLE_BEFORE_INIT: &str = "only inputs and variables with initial exact or approx can be set before and during initialization";
+const SETTABLE_RUNNING: &str = "only inputs and tunable parameters can be set in stepComplete";
+
+impl Instance {
+    /// An instance in state instantiated, with `config` as its defaults.
+    pub fn new(logger: Logger, config: Config) -> Instance {
+        let defaults = Defaults::new(config);
+        Instance {
+            logger,
+            settings: Settings::new(&defaults),
+            defaults,
+            variables: table(),
+            machine: MachineState::Instantiated,
+            simulation: None,
+            saved: Vec::new(),
+            guid: guid(),
+        }
+    }
+
+    /// The model's GUID (the model description's).
+    pub fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    /// The current state.
+    pub fn machine(&self) -> MachineState {
+        self.machine
+    }
+
+    /// Refuses a call outside its allowed states.
+    pub fn check_state(&self, function: &'static str, allowed: Mask) -> Result<(), FmuError> {
+        if allowed & self.machine.bit() == 0 {
+            return Err(FmuError::IllegalCall {
+                function,
+                state: self.machine.name(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Logs the reason of a failed call and enters the error state.
+    pub fn fail(&mut self, function: &'static str, error: &FmuError) {
+        let message = match error {
+            FmuError::IllegalCall { .. } => error.to_string(),
+            _ => format!("{function}: {error}"),
+        };
+        self.logger.error(&message);
+        self.machine = MachineState::Error;
+    }
+
+    /// fmi2Reset: back to instantiated with the instance's defaults (the
+    /// debug-logging settings are kept, saved FMU states stay valid).
+    pub fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.settings = Settings::new(&self.defaults);
+        self.simulation = None;
+        self.machine = MachineState::Instantiated;
+        self.logger.info(
+            Category::Events,
+            "fmi2Reset: back to instantiated with the defaults",
+        );
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2SetupExperiment (section 2.1.6).
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<Fmi2Status, FmuError> {
+        if let Some(t) = tolerance {
+            let (lo, hi) = TOLERANCE_RANGE;
+            if !(t >= lo && t <= hi) {
+                return Err(FmuError::InvalidArgument(format!(
+                    "tolerance {t} is refused: the integrator's relative tolerance must be in [{lo:e}, {hi:e}]"
+                )));
+            }
+        }
+        if !start_time.is_finite() {
+            return Err(FmuError::InvalidArgument(format!(
+                "startTime {start_time} is not finite"
+            )));
+        }
+        if let Some(stop) = stop_time {
+            if !(stop.is_finite() && stop >= start_time) {
+                return Err(FmuError::InvalidArgument(format!(
+                    "stopTime {stop} is refused: it must be finite and >= startTime {start_time}"
+                )));
+            }
+        }
+        if let Some(t) = tolerance {
+            self.settings.tolerance = t;
+        }
+        self.settings.start_time = start_time;
+        self.settings.stop_time = stop_time;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::InitializationMode;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2ExitInitializationMode: builds the simulation from the
+    /// parameters set so far, at the initial state they ask for.
+    pub fn exit_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        let s = &self.settings;
+        let plant = Plant::new(s.config.parameters, s.config.effects)?;
+        let x0 = s.initial_state(&plant);
+        let mut sim = Simulation::new(plant, x0, s.start_time, s.tolerance)?;
+        sim.set_inputs(s.inputs[0], s.inputs[1])?;
+        if s.slopes != [0.0; 2] {
+            sim.set_input_slopes(s.slopes[0], s.slopes[1])?;
+        }
+        self.logger.info(
+            Category::Events,
+            &format!(
+                "fmi2ExitInitializationMode: running from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
+                s.start_time, x0[0], x0[1], s.tolerance
+            ),
+        );
+        self.simulation = Some(sim);
+        self.machine = MachineState::StepComplete;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::Terminated;
+        self.logger.info(Category::Events, "fmi2Terminate");
+        Ok(Fmi2Status::Ok)
+    }
+
+    fn running(&mut self) -> Result<&mut Simulation, FmuError> {
+        // In stepComplete the simulation exists (built on leaving
+        // initialization, kept by every path into stepComplete).
+        self.simulation.as_mut().ok_or(FmuError::InvalidArgument(
+            "the instance has no simulation (not initialized)".into(),
+        ))
+    }
+
+    /// fmi2DoStep (section 4.2.2).
+    pub fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
+        let stop = self.settings.stop_time;
+        let sim = self.running()?;
+        let t = sim.time();
+        if !(h.is_finite() && h > 0.0) {
+            return Err(FmuError::InvalidArgument(format!(
+                "communicationStepSize {h} is refused: it must be finite and > 0"
+            )));
+        }
+        if !(current.is_finite() && (current - t).abs() <= time_tolerance(t)) {
+            return Err(FmuError::InvalidArgument(format!(
+                "currentCommunicationPoint {current} is not the FMU's time {t} (tolerance {:e})",
+                time_tolerance(t)
+            )));
+        }
+        if let Some(stop) = stop {
+            if t + h > stop + time_tolerance(stop) {
+                return Err(FmuError::InvalidArgument(format!(
+                    "a step of {h} s from {t} s ends past the stopTime {stop} s of fmi2SetupExperiment"
+                )));
+            }
+        }
+        sim.step(h)?;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// The simulated time (the start time before initialization).
+    pub fn time(&self) -> f64 {
+        self.simulation
+            .as_ref()
+            .map_or(self.settings.start_time, Simulation::time)
+    }
+
+    /// The row of `vr`, if it has type `ty`.
+    pub fn variable(&self, vr: u32, ty: Type) -> Result<&Variable, FmuError> {
+        self.variables
+            .get(vr as usize)
+            .filter(|v| v.ty == ty)
+            .ok_or(FmuError::UnknownValueReference { vr, ty: ty.name() })
+    }
+
+    /// The plant's outputs now (in initializationMode: at the initial state).
+    fn outputs(&self) -> Result<Outputs, FmuError> {
+        if let Some(sim) = &self.simulation {
+            return Ok(sim.outputs());
+        }
+        let s = &self.settings;
+        let plant = Plant::new(s.config.parameters, s.config.effects)?;
+        let u = Inputs {
+            um: clamp_command(s.inputs[0]).0,
+            ut: clamp_command(s.inputs[1]).0,
+        };
+        Ok(plant.outputs(&s.initial_state(&plant), &u))
+    }
+
+    /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...).
+    pub fn get(&self, vrs: &[u32], ty: Type) -> Result<Vec<Value>, FmuError> {
+        let mut outputs: Option<Outputs> = None;
+        let mut values = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let v = self.variable(vr, ty)?;
+            let s = &self.settings;
+            values.push(match v.access {
+                Access::Input(k) => Value::Real(match &self.simulation {
+                    Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
+                    None => clamp_command(s.inputs[k]).0,
+                }),
+                Access::Output(get) => {
+                    let o = match outputs {
+                        Some(o) => o,
+                        None => *outputs.insert(self.outputs()?),
+                    };
+                    Value::Real(get(&o))
+                }
+                Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
+                Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
+                Access::Tolerance => Value::Real(s.tolerance),
+                Access::StartAtRest => Value::Boolean(s.start_at_rest),
+                Access::InitialPitch => Value::Real(s.initial_pitch),
+                Access::InitialYaw => Value::Real(s.initial_yaw),
+                Access::RestPitch => Value::Real(match &self.simulation {
+                    Some(sim) => sim.plant().beam().rest_pitch(),
+                    None => Plant::new(s.config.parameters, s.config.effects)?
+                        .beam()
+                        .rest_pitch(),
+                }),
+            });
+        }
+        Ok(values)
+    }
+
+    /// Writes the variables `vrs` of type `ty`, in order, stopping at the
+    /// first refusal (the values before it are set). Returns fmi2Warning
+    /// when a command was clamped.
+    pub fn set(&mut self, vrs: &[u32], ty: Type, values: &[Value]) -> Result<Fmi2Status, FmuError> {
+        let mut status = Fmi2Status::Ok;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.variable(vr, ty)?;
+            self.check_settable(v)?;
+            let (name, access) = (v.name.clone(), v.access);
+            status = status.max(self.set_one(&name, access, value)?);
+        }
+        Ok(status)
+    }
+
+    fn check_settable(&self, v: &Variable) -> Result<(), FmuError> {
+        let input = v.causality == Causality::Input;
+        let parameter = v.causality == Causality::Parameter;
+        let (ok, reason) = match self.machine {
+            MachineState::Instantiated | MachineState::InitializationMode => (
+                input || (parameter && matches!(v.initial, Some(Initial::Exact | Initial::Approx))),
+                SETTABLE_BEFORE_INIT,
+            ),
+            _ => (
+                input || (parameter && v.variability == Variability::Tunable),
+                SETTABLE_RUNNING,
+            ),
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(FmuError::NotSettable {
+                name: v.name.clone(),
+                state: self.machine.name(),
+                reason,
+            })
+        }
+    }
+
+    fn set_one(
+        &mut self,
+        name: &str,
+        access: Access,
+        value: Value,
+    ) -> Result<Fmi2Status, FmuError> {
+        let non_finite = |x: f64| FmuError::NonFinite {
+            name: name.to_string(),
+            value: x,
+        };
+        match (access, value) {
+            (Access::Input(k), Value::Real(x)) => {
+                if !x.is_finite() {
+                    return Err(non_finite(x));
+                }
+                self.set_input(k, x)?;
+                if clamp_command(x).1 {
+                    self.logger.warning(&format!(
+                        "fmi2SetReal: {} = {x} V is outside [-{COMMAND_LIMIT}, {COMMAND_LIMIT}] V: clamped to {} V (the amplifier saturates)",
+                        INPUT_NAMES[k],
+                        clamp_command(x).0
+                    ));
+                    return Ok(Fmi2Status::Warning);
+                }
+            }
+            (Access::Parameter(spec), Value::Real(x)) => {
+                if !x.is_finite() {
+                    return Err(non_finite(x));
+                }
+                self.settings.config.parameters.set(spec.name, x)?;
+            }
+            (Access::Effect(effect), Value::Boolean(on)) => self.set_effect(effect, on)?,
+            (Access::Tolerance, Value::Real(x)) => {
+                let (lo, hi) = TOLERANCE_RANGE;
+                if !(x >= lo && x <= hi) {
+                    return Err(FmuError::InvalidArgument(format!(
+                        "tolerance = {x} is refused: it must be in [{lo:e}, {hi:e}]"
+                    )));
+                }
+                self.settings.tolerance = x;
+            }
+            (Access::StartAtRest, Value::Boolean(b)) => self.settings.start_at_rest = b,
+            (Access::InitialPitch | Access::InitialYaw, Value::Real(x)) => {
+                if !x.is_finite() {
+                    return Err(non_finite(x));
+                }
+                if matches!(access, Access::InitialPitch) {
+                    self.settings.initial_pitch = x;
+                } else {
+                    self.settings.initial_yaw = x;
+                }
+            }
+            _ => {
+                return Err(FmuError::NotSettable {
+                    name: name.to_string(),
+                    state: self.machine.name(),
+                    reason: "it is computed by the model",
+                })
+            }
+        }
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// Sets command `k` (already checked finite); its slope returns to 0.
+    fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
+        match &mut self.simulation {
+            None => {
+                self.settings.inputs[k] = x;
+                self.settings.slopes[k] = 0.0;
+            }
+            Some(sim) => {
+                let (mut u, mut slope) = current_signal(sim);
+                u[k] = x;
+                slope[k] = 0.0;
+                sim.set_input_slopes(slope[0], slope[1])?;
+                sim.set_inputs(u[0], u[1])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// fmi2SetRealInputDerivatives (section 4.2.1): first-order slopes of
+    /// Um and Ut for the coming step.
+    pub fn set_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<Fmi2Status, FmuError> {
+        for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
+            let v = self.variable(vr, Type::Real)?;
+            let Access::Input(k) = v.access else {
+                return Err(FmuError::InvalidArgument(format!(
+                    "'{}' is not an input: derivatives can be set for Um and Ut only",
+                    v.name
+                )));
+            };
+            if order != 1 {
+                return Err(FmuError::InvalidArgument(format!(
+                    "derivative order {order} of '{}' is refused: only order 1 is supported",
+                    v.name
+                )));
+            }
+            if !x.is_finite() {
+                return Err(FmuError::NonFinite {
+                    name: format!("der({})", v.name),
+                    value: x,
+                });
+            }
+            match &mut self.simulation {
+                None => self.settings.slopes[k] = x,
+                Some(sim) => {
+                    let (_, mut slope) = current_signal(sim);
+                    slope[k] = x;
+                    sim.set_input_slopes(slope[0], slope[1])?;
+                }
+            }
+        }
+        Ok(Fmi2Status::Ok)
+    }
+
+    fn set_effect(&mut self, effect: Effect, on: bool) -> Result<(), FmuError> {
+        let mut effects = self.settings.config.effects;
+        effects.set(effect, on);
+        if let Some(sim) = &mut self.simulation {
+            sim.set_effects(effects)?;
+            let t = sim.time();
+            self.logger.info(
+                Category::Events,
+                &format!(
+                    "effect {} switched {} at t = {t}",
+                    effect.id(),
+                    if on { "on" } else { "off" }
+                ),
+            );
+        }
+        self.settings.config.effects = effects;
+        Ok(())
+    }
+
+    /// A plain-data copy of the instance's state (fmi2GetFMUstate).
+    pub fn save(&self) -> Saved {
+        Saved {
+            machine: self.machine,
+            settings: self.settings,
+            snapshot: self.simulation.as_ref().map(Simulation::snapshot),
+        }
+    }
+
+    /// Restores a saved state (fmi2SetFMUstate), validating it.
+    pub fn restore(&mut self, saved: &Saved) -> Result<Fmi2Status, FmuError> {
+        let simulation = saved.check()?;
+        self.machine = saved.machine;
+        self.settings = saved.settings;
+        self.simulation = simulation;
+        self.logger.info(
+            Category::Events,
+            &format!(
+                "fmi2SetFMUstate: state {} at t = {}",
+                self.machine.name(),
+                self.time()
+            ),
+        );
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// Keeps a saved state and returns its address (what the importer
+    /// holds as fmi2FMUstate). The instance owns every state it hands out,
+    /// so it can recognise them, and frees them with itself.
+    pub fn keep(&mut self, saved: Saved) -> *mut Saved {
+        let mut b = Box::new(saved);
+        let p: *mut Saved = &mut *b;
+        self.saved.push(b);
+        p
+    }
+
+    /// The saved state at address `p`, if this instance handed it out.
+    /// Only addresses are compared: `p` is never dereferenced.
+    pub fn kept(&mut self, p: *const Saved) -> Option<&mut Saved> {
+        self.saved
+            .iter_mut()
+            .map(|b| &mut **b)
+            .find(|s| std::ptr::eq(*s, p))
+    }
+
+    /// Frees the saved state at `p`; false if it is not one of ours.
+    pub fn release(&mut self, p: *const Saved) -> bool {
+        match self.saved.iter().position(|b| std::ptr::eq(&**b, p)) {
+            Some(k) => {
+                self.saved.swap_remove(k);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// GetRealStatus(fmi2LastSuccessfulTime): the time reached.
+    pub fn last_successful_time(&self) -> f64 {
+        self.time()
+    }
+}
+
+/// The unclamped commands at the simulation's time and their slopes.
+fn current_signal(sim: &Simulation) -> ([f64; 2], [f64; 2]) {
+    let signal = sim.snapshot().input;
+    let dt = sim.time() - signal.t_ref;
+    (
+        [
+            signal.value.um + signal.slope[0] * dt,
+            signal.value.ut + signal.slope[1] * dt,
+        ],
+        signal.slope,
+    )
+}
+
+/// Instances may run on different threads (FMI 2.0 section 2.1.5).
+const _: fn() = || {
+    fn send<T: Send>() {}
+    send::<Instance>();
+};

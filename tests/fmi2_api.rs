@@ -1,0 +1,802 @@
+//! The exported FMI 2.0 functions, called directly from the rlib (they are
+//! plain Rust `extern "C"` functions): the life cycle, every illegal call
+//! sequence, NULL pointers, bad value references, refused instantiations,
+//! input checks, DoStep checks, FMU states (bit-exact), serialization
+//! (bit-exact, corruption and truncation refused), independent instances
+//! (also on two threads), and the logging rules.
+//!
+//! The test logger: Rust cannot define a C-variadic function on stable, so
+//! it is a non-variadic `extern "C" fn` with the 5 fixed arguments, cast to
+//! the variadic logger type. On x86_64 System V (and aarch64) the fixed
+//! arguments of a variadic call are passed exactly as for a non-variadic
+//! one, and the FMU always passes a preformatted message with no variadic
+//! argument, so the callee sees the right 5 arguments.
+
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+use trms::fmi2::exports::*;
+use trms::fmi2::types::*;
+use trms::variables::model_description::guid;
+use trms::variables::table;
+
+#[derive(Clone, Debug)]
+struct Message {
+    status: Fmi2Status,
+    category: String,
+    text: String,
+}
+
+type Log = Mutex<Vec<Message>>;
+
+extern "C" fn test_logger(
+    env: Fmi2ComponentEnvironment,
+    name: Fmi2String,
+    status: Fmi2Status,
+    category: Fmi2String,
+    message: Fmi2String,
+) {
+    assert!(!name.is_null() && !category.is_null() && !message.is_null());
+    // SAFETY: `env` is the `Log` the test passed; strings from the FMU.
+    let log = unsafe { &*(env as *const Log) };
+    let s = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+    log.lock().unwrap().push(Message {
+        status,
+        category: s(category),
+        text: s(message),
+    });
+}
+
+fn logger() -> Fmi2CallbackLogger {
+    type Fixed =
+        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
+    // SAFETY: see the module comment (fixed arguments only, same ABI).
+    unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(test_logger) }
+}
+
+fn vr(name: &str) -> u32 {
+    table()
+        .into_iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no {name}"))
+        .value_reference
+}
+
+struct Fmu {
+    c: Fmi2Component,
+    log: Box<Log>,
+}
+
+// SAFETY: an instance may be used from another thread (never concurrently).
+unsafe impl Send for Fmu {}
+
+const OK: Fmi2Status = Fmi2Status::Ok;
+const ERR: Fmi2Status = Fmi2Status::Error;
+
+fn instantiate_with(
+    name: &str,
+    kind: i32,
+    guid: &str,
+    resources: Option<&str>,
+) -> (Fmi2Component, Box<Log>) {
+    let log: Box<Log> = Box::default();
+    let callbacks = Fmi2CallbackFunctions {
+        logger: Some(logger()),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: &*log as *const Log as *mut c_void,
+    };
+    let name = CString::new(name).unwrap();
+    let guid = CString::new(guid).unwrap();
+    let res = resources.map(|r| CString::new(r).unwrap());
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            kind,
+            guid.as_ptr(),
+            res.as_ref().map_or(null(), |r| r.as_ptr()),
+            &callbacks,
+            FMI2_FALSE,
+            FMI2_FALSE,
+        )
+    };
+    (c, log)
+}
+
+impl Fmu {
+    fn new() -> Fmu {
+        let (c, log) = instantiate_with("trms", fmi2_type::CO_SIMULATION, &guid(), None);
+        assert!(!c.is_null());
+        Fmu { c, log }
+    }
+
+    fn running(stop: Option<f64>) -> Fmu {
+        let f = Fmu::new();
+        f.start(stop);
+        f
+    }
+
+    fn start(&self, stop: Option<f64>) {
+        unsafe {
+            assert_eq!(
+                fmi2SetupExperiment(
+                    self.c,
+                    FMI2_TRUE,
+                    1e-6,
+                    0.0,
+                    stop.is_some() as i32,
+                    stop.unwrap_or(0.0)
+                ),
+                OK
+            );
+            assert_eq!(fmi2EnterInitializationMode(self.c), OK);
+            assert_eq!(fmi2ExitInitializationMode(self.c), OK);
+        }
+    }
+
+    fn set(&self, name: &str, x: f64) -> Fmi2Status {
+        unsafe { fmi2SetReal(self.c, &vr(name), 1, &x) }
+    }
+
+    fn set_bool(&self, name: &str, b: bool) -> Fmi2Status {
+        let v = b as Fmi2Boolean;
+        unsafe { fmi2SetBoolean(self.c, &vr(name), 1, &v) }
+    }
+
+    fn get(&self, name: &str) -> f64 {
+        let mut x = f64::NAN;
+        assert_eq!(
+            unsafe { fmi2GetReal(self.c, &vr(name), 1, &mut x) },
+            OK,
+            "get {name}"
+        );
+        x
+    }
+
+    fn outputs(&self) -> Vec<u64> {
+        let vrs: Vec<u32> = (2..14).collect();
+        let mut x = vec![0.0; vrs.len()];
+        assert_eq!(
+            unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), x.as_mut_ptr()) },
+            OK
+        );
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    fn step(&self, t: f64, h: f64) -> Fmi2Status {
+        unsafe { fmi2DoStep(self.c, t, h, FMI2_TRUE) }
+    }
+
+    /// Steps `n` times by `h` from `t0`, returning the outputs after each.
+    fn run(&self, t0: f64, h: f64, n: usize) -> Vec<Vec<u64>> {
+        (0..n)
+            .map(|k| {
+                assert_eq!(self.step(t0 + k as f64 * h, h), OK);
+                self.outputs()
+            })
+            .collect()
+    }
+
+    fn messages(&self) -> Vec<Message> {
+        self.log.lock().unwrap().clone()
+    }
+
+    fn last(&self) -> Message {
+        self.messages().last().cloned().expect("a message")
+    }
+
+    fn clear(&self) {
+        self.log.lock().unwrap().clear();
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+#[test]
+fn platform_and_version() {
+    let s = |p| unsafe { CStr::from_ptr(p) }.to_str().unwrap();
+    assert_eq!(s(fmi2GetTypesPlatform()), "default");
+    assert_eq!(s(fmi2GetVersion()), "2.0");
+}
+
+#[test]
+fn full_life_cycle_and_reset_reproduce() {
+    let f = Fmu::new();
+    let run = |f: &Fmu| {
+        f.start(Some(2.0));
+        assert_eq!(f.set("Um", 1.2), OK);
+        let out = f.run(0.0, 0.01, 200);
+        assert_eq!(unsafe { fmi2Terminate(f.c) }, OK);
+        // Get* works in terminated.
+        assert!(f.get("pitch").is_finite());
+        out
+    };
+    let first = run(&f);
+    let pitch = f64::from_bits(first.last().unwrap()[0]);
+    assert!(
+        pitch > f.get("rest_pitch") + 0.01,
+        "main thrust lifts the beam: {pitch}"
+    );
+    assert_eq!(unsafe { fmi2Reset(f.c) }, OK);
+    assert_eq!(run(&f), first, "reset returns to the same start");
+}
+
+#[test]
+fn initial_values_in_initialization_mode() {
+    let f = Fmu::new();
+    unsafe {
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+    }
+    let rest = f.get("rest_pitch");
+    assert!((rest + 0.6737).abs() < 1e-3);
+    assert_eq!(f.get("pitch"), rest);
+    assert_eq!(f.get("yaw"), 0.0);
+    assert_eq!(f.set_bool("start_at_rest", false), OK);
+    assert_eq!(f.set("initial_pitch", 0.1), OK);
+    assert_eq!(f.set("initial_yaw", -0.2), OK);
+    assert_eq!(f.get("pitch"), 0.1);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, OK);
+    assert_eq!(f.get("yaw"), -0.2);
+}
+
+fn assert_illegal(f: &Fmu, status: Fmi2Status, function: &str, state: &str) {
+    assert_eq!(status, ERR, "{function} in {state}");
+    let m = f.last();
+    assert_eq!(m.status, ERR);
+    assert_eq!(m.category, "logStatusError");
+    assert_eq!(
+        m.text,
+        format!("Illegal call sequence: {function} is not allowed in state {state}")
+    );
+}
+
+#[test]
+fn illegal_call_sequences() {
+    let f = Fmu::new();
+    unsafe {
+        assert_illegal(&f, f.step(0.0, 0.1), "fmi2DoStep", "instantiated");
+        // After an error only Reset, FreeInstance, SetFMUstate, Get*, SetDebugLogging.
+        assert_illegal(
+            &f,
+            fmi2EnterInitializationMode(f.c),
+            "fmi2EnterInitializationMode",
+            "error",
+        );
+        assert_eq!(fmi2SetDebugLogging(f.c, FMI2_TRUE, 0, null()), OK);
+        assert_eq!(fmi2Reset(f.c), OK);
+        assert_illegal(
+            &f,
+            fmi2ExitInitializationMode(f.c),
+            "fmi2ExitInitializationMode",
+            "instantiated",
+        );
+        fmi2Reset(f.c);
+        let mut x = 0.0;
+        assert_illegal(
+            &f,
+            fmi2GetReal(f.c, &vr("pitch"), 1, &mut x),
+            "fmi2GetReal",
+            "instantiated",
+        );
+        fmi2Reset(f.c);
+        assert_illegal(&f, fmi2Terminate(f.c), "fmi2Terminate", "instantiated");
+        fmi2Reset(f.c);
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+        assert_illegal(
+            &f,
+            fmi2EnterInitializationMode(f.c),
+            "fmi2EnterInitializationMode",
+            "initializationMode",
+        );
+        fmi2Reset(f.c);
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+        assert_illegal(
+            &f,
+            fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2SetupExperiment",
+            "initializationMode",
+        );
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_illegal(
+            &f,
+            fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2SetupExperiment",
+            "stepComplete",
+        );
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(fmi2Terminate(f.c), OK);
+        assert_illegal(&f, f.step(0.0, 0.1), "fmi2DoStep", "terminated");
+        assert_illegal(&f, fmi2Terminate(f.c), "fmi2Terminate", "error");
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(fmi2CancelStep(f.c), ERR);
+        assert!(f.last().text.contains("not in stepInProgress"));
+        // Usable again after Reset.
+        assert_eq!(fmi2Reset(f.c), OK);
+        f.start(None);
+        assert_eq!(f.step(0.0, 0.01), OK);
+    }
+}
+
+#[test]
+fn null_pointers_and_lengths() {
+    unsafe {
+        assert_eq!(fmi2DoStep(null_mut(), 0.0, 0.1, 0), ERR);
+        assert_eq!(fmi2Reset(null_mut()), ERR);
+        assert_eq!(fmi2SetDebugLogging(null_mut(), 1, 0, null()), ERR);
+        assert_eq!(fmi2GetReal(null_mut(), null(), 0, null_mut()), ERR);
+        assert_eq!(fmi2GetFMUstate(null_mut(), null_mut()), ERR);
+        fmi2FreeInstance(null_mut());
+        let f = Fmu::running(None);
+        // nvr = 0 with NULL arrays is fine.
+        assert_eq!(fmi2GetReal(f.c, null(), 0, null_mut()), OK);
+        assert_eq!(fmi2SetReal(f.c, null(), 0, null()), OK);
+        let mut x = 0.0;
+        assert_eq!(fmi2GetReal(f.c, null(), 1, &mut x), ERR);
+        assert!(f.last().text.contains("'vr' is NULL"), "{:?}", f.last());
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(fmi2GetReal(f.c, &vr("pitch"), 1, null_mut()), ERR);
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(fmi2SetDebugLogging(f.c, 1, 2, null()), ERR);
+        fmi2Reset(f.c);
+        let cats = [null::<c_char>()];
+        assert_eq!(fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()), ERR);
+        fmi2Reset(f.c);
+        assert_eq!(fmi2GetFMUstate(f.c, null_mut()), ERR);
+        fmi2Reset(f.c);
+        assert_eq!(fmi2SetFMUstate(f.c, null_mut()), ERR);
+        fmi2Reset(f.c);
+        let mut size = 0usize;
+        assert_eq!(fmi2SerializedFMUstateSize(f.c, null_mut(), &mut size), ERR);
+        fmi2Reset(f.c);
+        let mut s: Fmi2FmuState = null_mut();
+        assert_eq!(fmi2DeSerializeFMUstate(f.c, null(), 10, &mut s), ERR);
+        fmi2Reset(f.c);
+        f.start(None);
+        let mut b = 0;
+        assert_eq!(
+            fmi2GetRealStatus(f.c, fmi2_status_kind::LAST_SUCCESSFUL_TIME, null_mut()),
+            ERR
+        );
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(
+            fmi2GetBooleanStatus(f.c, fmi2_status_kind::TERMINATED, &mut b),
+            OK
+        );
+        assert_eq!(b, FMI2_FALSE);
+    }
+}
+
+#[test]
+fn bad_value_references_and_unsettable_variables() {
+    let f = Fmu::running(None);
+    unsafe {
+        let mut x = 0.0;
+        assert_eq!(fmi2GetReal(f.c, &9999, 1, &mut x), ERR);
+        assert!(f
+            .last()
+            .text
+            .contains("value reference 9999 is not a Real variable"));
+        fmi2Reset(f.c);
+        f.start(None);
+        let mut b = 0;
+        assert_eq!(fmi2GetBoolean(f.c, &vr("pitch"), 1, &mut b), ERR);
+        fmi2Reset(f.c);
+        f.start(None);
+        let mut i = 0;
+        assert_eq!(fmi2GetInteger(f.c, &0, 1, &mut i), ERR);
+        fmi2Reset(f.c);
+        f.start(None);
+        let mut s: Fmi2String = null();
+        assert_eq!(fmi2GetString(f.c, &0, 1, &mut s), ERR);
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(f.set("pitch", 1.0), ERR, "outputs are never set");
+        fmi2Reset(f.c);
+        f.start(None);
+        assert_eq!(f.set("Ram", 7.0), ERR, "fixed parameter in stepComplete");
+        assert!(f.last().text.contains("only inputs and tunable parameters"));
+        fmi2Reset(f.c);
+        assert_eq!(f.set("rest_pitch", 0.0), ERR, "calculatedParameter");
+        fmi2Reset(f.c);
+        assert_eq!(f.set("Ram", 0.0), ERR, "Positive parameter refuses 0");
+        assert!(f.last().text.contains("Ram"));
+        fmi2Reset(f.c);
+        assert_eq!(f.set("tolerance", 0.5), ERR);
+        fmi2Reset(f.c);
+        assert_eq!(f.set("Ram", 7.0), OK);
+        f.start(None);
+        assert_eq!(f.get("Ram"), 7.0);
+        // Tunable effect switch in stepComplete.
+        assert_eq!(f.set_bool("armature_inductance.enabled", false), OK);
+        assert_eq!(f.step(0.0, 0.01), OK);
+    }
+}
+
+#[test]
+fn refused_instantiations() {
+    let ok = guid();
+    let cs = fmi2_type::CO_SIMULATION;
+    let (c, log) = instantiate_with("x", cs, "{00000000-0000-0000-0000-000000000000}", None);
+    assert!(c.is_null());
+    assert!(log.lock().unwrap()[0]
+        .text
+        .contains("is not this FMU's GUID"));
+    let (c, log) = instantiate_with("x", fmi2_type::MODEL_EXCHANGE, &ok, None);
+    assert!(c.is_null());
+    assert!(log.lock().unwrap()[0].text.contains("Co-Simulation only"));
+    let (c, _) = instantiate_with("", cs, &ok, None);
+    assert!(c.is_null());
+    let (c, _) = instantiate_with("x", 7, &ok, None);
+    assert!(c.is_null());
+    let (c, _) = instantiate_with("x", cs, &ok, Some("http://example.com/resources"));
+    assert!(c.is_null());
+    unsafe {
+        assert!(fmi2Instantiate(null(), cs, null(), null(), null(), 0, 0).is_null());
+    }
+    // Resources: a config is loaded, a malformed one refused, none is fine.
+    let dir = std::env::temp_dir().join(format!("trms fmi2 test {}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let uri = format!("file://{}", dir.display().to_string().replace(' ', "%20"));
+    std::fs::write(dir.join("config.toml"), "[parameters]\nRam = 7.5\n").unwrap();
+    let (c, _) = instantiate_with("x", cs, &ok, Some(&uri));
+    assert!(!c.is_null());
+    let f = Fmu {
+        c,
+        log: Box::default(),
+    };
+    unsafe { fmi2EnterInitializationMode(f.c) };
+    assert_eq!(f.get("Ram"), 7.5);
+    std::fs::write(dir.join("config.toml"), "[parameters]\nRam = -1\n").unwrap();
+    let (c, log) = instantiate_with("x", cs, &ok, Some(&uri));
+    assert!(c.is_null());
+    assert!(log.lock().unwrap()[0].text.contains("Ram"));
+    std::fs::remove_file(dir.join("config.toml")).unwrap();
+    let (c, _) = instantiate_with("x", cs, &ok, Some(&uri));
+    assert!(!c.is_null());
+    unsafe { fmi2FreeInstance(c) };
+    let (c, _) = instantiate_with("x", cs, &ok, Some("file:///nonexistent/resources"));
+    assert!(!c.is_null());
+    unsafe { fmi2FreeInstance(c) };
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn non_finite_refused_and_out_of_range_clamped() {
+    let f = Fmu::running(None);
+    assert_eq!(f.set("Um", 1.0), OK);
+    assert_eq!(f.set("Um", f64::NAN), ERR);
+    assert!(f.last().text.contains("'Um' = NaN is refused"));
+    assert_eq!(f.get("Um"), 1.0, "last valid value kept");
+    unsafe { fmi2Reset(f.c) };
+    assert_eq!(f.set("K1", f64::INFINITY), ERR);
+    unsafe { fmi2Reset(f.c) };
+    f.start(None);
+    f.clear();
+    assert_eq!(f.set("Ut", 3.0), Fmi2Status::Warning);
+    let m = f.last();
+    assert_eq!(
+        (m.status, m.category.as_str()),
+        (Fmi2Status::Warning, "logStatusWarning")
+    );
+    assert!(m.text.contains("clamped to 2.5 V"), "{}", m.text);
+    assert_eq!(f.get("Ut"), 2.5);
+    assert_eq!(
+        f.step(0.0, 0.01),
+        OK,
+        "a warning does not stop the simulation"
+    );
+}
+
+#[test]
+fn do_step_checks() {
+    let f = Fmu::running(Some(1.0));
+    for h in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        assert_eq!(f.step(0.0, h), ERR, "h = {h}");
+        unsafe { fmi2Reset(f.c) };
+        f.start(Some(1.0));
+    }
+    assert_eq!(f.step(0.5, 0.1), ERR, "wrong communication point");
+    assert!(f.last().text.contains("is not the FMU's time"));
+    unsafe { fmi2Reset(f.c) };
+    f.start(Some(1.0));
+    assert_eq!(f.step(0.0, 1.5), ERR, "past stopTime");
+    assert!(f.last().text.contains("stopTime"));
+    unsafe { fmi2Reset(f.c) };
+    f.start(Some(1.0));
+    // A master accumulating t += h (rounding) reaches the stop time.
+    let mut t = 0.0;
+    for _ in 0..10 {
+        assert_eq!(f.step(t, 0.1), OK, "t = {t}");
+        t += 0.1;
+    }
+    assert!((f.get("yaw")).is_finite());
+    let mut last = 0.0;
+    unsafe { fmi2GetRealStatus(f.c, fmi2_status_kind::LAST_SUCCESSFUL_TIME, &mut last) };
+    assert!((last - 1.0).abs() < 1e-12);
+    assert_eq!(f.step(t, 0.1), ERR, "past stopTime");
+    unsafe {
+        fmi2Reset(f.c);
+        let mut s = OK;
+        f.start(None);
+        assert_eq!(
+            fmi2GetStatus(f.c, fmi2_status_kind::DO_STEP_STATUS, &mut s),
+            ERR
+        );
+    }
+}
+
+#[test]
+fn setup_experiment_tolerance() {
+    let f = Fmu::new();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(f.c, FMI2_TRUE, 0.1, 0.0, 0, 0.0), ERR);
+        fmi2Reset(f.c);
+        assert_eq!(fmi2SetupExperiment(f.c, FMI2_TRUE, 1e-8, 0.0, 0, 0.0), OK);
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+        assert_eq!(f.get("tolerance"), 1e-8);
+    }
+}
+
+#[test]
+fn input_derivatives() {
+    let held = Fmu::running(None);
+    let ramp = Fmu::running(None);
+    let (um, order, slope) = (vr("Um"), 1, 2.0);
+    unsafe {
+        assert_eq!(
+            fmi2SetRealInputDerivatives(ramp.c, &um, 1, &order, &slope),
+            OK
+        );
+        let a = held.run(0.0, 0.1, 3);
+        let b = ramp.run(0.0, 0.1, 3);
+        assert_ne!(a, b);
+        assert!(
+            (ramp.get("Um") - 0.6).abs() < 1e-12,
+            "the ramp went on: {}",
+            ramp.get("Um")
+        );
+        // A new SetReal resets the slope.
+        assert_eq!(ramp.set("Um", 0.0), OK);
+        ramp.run(0.3, 0.1, 1);
+        assert_eq!(ramp.get("Um"), 0.0);
+        assert_eq!(
+            fmi2SetRealInputDerivatives(ramp.c, &um, 1, &2, &slope),
+            ERR,
+            "order 2"
+        );
+        fmi2Reset(ramp.c);
+        ramp.start(None);
+        assert_eq!(
+            fmi2SetRealInputDerivatives(ramp.c, &vr("pitch"), 1, &order, &slope),
+            ERR
+        );
+        fmi2Reset(ramp.c);
+        ramp.start(None);
+        let mut x = 0.0;
+        assert_eq!(
+            fmi2GetRealOutputDerivatives(ramp.c, &vr("pitch"), 1, &1, &mut x),
+            ERR
+        );
+        fmi2Reset(ramp.c);
+        ramp.start(None);
+        assert_eq!(
+            fmi2GetDirectionalDerivative(ramp.c, null(), 0, null(), 0, null(), null_mut()),
+            ERR
+        );
+    }
+}
+
+#[test]
+fn fmu_state_restores_bit_exact() {
+    let f = Fmu::running(None);
+    f.set("Um", 1.5);
+    f.set("Ut", -1.0);
+    f.run(0.0, 0.05, 20);
+    let mut s: Fmi2FmuState = null_mut();
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK);
+        assert!(!s.is_null());
+        let first = f.run(1.0, 0.05, 40);
+        assert_eq!(fmi2SetFMUstate(f.c, s), OK);
+        assert_eq!(
+            f.run(1.0, 0.05, 40),
+            first,
+            "same trajectory to the last bit"
+        );
+        // Reusing the state's memory.
+        let old = s;
+        assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK);
+        assert_eq!(s, old);
+        // SetFMUstate leaves the error state.
+        assert_eq!(f.step(0.0, 0.05), ERR);
+        assert_eq!(fmi2SetFMUstate(f.c, s), OK);
+        assert_eq!(f.step(3.0, 0.05), OK);
+        // A pointer that is not ours, NULL frees.
+        let mut foreign = 0u64;
+        assert_eq!(
+            fmi2SetFMUstate(f.c, &mut foreign as *mut u64 as *mut c_void),
+            ERR
+        );
+        fmi2Reset(f.c);
+        let mut null_state: Fmi2FmuState = null_mut();
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut null_state), OK);
+        assert_eq!(fmi2FreeFMUstate(f.c, null_mut()), OK);
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut s), OK);
+        assert!(s.is_null());
+    }
+}
+
+fn serialize(f: &Fmu) -> Vec<u8> {
+    unsafe {
+        let mut s: Fmi2FmuState = null_mut();
+        assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK);
+        let mut size = 0;
+        assert_eq!(fmi2SerializedFMUstateSize(f.c, s, &mut size), OK);
+        let mut bytes = vec![0u8; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size),
+            OK
+        );
+        assert_eq!(
+            fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size - 1),
+            ERR
+        );
+        assert_eq!(
+            fmi2FreeFMUstate(f.c, &mut s),
+            OK,
+            "FreeFMUstate allowed in error"
+        );
+        bytes
+    }
+}
+
+fn deserialize(f: &Fmu, bytes: &[u8]) -> Fmi2Status {
+    unsafe {
+        let mut s: Fmi2FmuState = null_mut();
+        let status = fmi2DeSerializeFMUstate(f.c, bytes.as_ptr().cast(), bytes.len(), &mut s);
+        if status == OK {
+            assert_eq!(fmi2SetFMUstate(f.c, s), OK);
+            assert_eq!(fmi2FreeFMUstate(f.c, &mut s), OK);
+        }
+        status
+    }
+}
+
+#[test]
+fn serialized_state_restores_in_a_fresh_instance() {
+    let f = Fmu::running(None);
+    f.set("Um", 1.0);
+    f.set_bool("rotor_drag.enabled", false);
+    f.run(0.0, 0.1, 10);
+    let bytes = serialize(&f);
+    unsafe { fmi2Reset(f.c) };
+    f.start(None);
+    f.set("Um", 1.0);
+    f.set_bool("rotor_drag.enabled", false);
+    f.run(0.0, 0.1, 10);
+    let expected = f.run(1.0, 0.1, 10);
+    let g = Fmu::new();
+    assert_eq!(deserialize(&g, &bytes), OK);
+    assert_eq!(
+        g.run(1.0, 0.1, 10),
+        expected,
+        "bit-exact in another instance"
+    );
+    // Every single corrupted byte and every truncation is refused.
+    let h = Fmu::new();
+    for k in 0..bytes.len() {
+        let mut b = bytes.clone();
+        b[k] ^= 0x5a;
+        assert_eq!(deserialize(&h, &b), ERR, "byte {k} flipped");
+        unsafe { fmi2Reset(h.c) };
+    }
+    for n in 0..bytes.len() {
+        assert_eq!(deserialize(&h, &bytes[..n]), ERR, "truncated to {n}");
+        unsafe { fmi2Reset(h.c) };
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert_eq!(deserialize(&h, &longer), ERR);
+    // A state saved before initialization restores too.
+    let i = Fmu::new();
+    i.set("Ram", 7.25);
+    let early = serialize(&i);
+    assert_eq!(deserialize(&h, &early), OK);
+    unsafe { fmi2EnterInitializationMode(h.c) };
+    assert_eq!(h.get("Ram"), 7.25);
+}
+
+#[test]
+fn instances_are_independent_also_on_threads() {
+    let a = Fmu::new();
+    let b = Fmu::new();
+    assert_eq!(b.set("Cmtp", 2.4e-5), OK);
+    a.start(None);
+    b.start(None);
+    for f in [&a, &b] {
+        f.set("Um", 1.0);
+    }
+    let ra = a.run(0.0, 0.1, 10);
+    let rb = b.run(0.0, 0.1, 10);
+    assert_ne!(ra, rb);
+    let threads: Vec<_> = [None, Some(2.4e-5)]
+        .into_iter()
+        .map(|cmtp| {
+            std::thread::spawn(move || {
+                let f = Fmu::new();
+                if let Some(c) = cmtp {
+                    f.set("Cmtp", c);
+                }
+                f.start(None);
+                f.set("Um", 1.0);
+                f.run(0.0, 0.1, 10)
+            })
+        })
+        .collect();
+    let results: Vec<_> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    assert_eq!(results, [ra, rb]);
+}
+
+#[test]
+fn logging_rules() {
+    let f = Fmu::new();
+    unsafe {
+        let cat = CString::new("logNothing 50%").unwrap();
+        let cats = [cat.as_ptr()];
+        assert_eq!(fmi2SetDebugLogging(f.c, FMI2_TRUE, 1, cats.as_ptr()), ERR);
+        let m = f.last();
+        assert_eq!(m.category, "logStatusError");
+        assert!(
+            m.text.contains("logNothing 50%%"),
+            "percent doubled: {}",
+            m.text
+        );
+        assert!(!m.text.replace("%%", "").contains('%'));
+        fmi2Reset(f.c);
+        // Events are logged only with debug logging on.
+        f.clear();
+        f.start(None);
+        assert!(f.messages().is_empty(), "{:?}", f.messages());
+        fmi2Reset(f.c);
+        let ev = CString::new("logEvents").unwrap();
+        let cats = [ev.as_ptr()];
+        assert_eq!(fmi2SetDebugLogging(f.c, FMI2_TRUE, 1, cats.as_ptr()), OK);
+        f.clear();
+        f.start(None);
+        let m = f.messages();
+        assert!(
+            !m.is_empty()
+                && m.iter()
+                    .all(|m| m.category == "logEvents" && m.status == OK)
+        );
+        // Errors are logged even with debug logging off.
+        assert_eq!(fmi2SetDebugLogging(f.c, FMI2_FALSE, 0, null()), OK);
+        f.clear();
+        assert_eq!(f.step(5.0, 0.1), ERR);
+        assert_eq!(f.messages().len(), 1);
+    }
+}
+
+#[test]
+fn model_exchange_functions_refuse() {
+    let f = Fmu::running(None);
+    unsafe {
+        assert_eq!(fmi2SetTime(f.c, 0.0), ERR);
+        assert!(f.last().text.contains("Co-Simulation only"));
+        assert_eq!(fmi2EnterEventMode(f.c), ERR);
+        assert_eq!(fmi2GetDerivatives(f.c, null_mut(), 0), ERR);
+        assert_eq!(fmi2NewDiscreteStates(null_mut(), null_mut()), ERR);
+    }
+}
