@@ -9,6 +9,8 @@
 
 pub mod config;
 pub mod fmi2;
+#[path = "../fmu/package.rs"]
+pub mod package;
 pub mod plant;
 pub mod simulation;
 pub mod solver;
