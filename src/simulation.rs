@@ -273,6 +273,11 @@ impl Simulation {
         self.input.at(self.time)
     }
 
+    /// The input signal over the current step, as set (before clamping).
+    pub fn input_signal(&self) -> &InputSignal {
+        &self.input
+    }
+
     /// The relative tolerance.
     pub fn tolerance(&self) -> f64 {
         self.integrator.settings().rtol

@@ -25,6 +25,19 @@ struct Cli {
 enum Command {
     /// Simulate a step, a sine or a CSV input table; write CSV and a PNG plot.
     Simulate(SimulateArgs),
+    /// Build the FMI 2.0 Co-Simulation FMU (builds the binary first if needed).
+    Package(PackageArgs),
+}
+
+#[derive(Args)]
+struct PackageArgs {
+    /// Model configuration baked into the FMU: its values become the
+    /// parameters' start values and the binary's defaults.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Where to write the FMU.
+    #[arg(long, value_name = "PATH", default_value = trms::package::DEFAULT_OUT)]
+    out: PathBuf,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -86,6 +99,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate(&args),
+        Command::Package(args) => package(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -188,6 +202,13 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
         last.pitch, last.yaw, last.omega_main, last.omega_tail
     );
     eprintln!("wrote {} and {}", args.out.display(), png.display());
+    Ok(())
+}
+
+fn package(args: &PackageArgs) -> Result<(), String> {
+    let config = load_config(args.config.as_deref())?;
+    let path = trms::package::package(&config, &args.out).map_err(|e| e.to_string())?;
+    eprintln!("wrote {}", path.display());
     Ok(())
 }
 

@@ -697,7 +697,7 @@ impl Instance {
 
 /// The unclamped commands at the simulation's time and their slopes.
 fn current_signal(sim: &Simulation) -> ([f64; 2], [f64; 2]) {
-    let signal = sim.snapshot().input;
+    let signal = *sim.input_signal();
     let dt = sim.time() - signal.t_ref;
     (
         [
