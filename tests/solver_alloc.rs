@@ -1,20 +1,34 @@
 //! Proof that `Rosenbrock::integrate` allocates nothing: a counting global
 //! allocator (its own test binary, since `#[global_allocator]` is per
-//! binary) and a single test, so no other thread allocates meanwhile.
+//! binary) that counts only the allocations of the thread under test, so
+//! the test harness's own threads cannot disturb the count.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use nalgebra::SVector;
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (const-initialized: reading it
+    /// never allocates).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // During thread teardown the slot may be gone; nothing to count then.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -23,7 +37,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -50,7 +64,7 @@ impl OdeSystem<8> for Stiff8 {
 fn integrate_allocates_nothing_after_construction() {
     let mut solver = Rosenbrock::new(SolverSettings::<8>::default()).expect("valid settings");
     let mut x = SVector::<f64, 8>::repeat(0.1);
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut steps = 0;
     for k in 0..200 {
         let (t0, t1) = (k as f64 * 0.01, (k + 1) as f64 * 0.01);
@@ -60,7 +74,7 @@ fn integrate_allocates_nothing_after_construction() {
     // An error path must not allocate either (the error value is plain data).
     solver.restart();
     let err = solver.integrate(&Stiff8, 1.0, &mut x, 0.0).is_err();
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(err);
     assert!(steps >= 200);
     assert_eq!(
