@@ -54,6 +54,11 @@ fn rest_is_kept_and_small_pitch_oscillation_has_the_linearized_frequency() {
     let n = upward_crossings.len();
     assert!(n >= 15, "{n} crossings");
     let period = (upward_crossings[n - 1] - upward_crossings[1]) / (n - 2) as f64;
+    eprintln!(
+        "pitch pendulum: linearization {:.6} rad/s (period {expected_period:.6} s, damping ratio {:.4}), simulated period {period:.6} s",
+        pendulum.im,
+        -pendulum.re / pendulum.norm()
+    );
     assert!(
         (period / expected_period - 1.0).abs() < 1e-3,
         "period {period} vs linearization {expected_period}"
@@ -80,6 +85,7 @@ fn assert_steady(um: f64, ut: f64) {
         // Relative 1e-6; quantities that are zero at the steady state are
         // compared against their natural scale instead.
         let bound = 1e-6 * want.abs().max(1e-3 * scale);
+        eprintln!("Um={um} Ut={ut} {name}: simulated {got:.9}, algebraic {want:.9}");
         assert!(
             (got - want).abs() <= bound,
             "Um={um} Ut={ut} {name}: {got} vs {want}"
@@ -160,6 +166,12 @@ fn power_balance_closes_over_sine_inputs() {
         let x = State::from_fn(|k, _| z[k]);
         let h1 = system.plant.stored_energy(&x).total();
         let imbalance = (h1 - h0 - z[8]).abs();
+        eprintln!(
+            "power audit: H(T)-H(0) {:.9e} J, integral of flows {:.9e} J, imbalance {imbalance:.2e} J of {:.3} J throughput",
+            h1 - h0,
+            z[8],
+            z[9]
+        );
         assert!(z[9] > 1.0, "energy throughput {} J", z[9]);
         assert!(
             imbalance < 1e-6 * z[9],
@@ -272,6 +284,7 @@ fn solver_converges_on_the_seed_sine_cases() {
             .zip(&fine)
             .map(|(a, b)| (a.0 - b.0).abs().max((a.1 - b.1).abs()))
             .fold(0.0, f64::max);
+        eprintln!("sine case {case:?}: max |tol 1e-4 - tol 1e-10| = {worst:.2e} rad");
         assert!(worst < 1e-3, "{case:?}: {worst} rad");
     }
 }
@@ -313,6 +326,10 @@ fn fine_explicit_rk4_agrees_with_the_stiff_solver() {
         .unwrap()
         .integrate(&Smooth(&p), 0.0, &mut x, 5.0)
         .unwrap();
+    eprintln!(
+        "RK4 (h = 20 us) vs Rodas4 (rtol 1e-11) after 5 s: max difference {:.2e}",
+        (x - explicit).amax()
+    );
     for k in 0..8 {
         let scale = explicit[k].abs().max(1e-3);
         assert!(
@@ -335,6 +352,7 @@ fn a_ten_millisecond_step_takes_few_internal_steps() {
         sim.step(0.01).unwrap();
     }
     let steps = sim.statistics().steps as f64 / n as f64;
+    eprintln!("held 0.16 Hz sine at 10 ms, rtol 1e-6: {steps:.2} internal steps per step");
     assert!(steps < 20.0, "{steps} internal steps per 10 ms");
 }
 
