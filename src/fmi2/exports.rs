@@ -466,10 +466,7 @@ unsafe fn get<T>(
         guard(c, function, mask::GET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
-            let values = inst.get(vrs, ty)?;
-            for (o, v) in out.iter_mut().zip(values) {
-                *o = convert(v);
-            }
+            inst.get(vrs, ty, |k, v| out[k] = convert(v))?;
             Ok(Fmi2Status::Ok)
         })
     }
@@ -488,11 +485,8 @@ unsafe fn set<T: Copy>(
     unsafe {
         guard(c, function, mask::SET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
-            let values: Vec<Value> = slice(value, nvr, "value")?
-                .iter()
-                .map(|&v| convert(v))
-                .collect();
-            inst.set(vrs, ty, &values)
+            let values = slice(value, nvr, "value")?;
+            inst.set(vrs, ty, values.iter().map(|&v| convert(v)))
         })
     }
 }

@@ -358,9 +358,9 @@ impl Instance {
     fn running(&mut self) -> Result<&mut Simulation, FmuError> {
         // In stepComplete the simulation exists (built on leaving
         // initialization, kept by every path into stepComplete).
-        self.simulation.as_mut().ok_or(FmuError::InvalidArgument(
-            "the instance has no simulation (not initialized)".into(),
-        ))
+        self.simulation.as_mut().ok_or_else(|| {
+            FmuError::InvalidArgument("the instance has no simulation (not initialized)".into())
+        })
     }
 
     /// fmi2DoStep (section 4.2.2).
@@ -419,52 +419,66 @@ impl Instance {
         Ok(plant.outputs(&s.initial_state(&plant), &u))
     }
 
-    /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...).
-    pub fn get(&self, vrs: &[u32], ty: Type) -> Result<Vec<Value>, FmuError> {
+    /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...),
+    /// handing each value to `write` with its position; allocates nothing.
+    pub fn get(
+        &self,
+        vrs: &[u32],
+        ty: Type,
+        mut write: impl FnMut(usize, Value),
+    ) -> Result<(), FmuError> {
         let mut outputs: Option<Outputs> = None;
-        let mut values = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
+        for (position, &vr) in vrs.iter().enumerate() {
             let v = self.variable(vr, ty)?;
             let s = &self.settings;
-            values.push(match v.access {
-                Access::Input(k) => Value::Real(match &self.simulation {
-                    Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
-                    None => clamp_command(s.inputs[k]).0,
-                }),
-                Access::Output(get) => {
-                    let o = match outputs {
-                        Some(o) => o,
-                        None => *outputs.insert(self.outputs()?),
-                    };
-                    Value::Real(get(&o))
-                }
-                Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
-                Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
-                Access::Tolerance => Value::Real(s.tolerance),
-                Access::StartAtRest => Value::Boolean(s.start_at_rest),
-                Access::InitialPitch => Value::Real(s.initial_pitch),
-                Access::InitialYaw => Value::Real(s.initial_yaw),
-                Access::RestPitch => Value::Real(match &self.simulation {
-                    Some(sim) => sim.plant().beam().rest_pitch(),
-                    None => Plant::new(s.config.parameters, s.config.effects)?
-                        .beam()
-                        .rest_pitch(),
-                }),
-            });
+            write(
+                position,
+                match v.access {
+                    Access::Input(k) => Value::Real(match &self.simulation {
+                        Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
+                        None => clamp_command(s.inputs[k]).0,
+                    }),
+                    Access::Output(get) => {
+                        let o = match outputs {
+                            Some(o) => o,
+                            None => *outputs.insert(self.outputs()?),
+                        };
+                        Value::Real(get(&o))
+                    }
+                    Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
+                    Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
+                    Access::Tolerance => Value::Real(s.tolerance),
+                    Access::StartAtRest => Value::Boolean(s.start_at_rest),
+                    Access::InitialPitch => Value::Real(s.initial_pitch),
+                    Access::InitialYaw => Value::Real(s.initial_yaw),
+                    Access::RestPitch => Value::Real(match &self.simulation {
+                        Some(sim) => sim.plant().beam().rest_pitch(),
+                        None => Plant::new(s.config.parameters, s.config.effects)?
+                            .beam()
+                            .rest_pitch(),
+                    }),
+                },
+            );
         }
-        Ok(values)
+        Ok(())
     }
 
     /// Writes the variables `vrs` of type `ty`, in order, stopping at the
     /// first refusal (the values before it are set). Returns fmi2Warning
     /// when a command was clamped.
-    pub fn set(&mut self, vrs: &[u32], ty: Type, values: &[Value]) -> Result<Fmi2Status, FmuError> {
+    /// Allocates nothing unless a value is refused.
+    pub fn set(
+        &mut self,
+        vrs: &[u32],
+        ty: Type,
+        values: impl Iterator<Item = Value>,
+    ) -> Result<Fmi2Status, FmuError> {
         let mut status = Fmi2Status::Ok;
-        for (&vr, &value) in vrs.iter().zip(values) {
+        for (&vr, value) in vrs.iter().zip(values) {
             let v = self.variable(vr, ty)?;
             self.check_settable(v)?;
-            let (name, access) = (v.name.clone(), v.access);
-            status = status.max(self.set_one(&name, access, value)?);
+            let access = v.access;
+            status = status.max(self.set_one(vr, access, value)?);
         }
         Ok(status)
     }
@@ -493,20 +507,18 @@ impl Instance {
         }
     }
 
-    fn set_one(
-        &mut self,
-        name: &str,
-        access: Access,
-        value: Value,
-    ) -> Result<Fmi2Status, FmuError> {
-        let non_finite = |x: f64| FmuError::NonFinite {
-            name: name.to_string(),
+    /// Sets the variable `vr` (whose row has `access`); its name is looked
+    /// up only for an error message.
+    fn set_one(&mut self, vr: u32, access: Access, value: Value) -> Result<Fmi2Status, FmuError> {
+        let name = |this: &Self| this.variables[vr as usize].name.clone();
+        let non_finite = |this: &Self, x: f64| FmuError::NonFinite {
+            name: name(this),
             value: x,
         };
         match (access, value) {
             (Access::Input(k), Value::Real(x)) => {
                 if !x.is_finite() {
-                    return Err(non_finite(x));
+                    return Err(non_finite(self, x));
                 }
                 self.set_input(k, x)?;
                 if clamp_command(x).1 {
@@ -520,7 +532,7 @@ impl Instance {
             }
             (Access::Parameter(spec), Value::Real(x)) => {
                 if !x.is_finite() {
-                    return Err(non_finite(x));
+                    return Err(non_finite(self, x));
                 }
                 self.settings.config.parameters.set(spec.name, x)?;
             }
@@ -537,7 +549,7 @@ impl Instance {
             (Access::StartAtRest, Value::Boolean(b)) => self.settings.start_at_rest = b,
             (Access::InitialPitch | Access::InitialYaw, Value::Real(x)) => {
                 if !x.is_finite() {
-                    return Err(non_finite(x));
+                    return Err(non_finite(self, x));
                 }
                 if matches!(access, Access::InitialPitch) {
                     self.settings.initial_pitch = x;
@@ -547,7 +559,7 @@ impl Instance {
             }
             _ => {
                 return Err(FmuError::NotSettable {
-                    name: name.to_string(),
+                    name: name(self),
                     state: self.machine.name(),
                     reason: "it is computed by the model",
                 })
