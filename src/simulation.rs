@@ -176,7 +176,8 @@ impl Simulation {
             slope: self.input.slope,
             t_ref: self.time,
         };
-        if new.at(self.time) != self.input.at(self.time) {
+        let (before, after) = (self.input.at(self.time), new.at(self.time));
+        if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
             self.integrator.restart();
         }
         self.input = new;
@@ -341,6 +342,18 @@ impl Simulation {
         sim.statistics = snapshot.statistics;
         Ok(sim)
     }
+}
+
+/// Whether a command changing from `before` to `after` (V) is a jump the
+/// step-size control must restart for. A difference of rounding size is
+/// not: a master that passes secant slopes (u(t+h) - u(t))/h, so that the
+/// ramp ends on the next sample, lands there only to a few ulps, and a
+/// restart per communication step for that would cost a fresh starting
+/// step each time. The bound, 1e-12 V, gives a current transient of about
+/// 1e-12 A (gain ~6.5 V/V over Ra = 8 ohm), below the currents' absolute
+/// tolerance at the tightest admissible rtol (1e-12 x 1 A).
+fn jumps(before: f64, after: f64) -> bool {
+    (after - before).abs() > 1e-12
 }
 
 /// The integrator's settings for a plant: the relative tolerance, and
