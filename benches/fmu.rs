@@ -87,11 +87,27 @@ impl Bench {
     /// checks the two trajectories are bit-identical), and measures its
     /// errors (the solver error only when `solver_error`: it needs a
     /// 1e-12 run of the same case).
-    fn row(&self, signal: Signal, drive: Drive, h: f64, rtol: Option<f64>, solver_error: bool) -> Row {
-        let reps = if h < 5e-3 { self.reps.div_ceil(2) } else { self.reps };
+    fn row(
+        &self,
+        signal: Signal,
+        drive: Drive,
+        h: f64,
+        rtol: Option<f64>,
+        solver_error: bool,
+    ) -> Row {
+        let reps = if h < 5e-3 {
+            self.reps.div_ceil(2)
+        } else {
+            self.reps
+        };
         let (traj, seconds) = self.fmu.timed(signal, drive, h, rtol, reps);
-        let (mirror_traj, stats) =
-            mirror(&self.fmu.config, signal, drive, h, rtol.unwrap_or(DEFAULT_TOLERANCE));
+        let (mirror_traj, stats) = mirror(
+            &self.fmu.config,
+            signal,
+            drive,
+            h,
+            rtol.unwrap_or(DEFAULT_TOLERANCE),
+        );
         let identical = traj.len() == mirror_traj.len()
             && traj
                 .iter()
@@ -100,7 +116,12 @@ impl Bench {
         let solver_error = if solver_error {
             let (reference, _) = self.fmu.run(signal, drive, h, Some(1e-12));
             let every = (GRID / h).round() as usize;
-            let grid: Vec<_> = reference.iter().skip(every - 1).step_by(every).copied().collect();
+            let grid: Vec<_> = reference
+                .iter()
+                .skip(every - 1)
+                .step_by(every)
+                .copied()
+                .collect();
             max_error(&traj, h, &grid)
         } else {
             f64::NAN
@@ -144,8 +165,16 @@ fn main() {
         // One run of one case, for valgrind --tool=callgrind: e.g.
         // TRMS_BENCH_PROFILE=step,held,0.01 (the loop runs 100 s / h times).
         let f: Vec<&str> = case.split(',').collect();
-        let signal = if f[0] == "step" { Signal::Step } else { Signal::Sine };
-        let drive = match f[1] { "held" => Drive::Held, "slopes" => Drive::Slopes, _ => Drive::Secant };
+        let signal = if f[0] == "step" {
+            Signal::Step
+        } else {
+            Signal::Sine
+        };
+        let drive = match f[1] {
+            "held" => Drive::Held,
+            "slopes" => Drive::Slopes,
+            _ => Drive::Secant,
+        };
         let (_, s) = fmu.run(signal, drive, f[2].parse().unwrap(), None);
         println!("{case}: {s} s");
         return;
@@ -185,7 +214,17 @@ fn main() {
     println!("\n== FMU through the C API (dlopen), 100 s simulated, default rtol {DEFAULT_TOLERANCE:e}, min of {reps} runs");
     println!(
         "{:<6} {:<6} {:>6} {:>12} {:>11} {:>9} {:>9} {:>9} {:>11} {:>11} {:>5}",
-        "input", "drive", "h", "real-time x", "us/doStep", "steps/cs", "rej/cs", "rhs/cs", "solver err", "exact err", "bits"
+        "input",
+        "drive",
+        "h",
+        "real-time x",
+        "us/doStep",
+        "steps/cs",
+        "rej/cs",
+        "rhs/cs",
+        "solver err",
+        "exact err",
+        "bits"
     );
     let mut rows = Vec::new();
     for (s, d, h) in cases {
@@ -220,7 +259,10 @@ fn main() {
     // The communication steps a master may pick for a target accuracy
     // (run.py matches scipy's tolerance to these errors).
     println!("\n== sine with slopes, default rtol: error against communication step");
-    println!("{:>6} {:>12} {:>11} {:>9} {:>11}", "h", "real-time x", "us/doStep", "steps/cs", "exact err");
+    println!(
+        "{:>6} {:>12} {:>11} {:>9} {:>11}",
+        "h", "real-time x", "us/doStep", "steps/cs", "exact err"
+    );
     let mut ladder = Vec::new();
     for h in [1e-2, 5e-3, 2e-3, 1e-3] {
         let r = bench.row(Signal::Sine, Drive::Slopes, h, None, false);

@@ -6,19 +6,10 @@
 //! The exported functions are called from the rlib (`trms::fmi2::exports`),
 //! the same code as the FMU's binary.
 //!
-//! What holds today: `Simulation::step` (the integration, with held,
-//! ramped and jumping inputs) and fmi2SetRealInputDerivatives allocate
-//! nothing. What does not, all in src/fmi2 (not this branch's to change):
-//! - fmi2DoStep allocates once per call: `Instance::running` builds its
-//!   error eagerly, `ok_or(FmuError::InvalidArgument("...".into()))`, a
-//!   String allocated and dropped on every successful call (`ok_or_else`
-//!   fixes it).
-//! - fmi2SetReal clones each variable's name and collects the values into
-//!   a Vec; fmi2GetReal returns a Vec.
-//!
-//! The `*_allocations` tests pin today's counts (so a regression is
-//! noticed); the ignored `*_allocate_nothing` tests are the goal, to be
-//! un-ignored with the fixes in src/fmi2.
+//! `Simulation::step` (the integration, with held, ramped and jumping
+//! inputs), fmi2DoStep, fmi2SetRealInputDerivatives, and fmi2SetReal /
+//! fmi2GetReal of inputs and outputs allocate nothing: error messages are
+//! built only when a call is refused.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -108,7 +99,10 @@ fn running() -> Fmi2Component {
             FMI2_FALSE,
         );
         assert!(!c.is_null());
-        assert_eq!(fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0), Fmi2Status::Ok);
+        assert_eq!(
+            fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
+            Fmi2Status::Ok
+        );
         assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
         assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
         c
@@ -137,13 +131,18 @@ fn do_step_counts() -> (usize, usize) {
         let (u, d) = sine(t);
         // SAFETY: valid instance and arrays of 2.
         unsafe {
-            assert_eq!(fmi2SetReal(c, INPUTS.as_ptr(), 2, u.as_ptr()), Fmi2Status::Ok);
+            assert_eq!(
+                fmi2SetReal(c, INPUTS.as_ptr(), 2, u.as_ptr()),
+                Fmi2Status::Ok
+            );
             der_allocs += allocations_of(|| {
                 let orders = [1, 1];
-                let s = fmi2SetRealInputDerivatives(c, INPUTS.as_ptr(), 2, orders.as_ptr(), d.as_ptr());
+                let s =
+                    fmi2SetRealInputDerivatives(c, INPUTS.as_ptr(), 2, orders.as_ptr(), d.as_ptr());
                 assert_eq!(s, Fmi2Status::Ok);
             });
-            step_allocs += allocations_of(|| assert_eq!(fmi2DoStep(c, t, h, FMI2_TRUE), Fmi2Status::Ok));
+            step_allocs +=
+                allocations_of(|| assert_eq!(fmi2DoStep(c, t, h, FMI2_TRUE), Fmi2Status::Ok));
         }
     }
     // Held inputs too (the step case: no restart after the first step).
@@ -151,8 +150,12 @@ fn do_step_counts() -> (usize, usize) {
         let t = k as f64 * h;
         // SAFETY: as above.
         unsafe {
-            assert_eq!(fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.2, 0.0].as_ptr()), Fmi2Status::Ok);
-            step_allocs += allocations_of(|| assert_eq!(fmi2DoStep(c, t, h, FMI2_TRUE), Fmi2Status::Ok));
+            assert_eq!(
+                fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.2, 0.0].as_ptr()),
+                Fmi2Status::Ok
+            );
+            step_allocs +=
+                allocations_of(|| assert_eq!(fmi2DoStep(c, t, h, FMI2_TRUE), Fmi2Status::Ok));
         }
     }
     // SAFETY: valid instance.
@@ -161,15 +164,6 @@ fn do_step_counts() -> (usize, usize) {
 }
 
 #[test]
-fn do_step_allocations() {
-    let (step, der) = do_step_counts();
-    assert_eq!(der, 0, "fmi2SetRealInputDerivatives allocated {der} times");
-    // One per call today (the eager error String of Instance::running).
-    assert!(step <= 600, "fmi2DoStep allocated {step} times in 600 steps");
-}
-
-#[test]
-#[ignore = "src/fmi2/instance.rs Instance::running builds its error String eagerly (ok_or); fix there"]
 fn do_step_allocates_nothing() {
     assert_eq!(do_step_counts(), (0, 0));
 }
@@ -212,10 +206,16 @@ fn set_and_get_counts() -> (usize, usize) {
         fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.0, 0.5].as_ptr());
         fmi2GetReal(c, OUTPUTS.as_ptr(), 2, y.as_mut_ptr());
         let set = allocations_of(|| {
-            assert_eq!(fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.2, 0.0].as_ptr()), Fmi2Status::Ok)
+            assert_eq!(
+                fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.2, 0.0].as_ptr()),
+                Fmi2Status::Ok
+            )
         });
         let get = allocations_of(|| {
-            assert_eq!(fmi2GetReal(c, OUTPUTS.as_ptr(), 2, y.as_mut_ptr()), Fmi2Status::Ok)
+            assert_eq!(
+                fmi2GetReal(c, OUTPUTS.as_ptr(), 2, y.as_mut_ptr()),
+                Fmi2Status::Ok
+            )
         });
         (set, get)
     };
@@ -225,16 +225,6 @@ fn set_and_get_counts() -> (usize, usize) {
 }
 
 #[test]
-fn set_and_get_real_allocations() {
-    // Today: SetReal of 2 inputs = 1 Vec of values + 1 name clone per
-    // variable; GetReal = 1 Vec. Small, bounded, and not on fmi2DoStep.
-    let (set, get) = set_and_get_counts();
-    assert!(set <= 3, "fmi2SetReal of 2 inputs allocated {set} times");
-    assert!(get <= 1, "fmi2GetReal of 2 outputs allocated {get} times");
-}
-
-#[test]
-#[ignore = "src/fmi2 allocates in Instance::set/get (a Vec and name clones); fix there"]
 fn set_and_get_real_allocate_nothing() {
     assert_eq!(set_and_get_counts(), (0, 0));
 }

@@ -24,7 +24,7 @@ use std::ptr::null;
 use nalgebra::SMatrix;
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
-use trms::plant::{Inputs, Parameters, Plant, State, Effects, STATES};
+use trms::plant::{Effects, Inputs, Parameters, Plant, State, STATES};
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
 use trms::variables::model_description::guid;
 
@@ -91,13 +91,19 @@ fn run_fmu(h: f64, drive: Drive) -> Vec<[f64; 2]> {
             FMI2_FALSE,
         );
         assert!(!c.is_null());
-        assert_eq!(fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0), Fmi2Status::Ok);
+        assert_eq!(
+            fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
+            Fmi2Status::Ok
+        );
         assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
         assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
         for k in 0..n {
             let t = k as f64 * h;
             let u = [sine(t); 2];
-            assert_eq!(fmi2SetReal(c, inputs.as_ptr(), 2, u.as_ptr()), Fmi2Status::Ok);
+            assert_eq!(
+                fmi2SetReal(c, inputs.as_ptr(), 2, u.as_ptr()),
+                Fmi2Status::Ok
+            );
             let slope = match drive {
                 Drive::Held => None,
                 Drive::Tangent => Some(sine_slope(t)),
@@ -105,13 +111,17 @@ fn run_fmu(h: f64, drive: Drive) -> Vec<[f64; 2]> {
             };
             if let Some(d) = slope {
                 let d = [d; 2];
-                let s = fmi2SetRealInputDerivatives(c, inputs.as_ptr(), 2, orders.as_ptr(), d.as_ptr());
+                let s =
+                    fmi2SetRealInputDerivatives(c, inputs.as_ptr(), 2, orders.as_ptr(), d.as_ptr());
                 assert_eq!(s, Fmi2Status::Ok);
             }
             assert_eq!(fmi2DoStep(c, t, h, FMI2_TRUE), Fmi2Status::Ok);
             if (k + 1) % every == 0 {
                 let mut y = [0.0; 2];
-                assert_eq!(fmi2GetReal(c, outputs.as_ptr(), 2, y.as_mut_ptr()), Fmi2Status::Ok);
+                assert_eq!(
+                    fmi2GetReal(c, outputs.as_ptr(), 2, y.as_mut_ptr()),
+                    Fmi2Status::Ok
+                );
                 out.push(y);
             }
         }
@@ -125,7 +135,10 @@ struct ExactSine(Plant);
 
 impl ExactSine {
     fn u(t: f64) -> Inputs {
-        Inputs { um: sine(t), ut: sine(t) }
+        Inputs {
+            um: sine(t),
+            ut: sine(t),
+        }
     }
 }
 
@@ -188,8 +201,14 @@ fn slopes_make_the_sine_error_far_smaller_and_second_order() {
     // Far below: the measured ratio is about 6 at 10 ms (see the module
     // comment for why not more); 4x leaves room for the noise of a
     // different machine's libm, none for a broken ramp.
-    assert!(ramp10 * 4.0 < held10, "held {held10:e} vs slopes {ramp10:e}");
-    assert!(secant10 * 4.0 < held10, "held {held10:e} vs secant {secant10:e}");
+    assert!(
+        ramp10 * 4.0 < held10,
+        "held {held10:e} vs slopes {ramp10:e}"
+    );
+    assert!(
+        secant10 * 4.0 < held10,
+        "held {held10:e} vs secant {secant10:e}"
+    );
     // The orders: halving h halves the held error (O(h)) and quarters the
     // ramp's (O(h^2)).
     let (held_order, ramp_order) = ((held10 / held5).log2(), (ramp10 / ramp5).log2());

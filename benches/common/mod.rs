@@ -105,7 +105,8 @@ type Instantiate = unsafe extern "C" fn(
     Fmi2Boolean,
     Fmi2Boolean,
 ) -> Fmi2Component;
-type Setup = unsafe extern "C" fn(Fmi2Component, Fmi2Boolean, f64, f64, Fmi2Boolean, f64) -> Fmi2Status;
+type Setup =
+    unsafe extern "C" fn(Fmi2Component, Fmi2Boolean, f64, f64, Fmi2Boolean, f64) -> Fmi2Status;
 type Simple = unsafe extern "C" fn(Fmi2Component) -> Fmi2Status;
 type Free = unsafe extern "C" fn(Fmi2Component);
 type SetReal = unsafe extern "C" fn(Fmi2Component, *const u32, usize, *const f64) -> Fmi2Status;
@@ -161,12 +162,17 @@ fn logger() -> Fmi2CallbackLogger {
 /// The value of attribute `attr` in the first element of `xml` whose text
 /// contains `anchor` (enough for the generated modelDescription.xml).
 fn attribute(xml: &str, anchor: &str, attr: &str) -> String {
-    let at = xml.find(anchor).unwrap_or_else(|| panic!("{anchor} not in the model description"));
+    let at = xml
+        .find(anchor)
+        .unwrap_or_else(|| panic!("{anchor} not in the model description"));
     let start = xml[..at].rfind('<').unwrap();
     let end = at + xml[at..].find('>').unwrap();
     let element = &xml[start..end];
     let key = format!("{attr}=\"");
-    let k = element.find(&key).unwrap_or_else(|| panic!("no {attr} in {element}")) + key.len();
+    let k = element
+        .find(&key)
+        .unwrap_or_else(|| panic!("no {attr} in {element}"))
+        + key.len();
     element[k..k + element[k..].find('"').unwrap()].to_string()
 }
 
@@ -174,14 +180,24 @@ impl Fmu {
     /// Unpacks `fmu` and loads `binaries/linux64/<modelIdentifier>.so`.
     pub fn load(fmu: &Path) -> Fmu {
         let dir = tempfile::tempdir().expect("temp dir");
-        let file = std::fs::File::open(fmu)
-            .unwrap_or_else(|e| panic!("{}: {e} (build it: cargo run --release -- package)", fmu.display()));
-        zip::ZipArchive::new(file).expect("FMU is a zip").extract(dir.path()).expect("unzip");
+        let file = std::fs::File::open(fmu).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (build it: cargo run --release -- package)",
+                fmu.display()
+            )
+        });
+        zip::ZipArchive::new(file)
+            .expect("FMU is a zip")
+            .extract(dir.path())
+            .expect("unzip");
         let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).unwrap();
         let id = attribute(&xml, "<CoSimulation", "modelIdentifier");
         let guid = attribute(&xml, "<fmiModelDescription", "guid");
-        let vr = ["\"Um\"", "\"Ut\"", "\"pitch\"", "\"yaw\""]
-            .map(|n| attribute(&xml, &format!("name={n}"), "valueReference").parse().unwrap());
+        let vr = ["\"Um\"", "\"Ut\"", "\"pitch\"", "\"yaw\""].map(|n| {
+            attribute(&xml, &format!("name={n}"), "valueReference")
+                .parse()
+                .unwrap()
+        });
         let so = dir.path().join(format!("binaries/linux64/{id}.so"));
         let cso = CString::new(so.to_str().unwrap()).unwrap();
         // SAFETY: loading a shared library; its initializers are Rust's.
@@ -206,15 +222,23 @@ impl Fmu {
         // signature the types above transcribe.
         unsafe {
             Fmu {
-                instantiate: std::mem::transmute::<*mut c_void, Instantiate>(sym("fmi2Instantiate")),
+                instantiate: std::mem::transmute::<*mut c_void, Instantiate>(sym(
+                    "fmi2Instantiate",
+                )),
                 setup: std::mem::transmute::<*mut c_void, Setup>(sym("fmi2SetupExperiment")),
-                enter_init: std::mem::transmute::<*mut c_void, Simple>(sym("fmi2EnterInitializationMode")),
-                exit_init: std::mem::transmute::<*mut c_void, Simple>(sym("fmi2ExitInitializationMode")),
+                enter_init: std::mem::transmute::<*mut c_void, Simple>(sym(
+                    "fmi2EnterInitializationMode",
+                )),
+                exit_init: std::mem::transmute::<*mut c_void, Simple>(sym(
+                    "fmi2ExitInitializationMode",
+                )),
                 terminate: std::mem::transmute::<*mut c_void, Simple>(sym("fmi2Terminate")),
                 free: std::mem::transmute::<*mut c_void, Free>(sym("fmi2FreeInstance")),
                 set_real: std::mem::transmute::<*mut c_void, SetReal>(sym("fmi2SetReal")),
                 get_real: std::mem::transmute::<*mut c_void, GetReal>(sym("fmi2GetReal")),
-                set_der: std::mem::transmute::<*mut c_void, SetDer>(sym("fmi2SetRealInputDerivatives")),
+                set_der: std::mem::transmute::<*mut c_void, SetDer>(sym(
+                    "fmi2SetRealInputDerivatives",
+                )),
                 do_step: std::mem::transmute::<*mut c_void, DoStep>(sym("fmi2DoStep")),
                 _dir: dir,
                 handle,
@@ -233,7 +257,13 @@ impl Fmu {
     /// fmi2DoStep, fmi2GetReal(pitch, yaw). Returns (pitch, yaw) after every
     /// step (into a buffer allocated before the clock starts) and the wall
     /// time of the stepping loop alone, s.
-    pub fn run(&self, signal: Signal, drive: Drive, h: f64, rtol: Option<f64>) -> (Vec<[f64; 2]>, f64) {
+    pub fn run(
+        &self,
+        signal: Signal,
+        drive: Drive,
+        h: f64,
+        rtol: Option<f64>,
+    ) -> (Vec<[f64; 2]>, f64) {
         let n = (HORIZON / h).round() as usize;
         let mut out = vec![[0.0f64; 2]; n];
         let callbacks = Fmi2CallbackFunctions {
@@ -260,19 +290,38 @@ impl Fmu {
                 FMI2_FALSE,
             );
             assert!(!c.is_null(), "fmi2Instantiate failed");
-            ok((self.setup)(c, rtol.is_some() as i32, rtol.unwrap_or(0.0), 0.0, FMI2_FALSE, 0.0), "setup");
+            ok(
+                (self.setup)(
+                    c,
+                    rtol.is_some() as i32,
+                    rtol.unwrap_or(0.0),
+                    0.0,
+                    FMI2_FALSE,
+                    0.0,
+                ),
+                "setup",
+            );
             ok((self.enter_init)(c), "enter init");
             ok((self.exit_init)(c), "exit init");
             let start = Instant::now();
             for (k, o) in out.iter_mut().enumerate() {
                 let t = k as f64 * h;
                 let u = signal.value(t);
-                ok((self.set_real)(c, inputs.as_ptr(), 2, u.as_ptr()), "fmi2SetReal");
+                ok(
+                    (self.set_real)(c, inputs.as_ptr(), 2, u.as_ptr()),
+                    "fmi2SetReal",
+                );
                 if let Some(d) = drive.slope(signal, t, h) {
-                    ok((self.set_der)(c, inputs.as_ptr(), 2, orders.as_ptr(), d.as_ptr()), "fmi2SetRealInputDerivatives");
+                    ok(
+                        (self.set_der)(c, inputs.as_ptr(), 2, orders.as_ptr(), d.as_ptr()),
+                        "fmi2SetRealInputDerivatives",
+                    );
                 }
                 ok((self.do_step)(c, t, h, FMI2_TRUE), "fmi2DoStep");
-                ok((self.get_real)(c, outputs.as_ptr(), 2, o.as_mut_ptr()), "fmi2GetReal");
+                ok(
+                    (self.get_real)(c, outputs.as_ptr(), 2, o.as_mut_ptr()),
+                    "fmi2GetReal",
+                );
             }
             let elapsed = start.elapsed().as_secs_f64();
             ok((self.terminate)(c), "terminate");
@@ -283,7 +332,14 @@ impl Fmu {
     }
 
     /// The minimum wall time of `reps` runs (and the last trajectory).
-    pub fn timed(&self, signal: Signal, drive: Drive, h: f64, rtol: Option<f64>, reps: usize) -> (Vec<[f64; 2]>, f64) {
+    pub fn timed(
+        &self,
+        signal: Signal,
+        drive: Drive,
+        h: f64,
+        rtol: Option<f64>,
+        reps: usize,
+    ) -> (Vec<[f64; 2]>, f64) {
         let mut best = f64::INFINITY;
         let mut traj = Vec::new();
         for _ in 0..reps.max(1) {
@@ -318,7 +374,13 @@ fn current_signal(sim: &Simulation) -> ([f64; 2], [f64; 2]) {
 /// variable, then `set_input_derivatives` per variable, then `step`), so
 /// that the trajectory is the FMU's bit for bit (checked by the caller)
 /// and the integrator's counters can be read.
-pub fn mirror(config: &Config, signal: Signal, drive: Drive, h: f64, rtol: f64) -> (Vec<[f64; 2]>, Statistics) {
+pub fn mirror(
+    config: &Config,
+    signal: Signal,
+    drive: Drive,
+    h: f64,
+    rtol: f64,
+) -> (Vec<[f64; 2]>, Statistics) {
     let plant = config.plant().expect("valid config");
     let mut sim = Simulation::at_rest(plant, rtol).expect("simulation");
     sim.set_inputs(0.0, 0.0).unwrap();
@@ -390,7 +452,10 @@ pub fn exact_reference(config: &Config, signal: Signal, rtol: f64) -> Vec<[f64; 
         max_steps_per_call: 10_000_000,
     })
     .unwrap();
-    let ode = ExactInput { plant: &plant, signal };
+    let ode = ExactInput {
+        plant: &plant,
+        signal,
+    };
     let mut x = plant.rest_state();
     let n = (HORIZON / GRID).round() as usize;
     let mut out = Vec::with_capacity(n);
@@ -406,7 +471,10 @@ pub fn exact_reference(config: &Config, signal: Signal, rtol: f64) -> Vec<[f64; 
 /// trajectory sampled every `h` against a reference on the grid.
 pub fn max_error(traj: &[[f64; 2]], h: f64, reference: &[[f64; 2]]) -> f64 {
     let every = (GRID / h).round() as usize;
-    assert!(every >= 1 && (every as f64 * h - GRID).abs() < 1e-12, "h must divide the grid");
+    assert!(
+        every >= 1 && (every as f64 * h - GRID).abs() < 1e-12,
+        "h must divide the grid"
+    );
     let mut e: f64 = 0.0;
     for (k, r) in reference.iter().enumerate() {
         let s = traj[(k + 1) * every - 1];
