@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Runs every test: builds the FMU, runs the Rust tests, then the Python
+# tests that load target/fmu/TRMS.fmu through fmpy as users do.
+# Exits non-zero if anything fails (pytest's "no tests collected" included).
+set -euo pipefail
+cd "$(dirname "$0")"
+source scripts/venv.sh
+
+# The Rust test command, in this one place.
+CARGO_TEST=(cargo test --release)
+
+ensure_venv
+
+echo "== building the FMU: cargo run --release -- package"
+cargo run --release -- package
+
+failed=()
+echo "== Rust tests: ${CARGO_TEST[*]}"
+"${CARGO_TEST[@]}" || failed+=("${CARGO_TEST[*]}")
+
+echo "== Python tests: pytest tests/python -q"
+set +e
+.venv/bin/python -m pytest tests/python -q
+rc=$?
+set -e
+if [[ $rc -eq 5 ]]; then
+    failed+=("pytest (no tests collected)")
+elif [[ $rc -ne 0 ]]; then
+    failed+=("pytest (exit $rc)")
+fi
+
+if [[ ${#failed[@]} -gt 0 ]]; then
+    printf 'FAILED: %s\n' "${failed[@]}" >&2
+    exit 1
+fi
