@@ -133,7 +133,9 @@ class Model:
         bound = abs(V) / Ka * 1.01  # |w| < |V|/Ka: the current would reverse
         return brentq(f, -bound, bound, xtol=1e-14, rtol=1e-15)
 
-    def steady_state(self, Um, Ut):
+    def steady_state(self, Um, Ut, reaction_torque=True):
+        """Outputs at rest under constant inputs. reaction_torque=False drops
+        the +D_t (pitch) and -D_m cos(theta) (yaw) terms (MODEL.md sec. 6)."""
         p = self.p
         Vm, Vt = self.Vm(Um), self.Vt(Ut)
         w_m = self.rotor_speed(Vm, p["Ram"], p["Kam"], p["Cmv"], p["Cdm"])
@@ -143,13 +145,14 @@ class Model:
         F_m, F_t = self.thrust_main(w_m), self.thrust_tail(w_t)
         D_m = p["Cdm"] * w_m * abs(w_m)
         D_t = p["Cdt"] * w_t * abs(w_t)
+        r = 1.0 if reaction_torque else 0.0
         # pitch balance: G1 cos + G2 sin = lm F_m + D_t, i.e.
         # R sin(theta - theta0) = lm F_m + D_t with R = hypot(G1, G2)
         R = math.hypot(self.G1, self.G2)
-        theta = self.theta0 + math.asin((p["lm"] * F_m + D_t) / R)
+        theta = self.theta0 + math.asin((p["lm"] * F_m + r * D_t) / R)
         # yaw balance: M_cable(psi) = (lt F_t - D_m) cos(theta); M_cable is
         # monotone (K(psi) > 0 for the defaults), so brentq finds the root.
-        rhs = (p["lt"] * F_t - D_m) * math.cos(theta)
+        rhs = (p["lt"] * F_t - r * D_m) * math.cos(theta)
         psi = brentq(lambda s: self.M_cable(s) - rhs, -6.0, 6.0, xtol=1e-14, rtol=1e-15)
         return dict(pitch=theta, yaw=psi, omega_main=w_m, omega_tail=w_t,
                     i_main=i_m, i_tail=i_t, thrust_main=F_m, thrust_tail=F_t,
@@ -159,3 +162,78 @@ class Model:
         """Small-oscillation angular frequency about the rest (rad/s):
         stiffness d/dtheta (G1 cos + G2 sin) at theta0 = R, inertia I_y."""
         return math.sqrt(math.hypot(self.G1, self.G2) / self.I_y)
+
+    # --- energy (MODEL.md section 4, power balance) --------------------------
+    def potential(self, theta):
+        return self.G1 * math.sin(theta) - self.G2 * math.cos(theta)
+
+    def cable_energy(self, psi):
+        p, a = self.p, abs(psi)
+        return p["K3"] * a**5 / 20 + p["K2"] * a**4 / 12 + p["K1"] * a**3 / 6 + p["K0"] * a**2 / 2
+
+    def stored_energy_at_rest(self, ss):
+        """H for a beam at rest (theta' = psi' = 0) with spinning rotors."""
+        p = self.p
+        kinetic = 0.5 * self.J_m * ss["omega_main"] ** 2 + 0.5 * self.J_t * ss["omega_tail"] ** 2
+        magnetic = 0.5 * p["Lam"] * ss["i_main"] ** 2 + 0.5 * p["Lat"] * ss["i_tail"] ** 2
+        return kinetic + self.potential(ss["pitch"]) + self.cable_energy(ss["yaw"]) + magnetic
+
+    # --- the state equations (section 4), for scipy's stiff integrators ----
+    def rhs(self, t, x, Um, Ut, reaction_torque=True):
+        """dx/dt for x = [theta, psi, p_theta, p_psi, h_m, h_t, i_m, i_t] with
+        constant inputs; effects on (MODEL.md section 6 defaults), except
+        reaction_torque if switched off."""
+        p = self.p
+        theta, psi, p_th, p_ps, h_m, h_t, i_m, i_t = x
+        s, c = math.sin(theta), math.cos(theta)
+        J_psi = self.I_x * s * s + self.I_z * c * c
+        w_m, w_t = h_m / self.J_m, h_t / self.J_t
+        if reaction_torque:
+            th_d = (p_th + h_t) / self.I_y
+            ps_d = (p_ps - h_m * c) / J_psi
+            W_m, W_t = w_m - ps_d * c, w_t + th_d
+        else:
+            th_d = p_th / self.I_y
+            ps_d = p_ps / J_psi
+            W_m, W_t = w_m, w_t
+        F_m, F_t = self.thrust_main(w_m), self.thrust_tail(w_t)
+        D_m = p["Cdm"] * w_m * abs(w_m)
+        D_t = p["Cdt"] * w_t * abs(w_t)
+        gyro = -h_m * ps_d * s if reaction_torque else 0.0
+        dp_th = ((self.I_x - self.I_z) * ps_d**2 * s * c + gyro
+                 - self.G1 * c - self.G2 * s + p["lm"] * F_m
+                 + (D_t if reaction_torque else 0.0) - p["r_theta"] * th_d)
+        dp_ps = (p["lt"] * F_t * c - (D_m * c if reaction_torque else 0.0)
+                 - p["r_psi"] * ps_d - self.M_cable(psi))
+        dh_m = p["Kam"] * i_m - p["Cmv"] * W_m - D_m
+        dh_t = p["Kat"] * i_t - p["Ctv"] * W_t - D_t
+        di_m = (self.Vm(Um) - p["Ram"] * i_m - p["Kam"] * W_m) / p["Lam"]
+        di_t = (self.Vt(Ut) - p["Rat"] * i_t - p["Kat"] * W_t) / p["Lat"]
+        return [th_d, ps_d, dp_th, dp_ps, dh_m, dh_t, di_m, di_t]
+
+    def flows(self, x, reaction_torque=True):
+        """(pitch_rate, yaw_rate, omega_main, omega_tail) of a state."""
+        theta, psi, p_th, p_ps, h_m, h_t, i_m, i_t = x
+        s, c = math.sin(theta), math.cos(theta)
+        J_psi = self.I_x * s * s + self.I_z * c * c
+        w_m, w_t = h_m / self.J_m, h_t / self.J_t
+        if reaction_torque:
+            th_d = (p_th + h_t) / self.I_y
+            ps_d = (p_ps - h_m * c) / J_psi
+            return th_d, ps_d, w_m - ps_d * c, w_t + th_d
+        return p_th / self.I_y, p_ps / J_psi, w_m, w_t
+
+    def rest_state(self, theta=None, psi=0.0):
+        """Everything at rest at (theta, psi) (default: the rest pitch)."""
+        return [self.theta0 if theta is None else theta, psi, 0, 0, 0, 0, 0, 0]
+
+    def integrate(self, t_eval, Um, Ut, x0=None, reaction_torque=True, rtol=1e-10, atol=1e-12):
+        """The state equations integrated by scipy's Radau (stiff, implicit)
+        from x0 (default: the rest state) with constant inputs."""
+        from scipy.integrate import solve_ivp
+        x0 = self.rest_state() if x0 is None else x0
+        sol = solve_ivp(self.rhs, (t_eval[0], t_eval[-1]), x0, method="Radau",
+                        t_eval=t_eval, rtol=rtol, atol=atol,
+                        args=(Um, Ut, reaction_torque))
+        assert sol.success, sol.message
+        return sol

@@ -1,0 +1,46 @@
+"""Fixtures of the Python tests. Nothing is built here: test.sh builds the
+FMU (`cargo run --release -- package`) before pytest runs; a missing FMU
+or reference binary is a failure, not a skip."""
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from helpers import FMU_PATH, TRMS_BIN  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    if not FMU_PATH.is_file():
+        pytest.fail(f"{FMU_PATH} does not exist: build it with "
+                    "`cargo run --release -- package` (./test.sh does this first)",
+                    pytrace=False)
+    return FMU_PATH
+
+
+@pytest.fixture(scope="session")
+def trms_bin():
+    if not TRMS_BIN.is_file():
+        pytest.fail(f"{TRMS_BIN} does not exist: build it with `cargo build --release` "
+                    "(./test.sh does this first)", pytrace=False)
+    return TRMS_BIN
+
+
+@pytest.fixture(scope="session")
+def model_description(fmu_path):
+    from fmpy import read_model_description
+    return read_model_description(str(fmu_path))
+
+
+@pytest.fixture(scope="session")
+def unzipped(fmu_path):
+    """The FMU extracted once, for the low-level (FMU2Slave) tests."""
+    from fmpy import extract
+    d = extract(str(fmu_path), unzipdir=tempfile.mkdtemp(prefix="trms-fmu-"))
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
