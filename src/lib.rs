@@ -9,7 +9,11 @@
 
 pub mod config;
 pub mod experiment;
+pub mod fmi2;
+#[path = "../fmu/package.rs"]
+pub mod package;
 pub mod plant;
 pub mod plot;
 pub mod simulation;
 pub mod solver;
+pub mod variables;
