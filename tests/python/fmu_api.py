@@ -124,10 +124,15 @@ class Slave:
         return s
 
     def free(self):
+        """fmi2FreeInstance and dlclose, once (a second dlclose would drop
+        another holder's reference to the shared library)."""
+        if self.fmu is None:
+            return
         if self.fmu.component:
             self.fmu.fmi2FreeInstance(self.fmu.component)
             self.fmu.component = None
         self.fmu.freeLibrary()
+        self.fmu = None
 
     # --- values -------------------------------------------------------------
     def _refs(self, names):
