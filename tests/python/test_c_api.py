@@ -640,3 +640,103 @@ def test_input_derivative_rules(new):
     assert s.set_input_derivatives({"pitch": 1.0}) == ERROR, "outputs have no input derivative"
     s2 = started(new, name="b")
     assert s2.set_input_derivatives({"Um": 1.0}, order=0) == ERROR, "order >= 1"
+
+
+# --- exports, capabilities not offered, parameter checks ---------------------------
+
+COMMON = ["GetTypesPlatform", "GetVersion", "SetDebugLogging", "Instantiate", "FreeInstance",
+          "SetupExperiment", "EnterInitializationMode", "ExitInitializationMode", "Terminate",
+          "Reset", "GetReal", "GetInteger", "GetBoolean", "GetString", "SetReal", "SetInteger",
+          "SetBoolean", "SetString", "GetFMUstate", "SetFMUstate", "FreeFMUstate",
+          "SerializedFMUstateSize", "SerializeFMUstate", "DeSerializeFMUstate",
+          "GetDirectionalDerivative"]
+CO_SIM = ["SetRealInputDerivatives", "GetRealOutputDerivatives", "DoStep", "CancelStep",
+          "GetStatus", "GetRealStatus", "GetIntegerStatus", "GetBooleanStatus", "GetStringStatus"]
+
+
+def test_every_common_and_co_simulation_function_is_exported(unzipped):
+    import ctypes
+    so = ctypes.CDLL(str(Path(unzipped) / "binaries" / "linux64" / "TRMS.so"))
+    missing = [f"fmi2{n}" for n in COMMON + CO_SIM if not hasattr(so, f"fmi2{n}")]
+    assert missing == []
+
+
+def test_capabilities_not_offered_answer_error(new):
+    """providesDirectionalDerivative is false and maxOutputDerivativeOrder
+    is 0: both calls are exported but refused with a reason; fmi2GetStatus
+    (only defined after fmi2Pending) likewise."""
+    from fmu_api import status_of
+    from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+    s = started(new)
+    vr = (fmi2ValueReference * 1)(s.vr["pitch"])
+    kn = (fmi2ValueReference * 1)(s.vr["Um"])
+    dk, dv = (fmi2Real * 1)(1.0), (fmi2Real * 1)()
+    assert status_of(s.fmu.fmi2GetDirectionalDerivative, s.fmu.component, vr, 1, kn, 1, dk,
+                     dv) == ERROR
+    assert errors(s)
+    s2 = started(new, name="b")
+    assert status_of(s2.fmu.getRealOutputDerivatives, [s2.vr["pitch"]], [1]) == ERROR
+    assert errors(s2)
+    s3 = started(new, name="c")
+    assert s3.do_step(0.1) == OK
+    assert status_of(s3.fmu.getStatus, 0) == ERROR
+
+
+def test_parameter_values_are_checked(new, model_description):
+    """Values outside a declared min (lm >= 0) and integrator tolerances
+    outside the declared [min, max] of `tolerance` are refused."""
+    s = new()
+    assert s.setup() == OK
+    assert s.set_real({"lm": -1.0}) == ERROR
+    tol = {v.name: v for v in model_description.modelVariables}["tolerance"]
+    s2 = new(name="b")
+    assert s2.setup(0.0, None, float(tol.max) * 10) == ERROR
+    s3 = new(name="c")
+    assert s3.set_real({"tolerance": float(tol.min) / 10}) == ERROR
+
+
+def test_fixed_parameters_cannot_change_after_initialization(new):
+    s = started(new)
+    assert s.set_boolean({"start_at_rest": False}) == ERROR
+    s2 = started(new, name="b")
+    assert s2.set_real({"initial_pitch": 0.1}) == ERROR
+
+
+def test_tunable_effect_switch_acts_mid_run(new):
+    """armature_inductance switched off at t = 1 s (a tunable parameter, set
+    in stepComplete): from then on the current is quasi-static,
+    i = (Vm(Um) - Kam W_m) / Ram (MODEL.md section 6), exactly."""
+    s = started(new)
+    s.set_real({"Um": 1.0})
+    run(s, 100, 0.01)
+    assert s.set_boolean({"armature_inductance.enabled": False}) == OK
+    out = run(s, 50, 0.01)
+    p = MODEL.p
+    i_expected = (MODEL.Vm(1.0) - p["Kam"] * out[:, 4]) / p["Ram"]
+    np.testing.assert_allclose(out[:, 6], i_expected, rtol=1e-9, atol=1e-12)
+    assert s.get_boolean(["armature_inductance.enabled"]) == [False]
+
+
+def test_null_logger_is_safe(fmu_path, unzipped):
+    """An importer that gives no logger: errors and warnings are still
+    returned, nothing crashes (in a subprocess) and nothing is printed."""
+    code = textwrap.dedent(f"""
+        import sys, math
+        from ctypes import byref
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from fmpy import read_model_description
+        from fmpy.fmi2 import fmi2CallbackFunctions
+        from fmu_api import Slave
+        md = read_model_description({str(fmu_path)!r})
+        s = Slave(md, {str(unzipped)!r}, instantiate=False)
+        s.callbacks = fmi2CallbackFunctions()   # every pointer NULL
+        assert s.instantiate(), "instantiate with a NULL logger"
+        s.initialize()
+        r = [s.set_real({{"Um": 3.0}}), s.do_step(0.1), s.do_step(-1.0)]
+        s.free()
+        sys.stderr.write(repr(r))
+    """)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stderr.strip() == "[1, 0, 3]"
+    assert p.stdout == "", "the FMU writes nothing to stdout"
