@@ -138,7 +138,8 @@ def main(argv=None):
     for r in rows:
         cells = [r[0].ljust(widths[0])]
         cells += [f"{v:11.4f}" for v in r[1:7]]
-        cells += [f"{r[7]:11.1f}", f"{r[8]:11.1f}", f"{r[9]:11.3f}", f"{r[10]:11.0f}"]
+        speeds = [0.0 if abs(v) < 0.05 else v for v in r[7:9]]  # no "-0.0"
+        cells += [f"{speeds[0]:11.1f}", f"{speeds[1]:11.1f}", f"{r[9]:11.3f}", f"{r[10]:11.0f}"]
         print("  ".join(cells))
     print(f"wrote {len(rows)} CSV files and {len(rows)} PNG plots into {out}")
     return 0

@@ -23,6 +23,13 @@ def fmu_path():
     return FMU_PATH
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _fmu_is_built(fmu_path):
+    """Every test needs the FMU: without it each one fails with the message
+    above (never a silent skip)."""
+    return fmu_path
+
+
 @pytest.fixture(scope="session")
 def trms_bin():
     if not TRMS_BIN.is_file():
