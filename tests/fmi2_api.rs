@@ -387,7 +387,7 @@ fn bad_value_references_and_unsettable_variables() {
         assert!(f
             .last()
             .text
-            .contains("value reference 9999 is not a Real variable"));
+            .contains("value reference 9999 names no Real variable"));
         fmi2Reset(f.c);
         f.start(None);
         let mut b = 0;

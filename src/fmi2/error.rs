@@ -29,7 +29,7 @@ pub enum FmuError {
     #[error("argument '{0}' is too large to be an array length")]
     BadLength(&'static str),
     /// A value reference of no variable of the requested type.
-    #[error("value reference {vr} is not a {ty} variable of this FMU")]
+    #[error("value reference {vr} names no {ty} variable of this FMU")]
     UnknownValueReference {
         /// The value reference.
         vr: u32,
