@@ -8,6 +8,7 @@
 //! and the plant ([`plant`]: bond-graph sub-models of the seed paper).
 
 pub mod config;
+pub mod diagnose;
 pub mod experiment;
 pub mod plant;
 pub mod plot;

@@ -1,0 +1,75 @@
+//! `trms diagnose`: where the model and a measured record disagree, which
+//! missing effect of the library (MODEL.md section 6) explains it, fitted
+//! and added, until no candidate is significant.
+
+pub mod record;
+pub mod stats;
+
+use thiserror::Error;
+
+use crate::config::ConfigError;
+use crate::experiment::ExperimentError;
+use crate::plant::PlantError;
+use crate::simulation::SimulationError;
+
+pub use record::{simulate, Record, Trajectory};
+
+/// Errors of the diagnosis.
+#[derive(Error, Debug)]
+pub enum DiagnoseError {
+    /// The record file could not be read, or breaks the format.
+    #[error(transparent)]
+    File(#[from] ExperimentError),
+    /// The record's rows break a rule (too few, not increasing, not finite).
+    #[error("measured record: {0}")]
+    Record(String),
+    /// The configuration could not be read or written.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The model refused a parameter or effect.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// The simulation could not be set up.
+    #[error(transparent)]
+    Setup(#[from] SimulationError),
+    /// The simulation of the current model failed.
+    #[error("simulating the model at t = {time} s: {source}")]
+    Simulation {
+        /// Time of the last good row.
+        time: f64,
+        /// The cause.
+        source: SimulationError,
+    },
+    /// A report file could not be written.
+    #[error("{path}: {message}")]
+    Output {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::config::Config;
+    #[test]
+    #[ignore]
+    fn time_sim() {
+        let n = 5000;
+        let rows = (0..n).map(|k| {
+            let t = k as f64 * 0.01;
+            let um = if (t / 3.0) as i64 % 2 == 0 { 1.0 } else { 0.4 };
+            let ut = if (t / 2.1) as i64 % 2 == 0 { 0.5 } else { -0.3 };
+            [t, um, ut, 0.0, 0.0]
+        });
+        let r = Record::from_rows(rows).unwrap();
+        let c = Config::default();
+        for rtol in [1e-4, 1e-5, 1e-6] {
+            let s = std::time::Instant::now();
+            let tr = simulate(&c, &r, (-0.67, 0.0), rtol).unwrap();
+            println!("rtol {rtol}: {:?} {}", s.elapsed(), tr.pitch[n - 1]);
+        }
+    }
+}

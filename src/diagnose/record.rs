@@ -1,0 +1,154 @@
+//! The measured record: `time,Um,Ut,pitch,yaw` rows (s, V, V, rad, rad),
+//! and the simulation of a model against it (inputs held from each row's
+//! time to the next row's, as the rig's data logger applied them).
+
+use std::path::Path;
+
+use crate::config::Config;
+use crate::experiment::read_columns;
+use crate::simulation::Simulation;
+
+use super::DiagnoseError;
+
+/// A measured record, one entry per row, time strictly increasing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Record {
+    /// Sample times, s.
+    pub time: Vec<f64>,
+    /// Main motor command Um, V, held from this row to the next.
+    pub um: Vec<f64>,
+    /// Tail motor command Ut, V, held from this row to the next.
+    pub ut: Vec<f64>,
+    /// Measured pitch, rad.
+    pub pitch: Vec<f64>,
+    /// Measured yaw, rad.
+    pub yaw: Vec<f64>,
+}
+
+/// The smallest record the diagnosis accepts: correlation tests over
+/// +-20 lags and a noise-floor estimate need far more, but fewer rows
+/// than this cannot even be fitted.
+pub const MIN_ROWS: usize = 50;
+
+impl Record {
+    /// Reads a record from CSV (header row naming `time,Um,Ut,pitch,yaw`,
+    /// other columns ignored). Every error names the file, the line and
+    /// the problem (see [`read_columns`]).
+    pub fn load(path: &Path) -> Result<Record, DiagnoseError> {
+        let rows = read_columns(path, &["time", "Um", "Ut", "pitch", "yaw"])?;
+        Record::from_rows(rows.iter().map(|r| [r[0], r[1], r[2], r[3], r[4]]))
+    }
+
+    /// A record from rows `[time, Um, Ut, pitch, yaw]`, checked like a file.
+    pub fn from_rows(rows: impl IntoIterator<Item = [f64; 5]>) -> Result<Record, DiagnoseError> {
+        let mut r = Record {
+            time: Vec::new(),
+            um: Vec::new(),
+            ut: Vec::new(),
+            pitch: Vec::new(),
+            yaw: Vec::new(),
+        };
+        for (k, row) in rows.into_iter().enumerate() {
+            if row.iter().any(|v| !v.is_finite()) {
+                return Err(DiagnoseError::Record(format!("row {k}: a value is not finite")));
+            }
+            if r.time.last().is_some_and(|&t| row[0] <= t) {
+                return Err(DiagnoseError::Record(format!(
+                    "row {k}: time {} does not increase",
+                    row[0]
+                )));
+            }
+            r.time.push(row[0]);
+            r.um.push(row[1]);
+            r.ut.push(row[2]);
+            r.pitch.push(row[3]);
+            r.yaw.push(row[4]);
+        }
+        if r.len() < MIN_ROWS {
+            return Err(DiagnoseError::Record(format!(
+                "{} rows: a diagnosis needs at least {MIN_ROWS}",
+                r.len()
+            )));
+        }
+        Ok(r)
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Whether the record has no rows (never true for a checked record).
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+
+    /// Duration, s.
+    pub fn duration(&self) -> f64 {
+        self.time[self.len() - 1] - self.time[0]
+    }
+
+    /// The measured channel `c` (0 pitch, 1 yaw).
+    pub fn channel(&self, c: usize) -> &[f64] {
+        if c == 0 {
+            &self.pitch
+        } else {
+            &self.yaw
+        }
+    }
+}
+
+/// Simulated pitch and yaw at the record's times.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Pitch, rad, one per row.
+    pub pitch: Vec<f64>,
+    /// Yaw, rad, one per row.
+    pub yaw: Vec<f64>,
+}
+
+impl Trajectory {
+    /// The simulated channel `c` (0 pitch, 1 yaw).
+    pub fn channel(&self, c: usize) -> &[f64] {
+        if c == 0 {
+            &self.pitch
+        } else {
+            &self.yaw
+        }
+    }
+}
+
+/// Simulates `config` with the record's inputs from the beam at rest at
+/// the angles `initial` (pitch, yaw) at the first row's time, and returns
+/// the angles at every row. The integrator stops at every row (the
+/// outputs are needed there) and restarts its step-size control only
+/// where an input changes.
+pub fn simulate(
+    config: &Config,
+    record: &Record,
+    initial: (f64, f64),
+    rtol: f64,
+) -> Result<Trajectory, DiagnoseError> {
+    let plant = config.plant()?;
+    let x0 = plant.state_at_rest(initial.0, initial.1);
+    let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
+    let n = record.len();
+    let mut out = Trajectory {
+        pitch: Vec::with_capacity(n),
+        yaw: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        if k > 0 {
+            sim.advance_to(record.time[k])
+                .map_err(|source| DiagnoseError::Simulation {
+                    time: record.time[k - 1],
+                    source,
+                })?;
+        }
+        sim.set_inputs(record.um[k], record.ut[k])?;
+        let o = sim.outputs();
+        out.pitch.push(o.pitch);
+        out.yaw.push(o.yaw);
+    }
+    Ok(out)
+}
