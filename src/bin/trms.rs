@@ -25,6 +25,8 @@ struct Cli {
 enum Command {
     /// Simulate a step, a sine or a CSV input table; write CSV and a PNG plot.
     Simulate(SimulateArgs),
+    /// Compare the model with a measured record, name and add the missing effects.
+    Diagnose(DiagnoseArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -86,6 +88,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate(&args),
+        Command::Diagnose(args) => diagnose(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -243,4 +246,58 @@ fn response_figure(samples: &[Sample], caption: &str) -> Figure {
             },
         ],
     }
+}
+
+#[derive(Args)]
+struct DiagnoseArgs {
+    /// Measured record: CSV with header `time,Um,Ut,pitch,yaw` (s, V, V, rad, rad).
+    measured: PathBuf,
+    /// The model as it stands (TOML, as for `simulate --config`); absent, the defaults.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Directory for report.md, report.json, calibrated.toml and the PNG plots.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Also package a calibrated FMU (DIR/TRMS.fmu) with the fitted start values.
+    #[arg(long)]
+    fmu: bool,
+}
+
+fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
+    use trms::diagnose::{self, report, Options, Record};
+    let config = load_config(args.config.as_deref())?;
+    let record = Record::load(&args.measured).map_err(|e| e.to_string())?;
+    let started = std::time::Instant::now();
+    let progress = |line: &str| {
+        eprintln!("[{:6.1} s] {line}", started.elapsed().as_secs_f64());
+    };
+    let d = diagnose::diagnose(&record, &config, &Options::default(), &progress)
+        .map_err(|e| e.to_string())?;
+    let source = args.measured.display().to_string();
+    let written =
+        report::write_report(&args.out, &d, &record, &source).map_err(|e| e.to_string())?;
+    if args.fmu {
+        return Err(format!(
+            "--fmu: FMU packaging (trms::package) is not available in this build; the calibrated \
+             configuration is in {}",
+            args.out.join("calibrated.toml").display()
+        ));
+    }
+    let added: Vec<&str> = d.added.iter().map(|e| e.id()).collect();
+    eprintln!(
+        "diagnosed in {:.1} s: added [{}]; RMSE pitch {:.2e} -> {:.2e} rad, yaw {:.2e} -> {:.2e} rad",
+        started.elapsed().as_secs_f64(),
+        added.join(", "),
+        d.before[0].rmse,
+        d.after[0].rmse,
+        d.before[1].rmse,
+        d.after[1].rmse
+    );
+    for u in &d.unexplained {
+        eprintln!("unexplained: {u}");
+    }
+    for path in written {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
 }

@@ -2,7 +2,10 @@
 //! missing effect of the library (MODEL.md section 6) explains it, fitted
 //! and added, until no candidate is significant.
 
+pub mod engine;
+pub mod fit;
 pub mod record;
+pub mod report;
 pub mod stats;
 
 use thiserror::Error;
@@ -12,6 +15,7 @@ use crate::experiment::ExperimentError;
 use crate::plant::PlantError;
 use crate::simulation::SimulationError;
 
+pub use engine::{diagnose, Diagnosis, Options};
 pub use record::{simulate, Record, Trajectory};
 
 /// Errors of the diagnosis.

@@ -50,7 +50,9 @@ impl Record {
         };
         for (k, row) in rows.into_iter().enumerate() {
             if row.iter().any(|v| !v.is_finite()) {
-                return Err(DiagnoseError::Record(format!("row {k}: a value is not finite")));
+                return Err(DiagnoseError::Record(format!(
+                    "row {k}: a value is not finite"
+                )));
             }
             if r.time.last().is_some_and(|&t| row[0] <= t) {
                 return Err(DiagnoseError::Record(format!(

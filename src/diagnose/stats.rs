@@ -59,8 +59,8 @@ pub fn cross_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Vec<f64> {
     let (ma, mb) = (mean(&a[..n]), mean(&b[..n]));
     let da: Vec<f64> = a[..n].iter().map(|v| v - ma).collect();
     let db: Vec<f64> = b[..n].iter().map(|v| v - mb).collect();
-    let norm = (da.iter().map(|v| v * v).sum::<f64>() * db.iter().map(|v| v * v).sum::<f64>())
-        .sqrt();
+    let norm =
+        (da.iter().map(|v| v * v).sum::<f64>() * db.iter().map(|v| v * v).sum::<f64>()).sqrt();
     (0..=2 * max_lag)
         .map(|i| {
             let tau = i as isize - max_lag as isize;
@@ -113,10 +113,13 @@ impl CorrelationTest {
             .filter(|&(tau, _)| !(skip_zero && tau == 0))
             .collect();
         let outside = tested.iter().filter(|(_, v)| v.abs() > band).count();
-        let peak = tested
-            .iter()
-            .copied()
-            .fold((0isize, 0.0f64), |p, q| if q.1.abs() > p.1.abs() { q } else { p });
+        let peak = tested.iter().copied().fold((0isize, 0.0f64), |p, q| {
+            if q.1.abs() > p.1.abs() {
+                q
+            } else {
+                p
+            }
+        });
         CorrelationTest {
             name,
             values,
@@ -200,7 +203,10 @@ pub fn correlation_tests(
         .iter()
         .enumerate()
         .map(|(i, &v)| (i as isize + 1, v))
-        .fold((0isize, 0.0f64), |p, q| if q.1.abs() > p.1.abs() { q } else { p });
+        .fold(
+            (0isize, 0.0f64),
+            |p, q| if q.1.abs() > p.1.abs() { q } else { p },
+        );
     tests.push(eeu);
     tests
 }
@@ -364,7 +370,10 @@ mod tests {
         assert!((30..=75).contains(&outside), "{outside} of 1000 outside");
         // The family-wise rule fails white noise with probability <= 0.05:
         // of 20 series, 4 or more failures has probability < 0.02.
-        assert!(family_fails <= 3, "{family_fails} of 20 white series failed");
+        assert!(
+            family_fails <= 3,
+            "{family_fails} of 20 white series failed"
+        );
     }
 
     #[test]
@@ -386,7 +395,11 @@ mod tests {
             .map(|k| w[k] + if k >= 3 { u[k - 3].powi(2) } else { 0.0 })
             .collect();
         let t = correlation_tests(&e2, &u, "U", 20, false);
-        assert!(!t[1].passes() && t[1].name == "phi(U^2', e)", "{:?}", t[1].name);
+        assert!(
+            !t[1].passes() && t[1].name == "phi(U^2', e)",
+            "{:?}",
+            t[1].name
+        );
         assert_eq!(t[1].peak.0, 3);
         let (q, p) = ljung_box(&w, 20);
         assert!(p > 0.001, "white: Q = {q}, p = {p}");
@@ -433,7 +446,9 @@ mod tests {
             .map(|k| (2.0 * std::f64::consts::PI * 2.0 * k as f64 * dt).sin())
             .collect();
         let psd = welch_psd(&e, dt, 512);
-        let peak = psd.iter().fold((0.0f64, 0.0f64), |p, &q| if q.1 > p.1 { q } else { p });
+        let peak = psd
+            .iter()
+            .fold((0.0f64, 0.0f64), |p, &q| if q.1 > p.1 { q } else { p });
         assert!((peak.0 - 2.0).abs() < 0.2, "{peak:?}");
         let df = psd[1].0 - psd[0].0;
         let var: f64 = psd.iter().map(|p| p.1 * df).sum();

@@ -1,0 +1,618 @@
+//! The diagnosis loop of issue 5: measure the disagreement, fit every
+//! missing effect of the library with the identifiable parameters
+//! re-estimated beside it, score by BIC, add the winner if significant,
+//! and go on until no candidate is.
+
+use rayon::prelude::*;
+
+use crate::config::Config;
+use crate::plant::{Effect, Effects};
+
+use super::fit::{fit, Estimate, Fit, FitSpec};
+use super::record::{simulate, Record, Trajectory};
+use super::stats::{self, CorrelationTest};
+use super::DiagnoseError;
+
+/// The parameters re-estimated in every fit, whatever the candidate: the
+/// thrust coefficients (the rotors' gains), and one inertia per axis
+/// (Jmy sets I_y, Jmz sets I_z; nothing else in the model depends on
+/// them). Each is identified by angles alone: the steady pitch and yaw
+/// under thrust, and the pitch pendulum's and yaw's time scales.
+pub const ALWAYS_REESTIMATED: [&str; 4] = ["Cmtp", "Cttp", "Jmy", "Jmz"];
+
+/// Settings of the diagnosis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Relative tolerance of the simulations.
+    pub rtol: f64,
+    /// A candidate is significant when it lowers the BIC by more than
+    /// this (10: "very strong" evidence, Kass and Raftery 1995).
+    pub bic_margin: f64,
+    /// Two significant candidates whose BICs differ by less than this
+    /// are reported as scoring alike.
+    pub alike_margin: f64,
+    /// Lags of the correlation tests (seed 001 uses +-20).
+    pub max_lag: usize,
+    /// Evaluation budget of one candidate fit (Levenberg-Marquardt
+    /// patience: at most budget x (parameters + 1) residual evaluations,
+    /// Jacobians aside).
+    pub budget: usize,
+    /// Evaluation budget of the refit of the model each round goes on with.
+    pub refit_budget: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            rtol: 1e-6,
+            bic_margin: 10.0,
+            alike_margin: 10.0,
+            max_lag: 20,
+            budget: 8,
+            refit_budget: 30,
+        }
+    }
+}
+
+/// Where and how one channel's residual disagrees.
+#[derive(Clone, Debug)]
+pub struct ChannelAnalysis {
+    /// "pitch" or "yaw".
+    pub channel: &'static str,
+    /// Root mean square error, rad.
+    pub rmse: f64,
+    /// Largest absolute error, rad.
+    pub max_error: f64,
+    /// The time of the largest error, s.
+    pub max_error_time: f64,
+    /// The measurement noise estimated from the record alone, rad.
+    pub noise_floor: f64,
+    /// RMS error in ten equal time windows: (start, end, rms), s, s, rad.
+    pub windows: Vec<(f64, f64, f64)>,
+    /// The residual's Welch power spectral density: (Hz, rad^2/Hz).
+    pub spectrum: Vec<(f64, f64)>,
+    /// The frequency of the PSD's peak (DC excluded), Hz.
+    pub dominant_frequency: f64,
+    /// Share of the residual variance below 1 Hz (white noise at 100 Hz
+    /// puts 2 % there).
+    pub low_frequency_share: f64,
+    /// Ljung-Box Q over `max_lag` lags and its p-value.
+    pub ljung_box: (f64, f64),
+    /// The correlation tests of seed 001 against Um and Ut.
+    pub tests: Vec<CorrelationTest>,
+    /// The residual, measured minus simulated, rad, one per row.
+    pub residual: Vec<f64>,
+}
+
+impl ChannelAnalysis {
+    /// The window with the largest RMS error.
+    pub fn worst_window(&self) -> (f64, f64, f64) {
+        self.windows
+            .iter()
+            .copied()
+            .fold((0.0, 0.0, -1.0), |w, v| if v.2 > w.2 { v } else { w })
+    }
+
+    /// The correlation test farthest outside its band, relative to it.
+    pub fn strongest_correlation(&self) -> Option<&CorrelationTest> {
+        self.tests
+            .iter()
+            .max_by(|a, b| (a.peak.1.abs() / a.band).total_cmp(&(b.peak.1.abs() / b.band)))
+    }
+
+    /// Whether the residual is at the noise: RMSE within 1.5 times the
+    /// noise floor, and white by the Ljung-Box test at the 0.1 % level.
+    pub fn at_noise(&self) -> bool {
+        self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3
+    }
+}
+
+/// The disagreement of a simulated trajectory with the record, per channel.
+pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAnalysis; 2] {
+    let n = record.len();
+    let dt = record.duration() / (n - 1) as f64;
+    [0, 1].map(|c| {
+        let (m, s) = (record.channel(c), sim.channel(c));
+        let e: Vec<f64> = (0..n).map(|k| m[k] - s[k]).collect();
+        let kmax = (0..n).fold(0, |a, k| if e[k].abs() > e[a].abs() { k } else { a });
+        let windows = (0..10)
+            .map(|w| {
+                let (a, b) = (w * n / 10, ((w + 1) * n / 10).max(w * n / 10 + 1).min(n));
+                (record.time[a], record.time[b - 1], stats::rms(&e[a..b]))
+            })
+            .collect();
+        let spectrum = stats::welch_psd(&e, dt, 512);
+        let total: f64 = spectrum.iter().skip(1).map(|p| p.1).sum();
+        let low: f64 = spectrum
+            .iter()
+            .skip(1)
+            .filter(|p| p.0 < 1.0)
+            .map(|p| p.1)
+            .sum();
+        let dominant = spectrum
+            .iter()
+            .skip(1)
+            .fold(
+                (0.0, -1.0),
+                |a: (f64, f64), &p| if p.1 > a.1 { p } else { a },
+            )
+            .0;
+        let mut tests = stats::correlation_tests(&e, &record.um, "Um", max_lag, true);
+        tests.extend(stats::correlation_tests(
+            &e, &record.ut, "Ut", max_lag, false,
+        ));
+        ChannelAnalysis {
+            channel: ["pitch", "yaw"][c],
+            rmse: stats::rms(&e),
+            max_error: e[kmax].abs(),
+            max_error_time: record.time[kmax],
+            noise_floor: stats::noise_floor(m),
+            windows,
+            dominant_frequency: dominant,
+            low_frequency_share: if total > 0.0 { low / total } else { 0.0 },
+            spectrum,
+            ljung_box: stats::ljung_box(&e, max_lag),
+            tests,
+            residual: e,
+        }
+    })
+}
+
+/// One candidate effect, fitted and scored.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    /// The effect.
+    pub effect: Effect,
+    /// The fit with the effect on, or why it failed.
+    pub fit: Result<Fit, String>,
+    /// BIC of the candidate minus BIC of the round's base (negative: better).
+    pub delta_bic: f64,
+    /// Likelihood-ratio statistic 2 ln(L1/L0) against the base (nested
+    /// models; chi-square with `extra_parameters` degrees of freedom
+    /// under white Gaussian residuals).
+    pub likelihood_ratio: f64,
+    /// Parameters the candidate adds.
+    pub extra_parameters: usize,
+    /// Share of the base's noise-weighted residual sum of squares it removes.
+    pub explained: f64,
+    /// Share of the base's residual in excess of the noise floor it removes.
+    pub excess_explained: f64,
+    /// What the record can or cannot reveal about it.
+    pub identifiability: String,
+}
+
+/// One round of the loop.
+#[derive(Clone, Debug)]
+pub struct Iteration {
+    /// The current model with its identifiable parameters re-estimated.
+    pub base: Fit,
+    /// The parameters the base re-estimated.
+    pub base_names: Vec<&'static str>,
+    /// Every missing effect, fitted and scored (sorted by BIC).
+    pub candidates: Vec<Candidate>,
+    /// The significant winner, if any.
+    pub winner: Option<Effect>,
+    /// Other significant candidates scoring alike with the winner.
+    pub alike: Vec<Effect>,
+}
+
+/// The outcome of a diagnosis.
+#[derive(Clone, Debug)]
+pub struct Diagnosis {
+    /// The configuration handed in.
+    pub given: Config,
+    /// The given model simulated from the first measured angles.
+    pub given_trajectory: Trajectory,
+    /// Its disagreement with the record.
+    pub before: [ChannelAnalysis; 2],
+    /// The rounds.
+    pub iterations: Vec<Iteration>,
+    /// Effects added, in order.
+    pub added: Vec<Effect>,
+    /// The final fit (calibrated configuration).
+    pub last: Fit,
+    /// Its disagreement with the record.
+    pub after: [ChannelAnalysis; 2],
+    /// Re-estimated parameters that moved significantly (|change| > 3
+    /// standard uncertainties) from the given configuration:
+    /// (estimate, given value).
+    pub reestimated: Vec<(Estimate, f64)>,
+    /// Statements about residuals no effect of the library explains.
+    pub unexplained: Vec<String>,
+}
+
+/// The parameters re-estimated for a model with `effects`:
+/// [`ALWAYS_REESTIMATED`], the one-coefficient dissipative elements that
+/// are on (r_theta, r_psi, Fc_pitch, Fc_yaw), and every parameter of the
+/// effects this diagnosis added. The others (geometry, masses, motor
+/// constants, the given cable and interface polynomials) keep the
+/// configuration's values: angles alone cannot separate them from the
+/// ones above.
+fn base_names(effects: Effects, added: &[Effect]) -> Vec<&'static str> {
+    let mut names: Vec<&'static str> = ALWAYS_REESTIMATED.to_vec();
+    for e in [
+        Effect::PitchDamping,
+        Effect::YawDamping,
+        Effect::PitchCoulombFriction,
+        Effect::YawCoulombFriction,
+    ] {
+        if effects.is_on(e) {
+            names.extend(e.parameters());
+        }
+    }
+    for e in added {
+        names.extend(e.parameters());
+    }
+    let mut unique = Vec::with_capacity(names.len());
+    for n in names {
+        if !unique.contains(&n) {
+            unique.push(n);
+        }
+    }
+    unique
+}
+
+/// What a record can reveal about `effect`: a sentence, starting with
+/// "not identifiable" where the record lacks the excitation.
+pub fn identifiability(record: &Record, config: &Config, effect: Effect) -> String {
+    let n = record.len() as f64;
+    let share = |f: &dyn Fn(usize) -> bool| (0..record.len()).filter(|&k| f(k)).count() as f64 / n;
+    match effect {
+        Effect::ThrustAsymmetry => {
+            let neg = share(&|k| record.um[k] < -0.1 || record.ut[k] < -0.1);
+            if neg == 0.0 {
+                "not identifiable: no negative command, so no rotor turns backwards".into()
+            } else {
+                format!(
+                    "negative commands during {:.0} % of the record",
+                    100.0 * neg
+                )
+            }
+        }
+        Effect::InterfaceNonlinearity => {
+            let levels = |u: &[f64]| {
+                let mut bins: Vec<i64> = u.iter().map(|v| (v.abs() / 0.1).round() as i64).collect();
+                bins.sort_unstable();
+                bins.dedup();
+                bins.len()
+            };
+            let (lm, lt) = (levels(&record.um), levels(&record.ut));
+            if lm.max(lt) < 3 {
+                "not identifiable: fewer than 3 command amplitudes (0.1 V bins)".into()
+            } else {
+                format!("{lm} amplitude levels of Um, {lt} of Ut (0.1 V bins)")
+            }
+        }
+        Effect::ArmatureInductance => {
+            let tau = (config.parameters.Lam / config.parameters.Ram)
+                .max(config.parameters.Lat / config.parameters.Rat);
+            let dt = record.duration() / (n - 1.0);
+            if tau < 0.1 * dt {
+                format!(
+                    "not identifiable from angles: the electrical time constant {tau:.1e} s is \
+                     {:.0} times shorter than the sample interval {dt:.1e} s",
+                    dt / tau
+                )
+            } else {
+                format!("electrical time constant {tau:.1e} s, sample interval {dt:.1e} s")
+            }
+        }
+        Effect::PitchCoulombFriction | Effect::YawCoulombFriction => {
+            let c = usize::from(effect == Effect::YawCoulombFriction);
+            let r = reversals(record, c);
+            if r == 0 {
+                "not identifiable: the angle never reverses its motion".into()
+            } else {
+                format!("{r} reversals of the {} rate", ["pitch", "yaw"][c])
+            }
+        }
+        _ => "revealed by any record that moves the beam".into(),
+    }
+}
+
+/// Reversals of a channel's motion: sign changes of the slope of the
+/// 0.2 s moving average, with a hysteresis of 3 noise floors so noise
+/// alone does not count.
+fn reversals(record: &Record, c: usize) -> usize {
+    let y = record.channel(c);
+    let n = y.len();
+    let dt = record.duration() / (n - 1) as f64;
+    let w = ((0.2 / dt).round() as usize).max(1);
+    let smooth: Vec<f64> = (0..n.saturating_sub(w))
+        .map(|k| y[k..k + w].iter().sum::<f64>() / w as f64)
+        .collect();
+    let threshold = 3.0 * stats::noise_floor(y).max(1e-6);
+    let (mut count, mut direction, mut anchor) = (0, 0i8, smooth.first().copied().unwrap_or(0.0));
+    for &v in &smooth {
+        let d = v - anchor;
+        if d.abs() > threshold {
+            let s = if d > 0.0 { 1 } else { -1 };
+            if direction != 0 && s != direction {
+                count += 1;
+            }
+            direction = s;
+            anchor = v;
+        }
+    }
+    count
+}
+
+/// Sets the candidate's parameters where its element (nearly) vanishes,
+/// so that its fit starts at the base model and can only improve on it
+/// (the candidate is nested in the base): damping, friction and drag at
+/// 1/100 of the MODEL.md value (a positive map cannot start at zero; the
+/// map reaches from there to 10 times the MODEL.md value), the cable and
+/// the interface's higher terms at zero, the reverse thrust equal to the
+/// forward one. The armature inductance keeps the configuration's value:
+/// its quasi-static limit L = 0 is not a valid parameter.
+fn start_near_absence(config: &mut Config, effect: Effect) {
+    let p = &mut config.parameters;
+    match effect {
+        Effect::ThrustAsymmetry => {
+            p.Cmtn = p.Cmtp;
+            p.Cttn = p.Cttp;
+        }
+        Effect::CableStiffness | Effect::InterfaceNonlinearity => {
+            for name in effect.parameters() {
+                // Polynomial coefficients are free: 0 is always valid.
+                let _ = p.set(name, 0.0);
+            }
+        }
+        Effect::PitchDamping
+        | Effect::YawDamping
+        | Effect::RotorDrag
+        | Effect::PitchCoulombFriction
+        | Effect::YawCoulombFriction => {
+            for name in effect.parameters() {
+                if let Some(spec) = crate::plant::Parameters::spec(name) {
+                    (spec.set)(p, spec.default / 100.0);
+                }
+            }
+        }
+        Effect::ReactionTorque | Effect::ArmatureInductance => {}
+    }
+}
+
+fn weighted_sse(f: &Fit, w: [f64; 2]) -> f64 {
+    f.sse[0] * w[0] * w[0] + f.sse[1] * w[1] * w[1]
+}
+
+/// Runs the diagnosis of issue 5 on `record` against `given`, reporting
+/// progress lines through `progress`.
+pub fn diagnose(
+    record: &Record,
+    given: &Config,
+    options: &Options,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<Diagnosis, DiagnoseError> {
+    let first = (record.pitch[0], record.yaw[0]);
+    let given_trajectory = simulate(given, record, first, options.rtol)?;
+    let before = analyse(record, &given_trajectory, options.max_lag);
+    let noise = [before[0].noise_floor, before[1].noise_floor];
+    // Weights 1/noise: a record without noise (synthetic) still gets a
+    // finite weight from a floor of 1e-6 rad.
+    let weights = noise.map(|s| 1.0 / s.max(1e-6));
+    progress(&format!(
+        "given model: RMSE pitch {:.3e} rad, yaw {:.3e} rad; noise floor {:.2e}, {:.2e} rad",
+        before[0].rmse, before[1].rmse, noise[0], noise[1]
+    ));
+    let mut added: Vec<Effect> = Vec::new();
+    let mut current = *given;
+    let names = base_names(current.effects, &added);
+    progress(&format!("re-estimating {}", names.join(", ")));
+    let mut base = fit(
+        record,
+        &FitSpec {
+            config: current,
+            names: names.clone(),
+            initial: first,
+        },
+        weights,
+        options.rtol,
+        options.refit_budget,
+    )?;
+    let mut base_names_now = names;
+    let mut iterations = Vec::new();
+    loop {
+        current = base.config;
+        let missing: Vec<Effect> = Effect::ALL
+            .into_iter()
+            .filter(|e| !current.effects.is_on(*e))
+            .collect();
+        if missing.is_empty() {
+            break;
+        }
+        progress(&format!(
+            "round {}: fitting {} candidate(s): {}",
+            iterations.len() + 1,
+            missing.len(),
+            missing
+                .iter()
+                .map(|e| e.id())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+        // Weights 1/RMSE of the round's base per channel: a weighted least
+        // squares with them is, to first order about the base, the
+        // maximum of the per-channel Gaussian likelihood that the BIC
+        // scores, so the fit and its score agree. At the noise they are
+        // 1/noise floor.
+        let weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
+        let base_w = weighted_sse(&base, weights);
+        // The part of base_w that the noise alone would leave.
+        let excess_floor = (0..2)
+            .map(|c| record.len() as f64 * (noise[c] * weights[c]).powi(2))
+            .sum::<f64>();
+        let mut candidates: Vec<Candidate> = missing
+            .par_iter()
+            .map(|&effect| {
+                let mut config = current;
+                config.effects.set(effect, true);
+                start_near_absence(&mut config, effect);
+                let mut names = base_names_now.clone();
+                for p in effect.parameters() {
+                    if !names.contains(p) {
+                        names.push(p);
+                    }
+                }
+                let spec = FitSpec {
+                    config,
+                    names,
+                    initial: base.initial,
+                };
+                let result = fit(record, &spec, weights, options.rtol, options.budget)
+                    .map_err(|e| e.to_string());
+                let (delta, lr, extra, explained, excess) = match &result {
+                    Ok(f) => {
+                        let w = weighted_sse(f, weights);
+                        (
+                            f.bic - base.bic,
+                            (base.bic - f.bic) + (f.k - base.k) as f64 * ((2 * f.n) as f64).ln(),
+                            f.k - base.k,
+                            1.0 - w / base_w,
+                            (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE),
+                        )
+                    }
+                    Err(_) => (f64::INFINITY, 0.0, 0, 0.0, 0.0),
+                };
+                let c = Candidate {
+                    effect,
+                    identifiability: identifiability(record, &current, effect),
+                    fit: result,
+                    delta_bic: delta,
+                    likelihood_ratio: lr,
+                    extra_parameters: extra,
+                    explained,
+                    excess_explained: excess,
+                };
+                progress(&format!(
+                    "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  ({})",
+                    effect.id(),
+                    c.delta_bic,
+                    100.0 * c.explained,
+                    match &c.fit {
+                        Err(e) => format!("fit failed: {e}"),
+                        Ok(f) => format!(
+                            "{} simulations{}",
+                            f.simulations,
+                            if f.converged { "" } else { ", budget reached" }
+                        ),
+                    }
+                ));
+                c
+            })
+            .collect();
+        candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+        let significant = |c: &Candidate| c.delta_bic < -options.bic_margin && c.fit.is_ok();
+        let winner = candidates
+            .first()
+            .filter(|c| significant(c))
+            .map(|c| c.effect);
+        let alike: Vec<Effect> = match candidates.first() {
+            Some(best) if winner.is_some() => candidates[1..]
+                .iter()
+                .filter(|c| significant(c) && c.delta_bic - best.delta_bic < options.alike_margin)
+                .map(|c| c.effect)
+                .collect(),
+            _ => Vec::new(),
+        };
+        let next = candidates
+            .first()
+            .filter(|_| winner.is_some())
+            .and_then(|c| c.fit.as_ref().ok().cloned());
+        iterations.push(Iteration {
+            base: base.clone(),
+            base_names: base_names_now.clone(),
+            candidates,
+            winner,
+            alike,
+        });
+        match (winner, next) {
+            (Some(effect), Some(f)) => {
+                added.push(effect);
+                base_names_now = base_names(f.config.effects, &added);
+                progress(&format!(
+                    "added {} ({}); refitting {} quantities to convergence",
+                    effect.id(),
+                    effect.name(),
+                    base_names_now.len() + 2
+                ));
+                // The candidate's fit had the screening budget; the model
+                // that goes on is refitted with a larger one, so a slow
+                // convergence of the winner is not left for the next
+                // round's candidates to absorb.
+                let refit = fit(
+                    record,
+                    &FitSpec {
+                        config: f.config,
+                        names: base_names_now.clone(),
+                        initial: f.initial,
+                    },
+                    weights,
+                    options.rtol,
+                    options.refit_budget,
+                )?;
+                base = if refit.bic <= f.bic { refit } else { f };
+            }
+            _ => {
+                progress("no candidate is significant: stop");
+                break;
+            }
+        }
+    }
+    let after = analyse(record, &base.trajectory, options.max_lag);
+    let reestimated = base
+        .estimates
+        .iter()
+        .filter_map(|e| {
+            let given_value = given.parameters.get(&e.name).ok()?;
+            let added_here = added
+                .iter()
+                .any(|a| a.parameters().contains(&e.name.as_str()));
+            (!added_here && (e.value - given_value).abs() > 3.0 * e.std)
+                .then(|| (e.clone(), given_value))
+        })
+        .collect();
+    let unexplained = after
+        .iter()
+        .filter(|a| !a.at_noise())
+        .map(describe_unexplained)
+        .collect();
+    Ok(Diagnosis {
+        given: *given,
+        given_trajectory,
+        before,
+        iterations,
+        added,
+        last: base,
+        after,
+        reestimated,
+        unexplained,
+    })
+}
+
+/// Where an unexplained residual lies: channel, time, frequency, and what
+/// it correlates with.
+fn describe_unexplained(a: &ChannelAnalysis) -> String {
+    let (t0, t1, w) = a.worst_window();
+    let corr = a.strongest_correlation().map_or(String::new(), |t| {
+        format!(
+            "; strongest correlation {} = {:.3} at lag {} (95 % band +-{:.3})",
+            t.name, t.peak.1, t.peak.0, t.band
+        )
+    });
+    format!(
+        "{}: residual unexplained by the library: RMSE {:.2e} rad against a noise floor of \
+         {:.2e} rad (Ljung-Box p = {:.1e}); largest in {t0:.1}-{t1:.1} s (RMS {w:.2e} rad), \
+         maximum {:.2e} rad at {:.2} s; {:.0} % of its variance below 1 Hz, spectral peak at \
+         {:.2} Hz{corr}",
+        a.channel,
+        a.rmse,
+        a.noise_floor,
+        a.ljung_box.1,
+        a.max_error,
+        a.max_error_time,
+        100.0 * a.low_frequency_share,
+        a.dominant_frequency,
+    )
+}

@@ -1,0 +1,367 @@
+//! Least-squares fits of model parameters to a record: Levenberg-Marquardt
+//! (the `levenberg-marquardt` crate, MINPACK's algorithm) on the simulated
+//! angles at every row, with parameters mapped so that they stay physical,
+//! forward-difference Jacobians computed in parallel (rayon), and
+//! uncertainties from the Gauss-Newton covariance at the optimum.
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{DMatrix, DVector, Dyn, Owned};
+use rayon::prelude::*;
+
+use crate::config::Config;
+use crate::plant::parameters::Bound;
+use crate::plant::Parameters;
+
+use super::record::{simulate, Record, Trajectory};
+use super::stats;
+use super::DiagnoseError;
+
+/// How far a positive parameter may move from its start: a factor of 1000
+/// either way (a "few percent" mis-set parameter, and an effect started
+/// near its absence at 1/100 of its MODEL.md size, fit well inside).
+pub const POSITIVE_RANGE: f64 = 1000.0;
+/// Forward-difference step in the mapped coordinates (1e-3: a relative
+/// change of 0.1 % for positive parameters).
+const FD_STEP: f64 = 1e-3;
+/// Weighted residual that stands in for a row where a trial's simulation
+/// failed: far above any real residual, so the trial step is rejected.
+const FAILED_RESIDUAL: f64 = 1e3;
+
+/// How a fitted quantity is mapped to the unconstrained coordinate z
+/// (z = 0 at the start value).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Map {
+    /// x = x0 exp(B tanh(z / B)), B = ln(POSITIVE_RANGE): positive, within
+    /// [x0/1000, 1000 x0], and x0 e^z near the start.
+    Positive { x0: f64 },
+    /// x = x0 + s z (polynomial coefficients and angles, sign free).
+    Linear { x0: f64, scale: f64 },
+}
+
+impl Map {
+    fn value(self, z: f64) -> f64 {
+        match self {
+            Map::Positive { x0 } => {
+                let b = POSITIVE_RANGE.ln();
+                x0 * (b * (z / b).tanh()).exp()
+            }
+            Map::Linear { x0, scale } => x0 + scale * z,
+        }
+    }
+
+    fn derivative(self, z: f64) -> f64 {
+        match self {
+            Map::Positive { .. } => {
+                let b = POSITIVE_RANGE.ln();
+                self.value(z) / (z / b).cosh().powi(2)
+            }
+            Map::Linear { scale, .. } => scale,
+        }
+    }
+}
+
+/// One fitted quantity: its value, its standard uncertainty, its start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimate {
+    /// The MODEL.md parameter name, or `initial_pitch` / `initial_yaw`.
+    pub name: String,
+    /// Fitted value (SI).
+    pub value: f64,
+    /// Standard uncertainty from the Gauss-Newton covariance, scaled by
+    /// the residual variance (infinite where the record does not
+    /// identify the parameter at all).
+    pub std: f64,
+    /// The value the fit started from (the configuration's).
+    pub start: f64,
+}
+
+/// The result of one fit.
+#[derive(Clone, Debug)]
+pub struct Fit {
+    /// The configuration with the fitted values.
+    pub config: Config,
+    /// Fitted initial angles (pitch, yaw), rad.
+    pub initial: (f64, f64),
+    /// Every fitted quantity, parameters first, then the initial angles.
+    pub estimates: Vec<Estimate>,
+    /// Sum of squared residuals per channel (pitch, yaw), rad^2.
+    pub sse: [f64; 2],
+    /// Rows per channel.
+    pub n: usize,
+    /// Number of fitted quantities (parameters + 2 initial angles).
+    pub k: usize,
+    /// The BIC of [`stats::bic`].
+    pub bic: f64,
+    /// The simulated angles at the optimum.
+    pub trajectory: Trajectory,
+    /// Simulations run by the fit.
+    pub simulations: usize,
+    /// Whether the optimizer met its convergence test (else it stopped on
+    /// its evaluation budget, at the best point found).
+    pub converged: bool,
+}
+
+impl Fit {
+    /// RMSE per channel (pitch, yaw), rad.
+    pub fn rmse(&self) -> [f64; 2] {
+        self.sse.map(|s| (s / self.n as f64).sqrt())
+    }
+}
+
+/// What to fit: a configuration (its effects, and the start values of
+/// every parameter), the names of the parameters to fit, and the start
+/// of the initial angles.
+#[derive(Clone, Debug)]
+pub struct FitSpec {
+    /// Effects and start values.
+    pub config: Config,
+    /// The parameters to fit, by MODEL.md name.
+    pub names: Vec<&'static str>,
+    /// Start of the initial angles (pitch, yaw), rad.
+    pub initial: (f64, f64),
+}
+
+struct Problem<'a> {
+    record: &'a Record,
+    base: Config,
+    names: Vec<&'static str>,
+    maps: Vec<Map>,
+    weights: [f64; 2],
+    rtol: f64,
+    z: DVector<f64>,
+    residuals: DVector<f64>,
+    simulations: std::sync::atomic::AtomicUsize,
+}
+
+impl Problem<'_> {
+    /// The configuration and initial angles at z.
+    fn at(&self, z: &DVector<f64>) -> Result<(Config, (f64, f64)), DiagnoseError> {
+        let mut config = self.base;
+        let p = self.names.len();
+        for (k, name) in self.names.iter().enumerate() {
+            config.parameters.set(name, self.maps[k].value(z[k]))?;
+        }
+        let initial = (self.maps[p].value(z[p]), self.maps[p + 1].value(z[p + 1]));
+        Ok((config, initial))
+    }
+
+    fn trajectory(&self, z: &DVector<f64>) -> Result<Trajectory, DiagnoseError> {
+        self.simulations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let (config, initial) = self.at(z)?;
+        simulate(&config, self.record, initial, self.rtol)
+    }
+
+    fn weighted(&self, z: &DVector<f64>) -> DVector<f64> {
+        let n = self.record.len();
+        match self.trajectory(z) {
+            Ok(tr) => DVector::from_iterator(
+                2 * n,
+                (0..2).flat_map(|c| {
+                    let (m, s, w) = (self.record.channel(c), tr.channel(c), self.weights[c]);
+                    (0..n).map(move |k| (m[k] - s[k]) * w)
+                }),
+            ),
+            Err(_) => DVector::from_element(2 * n, FAILED_RESIDUAL),
+        }
+    }
+
+    fn jacobian_at(&self, z: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
+        let columns: Vec<DVector<f64>> = (0..z.len())
+            .into_par_iter()
+            .map(|j| {
+                let mut zj = z.clone();
+                zj[j] += FD_STEP;
+                // r = (measured - simulated) w, so dr/dz is the negated
+                // change of the simulated angles.
+                (self.weighted(&zj) - r0) / FD_STEP
+            })
+            .collect();
+        DMatrix::from_columns(&columns)
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, z: &DVector<f64>) {
+        self.z = z.clone();
+        self.residuals = self.weighted(z);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.z.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        Some(self.residuals.clone())
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        Some(self.jacobian_at(&self.z, &self.residuals))
+    }
+}
+
+/// The mapping of a parameter from its start value and its bound.
+fn map_for(name: &str, start: f64) -> Map {
+    match Parameters::spec(name) {
+        Some(spec) if spec.bound != Bound::Free => Map::Positive {
+            // A positive map cannot start at 0: start from the MODEL.md
+            // default then (an effect that was off with a zero value).
+            x0: if start > 0.0 { start } else { spec.default },
+        },
+        _ => Map::Linear {
+            x0: start,
+            scale: if start != 0.0 { start.abs() } else { 0.01 },
+        },
+    }
+}
+
+/// Fits `spec` to `record`, residuals weighted per channel by `weights`
+/// (1 / the channel's noise floor, so both channels count by their
+/// information), with at most `budget` residual evaluations beyond the
+/// Jacobians (per parameter + 1).
+pub fn fit(
+    record: &Record,
+    spec: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+    budget: usize,
+) -> Result<Fit, DiagnoseError> {
+    let mut maps: Vec<Map> = spec
+        .names
+        .iter()
+        .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
+        .collect::<Result<_, _>>()?;
+    for x0 in [spec.initial.0, spec.initial.1] {
+        maps.push(Map::Linear { x0, scale: 0.01 });
+    }
+    let p = maps.len();
+    // The start must simulate: a failure here is the model's, reported.
+    let start = simulate(&spec.config, record, spec.initial, rtol)?;
+    drop(start);
+    let mut problem = Problem {
+        record,
+        base: spec.config,
+        names: spec.names.clone(),
+        maps,
+        weights,
+        rtol,
+        z: DVector::zeros(p),
+        residuals: DVector::zeros(0),
+        simulations: 0.into(),
+    };
+    problem.set_params(&DVector::zeros(p));
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_ftol(1e-6)
+        .with_xtol(1e-5)
+        .with_patience(budget.max(1))
+        .minimize(problem);
+    let z = problem.z.clone();
+    let r0 = problem.residuals.clone();
+    let jac = problem.jacobian_at(&z, &r0);
+    let (config, initial) = problem.at(&z)?;
+    let trajectory = simulate(&config, record, initial, rtol)?;
+    let n = record.len();
+    let sse = [0, 1].map(|c| {
+        let (m, s) = (record.channel(c), trajectory.channel(c));
+        (0..n).map(|k| (m[k] - s[k]).powi(2)).sum::<f64>()
+    });
+    let dof = (2 * n).saturating_sub(p).max(1) as f64;
+    let s2 = r0.norm_squared() / dof;
+    let cov = covariance(&jac);
+    let mut estimates = Vec::with_capacity(p);
+    for (k, map) in problem.maps.iter().enumerate() {
+        let name = match k.checked_sub(spec.names.len()) {
+            None => spec.names[k].to_string(),
+            Some(0) => "initial_pitch".to_string(),
+            Some(_) => "initial_yaw".to_string(),
+        };
+        let start = match *map {
+            Map::Positive { x0 } | Map::Linear { x0, .. } => x0,
+        };
+        estimates.push(Estimate {
+            name,
+            value: map.value(z[k]),
+            std: (s2 * cov[(k, k)]).sqrt() * map.derivative(z[k]).abs(),
+            start,
+        });
+    }
+    let simulations = problem
+        .simulations
+        .load(std::sync::atomic::Ordering::Relaxed)
+        + 1;
+    Ok(Fit {
+        config,
+        initial,
+        estimates,
+        sse,
+        n,
+        k: p,
+        bic: stats::bic(sse, [n, n], p),
+        trajectory,
+        simulations,
+        converged: report.termination.was_successful(),
+    })
+}
+
+/// (J^T J)^-1 by symmetric eigen-decomposition, with directions the
+/// record does not inform (eigenvalue below 1e-12 of the largest) given
+/// infinite variance instead of a made-up finite one.
+fn covariance(jac: &DMatrix<f64>) -> DMatrix<f64> {
+    let jtj = jac.transpose() * jac;
+    let p = jtj.nrows();
+    let eig = jtj.symmetric_eigen();
+    let top = eig.eigenvalues.iter().fold(0.0f64, |m, v| m.max(*v));
+    let mut cov = DMatrix::zeros(p, p);
+    for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
+        let v = eig.eigenvectors.column(i);
+        let inv = if lambda > 1e-12 * top {
+            1.0 / lambda
+        } else {
+            f64::INFINITY
+        };
+        for a in 0..p {
+            for b in 0..p {
+                let w = v[a] * v[b];
+                // Round-off leaves tiny components in every eigenvector:
+                // only a real share of an uninformed direction counts.
+                if w.abs() > 1e-12 {
+                    cov[(a, b)] += inv * w;
+                }
+            }
+        }
+    }
+    cov
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn maps_start_at_the_start_and_keep_positive_parameters_in_their_box() {
+        let m = Map::Positive { x0: 2.0 };
+        assert_eq!(m.value(0.0), 2.0);
+        assert!((m.derivative(0.0) - 2.0).abs() < 1e-12);
+        assert!(m.value(1e6) <= 2000.0 * (1.0 + 1e-12));
+        assert!(m.value(-1e6) >= 0.002 * (1.0 - 1e-12));
+        let l = Map::Linear {
+            x0: -0.5,
+            scale: 0.5,
+        };
+        assert_eq!(l.value(2.0), 0.5);
+        assert!(matches!(map_for("Cmtp", 0.0), Map::Positive { x0 } if x0 == 1.2e-5));
+        assert!(matches!(map_for("a4", 0.0), Map::Linear { scale, .. } if scale == 0.01));
+    }
+
+    #[test]
+    fn covariance_of_an_uninformed_direction_is_infinite() {
+        let jac = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 2.0, 0.0, 2.0, 0.0]);
+        let cov = covariance(&jac);
+        assert!((cov[(0, 0)] - 1.0 / 9.0).abs() < 1e-12);
+        assert!(cov[(1, 1)].is_infinite());
+    }
+}

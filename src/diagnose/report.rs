@@ -1,0 +1,433 @@
+//! The diagnosis written out: `report.json` (machine-readable), `report.md`
+//! (for people), `calibrated.toml` (the configuration with the effects
+//! added and the parameters fitted, for `trms simulate --config` and
+//! `trms package`), and PNG figures.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{json, Value};
+
+use crate::plot::{Figure, Panel, Series};
+
+use super::engine::{ChannelAnalysis, Diagnosis};
+use super::fit::{Estimate, Fit};
+use super::record::{Record, Trajectory};
+use super::DiagnoseError;
+
+const CHANNELS: [&str; 2] = ["pitch", "yaw"];
+
+fn pair(v: [f64; 2]) -> Value {
+    json!({"pitch": v[0], "yaw": v[1]})
+}
+
+fn estimates_json(list: &[Estimate]) -> Value {
+    Value::Object(
+        list.iter()
+            .map(|e| {
+                (
+                    e.name.clone(),
+                    json!({"value": e.value, "std": e.std, "start": e.start}),
+                )
+            })
+            .collect(),
+    )
+}
+
+fn fit_json(f: &Fit) -> Value {
+    json!({
+        "rmse": pair(f.rmse()),
+        "bic": f.bic,
+        "fitted_quantities": f.k,
+        "simulations": f.simulations,
+        "converged": f.converged,
+        "estimates": estimates_json(&f.estimates),
+    })
+}
+
+fn analysis_json(a: &[ChannelAnalysis; 2]) -> Value {
+    Value::Object(
+        a.iter()
+            .map(|c| {
+                let (t0, t1, w) = c.worst_window();
+                (
+                    c.channel.to_string(),
+                    json!({
+                        "rmse": c.rmse,
+                        "max_error": c.max_error,
+                        "max_error_time": c.max_error_time,
+                        "noise_floor": c.noise_floor,
+                        "worst_window": {"start": t0, "end": t1, "rms": w},
+                        "window_rms": c.windows.iter().map(|w| w.2).collect::<Vec<_>>(),
+                        "dominant_frequency_hz": c.dominant_frequency,
+                        "low_frequency_share": c.low_frequency_share,
+                        "ljung_box": {"q": c.ljung_box.0, "p": c.ljung_box.1},
+                        "correlation_tests": c.tests.iter().map(|t| json!({
+                            "name": t.name,
+                            "band95": t.band,
+                            "lags_tested": t.lags_tested,
+                            "outside_band": t.outside,
+                            "peak_lag": t.peak.0,
+                            "peak": t.peak.1,
+                            "passes": t.passes(),
+                        })).collect::<Vec<_>>(),
+                    }),
+                )
+            })
+            .collect(),
+    )
+}
+
+/// The report as JSON: `effects_added` ({id, name, parameters}),
+/// `rmse_before` / `rmse_after` ({pitch, yaw} in rad), the per-iteration
+/// scores, the correlation tests before and after, and what is left
+/// unexplained.
+pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
+    let added: Vec<Value> = d
+        .added
+        .iter()
+        .map(|e| {
+            let params: Vec<Estimate> = d
+                .last
+                .estimates
+                .iter()
+                .filter(|x| e.parameters().contains(&x.name.as_str()))
+                .cloned()
+                .collect();
+            json!({"id": e.id(), "name": e.name(), "parameters": estimates_json(&params)})
+        })
+        .collect();
+    let iterations: Vec<Value> = d
+        .iterations
+        .iter()
+        .enumerate()
+        .map(|(i, it)| {
+            json!({
+                "round": i + 1,
+                "base": fit_json(&it.base),
+                "reestimated_parameters": it.base_names,
+                "candidates": it.candidates.iter().map(|c| json!({
+                    "id": c.effect.id(),
+                    "name": c.effect.name(),
+                    "delta_bic": c.delta_bic,
+                    "likelihood_ratio": c.likelihood_ratio,
+                    "extra_parameters": c.extra_parameters,
+                    "explained": c.explained,
+                    "excess_explained": c.excess_explained,
+                    "identifiability": c.identifiability,
+                    "fit": match &c.fit { Ok(f) => fit_json(f), Err(e) => json!({"error": e}) },
+                })).collect::<Vec<_>>(),
+                "winner": it.winner.map(|e| e.id()),
+                "alike": it.alike.iter().map(|e| e.id()).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let before = [d.before[0].rmse, d.before[1].rmse];
+    let after = [d.after[0].rmse, d.after[1].rmse];
+    json!({
+        "record": {
+            "file": source,
+            "rows": record.len(),
+            "duration_s": record.duration(),
+        },
+        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n); a candidate is significant when it lowers the BIC by more than 10",
+        "effects_added": added,
+        "rmse_before": pair(before),
+        "rmse_after": pair(after),
+        "gap_shrink": pair([before[0] / after[0], before[1] / after[1]]),
+        "reestimated": d.reestimated.iter().map(|(e, given)| json!({
+            "name": e.name, "given": given, "value": e.value, "std": e.std,
+        })).collect::<Vec<_>>(),
+        "iterations": iterations,
+        "calibrated": fit_json(&d.last),
+        "before": analysis_json(&d.before),
+        "after": analysis_json(&d.after),
+        "unexplained": d.unexplained,
+    })
+}
+
+fn fmt_estimate(e: &Estimate) -> String {
+    if e.std.is_finite() {
+        format!("{} = {:.4e} +- {:.1e}", e.name, e.value, e.std)
+    } else {
+        format!(
+            "{} = {:.4e} (not identified by this record)",
+            e.name, e.value
+        )
+    }
+}
+
+/// The report for people, in Markdown.
+pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
+    let mut s = String::new();
+    let rm = |r: [f64; 2]| format!("{:.3e} | {:.3e}", r[0], r[1]);
+    s.push_str(&format!(
+        "# Diagnosis of `{source}`\n\n{} rows, {:.1} s. Noise floor (from the record alone, \
+         second differences): pitch {:.2e} rad, yaw {:.2e} rad.\n\n",
+        record.len(),
+        record.duration(),
+        d.before[0].noise_floor,
+        d.before[1].noise_floor
+    ));
+    s.push_str(
+        "## RMSE per channel (rad)\n\n| model | pitch | yaw | BIC |\n| --- | --- | --- | --- |\n",
+    );
+    s.push_str(&format!(
+        "| given configuration, as is | {} | |\n",
+        rm([d.before[0].rmse, d.before[1].rmse])
+    ));
+    let mut label = "given effects, parameters re-estimated".to_string();
+    for it in &d.iterations {
+        s.push_str(&format!(
+            "| {label} | {} | {:.1} |\n",
+            rm(it.base.rmse()),
+            it.base.bic
+        ));
+        if let Some(w) = it.winner {
+            label = format!("+ `{}`", w.id());
+        }
+    }
+    if d.iterations.last().is_some_and(|it| it.winner.is_some()) || d.iterations.is_empty() {
+        s.push_str(&format!(
+            "| {label} | {} | {:.1} |\n",
+            rm(d.last.rmse()),
+            d.last.bic
+        ));
+    }
+    s.push_str(&format!(
+        "\nGap shrink: pitch {:.1}x, yaw {:.1}x.\n\n",
+        d.before[0].rmse / d.after[0].rmse,
+        d.before[1].rmse / d.after[1].rmse
+    ));
+    s.push_str("## Effects added\n\n");
+    if d.added.is_empty() {
+        s.push_str("None: no effect of the library lowers the BIC by more than 10.\n");
+    }
+    for e in &d.added {
+        let params: Vec<String> = d
+            .last
+            .estimates
+            .iter()
+            .filter(|x| e.parameters().contains(&x.name.as_str()))
+            .map(fmt_estimate)
+            .collect();
+        s.push_str(&format!(
+            "- `{}` ({}): {}\n",
+            e.id(),
+            e.name(),
+            params.join(", ")
+        ));
+    }
+    s.push_str("\n## Re-estimated parameters (moved by more than 3 standard uncertainties)\n\n");
+    if d.reestimated.is_empty() {
+        s.push_str("None.\n");
+    }
+    for (e, given) in &d.reestimated {
+        s.push_str(&format!(
+            "- {} (given {given:.4e}, {:+.1} %)\n",
+            fmt_estimate(e),
+            100.0 * (e.value / given - 1.0)
+        ));
+    }
+    for (i, it) in d.iterations.iter().enumerate() {
+        s.push_str(&format!(
+            "\n## Round {}\n\nRe-estimated beside each candidate: {}, and the initial angles.\n\n\
+             | candidate | dBIC | LR (df) | explains | of the excess | identifiability |\n\
+             | --- | --- | --- | --- | --- | --- |\n",
+            i + 1,
+            it.base_names.join(", ")
+        ));
+        for c in &it.candidates {
+            s.push_str(&format!(
+                "| `{}` | {:.1} | {:.1} ({}) | {:.1} % | {:.1} % | {} |\n",
+                c.effect.id(),
+                c.delta_bic,
+                c.likelihood_ratio,
+                c.extra_parameters,
+                100.0 * c.explained,
+                100.0 * c.excess_explained,
+                c.identifiability
+            ));
+        }
+        match it.winner {
+            Some(w) => s.push_str(&format!("\nWinner: `{}` ({}).", w.id(), w.name())),
+            None => s.push_str("\nNo candidate is significant: the loop stops."),
+        }
+        if !it.alike.is_empty() {
+            s.push_str(&format!(
+                " Scoring alike (BIC within 10), not told apart decisively by this record: {}.",
+                it.alike
+                    .iter()
+                    .map(|e| format!("`{}`", e.id()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        s.push('\n');
+    }
+    s.push_str(
+        "\n## Residual tests after calibration (seed 001, lags +-20)\n\n\
+                | channel | test | outside 95 % band | peak (lag) | passes (family 95 %) |\n\
+                | --- | --- | --- | --- | --- |\n",
+    );
+    for a in &d.after {
+        for t in &a.tests {
+            s.push_str(&format!(
+                "| {} | {} | {} of {} | {:.3} ({}) | {} |\n",
+                a.channel,
+                t.name,
+                t.outside,
+                t.lags_tested,
+                t.peak.1,
+                t.peak.0,
+                if t.passes() { "yes" } else { "no" }
+            ));
+        }
+    }
+    for a in &d.after {
+        s.push_str(&format!(
+            "\n{}: Ljung-Box Q = {:.1}, p = {:.2e}; {:.0} % of the residual variance below 1 Hz.",
+            a.channel,
+            a.ljung_box.0,
+            a.ljung_box.1,
+            100.0 * a.low_frequency_share
+        ));
+    }
+    s.push_str("\n\n## Unexplained\n\n");
+    if d.unexplained.is_empty() {
+        s.push_str("Nothing: both residuals are at the noise floor and white.\n");
+    }
+    for u in &d.unexplained {
+        s.push_str(&format!("- {u}\n"));
+    }
+    s.push_str(
+        "\nCaveat: the BIC and the uncertainties assume white Gaussian residuals; where the \
+         residual tests fail they are optimistic.\n",
+    );
+    s
+}
+
+fn series(name: &str, t: &[f64], y: &[f64]) -> Series {
+    Series {
+        name: name.to_string(),
+        points: t.iter().copied().zip(y.iter().copied()).collect(),
+    }
+}
+
+fn fit_figure(record: &Record, given: &Trajectory, last: &Trajectory) -> Figure {
+    Figure {
+        caption: "measured and simulated angles".into(),
+        x_label: "time (s)".into(),
+        panels: (0..2)
+            .map(|c| Panel {
+                title: format!("{} (rad)", CHANNELS[c]),
+                series: vec![
+                    series("measured", &record.time, record.channel(c)),
+                    series("given model", &record.time, given.channel(c)),
+                    series("calibrated model", &record.time, last.channel(c)),
+                ],
+            })
+            .collect(),
+    }
+}
+
+fn residual_figure(record: &Record, d: &Diagnosis) -> Figure {
+    Figure {
+        caption: "residuals, measured - simulated".into(),
+        x_label: "time (s)".into(),
+        panels: (0..2)
+            .map(|c| Panel {
+                title: format!("{} residual (rad)", CHANNELS[c]),
+                series: vec![
+                    series("given model", &record.time, &d.before[c].residual),
+                    series("calibrated model", &record.time, &d.after[c].residual),
+                ],
+            })
+            .collect(),
+    }
+}
+
+fn correlation_figure(a: &[ChannelAnalysis; 2], stage: &str) -> Figure {
+    let mut panels = Vec::new();
+    for c in a {
+        for t in c
+            .tests
+            .iter()
+            .filter(|t| !t.name.contains("e^2") && !t.name.contains("e U"))
+        {
+            let lags = t.values.len() as isize / 2;
+            let x: Vec<f64> = (-lags..=lags).map(|l| l as f64).collect();
+            let band = |v: f64| {
+                series(
+                    if v > 0.0 { "+95 % band" } else { "-95 % band" },
+                    &x,
+                    &vec![v; x.len()],
+                )
+            };
+            panels.push(Panel {
+                title: format!("{}: {}", c.channel, t.name),
+                series: vec![
+                    series("correlation", &x, &t.values),
+                    band(t.band),
+                    band(-t.band),
+                ],
+            });
+        }
+    }
+    Figure {
+        caption: format!("residual correlation tests (seed 001), {stage}"),
+        x_label: "lag (samples)".into(),
+        panels,
+    }
+}
+
+/// Writes every report file into `dir` (created if needed) and returns
+/// their paths.
+pub fn write_report(
+    dir: &Path,
+    d: &Diagnosis,
+    record: &Record,
+    source: &str,
+) -> Result<Vec<PathBuf>, DiagnoseError> {
+    let out = |path: &Path, message: String| DiagnoseError::Output {
+        path: path.display().to_string(),
+        message,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| out(dir, e.to_string()))?;
+    let mut written = Vec::new();
+    let mut text = |name: &str, body: String| -> Result<(), DiagnoseError> {
+        let path = dir.join(name);
+        std::fs::write(&path, body).map_err(|e| out(&path, e.to_string()))?;
+        written.push(path);
+        Ok(())
+    };
+    let json = report_json(d, record, source);
+    text(
+        "report.json",
+        serde_json::to_string_pretty(&json)
+            .map_err(|e| out(&dir.join("report.json"), e.to_string()))?,
+    )?;
+    text("report.md", report_markdown(d, record, source))?;
+    text("calibrated.toml", d.last.config.to_toml())?;
+    for (name, figure) in [
+        (
+            "fit.png",
+            fit_figure(record, &d.given_trajectory, &d.last.trajectory),
+        ),
+        ("residuals.png", residual_figure(record, d)),
+        (
+            "correlation_before.png",
+            correlation_figure(&d.before, "given model"),
+        ),
+        (
+            "correlation_after.png",
+            correlation_figure(&d.after, "calibrated model"),
+        ),
+    ] {
+        let path = dir.join(name);
+        figure
+            .save_png(&path)
+            .map_err(|e| out(&path, e.to_string()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
