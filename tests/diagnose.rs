@@ -65,12 +65,18 @@ fn inputs(duration: f64, seed: u64) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-/// The "true rig": the given configuration with `hidden` effects on and,
-/// when `perturbed`, the re-estimable parameters a few percent off.
+/// The "true rig": the given configuration with `hidden` effects on (their
+/// parameters 10 % above the library's values) and, when `perturbed`, the
+/// re-estimable parameters a few percent off.
 fn true_rig(given: &Config, hidden: &[Effect], perturbed: bool) -> Config {
     let mut truth = *given;
     for &e in hidden {
         truth.effects.set(e, true);
+        // The hidden element's own values differ from the library's too.
+        for name in e.parameters() {
+            let v = truth.parameters.get(name).unwrap();
+            truth.parameters.set(name, v * 1.1).unwrap();
+        }
     }
     if perturbed {
         let p = &mut truth.parameters;
@@ -262,4 +268,39 @@ fn does_not_invent_the_armature_inductance() {
         "{}",
         c.identifiability
     );
+}
+
+/// Writes the worked example of the README (run by hand:
+/// `cargo test --release --test diagnose -- --ignored write_worked_example`):
+/// a 60 s record of a rig with the reaction torque and the cable that the
+/// given configuration (`given.toml`) lacks, and a 100 s record of the same
+/// rig for the benchmark (not committed, in the system's temp directory).
+#[test]
+#[ignore]
+fn write_worked_example() {
+    let hidden = [Effect::ReactionTorque, Effect::CableStiffness];
+    let given = given_without(&hidden);
+    let truth = true_rig(&given, &hidden, true);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/diagnose");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut toml = String::from("# The model as it stands: MODEL.md defaults without the reaction torque and the cable.\n[effects]\n");
+    for e in hidden {
+        toml.push_str(&format!("{} = false\n", e.id()));
+    }
+    std::fs::write(dir.join("given.toml"), toml).unwrap();
+    for (duration, path) in [
+        (60.0, dir.join("measured.csv")),
+        (100.0, std::env::temp_dir().join("trms_measured_100s.csv")),
+    ] {
+        let r = measure(&truth, duration, 31);
+        let mut text = String::from("time,Um,Ut,pitch,yaw\n");
+        for k in 0..r.len() {
+            text.push_str(&format!(
+                "{:.2},{:.4},{:.4},{:.6},{:.6}\n",
+                r.time[k], r.um[k], r.ut[k], r.pitch[k], r.yaw[k]
+            ));
+        }
+        std::fs::write(&path, text).unwrap();
+        eprintln!("wrote {}", path.display());
+    }
 }

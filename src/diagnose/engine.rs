@@ -338,8 +338,8 @@ fn reversals(record: &Record, c: usize) -> usize {
 }
 
 /// Sets the candidate's parameters where its element (nearly) vanishes,
-/// so that its fit starts at the base model and can only improve on it
-/// (the candidate is nested in the base): damping, friction and drag at
+/// for the second start of its fit, at the base model (the candidate is
+/// nested in the base): damping, friction and drag at
 /// 1/100 of the MODEL.md value (a positive map cannot start at zero; the
 /// map reaches from there to 10 times the MODEL.md value), the cable and
 /// the interface's higher terms at zero, the reverse thrust equal to the
@@ -446,22 +446,42 @@ pub fn diagnose(
         let mut candidates: Vec<Candidate> = missing
             .par_iter()
             .map(|&effect| {
-                let mut config = current;
-                config.effects.set(effect, true);
-                start_near_absence(&mut config, effect);
+                let mut library = current;
+                library.effects.set(effect, true);
+                let mut absent = library;
+                start_near_absence(&mut absent, effect);
                 let mut names = base_names_now.clone();
                 for p in effect.parameters() {
                     if !names.contains(p) {
                         names.push(p);
                     }
                 }
-                let spec = FitSpec {
-                    config,
-                    names,
-                    initial: base.initial,
+                // Two starts: the element at the configuration's (library)
+                // values, and near its absence (where the candidate equals
+                // the base, so the fit can only improve on it). The better
+                // fit counts. Effects without parameters need one.
+                let starts = if effect.parameters().is_empty() || absent == library {
+                    vec![library]
+                } else {
+                    vec![library, absent]
                 };
-                let result = fit(record, &spec, weights, options.rtol, options.budget)
-                    .map_err(|e| e.to_string());
+                let result = starts
+                    .into_iter()
+                    .map(|config| {
+                        let spec = FitSpec {
+                            config,
+                            names: names.clone(),
+                            initial: base.initial,
+                        };
+                        fit(record, &spec, weights, options.rtol, options.budget)
+                            .map_err(|e| e.to_string())
+                    })
+                    .reduce(|a, b| match (a, b) {
+                        (Ok(a), Ok(b)) => Ok(if b.bic < a.bic { b } else { a }),
+                        (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
+                        (Err(e), Err(_)) => Err(e),
+                    })
+                    .unwrap_or_else(|| Err("no start".into()));
                 let (delta, lr, extra, explained, excess) = match &result {
                     Ok(f) => {
                         let w = weighted_sse(f, weights);

@@ -53,27 +53,3 @@ pub enum DiagnoseError {
         message: String,
     },
 }
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    use crate::config::Config;
-    #[test]
-    #[ignore]
-    fn time_sim() {
-        let n = 5000;
-        let rows = (0..n).map(|k| {
-            let t = k as f64 * 0.01;
-            let um = if (t / 3.0) as i64 % 2 == 0 { 1.0 } else { 0.4 };
-            let ut = if (t / 2.1) as i64 % 2 == 0 { 0.5 } else { -0.3 };
-            [t, um, ut, 0.0, 0.0]
-        });
-        let r = Record::from_rows(rows).unwrap();
-        let c = Config::default();
-        for rtol in [1e-4, 1e-5, 1e-6] {
-            let s = std::time::Instant::now();
-            let tr = simulate(&c, &r, (-0.67, 0.0), rtol).unwrap();
-            println!("rtol {rtol}: {:?} {}", s.elapsed(), tr.pitch[n - 1]);
-        }
-    }
-}

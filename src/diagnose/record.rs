@@ -154,3 +154,53 @@ pub fn simulate(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn load(text: &str) -> Result<Record, DiagnoseError> {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        Record::load(f.path())
+    }
+
+    #[test]
+    fn bad_files_give_one_error_naming_the_line() {
+        let good: String = (0..60)
+            .map(|k| format!("{},0,0,-0.6,0\n", k as f64 * 0.01))
+            .collect();
+        assert_eq!(
+            load(&format!("time,Um,Ut,pitch,yaw\n{good}"))
+                .unwrap()
+                .len(),
+            60
+        );
+        for (text, needle) in [
+            (
+                format!("time,Um,Ut,pitch\n{good}"),
+                ":1: the header has no column 'yaw'",
+            ),
+            (
+                format!("time,Um,Ut,pitch,yaw\n{good}0.1,0,0,0,0\n"),
+                ":62: time = 0.1 does not increase",
+            ),
+            (
+                format!("time,Um,Ut,pitch,yaw\n0,0,0,x,0\n{good}"),
+                ":2: pitch = 'x' is not a number",
+            ),
+            (
+                format!("time,Um,Ut,pitch,yaw\n{good}9,0,0,inf,0\n"),
+                ":62: pitch = inf is not finite",
+            ),
+            (
+                "time,Um,Ut,pitch,yaw\n0,0,0,0,0\n".to_string(),
+                "at least 50",
+            ),
+        ] {
+            let e = load(&text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{e}");
+        }
+    }
+}
