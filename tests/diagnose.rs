@@ -272,18 +272,18 @@ fn does_not_invent_the_armature_inductance() {
 
 /// Writes the worked example of the README (run by hand:
 /// `cargo test --release --test diagnose -- --ignored write_worked_example`):
-/// a 60 s record of a rig with the reaction torque and the cable that the
+/// a 60 s record of a rig with the reaction torque and the pitch damping that the
 /// given configuration (`given.toml`) lacks, and a 100 s record of the same
 /// rig for the benchmark (not committed, in the system's temp directory).
 #[test]
 #[ignore]
 fn write_worked_example() {
-    let hidden = [Effect::ReactionTorque, Effect::CableStiffness];
+    let hidden = [Effect::ReactionTorque, Effect::PitchDamping];
     let given = given_without(&hidden);
     let truth = true_rig(&given, &hidden, true);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/diagnose");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut toml = String::from("# The model as it stands: MODEL.md defaults without the reaction torque and the cable.\n[effects]\n");
+    let mut toml = String::from("# The model as it stands: MODEL.md defaults without the reaction torque and the pitch damping.\n[effects]\n");
     for e in hidden {
         toml.push_str(&format!("{} = false\n", e.id()));
     }

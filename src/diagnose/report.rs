@@ -214,7 +214,11 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
             "- `{}` ({}): {}\n",
             e.id(),
             e.name(),
-            params.join(", ")
+            if params.is_empty() {
+                "a junction structure, no parameters".to_string()
+            } else {
+                params.join(", ")
+            }
         ));
     }
     s.push_str("\n## Re-estimated parameters (moved by more than 3 standard uncertainties)\n\n");
