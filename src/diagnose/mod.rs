@@ -1,0 +1,55 @@
+//! `trms diagnose`: where the model and a measured record disagree, which
+//! missing effect of the library (MODEL.md section 6) explains it, fitted
+//! and added, until no candidate is significant.
+
+pub mod engine;
+pub mod fit;
+pub mod record;
+pub mod report;
+pub mod stats;
+
+use thiserror::Error;
+
+use crate::config::ConfigError;
+use crate::experiment::ExperimentError;
+use crate::plant::PlantError;
+use crate::simulation::SimulationError;
+
+pub use engine::{diagnose, Diagnosis, Options};
+pub use record::{simulate, Record, Trajectory};
+
+/// Errors of the diagnosis.
+#[derive(Error, Debug)]
+pub enum DiagnoseError {
+    /// The record file could not be read, or breaks the format.
+    #[error(transparent)]
+    File(#[from] ExperimentError),
+    /// The record's rows break a rule (too few, not increasing, not finite).
+    #[error("measured record: {0}")]
+    Record(String),
+    /// The configuration could not be read or written.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The model refused a parameter or effect.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// The simulation could not be set up.
+    #[error(transparent)]
+    Setup(#[from] SimulationError),
+    /// The simulation of the current model failed.
+    #[error("simulating the model at t = {time} s: {source}")]
+    Simulation {
+        /// Time of the last good row.
+        time: f64,
+        /// The cause.
+        source: SimulationError,
+    },
+    /// A report file could not be written.
+    #[error("{path}: {message}")]
+    Output {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
