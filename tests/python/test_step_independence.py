@@ -90,7 +90,10 @@ def test_variable_communication_steps(fmu_path):
     0.1 s output points (repeated time rows) makes fmpy step exactly to each
     jump, i.e. irregular steps. The same held input on a regular 1 ms grid
     (every jump is on it) gives the same trajectory to the integrator's
-    error: bound 1e-6 rad."""
+    error. Both runs use relative tolerance 1e-9, so that error (two
+    different step sequences, each with a global error of a few times the
+    tolerance) stays far below the bound of 1e-6 rad: at the default 1e-6
+    the two runs differ by about 1e-6 rad from the integrator alone."""
     from fmpy import simulate_fmu
     jumps = [(0.0, 0.0, 0.0), (1.234, 1.5, 0.0), (3.007, 0.5, 0.7), (4.5, -0.8, 0.2)]
     rows = []
@@ -102,7 +105,7 @@ def test_variable_communication_steps(fmu_path):
     table = np.array(rows, dtype=[("time", np.float64), ("Um", np.float64), ("Ut", np.float64)])
     steps = []
     res = simulate_fmu(str(fmu_path), stop_time=10.0, output_interval=0.1, input=table,
-                       output=["pitch", "yaw"],
+                       output=["pitch", "yaw"], relative_tolerance=1e-9,
                        step_finished=lambda t, recorder: steps.append(t) or True)
     sizes = np.diff([0.0] + steps)
     assert sizes.min() < 0.099, "fmpy made irregular steps (else the test is void)"
@@ -113,7 +116,8 @@ def test_variable_communication_steps(fmu_path):
             out[t >= row[0] - 1e-9] = row[column]
         return out
 
-    fine = simulate(10.0, 0.001, Um=lambda t: held(t, 1), Ut=lambda t: held(t, 2))
+    fine = simulate(10.0, 0.001, Um=lambda t: held(t, 1), Ut=lambda t: held(t, 2),
+                    relative_tolerance=1e-9)
     for name in ("pitch", "yaw"):
         ref = np.interp(res["time"], fine["time"], fine[name])
         assert np.abs(res[name] - ref).max() < 1e-6
