@@ -11,106 +11,14 @@
 //! fmi2GetReal of inputs and outputs allocate nothing: error messages are
 //! built only when a call is refused.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::ffi::{c_void, CString};
-use std::ptr::null;
+mod common;
 
+use common::{allocations_of, running_instance, Counting, INPUTS, OUTPUTS};
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
-use trms::variables::model_description::guid;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // try_with: the thread's TLS may already be gone while it exits.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` was allocated by `System` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-/// Allocations made by `f` on this thread.
-fn allocations_of(f: impl FnOnce()) -> usize {
-    let before = allocations();
-    f();
-    allocations() - before
-}
-
-extern "C" fn silent(
-    _: Fmi2ComponentEnvironment,
-    _: Fmi2String,
-    _: Fmi2Status,
-    _: Fmi2String,
-    _: Fmi2String,
-) {
-}
-
-/// An initialized instance (default tolerance, from rest at t = 0).
-fn running() -> Fmi2Component {
-    type Fixed =
-        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
-    // SAFETY: the FMU calls the logger with the 5 fixed arguments only (see
-    // tests/fmi2_api.rs).
-    let logger = unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(silent) };
-    let callbacks = Fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut::<c_void>(),
-    };
-    let name = CString::new("alloc").unwrap();
-    let guid = CString::new(guid()).unwrap();
-    // SAFETY: the FMI 2.0 calling sequence with valid pointers.
-    unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2_type::CO_SIMULATION,
-            guid.as_ptr(),
-            null(),
-            &callbacks,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        );
-        assert!(!c.is_null());
-        assert_eq!(
-            fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
-            Fmi2Status::Ok
-        );
-        assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
-        assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
-        c
-    }
-}
-
-const INPUTS: [u32; 2] = [0, 1];
-const OUTPUTS: [u32; 2] = [2, 3];
 
 /// The commands of a 1 Hz, 2.5 V sine and its slopes at t (every step
 /// changes the inputs, so the restart path is exercised too).
@@ -123,7 +31,7 @@ fn sine(t: f64) -> ([f64; 2], [f64; 2]) {
 /// Allocations of (fmi2DoStep, fmi2SetRealInputDerivatives) over 600
 /// communication steps: 300 of a sine with slopes, 300 held.
 fn do_step_counts() -> (usize, usize) {
-    let c = running();
+    let c = running_instance("alloc");
     let h = 0.01;
     let (mut step_allocs, mut der_allocs) = (0, 0);
     for k in 0..300 {
@@ -198,7 +106,7 @@ fn simulation_step_allocates_nothing() {
 /// Allocations of one fmi2SetReal of both inputs and one fmi2GetReal of
 /// pitch and yaw, after initialization.
 fn set_and_get_counts() -> (usize, usize) {
-    let c = running();
+    let c = running_instance("alloc");
     let mut y = [0.0; 2];
     // SAFETY: valid instance and arrays of 2.
     let counts = unsafe {

@@ -18,15 +18,14 @@
 //! estimate, and the ramp's O(h^2) amplitude bias (u'' h^2/6 on average,
 //! the tangent lies outside a concave arc) more.
 
-use std::ffi::{c_void, CString};
-use std::ptr::null;
+mod common;
 
+use common::{running_instance, INPUTS, OUTPUTS};
 use nalgebra::SMatrix;
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
 use trms::plant::{Effects, Inputs, Parameters, Plant, State, STATES};
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
-use trms::variables::model_description::guid;
 
 const HORIZON: f64 = 20.0;
 const GRID: f64 = 0.01;
@@ -38,15 +37,6 @@ fn sine(t: f64) -> f64 {
 
 fn sine_slope(t: f64) -> f64 {
     2.5 * W * (W * t).cos()
-}
-
-extern "C" fn silent(
-    _: Fmi2ComponentEnvironment,
-    _: Fmi2String,
-    _: Fmi2Status,
-    _: Fmi2String,
-    _: Fmi2String,
-) {
 }
 
 /// How the master passes the input.
@@ -62,41 +52,13 @@ enum Drive {
 /// (pitch, yaw) at every GRID point, the sine driven through the C API
 /// at communication step `h` (a divisor of GRID), default tolerance.
 fn run_fmu(h: f64, drive: Drive) -> Vec<[f64; 2]> {
-    type Fixed =
-        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
-    // SAFETY: the FMU calls the logger with the 5 fixed arguments only.
-    let logger = unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(silent) };
-    let callbacks = Fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut::<c_void>(),
-    };
-    let name = CString::new("interp").unwrap();
-    let guid = CString::new(guid()).unwrap();
-    let (inputs, outputs, orders) = ([0u32, 1], [2u32, 3], [1i32, 1]);
+    let (inputs, outputs, orders) = (INPUTS, OUTPUTS, [1i32, 1]);
     let every = (GRID / h).round() as usize;
     let n = (HORIZON / h).round() as usize;
     let mut out = Vec::new();
     // SAFETY: the FMI 2.0 calling sequence with valid pointers.
     unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2_type::CO_SIMULATION,
-            guid.as_ptr(),
-            null(),
-            &callbacks,
-            FMI2_FALSE,
-            FMI2_FALSE,
-        );
-        assert!(!c.is_null());
-        assert_eq!(
-            fmi2SetupExperiment(c, FMI2_FALSE, 0.0, 0.0, FMI2_FALSE, 0.0),
-            Fmi2Status::Ok
-        );
-        assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
-        assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
+        let c = running_instance("interp");
         for k in 0..n {
             let t = k as f64 * h;
             let u = [sine(t); 2];

@@ -1,47 +1,13 @@
-//! Proof that `Rosenbrock::integrate` allocates nothing: a counting global
-//! allocator (its own test binary, since `#[global_allocator]` is per
-//! binary) that counts only the allocations of the thread under test, so
-//! the test harness's own threads cannot disturb the count.
+//! Proof that `Rosenbrock::integrate` allocates nothing: the per-thread
+//! counting allocator of tests/common (its own test binary, since
+//! `#[global_allocator]` is per binary), so the test harness's own threads
+//! cannot disturb the count.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
+use common::{allocations, Counting};
 use nalgebra::SVector;
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
-
-struct Counting;
-
-thread_local! {
-    /// Allocations made by this thread (const-initialized: reading it
-    /// never allocates).
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // During thread teardown the slot may be gone; nothing to count then.
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` was allocated by `System` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
