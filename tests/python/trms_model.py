@@ -186,16 +186,8 @@ class Model:
         p = self.p
         theta, psi, p_th, p_ps, h_m, h_t, i_m, i_t = x
         s, c = math.sin(theta), math.cos(theta)
-        J_psi = self.I_x * s * s + self.I_z * c * c
         w_m, w_t = h_m / self.J_m, h_t / self.J_t
-        if reaction_torque:
-            th_d = (p_th + h_t) / self.I_y
-            ps_d = (p_ps - h_m * c) / J_psi
-            W_m, W_t = w_m - ps_d * c, w_t + th_d
-        else:
-            th_d = p_th / self.I_y
-            ps_d = p_ps / J_psi
-            W_m, W_t = w_m, w_t
+        th_d, ps_d, W_m, W_t = self.flows(x, reaction_torque)
         F_m, F_t = self.thrust_main(w_m), self.thrust_tail(w_t)
         D_m = p["Cdm"] * w_m * abs(w_m)
         D_t = p["Cdt"] * w_t * abs(w_t)
