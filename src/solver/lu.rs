@@ -5,6 +5,14 @@
 //! which would leak into every public signature. Gaussian elimination with
 //! row pivoting (Golub & Van Loan, *Matrix Computations*, Alg. 3.4.1),
 //! entirely on the stack.
+//!
+//! Storage is plain column-major `[[f64; N]; N]` (`col[j][i]` = entry
+//! `(i, j)`), and every loop runs over sub-slices split off with
+//! `split_at_mut`, so the inner loops carry no per-element index checks
+//! (one range check per slice, outside the loop) and the fixed `N` lets
+//! the compiler unroll them. The integrator factors `I/(h gamma) - J`
+//! directly from `J` ([`Lu::factor_shifted`]), without forming the matrix
+//! first.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -12,22 +20,43 @@ use nalgebra::{SMatrix, SVector};
 /// one matrix, `pivots[k]` = row swapped with row `k` at elimination step
 /// `k`.
 pub(crate) struct Lu<const N: usize> {
-    lu: SMatrix<f64, N, N>,
+    /// Columns of `L \ U`: `col[j][i]` is entry `(i, j)`.
+    col: [[f64; N]; N],
     pivots: [usize; N],
 }
 
 impl<const N: usize> Lu<N> {
     /// Factors `a`; `None` if a pivot is exactly zero or not finite (the
     /// matrix is singular or contains non-finite entries).
-    pub(crate) fn factor(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) fn factor(a: SMatrix<f64, N, N>) -> Option<Self> {
+        // nalgebra's storage is column-major: `data.0[j][i]` = a(i, j).
+        Self::factor_columns(a.data.0)
+    }
+
+    /// Factors `diagonal I - jacobian` (the Rosenbrock iteration matrix
+    /// `I/(h gamma) - J`) without forming it first. Bit-identical to
+    /// [`Lu::factor`] of `-jacobian` with `diagonal` added to its diagonal.
+    pub(crate) fn factor_shifted(jacobian: &SMatrix<f64, N, N>, diagonal: f64) -> Option<Self> {
+        let mut col = [[0.0; N]; N];
+        for (j, (cj, jj)) in col.iter_mut().zip(&jacobian.data.0).enumerate() {
+            for (c, &v) in cj.iter_mut().zip(jj) {
+                *c = -v;
+            }
+            cj[j] += diagonal;
+        }
+        Self::factor_columns(col)
+    }
+
+    fn factor_columns(mut col: [[f64; N]; N]) -> Option<Self> {
         let mut pivots = [0usize; N];
         for k in 0..N {
+            // Pivot: the largest |a(i, k)|, i >= k (first one on ties).
             let mut p = k;
-            let mut max = a[(k, k)].abs();
-            for i in k + 1..N {
-                let v = a[(i, k)].abs();
-                if v > max {
-                    max = v;
+            let mut max = col[k][k].abs();
+            for (i, v) in col[k].iter().enumerate().skip(k + 1) {
+                if v.abs() > max {
+                    max = v.abs();
                     p = i;
                 }
             }
@@ -36,52 +65,66 @@ impl<const N: usize> Lu<N> {
             }
             pivots[k] = p;
             if p != k {
-                a.swap_rows(k, p);
+                for c in col.iter_mut() {
+                    c.swap(k, p);
+                }
             }
-            let inv = 1.0 / a[(k, k)];
-            for i in k + 1..N {
-                a[(i, k)] *= inv;
+            // Columns k (the multipliers) and j > k (updated): disjoint
+            // borrows from one split.
+            let (left, right) = col.split_at_mut(k + 1);
+            let ck = &mut left[k];
+            let inv = 1.0 / ck[k];
+            for l in &mut ck[k + 1..] {
+                *l *= inv;
             }
+            let lk = &ck[k + 1..];
             // Column-major storage: the inner loop runs down a column.
-            for j in k + 1..N {
-                let akj = a[(k, j)];
+            for cj in right {
+                let akj = cj[k];
                 if akj != 0.0 {
-                    for i in k + 1..N {
-                        a[(i, j)] -= a[(i, k)] * akj;
+                    for (a, &l) in cj[k + 1..].iter_mut().zip(lk) {
+                        *a -= l * akj;
                     }
                 }
             }
         }
-        Some(Self { lu: a, pivots })
+        Some(Self { col, pivots })
     }
 
     /// Overwrites `b` with the solution of `A y = b`.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) fn solve_in_place(&self, b: &mut SVector<f64, N>) {
+        self.solve_array(&mut b.data.0[0]);
+    }
+
+    /// Overwrites `b` with the solution of `A y = b` (plain array).
+    pub(crate) fn solve_array(&self, b: &mut [f64; N]) {
         for (k, &p) in self.pivots.iter().enumerate() {
             if p != k {
-                b.swap_rows(k, p);
+                b.swap(k, p);
             }
         }
         // Forward substitution with the unit lower factor (column-oriented).
-        for j in 0..N {
-            let bj = b[j];
+        for (j, cj) in self.col.iter().enumerate() {
+            let (head, tail) = b.split_at_mut(j + 1);
+            let bj = head[j];
             if bj != 0.0 {
-                for i in j + 1..N {
-                    b[i] -= self.lu[(i, j)] * bj;
+                for (bi, &l) in tail.iter_mut().zip(&cj[j + 1..]) {
+                    *bi -= l * bj;
                 }
             }
         }
         // Back substitution with the upper factor (column-oriented).
-        for j in (0..N).rev() {
-            b[j] /= self.lu[(j, j)];
-            let bj = b[j];
-            for i in 0..j {
-                b[i] -= self.lu[(i, j)] * bj;
+        for (j, cj) in self.col.iter().enumerate().rev() {
+            let (head, tail) = b.split_at_mut(j);
+            tail[0] /= cj[j];
+            let bj = tail[0];
+            for (bi, &u) in head.iter_mut().zip(&cj[..j]) {
+                *bi -= u * bj;
             }
         }
     }
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -60,7 +60,9 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
 
 /// Weighted RMS norm `sqrt(1/N sum (e_i / sc_i)^2)` with
 /// `sc_i = atol_i + rtol max(|x_i|, |x_new_i|)` (Hairer-Nørsett-Wanner I,
-/// Sect. II.4).
+/// Sect. II.4). The definition; [`Rosenbrock::attempt`] computes the same
+/// sums fused into its loop over the components (tested against this).
+#[cfg_attr(not(test), allow(dead_code))]
 fn error_norm<const N: usize>(
     settings: &SolverSettings<N>,
     x: &SVector<f64, N>,
@@ -284,66 +286,120 @@ impl<const N: usize> Rosenbrock<N> {
         t_next: f64,
         stats: &mut Statistics,
     ) -> Attempt<N> {
-        let tab = &RODAS4;
-        let mut matrix = -start.jacobian;
-        let diagonal = 1.0 / (h * tab.gamma);
-        for i in 0..N {
-            matrix[(i, i)] += diagonal;
-        }
         stats.lu_decompositions += 1;
-        let Some(lu) = Lu::factor(matrix) else {
+        let Some(lu) = Lu::factor_shifted(&start.jacobian, 1.0 / (h * RODAS4.gamma)) else {
             return Attempt::Singular;
         };
-        let mut u = [SVector::<f64, N>::zeros(); STAGES];
-        for i in 0..STAGES {
-            let mut rhs = if i == 0 {
-                // Stage 1: c_1 = 0 and no earlier stages, so f(t, x).
-                start.fx
-            } else {
-                let mut arg = start.x;
-                for (j, uj) in u.iter().enumerate().take(i) {
-                    if tab.a[i][j] != 0.0 {
-                        arg.axpy(tab.a[i][j], uj, 1.0);
-                    }
-                }
-                let t_stage = if tab.nodes[i] == 1.0 {
-                    t_next
-                } else {
-                    start.t + tab.nodes[i] * h
-                };
-                stats.rhs_evaluations += 1;
-                let f = system.rhs(t_stage, &arg);
-                if !all_finite(&f) {
-                    return Attempt::NonFinite;
-                }
-                f
-            };
-            for (j, uj) in u.iter().enumerate().take(i) {
-                rhs.axpy(tab.c[i][j] / h, uj, 1.0);
-            }
-            if tab.gamma_sums[i] != 0.0 {
-                rhs.axpy(h * tab.gamma_sums[i], &start.dfdt, 1.0);
-            }
-            lu.solve_in_place(&mut rhs);
-            u[i] = rhs;
-        }
-        let mut x_new = start.x;
-        let mut estimate = SVector::<f64, N>::zeros();
-        for (i, ui) in u.iter().enumerate() {
-            x_new.axpy(tab.m[i], ui, 1.0);
-            if tab.e[i] != 0.0 {
-                estimate.axpy(tab.e[i], ui, 1.0);
-            }
-        }
-        if !(all_finite(&x_new) && all_finite(&estimate)) {
+        // Stage values u_i as plain arrays; each stage is its own
+        // instantiation of `stage::<I>`, so the tableau's entries are
+        // compile-time constants there (zero terms vanish, the loops over
+        // earlier stages unroll).
+        let mut u = [[0.0; N]; STAGES];
+        let ok = self.stage::<0, S>(system, start, h, t_next, &lu, &mut u, stats)
+            && self.stage::<1, S>(system, start, h, t_next, &lu, &mut u, stats)
+            && self.stage::<2, S>(system, start, h, t_next, &lu, &mut u, stats)
+            && self.stage::<3, S>(system, start, h, t_next, &lu, &mut u, stats)
+            && self.stage::<4, S>(system, start, h, t_next, &lu, &mut u, stats)
+            && self.stage::<5, S>(system, start, h, t_next, &lu, &mut u, stats);
+        if !ok {
             return Attempt::NonFinite;
         }
-        let err = error_norm(&self.settings, &start.x, &x_new, &estimate);
+        let tab = &RODAS4;
+        let x = &start.x.data.0[0];
+        let mut x_new = *x;
+        let mut estimate = [0.0; N];
+        let mut finite = true;
+        let mut sum = 0.0;
+        for k in 0..N {
+            let (mut xn, mut est) = (x_new[k], estimate[k]);
+            for (i, ui) in u.iter().enumerate() {
+                xn += tab.m[i] * ui[k];
+                if tab.e[i] != 0.0 {
+                    est += tab.e[i] * ui[k];
+                }
+            }
+            finite &= xn.is_finite() && est.is_finite();
+            let sc = self.settings.atol[k] + self.settings.rtol * x[k].abs().max(xn.abs());
+            let r = est / sc;
+            sum += r * r;
+            x_new[k] = xn;
+            estimate[k] = est;
+        }
+        if !finite {
+            return Attempt::NonFinite;
+        }
+        // The weighted RMS norm of `error_norm`, fused into the loop above.
+        let err = (sum / N as f64).sqrt();
         if err.is_finite() {
-            Attempt::Done { x_new, err }
+            Attempt::Done {
+                x_new: SVector::from(x_new),
+                err,
+            }
         } else {
             Attempt::NonFinite
         }
+    }
+
+    /// Stage `I` of [`Rosenbrock::attempt`]: solves
+    /// `(I/(h gamma) - J) u_I = f(t + c_I h, x + sum_j a_Ij u_j)
+    ///  + sum_j (C_Ij/h) u_j + h d_I f_t` into `u[I]`; `false` if the
+    /// right-hand side is not finite.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn stage<const I: usize, S: OdeSystem<N>>(
+        &self,
+        system: &S,
+        start: &StepStart<N>,
+        h: f64,
+        t_next: f64,
+        lu: &Lu<N>,
+        u: &mut [[f64; N]; STAGES],
+        stats: &mut Statistics,
+    ) -> bool {
+        let tab = &RODAS4;
+        let f = if I == 0 {
+            // Stage 1: c_1 = 0 and no earlier stages, so f(t, x).
+            start.fx.data.0[0]
+        } else {
+            let mut arg = start.x.data.0[0];
+            for (k, a) in arg.iter_mut().enumerate() {
+                for (j, uj) in u.iter().enumerate().take(I) {
+                    if tab.a[I][j] != 0.0 {
+                        *a += tab.a[I][j] * uj[k];
+                    }
+                }
+            }
+            let t_stage = if tab.nodes[I] == 1.0 {
+                t_next
+            } else {
+                start.t + tab.nodes[I] * h
+            };
+            stats.rhs_evaluations += 1;
+            let f = system.rhs(t_stage, &SVector::from(arg));
+            if !all_finite(&f) {
+                return false;
+            }
+            f.data.0[0]
+        };
+        // C_Ij / h, once per stage (as many divisions as before).
+        let mut hc = [0.0; STAGES];
+        for (j, c) in hc.iter_mut().enumerate().take(I) {
+            *c = tab.c[I][j] / h;
+        }
+        let hd = h * tab.gamma_sums[I];
+        let dfdt = &start.dfdt.data.0[0];
+        let mut rhs = f;
+        for (k, r) in rhs.iter_mut().enumerate() {
+            for (j, uj) in u.iter().enumerate().take(I) {
+                *r += hc[j] * uj[k];
+            }
+            if tab.gamma_sums[I] != 0.0 {
+                *r += hd * dfdt[k];
+            }
+        }
+        lu.solve_array(&mut rhs);
+        u[I] = rhs;
+        true
     }
 
     /// Starting step size, Hairer-Nørsett-Wanner I, Sect. II.4 ("Starting
