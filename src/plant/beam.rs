@@ -95,7 +95,11 @@ impl Beam {
 
     /// J_psi(theta) = I_x sin^2 theta + I_z cos^2 theta.
     pub fn yaw_inertia(&self, theta: f64) -> f64 {
-        let (s, c) = theta.sin_cos();
+        self.yaw_inertia_at(theta.sin_cos())
+    }
+
+    /// [`Beam::yaw_inertia`] from `(sin theta, cos theta)`.
+    pub fn yaw_inertia_at(&self, (s, c): (f64, f64)) -> f64 {
         self.ix * s * s + self.iz * c * c
     }
 
@@ -103,9 +107,21 @@ impl Beam {
     /// (the rotor-beam 0-junctions, seed Fig. 17/18); without the coupling
     /// the rotor momenta do not enter.
     pub fn flows(&self, theta: f64, p_theta: f64, p_psi: f64, h_m: f64, h_t: f64) -> BeamFlows {
-        let yaw_inertia = self.yaw_inertia(theta);
+        self.flows_at(theta.sin_cos(), p_theta, p_psi, h_m, h_t)
+    }
+
+    /// [`Beam::flows`] from `(sin theta, cos theta)`.
+    pub fn flows_at(
+        &self,
+        trig: (f64, f64),
+        p_theta: f64,
+        p_psi: f64,
+        h_m: f64,
+        h_t: f64,
+    ) -> BeamFlows {
+        let yaw_inertia = self.yaw_inertia_at(trig);
         let (pitch_momentum, yaw_momentum) = if self.rotor_coupling {
-            (p_theta + h_t, p_psi - h_m * theta.cos())
+            (p_theta + h_t, p_psi - h_m * trig.1)
         } else {
             (p_theta, p_psi)
         };
@@ -121,7 +137,11 @@ impl Beam {
     /// -h_m psi' sin theta (the Euler junction structure's GY, seed 002
     /// section 5.5).
     pub fn inertial_pitch_moment(&self, theta: f64, yaw_rate: f64, h_m: f64) -> f64 {
-        let (s, c) = theta.sin_cos();
+        self.inertial_pitch_moment_at(theta.sin_cos(), yaw_rate, h_m)
+    }
+
+    /// [`Beam::inertial_pitch_moment`] from `(sin theta, cos theta)`.
+    pub fn inertial_pitch_moment_at(&self, (s, c): (f64, f64), yaw_rate: f64, h_m: f64) -> f64 {
         let centrifugal = (self.ix - self.iz) * yaw_rate * yaw_rate * s * c;
         let gyroscopic = if self.rotor_coupling {
             -h_m * yaw_rate * s
@@ -133,7 +153,11 @@ impl Beam {
 
     /// The gravity moment on pitch, -dV/dtheta = -G1 cos theta - G2 sin theta.
     pub fn gravity_moment(&self, theta: f64) -> f64 {
-        let (s, c) = theta.sin_cos();
+        self.gravity_moment_at(theta.sin_cos())
+    }
+
+    /// [`Beam::gravity_moment`] from `(sin theta, cos theta)`.
+    pub fn gravity_moment_at(&self, (s, c): (f64, f64)) -> f64 {
         -self.g1 * c - self.g2 * s
     }
 

@@ -29,11 +29,11 @@ fn quadratic_slope(coefficient: f64, w: f64) -> f64 {
 impl Plant {
     /// The analytic Jacobian of [`Plant::derivatives`] at (x, u).
     pub fn jacobian(&self, x: &State, u: &Inputs) -> Jacobian {
-        let v = self.port_variables(x, u);
         let b = &self.beam;
         let theta = x[THETA];
         let (s, c) = theta.sin_cos();
-        let yaw_inertia = b.yaw_inertia(theta);
+        let v = self.port_variables_at(x, u, (s, c));
+        let yaw_inertia = b.yaw_inertia_at((s, c));
         let d_yaw_inertia = 2.0 * (b.ix - b.iz) * s * c;
         let coupled = b.rotor_coupling;
 

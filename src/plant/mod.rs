@@ -358,15 +358,21 @@ impl Plant {
 
     /// Every port variable at (x, u): the junction structure solved once.
     pub fn port_variables(&self, x: &State, u: &Inputs) -> PortVariables {
-        let theta = x[THETA];
+        self.port_variables_at(x, u, x[THETA].sin_cos())
+    }
+
+    /// [`Plant::port_variables`] with `trig = (sin theta, cos theta)`
+    /// already computed: one `sin_cos` per evaluation of the rates, shared
+    /// by the beam's flows, its moments and the rates.
+    fn port_variables_at(&self, x: &State, u: &Inputs, trig: (f64, f64)) -> PortVariables {
         let (h_m, h_t) = (x[H_M], x[H_T]);
-        let flows = self.beam.flows(theta, x[P_THETA], x[P_PSI], h_m, h_t);
+        let flows = self.beam.flows_at(trig, x[P_THETA], x[P_PSI], h_m, h_t);
         let spin = [self.rotor[MAIN].spin(h_m), self.rotor[TAIL].spin(h_t)];
         // Rotor-beam 0-junctions: relative speed = absolute spin minus the
         // beam's rate about the rotor axis (z_b: psi' cos theta; y_b: -theta').
         let relative_speed = if self.beam.rotor_coupling {
             [
-                spin[MAIN] - flows.yaw_rate * theta.cos(),
+                spin[MAIN] - flows.yaw_rate * trig.1,
                 spin[TAIL] + flows.pitch_rate,
             ]
         } else {
@@ -399,14 +405,19 @@ impl Plant {
 
     /// The state rates dx/dt of MODEL.md section 4.
     pub fn derivatives(&self, x: &State, u: &Inputs) -> State {
-        let v = self.port_variables(x, u);
-        self.rates(x, &v)
+        let trig = x[THETA].sin_cos();
+        let v = self.port_variables_at(x, u, trig);
+        self.rates_at(x, &v, trig)
     }
 
     /// The state rates from already solved port variables.
     pub fn rates(&self, x: &State, v: &PortVariables) -> State {
-        let theta = x[THETA];
-        let cos = theta.cos();
+        self.rates_at(x, v, x[THETA].sin_cos())
+    }
+
+    /// [`Plant::rates`] with `trig = (sin theta, cos theta)`.
+    fn rates_at(&self, x: &State, v: &PortVariables, trig: (f64, f64)) -> State {
+        let cos = trig.1;
         let coupled = self.beam.rotor_coupling;
         // Reactions of the rotors' drag on the beam pass through the
         // 0-junctions only when they are in the graph.
@@ -418,8 +429,8 @@ impl Plant {
         let mut dx = State::zeros();
         dx[THETA] = v.pitch_rate;
         dx[PSI] = v.yaw_rate;
-        dx[P_THETA] = self.beam.inertial_pitch_moment(theta, v.yaw_rate, x[H_M])
-            + self.beam.gravity_moment(theta)
+        dx[P_THETA] = self.beam.inertial_pitch_moment_at(trig, v.yaw_rate, x[H_M])
+            + self.beam.gravity_moment_at(trig)
             + self.beam.lm * v.thrust[MAIN]
             + drag_on_pitch
             - v.viscous[PITCH]
