@@ -35,6 +35,18 @@ pub struct Rosenbrock<const N: usize> {
     statistics: Statistics,
 }
 
+/// `x^(1/(q+1))`, the controller's root. For Rodas4 (`q + 1 = 4`) it is
+/// `sqrt(sqrt(x))`: two correctly rounded square roots (within an ulp or
+/// two of `powf(0.25)`), about 10 instructions instead of libm's `pow`
+/// (about 110, called twice per step).
+fn error_root(x: f64) -> f64 {
+    if ERROR_EXPONENT == 0.25 {
+        x.sqrt().sqrt()
+    } else {
+        x.powf(ERROR_EXPONENT)
+    }
+}
+
 /// Outcome of one step attempt.
 enum Attempt<const N: usize> {
     /// All stages finite: the new state and its weighted error norm.
@@ -105,7 +117,7 @@ fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) {
 /// `h_new = h * SAFETY * err^(-1/(q+1))`, limited to
 /// `[1/MAX_GROWTH, 1/MAX_SHRINK]` (Hairer-Wanner II, Sect. IV.8).
 fn step_divisor(err: f64) -> f64 {
-    (err.powf(ERROR_EXPONENT) / SAFETY).clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK)
+    (error_root(err) / SAFETY).clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK)
 }
 
 /// Next step after an accepted step of size `h` with error `err`: the
@@ -117,7 +129,7 @@ fn accepted_step(memory: &mut IntegratorMemory, h: f64, err: f64, after_rejectio
     let mut divisor = step_divisor(err);
     let (h_prev, err_prev) = (memory.previous_step, memory.previous_error);
     if h_prev.is_finite() && h_prev > 0.0 && err_prev.is_finite() && err_prev > 0.0 {
-        let gustafsson = (h_prev / h) * (err * err / err_prev).powf(ERROR_EXPONENT) / SAFETY;
+        let gustafsson = (h_prev / h) * error_root(err * err / err_prev) / SAFETY;
         divisor = divisor.max(gustafsson.clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK));
     }
     memory.previous_step = h;
@@ -452,7 +464,7 @@ impl<const N: usize> Rosenbrock<N> {
         let h1 = if d12 <= 1e-15 {
             (h0 * 1e-3).max(1e-6)
         } else {
-            (0.01 / d12).powf(ERROR_EXPONENT)
+            error_root(0.01 / d12)
         };
         let h = (100.0 * h0).min(h1).min(cap);
         // A non-finite f1 (d2 = NaN or inf) gives no information: fall back
