@@ -419,6 +419,13 @@ impl Instance {
         Ok(plant.outputs(&s.initial_state(&plant), &u))
     }
 
+    /// The state the simulation will start from (before initialization).
+    fn initial_state(&self) -> Result<State, FmuError> {
+        let s = &self.settings;
+        let plant = Plant::new(s.config.parameters, s.config.effects)?;
+        Ok(s.initial_state(&plant))
+    }
+
     /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...),
     /// handing each value to `write` with its position; allocates nothing.
     pub fn get(
@@ -437,6 +444,10 @@ impl Instance {
                     Access::Input(k) => Value::Real(match &self.simulation {
                         Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
                         None => clamp_command(s.inputs[k]).0,
+                    }),
+                    Access::State(k) => Value::Real(match &self.simulation {
+                        Some(sim) => sim.state()[k],
+                        None => self.initial_state()?[k],
                     }),
                     Access::Output(get) => {
                         let o = match outputs {

@@ -13,7 +13,7 @@ pub mod units;
 
 use crate::config::Config;
 use crate::plant::parameters::{Bound, ParameterSpec};
-use crate::plant::{Effect, Outputs, PARAMETERS};
+use crate::plant::{index, Effect, Outputs, PARAMETERS};
 
 pub use crate::simulation::{DEFAULT_TOLERANCE, TOLERANCE_RANGE};
 
@@ -132,6 +132,10 @@ pub enum Access {
     Input(usize),
     /// An output, read from the plant's outputs.
     Output(fn(&Outputs) -> f64),
+    /// An output that is a state of the plant (pitch, yaw: index into
+    /// [`crate::plant::State`]): read directly, without evaluating the
+    /// other outputs, since masters read these every step.
+    State(usize),
     /// A plant parameter of [`PARAMETERS`].
     Parameter(&'static ParameterSpec),
     /// An effect switch `<id>.enabled`.
@@ -230,7 +234,7 @@ impl Variable {
             Access::StartAtRest => Value::Boolean(defaults.start_at_rest),
             Access::InitialPitch => Value::Real(defaults.initial_pitch),
             Access::InitialYaw => Value::Real(defaults.initial_yaw),
-            Access::Output(_) | Access::RestPitch => return None,
+            Access::Output(_) | Access::State(_) | Access::RestPitch => return None,
         })
     }
 }
@@ -242,7 +246,7 @@ type OutputRow = (
     &'static str,
     &'static str,
     Option<&'static str>,
-    fn(&Outputs) -> f64,
+    Access,
     &'static [usize],
     &'static str,
 );
@@ -250,18 +254,18 @@ type OutputRow = (
 /// The outputs: name, unit, display unit, accessor, direct dependencies on
 /// the inputs, description.
 const OUTPUTS: [OutputRow; 12] = [
-    ("pitch", "rad", Some("deg"), |o| o.pitch, &[], "Pitch theta: elevation of the main-rotor end of the beam above the horizontal (> 0: main rotor up)"),
-    ("yaw", "rad", Some("deg"), |o| o.yaw, &[], "Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above"),
-    ("pitch_rate", "rad/s", None, |o| o.pitch_rate, &[], "Pitch rate theta'"),
-    ("yaw_rate", "rad/s", None, |o| o.yaw_rate, &[], "Yaw rate psi'"),
-    ("omega_main", "rad/s", None, |o| o.omega_main, &[], "Main motor speed relative to the beam (the tachometer's)"),
-    ("omega_tail", "rad/s", None, |o| o.omega_tail, &[], "Tail motor speed relative to the beam (the tachometer's)"),
-    ("i_main", "A", None, |o| o.i_main, &[0], "Main armature current (depends directly on Um when armature_inductance is off)"),
-    ("i_tail", "A", None, |o| o.i_tail, &[1], "Tail armature current (depends directly on Ut when armature_inductance is off)"),
-    ("thrust_main", "N", None, |o| o.thrust_main, &[], "Main rotor thrust, along +z_b"),
-    ("thrust_tail", "N", None, |o| o.thrust_tail, &[], "Tail rotor thrust (> 0: positive yaw moment)"),
-    ("stored_energy", "J", None, |o| o.stored_energy, &[], "Stored energy H: kinetic, gravitational, cable and magnetic"),
-    ("electrical_power", "W", None, |o| o.electrical_power, &[0, 1], "Electrical power delivered by the amplifiers, Vm i_m + Vt i_t"),
+    ("pitch", "rad", Some("deg"), Access::State(index::THETA), &[], "Pitch theta: elevation of the main-rotor end of the beam above the horizontal (> 0: main rotor up)"),
+    ("yaw", "rad", Some("deg"), Access::State(index::PSI), &[], "Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above"),
+    ("pitch_rate", "rad/s", None, Access::Output(|o| o.pitch_rate), &[], "Pitch rate theta'"),
+    ("yaw_rate", "rad/s", None, Access::Output(|o| o.yaw_rate), &[], "Yaw rate psi'"),
+    ("omega_main", "rad/s", None, Access::Output(|o| o.omega_main), &[], "Main motor speed relative to the beam (the tachometer's)"),
+    ("omega_tail", "rad/s", None, Access::Output(|o| o.omega_tail), &[], "Tail motor speed relative to the beam (the tachometer's)"),
+    ("i_main", "A", None, Access::Output(|o| o.i_main), &[0], "Main armature current (depends directly on Um when armature_inductance is off)"),
+    ("i_tail", "A", None, Access::Output(|o| o.i_tail), &[1], "Tail armature current (depends directly on Ut when armature_inductance is off)"),
+    ("thrust_main", "N", None, Access::Output(|o| o.thrust_main), &[], "Main rotor thrust, along +z_b"),
+    ("thrust_tail", "N", None, Access::Output(|o| o.thrust_tail), &[], "Tail rotor thrust (> 0: positive yaw moment)"),
+    ("stored_energy", "J", None, Access::Output(|o| o.stored_energy), &[], "Stored energy H: kinetic, gravitational, cable and magnetic"),
+    ("electrical_power", "W", None, Access::Output(|o| o.electrical_power), &[0, 1], "Electrical power delivered by the amplifiers, Vm i_m + Vt i_t"),
 ];
 
 /// The variable table, in value-reference order: inputs, outputs, plant
@@ -321,7 +325,7 @@ pub fn table() -> Vec<Variable> {
             &format!("Command to the {motor} motor's amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates"),
         ));
     }
-    for (name, unit, display, get, deps, description) in OUTPUTS {
+    for (name, unit, display, access, deps, description) in OUTPUTS {
         push(Variable {
             display_unit: display,
             depends_on: deps,
@@ -331,7 +335,7 @@ pub fn table() -> Vec<Variable> {
                 Variability::Continuous,
                 Some(Initial::Calculated),
                 unit,
-                Access::Output(get),
+                access,
                 description,
             )
         });
