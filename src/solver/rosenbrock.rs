@@ -361,9 +361,12 @@ impl<const N: usize> Rosenbrock<N> {
     }
 
     /// Stage `I` of [`Rosenbrock::attempt`]: solves
-    /// `(I/(h gamma) - J) u_I = f(t + c_I h, x + sum_j a_Ij u_j)
-    ///  + sum_j (C_Ij/h) u_j + h d_I f_t` into `u[I]`; `false` if the
-    /// right-hand side is not finite.
+    ///
+    /// ```text
+    /// (I/(h gamma) - J) u_I = f(t + c_I h, x + sum_j a_Ij u_j) + sum_j (C_Ij/h) u_j + h d_I f_t
+    /// ```
+    ///
+    /// into `u[I]`; `false` if the right-hand side is not finite.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn stage<const I: usize, S: OdeSystem<N>>(
