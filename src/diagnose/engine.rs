@@ -107,6 +107,34 @@ impl ChannelAnalysis {
     }
 }
 
+/// Whether a model leaves nothing but noise in the record: on every
+/// channel the RMSE is not significantly above the model-free noise floor
+/// and the residual passes the whiteness and correlation tests.
+///
+/// The statistics: with n rows of white noise of deviation s, the squared
+/// RMSE of the residual estimates s^2 with a relative standard error of
+/// sqrt(2/n), and the floor's mean square of second differences (see
+/// [`stats::noise_floor`]) with about 2/sqrt(n) (the second differences
+/// are a moving average of order 2, their squares correlated at lags 1
+/// and 2 by 4/9 and 1/36). The ratio RMSE / floor then has a standard
+/// error near sqrt(1.5 / n) (1.9 % at 4000 rows), and a residual is taken
+/// for noise while the ratio stays within 3 of those above 1 (the 0.13 %
+/// one-sided point: 5.8 % at 4000 rows, 3.7 % at 10000). Such a residual
+/// also passes the Ljung-Box test over the lags of the correlation tests
+/// at the 1 % level and every correlation test of seed 001 as a family
+/// ([`CorrelationTest::passes`]). A model that meets all this leaves the
+/// record no structure for an effect to explain: a candidate that still
+/// lowers the BIC there does so by fitting the noise, or by taking up a
+/// remainder of the base's optimization, not by a missing element.
+pub fn at_noise_floor(analysis: &[ChannelAnalysis; 2]) -> bool {
+    analysis.iter().all(|a| {
+        let n = a.residual.len().max(1) as f64;
+        a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
+            && a.ljung_box.1 > 0.01
+            && a.tests.iter().all(CorrelationTest::passes)
+    })
+}
+
 /// The disagreement of a simulated trajectory with the record, per channel.
 pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAnalysis; 2] {
     let n = record.len();
@@ -194,6 +222,10 @@ pub struct Iteration {
     pub winner: Option<Effect>,
     /// Other significant candidates scoring alike with the winner.
     pub alike: Vec<Effect>,
+    /// Whether the round's base already explains the record to the noise
+    /// ([`at_noise_floor`]): then no candidate is significant, whatever
+    /// its BIC.
+    pub base_at_noise: bool,
 }
 
 /// The outcome of a diagnosis.
@@ -432,6 +464,20 @@ pub fn diagnose(
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
+        let base_analysis = analyse(record, &base.trajectory, options.max_lag);
+        let base_at_noise = at_noise_floor(&base_analysis);
+        progress(&format!(
+            "base: RMSE / noise floor {:.3} (pitch), {:.3} (yaw); Ljung-Box p {:.1e}, {:.1e}",
+            base_analysis[0].rmse / base_analysis[0].noise_floor,
+            base_analysis[1].rmse / base_analysis[1].noise_floor,
+            base_analysis[0].ljung_box.1,
+            base_analysis[1].ljung_box.1
+        ));
+        if base_at_noise {
+            progress(
+                "the model explains the record to the noise floor: no candidate can be significant",
+            );
+        }
         // Weights 1/RMSE of the round's base per channel: a weighted least
         // squares with them is, to first order about the base, the
         // maximum of the per-channel Gaussian likelihood that the BIC
@@ -456,22 +502,33 @@ pub fn diagnose(
                         names.push(p);
                     }
                 }
-                // Two starts: the element at the configuration's (library)
-                // values, and near its absence (where the candidate equals
-                // the base, so the fit can only improve on it). The better
-                // fit counts. Effects without parameters need one.
-                let starts = if effect.parameters().is_empty() || absent == library {
-                    vec![library]
-                } else {
-                    vec![library, absent]
-                };
+                // Three starts: the element at the configuration's
+                // (library) values; near its absence (where the candidate
+                // equals the base, so the fit can only improve on it); and
+                // every parameter as handed in, with the element at its
+                // library values and the initial angles as measured. The
+                // last is the start that matters where the base bent its
+                // re-estimated parameters (or an effect added before) to
+                // make up for the missing element: from there, the base's
+                // optimum can be a valley the element's fit does not leave.
+                // The best fit counts. Effects without parameters need no
+                // absent start.
+                let mut pristine = *given;
+                pristine.effects = library.effects;
+                let mut starts = vec![(library, base.initial)];
+                if !effect.parameters().is_empty() && absent != library {
+                    starts.push((absent, base.initial));
+                }
+                if !starts.iter().any(|(c, _)| *c == pristine) {
+                    starts.push((pristine, first));
+                }
                 let result = starts
                     .into_iter()
-                    .map(|config| {
+                    .map(|(config, initial)| {
                         let spec = FitSpec {
                             config,
                             names: names.clone(),
-                            initial: base.initial,
+                            initial,
                         };
                         fit(record, &spec, weights, options.rtol, options.budget)
                             .map_err(|e| e.to_string())
@@ -512,18 +569,15 @@ pub fn diagnose(
                     100.0 * c.explained,
                     match &c.fit {
                         Err(e) => format!("fit failed: {e}"),
-                        Ok(f) => format!(
-                            "{} simulations{}",
-                            f.simulations,
-                            if f.converged { "" } else { ", budget reached" }
-                        ),
+                        Ok(f) => format!("{} simulations, {}", f.simulations, f.termination),
                     }
                 ));
                 c
             })
             .collect();
         candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
-        let significant = |c: &Candidate| c.delta_bic < -options.bic_margin && c.fit.is_ok();
+        let significant =
+            |c: &Candidate| !base_at_noise && c.delta_bic < -options.bic_margin && c.fit.is_ok();
         let winner = candidates
             .first()
             .filter(|c| significant(c))
@@ -546,6 +600,7 @@ pub fn diagnose(
             candidates,
             winner,
             alike,
+            base_at_noise,
         });
         match (winner, next) {
             (Some(effect), Some(f)) => {
@@ -572,6 +627,15 @@ pub fn diagnose(
                     options.rtol,
                     options.refit_budget,
                 )?;
+                progress(&format!(
+                    "refit: {} simulations, {}; RMSE {:.3e}/{:.3e} rad (candidate fit {:.3e}/{:.3e})",
+                    refit.simulations,
+                    refit.termination,
+                    refit.rmse()[0],
+                    refit.rmse()[1],
+                    f.rmse()[0],
+                    f.rmse()[1]
+                ));
                 base = if refit.bic <= f.bic { refit } else { f };
             }
             _ => {

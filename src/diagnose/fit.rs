@@ -99,6 +99,8 @@ pub struct Fit {
     /// Whether the optimizer met its convergence test (else it stopped on
     /// its evaluation budget, at the best point found).
     pub converged: bool,
+    /// Why the optimizer stopped (its termination reason, for the log).
+    pub termination: String,
 }
 
 impl Fit {
@@ -304,6 +306,7 @@ pub fn fit(
         trajectory,
         simulations,
         converged: report.termination.was_successful(),
+        termination: format!("{:?}", report.termination),
     })
 }
 

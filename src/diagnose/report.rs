@@ -118,6 +118,7 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
                 })).collect::<Vec<_>>(),
                 "winner": it.winner.map(|e| e.id()),
                 "alike": it.alike.iter().map(|e| e.id()).collect::<Vec<_>>(),
+                "base_at_noise_floor": it.base_at_noise,
             })
         })
         .collect();
@@ -254,6 +255,11 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         }
         match it.winner {
             Some(w) => s.push_str(&format!("\nWinner: `{}` ({}).", w.id(), w.name())),
+            None if it.base_at_noise => s.push_str(
+                "\nThe model explains the record to the noise floor (RMSE within 3 standard \
+                 errors of the floor, white residuals, every correlation test passed): no \
+                 candidate is significant, the loop stops.",
+            ),
             None => s.push_str("\nNo candidate is significant: the loop stops."),
         }
         if !it.alike.is_empty() {

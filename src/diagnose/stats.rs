@@ -34,11 +34,20 @@ pub fn median(v: &[f64]) -> f64 {
 
 /// The standard deviation of white measurement noise on a slowly varying
 /// signal `y`, estimated without any model: the second difference
-/// y[k+1] - 2 y[k] + y[k-1] of white noise of variance s^2 has variance
-/// 6 s^2, while a signal whose dynamics are far below the sampling rate
-/// contributes almost nothing to it. The median absolute deviation
-/// (scaled by 1.4826, exact for Gaussian noise) ignores the few samples
-/// where the signal itself jumps.
+/// d[k] = y[k+1] - 2 y[k] + y[k-1] of white noise of variance s^2 has
+/// variance 6 s^2, while a signal whose dynamics are far below the
+/// sampling rate contributes almost nothing to it (a pitch swing of 0.3 rad
+/// at 0.3 Hz sampled at 100 Hz: 1e-4 rad, against 5e-3 rad of noise).
+/// The estimate is the mean square of d over 6, with the rows where the
+/// signal itself jumps trimmed: those farther than 5 robust deviations
+/// (1.4826 times the median absolute deviation) from the median. A plain
+/// median absolute deviation would be biased low by encoder quantization
+/// (d then takes a few discrete values, and the median falls on one of
+/// them: about 9 % low for a quantum of 0.75 noise deviations); the mean
+/// square is not, as quantization adds its q^2/12 to the variance of every
+/// sample and so to the noise any model is left with. Trimming at 5
+/// deviations removes 6e-7 of a Gaussian's samples and a negligible share
+/// of its variance.
 pub fn noise_floor(y: &[f64]) -> f64 {
     if y.len() < 3 {
         return 0.0;
@@ -46,7 +55,16 @@ pub fn noise_floor(y: &[f64]) -> f64 {
     let d2: Vec<f64> = y.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
     let m = median(&d2);
     let dev: Vec<f64> = d2.iter().map(|v| (v - m).abs()).collect();
-    1.4826 * median(&dev) / 6f64.sqrt()
+    // A quantized record of a resting beam can have a zero MAD: then the
+    // plain mean square, untrimmed.
+    let limit = 5.0 * 1.4826 * median(&dev);
+    let kept: Vec<f64> = d2
+        .iter()
+        .copied()
+        .filter(|v| limit == 0.0 || (v - m).abs() <= limit)
+        .collect();
+    let ms = kept.iter().map(|v| v * v).sum::<f64>() / kept.len().max(1) as f64;
+    (ms / 6.0).sqrt()
 }
 
 /// The normalised cross-correlation of seed 001, section 5:
@@ -426,6 +444,13 @@ mod tests {
             .collect();
         let s = noise_floor(&y);
         assert!((s / 2e-3 - 1.0).abs() < 0.05, "{s}");
+        // Quantized to 1.53e-3 rad (4096 counts per turn): the noise any
+        // model is left with has the variance s^2 + q^2/12.
+        let q = 2.0 * std::f64::consts::PI / 4096.0;
+        let yq: Vec<f64> = y.iter().map(|v| (v / q).round() * q).collect();
+        let expected = (4e-6 + q * q / 12.0).sqrt();
+        let s = noise_floor(&yq);
+        assert!((s / expected - 1.0).abs() < 0.03, "{s} against {expected}");
     }
 
     #[test]
