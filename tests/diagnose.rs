@@ -139,13 +139,16 @@ fn noise_rms() -> f64 {
     (NOISE * NOISE + QUANTUM * QUANTUM / 12.0).sqrt()
 }
 
-/// The hidden effect is named first; the RMSE falls to near the noise
-/// (1.3 times its RMS), by at least 5x on a channel where it was large.
+/// The hidden effect is named first, and it is the only effect added (the
+/// tool invents no second one to soak up a remainder); the RMSE falls to
+/// near the noise (1.3 times its RMS), by at least 5x on a channel where
+/// it was large.
 fn assert_finds(hidden: Effect, seed: u64) {
     let given = given_without(&[hidden]);
     let record = measure(&true_rig(&given, &[hidden], true), DURATION, seed);
     let d = run(&given, &record);
     assert_eq!(d.added.first(), Some(&hidden), "first named");
+    assert_eq!(d.added, [hidden], "exactly the hidden effect added");
     for c in 0..2 {
         let (b, a) = (d.before[c].rmse, d.after[c].rmse);
         assert!(
@@ -212,6 +215,23 @@ fn finds_two_hidden_effects() {
     let mut added = d.added.clone();
     added.sort_by_key(|e| e.id());
     assert_eq!(added, [Effect::CableStiffness, Effect::PitchDamping]);
+    for c in 0..2 {
+        assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
+    }
+}
+
+/// Two hidden effects that both act on yaw: the cable's polynomial can
+/// take up part of the missing reaction torque when it is added first;
+/// the reaction torque must still be found, and nothing else added.
+#[test]
+fn finds_hidden_reaction_torque_and_cable_stiffness() {
+    let hidden = [Effect::ReactionTorque, Effect::CableStiffness];
+    let given = given_without(&hidden);
+    let record = measure(&true_rig(&given, &hidden, true), DURATION, 24);
+    let d = run(&given, &record);
+    let mut added = d.added.clone();
+    added.sort_by_key(|e| e.id());
+    assert_eq!(added, [Effect::CableStiffness, Effect::ReactionTorque]);
     for c in 0..2 {
         assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
     }

@@ -405,6 +405,36 @@ fn start_near_absence(config: &mut Config, effect: Effect) {
     }
 }
 
+/// Scores a fitted candidate against `base`: its BIC difference, the
+/// likelihood-ratio statistic, the parameters it adds, and the shares of
+/// the base's weighted residual (in all, and in excess of the noise
+/// floors `noise`) it removes.
+fn score(c: &mut Candidate, base: &Fit, weights: [f64; 2], noise: [f64; 2]) {
+    let base_w = weighted_sse(base, weights);
+    // The part of base_w that the noise alone would leave.
+    let excess_floor = (0..2)
+        .map(|k| base.n as f64 * (noise[k] * weights[k]).powi(2))
+        .sum::<f64>();
+    match &c.fit {
+        Ok(f) => {
+            let w = weighted_sse(f, weights);
+            c.delta_bic = f.bic - base.bic;
+            c.likelihood_ratio =
+                (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((2 * f.n) as f64).ln();
+            c.extra_parameters = f.k.saturating_sub(base.k);
+            c.explained = 1.0 - w / base_w;
+            c.excess_explained = (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE);
+        }
+        Err(_) => {
+            c.delta_bic = f64::INFINITY;
+            c.likelihood_ratio = 0.0;
+            c.extra_parameters = 0;
+            c.explained = 0.0;
+            c.excess_explained = 0.0;
+        }
+    }
+}
+
 fn weighted_sse(f: &Fit, w: [f64; 2]) -> f64 {
     f.sse[0] * w[0] * w[0] + f.sse[1] * w[1] * w[1]
 }
@@ -484,11 +514,6 @@ pub fn diagnose(
         // scores, so the fit and its score agree. At the noise they are
         // 1/noise floor.
         let weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
-        let base_w = weighted_sse(&base, weights);
-        // The part of base_w that the noise alone would leave.
-        let excess_floor = (0..2)
-            .map(|c| record.len() as f64 * (noise[c] * weights[c]).powi(2))
-            .sum::<f64>();
         let mut candidates: Vec<Candidate> = missing
             .par_iter()
             .map(|&effect| {
@@ -539,29 +564,17 @@ pub fn diagnose(
                         (Err(e), Err(_)) => Err(e),
                     })
                     .unwrap_or_else(|| Err("no start".into()));
-                let (delta, lr, extra, explained, excess) = match &result {
-                    Ok(f) => {
-                        let w = weighted_sse(f, weights);
-                        (
-                            f.bic - base.bic,
-                            (base.bic - f.bic) + (f.k - base.k) as f64 * ((2 * f.n) as f64).ln(),
-                            f.k - base.k,
-                            1.0 - w / base_w,
-                            (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE),
-                        )
-                    }
-                    Err(_) => (f64::INFINITY, 0.0, 0, 0.0, 0.0),
-                };
-                let c = Candidate {
+                let mut c = Candidate {
                     effect,
                     identifiability: identifiability(record, &current, effect),
                     fit: result,
-                    delta_bic: delta,
-                    likelihood_ratio: lr,
-                    extra_parameters: extra,
-                    explained,
-                    excess_explained: excess,
+                    delta_bic: f64::INFINITY,
+                    likelihood_ratio: 0.0,
+                    extra_parameters: 0,
+                    explained: 0.0,
+                    excess_explained: 0.0,
                 };
+                score(&mut c, &base, weights, noise);
                 progress(&format!(
                     "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  ({})",
                     effect.id(),
@@ -576,6 +589,53 @@ pub fn diagnose(
             })
             .collect();
         candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+        // Equal effort: a candidate's fit ran on from the base, and part
+        // of what it gains can be the base's own optimization left
+        // unfinished (a long valley, a noisy finite-difference gradient),
+        // which any candidate would then claim alike. So before a
+        // candidate counts as significant, the base is refitted from the
+        // candidate's optimum with the candidate switched off: the
+        // candidate must beat that too. A better base found so replaces
+        // the round's base, every candidate is scored against it, and the
+        // next candidate in order is checked the same way.
+        let mut checked: Vec<Effect> = Vec::new();
+        while !base_at_noise {
+            let Some(c) = candidates.first() else { break };
+            let f = match &c.fit {
+                Ok(f) if c.delta_bic < -options.bic_margin && !checked.contains(&c.effect) => f,
+                _ => break,
+            };
+            checked.push(c.effect);
+            let mut off = f.config;
+            off.effects.set(c.effect, false);
+            let rebased = fit(
+                record,
+                &FitSpec {
+                    config: off,
+                    names: base_names_now.clone(),
+                    initial: f.initial,
+                },
+                weights,
+                options.rtol,
+                options.refit_budget,
+            );
+            match rebased {
+                Ok(r) if r.bic < base.bic => {
+                    progress(&format!(
+                        "  base refitted from the optimum of {}: BIC {:.1} lower ({} simulations)",
+                        c.effect.id(),
+                        base.bic - r.bic,
+                        r.simulations
+                    ));
+                    base = r;
+                    for c in candidates.iter_mut() {
+                        score(c, &base, weights, noise);
+                    }
+                    candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+                }
+                _ => break,
+            }
+        }
         let significant =
             |c: &Candidate| !base_at_noise && c.delta_bic < -options.bic_margin && c.fit.is_ok();
         let winner = candidates
