@@ -244,9 +244,10 @@ fn adds_nothing_to_a_record_of_the_model_itself() {
     let d = run(&given, &record);
     assert!(d.added.is_empty(), "invented {:?}", d.added);
     assert!(d.unexplained.is_empty(), "{:?}", d.unexplained);
-    // The stop round fitted every missing effect and found none significant.
+    // The stop round either found the model at the noise floor, or fitted
+    // every missing effect and found none significant.
     let last = d.iterations.last().unwrap();
-    assert!(last.winner.is_none() && !last.candidates.is_empty());
+    assert!(last.winner.is_none() && (last.base_at_noise || !last.candidates.is_empty()));
 }
 
 #[test]

@@ -504,9 +504,18 @@ pub fn diagnose(
             base_analysis[1].ljung_box.1
         ));
         if base_at_noise {
-            progress(
-                "the model explains the record to the noise floor: no candidate can be significant",
-            );
+            // No candidate can be significant (see [`at_noise_floor`]):
+            // fitting them would only spend time.
+            progress("the model explains the record to the noise floor: stop");
+            iterations.push(Iteration {
+                base: base.clone(),
+                base_names: base_names_now.clone(),
+                candidates: Vec::new(),
+                winner: None,
+                alike: Vec::new(),
+                base_at_noise,
+            });
+            break;
         }
         // Weights 1/RMSE of the round's base per channel: a weighted least
         // squares with them is, to first order about the base, the
@@ -599,8 +608,7 @@ pub fn diagnose(
         // the round's base, every candidate is scored against it, and the
         // next candidate in order is checked the same way.
         let mut checked: Vec<Effect> = Vec::new();
-        while !base_at_noise {
-            let Some(c) = candidates.first() else { break };
+        while let Some(c) = candidates.first() {
             let f = match &c.fit {
                 Ok(f) if c.delta_bic < -options.bic_margin && !checked.contains(&c.effect) => f,
                 _ => break,
@@ -617,7 +625,10 @@ pub fn diagnose(
                 },
                 weights,
                 options.rtol,
-                options.refit_budget,
+                // The screening budget: where the candidate's element is
+                // large, the base cannot follow it from there and the fit
+                // would only spend a refit's budget to learn so.
+                options.budget,
             );
             match rebased {
                 Ok(r) if r.bic < base.bic => {

@@ -258,7 +258,7 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
             None if it.base_at_noise => s.push_str(
                 "\nThe model explains the record to the noise floor (RMSE within 3 standard \
                  errors of the floor, white residuals, every correlation test passed): no \
-                 candidate is significant, the loop stops.",
+                 candidate can be significant, none is fitted, the loop stops.",
             ),
             None => s.push_str("\nNo candidate is significant: the loop stops."),
         }
