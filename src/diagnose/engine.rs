@@ -107,6 +107,34 @@ impl ChannelAnalysis {
     }
 }
 
+/// Whether a model leaves nothing but noise in the record: on every
+/// channel the RMSE is not significantly above the model-free noise floor
+/// and the residual passes the whiteness and correlation tests.
+///
+/// The statistics: with n rows of white noise of deviation s, the squared
+/// RMSE of the residual estimates s^2 with a relative standard error of
+/// sqrt(2/n), and the floor's mean square of second differences (see
+/// [`stats::noise_floor`]) with about 2/sqrt(n) (the second differences
+/// are a moving average of order 2, their squares correlated at lags 1
+/// and 2 by 4/9 and 1/36). The ratio RMSE / floor then has a standard
+/// error near sqrt(1.5 / n) (1.9 % at 4000 rows), and a residual is taken
+/// for noise while the ratio stays within 3 of those above 1 (the 0.13 %
+/// one-sided point: 5.8 % at 4000 rows, 3.7 % at 10000). Such a residual
+/// also passes the Ljung-Box test over the lags of the correlation tests
+/// at the 1 % level and every correlation test of seed 001 as a family
+/// ([`CorrelationTest::passes`]). A model that meets all this leaves the
+/// record no structure for an effect to explain: a candidate that still
+/// lowers the BIC there does so by fitting the noise, or by taking up a
+/// remainder of the base's optimization, not by a missing element.
+pub fn at_noise_floor(analysis: &[ChannelAnalysis; 2]) -> bool {
+    analysis.iter().all(|a| {
+        let n = a.residual.len().max(1) as f64;
+        a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
+            && a.ljung_box.1 > 0.01
+            && a.tests.iter().all(CorrelationTest::passes)
+    })
+}
+
 /// The disagreement of a simulated trajectory with the record, per channel.
 pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAnalysis; 2] {
     let n = record.len();
@@ -194,6 +222,10 @@ pub struct Iteration {
     pub winner: Option<Effect>,
     /// Other significant candidates scoring alike with the winner.
     pub alike: Vec<Effect>,
+    /// Whether the round's base already explains the record to the noise
+    /// ([`at_noise_floor`]): then no candidate is significant, whatever
+    /// its BIC.
+    pub base_at_noise: bool,
 }
 
 /// The outcome of a diagnosis.
@@ -373,6 +405,36 @@ fn start_near_absence(config: &mut Config, effect: Effect) {
     }
 }
 
+/// Scores a fitted candidate against `base`: its BIC difference, the
+/// likelihood-ratio statistic, the parameters it adds, and the shares of
+/// the base's weighted residual (in all, and in excess of the noise
+/// floors `noise`) it removes.
+fn score(c: &mut Candidate, base: &Fit, weights: [f64; 2], noise: [f64; 2]) {
+    let base_w = weighted_sse(base, weights);
+    // The part of base_w that the noise alone would leave.
+    let excess_floor = (0..2)
+        .map(|k| base.n as f64 * (noise[k] * weights[k]).powi(2))
+        .sum::<f64>();
+    match &c.fit {
+        Ok(f) => {
+            let w = weighted_sse(f, weights);
+            c.delta_bic = f.bic - base.bic;
+            c.likelihood_ratio =
+                (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((2 * f.n) as f64).ln();
+            c.extra_parameters = f.k.saturating_sub(base.k);
+            c.explained = 1.0 - w / base_w;
+            c.excess_explained = (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE);
+        }
+        Err(_) => {
+            c.delta_bic = f64::INFINITY;
+            c.likelihood_ratio = 0.0;
+            c.extra_parameters = 0;
+            c.explained = 0.0;
+            c.excess_explained = 0.0;
+        }
+    }
+}
+
 fn weighted_sse(f: &Fit, w: [f64; 2]) -> f64 {
     f.sse[0] * w[0] * w[0] + f.sse[1] * w[1] * w[1]
 }
@@ -432,17 +494,35 @@ pub fn diagnose(
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
+        let base_analysis = analyse(record, &base.trajectory, options.max_lag);
+        let base_at_noise = at_noise_floor(&base_analysis);
+        progress(&format!(
+            "base: RMSE / noise floor {:.3} (pitch), {:.3} (yaw); Ljung-Box p {:.1e}, {:.1e}",
+            base_analysis[0].rmse / base_analysis[0].noise_floor,
+            base_analysis[1].rmse / base_analysis[1].noise_floor,
+            base_analysis[0].ljung_box.1,
+            base_analysis[1].ljung_box.1
+        ));
+        if base_at_noise {
+            // No candidate can be significant (see [`at_noise_floor`]):
+            // fitting them would only spend time.
+            progress("the model explains the record to the noise floor: stop");
+            iterations.push(Iteration {
+                base: base.clone(),
+                base_names: base_names_now.clone(),
+                candidates: Vec::new(),
+                winner: None,
+                alike: Vec::new(),
+                base_at_noise,
+            });
+            break;
+        }
         // Weights 1/RMSE of the round's base per channel: a weighted least
         // squares with them is, to first order about the base, the
         // maximum of the per-channel Gaussian likelihood that the BIC
         // scores, so the fit and its score agree. At the noise they are
         // 1/noise floor.
         let weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
-        let base_w = weighted_sse(&base, weights);
-        // The part of base_w that the noise alone would leave.
-        let excess_floor = (0..2)
-            .map(|c| record.len() as f64 * (noise[c] * weights[c]).powi(2))
-            .sum::<f64>();
         let mut candidates: Vec<Candidate> = missing
             .par_iter()
             .map(|&effect| {
@@ -456,22 +536,33 @@ pub fn diagnose(
                         names.push(p);
                     }
                 }
-                // Two starts: the element at the configuration's (library)
-                // values, and near its absence (where the candidate equals
-                // the base, so the fit can only improve on it). The better
-                // fit counts. Effects without parameters need one.
-                let starts = if effect.parameters().is_empty() || absent == library {
-                    vec![library]
-                } else {
-                    vec![library, absent]
-                };
+                // Three starts: the element at the configuration's
+                // (library) values; near its absence (where the candidate
+                // equals the base, so the fit can only improve on it); and
+                // every parameter as handed in, with the element at its
+                // library values and the initial angles as measured. The
+                // last is the start that matters where the base bent its
+                // re-estimated parameters (or an effect added before) to
+                // make up for the missing element: from there, the base's
+                // optimum can be a valley the element's fit does not leave.
+                // The best fit counts. Effects without parameters need no
+                // absent start.
+                let mut pristine = *given;
+                pristine.effects = library.effects;
+                let mut starts = vec![(library, base.initial)];
+                if !effect.parameters().is_empty() && absent != library {
+                    starts.push((absent, base.initial));
+                }
+                if !starts.iter().any(|(c, _)| *c == pristine) {
+                    starts.push((pristine, first));
+                }
                 let result = starts
                     .into_iter()
-                    .map(|config| {
+                    .map(|(config, initial)| {
                         let spec = FitSpec {
                             config,
                             names: names.clone(),
-                            initial: base.initial,
+                            initial,
                         };
                         fit(record, &spec, weights, options.rtol, options.budget)
                             .map_err(|e| e.to_string())
@@ -482,29 +573,17 @@ pub fn diagnose(
                         (Err(e), Err(_)) => Err(e),
                     })
                     .unwrap_or_else(|| Err("no start".into()));
-                let (delta, lr, extra, explained, excess) = match &result {
-                    Ok(f) => {
-                        let w = weighted_sse(f, weights);
-                        (
-                            f.bic - base.bic,
-                            (base.bic - f.bic) + (f.k - base.k) as f64 * ((2 * f.n) as f64).ln(),
-                            f.k - base.k,
-                            1.0 - w / base_w,
-                            (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE),
-                        )
-                    }
-                    Err(_) => (f64::INFINITY, 0.0, 0, 0.0, 0.0),
-                };
-                let c = Candidate {
+                let mut c = Candidate {
                     effect,
                     identifiability: identifiability(record, &current, effect),
                     fit: result,
-                    delta_bic: delta,
-                    likelihood_ratio: lr,
-                    extra_parameters: extra,
-                    explained,
-                    excess_explained: excess,
+                    delta_bic: f64::INFINITY,
+                    likelihood_ratio: 0.0,
+                    extra_parameters: 0,
+                    explained: 0.0,
+                    excess_explained: 0.0,
                 };
+                score(&mut c, &base, weights, noise);
                 progress(&format!(
                     "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  ({})",
                     effect.id(),
@@ -512,18 +591,64 @@ pub fn diagnose(
                     100.0 * c.explained,
                     match &c.fit {
                         Err(e) => format!("fit failed: {e}"),
-                        Ok(f) => format!(
-                            "{} simulations{}",
-                            f.simulations,
-                            if f.converged { "" } else { ", budget reached" }
-                        ),
+                        Ok(f) => format!("{} simulations, {}", f.simulations, f.termination),
                     }
                 ));
                 c
             })
             .collect();
         candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
-        let significant = |c: &Candidate| c.delta_bic < -options.bic_margin && c.fit.is_ok();
+        // Equal effort: a candidate's fit ran on from the base, and part
+        // of what it gains can be the base's own optimization left
+        // unfinished (a long valley, a noisy finite-difference gradient),
+        // which any candidate would then claim alike. So before a
+        // candidate counts as significant, the base is refitted from the
+        // candidate's optimum with the candidate switched off: the
+        // candidate must beat that too. A better base found so replaces
+        // the round's base, every candidate is scored against it, and the
+        // next candidate in order is checked the same way.
+        let mut checked: Vec<Effect> = Vec::new();
+        while let Some(c) = candidates.first() {
+            let f = match &c.fit {
+                Ok(f) if c.delta_bic < -options.bic_margin && !checked.contains(&c.effect) => f,
+                _ => break,
+            };
+            checked.push(c.effect);
+            let mut off = f.config;
+            off.effects.set(c.effect, false);
+            let rebased = fit(
+                record,
+                &FitSpec {
+                    config: off,
+                    names: base_names_now.clone(),
+                    initial: f.initial,
+                },
+                weights,
+                options.rtol,
+                // The screening budget: where the candidate's element is
+                // large, the base cannot follow it from there and the fit
+                // would only spend a refit's budget to learn so.
+                options.budget,
+            );
+            match rebased {
+                Ok(r) if r.bic < base.bic => {
+                    progress(&format!(
+                        "  base refitted from the optimum of {}: BIC {:.1} lower ({} simulations)",
+                        c.effect.id(),
+                        base.bic - r.bic,
+                        r.simulations
+                    ));
+                    base = r;
+                    for c in candidates.iter_mut() {
+                        score(c, &base, weights, noise);
+                    }
+                    candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+                }
+                _ => break,
+            }
+        }
+        let significant =
+            |c: &Candidate| !base_at_noise && c.delta_bic < -options.bic_margin && c.fit.is_ok();
         let winner = candidates
             .first()
             .filter(|c| significant(c))
@@ -546,6 +671,7 @@ pub fn diagnose(
             candidates,
             winner,
             alike,
+            base_at_noise,
         });
         match (winner, next) {
             (Some(effect), Some(f)) => {
@@ -572,6 +698,15 @@ pub fn diagnose(
                     options.rtol,
                     options.refit_budget,
                 )?;
+                progress(&format!(
+                    "refit: {} simulations, {}; RMSE {:.3e}/{:.3e} rad (candidate fit {:.3e}/{:.3e})",
+                    refit.simulations,
+                    refit.termination,
+                    refit.rmse()[0],
+                    refit.rmse()[1],
+                    f.rmse()[0],
+                    f.rmse()[1]
+                ));
                 base = if refit.bic <= f.bic { refit } else { f };
             }
             _ => {
