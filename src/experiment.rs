@@ -221,6 +221,10 @@ pub struct Sample {
 /// The CSV header of a recorded response.
 pub const CSV_HEADER: &str = "time,Um,Ut,pitch,yaw,pitch_rate,yaw_rate,omega_main,omega_tail,i_main,i_tail,thrust_main,thrust_tail";
 
+/// The most samples one run records (a bound on memory: about 1 GB of
+/// samples; a longer interval records a long run).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 /// Runs `signal` through `sim` from its current time for `duration`
 /// seconds, sampling every `interval` seconds (the communication step:
 /// inputs are set at each sample and held until the next, or until a
@@ -242,8 +246,14 @@ pub fn run(
             "output interval {interval} s must be finite, > 0 and at most the duration"
         )));
     }
+    let samples_wanted = (duration / interval).round();
+    if samples_wanted > MAX_SAMPLES as f64 {
+        return Err(ExperimentError::Invalid(format!(
+            "{duration} s at {interval} s intervals is {samples_wanted:e} samples: more than the {MAX_SAMPLES} a run records (choose a longer interval)"
+        )));
+    }
     let t0 = sim.time();
-    let n = (duration / interval).round() as usize;
+    let n = samples_wanted as usize;
     let mut samples = Vec::with_capacity(n + 1);
     let failed = |sim: &Simulation, source| ExperimentError::Simulation {
         time: sim.time(),

@@ -174,6 +174,26 @@ fn bad_files_get_one_clear_error_naming_the_problem() {
         csv.to_str().unwrap(),
     ]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("tolerance"));
+    // Durations and intervals a run cannot honour are refused before any
+    // work, never a crash (1e18 samples would not fit in memory).
+    for (args, needle) in [
+        (vec!["--duration", "-1"], "duration -1 s"),
+        (vec!["--interval", "-0.01"], "output interval -0.01 s"),
+        (vec!["--duration", "1e6", "--interval", "1e-12"], "samples"),
+    ] {
+        let mut all = vec!["simulate", "--out", csv.to_str().unwrap()];
+        all.extend(&args);
+        let out = trms(&all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+        assert!(
+            err.contains(needle) && err.starts_with("trms: error:"),
+            "{args:?}: {err}"
+        );
+    }
 }
 
 #[test]

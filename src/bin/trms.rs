@@ -81,10 +81,10 @@ struct SimulateArgs {
     #[arg(long, value_name = "FILE")]
     inputs: Option<PathBuf>,
     /// Simulated time, s (default: 60, or the last row's time with --inputs).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Output interval and communication step, s.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     interval: f64,
     /// Model configuration (TOML: [parameters] by MODEL.md names, [effects] by id).
     #[arg(long, value_name = "FILE")]
