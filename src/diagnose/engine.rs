@@ -207,6 +207,8 @@ pub struct Candidate {
     pub excess_explained: f64,
     /// What the record can or cannot reveal about it.
     pub identifiability: String,
+    /// Simulations its fits ran (every start).
+    pub simulations: usize,
 }
 
 /// One round of the loop.
@@ -226,6 +228,9 @@ pub struct Iteration {
     /// ([`at_noise_floor`]): then no candidate is significant, whatever
     /// its BIC.
     pub base_at_noise: bool,
+    /// Simulations the round ran (candidates, the equal-effort refits of
+    /// the base, and the refit of the winner).
+    pub simulations: usize,
 }
 
 /// The outcome of a diagnosis.
@@ -476,6 +481,7 @@ pub fn diagnose(
     let mut base_names_now = names;
     let mut iterations = Vec::new();
     loop {
+        let round_start = super::record::simulation_count();
         current = base.config;
         let missing: Vec<Effect> = Effect::ALL
             .into_iter()
@@ -514,6 +520,7 @@ pub fn diagnose(
                 winner: None,
                 alike: Vec::new(),
                 base_at_noise,
+                simulations: super::record::simulation_count() - round_start,
             });
             break;
         }
@@ -556,7 +563,7 @@ pub fn diagnose(
                 if !starts.iter().any(|(c, _)| *c == pristine) {
                     starts.push((pristine, first));
                 }
-                let result = starts
+                let fits: Vec<Result<Fit, String>> = starts
                     .into_iter()
                     .map(|(config, initial)| {
                         let spec = FitSpec {
@@ -567,6 +574,13 @@ pub fn diagnose(
                         fit(record, &spec, weights, options.rtol, options.budget)
                             .map_err(|e| e.to_string())
                     })
+                    .collect();
+                let simulations = fits
+                    .iter()
+                    .map(|f| f.as_ref().map_or(0, |f| f.simulations))
+                    .sum();
+                let result = fits
+                    .into_iter()
                     .reduce(|a, b| match (a, b) {
                         (Ok(a), Ok(b)) => Ok(if b.bic < a.bic { b } else { a }),
                         (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
@@ -582,6 +596,7 @@ pub fn diagnose(
                     extra_parameters: 0,
                     explained: 0.0,
                     excess_explained: 0.0,
+                    simulations,
                 };
                 score(&mut c, &base, weights, noise);
                 progress(&format!(
@@ -672,6 +687,7 @@ pub fn diagnose(
             winner,
             alike,
             base_at_noise,
+            simulations: 0,
         });
         match (winner, next) {
             (Some(effect), Some(f)) => {
@@ -708,8 +724,14 @@ pub fn diagnose(
                     f.rmse()[1]
                 ));
                 base = if refit.bic <= f.bic { refit } else { f };
+                if let Some(it) = iterations.last_mut() {
+                    it.simulations = super::record::simulation_count() - round_start;
+                }
             }
             _ => {
+                if let Some(it) = iterations.last_mut() {
+                    it.simulations = super::record::simulation_count() - round_start;
+                }
                 progress("no candidate is significant: stop");
                 break;
             }

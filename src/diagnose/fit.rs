@@ -294,7 +294,8 @@ pub fn fit(
     let simulations = problem
         .simulations
         .load(std::sync::atomic::Ordering::Relaxed)
-        + 1;
+        // The start's check and the trajectory at the optimum.
+        + 2;
     Ok(Fit {
         config,
         initial,

@@ -7,6 +7,8 @@ pub mod fit;
 pub mod record;
 pub mod report;
 pub mod stats;
+#[doc(hidden)]
+pub mod synthetic;
 
 use thiserror::Error;
 

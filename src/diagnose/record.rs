@@ -131,6 +131,7 @@ pub fn simulate(
     initial: (f64, f64),
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
+    SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let plant = config.plant()?;
     let x0 = plant.state_at_rest(initial.0, initial.1);
     let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
@@ -153,6 +154,15 @@ pub fn simulate(
         out.yaw.push(o.yaw);
     }
     Ok(out)
+}
+
+/// Simulations run by [`simulate`] in this process (every thread).
+static SIMULATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// The number of simulations [`simulate`] has run in this process, for
+/// the per-round counts of the diagnosis and the benchmark.
+pub fn simulation_count() -> usize {
+    SIMULATIONS.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 #[cfg(test)]
