@@ -4,7 +4,7 @@
 //! forward-difference Jacobians computed in parallel (rayon), and
 //! uncertainties from the Gauss-Newton covariance at the optimum.
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 
@@ -104,6 +104,12 @@ pub struct Fit {
 }
 
 impl Fit {
+    /// Whether [`screen`] stopped it at its iteration limit (neither
+    /// converged nor out of budget): [`fit`] it from here to complete it.
+    pub fn stopped_by_screening(&self) -> bool {
+        self.termination == SCREENING_LIMIT
+    }
+
     /// RMSE per channel (pitch, yaw), rad.
     pub fn rmse(&self) -> [f64; 2] {
         self.sse.map(|s| (s / self.n as f64).sqrt())
@@ -133,6 +139,30 @@ struct Problem<'a> {
     z: DVector<f64>,
     residuals: DVector<f64>,
     simulations: std::sync::atomic::AtomicUsize,
+    /// Jacobians the optimizer asked for.
+    jacobians: std::sync::atomic::AtomicUsize,
+    /// The screening limit: no Jacobian beyond this many (the optimizer
+    /// then stops at its best point).
+    max_jacobians: Option<usize>,
+    /// The last few points the optimizer set, by the bits of z, with
+    /// their weighted residuals and trajectories: the optimizer returns
+    /// to its best point after a rejected last step, and the fit reads
+    /// the trajectory at the optimum, without simulating either again.
+    cache: std::sync::Mutex<Vec<CachedPoint>>,
+}
+
+/// The termination of a fit [`screen`] stopped at its iteration limit.
+const SCREENING_LIMIT: &str = "screening limit";
+
+/// A point of [`Problem::cache`]: the bits of z, the weighted residuals,
+/// the trajectory (None where the simulation failed).
+type CachedPoint = (Vec<u64>, DVector<f64>, Option<Trajectory>);
+
+/// Points kept in [`Problem::cache`].
+const CACHED_POINTS: usize = 3;
+
+fn bits(z: &DVector<f64>) -> Vec<u64> {
+    z.iter().map(|v| v.to_bits()).collect()
 }
 
 impl Problem<'_> {
@@ -155,17 +185,41 @@ impl Problem<'_> {
     }
 
     fn weighted(&self, z: &DVector<f64>) -> DVector<f64> {
+        self.weighted_of(self.trajectory(z).ok().as_ref())
+    }
+
+    fn weighted_of(&self, tr: Option<&Trajectory>) -> DVector<f64> {
         let n = self.record.len();
-        match self.trajectory(z) {
-            Ok(tr) => DVector::from_iterator(
+        match tr {
+            Some(tr) => DVector::from_iterator(
                 2 * n,
                 (0..2).flat_map(|c| {
                     let (m, s, w) = (self.record.channel(c), tr.channel(c), self.weights[c]);
                     (0..n).map(move |k| (m[k] - s[k]) * w)
                 }),
             ),
-            Err(_) => DVector::from_element(2 * n, FAILED_RESIDUAL),
+            None => DVector::from_element(2 * n, FAILED_RESIDUAL),
         }
+    }
+
+    /// Remembers the point z with its trajectory (None: it failed).
+    fn remember(&self, z: &DVector<f64>, residuals: &DVector<f64>, tr: Option<Trajectory>) {
+        let mut cache = self.cache.lock().unwrap();
+        if cache.len() == CACHED_POINTS {
+            cache.remove(0);
+        }
+        cache.push((bits(z), residuals.clone(), tr));
+    }
+
+    /// The cached residuals and trajectory at z, if it was set before.
+    fn recall(&self, z: &DVector<f64>) -> Option<(DVector<f64>, Option<Trajectory>)> {
+        let key = bits(z);
+        let cache = self.cache.lock().unwrap();
+        cache
+            .iter()
+            .rev()
+            .find(|e| e.0 == key)
+            .map(|e| (e.1.clone(), e.2.clone()))
     }
 
     fn jacobian_at(&self, z: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
@@ -190,7 +244,13 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
 
     fn set_params(&mut self, z: &DVector<f64>) {
         self.z = z.clone();
-        self.residuals = self.weighted(z);
+        if let Some((r, _)) = self.recall(z) {
+            self.residuals = r;
+            return;
+        }
+        let tr = self.trajectory(z).ok();
+        self.residuals = self.weighted_of(tr.as_ref());
+        self.remember(z, &self.residuals, tr);
     }
 
     fn params(&self) -> DVector<f64> {
@@ -202,6 +262,12 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let done = self
+            .jacobians
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if self.max_jacobians.is_some_and(|m| done >= m) {
+            return None;
+        }
         Some(self.jacobian_at(&self.z, &self.residuals))
     }
 }
@@ -232,6 +298,33 @@ pub fn fit(
     rtol: f64,
     budget: usize,
 ) -> Result<Fit, DiagnoseError> {
+    fit_limited(record, spec, weights, rtol, budget, None)
+}
+
+/// Screens `spec`: the fit of [`fit`], stopped after `iterations`
+/// Levenberg-Marquardt iterations (Jacobians). A fit that converged
+/// within them is complete; one stopped by the limit has `converged`
+/// false, `termination` "screening limit", and no uncertainties (std
+/// NaN): [`fit`] it again from its result to complete it.
+pub fn screen(
+    record: &Record,
+    spec: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+    budget: usize,
+    iterations: usize,
+) -> Result<Fit, DiagnoseError> {
+    fit_limited(record, spec, weights, rtol, budget, Some(iterations))
+}
+
+fn fit_limited(
+    record: &Record,
+    spec: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+    budget: usize,
+    max_jacobians: Option<usize>,
+) -> Result<Fit, DiagnoseError> {
     let mut maps: Vec<Map> = spec
         .names
         .iter()
@@ -243,7 +336,6 @@ pub fn fit(
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
     let start = simulate(&spec.config, record, spec.initial, rtol)?;
-    drop(start);
     let mut problem = Problem {
         record,
         base: spec.config,
@@ -254,8 +346,14 @@ pub fn fit(
         z: DVector::zeros(p),
         residuals: DVector::zeros(0),
         simulations: 0.into(),
+        jacobians: 0.into(),
+        max_jacobians,
+        cache: Default::default(),
     };
-    problem.set_params(&DVector::zeros(p));
+    let z0 = DVector::zeros(p);
+    let r_start = problem.weighted_of(Some(&start));
+    problem.remember(&z0, &r_start, Some(start));
+    problem.set_params(&z0);
     let (problem, report) = LevenbergMarquardt::new()
         .with_ftol(1e-6)
         .with_xtol(1e-5)
@@ -263,9 +361,19 @@ pub fn fit(
         .minimize(problem);
     let z = problem.z.clone();
     let r0 = problem.residuals.clone();
-    let jac = problem.jacobian_at(&z, &r0);
+    let limited = report.termination == TerminationReason::User("jacobian");
     let (config, initial) = problem.at(&z)?;
-    let trajectory = simulate(&config, record, initial, rtol)?;
+    let (trajectory, missed) = match problem.recall(&z) {
+        Some((_, Some(tr))) => (tr, 0),
+        _ => (simulate(&config, record, initial, rtol)?, 1),
+    };
+    // A screened fit stopped by its limit gets no uncertainties: it is
+    // either completed by a full fit or reported as screened only.
+    let cov = if limited {
+        DMatrix::from_element(p, p, f64::NAN)
+    } else {
+        covariance(&problem.jacobian_at(&z, &r0))
+    };
     let n = record.len();
     let sse = [0, 1].map(|c| {
         let (m, s) = (record.channel(c), trajectory.channel(c));
@@ -273,7 +381,6 @@ pub fn fit(
     });
     let dof = (2 * n).saturating_sub(p).max(1) as f64;
     let s2 = r0.norm_squared() / dof;
-    let cov = covariance(&jac);
     let mut estimates = Vec::with_capacity(p);
     for (k, map) in problem.maps.iter().enumerate() {
         let name = match k.checked_sub(spec.names.len()) {
@@ -294,8 +401,10 @@ pub fn fit(
     let simulations = problem
         .simulations
         .load(std::sync::atomic::Ordering::Relaxed)
-        // The start's check and the trajectory at the optimum.
-        + 2;
+        // The start's check, and the trajectory at the optimum where
+        // the cache did not have it.
+        + 1
+        + missed;
     Ok(Fit {
         config,
         initial,
@@ -307,7 +416,11 @@ pub fn fit(
         trajectory,
         simulations,
         converged: report.termination.was_successful(),
-        termination: format!("{:?}", report.termination),
+        termination: if limited {
+            SCREENING_LIMIT.to_string()
+        } else {
+            format!("{:?}", report.termination)
+        },
     })
 }
 
