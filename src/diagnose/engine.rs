@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::config::Config;
 use crate::plant::{Effect, Effects};
 
-use super::fit::{fit, Estimate, Fit, FitSpec};
+use super::fit::{fit, screen, Estimate, Fit, FitSpec};
 use super::record::{simulate, Record, Trajectory};
 use super::stats::{self, CorrelationTest};
 use super::DiagnoseError;
@@ -39,6 +39,12 @@ pub struct Options {
     pub budget: usize,
     /// Evaluation budget of the refit of the model each round goes on with.
     pub refit_budget: usize,
+    /// Levenberg-Marquardt iterations (Jacobians) of the screening fit of
+    /// every start of every candidate.
+    pub screening_iterations: usize,
+    /// Candidates fitted fully after screening: the best this many by
+    /// their screened BIC, and any other within `alike_margin` of the best.
+    pub full_fits: usize,
 }
 
 impl Default for Options {
@@ -50,6 +56,8 @@ impl Default for Options {
             max_lag: 20,
             budget: 8,
             refit_budget: 30,
+            screening_iterations: 3,
+            full_fits: 2,
         }
     }
 }
@@ -207,8 +215,11 @@ pub struct Candidate {
     pub excess_explained: f64,
     /// What the record can or cannot reveal about it.
     pub identifiability: String,
-    /// Simulations its fits ran (every start).
+    /// Simulations its fits ran (every start, screening included).
     pub simulations: usize,
+    /// Whether it was fitted fully; false: screened only (see
+    /// [`Options::full_fits`]), its BIC an upper bound of a full fit's.
+    pub fully_fitted: bool,
 }
 
 /// One round of the loop.
@@ -410,6 +421,35 @@ fn start_near_absence(config: &mut Config, effect: Effect) {
     }
 }
 
+/// A candidate in the round: its score, the parameters its fits
+/// re-estimate, and the fit of every start (screened or full).
+type Screened = (Candidate, Vec<&'static str>, Vec<Result<Fit, String>>);
+
+/// Takes the best of a candidate's start fits (by BIC) as its fit,
+/// counts their simulations, and scores it against `base`.
+fn settle(
+    c: &mut Candidate,
+    fits: &[Result<Fit, String>],
+    base: &Fit,
+    weights: [f64; 2],
+    noise: [f64; 2],
+) {
+    c.simulations = fits
+        .iter()
+        .map(|f| f.as_ref().map_or(0, |f| f.simulations))
+        .sum();
+    c.fit = fits
+        .iter()
+        .cloned()
+        .reduce(|a, b| match (a, b) {
+            (Ok(a), Ok(b)) => Ok(if b.bic < a.bic { b } else { a }),
+            (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
+            (Err(e), Err(_)) => Err(e),
+        })
+        .unwrap_or_else(|| Err("no start".into()));
+    score(c, base, weights, noise);
+}
+
 /// Scores a fitted candidate against `base`: its BIC difference, the
 /// likelihood-ratio statistic, the parameters it adds, and the shares of
 /// the base's weighted residual (in all, and in excess of the noise
@@ -530,7 +570,16 @@ pub fn diagnose(
         // scores, so the fit and its score agree. At the noise they are
         // 1/noise floor.
         let weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
-        let mut candidates: Vec<Candidate> = missing
+        // Every candidate is first screened: each start fitted for at most
+        // `screening_iterations` iterations. Then only the best
+        // `full_fits` by their screened BIC, and any other within
+        // `alike_margin` of the best, are fitted fully (each start that
+        // did not converge in screening goes on from where it stopped).
+        // A full fit can only lower a BIC, so the candidates left
+        // screened stay behind the fully fitted best: the decision is made
+        // on full fits. Should the equal-effort check below reach a
+        // screened-only candidate, it is fitted fully first.
+        let mut screened: Vec<Screened> = missing
             .par_iter()
             .map(|&effect| {
                 let mut library = current;
@@ -553,7 +602,7 @@ pub fn diagnose(
                 // make up for the missing element: from there, the base's
                 // optimum can be a valley the element's fit does not leave.
                 // The best fit counts. Effects without parameters need no
-                // absent start.
+                // absent start; a start equal to another is fitted once.
                 let mut pristine = *given;
                 pristine.effects = library.effects;
                 let mut starts = vec![(library, base.initial)];
@@ -564,55 +613,112 @@ pub fn diagnose(
                     starts.push((pristine, first));
                 }
                 let fits: Vec<Result<Fit, String>> = starts
-                    .into_iter()
+                    .into_par_iter()
                     .map(|(config, initial)| {
                         let spec = FitSpec {
                             config,
                             names: names.clone(),
                             initial,
                         };
-                        fit(record, &spec, weights, options.rtol, options.budget)
-                            .map_err(|e| e.to_string())
+                        screen(
+                            record,
+                            &spec,
+                            weights,
+                            options.rtol,
+                            options.budget,
+                            options.screening_iterations,
+                        )
+                        .map_err(|e| e.to_string())
                     })
                     .collect();
-                let simulations = fits
-                    .iter()
-                    .map(|f| f.as_ref().map_or(0, |f| f.simulations))
-                    .sum();
-                let result = fits
-                    .into_iter()
-                    .reduce(|a, b| match (a, b) {
-                        (Ok(a), Ok(b)) => Ok(if b.bic < a.bic { b } else { a }),
-                        (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
-                        (Err(e), Err(_)) => Err(e),
-                    })
-                    .unwrap_or_else(|| Err("no start".into()));
                 let mut c = Candidate {
                     effect,
                     identifiability: identifiability(record, &current, effect),
-                    fit: result,
+                    fit: Err("no start".into()),
                     delta_bic: f64::INFINITY,
                     likelihood_ratio: 0.0,
                     extra_parameters: 0,
                     explained: 0.0,
                     excess_explained: 0.0,
-                    simulations,
+                    simulations: 0,
+                    fully_fitted: false,
                 };
-                score(&mut c, &base, weights, noise);
+                settle(&mut c, &fits, &base, weights, noise);
+                c.fully_fitted = !fits
+                    .iter()
+                    .any(|f| f.as_ref().is_ok_and(Fit::stopped_by_screening));
                 progress(&format!(
-                    "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  ({})",
+                    "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  (screened: {} simulations)",
                     effect.id(),
                     c.delta_bic,
                     100.0 * c.explained,
-                    match &c.fit {
-                        Err(e) => format!("fit failed: {e}"),
-                        Ok(f) => format!("{} simulations, {}", f.simulations, f.termination),
-                    }
+                    c.simulations
                 ));
-                c
+                (c, names, fits)
             })
             .collect();
-        candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+        screened.sort_by(|a, b| a.0.delta_bic.total_cmp(&b.0.delta_bic));
+        let best_screened = screened.first().map_or(f64::INFINITY, |s| s.0.delta_bic);
+        let complete = |entry: &mut Screened, base: &Fit| {
+            let (c, names, fits) = entry;
+            if c.fully_fitted {
+                return;
+            }
+            let done: Vec<Result<Fit, String>> = fits
+                .par_iter()
+                .map(|f| match f {
+                    Ok(s) if s.stopped_by_screening() => {
+                        let spec = FitSpec {
+                            config: s.config,
+                            names: names.clone(),
+                            initial: s.initial,
+                        };
+                        match fit(record, &spec, weights, options.rtol, options.budget) {
+                            Ok(mut full) => {
+                                full.simulations += s.simulations;
+                                // The start is the screening's.
+                                for (e, e0) in full.estimates.iter_mut().zip(&s.estimates) {
+                                    e.start = e0.start;
+                                }
+                                // The fit run to its end counts, as
+                                // without screening (its BIC can be a
+                                // little above the screened one's: the
+                                // optimizer lowers the weighted sum of
+                                // squares, not the BIC).
+                                Ok(full)
+                            }
+                            // The screened fit's end simulated: a failure
+                            // here is not expected, and leaves the
+                            // screened fit.
+                            Err(_) => Ok(s.clone()),
+                        }
+                    }
+                    other => other.clone(),
+                })
+                .collect();
+            *fits = done;
+            settle(c, fits, base, weights, noise);
+            c.fully_fitted = true;
+            progress(&format!(
+                "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  (full fit: {} simulations in all, {})",
+                c.effect.id(),
+                c.delta_bic,
+                100.0 * c.explained,
+                c.simulations,
+                match &c.fit {
+                    Err(e) => format!("fit failed: {e}"),
+                    Ok(f) => f.termination.clone(),
+                }
+            ));
+        };
+        screened
+            .par_iter_mut()
+            .enumerate()
+            .filter(|(k, s)| {
+                *k < options.full_fits || s.0.delta_bic - best_screened < options.alike_margin
+            })
+            .for_each(|(_, s)| complete(s, &base));
+        screened.sort_by(|a, b| a.0.delta_bic.total_cmp(&b.0.delta_bic));
         // Equal effort: a candidate's fit ran on from the base, and part
         // of what it gains can be the base's own optimization left
         // unfinished (a long valley, a noisy finite-difference gradient),
@@ -623,14 +729,21 @@ pub fn diagnose(
         // the round's base, every candidate is scored against it, and the
         // next candidate in order is checked the same way.
         let mut checked: Vec<Effect> = Vec::new();
-        while let Some(c) = candidates.first() {
+        while let Some(entry) = screened.first_mut() {
+            let c = &entry.0;
             let f = match &c.fit {
                 Ok(f) if c.delta_bic < -options.bic_margin && !checked.contains(&c.effect) => f,
                 _ => break,
             };
+            if !c.fully_fitted {
+                complete(entry, &base);
+                screened.sort_by(|a, b| a.0.delta_bic.total_cmp(&b.0.delta_bic));
+                continue;
+            }
             checked.push(c.effect);
+            let effect = c.effect;
             let mut off = f.config;
-            off.effects.set(c.effect, false);
+            off.effects.set(effect, false);
             let rebased = fit(
                 record,
                 &FitSpec {
@@ -649,19 +762,20 @@ pub fn diagnose(
                 Ok(r) if r.bic < base.bic => {
                     progress(&format!(
                         "  base refitted from the optimum of {}: BIC {:.1} lower ({} simulations)",
-                        c.effect.id(),
+                        effect.id(),
                         base.bic - r.bic,
                         r.simulations
                     ));
                     base = r;
-                    for c in candidates.iter_mut() {
-                        score(c, &base, weights, noise);
+                    for s in screened.iter_mut() {
+                        score(&mut s.0, &base, weights, noise);
                     }
-                    candidates.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+                    screened.sort_by(|a, b| a.0.delta_bic.total_cmp(&b.0.delta_bic));
                 }
                 _ => break,
             }
         }
+        let candidates: Vec<Candidate> = screened.into_iter().map(|s| s.0).collect();
         let significant =
             |c: &Candidate| !base_at_noise && c.delta_bic < -options.bic_margin && c.fit.is_ok();
         let winner = candidates
