@@ -114,6 +114,8 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
                     "explained": c.explained,
                     "excess_explained": c.excess_explained,
                     "identifiability": c.identifiability,
+                    "fully_fitted": c.fully_fitted,
+                    "simulations": c.simulations,
                     "fit": match &c.fit { Ok(f) => fit_json(f), Err(e) => json!({"error": e}) },
                 })).collect::<Vec<_>>(),
                 "winner": it.winner.map(|e| e.id()),
@@ -251,6 +253,20 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
                 100.0 * c.explained,
                 100.0 * c.excess_explained,
                 c.identifiability
+            ));
+        }
+        let screened: Vec<String> = it
+            .candidates
+            .iter()
+            .filter(|c| !c.fully_fitted)
+            .map(|c| format!("`{}`", c.effect.id()))
+            .collect();
+        if !screened.is_empty() {
+            s.push_str(&format!(
+                "\nScreened only (a few iterations per start; not among the best by screening \
+                 nor within the alike margin of the best; their dBIC is an upper bound of \
+                 a full fit's): {}.\n",
+                screened.join(", ")
             ));
         }
         match it.winner {
