@@ -575,9 +575,11 @@ pub fn diagnose(
         // `full_fits` by their screened BIC, and any other within
         // `alike_margin` of the best, are fitted fully (each start that
         // did not converge in screening goes on from where it stopped).
-        // A full fit can only lower a BIC, so the candidates left
-        // screened stay behind the fully fitted best: the decision is made
-        // on full fits. Should the equal-effort check below reach a
+        // A full fit goes on from the screened end and lowers the weighted
+        // sum of squares further (the BIC with it, to within a fraction of
+        // a unit: the optimizer does not minimize the BIC itself), so the
+        // candidates left screened stay behind the fully fitted best: the
+        // decision is made on full fits. Should the equal-effort check below reach a
         // screened-only candidate, it is fitted fully first.
         let mut screened: Vec<Screened> = missing
             .par_iter()
