@@ -55,51 +55,91 @@ fn assert_finds(hidden: Effect, seed: u64) {
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_reaction_torque() {
     assert_finds(Effect::ReactionTorque, 11);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_cable_stiffness() {
     assert_finds(Effect::CableStiffness, 12);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_pitch_damping() {
     assert_finds(Effect::PitchDamping, 13);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_yaw_damping() {
     assert_finds(Effect::YawDamping, 14);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_rotor_drag() {
     assert_finds(Effect::RotorDrag, 15);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_thrust_asymmetry() {
     assert_finds(Effect::ThrustAsymmetry, 16);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_interface_nonlinearity() {
     assert_finds(Effect::InterfaceNonlinearity, 17);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_yaw_coulomb_friction() {
     assert_finds(Effect::YawCoulombFriction, 18);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_pitch_coulomb_friction() {
     assert_finds(Effect::PitchCoulombFriction, 19);
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_two_hidden_effects() {
     let hidden = [Effect::CableStiffness, Effect::PitchDamping];
     let given = given_without(&hidden);
@@ -117,6 +157,10 @@ fn finds_two_hidden_effects() {
 /// take up part of the missing reaction torque when it is added first;
 /// the reaction torque must still be found, and nothing else added.
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_reaction_torque_and_cable_stiffness() {
     let hidden = [Effect::ReactionTorque, Effect::CableStiffness];
     let given = given_without(&hidden);
@@ -131,6 +175,10 @@ fn finds_hidden_reaction_torque_and_cable_stiffness() {
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn adds_nothing_to_a_record_of_the_model_itself() {
     let given = Config::default();
     let record = measure(&true_rig(&given, &[], false), DURATION, 21);
@@ -144,6 +192,10 @@ fn adds_nothing_to_a_record_of_the_model_itself() {
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn re_estimates_a_mis_set_parameter_instead_of_adding_an_effect() {
     let given = Config::default();
     let truth = true_rig(&given, &[], true);
@@ -166,6 +218,10 @@ fn re_estimates_a_mis_set_parameter_instead_of_adding_an_effect() {
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn does_not_invent_the_armature_inductance() {
     let hidden = [Effect::ArmatureInductance];
     let given = given_without(&hidden);
