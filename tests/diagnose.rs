@@ -141,13 +141,20 @@ fn finds_hidden_pitch_coulomb_friction() {
     ignore = "minutes without optimizations: run cargo test --release --test diagnose"
 )]
 fn finds_two_hidden_effects() {
-    let hidden = [Effect::CableStiffness, Effect::PitchDamping];
+    assert_finds_both([Effect::CableStiffness, Effect::PitchDamping], 20);
+}
+
+/// With both `hidden` effects absent from the given model, exactly those
+/// two are added (in any order), and the residual falls to the noise.
+fn assert_finds_both(hidden: [Effect; 2], seed: u64) {
     let given = given_without(&hidden);
-    let record = measure(&true_rig(&given, &hidden, true), DURATION, 20);
+    let record = measure(&true_rig(&given, &hidden, true), DURATION, seed);
     let d = run(&given, &record);
     let mut added = d.added.clone();
     added.sort_by_key(|e| e.id());
-    assert_eq!(added, [Effect::CableStiffness, Effect::PitchDamping]);
+    let mut expected = hidden.to_vec();
+    expected.sort_by_key(|e| e.id());
+    assert_eq!(added, expected);
     for c in 0..2 {
         assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
     }
@@ -162,16 +169,7 @@ fn finds_two_hidden_effects() {
     ignore = "minutes without optimizations: run cargo test --release --test diagnose"
 )]
 fn finds_hidden_reaction_torque_and_cable_stiffness() {
-    let hidden = [Effect::ReactionTorque, Effect::CableStiffness];
-    let given = given_without(&hidden);
-    let record = measure(&true_rig(&given, &hidden, true), DURATION, 24);
-    let d = run(&given, &record);
-    let mut added = d.added.clone();
-    added.sort_by_key(|e| e.id());
-    assert_eq!(added, [Effect::CableStiffness, Effect::ReactionTorque]);
-    for c in 0..2 {
-        assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
-    }
+    assert_finds_both([Effect::ReactionTorque, Effect::CableStiffness], 24);
 }
 
 #[test]
