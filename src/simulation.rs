@@ -62,11 +62,21 @@ pub struct InputSignal {
 impl InputSignal {
     /// The clamped commands at time `t`.
     pub fn at(&self, t: f64) -> Inputs {
-        let dt = t - self.t_ref;
+        let [um, ut] = self.commanded_at(t);
         Inputs {
-            um: clamp_command(self.value.um + self.slope[0] * dt).0,
-            ut: clamp_command(self.value.ut + self.slope[1] * dt).0,
+            um: clamp_command(um).0,
+            ut: clamp_command(ut).0,
         }
+    }
+
+    /// The commands at time `t` as the master set them (before clamping):
+    /// value + slope (t - t_ref), V.
+    pub fn commanded_at(&self, t: f64) -> [f64; 2] {
+        let dt = t - self.t_ref;
+        [
+            self.value.um + self.slope[0] * dt,
+            self.value.ut + self.slope[1] * dt,
+        ]
     }
 }
 
@@ -197,10 +207,7 @@ impl Simulation {
                 return Err(PlantError::NonFinite { name, value }.into());
             }
         }
-        let (um, ut) = (
-            self.input.value.um + self.input.slope[0] * (self.time - self.input.t_ref),
-            self.input.value.ut + self.input.slope[1] * (self.time - self.input.t_ref),
-        );
+        let [um, ut] = self.input.commanded_at(self.time);
         self.input = InputSignal {
             value: Inputs { um, ut },
             slope: [dum, dut],

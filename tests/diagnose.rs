@@ -144,6 +144,13 @@ fn finds_two_hidden_effects() {
     assert_finds_both([Effect::CableStiffness, Effect::PitchDamping], 20);
 }
 
+/// The calibrated model's residual is at the sensor noise on both channels.
+fn assert_at_noise(d: &Diagnosis) {
+    for c in 0..2 {
+        assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
+    }
+}
+
 /// With both `hidden` effects absent from the given model, exactly those
 /// two are added (in any order), and the residual falls to the noise.
 fn assert_finds_both(hidden: [Effect; 2], seed: u64) {
@@ -155,9 +162,7 @@ fn assert_finds_both(hidden: [Effect; 2], seed: u64) {
     let mut expected = hidden.to_vec();
     expected.sort_by_key(|e| e.id());
     assert_eq!(added, expected);
-    for c in 0..2 {
-        assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
-    }
+    assert_at_noise(&d);
 }
 
 /// Two hidden effects that both act on yaw: the cable's polynomial can
@@ -210,9 +215,7 @@ fn re_estimates_a_mis_set_parameter_instead_of_adding_an_effect() {
         (cmtp.0.value / truth.parameters.Cmtp - 1.0).abs() < 0.01,
         "{cmtp:?}"
     );
-    for c in 0..2 {
-        assert!(d.after[c].rmse < 1.3 * noise_rms(), "channel {c}");
-    }
+    assert_at_noise(&d);
 }
 
 #[test]

@@ -720,15 +720,8 @@ impl Instance {
 
 /// The unclamped commands at the simulation's time and their slopes.
 fn current_signal(sim: &Simulation) -> ([f64; 2], [f64; 2]) {
-    let signal = *sim.input_signal();
-    let dt = sim.time() - signal.t_ref;
-    (
-        [
-            signal.value.um + signal.slope[0] * dt,
-            signal.value.ut + signal.slope[1] * dt,
-        ],
-        signal.slope,
-    )
+    let signal = sim.input_signal();
+    (signal.commanded_at(sim.time()), signal.slope)
 }
 
 /// Instances may run on different threads (FMI 2.0 section 2.1.5).
