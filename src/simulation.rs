@@ -12,13 +12,18 @@ use crate::plant::{
     StoredEnergy, STATES,
 };
 use crate::solver::{
-    IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
+    DenseStep, IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
 };
 
 /// The default relative tolerance of the integrator.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// The admissible range of the relative tolerance.
 pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
+/// With held inputs, an internal step may reach at most this many
+/// communication steps (of the current call's size) past the
+/// communication point: it bounds the work lost when the inputs do change
+/// after all (the part of the step past the change is discarded).
+pub const MAX_LOOKAHEAD: f64 = 100.0;
 
 /// Errors of the simulation layer.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -35,6 +40,9 @@ pub enum SimulationError {
     /// A step that is not positive and finite.
     #[error("step size {0} is invalid: it must be finite and > 0")]
     InvalidStep(f64),
+    /// A restored snapshot whose pending internal step is unusable.
+    #[error("invalid snapshot: {0}")]
+    InvalidSnapshot(&'static str),
 }
 
 /// Which commands were clamped to the amplifiers' range by a
@@ -126,6 +134,11 @@ pub struct Snapshot {
     pub integrator: IntegratorMemory,
     /// The integrator's cumulative counts.
     pub statistics: Statistics,
+    /// The internal step that reaches past `time`, if any (see
+    /// [`Simulation::step`]).
+    pub ahead: Option<DenseStep<STATES>>,
+    /// Whether the inputs changed since the last step.
+    pub input_changed: bool,
 }
 
 /// A running simulation of the plant.
@@ -137,6 +150,13 @@ pub struct Simulation {
     input: InputSignal,
     integrator: Rosenbrock<STATES>,
     statistics: Statistics,
+    /// The last internal step, when it reaches past `time` (inputs held):
+    /// `state` is its continuous extension at `time`, and integration
+    /// continues from its end.
+    ahead: Option<DenseStep<STATES>>,
+    /// The inputs changed (as functions of time) since the last step: the
+    /// next step lands exactly on its end instead of stepping past it.
+    input_changed: bool,
 }
 
 impl Simulation {
@@ -161,6 +181,8 @@ impl Simulation {
             },
             integrator,
             statistics: Statistics::default(),
+            ahead: None,
+            input_changed: true,
         })
     }
 
@@ -190,7 +212,7 @@ impl Simulation {
         if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
             self.integrator.restart();
         }
-        self.input = new;
+        self.replace_input(new);
         Ok(Clamped {
             um: clamp_command(um).1,
             ut: clamp_command(ut).1,
@@ -208,29 +230,80 @@ impl Simulation {
             }
         }
         let [um, ut] = self.input.commanded_at(self.time);
-        self.input = InputSignal {
+        self.replace_input(InputSignal {
             value: Inputs { um, ut },
             slope: [dum, dut],
             t_ref: self.time,
-        };
+        });
         Ok(())
     }
 
-    /// Advances the simulation by `h` seconds, landing exactly on
-    /// `time + h`. On error the state and time are unchanged.
+    /// Installs `new` as the input signal. If it differs from the current
+    /// one from now on, the step reaching past now (computed with the old
+    /// inputs) is dropped: `state` is already its value now, and the next
+    /// step starts from there.
+    fn replace_input(&mut self, new: InputSignal) {
+        let same = new.slope == self.input.slope
+            && new.commanded_at(self.time) == self.input.commanded_at(self.time);
+        if !same {
+            self.ahead = None;
+            self.input_changed = true;
+        }
+        self.input = new;
+    }
+
+    /// Advances the simulation by `h` seconds, to `time + h`. On error the
+    /// state and time are unchanged.
+    ///
+    /// How: while the inputs change from one call to the next (or are
+    /// ramped), the integrator lands exactly on `time + h`, so the next
+    /// inputs start from a step end. Once they have been held over a whole
+    /// call, the integrator takes its steps as the error control chooses,
+    /// past `time + h` (none longer than [`MAX_LOOKAHEAD`] `h`), and the
+    /// state at `time + h` is the last step's continuous extension of
+    /// order 3 (Rodas4's dense output, [`DenseStep`]); later calls inside
+    /// that step cost no integration at all, and integration continues
+    /// from the step's end. If the inputs change inside such a step, the
+    /// step is dropped and the next one starts from the interpolated state
+    /// (the CVODE-style `CV_NORMAL` treatment). Both ways the error is
+    /// controlled by the tolerance; the second does not cut the steps at
+    /// communication points, which makes held inputs at 1 ms or 10 ms
+    /// communication steps several times cheaper.
     pub fn step(&mut self, h: f64) -> Result<Statistics, SimulationError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(SimulationError::InvalidStep(h));
         }
         let t_end = self.time + h;
-        let ode = PlantOde {
-            plant: &self.plant,
-            input: self.input,
-        };
-        let mut x = self.state;
-        let stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
-        self.state = x;
+        let mut stats = Statistics::default();
+        if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
+            self.state = ahead.at(t_end);
+        } else if self.input.slope == [0.0, 0.0] && !self.input_changed {
+            let ode = PlantOde {
+                plant: &self.plant,
+                input: self.input,
+            };
+            let (t_from, x_from) = self
+                .ahead
+                .as_ref()
+                .map_or((self.time, self.state), |a| (a.t1, a.x1));
+            let (ahead, call) =
+                self.integrator
+                    .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD * h)?;
+            stats = call;
+            self.state = ahead.at(t_end);
+            self.ahead = Some(ahead);
+        } else {
+            let ode = PlantOde {
+                plant: &self.plant,
+                input: self.input,
+            };
+            let mut x = self.state;
+            stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
+            self.state = x;
+            self.ahead = None;
+        }
         self.time = t_end;
+        self.input_changed = false;
         self.statistics += stats;
         Ok(stats)
     }
@@ -250,6 +323,8 @@ impl Simulation {
         self.state = plant.carry_state(&self.plant, &self.state, &self.input.at(self.time));
         self.plant = plant;
         self.integrator.restart();
+        self.ahead = None;
+        self.input_changed = true;
         Ok(())
     }
 
@@ -258,6 +333,8 @@ impl Simulation {
         let memory = self.integrator.memory();
         self.integrator = Rosenbrock::new(solver_settings(&self.plant, rtol)?)?;
         self.integrator.set_memory(memory);
+        // The step past now was made at the old tolerance.
+        self.ahead = None;
         Ok(())
     }
 
@@ -324,6 +401,8 @@ impl Simulation {
             input: self.input,
             integrator: self.integrator.memory(),
             statistics: self.statistics,
+            ahead: self.ahead,
+            input_changed: self.input_changed,
         }
     }
 
@@ -344,9 +423,19 @@ impl Simulation {
                 return Err(PlantError::NonFinite { name, value }.into());
             }
         }
+        if let Some(ahead) = &snapshot.ahead {
+            if !(ahead.is_valid() && ahead.t0 <= snapshot.time && snapshot.time <= ahead.t1) {
+                return Err(SimulationError::InvalidSnapshot(
+                    "its internal step past the current time is not finite or does not contain that time",
+                ));
+            }
+            check_state(&ahead.x1)?;
+        }
         sim.input = snapshot.input;
         sim.integrator.set_memory(snapshot.integrator);
         sim.statistics = snapshot.statistics;
+        sim.ahead = snapshot.ahead;
+        sim.input_changed = snapshot.input_changed;
         Ok(sim)
     }
 }

@@ -28,14 +28,14 @@ use thiserror::Error;
 
 use crate::plant::{Effects, Inputs, State, PARAMETERS, STATES};
 use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot};
-use crate::solver::{IntegratorMemory, Statistics};
+use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
 use super::instance::{MachineState, Settings};
 
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -199,7 +199,9 @@ impl Saved {
     /// snapshot (parameters as above, effect bits, rtol, time, the 8
     /// states, input values, slopes, reference time, integrator memory
     /// next/previous step and previous error, the 5 statistics counters
-    /// u64).
+    /// u64, input-changed u8, internal step past the time present u8 and
+    /// then its t0, t1 and 4 x 8 values x0, x1, d2, d3). Format version 2
+    /// added the last two fields.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -247,6 +249,17 @@ impl Saved {
             ] {
                 w.u64(x);
             }
+            w.bool(n.input_changed);
+            w.bool(n.ahead.is_some());
+            if let Some(a) = &n.ahead {
+                w.f64(a.t0);
+                w.f64(a.t1);
+                for v in [&a.x0, &a.x1, &a.d2, &a.d3] {
+                    for x in v.iter() {
+                        w.f64(*x);
+                    }
+                }
+            }
         }
     }
 
@@ -282,10 +295,7 @@ impl Saved {
             let effects = effects(r.u16()?)?;
             let rtol = r.f64()?;
             let time = r.f64()?;
-            let mut state = State::zeros();
-            for k in 0..STATES {
-                state[k] = r.f64()?;
-            }
+            let state = read_state(r)?;
             let input = InputSignal {
                 value: Inputs {
                     um: r.f64()?,
@@ -306,6 +316,19 @@ impl Saved {
                 jacobian_evaluations: r.u64()?,
                 lu_decompositions: r.u64()?,
             };
+            let input_changed = r.bool()?;
+            let ahead = if r.bool()? {
+                Some(DenseStep {
+                    t0: r.f64()?,
+                    t1: r.f64()?,
+                    x0: read_state(r)?,
+                    x1: read_state(r)?,
+                    d2: read_state(r)?,
+                    d3: read_state(r)?,
+                })
+            } else {
+                None
+            };
             Some(Snapshot {
                 parameters,
                 effects,
@@ -315,6 +338,8 @@ impl Saved {
                 input,
                 integrator,
                 statistics,
+                ahead,
+                input_changed,
             })
         } else {
             None
@@ -404,6 +429,15 @@ fn write_parameters(w: &mut Writer, p: &crate::plant::Parameters) {
     for spec in PARAMETERS {
         w.f64((spec.get)(p));
     }
+}
+
+/// Eight f64 values: a state vector (or a vector of the same size).
+fn read_state(r: &mut Reader) -> Result<State, FmuStateError> {
+    let mut state = State::zeros();
+    for k in 0..STATES {
+        state[k] = r.f64()?;
+    }
+    Ok(state)
 }
 
 fn read_parameters(r: &mut Reader) -> Result<crate::plant::Parameters, FmuStateError> {

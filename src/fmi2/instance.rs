@@ -588,6 +588,11 @@ impl Instance {
             }
             Some(sim) => {
                 let (mut u, mut slope) = current_signal(sim);
+                if u[k] == x && slope[k] == 0.0 {
+                    // The same held value again (what a master does at
+                    // every step for an input that did not change).
+                    return Ok(());
+                }
                 u[k] = x;
                 slope[k] = 0.0;
                 sim.set_input_slopes(slope[0], slope[1])?;

@@ -15,7 +15,7 @@ mod lu;
 mod rosenbrock;
 mod tableau;
 
-pub use rosenbrock::Rosenbrock;
+pub use rosenbrock::{DenseStep, Rosenbrock};
 
 /// Lower floor (in units of the variable) inside the finite-difference
 /// increment `sqrt(eps * max(FD_FLOOR, |v|))`, as in Hairer's `radau5.f`

@@ -49,8 +49,13 @@ fn error_root(x: f64) -> f64 {
 
 /// Outcome of one step attempt.
 enum Attempt<const N: usize> {
-    /// All stages finite: the new state and its weighted error norm.
-    Done { x_new: SVector<f64, N>, err: f64 },
+    /// All stages finite: the new state, its weighted error norm and the
+    /// stage values (for the continuous extension).
+    Done {
+        x_new: SVector<f64, N>,
+        err: f64,
+        stages: [[f64; N]; STAGES],
+    },
     /// Some stage value, the new state or the error estimate is non-finite.
     NonFinite,
     /// `I/(h gamma) - J` is exactly singular.
@@ -64,6 +69,95 @@ struct StepStart<const N: usize> {
     fx: SVector<f64, N>,
     jacobian: SMatrix<f64, N, N>,
     dfdt: SVector<f64, N>,
+}
+
+/// Where a call of the step loop stops.
+#[derive(Clone, Copy)]
+enum Landing {
+    /// Exactly on `t_end` (the last step is shortened or stretched).
+    Exact,
+    /// After the first accepted step that reaches or passes `t_end`; no
+    /// step longer than `cap`.
+    Past { cap: f64 },
+}
+
+/// One accepted Rodas4 step from `t0` to `t1` with its continuous
+/// extension of order 3 (Hairer-Wanner II, Sect. IV.7 "Dense output";
+/// `rodas.f`, function `CONTRO`):
+///
+/// ```text
+/// x(t0 + s h) = (1 - s) x0 + s (x1 + (1 - s) (d2 + s d3)),  s = (t - t0)/h,
+/// ```
+///
+/// which is `x0` at `s = 0` and `x1` at `s = 1` exactly. Plain `Copy`
+/// data, so it can be part of a saved FMU state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DenseStep<const N: usize> {
+    /// Start of the step, s.
+    pub t0: f64,
+    /// End of the step (the time the integrator reached), s.
+    pub t1: f64,
+    /// The state at `t0`.
+    pub x0: SVector<f64, N>,
+    /// The state at `t1` (the step's order-4 solution).
+    pub x1: SVector<f64, N>,
+    /// First correction of the extension, `sum_j D2j u_j`.
+    pub d2: SVector<f64, N>,
+    /// Second correction of the extension, `sum_j D3j u_j`.
+    pub d3: SVector<f64, N>,
+}
+
+impl<const N: usize> DenseStep<N> {
+    /// The extension's value at `t` (meant for `t0 <= t <= t1`; `t1`
+    /// gives `x1` bit for bit).
+    pub fn at(&self, t: f64) -> SVector<f64, N> {
+        if t == self.t1 {
+            return self.x1;
+        }
+        let s = (t - self.t0) / (self.t1 - self.t0);
+        let r = 1.0 - s;
+        SVector::from_fn(|i, _| {
+            r * self.x0[i] + s * (self.x1[i] + r * (self.d2[i] + s * self.d3[i]))
+        })
+    }
+
+    /// Whether every value is finite and `t0 < t1`: what a restored copy
+    /// must satisfy to be used.
+    pub fn is_valid(&self) -> bool {
+        self.t0.is_finite()
+            && self.t1.is_finite()
+            && self.t0 < self.t1
+            && [&self.x0, &self.x1, &self.d2, &self.d3]
+                .iter()
+                .all(|v| finite_slice(v.as_slice()))
+    }
+
+    /// The step from `(t0, x0)` to `(t1, x1)` whose stage values are
+    /// `stages`.
+    fn new(
+        t0: f64,
+        t1: f64,
+        x0: SVector<f64, N>,
+        x1: SVector<f64, N>,
+        stages: &[[f64; N]; STAGES],
+    ) -> Self {
+        let row = |w: &[f64; STAGES]| {
+            SVector::from_fn(|k, _| {
+                stages
+                    .iter()
+                    .zip(w)
+                    .fold(0.0, |acc, (u, wj)| acc + wj * u[k])
+            })
+        };
+        Self {
+            t0,
+            t1,
+            x0,
+            x1,
+            d2: row(&RODAS4.dense[0]),
+            d3: row(&RODAS4.dense[1]),
+        }
+    }
 }
 
 /// Whether every entry is finite. Over the plain slice and without early
@@ -192,26 +286,77 @@ impl<const N: usize> Rosenbrock<N> {
         if t_end == t0 {
             return Ok(Statistics::default());
         }
-        let mut stats = Statistics::default();
-        let mut memory = self.memory;
-        let result = self.run(system, t0, *x, t_end, &mut memory, &mut stats);
-        self.statistics += stats;
-        let x_end = result?;
-        *x = x_end;
-        self.memory = memory;
+        let (step, stats) = self.transaction(system, t0, *x, t_end, Landing::Exact)?;
+        *x = step.x1;
         Ok(stats)
     }
 
-    /// The step loop of [`Rosenbrock::integrate`] on a copy of the state.
+    /// Advances from `(t0, x0)` by whole error-controlled steps, none
+    /// longer than `cap`, until the first accepted step that reaches or
+    /// passes `t_min`, and returns that step with its continuous extension
+    /// (see [`DenseStep`]): the state at any `t` in `[t_min, step.t1]` is
+    /// `step.at(t)`, and integration may continue from `(step.t1,
+    /// step.x1)`. This is how a co-simulation slave with inputs held over
+    /// many communication steps avoids cutting its steps at every
+    /// communication point (as CVODE's `CV_NORMAL` mode steps past `tout`
+    /// and interpolates).
+    ///
+    /// Returns the step and the statistics of this call (also added to the
+    /// cumulative [`Rosenbrock::statistics`]). Errors as for
+    /// [`Rosenbrock::integrate`] (`t_min <= t0` or a non-finite bound is
+    /// [`SolverError::InvalidInterval`], a `cap` that is not positive is
+    /// [`SolverError::InvalidMaxStep`]); on error the integrator memory is
+    /// unchanged.
+    pub fn integrate_past<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        x0: &SVector<f64, N>,
+        t_min: f64,
+        cap: f64,
+    ) -> Result<(DenseStep<N>, Statistics), SolverError> {
+        if !(t0.is_finite() && t_min.is_finite() && t_min > t0) {
+            return Err(SolverError::InvalidInterval { t0, t_end: t_min });
+        }
+        if cap.is_nan() || cap <= 0.0 {
+            return Err(SolverError::InvalidMaxStep { max_step: cap });
+        }
+        self.transaction(system, t0, *x0, t_min, Landing::Past { cap })
+    }
+
+    /// [`Rosenbrock::run`] on a copy of the memory, committed only on
+    /// success; the statistics are counted either way.
+    fn transaction<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        x0: SVector<f64, N>,
+        t_end: f64,
+        landing: Landing,
+    ) -> Result<(DenseStep<N>, Statistics), SolverError> {
+        let mut stats = Statistics::default();
+        let mut memory = self.memory;
+        let result = self.run(system, t0, x0, t_end, landing, &mut memory, &mut stats);
+        self.statistics += stats;
+        let step = result?;
+        self.memory = memory;
+        Ok((step, stats))
+    }
+
+    /// The step loop of [`Rosenbrock::integrate`] and
+    /// [`Rosenbrock::integrate_past`] on a copy of the state; returns the
+    /// last accepted step.
+    #[allow(clippy::too_many_arguments)]
     fn run<S: OdeSystem<N>>(
         &self,
         system: &S,
         t0: f64,
         x0: SVector<f64, N>,
         t_end: f64,
+        landing: Landing,
         memory: &mut IntegratorMemory,
         stats: &mut Statistics,
-    ) -> Result<SVector<f64, N>, SolverError> {
+    ) -> Result<DenseStep<N>, SolverError> {
         let max_step = self.settings.max_step;
         let h_min = MIN_STEP_ULPS * f64::EPSILON * t0.abs().max(t_end.abs());
         let (mut t, mut x) = (t0, x0);
@@ -253,28 +398,31 @@ impl<const N: usize> Rosenbrock<N> {
                 }
                 attempts += 1;
                 h = h.min(max_step);
-                let (h_try, last) = choose_step(h, t_end - t, max_step);
+                let (h_try, last) = match landing {
+                    Landing::Exact => choose_step(h, t_end - t, max_step),
+                    Landing::Past { cap } => (h.min(cap), false),
+                };
                 if !last && h_try < h_min {
                     return Err(SolverError::StepSizeTooSmall { t, h: h_try });
                 }
                 let t_next = if last { t_end } else { t + h_try };
                 match self.attempt(system, &start, h_try, t_next, stats) {
-                    Attempt::Done { x_new, err } if err <= 1.0 => {
+                    Attempt::Done { x_new, err, stages } if err <= 1.0 => {
                         stats.steps += 1;
                         let h_new = accepted_step(memory, h_try, err, rejected);
-                        // A step shortened only to meet t_end says nothing
-                        // against the longer proposal: keep it.
+                        // A step shortened only to meet t_end (or the cap)
+                        // says nothing against the longer proposal: keep it.
                         h = if h_try < h && !rejected {
                             h_new.max(h)
                         } else {
                             h_new
                         };
+                        if last || t_next >= t_end {
+                            memory.next_step = h;
+                            return Ok(DenseStep::new(t, t_next, x, x_new, &stages));
+                        }
                         t = t_next;
                         x = x_new;
-                        if last {
-                            memory.next_step = h;
-                            return Ok(x);
-                        }
                         break;
                     }
                     Attempt::Done { err, .. } => h = h_try / step_divisor(err),
@@ -354,6 +502,7 @@ impl<const N: usize> Rosenbrock<N> {
             Attempt::Done {
                 x_new: SVector::from(x_new),
                 err,
+                stages: u,
             }
         } else {
             Attempt::NonFinite

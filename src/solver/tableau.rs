@@ -42,6 +42,11 @@ pub(crate) struct Tableau {
     /// Order of the embedded solution; the error estimate is O(h^(q+1)),
     /// so the step-size controller uses the exponent 1/(q+1).
     pub embedded_order: i32,
+    /// Weights of the continuous extension (`rodas.f`: `D21..D35`): rows
+    /// `d2 = sum_j dense[0][j] u_j`, `d3 = sum_j dense[1][j] u_j`, and
+    /// `x(t0 + s h) = (1 - s) x0 + s (x1 + (1 - s) (d2 + s d3))`
+    /// (`rodas.f`, function `CONTRO`), of order 3.
+    pub dense: [[f64; STAGES]; 2],
 }
 
 const A51: f64 = 1.221_224_509_226_641;
@@ -117,6 +122,24 @@ pub(crate) const RODAS4: Tableau = Tableau {
     m: [A51, A52, A53, A54, 1.0, 1.0],
     e: [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
     embedded_order: 3,
+    dense: [
+        [
+            10.126_235_083_445_86,
+            -7.487_995_877_610_167,
+            -34.800_918_615_557_47,
+            -7.992_771_707_568_823,
+            1.025_137_723_295_662,
+            0.0,
+        ],
+        [
+            -0.676_280_339_280_125_3,
+            6.087_714_651_680_015,
+            16.430_843_208_924_78,
+            24.767_225_114_183_86,
+            -6.594_389_125_716_872,
+            0.0,
+        ],
+    ],
 };
 
 #[cfg(test)]
