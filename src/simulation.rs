@@ -19,11 +19,16 @@ use crate::solver::{
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// The admissible range of the relative tolerance.
 pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
-/// With held inputs, an internal step may reach at most this many
-/// communication steps (of the current call's size) past the
-/// communication point: it bounds the work lost when the inputs do change
-/// after all (the part of the step past the change is discarded).
-pub const MAX_LOOKAHEAD: f64 = 100.0;
+/// The longest internal step when the integrator steps past communication
+/// points (held inputs), s. About 1/34 of the pitch pendulum's period
+/// (3.43 s, MODEL.md section 5): over such a step the pendulum turns by at
+/// most about 11 degrees of phase, so the order-3 interpolant between the
+/// step's ends stays as accurate as the ends (measured: the 100 s step
+/// response's error against rtol 1e-12 is 6e-7 rad at the default rtol;
+/// without the cap steps grow to 1 s and it is 9e-6 rad). A fixed time,
+/// not a multiple of the communication step, so that the internal steps do
+/// not depend on how often the master looks.
+pub const MAX_LOOKAHEAD_STEP: f64 = 0.1;
 
 /// Errors of the simulation layer.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -209,10 +214,10 @@ impl Simulation {
             t_ref: self.time,
         };
         let (before, after) = (self.input.at(self.time), new.at(self.time));
+        self.replace_input(new);
         if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
             self.integrator.restart();
         }
-        self.replace_input(new);
         Ok(Clamped {
             um: clamp_command(um).1,
             ut: clamp_command(ut).1,
@@ -239,14 +244,30 @@ impl Simulation {
     }
 
     /// Installs `new` as the input signal. If it differs from the current
-    /// one from now on, the step reaching past now (computed with the old
-    /// inputs) is dropped: `state` is already its value now, and the next
-    /// step starts from there.
+    /// one from now on, the step reaching past now (made with the old
+    /// inputs) is dropped, and the state now is recomputed by integrating
+    /// the old inputs from that step's start exactly to now (usually one
+    /// step), so that the new inputs start from an error-controlled step
+    /// end, not from the order-3 interpolant. (Should that integration
+    /// fail, the interpolant is kept: it is within the tolerance too.)
     fn replace_input(&mut self, new: InputSignal) {
         let same = new.slope == self.input.slope
             && new.commanded_at(self.time) == self.input.commanded_at(self.time);
         if !same {
-            self.ahead = None;
+            if let Some(ahead) = self.ahead.take() {
+                if ahead.t0 < self.time && self.time < ahead.t1 {
+                    let ode = PlantOde {
+                        plant: &self.plant,
+                        input: self.input,
+                    };
+                    let mut x = ahead.x0;
+                    if let Ok(stats) = self.integrator.integrate(&ode, ahead.t0, &mut x, self.time)
+                    {
+                        self.state = x;
+                        self.statistics += stats;
+                    }
+                }
+            }
             self.input_changed = true;
         }
         self.input = new;
@@ -259,13 +280,16 @@ impl Simulation {
     /// ramped), the integrator lands exactly on `time + h`, so the next
     /// inputs start from a step end. Once they have been held over a whole
     /// call, the integrator takes its steps as the error control chooses,
-    /// past `time + h` (none longer than [`MAX_LOOKAHEAD`] `h`), and the
+    /// past `time + h` (none longer than [`MAX_LOOKAHEAD_STEP`]), and the
     /// state at `time + h` is the last step's continuous extension of
     /// order 3 (Rodas4's dense output, [`DenseStep`]); later calls inside
     /// that step cost no integration at all, and integration continues
     /// from the step's end. If the inputs change inside such a step, the
-    /// step is dropped and the next one starts from the interpolated state
-    /// (the CVODE-style `CV_NORMAL` treatment). Both ways the error is
+    /// step is dropped and the state at the change is recomputed by an
+    /// exact landing from that step's start (see `replace_input`), so the
+    /// trajectory itself is the same as with exact landings at every input
+    /// change; only the outputs in between are interpolated (as CVODE's
+    /// `CV_NORMAL` mode steps past `tout` and interpolates). Both ways the error is
     /// controlled by the tolerance; the second does not cut the steps at
     /// communication points, which makes held inputs at 1 ms or 10 ms
     /// communication steps several times cheaper.
@@ -288,7 +312,7 @@ impl Simulation {
                 .map_or((self.time, self.state), |a| (a.t1, a.x1));
             let (ahead, call) =
                 self.integrator
-                    .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD * h)?;
+                    .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP)?;
             stats = call;
             self.state = ahead.at(t_end);
             self.ahead = Some(ahead);

@@ -399,7 +399,22 @@ fn snapshot_restores_the_same_trajectory_to_the_bit() {
     let mut a = at_rest(Effects::default(), 1e-6);
     a.set_inputs(2.0, -1.0).unwrap();
     a.step(0.37).unwrap();
+    // Held over a second step: the integrator has stepped past it.
+    a.step(0.01).unwrap();
     let snap = a.snapshot();
+    let ahead = snap.ahead.expect("a step past the communication point");
+    assert!(ahead.t0 <= a.time() && a.time() <= ahead.t1);
+    // A snapshot whose pending step does not contain its time is refused.
+    let mut bad = snap;
+    bad.ahead = Some(trms::solver::DenseStep {
+        t0: a.time() + 1.0,
+        t1: a.time() + 2.0,
+        ..ahead
+    });
+    assert!(matches!(
+        Simulation::restore(&bad),
+        Err(SimulationError::InvalidSnapshot(_))
+    ));
     let mut b = Simulation::restore(&snap).unwrap();
     for k in 0..50 {
         let u = (k as f64 * 0.3).sin() * 2.0;
@@ -410,4 +425,101 @@ fn snapshot_restores_the_same_trajectory_to_the_bit() {
     }
     assert_eq!(a.state(), b.state());
     assert_eq!(a.time().to_bits(), b.time().to_bits());
+}
+
+/// Pitch and yaw every 10 ms for `duration` s of a held schedule: Um, Ut
+/// piecewise constant, `schedule` = (from time, Um, Ut), applied at the
+/// first communication point of step `h` at or after each time.
+fn held_run(
+    rtol: f64,
+    h: f64,
+    duration: f64,
+    schedule: &[(f64, f64, f64)],
+) -> (Vec<[f64; 2]>, u64) {
+    let mut sim = at_rest(Effects::default(), rtol);
+    let n = (duration / h).round() as usize;
+    let every = (0.01 / h).round() as usize;
+    let mut out = Vec::new();
+    for k in 0..n {
+        let t = k as f64 * h;
+        if let Some(&(_, um, ut)) = schedule.iter().rev().find(|(t_on, _, _)| *t_on <= t + 1e-9) {
+            sim.set_inputs(um, ut).unwrap();
+        }
+        if k % every == 0 {
+            out.push([sim.state()[THETA], sim.state()[PSI]]);
+        }
+        sim.step(h).unwrap();
+    }
+    (out, sim.statistics().steps)
+}
+
+fn max_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x[0] - y[0]).abs().max((x[1] - y[1]).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// The encoders of the 33-220 resolve 2 pi / 4096 = 1.5e-3 rad; a
+/// simulation error 15 times below that is invisible in any measurement.
+const BELOW_ENCODER_RESOLUTION: f64 = 1e-4;
+
+#[test]
+fn held_inputs_are_not_cut_at_communication_points_and_keep_the_tolerance() {
+    let step = [(0.0, 1.2, 0.0)];
+    let duration = 20.0;
+    let (reference, _) = held_run(1e-12, 0.01, duration, &step);
+    let (at_10ms, steps_10ms) = held_run(1e-6, 0.01, duration, &step);
+    let (at_1ms, steps_1ms) = held_run(1e-6, 0.001, duration, &step);
+    let (tight, _) = held_run(1e-8, 0.01, duration, &step);
+    let (e10, e1, e_tight) = (
+        max_difference(&at_10ms, &reference),
+        max_difference(&at_1ms, &reference),
+        max_difference(&tight, &reference),
+    );
+    eprintln!(
+        "held 1.2 V step, 20 s: internal steps {steps_10ms} (10 ms) / {steps_1ms} (1 ms); \
+         error {e10:.2e} / {e1:.2e} rad at rtol 1e-6, {e_tight:.2e} at 1e-8"
+    );
+    // The internal steps are the error control's, not the grid's: fewer
+    // than communication steps, and nearly the same for both grids.
+    assert!((steps_10ms as f64) < 0.5 * duration / 0.01, "{steps_10ms}");
+    let spread = (steps_1ms as f64 - steps_10ms as f64).abs();
+    assert!(
+        spread <= 0.1 * steps_10ms as f64,
+        "{steps_1ms} vs {steps_10ms}"
+    );
+    // The interpolated outputs keep the accuracy the tolerance asks for
+    // and follow it (global error over ~6 pendulum periods within 10 rtol).
+    assert!(e10 < BELOW_ENCODER_RESOLUTION && e1 < BELOW_ENCODER_RESOLUTION);
+    for (e, rtol) in [(e10, 1e-6), (e1, 1e-6), (e_tight, 1e-8)] {
+        assert!(e < 10.0 * rtol, "error {e} at rtol {rtol}");
+    }
+}
+
+#[test]
+fn inputs_changing_inside_a_step_past_the_communication_point_keep_the_tolerance() {
+    // Changes at 1 ms points that lie inside the integrator's long steps.
+    let schedule = [
+        (0.0, 1.2, 0.0),
+        (2.417, 0.4, 0.8),
+        (3.001, -0.7, 0.8),
+        (5.5, 1.9, -1.0),
+        (7.263, 0.0, 0.0),
+    ];
+    let duration = 10.0;
+    let (reference, _) = held_run(1e-12, 0.001, duration, &schedule);
+    let (run, steps) = held_run(1e-6, 0.001, duration, &schedule);
+    let (tight, _) = held_run(1e-8, 0.001, duration, &schedule);
+    let (e, e_tight) = (
+        max_difference(&run, &reference),
+        max_difference(&tight, &reference),
+    );
+    eprintln!("held schedule, 1 ms: {steps} internal steps, error {e:.2e} (rtol 1e-6), {e_tight:.2e} (1e-8)");
+    assert!((steps as f64) < 0.5 * duration / 0.001, "{steps}");
+    assert!(e < BELOW_ENCODER_RESOLUTION, "{e}");
+    for (e, rtol) in [(e, 1e-6), (e_tight, 1e-8)] {
+        assert!(e < 10.0 * rtol, "error {e} at rtol {rtol}");
+    }
 }
