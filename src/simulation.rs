@@ -6,7 +6,7 @@
 use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
-use crate::plant::interface::clamp_command;
+use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
 use crate::plant::{
     check_state, Effects, Inputs, Outputs, Parameters, Plant, PlantError, PowerFlows, State,
     StoredEnergy, STATES,
@@ -108,14 +108,29 @@ impl OdeSystem<STATES> for PlantOde<'_> {
         self.plant.jacobian(x, &self.input.at(t))
     }
 
-    fn time_derivative(&self, t: f64, x: &State, fx: &State) -> State {
+    /// `f_t = (df/du) u'(t)` exactly: the plant depends on time only
+    /// through its inputs ([`Plant::input_jacobian`]), and a clamped
+    /// command does not move (its slope counts only while it is inside
+    /// the range, or on the limit and moving inwards, as the forward
+    /// difference this replaces saw it). No rhs evaluation.
+    fn time_derivative(&self, t: f64, _x: &State, _fx: &State) -> State {
         if self.input.slope == [0.0, 0.0] {
             // Held inputs: the plant is autonomous.
-            State::zeros()
-        } else {
-            let dt = f64::EPSILON.sqrt() * t.abs().max(1.0);
-            (self.rhs(t + dt, x) - fx) / dt
+            return State::zeros();
         }
+        let commanded = self.input.commanded_at(t);
+        let [dum, dut] = [0, 1].map(|k| {
+            let (c, s) = (commanded[k], self.input.slope[k]);
+            let inside = c.abs() < COMMAND_LIMIT
+                || (c >= COMMAND_LIMIT && s < 0.0)
+                || (c <= -COMMAND_LIMIT && s > 0.0);
+            if inside {
+                s
+            } else {
+                0.0
+            }
+        });
+        self.plant.input_jacobian(&self.input.at(t)) * nalgebra::Vector2::new(dum, dut)
     }
 }
 

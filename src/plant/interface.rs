@@ -33,6 +33,17 @@ impl InterfaceGain {
             c1 * u
         }
     }
+
+    /// dV/dU at command `u` (already clamped): c1 + 2 c2 U + 3 c3 U^2 +
+    /// 4 c4 U^3, or c1 when linear.
+    pub fn slope(&self, u: f64) -> f64 {
+        let [c1, c2, c3, c4] = self.coefficients;
+        if self.nonlinear {
+            c1 + u * (2.0 * c2 + u * (3.0 * c3 + u * 4.0 * c4))
+        } else {
+            c1
+        }
+    }
 }
 
 #[cfg(test)]

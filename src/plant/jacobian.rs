@@ -140,6 +140,30 @@ impl Plant {
     }
 }
 
+impl Plant {
+    /// d(dx/dt)/du at (x, u), u = (Um, Ut) the commands after clamping
+    /// (an 8 x 2 matrix). The plant depends on time only through its
+    /// inputs, so a ramped input's `f_t` is this matrix times the commands'
+    /// slopes, exactly (instead of a forward difference and its extra rhs
+    /// evaluation). A command acts only through its motor voltage
+    /// V = gain(U): with the armature inductance on, on di/dt = (V - ...)/La
+    /// (entry gain'(U)/La in the current's row); without it, through the
+    /// quasi-static current i = (V - Ka W)/Ra on the rotor torque Ka i
+    /// (entry Ka gain'(U)/Ra in the rotor's row). Independent of `x`.
+    pub fn input_jacobian(&self, u: &Inputs) -> SMatrix<f64, STATES, 2> {
+        let mut b = SMatrix::<f64, STATES, 2>::zeros();
+        for (k, (h, i, command)) in [(H_M, I_M, u.um), (H_T, I_T, u.ut)].into_iter().enumerate() {
+            let motor = &self.motor[k];
+            let dv = self.gain[k].slope(command);
+            match motor.inductance {
+                Some(la) => b[(i, k)] = dv / la,
+                None => b[(h, k)] = motor.torque_constant * dv / motor.resistance,
+            }
+        }
+        b
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,6 +206,34 @@ mod tests {
                             "{effects:?} J[{i}][{j}]: {} vs {}",
                             a[(i, j)],
                             n[(i, j)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+    #[test]
+    fn input_jacobian_matches_central_differences_for_every_effect_combination() {
+        let x = State::from([0.31, -0.7, 0.013, -0.021, 0.041, -0.0047, 0.37, -0.22]);
+        for u in [Inputs { um: 1.7, ut: -1.1 }, Inputs { um: -2.2, ut: 0.4 }] {
+            for bits in 0..(1u16 << Effect::ALL.len()) {
+                let effects = Effects::from_bits(bits).unwrap();
+                let p = Plant::new(Parameters::default(), effects).unwrap();
+                let a = p.input_jacobian(&u);
+                let d = 1e-6;
+                let columns = [
+                    (Inputs { um: u.um + d, ..u }, Inputs { um: u.um - d, ..u }),
+                    (Inputs { ut: u.ut + d, ..u }, Inputs { ut: u.ut - d, ..u }),
+                ];
+                for (k, (up, um)) in columns.iter().enumerate() {
+                    let n = (p.derivatives(&x, up) - p.derivatives(&x, um)) / (2.0 * d);
+                    let scale = n.amax().max(1e-9);
+                    for i in 0..STATES {
+                        assert!(
+                            (a[(i, k)] - n[i]).abs() <= 1e-6 * scale,
+                            "{effects:?} B[{i}][{k}]: {} vs {}",
+                            a[(i, k)],
+                            n[i]
                         );
                     }
                 }
