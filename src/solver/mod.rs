@@ -91,7 +91,11 @@ pub trait OdeSystem<const N: usize> {
 ///
 /// A step is accepted when the weighted RMS norm of the local error
 /// estimate, with weights `atol_i + rtol * max(|x_i|, |x_new_i|)`
-/// (Hairer-Nørsett-Wanner I, Sect. II.4), is at most 1.
+/// (Hairer-Nørsett-Wanner I, Sect. II.4), is at most 1; the estimate is
+/// first passed through Shampine's stiff filter `(I - h gamma J)^-1`
+/// (Hairer-Wanner II, Sect. IV.8, eq. (8.20)), which leaves non-stiff
+/// components' estimates unchanged to leading order and discounts those
+/// of stiff, strongly damped ones.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolverSettings<const N: usize> {
     /// Relative tolerance; valid range `[1e-12, 1e-2]`. Default `1e-6`.

@@ -49,8 +49,9 @@ fn error_root(x: f64) -> f64 {
 
 /// Outcome of one step attempt.
 enum Attempt<const N: usize> {
-    /// All stages finite: the new state, its weighted error norm and the
-    /// stage values (for the continuous extension).
+    /// All stages finite: the new state, the weighted norm of its
+    /// filtered error estimate (see `filtered_error`) and the stage values
+    /// (for the continuous extension).
     Done {
         x_new: SVector<f64, N>,
         err: f64,
@@ -174,9 +175,7 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
 
 /// Weighted RMS norm `sqrt(1/N sum (e_i / sc_i)^2)` with
 /// `sc_i = atol_i + rtol max(|x_i|, |x_new_i|)` (Hairer-Nørsett-Wanner I,
-/// Sect. II.4). The definition; [`Rosenbrock::attempt`] computes the same
-/// sums fused into its loop over the components (tested against this).
-#[cfg_attr(not(test), allow(dead_code))]
+/// Sect. II.4); [`filtered_error`] applies it to the filtered estimate.
 fn error_norm<const N: usize>(
     settings: &SolverSettings<N>,
     x: &SVector<f64, N>,
@@ -190,6 +189,49 @@ fn error_norm<const N: usize>(
         sum += r * r;
     }
     (sum / N as f64).sqrt()
+}
+
+/// Weighted RMS norm (as [`error_norm`]) of Shampine's filtered error
+/// estimate `(I - h gamma J)^-1 estimate`, computed as
+/// `LU-solve(estimate) / (h gamma)` with the factorization of
+/// `I/(h gamma) - J` the step already made (one more triangular solve).
+///
+/// Source: L. F. Shampine, "Implementation of Rosenbrock methods", ACM
+/// TOMS 8 (1982) 93-113, and Hairer-Wanner II, Sect. IV.8, eqs.
+/// (8.19)-(8.20), where RADAU5 uses the same premultiplication. For a
+/// non-stiff component (`|h gamma lambda| << 1`) the factor is
+/// `I + O(h)`, so the estimate stays an `O(h^(q+1))` estimate of the
+/// same leading term and the controller's asymptotics are unchanged. For
+/// a stiff, strongly damped component (`h gamma lambda -> -inf`, here the
+/// armature currents, La/Ra = 0.11 ms) it divides the estimate by about
+/// `h gamma |lambda|`: such an error is damped by the next steps (and
+/// physically within La/Ra) before it can reach the slow states, which is
+/// what the filter accounts for. Rodas4's raw estimate is already bounded
+/// for `z -> -inf` (both of its solutions are stiffly accurate, so
+/// `R(z) - R^(z) = O(1/z)`), so the filter is not needed for stability
+/// of the controller as in RADAU5; it removes the over-estimate of
+/// `z >= 4` steps on a stiff component that has not yet settled (the
+/// first step after an input jump, and the steps of a stiff component
+/// driven by a smooth input).
+fn filtered_error<const N: usize>(
+    settings: &SolverSettings<N>,
+    lu: &Lu<N>,
+    h: f64,
+    x: &[f64; N],
+    x_new: &[f64; N],
+    mut estimate: [f64; N],
+) -> f64 {
+    lu.solve_array(&mut estimate);
+    let scale = 1.0 / (h * RODAS4.gamma);
+    for e in estimate.iter_mut() {
+        *e *= scale;
+    }
+    error_norm(
+        settings,
+        &SVector::from(*x),
+        &SVector::from(*x_new),
+        &SVector::from(estimate),
+    )
 }
 
 /// Step actually attempted from the proposal `h` (already capped by
@@ -477,7 +519,6 @@ impl<const N: usize> Rosenbrock<N> {
         let mut x_new = *x;
         let mut estimate = [0.0; N];
         let mut finite = true;
-        let mut sum = 0.0;
         for k in 0..N {
             let (mut xn, mut est) = (x_new[k], estimate[k]);
             for (i, ui) in u.iter().enumerate() {
@@ -487,17 +528,15 @@ impl<const N: usize> Rosenbrock<N> {
                 }
             }
             finite &= xn.is_finite() && est.is_finite();
-            let sc = self.settings.atol[k] + self.settings.rtol * x[k].abs().max(xn.abs());
-            let r = est / sc;
-            sum += r * r;
             x_new[k] = xn;
             estimate[k] = est;
         }
         if !finite {
             return Attempt::NonFinite;
         }
-        // The weighted RMS norm of `error_norm`, fused into the loop above.
-        let err = (sum / N as f64).sqrt();
+        // Shampine's stiff filter (see `filtered_error`): the norm of
+        // (I - h gamma J)^-1 estimate instead of the raw estimate.
+        let err = filtered_error(&self.settings, &lu, h, x, &x_new, estimate);
         if err.is_finite() {
             Attempt::Done {
                 x_new: SVector::from(x_new),
@@ -709,6 +748,34 @@ mod tests {
         let standard = 1.0 / step_divisor(0.5);
         let predictive = accepted_step(&mut m, 1.0, 0.5, false);
         assert!(predictive < standard, "{predictive} vs {standard}");
+    }
+
+    #[test]
+    fn filter_divides_by_one_minus_h_gamma_lambda() {
+        // J = diag(-1, -1e4), h = 0.01: the non-stiff component's estimate
+        // is divided by 1 + h gamma = 1.0025, the stiff one's by
+        // 1 + 1e4 h gamma = 26.
+        let s = SolverSettings::<2> {
+            rtol: 1e-2,
+            atol: SVector::from([1.0, 1.0]),
+            ..SolverSettings::default()
+        };
+        let j = SMatrix::<f64, 2, 2>::from_diagonal(&SVector::from([-1.0, -1e4]));
+        let h = 0.01;
+        let lu = Lu::factor_shifted(&j, 1.0 / (h * RODAS4.gamma)).unwrap();
+        let zero = [0.0; 2];
+        let raw = [1.0, 2.0];
+        let filtered = filtered_error(&s, &lu, h, &zero, &zero, raw);
+        let expected = error_norm(
+            &s,
+            &SVector::zeros(),
+            &SVector::zeros(),
+            &SVector::from([1.0 / (1.0 + h * 0.25), 2.0 / (1.0 + 1e4 * h * 0.25)]),
+        );
+        assert!(
+            (filtered - expected).abs() < 1e-14 * expected,
+            "{filtered} vs {expected}"
+        );
     }
 
     #[test]
