@@ -122,9 +122,10 @@ impl Trajectory {
 
 /// Simulates `config` with the record's inputs from the beam at rest at
 /// the angles `initial` (pitch, yaw) at the first row's time, and returns
-/// the angles at every row. The integrator stops at every row (the
-/// outputs are needed there) and restarts its step-size control only
-/// where an input changes.
+/// the angles at every row. The outputs are needed at every row; where the
+/// inputs are held from row to row the integrator steps past the rows and
+/// interpolates (see [`Simulation::step`]), and it restarts its step-size
+/// control only where an input jumps.
 pub fn simulate(
     config: &Config,
     record: &Record,
