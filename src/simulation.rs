@@ -6,6 +6,7 @@
 use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
+use crate::plant::index::{I_M, I_T};
 use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
 use crate::plant::{
     check_state, Effects, Inputs, Outputs, Parameters, Plant, PlantError, PowerFlows, State,
@@ -231,7 +232,9 @@ impl Simulation {
         let (before, after) = (self.input.at(self.time), new.at(self.time));
         self.replace_input(new);
         if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
-            self.integrator.restart();
+            let transients = self.current_transients(&before, &after);
+            self.integrator
+                .restart_for_transients(&self.state, &transients);
         }
         Ok(Clamped {
             um: clamp_command(um).1,
@@ -256,6 +259,25 @@ impl Simulation {
             t_ref: self.time,
         });
         Ok(())
+    }
+
+    /// The armature-current transients a jump of the commands from
+    /// `before` to `after` starts: per motor with an inductance, (current
+    /// index, amplitude, time constant), amplitude = |change of di/dt| tau
+    /// (the distance to the new quasi-static current) and tau = 1/|d(di/dt)/di|
+    /// = La/Ra; none for quasi-static currents (their rate is always 0).
+    fn current_transients(&self, before: &Inputs, after: &Inputs) -> [(usize, f64, f64); 2] {
+        let x = &self.state;
+        let change = self.plant.derivatives(x, after) - self.plant.derivatives(x, before);
+        let jacobian = self.plant.jacobian(x, after);
+        [I_M, I_T].map(|i| {
+            let rate = jacobian[(i, i)].abs();
+            if rate > 0.0 {
+                (i, change[i].abs() / rate, 1.0 / rate)
+            } else {
+                (i, 0.0, 1.0)
+            }
+        })
     }
 
     /// Installs `new` as the input signal. If it differs from the current

@@ -352,8 +352,14 @@ fn a_ten_millisecond_step_takes_few_internal_steps() {
         sim.step(0.01).unwrap();
     }
     let steps = sim.statistics().steps as f64 / n as f64;
-    eprintln!("held 0.16 Hz sine at 10 ms, rtol 1e-6: {steps:.2} internal steps per step");
+    let rejected = sim.statistics().rejected as f64 / n as f64;
+    eprintln!(
+        "held 0.16 Hz sine at 10 ms, rtol 1e-6: {steps:.2} internal steps, {rejected:.2} rejections per step"
+    );
     assert!(steps < 20.0, "{steps} internal steps per 10 ms");
+    // The first step after each jump is sized from the armature transient
+    // it starts (Rosenbrock::restart_for_transients): hardly ever rejected.
+    assert!(rejected < 0.5, "{rejected} rejections per 10 ms");
 }
 
 #[test]

@@ -756,3 +756,86 @@ fn integrate_past_stops_after_the_target_and_interpolates_within_tolerance() {
     }
     assert_eq!(s.memory(), before);
 }
+
+// ---------------------------------------------------------------------------
+// Restart after a jump: x' = -(x - u)/tau, u jumps from 0 to 1 at t = 0
+// with x(0) = 0, exact x = 1 - exp(-t/tau).
+
+struct Relaxation {
+    tau: f64,
+}
+
+impl OdeSystem<1> for Relaxation {
+    fn rhs(&self, _t: f64, x: &Vector1<f64>) -> Vector1<f64> {
+        Vector1::new(-(x[0] - 1.0) / self.tau)
+    }
+    fn jacobian(&self, _t: f64, _x: &Vector1<f64>, _fx: &Vector1<f64>) -> SMatrix<f64, 1, 1> {
+        SMatrix::<f64, 1, 1>::new(-1.0 / self.tau)
+    }
+    fn time_derivative(&self, _t: f64, _x: &Vector1<f64>, _fx: &Vector1<f64>) -> Vector1<f64> {
+        Vector1::zeros()
+    }
+}
+
+#[test]
+fn a_restart_sized_from_the_transient_is_accepted_at_once() {
+    let sys = Relaxation { tau: 1e-4 };
+    let (rtol, atol) = (1e-6, 1e-6);
+    let x0 = Vector1::new(0.0);
+    let run = |sized: bool| {
+        let mut s = solver::<1>(rtol, atol);
+        // A long proposal from a smooth past, as before an input jump.
+        s.set_memory(IntegratorMemory {
+            next_step: 0.01,
+            previous_step: 0.01,
+            previous_error: 0.1,
+        });
+        if sized {
+            s.restart_for_transients(&x0, &[(0, 1.0, sys.tau)]);
+            // Cleared history, and the first step the small-z law of
+            // Rodas4's estimate on a decaying mode gives: 4.885e-3 z^4 A/atol
+            // = 0.5 -> z = (0.5 atol / (4.885e-3 A))^(1/4), h = z tau (the
+            // estimate bends below the z^4 law as z grows: up to +30 %).
+            let m = s.memory();
+            assert_eq!((m.previous_step, m.previous_error), (0.0, 0.0));
+            let predicted = sys.tau * (0.5 * atol / 4.885e-3f64).powf(0.25);
+            let ratio = m.next_step / predicted;
+            assert!(
+                (0.9..1.3).contains(&ratio),
+                "{} vs {predicted}",
+                m.next_step
+            );
+        } else {
+            s.restart();
+        }
+        let mut x = x0;
+        let stats = s.integrate(&sys, 0.0, &mut x, 0.01).unwrap();
+        let exact = 1.0 - (-0.01f64 / sys.tau).exp();
+        assert!(
+            (x[0] - exact).abs() < 10.0 * (atol + rtol),
+            "{}",
+            x[0] - exact
+        );
+        stats
+    };
+    let (sized, generic) = (run(true), run(false));
+    eprintln!(
+        "restart after a jump: sized {} steps {} rejected; generic {} steps {} rejected",
+        sized.steps, sized.rejected, generic.steps, generic.rejected
+    );
+    assert_eq!(sized.rejected, 0);
+    assert!(sized.steps + sized.rejected <= generic.steps + generic.rejected);
+    // No transient: the memory is kept as it was.
+    let mut s = solver::<1>(rtol, atol);
+    let m = IntegratorMemory {
+        next_step: 0.01,
+        previous_step: 0.01,
+        previous_error: 0.1,
+    };
+    s.set_memory(m);
+    s.restart_for_transients(&x0, &[(0, 0.0, sys.tau)]);
+    assert_eq!(s.memory(), m);
+    // A tiny transient that the proposal's step meets: the proposal stays.
+    s.restart_for_transients(&x0, &[(0, 1e-12, sys.tau)]);
+    assert_eq!(s.memory().next_step, 0.01);
+}

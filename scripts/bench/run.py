@@ -26,7 +26,11 @@ FMU = Path(os.environ.get("TRMS_FMU", ROOT / "target" / "fmu" / "TRMS.fmu"))
 REPS = int(os.environ.get("TRMS_BENCH_REPS", "3"))
 METHODS = ("LSODA", "Radau")
 LADDER = [10.0 ** -k for k in range(3, 11)]  # the work-precision table
-EXTRA = [1e-11, 1e-12]  # only to reach a target error the ladder misses
+# "At equal accuracy": the loosest rtol of this quarter-decade grid (1e-3 ..
+# 1e-12) whose error is within the FMU's. A finer grid than the decades of
+# the work-precision table, so scipy is not forced a whole decade tighter
+# than it needs (which would flatter the FMU).
+MATCH = [10.0 ** (-k / 4) for k in range(12, 49)]
 
 lines = []
 
@@ -94,7 +98,7 @@ def main():
         whose error is within the target; timed again, min of REPS."""
         best = None
         for m in METHODS:
-            for r in LADDER + EXTRA:
+            for r in MATCH:
                 s, e, nfev, njev = scipy_run(case, m, r)
                 if e <= target:
                     s, e, nfev, njev = scipy_run(case, m, r, reps=REPS)
@@ -122,7 +126,7 @@ def main():
         ratios.append((t, s / fmu_s))
         jac_share = njev * 8 * t_rhs / s
         rows.append([t["signal"], f"{t['drive']} {t['h'] * 1e3:g} ms", f"{t['exact_error']:.1e}",
-                     f"{fmu_s * 1e3:.2f}", f"{m} rtol {r:.0e}: err {e:.1e}", f"{s * 1e3:.1f}",
+                     f"{fmu_s * 1e3:.2f}", f"{m} rtol {r:.1e}: err {e:.1e}", f"{s * 1e3:.1f}",
                      f"{s / fmu_s:.0f}x", f"{nfev} ({jac_share:.0%})"])
     table(["input", "FMU drive", "FMU error (rad)", "FMU ms", "scipy best (loosest rtol within the error)",
            "scipy ms", "scipy/FMU", "scipy nfev (FD-Jacobian share)"], rows)

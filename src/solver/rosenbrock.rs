@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::lu::Lu;
-use super::tableau::{RODAS4, STAGES};
+use super::tableau::{decay_estimate, DECAY_ESTIMATE_PEAK, RODAS4, STAGES};
 use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
 /// Safety factor of the step-size controller (`rodas.f`: `SAFE = 0.9`).
@@ -19,6 +19,18 @@ const STRETCH: f64 = 1.1;
 const MIN_PREVIOUS_ERROR: f64 = 1e-2;
 /// Consecutive exactly singular iteration matrices tolerated (`rodas.f`: 5).
 const MAX_SINGULAR: u32 = 5;
+/// The weighted error estimate aimed at by the first step after an input
+/// jump ([`Rosenbrock::restart_for_transients`]): below the controller's
+/// own aim of `SAFETY^4 = 0.66`, so that the model's approximations do
+/// not cost a rejection.
+const JUMP_TARGET_ERROR: f64 = 0.5;
+/// Points of the log grid over (1e-6 proposal, proposal] on which the
+/// first step after a jump is searched, and their ratio (1e6^(1/24)).
+const JUMP_GRID_POINTS: u32 = 24;
+const JUMP_GRID_RATIO: f64 = 1.778_279_410_038_922_8;
+/// Bisections within one grid interval (a factor 1.78): they pin the
+/// step to a factor 1.78^(1/2^6) = 1.009.
+const JUMP_BISECTIONS: u32 = 6;
 /// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
 const MIN_STEP_ULPS: f64 = 10.0;
 
@@ -673,6 +685,99 @@ impl<const N: usize> Rosenbrock<N> {
     /// step tuned for the smooth past.
     pub fn restart(&mut self) {
         self.memory = IntegratorMemory::default();
+    }
+
+    /// Restarts the step-size control after an input jump that starts
+    /// decaying transients in stiff components, with a first step sized
+    /// from them instead of the generic heuristic. `transients` lists
+    /// `(component, amplitude, time constant)`: component `i` of `x` will
+    /// relax by `amplitude` with time constant `tau`. The error estimate a
+    /// step `h` makes on such a mode is `amplitude decay_estimate(-h/tau)`
+    /// (the tableau's test-equation estimate, filtered), so the weighted RMS
+    /// estimate of the first step is known before it is taken:
+    ///
+    /// - if no step up to the current proposal exceeds
+    ///   [`JUMP_TARGET_ERROR`] (a jump too small to matter), the proposal
+    ///   is kept;
+    /// - otherwise the first step is the longest that meets it on the
+    ///   estimate's rising branch (small `h/tau`, where the step resolves
+    ///   the transient), found on a log grid between the proposal and a
+    ///   step a million times shorter and refined by bisection; it is then
+    ///   accepted at once instead of rejected two to four times after the
+    ///   generic start, which is dominated by `di/dt = dV/La` and too long.
+    ///
+    /// The controller's history is cleared either way (the past error says
+    /// nothing about the transient). Without a proposal (first call) this
+    /// is [`Rosenbrock::restart`]. With no transient (all amplitudes zero,
+    /// e.g. quasi-static currents) the memory is left as it is: a step that
+    /// starts at the jump steps over no discontinuity.
+    pub fn restart_for_transients(
+        &mut self,
+        x: &SVector<f64, N>,
+        transients: &[(usize, f64, f64)],
+    ) {
+        if transients.iter().all(|&(_, amplitude, _)| amplitude == 0.0) {
+            return;
+        }
+        let proposal = self.memory.next_step;
+        if !(proposal.is_finite() && proposal > 0.0) {
+            self.restart();
+            return;
+        }
+        let s = &self.settings;
+        let weighted = |i: usize, amplitude: f64| amplitude / (s.atol[i] + s.rtol * x[i].abs());
+        let rms = |terms: &mut dyn Iterator<Item = f64>| {
+            (terms.map(|e| e * e).sum::<f64>() / N as f64).sqrt()
+        };
+        let clear = IntegratorMemory {
+            next_step: proposal,
+            ..IntegratorMemory::default()
+        };
+        // Cheap first: at the estimate's peak over all step lengths.
+        let worst = rms(&mut transients
+            .iter()
+            .map(|&(i, a, _)| weighted(i, a) * DECAY_ESTIMATE_PEAK));
+        if worst <= JUMP_TARGET_ERROR {
+            self.memory = clear;
+            return;
+        }
+        let estimate = |h: f64| {
+            rms(&mut transients
+                .iter()
+                .map(|&(i, a, tau)| weighted(i, a) * decay_estimate(-h / tau)))
+        };
+        // The first step length in (1e-6 proposal, proposal] (log grid,
+        // shortest first) whose estimate exceeds the target: the rising
+        // branch of the estimate. Steps past it would rely on the
+        // L-stable damping of the transient (the falling branch), where
+        // its coupling into the slow components, which the model leaves
+        // out, gets them rejected.
+        let shortest = proposal * 1e-6;
+        if !(estimate(shortest) <= JUMP_TARGET_ERROR) {
+            self.restart();
+            return;
+        }
+        let grid = |k: u32| shortest * JUMP_GRID_RATIO.powi(k as i32);
+        let crossing = (1..=JUMP_GRID_POINTS).find(|&k| estimate(grid(k)) > JUMP_TARGET_ERROR);
+        let next_step = match crossing {
+            None => clear.next_step,
+            Some(k) => {
+                let (mut good, mut bad) = (grid(k - 1), grid(k));
+                for _ in 0..JUMP_BISECTIONS {
+                    let mid = (good * bad).sqrt();
+                    if estimate(mid) <= JUMP_TARGET_ERROR {
+                        good = mid;
+                    } else {
+                        bad = mid;
+                    }
+                }
+                good
+            }
+        };
+        self.memory = IntegratorMemory {
+            next_step,
+            ..IntegratorMemory::default()
+        };
     }
 
     /// Snapshot of the memory between calls (for FMU state save).
