@@ -455,9 +455,10 @@ impl<const N: usize> Rosenbrock<N> {
         stats: &mut Statistics,
     ) -> Attempt<N> {
         stats.lu_decompositions += 1;
-        let Some(lu) = Lu::factor_shifted(&start.jacobian, 1.0 / (h * RODAS4.gamma)) else {
+        let mut lu = Lu::new();
+        if !lu.refactor_shifted(&start.jacobian, 1.0 / (h * RODAS4.gamma)) {
             return Attempt::Singular;
-        };
+        }
         // Stage values u_i as plain arrays; each stage is its own
         // instantiation of `stage::<I>`, so the tableau's entries are
         // compile-time constants there (zero terms vanish, the loops over
