@@ -49,13 +49,10 @@ fn error_root(x: f64) -> f64 {
 
 /// Outcome of one step attempt.
 enum Attempt<const N: usize> {
-    /// All stages finite: the new state, its weighted error norm and the
-    /// stage values (for the continuous extension).
-    Done {
-        x_new: SVector<f64, N>,
-        err: f64,
-        stages: [[f64; N]; STAGES],
-    },
+    /// All stages finite: the new state and its weighted error norm (the
+    /// stage values, for the continuous extension, are in the caller's
+    /// array).
+    Done { x_new: SVector<f64, N>, err: f64 },
     /// Some stage value, the new state or the error estimate is non-finite.
     NonFinite,
     /// `I/(h gamma) - J` is exactly singular.
@@ -362,6 +359,10 @@ impl<const N: usize> Rosenbrock<N> {
         let (mut t, mut x) = (t0, x0);
         let mut h = memory.next_step;
         let mut attempts = 0usize;
+        // The stage values of the current attempt, filled by `attempt` in
+        // place (returned inside `Attempt::Done` they were a 384-byte
+        // `memcpy` per step).
+        let mut u = [[0.0; N]; STAGES];
         loop {
             // Step start: f, J and f_t at the accepted point (t, x).
             if !all_finite(&x) {
@@ -376,18 +377,18 @@ impl<const N: usize> Rosenbrock<N> {
                 h = self.initial_step(system, t, &x, &fx, t_end - t, stats);
             }
             stats.jacobian_evaluations += 1;
-            let jacobian = system.jacobian(t, &x, &fx);
-            let dfdt = system.time_derivative(t, &x, &fx);
-            if !(finite_slice(jacobian.as_slice()) && all_finite(&dfdt)) {
-                return Err(SolverError::NonFiniteState { t });
-            }
+            // Built in place: a Jacobian moved into `start` after its
+            // check was a 512-byte `memcpy` per step.
             let start = StepStart {
                 t,
                 x,
                 fx,
-                jacobian,
-                dfdt,
+                jacobian: system.jacobian(t, &x, &fx),
+                dfdt: system.time_derivative(t, &x, &fx),
             };
+            if !(finite_slice(start.jacobian.as_slice()) && all_finite(&start.dfdt)) {
+                return Err(SolverError::NonFiniteState { t });
+            }
 
             // Attempts until one is accepted.
             let mut rejected = false;
@@ -406,8 +407,8 @@ impl<const N: usize> Rosenbrock<N> {
                     return Err(SolverError::StepSizeTooSmall { t, h: h_try });
                 }
                 let t_next = if last { t_end } else { t + h_try };
-                match self.attempt(system, &start, h_try, t_next, stats) {
-                    Attempt::Done { x_new, err, stages } if err <= 1.0 => {
+                match self.attempt(system, &start, h_try, t_next, &mut u, stats) {
+                    Attempt::Done { x_new, err } if err <= 1.0 => {
                         stats.steps += 1;
                         let h_new = accepted_step(memory, h_try, err, rejected);
                         // A step shortened only to meet t_end (or the cap)
@@ -419,7 +420,7 @@ impl<const N: usize> Rosenbrock<N> {
                         };
                         if last || t_next >= t_end {
                             memory.next_step = h;
-                            return Ok(DenseStep::new(t, t_next, x, x_new, &stages));
+                            return Ok(DenseStep::new(t, t_next, x, x_new, &u));
                         }
                         t = t_next;
                         x = x_new;
@@ -442,7 +443,8 @@ impl<const N: usize> Rosenbrock<N> {
     }
 
     /// One Rodas4 step of size `h` from `start`, its last stages evaluated
-    /// at `t_next` (= `t + h`, or exactly `t_end` for the last step).
+    /// at `t_next` (= `t + h`, or exactly `t_end` for the last step); the
+    /// stage values go to `u`.
     /// Stages in the transformed form of Hairer-Wanner II, Sect. IV.7:
     /// `(I/(h gamma) - J) u_i = f(t + c_i h, x + sum a_ij u_j)
     ///  + sum (C_ij/h) u_j + h d_i f_t`.
@@ -452,6 +454,7 @@ impl<const N: usize> Rosenbrock<N> {
         start: &StepStart<N>,
         h: f64,
         t_next: f64,
+        u: &mut [[f64; N]; STAGES],
         stats: &mut Statistics,
     ) -> Attempt<N> {
         stats.lu_decompositions += 1;
@@ -463,13 +466,12 @@ impl<const N: usize> Rosenbrock<N> {
         // instantiation of `stage::<I>`, so the tableau's entries are
         // compile-time constants there (zero terms vanish, the loops over
         // earlier stages unroll).
-        let mut u = [[0.0; N]; STAGES];
-        let ok = self.stage::<0, S>(system, start, h, t_next, &lu, &mut u, stats)
-            && self.stage::<1, S>(system, start, h, t_next, &lu, &mut u, stats)
-            && self.stage::<2, S>(system, start, h, t_next, &lu, &mut u, stats)
-            && self.stage::<3, S>(system, start, h, t_next, &lu, &mut u, stats)
-            && self.stage::<4, S>(system, start, h, t_next, &lu, &mut u, stats)
-            && self.stage::<5, S>(system, start, h, t_next, &lu, &mut u, stats);
+        let ok = self.stage::<0, S>(system, start, h, t_next, &lu, u, stats)
+            && self.stage::<1, S>(system, start, h, t_next, &lu, u, stats)
+            && self.stage::<2, S>(system, start, h, t_next, &lu, u, stats)
+            && self.stage::<3, S>(system, start, h, t_next, &lu, u, stats)
+            && self.stage::<4, S>(system, start, h, t_next, &lu, u, stats)
+            && self.stage::<5, S>(system, start, h, t_next, &lu, u, stats);
         if !ok {
             return Attempt::NonFinite;
         }
@@ -503,7 +505,6 @@ impl<const N: usize> Rosenbrock<N> {
             Attempt::Done {
                 x_new: SVector::from(x_new),
                 err,
-                stages: u,
             }
         } else {
             Attempt::NonFinite
