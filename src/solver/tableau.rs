@@ -70,9 +70,9 @@ pub(crate) fn decay_estimate(z: f64) -> f64 {
     for i in 0..STAGES {
         let mut arg = 1.0;
         let mut coupling = 0.0;
-        for j in 0..i {
-            arg += t.a[i][j] * u[j];
-            coupling += t.c[i][j] * u[j];
+        for (j, uj) in u.iter().enumerate().take(i) {
+            arg += t.a[i][j] * uj;
+            coupling += t.c[i][j] * uj;
         }
         u[i] = (z * arg + coupling) / (1.0 / t.gamma - z);
         estimate += t.e[i] * u[i];
