@@ -264,12 +264,21 @@ impl Simulation {
     /// The armature-current transients a jump of the commands from
     /// `before` to `after` starts: per motor with an inductance, (current
     /// index, amplitude, time constant), amplitude = |change of di/dt| tau
-    /// (the distance to the new quasi-static current) and tau = 1/|d(di/dt)/di|
-    /// = La/Ra; none for quasi-static currents (their rate is always 0).
+    /// (the distance to the new quasi-static current; the change as
+    /// (df/du) du at the midpoint, exact where the interface gain is
+    /// linear) and tau = 1/|d(di/dt)/di| = La/Ra; none for quasi-static
+    /// currents (their rate is always 0).
     fn current_transients(&self, before: &Inputs, after: &Inputs) -> [(usize, f64, f64); 2] {
         let x = &self.state;
-        let change = self.plant.derivatives(x, after) - self.plant.derivatives(x, before);
         let jacobian = self.plant.jacobian(x, after);
+        // df/du at the midpoint: exact for a linear gain, and not zero for
+        // a jump onto the amplifiers' limit (where the gain's slope is).
+        let midpoint = Inputs {
+            um: 0.5 * (before.um + after.um),
+            ut: 0.5 * (before.ut + after.ut),
+        };
+        let change = self.plant.input_jacobian(&midpoint)
+            * nalgebra::Vector2::new(after.um - before.um, after.ut - before.ut);
         [I_M, I_T].map(|i| {
             let rate = jacobian[(i, i)].abs();
             if rate > 0.0 {

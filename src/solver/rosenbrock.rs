@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::lu::Lu;
-use super::tableau::{decay_estimate, DECAY_ESTIMATE_PEAK, RODAS4, STAGES};
+use super::tableau::{decay_estimate, DECAY_ESTIMATE_PEAK, DECAY_ESTIMATE_PEAK_Z, RODAS4, STAGES};
 use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
 /// Safety factor of the step-size controller (`rodas.f`: `SAFE = 0.9`).
@@ -24,13 +24,9 @@ const MAX_SINGULAR: u32 = 5;
 /// own aim of `SAFETY^4 = 0.66`, so that the model's approximations do
 /// not cost a rejection.
 const JUMP_TARGET_ERROR: f64 = 0.5;
-/// Points of the log grid over (1e-6 proposal, proposal] on which the
-/// first step after a jump is searched, and their ratio (1e6^(1/24)).
-const JUMP_GRID_POINTS: u32 = 24;
-const JUMP_GRID_RATIO: f64 = 1.778_279_410_038_922_8;
-/// Bisections within one grid interval (a factor 1.78): they pin the
-/// step to a factor 1.78^(1/2^6) = 1.009.
-const JUMP_BISECTIONS: u32 = 6;
+/// Bisections (in log h over a factor 1e6) for the first step after a
+/// jump: they pin it to a factor 1e6^(1/2^12) = 1.003.
+const JUMP_BISECTIONS: u32 = 12;
 /// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
 const MIN_STEP_ULPS: f64 = 10.0;
 
@@ -701,9 +697,9 @@ impl<const N: usize> Rosenbrock<N> {
     ///   [`JUMP_TARGET_ERROR`] (a jump too small to matter), the proposal
     ///   is kept;
     /// - otherwise the first step is the longest that meets it on the
-    ///   estimate's rising branch (small `h/tau`, where the step resolves
-    ///   the transient), found on a log grid between the proposal and a
-    ///   step a million times shorter and refined by bisection; it is then
+    ///   estimate's rising branch (`h/tau` up to the estimate's peak, where
+    ///   the step resolves the transient), found by bisection in log h; it
+    ///   is then
     ///   accepted at once instead of rejected two to four times after the
     ///   generic start, which is dominated by `di/dt = dV/La` and too long.
     ///
@@ -747,34 +743,36 @@ impl<const N: usize> Rosenbrock<N> {
                 .iter()
                 .map(|&(i, a, tau)| weighted(i, a) * decay_estimate(-h / tau)))
         };
-        // The first step length in (1e-6 proposal, proposal] (log grid,
-        // shortest first) whose estimate exceeds the target: the rising
-        // branch of the estimate. Steps past it would rely on the
-        // L-stable damping of the transient (the falling branch), where
-        // its coupling into the slow components, which the model leaves
-        // out, gets them rejected.
-        let shortest = proposal * 1e-6;
-        let at_shortest = estimate(shortest);
-        if at_shortest.is_nan() || at_shortest > JUMP_TARGET_ERROR {
-            self.restart();
-            return;
-        }
-        let grid = |k: u32| shortest * JUMP_GRID_RATIO.powi(k as i32);
-        let crossing = (1..=JUMP_GRID_POINTS).find(|&k| estimate(grid(k)) > JUMP_TARGET_ERROR);
-        let next_step = match crossing {
-            None => clear.next_step,
-            Some(k) => {
-                let (mut good, mut bad) = (grid(k - 1), grid(k));
-                for _ in 0..JUMP_BISECTIONS {
-                    let mid = (good * bad).sqrt();
-                    if estimate(mid) <= JUMP_TARGET_ERROR {
-                        good = mid;
-                    } else {
-                        bad = mid;
-                    }
-                }
-                good
+        // Only the estimate's rising branch, h <= DECAY_ESTIMATE_PEAK_Z
+        // tau_min, where the step resolves the transient and each term
+        // grows with h: steps past it would rely on the L-stable damping
+        // of the transient (the falling branch), where its coupling into
+        // the slow components, which the model leaves out, gets them
+        // rejected.
+        let tau_min = transients
+            .iter()
+            .filter(|&&(_, a, _)| a > 0.0)
+            .map(|&(_, _, tau)| tau)
+            .fold(f64::INFINITY, f64::min);
+        let rising = proposal.min(DECAY_ESTIMATE_PEAK_Z * tau_min);
+        let next_step = if estimate(rising) <= JUMP_TARGET_ERROR {
+            rising
+        } else {
+            let (mut good, mut bad) = (rising * 1e-6, rising);
+            let at_good = estimate(good);
+            if at_good.is_nan() || at_good > JUMP_TARGET_ERROR {
+                self.restart();
+                return;
             }
+            for _ in 0..JUMP_BISECTIONS {
+                let mid = (good * bad).sqrt();
+                if estimate(mid) <= JUMP_TARGET_ERROR {
+                    good = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+            good
         };
         self.memory = IntegratorMemory {
             next_step,

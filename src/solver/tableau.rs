@@ -53,6 +53,9 @@ pub(crate) struct Tableau {
 /// rounded up): a transient whose amplitude times this is within the
 /// tolerance cannot cost a rejection at any step length.
 pub(crate) const DECAY_ESTIMATE_PEAK: f64 = 2.54e-2;
+/// Where [`decay_estimate`] peaks, in time constants (`z = -7.86`): it
+/// grows with `|z|` below it.
+pub(crate) const DECAY_ESTIMATE_PEAK_Z: f64 = 7.86;
 
 /// Rodas4's error estimate on the test equation `x' = lambda x` with
 /// `x0 = 1`, after Shampine's filter (see `rosenbrock.rs`): with
@@ -385,5 +388,13 @@ mod tests {
         }
         assert!(peak <= DECAY_ESTIMATE_PEAK, "{peak}");
         assert!(peak > 0.999 * DECAY_ESTIMATE_PEAK, "{peak}");
+        // Increasing up to the peak's position, decreasing just after it.
+        let mut previous = 0.0;
+        for k in 1..=786 {
+            let e = decay_estimate(-(k as f64) / 100.0);
+            assert!(e > previous, "not increasing at z = -{}", k as f64 / 100.0);
+            previous = e;
+        }
+        assert!(decay_estimate(-1.05 * DECAY_ESTIMATE_PEAK_Z) < previous);
     }
 }
