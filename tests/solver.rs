@@ -648,37 +648,23 @@ fn timing_per_step_n8() {
 }
 
 // ---------------------------------------------------------------------------
-// Dense output: x' = x cos t, exact x = exp(sin t) (x(0) = 1).
+// Dense output, on `Exponential` above (exact x = exp(sin t)).
 
-struct Growth;
-
-impl OdeSystem<1> for Growth {
-    fn rhs(&self, t: f64, x: &Vector1<f64>) -> Vector1<f64> {
-        Vector1::new(x[0] * t.cos())
-    }
-    fn jacobian(&self, t: f64, _x: &Vector1<f64>, _fx: &Vector1<f64>) -> SMatrix<f64, 1, 1> {
-        SMatrix::<f64, 1, 1>::new(t.cos())
-    }
-    fn time_derivative(&self, t: f64, x: &Vector1<f64>, _fx: &Vector1<f64>) -> Vector1<f64> {
-        Vector1::new(-x[0] * t.sin())
-    }
-}
-
-fn growth_exact(t: f64) -> f64 {
+fn exponential_exact(t: f64) -> f64 {
     t.sin().exp()
 }
 
 /// One step of exactly `h` from the exact solution at `t0` (a loose
 /// tolerance accepts it, a cap of `h` imposes its size).
-fn one_growth_step(t0: f64, h: f64) -> DenseStep<1> {
+fn one_exponential_step(t0: f64, h: f64) -> DenseStep<1> {
     let mut s = solver::<1>(1e-2, 1e-2);
     s.set_memory(IntegratorMemory {
         next_step: h,
         ..IntegratorMemory::default()
     });
-    let x0 = Vector1::new(growth_exact(t0));
+    let x0 = Vector1::new(exponential_exact(t0));
     let (step, stats) = s
-        .integrate_past(&Growth, t0, &x0, t0 + 0.5 * h, h)
+        .integrate_past(&Exponential, t0, &x0, t0 + 0.5 * h, h)
         .expect("one step");
     assert_eq!((stats.steps, stats.rejected), (1, 0));
     step
@@ -691,7 +677,7 @@ fn dense_output_is_third_order_and_meets_the_step_ends() {
     // 16. A wrong coefficient leaves at most order 2 (ratio 8 or less).
     let t0 = 0.3;
     let interior_error = |h: f64| {
-        let step = one_growth_step(t0, h);
+        let step = one_exponential_step(t0, h);
         assert_eq!(step.t0, t0);
         assert_eq!(step.t1, t0 + h);
         // The ends are the step's own values, bit for bit.
@@ -699,7 +685,7 @@ fn dense_output_is_third_order_and_meets_the_step_ends() {
         assert_eq!(step.at(step.t1), step.x1);
         [0.2, 0.4, 0.5, 0.6, 0.8]
             .iter()
-            .map(|s| (step.at(t0 + s * h)[0] - growth_exact(t0 + s * h)).abs())
+            .map(|s| (step.at(t0 + s * h)[0] - exponential_exact(t0 + s * h)).abs())
             .fold(0.0, f64::max)
     };
     let (coarse, fine) = (interior_error(0.4), interior_error(0.2));
@@ -721,7 +707,7 @@ fn integrate_past_stops_after_the_target_and_interpolates_within_tolerance() {
     let mut s = solver::<1>(1e-8, 1e-8);
     let x0 = Vector1::new(1.0);
     let (step, stats) = s
-        .integrate_past(&Growth, 0.0, &x0, 1.0, f64::INFINITY)
+        .integrate_past(&Exponential, 0.0, &x0, 1.0, f64::INFINITY)
         .unwrap();
     assert!(
         step.t0 < 1.0 && 1.0 <= step.t1,
@@ -731,26 +717,26 @@ fn integrate_past_stops_after_the_target_and_interpolates_within_tolerance() {
     );
     assert!(stats.steps >= 2);
     for t in [1.0, 0.5 * (1.0 + step.t1), step.t1] {
-        let e = (step.at(t)[0] - growth_exact(t)).abs();
+        let e = (step.at(t)[0] - exponential_exact(t)).abs();
         assert!(e < 1e-6, "t = {t}: error {e}");
     }
     // No step longer than the cap.
     let mut s = solver::<1>(1e-8, 1e-8);
-    let (step, _) = s.integrate_past(&Growth, 0.0, &x0, 1.0, 0.01).unwrap();
+    let (step, _) = s.integrate_past(&Exponential, 0.0, &x0, 1.0, 0.01).unwrap();
     assert!(step.t1 - step.t0 <= 0.01);
     // Refused: target not after the start, cap not positive; memory kept.
     let before = s.memory();
     assert!(matches!(
-        s.integrate_past(&Growth, 1.0, &x0, 1.0, 1.0),
+        s.integrate_past(&Exponential, 1.0, &x0, 1.0, 1.0),
         Err(SolverError::InvalidInterval { .. })
     ));
     assert!(matches!(
-        s.integrate_past(&Growth, 0.0, &x0, f64::NAN, 1.0),
+        s.integrate_past(&Exponential, 0.0, &x0, f64::NAN, 1.0),
         Err(SolverError::InvalidInterval { .. })
     ));
     for cap in [0.0, -1.0, f64::NAN] {
         assert!(matches!(
-            s.integrate_past(&Growth, 0.0, &x0, 1.0, cap),
+            s.integrate_past(&Exponential, 0.0, &x0, 1.0, cap),
             Err(SolverError::InvalidMaxStep { .. })
         ));
     }
