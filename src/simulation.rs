@@ -6,7 +6,6 @@
 use nalgebra::{SMatrix, SVector};
 use thiserror::Error;
 
-use crate::plant::index::{I_M, I_T};
 use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
 use crate::plant::{
     check_state, Effects, Inputs, Outputs, Parameters, Plant, PlantError, PowerFlows, State,
@@ -232,7 +231,7 @@ impl Simulation {
         let (before, after) = (self.input.at(self.time), new.at(self.time));
         self.replace_input(new);
         if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
-            let transients = self.current_transients(&before, &after);
+            let transients = self.plant.armature_transients(&before, &after);
             self.integrator
                 .restart_for_transients(&self.state, &transients);
         }
@@ -259,34 +258,6 @@ impl Simulation {
             t_ref: self.time,
         });
         Ok(())
-    }
-
-    /// The armature-current transients a jump of the commands from
-    /// `before` to `after` starts: per motor with an inductance, (current
-    /// index, amplitude, time constant), amplitude = |change of di/dt| tau
-    /// (the distance to the new quasi-static current; the change as
-    /// (df/du) du at the midpoint, exact where the interface gain is
-    /// linear) and tau = 1/|d(di/dt)/di| = La/Ra; none for quasi-static
-    /// currents (their rate is always 0).
-    fn current_transients(&self, before: &Inputs, after: &Inputs) -> [(usize, f64, f64); 2] {
-        let x = &self.state;
-        let jacobian = self.plant.jacobian(x, after);
-        // df/du at the midpoint: exact for a linear gain, and not zero for
-        // a jump onto the amplifiers' limit (where the gain's slope is).
-        let midpoint = Inputs {
-            um: 0.5 * (before.um + after.um),
-            ut: 0.5 * (before.ut + after.ut),
-        };
-        let change = self.plant.input_jacobian(&midpoint)
-            * nalgebra::Vector2::new(after.um - before.um, after.ut - before.ut);
-        [I_M, I_T].map(|i| {
-            let rate = jacobian[(i, i)].abs();
-            if rate > 0.0 {
-                (i, change[i].abs() / rate, 1.0 / rate)
-            } else {
-                (i, 0.0, 1.0)
-            }
-        })
     }
 
     /// Installs `new` as the input signal. If it differs from the current
@@ -344,14 +315,14 @@ impl Simulation {
             return Err(SimulationError::InvalidStep(h));
         }
         let t_end = self.time + h;
+        let ode = PlantOde {
+            plant: &self.plant,
+            input: self.input,
+        };
         let mut stats = Statistics::default();
         if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
             self.state = ahead.at(t_end);
         } else if self.input.slope == [0.0, 0.0] && !self.input_changed {
-            let ode = PlantOde {
-                plant: &self.plant,
-                input: self.input,
-            };
             let (t_from, x_from) = self
                 .ahead
                 .as_ref()
@@ -363,10 +334,6 @@ impl Simulation {
             self.state = ahead.at(t_end);
             self.ahead = Some(ahead);
         } else {
-            let ode = PlantOde {
-                plant: &self.plant,
-                input: self.input,
-            };
             let mut x = self.state;
             stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
             self.state = x;

@@ -693,15 +693,15 @@ impl<const N: usize> Rosenbrock<N> {
     /// (the tableau's test-equation estimate, filtered), so the weighted RMS
     /// estimate of the first step is known before it is taken:
     ///
-    /// - if no step up to the current proposal exceeds
-    ///   [`JUMP_TARGET_ERROR`] (a jump too small to matter), the proposal
-    ///   is kept;
+    /// - if even the estimate's peak over all step lengths
+    ///   ([`decay_estimate`]'s maximum) meets [`JUMP_TARGET_ERROR`] (a
+    ///   jump too small to matter), the proposal is kept;
     /// - otherwise the first step is the longest that meets it on the
     ///   estimate's rising branch (`h/tau` up to the estimate's peak, where
-    ///   the step resolves the transient), found by bisection in log h; it
-    ///   is then
-    ///   accepted at once instead of rejected two to four times after the
-    ///   generic start, which is dominated by `di/dt = dV/La` and too long.
+    ///   the step resolves the transient; no longer than the proposal),
+    ///   found by bisection in log h. It is then accepted at once instead
+    ///   of rejected two to four times after the generic start, which is
+    ///   dominated by `di/dt = dV/La` and too long.
     ///
     /// The controller's history is cleared either way (the past error says
     /// nothing about the transient). Without a proposal (first call) this
@@ -721,28 +721,37 @@ impl<const N: usize> Rosenbrock<N> {
             self.restart();
             return;
         }
-        let s = &self.settings;
-        let weighted = |i: usize, amplitude: f64| amplitude / (s.atol[i] + s.rtol * x[i].abs());
-        let rms = |terms: &mut dyn Iterator<Item = f64>| {
-            (terms.map(|e| e * e).sum::<f64>() / N as f64).sqrt()
+        // Cheap first: at the estimate's peak over all step lengths.
+        let worst = self.transient_estimate(x, transients, |_| DECAY_ESTIMATE_PEAK);
+        let next_step = if worst <= JUMP_TARGET_ERROR {
+            proposal
+        } else {
+            match self.first_step_on_rising_branch(x, transients, proposal) {
+                Some(h) => h,
+                None => {
+                    self.restart();
+                    return;
+                }
+            }
         };
-        let clear = IntegratorMemory {
-            next_step: proposal,
+        self.memory = IntegratorMemory {
+            next_step,
             ..IntegratorMemory::default()
         };
-        // Cheap first: at the estimate's peak over all step lengths.
-        let worst = rms(&mut transients
-            .iter()
-            .map(|&(i, a, _)| weighted(i, a) * DECAY_ESTIMATE_PEAK));
-        if worst <= JUMP_TARGET_ERROR {
-            self.memory = clear;
-            return;
-        }
-        let estimate = |h: f64| {
-            rms(&mut transients
-                .iter()
-                .map(|&(i, a, tau)| weighted(i, a) * decay_estimate(-h / tau)))
-        };
+    }
+
+    /// The longest step up to `proposal` on the rising branch of the
+    /// transients' estimate that meets [`JUMP_TARGET_ERROR`] (see
+    /// [`Rosenbrock::restart_for_transients`]); `None` if not even a step a
+    /// million times shorter does.
+    fn first_step_on_rising_branch(
+        &self,
+        x: &SVector<f64, N>,
+        transients: &[(usize, f64, f64)],
+        proposal: f64,
+    ) -> Option<f64> {
+        let estimate =
+            |h: f64| self.transient_estimate(x, transients, |tau| decay_estimate(-h / tau));
         // Only the estimate's rising branch, h <= DECAY_ESTIMATE_PEAK_Z
         // tau_min, where the step resolves the transient and each term
         // grows with h: steps past it would rely on the L-stable damping
@@ -755,29 +764,43 @@ impl<const N: usize> Rosenbrock<N> {
             .map(|&(_, _, tau)| tau)
             .fold(f64::INFINITY, f64::min);
         let rising = proposal.min(DECAY_ESTIMATE_PEAK_Z * tau_min);
-        let next_step = if estimate(rising) <= JUMP_TARGET_ERROR {
-            rising
-        } else {
-            let (mut good, mut bad) = (rising * 1e-6, rising);
-            let at_good = estimate(good);
-            if at_good.is_nan() || at_good > JUMP_TARGET_ERROR {
-                self.restart();
-                return;
+        if estimate(rising) <= JUMP_TARGET_ERROR {
+            return Some(rising);
+        }
+        let (mut good, mut bad) = (rising * 1e-6, rising);
+        let at_good = estimate(good);
+        if at_good.is_nan() || at_good > JUMP_TARGET_ERROR {
+            return None;
+        }
+        for _ in 0..JUMP_BISECTIONS {
+            let mid = (good * bad).sqrt();
+            if estimate(mid) <= JUMP_TARGET_ERROR {
+                good = mid;
+            } else {
+                bad = mid;
             }
-            for _ in 0..JUMP_BISECTIONS {
-                let mid = (good * bad).sqrt();
-                if estimate(mid) <= JUMP_TARGET_ERROR {
-                    good = mid;
-                } else {
-                    bad = mid;
-                }
-            }
-            good
-        };
-        self.memory = IntegratorMemory {
-            next_step,
-            ..IntegratorMemory::default()
-        };
+        }
+        Some(good)
+    }
+
+    /// The weighted RMS norm (as [`error_norm`], weights `atol_i + rtol
+    /// |x_i|`) of the estimates `amplitude_i * per_mode(tau_i)` of the
+    /// `transients` (component, amplitude, time constant).
+    fn transient_estimate(
+        &self,
+        x: &SVector<f64, N>,
+        transients: &[(usize, f64, f64)],
+        per_mode: impl Fn(f64) -> f64,
+    ) -> f64 {
+        let s = &self.settings;
+        let sum: f64 = transients
+            .iter()
+            .map(|&(i, amplitude, tau)| {
+                let e = amplitude * per_mode(tau) / (s.atol[i] + s.rtol * x[i].abs());
+                e * e
+            })
+            .sum();
+        (sum / N as f64).sqrt()
     }
 
     /// Snapshot of the memory between calls (for FMU state save).
