@@ -466,7 +466,6 @@ impl Simulation {
                     "its internal step past the current time is not finite or does not contain that time",
                 ));
             }
-            check_state(&ahead.x1)?;
         }
         sim.input = snapshot.input;
         sim.integrator.set_memory(snapshot.integrator);

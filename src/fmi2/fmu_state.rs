@@ -228,9 +228,7 @@ impl Saved {
             w.u16(n.effects.bits());
             w.f64(n.rtol);
             w.f64(n.time);
-            for x in n.state.iter() {
-                w.f64(*x);
-            }
+            write_state(w, &n.state);
             let i = &n.input;
             for x in [i.value.um, i.value.ut, i.slope[0], i.slope[1], i.t_ref] {
                 w.f64(x);
@@ -255,9 +253,7 @@ impl Saved {
                 w.f64(a.t0);
                 w.f64(a.t1);
                 for v in [&a.x0, &a.x1, &a.d2, &a.d3] {
-                    for x in v.iter() {
-                        w.f64(*x);
-                    }
+                    write_state(w, v);
                 }
             }
         }
@@ -432,6 +428,13 @@ fn write_parameters(w: &mut Writer, p: &crate::plant::Parameters) {
 }
 
 /// Eight f64 values: a state vector (or a vector of the same size).
+fn write_state(w: &mut Writer, v: &State) {
+    for x in v.iter() {
+        w.f64(*x);
+    }
+}
+
+/// Reads what [`write_state`] wrote.
 fn read_state(r: &mut Reader) -> Result<State, FmuStateError> {
     let mut state = State::zeros();
     for k in 0..STATES {
