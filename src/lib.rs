@@ -7,6 +7,7 @@
 //! ([`simulation`]: state, inputs and the stiff integrator of [`solver`]),
 //! and the plant ([`plant`]: bond-graph sub-models of the seed paper).
 
+pub mod bond_graph;
 pub mod config;
 pub mod diagnose;
 pub mod experiment;
