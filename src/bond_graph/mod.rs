@@ -15,9 +15,11 @@
 pub mod causality;
 pub mod dot;
 pub mod equations;
+pub mod fragments;
 
 pub mod graph;
 pub mod law;
+pub mod trms;
 
 pub use causality::Causality;
 pub use equations::{Equations, Workspace};

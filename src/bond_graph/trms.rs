@@ -1,0 +1,570 @@
+//! The full TRMS of the seed paper, assembled from the fragments as the
+//! word bond graph of its Fig. 9 shows: the support beam (a free rigid
+//! body held at the pivot by three translational pads to the support
+//! column, Fig. 13, and by a roll-lock pad on its third Euler angle,
+//! Fig. 12), the counterweight with its beam (Fig. 14), the main and tail
+//! shields with their motors (Figs. 15-16), each a rigid body held to the
+//! beam by three translational pads (inertial axes, through the CTFs) and
+//! three rotational pads (body axes), and the main and tail rotors on
+//! revolute joints of their shields with DC motors (Figs. 17-18).
+//!
+//! Parameters are those of MODEL.md section 2 ([`Parameters`]), the pads
+//! those of MODEL.md section 7 ([`PadValues`]). Modelling choices, each
+//! also made by the reduced model so the two can be compared:
+//! - each rotor's mass and transverse inertia (axisymmetric,
+//!   `(Jx+Jy)/2`) ride with its shield's body; its spin inertia is the
+//!   rotor's own I on the revolute joint;
+//! - the counterweight and its beam are one body (mass `mcb + mb`);
+//! - rotational pads act on the difference of body-axis angular
+//!   velocities (exact to first order in the pad's deflection; the
+//!   translational pads are exact, in inertial axes).
+//!
+//! Pitch, as in MODEL.md, is minus the beam's second Euler angle; yaw is
+//! its first; roll its third (the roll pad's deflection).
+
+use std::cell::RefCell;
+
+use nalgebra::{SMatrix, SVector};
+
+use super::equations::{Equations, Workspace};
+use super::fragments::{self, RigidBody, RotorSpec};
+use super::graph::{Arg, BondGraph, Expr, Resistance};
+use super::law::{FnLaw, SignedSquare};
+use super::BondGraphError;
+use crate::plant::interface::{clamp_command, InterfaceGain};
+use crate::plant::{Effect, Effects, Parameters};
+use crate::solver::{OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics};
+
+/// Number of states of the full TRMS: four rigid bodies of nine (three
+/// momenta, three angular momenta, three Euler angles), 13 translational
+/// and 9 rotational pad deflections (the roll lock is the beam's roll
+/// angle), two rotor spins and two armature states.
+pub const FULL_STATES: usize = 61;
+
+/// The state vector of the full model.
+pub type FullState = SVector<f64, FULL_STATES>;
+
+/// Pad stiffness and damping (MODEL.md section 7, the seed's values).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PadValues {
+    /// N/m (seed: Cp = 1e5).
+    pub translational_stiffness: f64,
+    /// N s/m (seed: Rp = 1).
+    pub translational_damping: f64,
+    /// N m/rad (seed: 10).
+    pub rotational_stiffness: f64,
+    /// N m s/rad (seed: 0.01).
+    pub rotational_damping: f64,
+}
+
+impl Default for PadValues {
+    fn default() -> Self {
+        Self {
+            translational_stiffness: 1e5,
+            translational_damping: 1.0,
+            rotational_stiffness: 10.0,
+            rotational_damping: 0.01,
+        }
+    }
+}
+
+impl PadValues {
+    /// All four values multiplied by `factor` (stiffer pads, same ratio
+    /// of damping to stiffness as the seed's scaled by `sqrt`... no: both
+    /// scaled by `factor`, so the pad's time constant `R/C` is kept).
+    pub fn scaled(self, factor: f64) -> Self {
+        Self {
+            translational_stiffness: self.translational_stiffness * factor,
+            translational_damping: self.translational_damping * factor,
+            rotational_stiffness: self.rotational_stiffness * factor,
+            rotational_damping: self.rotational_damping * factor,
+        }
+    }
+}
+
+/// The outputs of the full model (those of the reduced model plus roll
+/// and the pivot pad's deflections).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FullOutputs {
+    /// Pitch theta, rad.
+    pub pitch: f64,
+    /// Yaw psi, rad.
+    pub yaw: f64,
+    /// Roll (the roll-lock pad's deflection), rad.
+    pub roll: f64,
+    /// Rotor speeds relative to their shields (tachometers), rad/s.
+    pub omega: [f64; 2],
+    /// The pivot pad's deflections (inertial x, y, z), m.
+    pub pivot_deflection: [f64; 3],
+}
+
+/// The full TRMS: its compiled bond graph and the indices of its outputs.
+#[derive(Clone)]
+pub struct FullTrms {
+    eq: Equations,
+    parameters: Parameters,
+    pads: PadValues,
+    pitch: usize,
+    yaw: usize,
+    roll: usize,
+    pivot: [usize; 3],
+    shaft_bonds: [usize; 2],
+    /// (state index of a pad's deflection, static load along it) for the
+    /// rest state.
+    static_loads: Vec<(usize, f64, f64)>,
+    /// The Euler angles of every body (psi, theta, phi state indices).
+    bodies: Vec<[usize; 3]>,
+}
+
+const BODY: [&str; 4] = ["beam", "counterweight", "main_shield", "tail_shield"];
+
+fn diag(x: f64, y: f64, z: f64) -> fragments::Mat3 {
+    [[x, 0.0, 0.0], [0.0, y, 0.0], [0.0, 0.0, z]]
+}
+
+fn voltage(gain: InterfaceGain, input: usize) -> Expr {
+    let law = FnLaw::new("interface gain", move |u: &[f64], d: &mut [f64]| {
+        d[0] = gain.slope(u[0]);
+        gain.voltage(u[0])
+    });
+    Expr::new(law, vec![Arg::Input(input)])
+}
+
+impl FullTrms {
+    /// Assembles the full TRMS with parameters `p`, the effects of
+    /// MODEL.md section 6 (`armature_inductance` off makes the armature
+    /// quasi-static; an observer of the charge keeps the state count) and
+    /// pads `pads`.
+    pub fn new(p: &Parameters, effects: Effects, pads: PadValues) -> Result<Self, BondGraphError> {
+        let on = |e: Effect| effects.is_on(e);
+        let mut g = BondGraph::new();
+        let m_beam = crate::plant::beam::support_beam_mass(p);
+        let (kt, rt, kr, rr) = (
+            pads.translational_stiffness,
+            pads.translational_damping,
+            pads.rotational_stiffness,
+            pads.rotational_damping,
+        );
+        let obs = fragments::observer;
+        // The support beam: centre of mass at -lb on x_b.
+        let yaw_law = if on(Effect::CableStiffness) {
+            fragments::flat_cable([p.K3, p.K2, p.K1, p.K0])
+        } else {
+            obs()
+        };
+        let beam = fragments::rigid_body(
+            &mut g,
+            BODY[0],
+            m_beam,
+            diag(p.Jbx, p.Jby, p.Jbz),
+            [yaw_law, obs(), Expr::linear(kr)],
+        )?;
+        // Roll lock: the pad's R beside its C on the roll-rate junction.
+        g.add("beam.roll_lock.R", super::Kind::R(Resistance::Linear(rr)))?;
+        g.connect(&beam.rate[2], "beam.roll_lock.R")?;
+        if on(Effect::YawDamping) {
+            g.add("beam.r_psi", super::Kind::R(Resistance::Linear(p.r_psi)))?;
+            g.connect(&beam.rate[0], "beam.r_psi")?;
+        }
+        if on(Effect::PitchDamping) {
+            g.add(
+                "beam.r_theta",
+                super::Kind::R(Resistance::Linear(p.r_theta)),
+            )?;
+            g.connect(&beam.rate[1], "beam.r_theta")?;
+        }
+        if on(Effect::YawCoulombFriction) {
+            g.add(
+                "beam.Fc_yaw",
+                super::Kind::R(fragments::coulomb(p.Fc_yaw, p.w_c)),
+            )?;
+            g.connect(&beam.rate[0], "beam.Fc_yaw")?;
+        }
+        if on(Effect::PitchCoulombFriction) {
+            g.add(
+                "beam.Fc_pitch",
+                super::Kind::R(fragments::coulomb(p.Fc_pitch, p.w_c)),
+            )?;
+            g.connect(&beam.rate[1], "beam.Fc_pitch")?;
+        }
+        let beam_angles = beam.angle_args();
+        let grav = p.g;
+        // Gravity on the beam, through the CTF of its centre of mass.
+        let beam_cg =
+            fragments::ctf_rows(&mut g, "beam.ctf_G", &beam.v, &beam_angles, false, &[2])?;
+        fragments::gravity(&mut g, "beam.mg", &beam_cg[0], m_beam * grav)?;
+        // The pivot (seed Fig. 13): three pads to the column.
+        let pivot = fragments::point(&mut g, &beam, "p", [p.lb, 0.0, 0.0])?;
+        let pivot_i = fragments::ctf(&mut g, "beam.ctf_p", &pivot, &beam_angles, false)?;
+        let mut pivot_pads = Vec::new();
+        for (k, j) in pivot_i.iter().enumerate() {
+            let name = format!("pivot.pad{}", ["x", "y", "z"][k]);
+            pivot_pads.push(fragments::pad(&mut g, &name, j, None, kt, rt)?);
+        }
+        // The bodies on the beam: (name, mass, inertia, position of its
+        // centre of mass from the pivot in beam axes).
+        let m_cw = p.mcb + p.mb;
+        let z_cw = -(p.mcb * p.lcb + p.mb * p.lcb / 2.0) / m_cw;
+        // Counterweight + its rod (rod from the pivot to -lcb), about the
+        // combined centre of mass (parallel axes).
+        let j_cw_pivot = p.mcb * p.lcb * p.lcb + p.mb * p.lcb * p.lcb / 3.0;
+        let j_cw = j_cw_pivot - m_cw * z_cw * z_cw;
+        let jmr = (p.Jmrx + p.Jmry) / 2.0;
+        let jtr = (p.Jtrx + p.Jtrz) / 2.0;
+        let parts = [
+            (
+                BODY[1],
+                m_cw,
+                diag(p.Jcx + j_cw, p.Jcy + j_cw, p.Jcz),
+                [0.0, 0.0, z_cw],
+            ),
+            (
+                BODY[2],
+                p.mm + p.mmr,
+                diag(p.Jmx + jmr, p.Jmy + jmr, p.Jmz),
+                [p.lm, 0.0, 0.0],
+            ),
+            (
+                BODY[3],
+                p.mt + p.mtr,
+                diag(p.Jtx + jtr, p.Jty, p.Jtz + jtr),
+                [-p.lt, 0.0, 0.0],
+            ),
+        ];
+        let mut bodies = vec![beam.clone()];
+        let mut loads = Vec::new();
+        let mut total_mass = m_beam;
+        for (name, mass, inertia, at) in parts {
+            total_mass += mass;
+            let body = fragments::rigid_body(&mut g, name, mass, inertia, [obs(), obs(), obs()])?;
+            let angles = body.angle_args();
+            let cg = fragments::ctf(&mut g, &format!("{name}.ctf_G"), &body.v, &angles, false)?;
+            fragments::gravity(&mut g, &format!("{name}.mg"), &cg[2], mass * grav)?;
+            let r = [at[0] + p.lb, at[1], at[2]];
+            let on_beam = fragments::point(&mut g, &beam, name, r)?;
+            let on_beam_i = fragments::ctf(
+                &mut g,
+                &format!("beam.ctf_{name}"),
+                &on_beam,
+                &beam_angles,
+                false,
+            )?;
+            for k in 0..3 {
+                let axis = ["x", "y", "z"][k];
+                let c = fragments::pad(
+                    &mut g,
+                    &format!("{name}.pad{axis}"),
+                    &on_beam_i[k],
+                    Some(&cg[k]),
+                    kt,
+                    rt,
+                )?;
+                if k == 2 {
+                    // Static load: the pad holds the body's weight.
+                    loads.push((c, mass * grav / kt));
+                }
+                fragments::pad(
+                    &mut g,
+                    &format!("{name}.pad_r{axis}"),
+                    &beam.w[k],
+                    Some(&body.w[k]),
+                    kr,
+                    rr,
+                )?;
+            }
+            bodies.push(body);
+        }
+        loads.push((pivot_pads[2].clone(), -total_mass * grav / kt));
+        // Rotors and motors.
+        let coupled = on(Effect::ReactionTorque);
+        let asym = on(Effect::ThrustAsymmetry);
+        let drag = on(Effect::RotorDrag);
+        let nonlinear = on(Effect::InterfaceNonlinearity);
+        let la = |l: f64| on(Effect::ArmatureInductance).then_some(l);
+        let main = fragments::rotor(
+            &mut g,
+            "main_rotor",
+            &bodies[2],
+            &bodies[2].v[2].clone(),
+            RotorSpec {
+                axis: 2,
+                spin_inertia: p.Jmrz,
+                thrust: SignedSquare {
+                    positive: p.Cmtp,
+                    negative: if asym { p.Cmtn } else { p.Cmtp },
+                },
+                thrust_axis: 2,
+                thrust_sign: 1.0,
+                drag: drag.then_some(p.Cdm),
+                bearing: p.Cmv,
+                coupled,
+            },
+        )?;
+        let tail = fragments::rotor(
+            &mut g,
+            "tail_rotor",
+            &bodies[3],
+            &bodies[3].v[1].clone(),
+            RotorSpec {
+                axis: 1,
+                spin_inertia: p.Jtry,
+                thrust: SignedSquare {
+                    positive: p.Cttp,
+                    negative: if asym { p.Cttn } else { p.Cttp },
+                },
+                thrust_axis: 1,
+                thrust_sign: -1.0,
+                drag: drag.then_some(p.Cdt),
+                bearing: p.Ctv,
+                coupled,
+            },
+        )?;
+        let gain = |c: [f64; 4]| InterfaceGain {
+            coefficients: c,
+            nonlinear,
+        };
+        fragments::dc_motor(
+            &mut g,
+            "main_motor",
+            voltage(gain([p.a1, p.a2, p.a3, p.a4]), 0),
+            p.Ram,
+            la(p.Lam),
+            p.Kam,
+            &main.shaft,
+        )?;
+        fragments::dc_motor(
+            &mut g,
+            "tail_motor",
+            voltage(gain([p.b1, p.b2, p.b3, p.b4]), 1),
+            p.Rat,
+            la(p.Lat),
+            p.Kat,
+            &tail.shaft,
+        )?;
+        let shaft_bonds = [&main.shaft_bond, &tail.shaft_bond]
+            .map(|b| g.bond_index(b).expect("the rotor fragment made it"));
+        let eq = Equations::new(g)?;
+        let st = |n: &str| eq.state_index(n).expect("the fragments made it");
+        assert_eq!(
+            eq.states().len(),
+            FULL_STATES,
+            "state count of the assembly"
+        );
+        let static_loads = loads.iter().map(|(c, d)| (st(c), *d, 0.0)).collect();
+        let bodies = bodies
+            .iter()
+            .map(|b: &RigidBody| b.angle.clone().map(|a| st(&a)))
+            .collect();
+        Ok(Self {
+            pitch: st(&beam.angle[1]),
+            yaw: st(&beam.angle[0]),
+            roll: st(&beam.angle[2]),
+            pivot: [0, 1, 2].map(|k| st(&pivot_pads[k])),
+            shaft_bonds,
+            static_loads,
+            bodies,
+            parameters: *p,
+            pads,
+            eq,
+        })
+    }
+
+    /// The compiled equations (graph, causality, states).
+    pub fn equations(&self) -> &Equations {
+        &self.eq
+    }
+
+    /// The parameters.
+    pub fn parameters(&self) -> &Parameters {
+        &self.parameters
+    }
+
+    /// The pad values.
+    pub fn pads(&self) -> PadValues {
+        self.pads
+    }
+
+    /// At rest at pitch `theta` and yaw `psi`: every body at those angles,
+    /// no motion, each translational pad deflected by its static load (the
+    /// weight it carries over its stiffness).
+    pub fn state_at_rest(&self, theta: f64, psi: f64) -> FullState {
+        let mut x = FullState::zeros();
+        for b in &self.bodies {
+            x[b[0]] = psi;
+            x[b[1]] = -theta;
+        }
+        for &(i, d, _) in &self.static_loads {
+            x[i] = d;
+        }
+        x
+    }
+
+    /// Rest with no input: pitch at `atan2(-G1, G2)` (MODEL.md section 3).
+    pub fn rest_state(&self) -> FullState {
+        let p = &self.parameters;
+        let m_beam = crate::plant::beam::support_beam_mass(p);
+        let g1 = p.g * ((p.mm + p.mmr) * p.lm - (p.mt + p.mtr) * p.lt - m_beam * p.lb);
+        let g2 = p.g * (p.mcb * p.lcb + p.mb * p.lcb / 2.0);
+        self.state_at_rest((-g1).atan2(g2), 0.0)
+    }
+
+    /// The outputs at state `x` and clamped commands `u`.
+    pub fn outputs(&self, x: &FullState, u: [f64; 2], ws: &mut Workspace) -> FullOutputs {
+        self.eq.evaluate(x.as_slice(), &u, ws);
+        FullOutputs {
+            pitch: -x[self.pitch],
+            yaw: x[self.yaw],
+            roll: x[self.roll],
+            omega: self.shaft_bonds.map(|b| self.eq.flow(ws, b)),
+            pivot_deflection: self.pivot.map(|i| x[i]),
+        }
+    }
+
+    /// Per-state absolute tolerances: `atol` for momenta and angles, and
+    /// `atol` in units of force over the stiffness for pad deflections
+    /// (a deflection error of `atol / k` is a force error of `atol`).
+    pub fn absolute_tolerances(&self, atol: f64) -> SVector<f64, FULL_STATES> {
+        let mut a = SVector::repeat(atol);
+        for (i, s) in self.eq.states().iter().enumerate() {
+            if s.name.ends_with(".C") {
+                let translational = !s.name.contains("pad_r");
+                a[i] = atol
+                    / if translational {
+                        self.pads.translational_stiffness
+                    } else {
+                        self.pads.rotational_stiffness
+                    };
+            }
+        }
+        a
+    }
+}
+
+/// The full model with held inputs, as an ODE.
+struct FullOde<'a> {
+    model: &'a FullTrms,
+    u: [f64; 2],
+    ws: RefCell<Workspace>,
+}
+
+impl OdeSystem<FULL_STATES> for FullOde<'_> {
+    fn rhs(&self, _t: f64, x: &FullState) -> FullState {
+        let mut dx = FullState::zeros();
+        self.model.eq.rates(
+            x.as_slice(),
+            &self.u,
+            &mut self.ws.borrow_mut(),
+            dx.as_mut_slice(),
+        );
+        dx
+    }
+
+    fn jacobian(
+        &self,
+        _t: f64,
+        x: &FullState,
+        _fx: &FullState,
+    ) -> SMatrix<f64, FULL_STATES, FULL_STATES> {
+        let n = FULL_STATES;
+        let mut dx = [0.0; FULL_STATES];
+        let mut jx = vec![0.0; n * n];
+        let mut ju = [0.0; 2 * FULL_STATES];
+        self.model.eq.jacobian(
+            x.as_slice(),
+            &self.u,
+            &mut self.ws.borrow_mut(),
+            &mut dx,
+            &mut jx,
+            &mut ju,
+        );
+        SMatrix::from_row_slice(&jx)
+    }
+
+    fn time_derivative(&self, _t: f64, _x: &FullState, _fx: &FullState) -> FullState {
+        FullState::zeros()
+    }
+}
+
+/// The full model advanced by Rodas4 with inputs held between calls (the
+/// co-simulation contract of the FMU).
+pub struct FullSimulation {
+    model: FullTrms,
+    solver: Rosenbrock<FULL_STATES>,
+    x: FullState,
+    t: f64,
+    u: [f64; 2],
+    ws: Workspace,
+}
+
+impl FullSimulation {
+    /// Starts at rest (no input) with relative tolerance `rtol`.
+    pub fn at_rest(model: FullTrms, rtol: f64) -> Result<Self, SolverError> {
+        let settings = SolverSettings {
+            rtol,
+            atol: model.absolute_tolerances(1e-6),
+            ..SolverSettings::default()
+        };
+        let x = model.rest_state();
+        let ws = model.eq.workspace();
+        Ok(Self {
+            solver: Rosenbrock::new(settings)?,
+            model,
+            x,
+            t: 0.0,
+            u: [0.0; 2],
+            ws,
+        })
+    }
+
+    /// Sets the commands (clamped to [-2.5, 2.5] V); returns whether
+    /// either was clamped.
+    pub fn set_inputs(&mut self, um: f64, ut: f64) -> bool {
+        let (a, ca) = clamp_command(um);
+        let (b, cb) = clamp_command(ut);
+        if [a, b] != self.u {
+            self.u = [a, b];
+            self.solver.restart();
+        }
+        ca || cb
+    }
+
+    /// Advances by `h` with the inputs held.
+    pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
+        let ode = FullOde {
+            model: &self.model,
+            u: self.u,
+            ws: RefCell::new(std::mem::take(&mut self.ws)),
+        };
+        let t_end = self.t + h;
+        let r = self.solver.integrate(&ode, self.t, &mut self.x, t_end);
+        self.ws = ode.ws.into_inner();
+        r?;
+        self.t = t_end;
+        Ok(self.solver.statistics())
+    }
+
+    /// Time, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The state.
+    pub fn state(&self) -> &FullState {
+        &self.x
+    }
+
+    /// The model.
+    pub fn model(&self) -> &FullTrms {
+        &self.model
+    }
+
+    /// The outputs now.
+    pub fn outputs(&mut self) -> FullOutputs {
+        self.model.outputs(&self.x, self.u, &mut self.ws)
+    }
+
+    /// The held (clamped) commands.
+    pub fn inputs(&self) -> [f64; 2] {
+        self.u
+    }
+}
