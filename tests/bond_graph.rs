@@ -502,3 +502,72 @@ fn dot_export_draws_power_direction_and_strokes() {
         "{line}"
     );
 }
+
+const MOTOR_TOML: &str = include_str!("../examples/bond_graphs/dc_motor.toml");
+
+#[test]
+fn text_format_loads_the_motor_with_a_shaft_pad() {
+    let eq = trms::bond_graph::text::load(MOTOR_TOML).unwrap();
+    let idx = |n: &str| eq.state_index(n).unwrap();
+    assert_eq!(eq.states().len(), 4);
+    let (la, jm, jl, k, r, ka, ra, b) = (0.86e-3, 1e-5, 2.54e-4, 10.0, 0.01, 0.0202, 8.0, 3.8e-5);
+    let mut x = vec![0.0; 4];
+    x[idx("La")] = la * 0.5;
+    x[idx("J_motor")] = jm * 120.0;
+    x[idx("J_load")] = jl * 100.0;
+    x[idx("shaft.C")] = 0.002;
+    let dx = rates(&eq, &x, &[5.0]);
+    let (i, wm, wl, d) = (0.5, 120.0, 100.0, 0.002);
+    // Shaft torque T = k d + r (wm - wl), d' = wm - wl.
+    let t = k * d + r * (wm - wl);
+    assert!((dx[idx("La")] - (5.0 - ra * i - ka * wm)).abs() < 1e-12);
+    assert!((dx[idx("J_motor")] - (ka * i - t)).abs() < 1e-12);
+    assert!((dx[idx("J_load")] - (t - b * wl)).abs() < 1e-12);
+    assert!((dx[idx("shaft.C")] - (wm - wl)).abs() < 1e-12);
+}
+
+fn text_error(text: &str) -> (usize, String) {
+    match trms::bond_graph::text::load(text) {
+        Err(BondGraphError::Text { line, message }) => (line, message),
+        Err(e) => panic!("not a text error: {e}"),
+        Ok(_) => panic!("loaded"),
+    }
+}
+
+#[test]
+fn text_errors_name_the_line_and_the_element() {
+    // Unknown kind, on the element's table (line 4).
+    let (line, msg) = text_error("# c\n\n[[element]]\nname = \"x\"\nkind = \"Q\"\n");
+    assert!(
+        (3..=5).contains(&line) && msg.contains("'x'") && msg.contains("'Q'"),
+        "{line}: {msg}"
+    );
+    // A bond to a missing element: the bond's line.
+    let text =
+        "[[element]]\nname = \"a\"\nkind = \"1\"\n\n[[bond]]\nfrom = \"a\"\nto = \"nowhere\"\n";
+    let (line, msg) = text_error(text);
+    assert!(
+        (5..=7).contains(&line) && msg.contains("nowhere"),
+        "{line}: {msg}"
+    );
+    // Syntax: the offending line.
+    let (line, _) = text_error("[[element]]\nname = \"a\"\nkind = 1 2\n");
+    assert_eq!(line, 3);
+    // Unknown key.
+    let (line, msg) = text_error("[[element]]\nname = \"m\"\nkind = \"I\"\nmass = 2.0\n");
+    assert!(
+        (1..=4).contains(&line) && msg.contains("mass"),
+        "{line}: {msg}"
+    );
+    // A missing or bad parameter names the element.
+    let (_, msg) = text_error("[[element]]\nname = \"m\"\nkind = \"I\"\ninertia = -1.0\n");
+    assert!(msg.contains("'m'") && msg.contains("inertia"), "{msg}");
+    // Differential causality: the line of the inertia forced into it.
+    let text = "[[element]]\nname = \"F\"\nkind = \"Se\"\neffort = 1.0\n\n[[element]]\nname = \"v\"\nkind = \"1\"\n\n[[element]]\nname = \"m1\"\nkind = \"I\"\ninertia = 1.0\n\n[[element]]\nname = \"m2\"\nkind = \"I\"\ninertia = 2.0\n\n[[bond]]\nfrom = \"F\"\nto = \"v\"\n\n[[bond]]\nfrom = \"v\"\nto = \"m1\"\n\n[[bond]]\nfrom = \"v\"\nto = \"m2\"\n";
+    let (line, msg) = text_error(text);
+    assert!((15..=18).contains(&line), "line {line}: {msg}");
+    assert!(
+        msg.contains("differential") && msg.contains("'m2'") && msg.contains("v->m2"),
+        "{msg}"
+    );
+}

@@ -68,6 +68,17 @@ pub struct StateInfo {
     pub inertial: bool,
 }
 
+/// Power supplied by the sources and dissipated in the R elements, W.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PowerAudit {
+    /// Sum of `e f` over source bonds (positive out of the source).
+    pub supplied: f64,
+    /// Sum of `e f` over R bonds (positive into the R).
+    pub dissipated: f64,
+    /// Sum of the magnitudes of both.
+    pub throughput: f64,
+}
+
 /// Evaluation buffers, reused between calls (no allocation per call).
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
@@ -520,6 +531,32 @@ impl Equations {
     /// [`Equations::evaluate`].
     pub fn power(&self, ws: &Workspace, b: usize) -> f64 {
         ws.values[effort(b)] * ws.values[flow(b)]
+    }
+
+    /// The power audit after [`Equations::evaluate`]: what the sources
+    /// supply, what the R elements dissipate, and the throughput (the sum
+    /// of their magnitudes), so that `dH/dt = supplied - dissipated` can be
+    /// checked on any graph.
+    pub fn power_audit(&self, ws: &Workspace) -> PowerAudit {
+        let mut a = PowerAudit::default();
+        for (b, bond) in self.graph.bonds().iter().enumerate() {
+            let p = self.power(ws, b);
+            match (
+                &self.graph.elements()[bond.from].kind,
+                &self.graph.elements()[bond.to].kind,
+            ) {
+                (Kind::Se(_) | Kind::Sf(_), _) => {
+                    a.supplied += p;
+                    a.throughput += p.abs();
+                }
+                (_, Kind::R(_)) => {
+                    a.dissipated += p;
+                    a.throughput += p.abs();
+                }
+                _ => {}
+            }
+        }
+        a
     }
 
     /// Energy stored in element `e` at state `x` (`None` if its law gives

@@ -329,12 +329,15 @@ impl BondGraph {
                         return Err(wrong(b, "a field's bonds point into it"));
                     }
                 }
+                // A junction with one bond is a free end: no effort on a
+                // 1-junction (no force on an unloaded point), no flow on
+                // a 0-junction.
                 Kind::Zero | Kind::One => {
-                    if at.len() < 2 {
+                    if at.is_empty() {
                         return Err(BondGraphError::Structure {
                             element: el.name.clone(),
                             bond: None,
-                            rule: "a junction has at least 2 bonds".to_string(),
+                            rule: "a junction has at least 1 bond".to_string(),
                         });
                     }
                 }

@@ -19,11 +19,14 @@ pub mod fragments;
 
 pub mod graph;
 pub mod law;
+pub mod ode;
+pub mod text;
 pub mod trms;
 
 pub use causality::Causality;
-pub use equations::{Equations, Workspace};
+pub use equations::{Equations, PowerAudit, Workspace};
 pub use graph::{Arg, BondGraph, Expr, Kind, Resistance};
+pub use ode::GraphOde;
 
 use std::fmt;
 

@@ -22,18 +22,17 @@
 //! Pitch, as in MODEL.md, is minus the beam's second Euler angle; yaw is
 //! its first; roll its third (the roll pad's deflection).
 
-use std::cell::RefCell;
-
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
 use super::equations::{Equations, Workspace};
 use super::fragments::{self, RigidBody, RotorSpec};
 use super::graph::{Arg, BondGraph, Expr, Resistance};
 use super::law::{FnLaw, SignedSquare};
+use super::ode::GraphOde;
 use super::BondGraphError;
 use crate::plant::interface::{clamp_command, InterfaceGain};
 use crate::plant::{Effect, Effects, Parameters};
-use crate::solver::{OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics};
+use crate::solver::{Rosenbrock, SolverError, SolverSettings, Statistics};
 
 /// Number of states of the full TRMS: four rigid bodies of nine (three
 /// momenta, three angular momenta, three Euler angles), 13 translational
@@ -440,51 +439,6 @@ impl FullTrms {
     }
 }
 
-/// The full model with held inputs, as an ODE.
-struct FullOde<'a> {
-    model: &'a FullTrms,
-    u: [f64; 2],
-    ws: RefCell<Workspace>,
-}
-
-impl OdeSystem<FULL_STATES> for FullOde<'_> {
-    fn rhs(&self, _t: f64, x: &FullState) -> FullState {
-        let mut dx = FullState::zeros();
-        self.model.eq.rates(
-            x.as_slice(),
-            &self.u,
-            &mut self.ws.borrow_mut(),
-            dx.as_mut_slice(),
-        );
-        dx
-    }
-
-    fn jacobian(
-        &self,
-        _t: f64,
-        x: &FullState,
-        _fx: &FullState,
-    ) -> SMatrix<f64, FULL_STATES, FULL_STATES> {
-        let n = FULL_STATES;
-        let mut dx = [0.0; FULL_STATES];
-        let mut jx = vec![0.0; n * n];
-        let mut ju = [0.0; 2 * FULL_STATES];
-        self.model.eq.jacobian(
-            x.as_slice(),
-            &self.u,
-            &mut self.ws.borrow_mut(),
-            &mut dx,
-            &mut jx,
-            &mut ju,
-        );
-        SMatrix::from_row_slice(&jx)
-    }
-
-    fn time_derivative(&self, _t: f64, _x: &FullState, _fx: &FullState) -> FullState {
-        FullState::zeros()
-    }
-}
-
 /// The full model advanced by Rodas4 with inputs held between calls (the
 /// co-simulation contract of the FMU).
 pub struct FullSimulation {
@@ -530,14 +484,11 @@ impl FullSimulation {
 
     /// Advances by `h` with the inputs held.
     pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
-        let ode = FullOde {
-            model: &self.model,
-            u: self.u,
-            ws: RefCell::new(std::mem::take(&mut self.ws)),
-        };
+        let u = self.u;
+        let ode = GraphOde::<FULL_STATES>::new(&self.model.eq, &u, std::mem::take(&mut self.ws));
         let t_end = self.t + h;
         let r = self.solver.integrate(&ode, self.t, &mut self.x, t_end);
-        self.ws = ode.ws.into_inner();
+        self.ws = ode.into_workspace();
         r?;
         self.t = t_end;
         Ok(self.solver.statistics())
