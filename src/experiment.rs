@@ -9,6 +9,7 @@ use std::path::Path;
 
 use thiserror::Error;
 
+use crate::bond_graph::trms::FullSimulation;
 use crate::plant::Outputs;
 use crate::simulation::{Simulation, SimulationError};
 
@@ -225,12 +226,68 @@ pub const CSV_HEADER: &str = "time,Um,Ut,pitch,yaw,pitch_rate,yaw_rate,omega_mai
 /// samples; a longer interval records a long run).
 pub const MAX_SAMPLES: usize = 10_000_000;
 
+/// What [`run`] drives: the reduced model's [`Simulation`] or the full
+/// bond-graph TRMS ([`crate::bond_graph::trms::FullSimulation`]).
+pub trait Simulator {
+    /// Time, s.
+    fn time(&self) -> f64;
+    /// Sets the commands (clamped to the amplifiers' range), held.
+    fn set_inputs(&mut self, um: f64, ut: f64) -> Result<(), SimulationError>;
+    /// Advances to `t` with the inputs held.
+    fn advance_to(&mut self, t: f64) -> Result<(), SimulationError>;
+    /// The sample now: time, applied commands, outputs.
+    fn sample(&mut self) -> Sample;
+}
+
+impl Simulator for Simulation {
+    fn time(&self) -> f64 {
+        Simulation::time(self)
+    }
+    fn set_inputs(&mut self, um: f64, ut: f64) -> Result<(), SimulationError> {
+        Simulation::set_inputs(self, um, ut).map(|_| ())
+    }
+    fn advance_to(&mut self, t: f64) -> Result<(), SimulationError> {
+        Simulation::advance_to(self, t).map(|_| ())
+    }
+    fn sample(&mut self) -> Sample {
+        let u = self.inputs();
+        Sample {
+            time: Simulation::time(self),
+            um: u.um,
+            ut: u.ut,
+            outputs: self.outputs(),
+        }
+    }
+}
+
+impl Simulator for FullSimulation {
+    fn time(&self) -> f64 {
+        FullSimulation::time(self)
+    }
+    fn set_inputs(&mut self, um: f64, ut: f64) -> Result<(), SimulationError> {
+        FullSimulation::set_inputs(self, um, ut);
+        Ok(())
+    }
+    fn advance_to(&mut self, t: f64) -> Result<(), SimulationError> {
+        Ok(FullSimulation::advance_to(self, t)?)
+    }
+    fn sample(&mut self) -> Sample {
+        let [um, ut] = self.inputs();
+        Sample {
+            time: FullSimulation::time(self),
+            um,
+            ut,
+            outputs: self.outputs().as_plant_outputs(),
+        }
+    }
+}
+
 /// Runs `signal` through `sim` from its current time for `duration`
 /// seconds, sampling every `interval` seconds (the communication step:
 /// inputs are set at each sample and held until the next, or until a
 /// table row changes them). `progress` is called with the fraction done.
-pub fn run(
-    sim: &mut Simulation,
+pub fn run<S: Simulator>(
+    sim: &mut S,
     signal: &InputSignal,
     duration: f64,
     interval: f64,
@@ -255,25 +312,16 @@ pub fn run(
     let t0 = sim.time();
     let n = samples_wanted as usize;
     let mut samples = Vec::with_capacity(n + 1);
-    let failed = |sim: &Simulation, source| ExperimentError::Simulation {
+    let failed = |sim: &S, source| ExperimentError::Simulation {
         time: sim.time(),
         source,
     };
-    let apply = |sim: &mut Simulation, t: f64| {
+    let apply = |sim: &mut S, t: f64| {
         let (um, ut) = signal.at(t);
-        sim.set_inputs(um, ut).map(|_| ())
+        sim.set_inputs(um, ut)
     };
     apply(sim, t0).map_err(|e| failed(sim, e))?;
-    let record = |sim: &Simulation| {
-        let u = sim.inputs();
-        Sample {
-            time: sim.time(),
-            um: u.um,
-            ut: u.ut,
-            outputs: sim.outputs(),
-        }
-    };
-    samples.push(record(sim));
+    samples.push(sim.sample());
     for k in 1..=n {
         let t_next = t0 + k as f64 * interval;
         for t_break in signal.breakpoints(sim.time(), t_next) {
@@ -282,7 +330,7 @@ pub fn run(
         }
         sim.advance_to(t_next).map_err(|e| failed(sim, e))?;
         apply(sim, t_next).map_err(|e| failed(sim, e))?;
-        samples.push(record(sim));
+        samples.push(sim.sample());
         progress(k as f64 / n as f64);
     }
     Ok(samples)

@@ -2,7 +2,7 @@
 //! motors, rotors: `bond_graph::trms`) against the reduced model
 //! (`plant`), its energy balance, and its exact Jacobian.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 use trms::bond_graph::trms::{FullSimulation, FullState, FullTrms, PadValues, FULL_STATES};
 use trms::plant::{Effects, Parameters, Plant};
 use trms::simulation::Simulation;
@@ -170,6 +170,41 @@ impl OdeSystem<AUDITED> for Audited<'_> {
         d[FULL_STATES + 2] = a.throughput;
         d
     }
+    /// The exact Jacobian: the model's, and the audit rows from the bond
+    /// gradients (the audit integrals feed nothing back).
+    fn jacobian(
+        &self,
+        _t: f64,
+        y: &SVector<f64, AUDITED>,
+        _fy: &SVector<f64, AUDITED>,
+    ) -> SMatrix<f64, AUDITED, AUDITED> {
+        let eq = self.model.equations();
+        let n = FULL_STATES;
+        let mut ws = eq.workspace();
+        let (mut dx, mut jx, mut ju) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; 2 * n]);
+        eq.jacobian(
+            &y.as_slice()[..n],
+            &self.u,
+            &mut ws,
+            &mut dx,
+            &mut jx,
+            &mut ju,
+        );
+        let audit = eq.power_audit_gradient(&ws);
+        let mut j = SMatrix::<f64, AUDITED, AUDITED>::zeros();
+        for r in 0..n {
+            for c in 0..n {
+                j[(r, c)] = jx[r * n + c];
+            }
+        }
+        for (k, g) in audit.iter().enumerate() {
+            for c in 0..n {
+                j[(n + k, c)] = g[c];
+            }
+        }
+        j
+    }
+
     fn time_derivative(
         &self,
         _t: f64,
@@ -182,12 +217,16 @@ impl OdeSystem<AUDITED> for Audited<'_> {
 
 #[test]
 fn energy_balance_closes_over_60_s_of_sines() {
+    if cfg!(debug_assertions) {
+        eprintln!("skipped in debug builds (minutes); run with --release");
+        return;
+    }
     let m = full(PadValues::default());
     let eq = m.equations();
-    let mut atol = SVector::<f64, AUDITED>::repeat(1e-9);
-    atol.as_mut_slice()[..FULL_STATES].copy_from_slice(m.absolute_tolerances(1e-9).as_slice());
+    let mut atol = SVector::<f64, AUDITED>::repeat(1e-8);
+    atol.as_mut_slice()[..FULL_STATES].copy_from_slice(m.absolute_tolerances(1e-8).as_slice());
     let mut solver = Rosenbrock::<AUDITED>::new(SolverSettings {
-        rtol: 1e-9,
+        rtol: 1e-8,
         atol,
         ..SolverSettings::default()
     })
@@ -215,30 +254,50 @@ fn energy_balance_closes_over_60_s_of_sines() {
     );
 }
 
+fn sine(amplitude: f64, frequency: f64, t: f64) -> f64 {
+    amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin()
+}
+
+/// The step cases of the FMU tests (tests/python/test_step_responses.py)
+/// and the first two sine cases of tests/python/test_sine_cases.py, with
+/// their durations.
+type Case = (&'static str, f64, fn(f64) -> [f64; 2]);
+const CASES: [Case; 4] = [
+    ("step Um = 1.2 V, 60 s", 60.0, |_| [1.2, 0.0]),
+    ("step Ut = 1.0 V, 60 s", 60.0, |_| [0.0, 1.0]),
+    ("sine Um 1.5 V 0.16 Hz, 100 s", 100.0, |t| {
+        [sine(1.5, 0.16, t), 0.0]
+    }),
+    ("sine Ut 0.6 V 0.08 Hz, 150 s", 150.0, |t| {
+        [0.0, sine(0.6, 0.08, t)]
+    }),
+];
+
 #[test]
-fn explore_gap() {
-    let t0 = std::time::Instant::now();
-    let d = PadValues::default();
-    for (label, pads) in [
-        (
-            "rot x100",
-            PadValues {
-                rotational_stiffness: d.rotational_stiffness * 100.0,
-                rotational_damping: d.rotational_damping * 100.0,
-                ..d
-            },
-        ),
-        (
-            "trans x100",
-            PadValues {
-                translational_stiffness: d.translational_stiffness * 100.0,
-                translational_damping: d.translational_damping * 100.0,
-                ..d
-            },
-        ),
-    ] {
-        let g = gap(pads, 10.0, |_| [1.2, 0.0]);
-        println!("{label}: main step gap {g:?} in {:?}", t0.elapsed());
+fn full_and_reduced_agree_better_as_the_pads_stiffen() {
+    if cfg!(debug_assertions) {
+        eprintln!("skipped in debug builds (minutes); run with --release");
+        return;
     }
-    let _ = FullState::zeros();
+    println!("| case | pads | max pitch gap (rad) | max yaw gap (rad) |");
+    println!("| --- | --- | --- | --- |");
+    for (name, duration, u) in CASES {
+        let mut gaps = Vec::new();
+        for factor in [1.0, 10.0, 100.0] {
+            let g = gap(PadValues::default().scaled(factor), duration, u);
+            println!("| {name} | seed x {factor} | {:.2e} | {:.2e} |", g.0, g.1);
+            gaps.push(g);
+        }
+        // The gap is the pads' compliance: it falls like 1/stiffness.
+        for w in gaps.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            assert!(b.0 < a.0 / 5.0 && b.1 < a.1 / 5.0, "{name}: {a:?} -> {b:?}");
+        }
+        // With pads 100 times the seed's, the models agree to 1e-4 rad.
+        assert!(
+            gaps[2].0 < 1e-4 && gaps[2].1 < 1e-4,
+            "{name}: {:?}",
+            gaps[2]
+        );
+    }
 }

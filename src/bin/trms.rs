@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use trms::bond_graph::trms::{FullSimulation, FullTrms, PadValues};
 use trms::config::Config;
 use trms::experiment::{self, InputSignal, Motor, Sample};
 use trms::plot::{Figure, Panel, Series};
@@ -29,6 +30,34 @@ enum Command {
     Package(PackageArgs),
     /// Compare the model with a measured record, name and add the missing effects.
     Diagnose(DiagnoseArgs),
+    /// Print a bond graph (the full TRMS, or a TOML description) as
+    /// Graphviz DOT with its causal strokes.
+    Graph(GraphArgs),
+}
+
+#[derive(Args)]
+struct GraphArgs {
+    /// Write Graphviz DOT (render with `dot -Tpng`).
+    #[arg(long)]
+    dot: bool,
+    /// A bond graph in the TOML format of `bond_graph::text`; absent,
+    /// the full TRMS with the parameters and effects of --config.
+    #[arg(long, value_name = "FILE")]
+    file: Option<PathBuf>,
+    /// Model configuration for the full TRMS (as for `simulate --config`).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Output file (default: standard output).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ModelChoice {
+    /// MODEL.md's reduced model (constraints imposed exactly; 8 states).
+    Reduced,
+    /// The seed's full bond graph: rigid bodies joined by stiff pads (61 states).
+    Full,
 }
 
 #[derive(Args)]
@@ -92,6 +121,9 @@ struct SimulateArgs {
     /// Relative tolerance of the stiff integrator, in [1e-12, 1e-2].
     #[arg(long, default_value_t = DEFAULT_TOLERANCE)]
     tolerance: f64,
+    /// Which model to simulate.
+    #[arg(long, value_enum, default_value = "reduced")]
+    model: ModelChoice,
     /// Output CSV; the plot is written beside it with the extension .png.
     #[arg(long, value_name = "FILE", default_value = "results/simulation.csv")]
     out: PathBuf,
@@ -103,6 +135,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate(&args),
         Command::Package(args) => package(&args),
         Command::Diagnose(args) => diagnose(&args),
+        Command::Graph(args) => graph(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -173,16 +206,25 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
     }
     let duration = args.duration.unwrap_or(default_duration);
     let plant = config.plant().map_err(|e| e.to_string())?;
-    let mut sim = Simulation::at_rest(plant, args.tolerance).map_err(|e| e.to_string())?;
     let started = std::time::Instant::now();
-    let samples = experiment::run(
-        &mut sim,
-        &signal,
-        duration,
-        args.interval,
-        progress_bar("simulating"),
-    )
-    .map_err(|e| e.to_string())?;
+    let progress = progress_bar("simulating");
+    let (samples, stats) = match args.model {
+        ModelChoice::Reduced => {
+            let mut sim = Simulation::at_rest(plant, args.tolerance).map_err(|e| e.to_string())?;
+            let samples = experiment::run(&mut sim, &signal, duration, args.interval, progress)
+                .map_err(|e| e.to_string())?;
+            (samples, sim.statistics())
+        }
+        ModelChoice::Full => {
+            let model = FullTrms::new(plant.parameters(), plant.effects(), PadValues::default())
+                .map_err(|e| e.to_string())?;
+            let mut sim =
+                FullSimulation::at_rest(model, args.tolerance).map_err(|e| e.to_string())?;
+            let samples = experiment::run(&mut sim, &signal, duration, args.interval, progress)
+                .map_err(|e| e.to_string())?;
+            (samples, sim.statistics())
+        }
+    };
     let elapsed = started.elapsed().as_secs_f64();
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -192,7 +234,6 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
     response_figure(&samples, &describe(&signal))
         .save_png(&png)
         .map_err(|e| e.to_string())?;
-    let stats = sim.statistics();
     let last = samples.last().map(|s| s.outputs).unwrap_or_default();
     eprintln!(
         "simulated {duration} s in {elapsed:.3} s ({:.0}x real time), {} internal steps, {} rejected",
@@ -206,6 +247,45 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
     );
     eprintln!("wrote {} and {}", args.out.display(), png.display());
     Ok(())
+}
+
+fn graph(args: &GraphArgs) -> Result<(), String> {
+    let eq = match &args.file {
+        Some(path) => {
+            let text =
+                std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            trms::bond_graph::text::load(&text).map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => {
+            let plant = load_config(args.config.as_deref())?
+                .plant()
+                .map_err(|e| e.to_string())?;
+            FullTrms::new(plant.parameters(), plant.effects(), PadValues::default())
+                .map_err(|e| e.to_string())?
+                .equations()
+                .clone()
+        }
+    };
+    let text = if args.dot {
+        trms::bond_graph::dot::to_dot(eq.graph(), Some(eq.causality()))
+    } else {
+        let g = eq.graph();
+        let names: Vec<&str> = eq.states().iter().map(|s| s.name.as_str()).collect();
+        format!(
+            "{} elements, {} bonds, {} states (integral causality): {}\n(--dot prints the graph)\n",
+            g.elements().len(),
+            g.bonds().len(),
+            names.len(),
+            names.join(", ")
+        )
+    };
+    match &args.out {
+        Some(path) => std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display())),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
 }
 
 fn package(args: &PackageArgs) -> Result<(), String> {

@@ -559,6 +559,35 @@ impl Equations {
         a
     }
 
+    /// The gradients with respect to the states of the three sums of
+    /// [`Equations::power_audit`] (supplied, dissipated, throughput),
+    /// valid after [`Equations::jacobian`] at the same point: each bond's
+    /// `d(e f) = e df + f de` from the gradients the Jacobian computed.
+    pub fn power_audit_gradient(&self, ws: &Workspace) -> [Vec<f64>; 3] {
+        let n = self.states.len();
+        let d = n + self.inputs;
+        let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for (b, bond) in self.graph.bonds().iter().enumerate() {
+            let which = match (
+                &self.graph.elements()[bond.from].kind,
+                &self.graph.elements()[bond.to].kind,
+            ) {
+                (Kind::Se(_) | Kind::Sf(_), _) => 0,
+                (_, Kind::R(_)) => 1,
+                _ => continue,
+            };
+            let (e, f) = (ws.values[effort(b)], ws.values[flow(b)]);
+            let sign = (e * f).signum();
+            let (ge, gf) = (&ws.grads[effort(b) * d..], &ws.grads[flow(b) * d..]);
+            for j in 0..n {
+                let g = e * gf[j] + f * ge[j];
+                out[which][j] += g;
+                out[2][j] += sign * g;
+            }
+        }
+        out
+    }
+
     /// Energy stored in element `e` at state `x` (`None` if its law gives
     /// none, or `e` stores nothing).
     pub fn element_energy(&self, e: usize, x: &[f64]) -> Option<f64> {

@@ -156,11 +156,12 @@ pub fn rigid_body(
     g.add(pm.clone(), Kind::IField(Arc::new(field(diag(1.0 / mass))?)))?;
     let flat: Vec<f64> = jinv.iter().flatten().copied().collect();
     g.add(lm.clone(), Kind::IField(Arc::new(field(flat)?)))?;
-    for i in 0..3 {
-        g.connect(&v[i], &pm)?;
+    // The fields' ports follow the bonds' order: x, y, z.
+    for vi in &v {
+        g.connect(vi, &pm)?;
     }
-    for i in 0..3 {
-        g.connect(&w[i], &lm)?;
+    for wi in &w {
+        g.connect(wi, &lm)?;
     }
     // Euler junction structure.
     let l_args: Vec<Arg> = (0..3)
@@ -269,12 +270,12 @@ pub fn point(g: &mut BondGraph, body: &RigidBody, name: &str, r: [f64; 3]) -> Re
     }
     let n = |s: &str| format!("{}.{name}.{s}", body.name);
     let out = ["vx", "vy", "vz"].map(n);
-    for i in 0..3 {
+    for (i, o) in out.iter().enumerate() {
         let s = n(&format!("s{i}"));
         g.add(s.clone(), Kind::Zero)?;
-        g.add(out[i].clone(), Kind::One)?;
+        g.add(o.clone(), Kind::One)?;
         g.connect(&body.v[i], &s)?;
-        g.connect(&s, &out[i])?;
+        g.connect(&s, o)?;
         // (w x r)_i = w_{i+1} r_{i+2} - w_{i+2} r_{i+1}.
         let (a, b) = ((i + 1) % 3, (i + 2) % 3);
         for (j, m) in [(a, r[b]), (b, -r[a])] {

@@ -68,9 +68,9 @@ impl Default for PadValues {
 }
 
 impl PadValues {
-    /// All four values multiplied by `factor` (stiffer pads, same ratio
-    /// of damping to stiffness as the seed's scaled by `sqrt`... no: both
-    /// scaled by `factor`, so the pad's time constant `R/C` is kept).
+    /// All four values multiplied by `factor`: stiffer pads with the
+    /// seed's ratio of damping to stiffness (the pad's time constant
+    /// `R/k` kept).
     pub fn scaled(self, factor: f64) -> Self {
         Self {
             translational_stiffness: self.translational_stiffness * factor,
@@ -95,6 +95,37 @@ pub struct FullOutputs {
     pub omega: [f64; 2],
     /// The pivot pad's deflections (inertial x, y, z), m.
     pub pivot_deflection: [f64; 3],
+    /// Pitch and yaw rates theta', psi', rad/s.
+    pub rates: [f64; 2],
+    /// Armature currents (main, tail), A.
+    pub current: [f64; 2],
+    /// Thrusts (main, tail), N.
+    pub thrust: [f64; 2],
+    /// Power from the amplifiers, W.
+    pub electrical_power: f64,
+    /// Energy stored in the graph (kinetic, pads, cable, magnetic; gravity
+    /// is a source here, not a potential), J.
+    pub stored_energy: f64,
+}
+
+impl FullOutputs {
+    /// The outputs in the reduced model's form.
+    pub fn as_plant_outputs(&self) -> crate::plant::Outputs {
+        crate::plant::Outputs {
+            pitch: self.pitch,
+            yaw: self.yaw,
+            pitch_rate: self.rates[0],
+            yaw_rate: self.rates[1],
+            omega_main: self.omega[0],
+            omega_tail: self.omega[1],
+            i_main: self.current[0],
+            i_tail: self.current[1],
+            thrust_main: self.thrust[0],
+            thrust_tail: self.thrust[1],
+            stored_energy: self.stored_energy,
+            electrical_power: self.electrical_power,
+        }
+    }
 }
 
 /// The full TRMS: its compiled bond graph and the indices of its outputs.
@@ -108,6 +139,13 @@ pub struct FullTrms {
     roll: usize,
     pivot: [usize; 3],
     shaft_bonds: [usize; 2],
+    /// Bonds of the pitch and yaw rates (flows), the armature currents
+    /// (flows), the thrusts (efforts, signed along their axes) and the
+    /// amplifiers (powers).
+    rate_bonds: [usize; 2],
+    current_bonds: [usize; 2],
+    thrust_bonds: [usize; 2],
+    voltage_bonds: [usize; 2],
     /// (state index of a pad's deflection, static load along it) for the
     /// rest state.
     static_loads: Vec<(usize, f64, f64)>,
@@ -340,8 +378,24 @@ impl FullTrms {
             p.Kat,
             &tail.shaft,
         )?;
-        let shaft_bonds = [&main.shaft_bond, &tail.shaft_bond]
-            .map(|b| g.bond_index(b).expect("the rotor fragment made it"));
+        let bond = |b: &str| g.bond_index(b).expect("the fragments made it");
+        let shaft_bonds = [&main.shaft_bond, &tail.shaft_bond].map(|b| bond(b));
+        let rate_bonds = [
+            bond(&format!("{}->{}", beam.rate[1], beam.angle[1])),
+            bond(&format!("{}->{}", beam.rate[0], beam.angle[0])),
+        ];
+        let current_bonds = [
+            bond("main_motor.i->main_motor.Ra"),
+            bond("tail_motor.i->tail_motor.Ra"),
+        ];
+        let thrust_bonds = [
+            bond(&format!("main_rotor.thrust->{}", bodies[2].v[2])),
+            bond(&format!("tail_rotor.thrust->{}", bodies[3].v[1])),
+        ];
+        let voltage_bonds = [
+            bond("main_motor.V->main_motor.i"),
+            bond("tail_motor.V->tail_motor.i"),
+        ];
         let eq = Equations::new(g)?;
         let st = |n: &str| eq.state_index(n).expect("the fragments made it");
         assert_eq!(
@@ -360,6 +414,10 @@ impl FullTrms {
             roll: st(&beam.angle[2]),
             pivot: [0, 1, 2].map(|k| st(&pivot_pads[k])),
             shaft_bonds,
+            rate_bonds,
+            current_bonds,
+            thrust_bonds,
+            voltage_bonds,
             static_loads,
             bodies,
             parameters: *p,
@@ -416,6 +474,22 @@ impl FullTrms {
             roll: x[self.roll],
             omega: self.shaft_bonds.map(|b| self.eq.flow(ws, b)),
             pivot_deflection: self.pivot.map(|i| x[i]),
+            rates: [
+                -self.eq.flow(ws, self.rate_bonds[0]),
+                self.eq.flow(ws, self.rate_bonds[1]),
+            ],
+            current: self.current_bonds.map(|b| self.eq.flow(ws, b)),
+            // The tail's thrust acts along -y.
+            thrust: [
+                self.eq.effort(ws, self.thrust_bonds[0]),
+                -self.eq.effort(ws, self.thrust_bonds[1]),
+            ],
+            electrical_power: self
+                .voltage_bonds
+                .iter()
+                .map(|&b| self.eq.power(ws, b))
+                .sum(),
+            stored_energy: self.eq.stored_energy(x.as_slice()).unwrap_or(f64::NAN),
         }
     }
 
@@ -494,6 +568,14 @@ impl FullSimulation {
         Ok(self.solver.statistics())
     }
 
+    /// Advances to `t_end` (no-op if already there) with the inputs held.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), SolverError> {
+        if t_end > self.t {
+            self.step(t_end - self.t)?;
+        }
+        Ok(())
+    }
+
     /// Time, s.
     pub fn time(&self) -> f64 {
         self.t
@@ -512,6 +594,11 @@ impl FullSimulation {
     /// The outputs now.
     pub fn outputs(&mut self) -> FullOutputs {
         self.model.outputs(&self.x, self.u, &mut self.ws)
+    }
+
+    /// Cumulative integrator statistics.
+    pub fn statistics(&self) -> Statistics {
+        self.solver.statistics()
     }
 
     /// The held (clamped) commands.
