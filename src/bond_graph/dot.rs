@@ -11,7 +11,11 @@ use super::causality::Causality;
 use super::graph::{BondGraph, Kind};
 
 fn quote(s: &str) -> String {
-    format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""))
+    let escaped = s
+        .replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('\n', "\\n");
+    format!("\"{escaped}\"")
 }
 
 /// The DOT text of `g`, with causal strokes when `causality` is given.
@@ -19,7 +23,7 @@ pub fn to_dot(g: &BondGraph, causality: Option<&Causality>) -> String {
     let mut out = String::from("digraph bond_graph {\n  rankdir=LR;\n  node [shape=plaintext, fontname=\"Helvetica\"];\n  edge [fontname=\"Helvetica\", fontsize=9];\n");
     for el in g.elements() {
         let label = match el.kind {
-            Kind::Zero | Kind::One => format!("{}\\n{}", el.kind.word(), el.name),
+            Kind::Zero | Kind::One => format!("{}\n{}", el.kind.word(), el.name),
             _ => format!("{}:{}", el.kind.word(), el.name),
         };
         // Infallible: writing into a String.
