@@ -1,0 +1,115 @@
+//! The full bond-graph TRMS (`bond_graph::trms`, 61 states) beside the
+//! reduced model (8 states), in process (not through the C API: the FMU
+//! does not run the full model yet).
+//!
+//! `cargo bench --bench bond_graph`: 60 s of Um = 1.2 + sin(2 pi 0.16 t),
+//! Ut = 0.6 sin(2 pi 0.08 t), sampled and held at 10 ms (the inputs
+//! change at every step), default tolerance 1e-6; and the cost of one
+//! right-hand side and one exact Jacobian of the full model. The minimum
+//! of `TRMS_BENCH_REPS` repetitions (default 3) is reported.
+
+use std::time::Instant;
+
+use trms::bond_graph::trms::{FullSimulation, FullTrms, PadValues, FULL_STATES};
+use trms::plant::{Effects, Parameters, Plant};
+use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
+
+const DURATION: f64 = 60.0;
+const H: f64 = 0.01;
+
+fn inputs(t: f64) -> [f64; 2] {
+    let w = 2.0 * std::f64::consts::PI;
+    [1.2 + (w * 0.16 * t).sin(), 0.6 * (w * 0.08 * t).sin()]
+}
+
+fn reps() -> usize {
+    std::env::var("TRMS_BENCH_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3)
+}
+
+fn best<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut out = None;
+    let mut best = f64::INFINITY;
+    for _ in 0..reps() {
+        let t0 = Instant::now();
+        let r = f();
+        best = best.min(t0.elapsed().as_secs_f64());
+        out = Some(r);
+    }
+    (best, out.expect("at least one repetition"))
+}
+
+fn main() {
+    let steps = (DURATION / H).round() as usize;
+    let (t_red, (pitch_r, st_r)) = best(|| {
+        let plant = Plant::new(Parameters::default(), Effects::default()).expect("defaults");
+        let mut sim = Simulation::at_rest(plant, DEFAULT_TOLERANCE).expect("defaults");
+        for k in 0..steps {
+            let [um, ut] = inputs(k as f64 * H);
+            sim.set_inputs(um, ut).expect("in range");
+            sim.step(H).expect("integrates");
+        }
+        (sim.outputs().pitch, sim.statistics())
+    });
+    let model = FullTrms::new(
+        &Parameters::default(),
+        Effects::default(),
+        PadValues::default(),
+    )
+    .expect("assembles");
+    let (t_full, (pitch_f, st_f)) = best(|| {
+        let mut sim = FullSimulation::at_rest(model.clone(), DEFAULT_TOLERANCE).expect("defaults");
+        for k in 0..steps {
+            let [um, ut] = inputs(k as f64 * H);
+            sim.set_inputs(um, ut);
+            sim.step(H).expect("integrates");
+        }
+        (sim.outputs().pitch, sim.statistics())
+    });
+    let eq = model.equations();
+    let x = model.rest_state();
+    let mut ws = eq.workspace();
+    let n = FULL_STATES;
+    let (mut dx, mut jx, mut ju) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; 2 * n]);
+    let calls = 2000;
+    let (t_rhs, _) = best(|| {
+        for _ in 0..calls {
+            eq.rates(x.as_slice(), &[1.0, 0.5], &mut ws, &mut dx);
+        }
+    });
+    let (t_jac, _) = best(|| {
+        for _ in 0..calls {
+            eq.jacobian(
+                x.as_slice(),
+                &[1.0, 0.5],
+                &mut ws,
+                &mut dx,
+                &mut jx,
+                &mut ju,
+            );
+        }
+    });
+    println!("| model | states | wall time for {DURATION} s | x real time | internal steps | rejected | steps per 10 ms | final pitch (rad) |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    for (name, states, t, st, p) in [
+        ("reduced", 8, t_red, st_r, pitch_r),
+        ("full", FULL_STATES, t_full, st_f, pitch_f),
+    ] {
+        println!(
+            "| {name} | {states} | {t:.3} s | {:.0} | {} | {} | {:.2} | {p:.5} |",
+            DURATION / t,
+            st.steps,
+            st.rejected,
+            st.steps as f64 / steps as f64
+        );
+    }
+    println!(
+        "full model: {} elements, {} bonds; one rhs {:.1} us, one exact Jacobian {:.1} us",
+        eq.graph().elements().len(),
+        eq.graph().bonds().len(),
+        1e6 * t_rhs / calls as f64,
+        1e6 * t_jac / calls as f64
+    );
+}
