@@ -225,3 +225,68 @@ fn a_config_changes_the_model() {
     let held = run(None, "held.csv");
     assert!(free > 10.0 && held < 2.5, "free {free}, held {held}");
 }
+
+// `trms graph` and `trms simulate --model full` (the bond-graph module).
+
+#[test]
+fn graph_prints_dot_with_strokes_and_file_errors_name_the_line() {
+    let out = trms(&[
+        "graph",
+        "--dot",
+        "--file",
+        "examples/bond_graphs/dc_motor.toml",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dot = String::from_utf8(out.stdout).unwrap();
+    assert!(dot.starts_with("digraph") && dot.contains("arrowhead=teelnormal"));
+    // The full TRMS summary: its 61 states.
+    let out = trms(&["graph"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("61 states") && text.contains("beam.phi"),
+        "{text}"
+    );
+    // A malformed file: the error names the line and the element.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[[element]]\nname = \"m\"\nkind = \"I\"\ninertia = 0.0\n",
+    )
+    .unwrap();
+    let out = trms(&["graph", "--dot", "--file", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("line 1") && err.contains("'m'") && err.contains("inertia"),
+        "{err}"
+    );
+}
+
+#[test]
+fn simulate_full_model_writes_the_same_csv_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("full.csv");
+    let out = trms(&[
+        "simulate",
+        "--model",
+        "full",
+        "--duration",
+        "2",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().starts_with("time,Um,Ut,pitch,yaw"));
+    assert_eq!(lines.count(), 201);
+}

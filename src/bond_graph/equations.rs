@@ -372,16 +372,7 @@ impl Equations {
         ws.values.resize(self.vars, 0.0);
         for a in &self.schedule {
             let v = match &a.op {
-                Op::Law { law, args } => {
-                    ws.args.clear();
-                    ws.args.extend(args.iter().map(|o| match *o {
-                        Operand::Var(v) => ws.values[v],
-                        Operand::State(i) => x[i],
-                        Operand::Input(k) => u[k],
-                    }));
-                    ws.partials.resize(args.len(), 0.0);
-                    law.eval(&ws.args, &mut ws.partials)
-                }
+                Op::Law { law, args } => eval_law(law.as_ref(), args, x, u, ws),
                 Op::Scale {
                     modulus,
                     x: v,
@@ -446,14 +437,7 @@ impl Equations {
             target_row.fill(0.0);
             let value = match &a.op {
                 Op::Law { law, args } => {
-                    ws.args.clear();
-                    ws.args.extend(args.iter().map(|o| match *o {
-                        Operand::Var(v) => ws.values[v],
-                        Operand::State(i) => x[i],
-                        Operand::Input(k) => u[k],
-                    }));
-                    ws.partials.resize(args.len(), 0.0);
-                    let value = law.eval(&ws.args, &mut ws.partials);
+                    let value = eval_law(law.as_ref(), args, x, u, ws);
                     for (o, &p) in args.iter().zip(&ws.partials) {
                         match *o {
                             Operand::Var(v) => {
@@ -613,6 +597,19 @@ impl Equations {
         }
         Some(total)
     }
+}
+
+/// `law(args)` with the operands read from the values, states and
+/// inputs; the partials are left in `ws.partials`.
+fn eval_law(law: &dyn Law, args: &[Operand], x: &[f64], u: &[f64], ws: &mut Workspace) -> f64 {
+    ws.args.clear();
+    ws.args.extend(args.iter().map(|o| match *o {
+        Operand::Var(v) => ws.values[v],
+        Operand::State(i) => x[i],
+        Operand::Input(k) => u[k],
+    }));
+    ws.partials.resize(args.len(), 0.0);
+    law.eval(&ws.args, &mut ws.partials)
 }
 
 fn eval_field(law: &dyn FieldLaw, states: &[usize], x: &[f64], ws: &mut Workspace) {
