@@ -16,10 +16,21 @@ fn full(pads: PadValues) -> FullTrms {
 /// Runs both models from rest with the commands `u(t)` sampled and held
 /// at 10 ms steps for `duration` s; returns the largest pitch and yaw gaps.
 fn gap(pads: PadValues, duration: f64, u: impl Fn(f64) -> [f64; 2]) -> (f64, f64) {
+    gap_with(Effects::default(), pads, duration, u)
+}
+
+/// [`gap`] with the effects `effects` in both models.
+fn gap_with(
+    effects: Effects,
+    pads: PadValues,
+    duration: f64,
+    u: impl Fn(f64) -> [f64; 2],
+) -> (f64, f64) {
     let h = 0.01;
-    let plant = Plant::new(Parameters::default(), Effects::default()).unwrap();
+    let plant = Plant::new(Parameters::default(), effects).unwrap();
     let mut reduced = Simulation::at_rest(plant, 1e-8).unwrap();
-    let mut fullsim = FullSimulation::at_rest(full(pads), 1e-8).unwrap();
+    let model = FullTrms::new(&Parameters::default(), effects, pads).unwrap();
+    let mut fullsim = FullSimulation::at_rest(model, 1e-8).unwrap();
     let (mut dp, mut dy) = (0.0_f64, 0.0_f64);
     let steps = (duration / h).round() as usize;
     for k in 0..steps {
@@ -33,6 +44,54 @@ fn gap(pads: PadValues, duration: f64, u: impl Fn(f64) -> [f64; 2]) -> (f64, f64
         dy = dy.max((a.yaw - b.yaw).abs());
     }
     (dp, dy)
+}
+
+#[test]
+fn effect_switches_act_alike_in_both_models() {
+    // Each switch that changes the structure of the graph (quasi-static
+    // armature, rotors decoupled, no drag, no cable, Coulomb friction on),
+    // with stiff pads: both models follow the same trajectory.
+    use trms::plant::Effect;
+    for (e, on) in [
+        (Effect::ArmatureInductance, false),
+        (Effect::ReactionTorque, false),
+        (Effect::RotorDrag, false),
+        (Effect::CableStiffness, false),
+        (Effect::YawCoulombFriction, true),
+        (Effect::PitchCoulombFriction, true),
+    ] {
+        let effects = Effects::default().with(e, on);
+        let g = gap_with(effects, PadValues::default().scaled(100.0), 5.0, |t| {
+            [1.0 + 0.5 * sine(1.0, 0.5, t), 0.8]
+        });
+        assert!(g.0 < 1e-4 && g.1 < 1e-4, "{e:?} = {on}: {g:?}");
+    }
+}
+
+#[test]
+fn bad_pad_values_are_refused_by_name() {
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let pads = PadValues {
+            rotational_damping: bad,
+            ..PadValues::default()
+        };
+        let err = FullTrms::new(&Parameters::default(), Effects::default(), pads)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("rotational_damping"), "{err}");
+    }
+}
+
+#[test]
+fn every_effect_combination_keeps_the_state_count() {
+    use trms::plant::Effect;
+    for e in Effect::ALL {
+        for on in [false, true] {
+            let effects = Effects::default().with(e, on);
+            let m = FullTrms::new(&Parameters::default(), effects, PadValues::default()).unwrap();
+            assert_eq!(m.equations().states().len(), FULL_STATES, "{e:?} {on}");
+        }
+    }
 }
 
 #[test]

@@ -174,6 +174,20 @@ impl FullTrms {
     /// pads `pads`.
     pub fn new(p: &Parameters, effects: Effects, pads: PadValues) -> Result<Self, BondGraphError> {
         let on = |e: Effect| effects.is_on(e);
+        for (name, v) in [
+            ("translational_stiffness", pads.translational_stiffness),
+            ("translational_damping", pads.translational_damping),
+            ("rotational_stiffness", pads.rotational_stiffness),
+            ("rotational_damping", pads.rotational_damping),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(BondGraphError::Structure {
+                    element: "pads".into(),
+                    bond: None,
+                    rule: format!("{name} must be finite and > 0, got {v}"),
+                });
+            }
+        }
         let mut g = BondGraph::new();
         let m_beam = crate::plant::beam::support_beam_mass(p);
         let (kt, rt, kr, rr) = (
