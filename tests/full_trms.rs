@@ -438,7 +438,6 @@ mod second_assembly {
                     positive: CT,
                     negative: CT,
                 },
-                thrust_axis: 0,
                 thrust_sign: 1.0,
                 drag: Some(CD),
                 bearing: BR,

@@ -450,10 +450,9 @@ pub struct RotorSpec {
     pub axis: usize,
     /// Spin inertia, kg m^2.
     pub spin_inertia: f64,
-    /// Thrust `F = C(w) w|w|` along `thrust_sign` times the thrust axis.
+    /// Thrust `F = C(w) w|w|`, applied as `thrust_sign * F` on the
+    /// velocity junction given to [`rotor`] (`thrust_at`).
     pub thrust: SignedSquare,
-    /// The body axis of the thrust (0, 1, 2).
-    pub thrust_axis: usize,
     /// +1 or -1.
     pub thrust_sign: f64,
     /// Aerodynamic drag torque `D = Cd w|w|` (`None`: no drag).

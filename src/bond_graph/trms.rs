@@ -148,7 +148,7 @@ pub struct FullTrms {
     voltage_bonds: [usize; 2],
     /// (state index of a pad's deflection, static load along it) for the
     /// rest state.
-    static_loads: Vec<(usize, f64, f64)>,
+    static_loads: Vec<(usize, f64)>,
     /// The Euler angles of every body (psi, theta, phi state indices).
     bodies: Vec<[usize; 3]>,
 }
@@ -344,7 +344,6 @@ impl FullTrms {
                     positive: p.Cmtp,
                     negative: if asym { p.Cmtn } else { p.Cmtp },
                 },
-                thrust_axis: 2,
                 thrust_sign: 1.0,
                 drag: drag.then_some(p.Cdm),
                 bearing: p.Cmv,
@@ -363,7 +362,6 @@ impl FullTrms {
                     positive: p.Cttp,
                     negative: if asym { p.Cttn } else { p.Cttp },
                 },
-                thrust_axis: 1,
                 thrust_sign: -1.0,
                 drag: drag.then_some(p.Cdt),
                 bearing: p.Ctv,
@@ -417,7 +415,7 @@ impl FullTrms {
             FULL_STATES,
             "state count of the assembly"
         );
-        let static_loads = loads.iter().map(|(c, d)| (st(c), *d, 0.0)).collect();
+        let static_loads = loads.iter().map(|(c, d)| (st(c), *d)).collect();
         let bodies = bodies
             .iter()
             .map(|b: &RigidBody| b.angle.clone().map(|a| st(&a)))
@@ -464,7 +462,7 @@ impl FullTrms {
             x[b[0]] = psi;
             x[b[1]] = -theta;
         }
-        for &(i, d, _) in &self.static_loads {
+        for &(i, d) in &self.static_loads {
             x[i] = d;
         }
         x
