@@ -23,7 +23,7 @@ use zip::{CompressionMethod, ZipWriter};
 use crate::config::Config;
 use crate::plant::Effect;
 use crate::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
-use crate::variables::units::UnknownUnit;
+use crate::variables::model_description::DescriptionError;
 use crate::variables::{table, Defaults, Value};
 
 /// The default output path, relative to the crate.
@@ -45,7 +45,7 @@ pub enum PackageError {
     Zip(#[from] zip::result::ZipError),
     /// The model description could not be generated.
     #[error(transparent)]
-    ModelDescription(#[from] UnknownUnit),
+    ModelDescription(#[from] DescriptionError),
     /// The library could not be built or found.
     #[error("the FMU binary: {0}")]
     Library(String),

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{31cb1309-9014-edaf-7da0-d42a7140948e}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="TRMS" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{b09f7fce-3516-4d62-a2fe-7fd8a032d107}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="TRMS" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="TRMS" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1"/>
     <Unit name="1/V">
@@ -15,6 +16,9 @@
     <Unit name="A">
       <BaseUnit A="1"/>
     </Unit>
+    <Unit name="A/s">
+      <BaseUnit s="-1" A="1"/>
+    </Unit>
     <Unit name="H">
       <BaseUnit kg="1" m="2" s="-2" A="-2"/>
     </Unit>
@@ -26,6 +30,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s">
+      <BaseUnit kg="1" m="2" s="-1"/>
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
@@ -94,11 +101,11 @@
     <ScalarVariable name="Ut" valueReference="1" description="Command to the tail motor&apos;s amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates" causality="input" variability="continuous">
       <Real unit="V" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch" valueReference="2" description="Pitch theta: elevation of the main-rotor end of the beam above the horizontal (&gt; 0: main rotor up)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad" displayUnit="deg"/>
+    <ScalarVariable name="pitch" valueReference="2" description="Pitch theta: elevation of the main-rotor end of the beam above the horizontal (&gt; 0: main rotor up); a continuous state" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg" nominal="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw" valueReference="3" description="Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad" displayUnit="deg"/>
+    <ScalarVariable name="yaw" valueReference="3" description="Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above; a continuous state" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg" nominal="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="pitch_rate" valueReference="4" description="Pitch rate theta&apos;" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
@@ -355,22 +362,74 @@
     <ScalarVariable name="rest_pitch" valueReference="88" description="Computed rest pitch at zero input, atan2(-G1, G2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
+    <ScalarVariable name="p_theta" valueReference="89" description="Pitch momentum p_theta (the beam&apos;s I-field, MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s" nominal="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="p_psi" valueReference="90" description="Yaw momentum p_psi" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s" nominal="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="h_m" valueReference="91" description="Main rotor spin momentum h_m = J_m w_m" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s" nominal="0.04"/>
+    </ScalarVariable>
+    <ScalarVariable name="h_t" valueReference="92" description="Tail rotor spin momentum h_t = J_t w_t" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m.s" nominal="0.006"/>
+    </ScalarVariable>
+    <ScalarVariable name="i_m" valueReference="93" description="Main armature current state (frozen, with derivative 0, when armature_inductance is off: i_main is then quasi-static)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="A" nominal="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="i_t" valueReference="94" description="Tail armature current state (frozen, with derivative 0, when armature_inductance is off: i_tail is then quasi-static)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="A" nominal="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(pitch)" valueReference="95" description="Time derivative of pitch (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(yaw)" valueReference="96" description="Time derivative of yaw (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(p_theta)" valueReference="97" description="Time derivative of p_theta (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" derivative="90"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(p_psi)" valueReference="98" description="Time derivative of p_psi (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" derivative="91"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(h_m)" valueReference="99" description="Time derivative of h_m (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" derivative="92"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(h_t)" valueReference="100" description="Time derivative of h_t (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="N.m" derivative="93"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(i_m)" valueReference="101" description="Time derivative of i_m (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="A/s" derivative="94"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(i_t)" valueReference="102" description="Time derivative of i_t (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="A/s" derivative="95"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies="1"/>
-      <Unknown index="10" dependencies="2"/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies=""/>
-      <Unknown index="14" dependencies="1 2"/>
+      <Unknown index="3" dependencies="3"/>
+      <Unknown index="4" dependencies="4"/>
+      <Unknown index="5" dependencies="90 93"/>
+      <Unknown index="6" dependencies="3 91 92"/>
+      <Unknown index="7" dependencies="3 91 92"/>
+      <Unknown index="8" dependencies="90 93"/>
+      <Unknown index="9" dependencies="1 3 91 92 94"/>
+      <Unknown index="10" dependencies="2 90 93 95"/>
+      <Unknown index="11" dependencies="92"/>
+      <Unknown index="12" dependencies="93"/>
+      <Unknown index="13" dependencies="3 4 90 91 92 93 94 95"/>
+      <Unknown index="14" dependencies="1 2 3 90 91 92 93 94 95"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="96" dependencies="90 93"/>
+      <Unknown index="97" dependencies="3 91 92"/>
+      <Unknown index="98" dependencies="3 90 91 92 93"/>
+      <Unknown index="99" dependencies="3 4 91 92 93"/>
+      <Unknown index="100" dependencies="1 3 91 92 94"/>
+      <Unknown index="101" dependencies="2 90 93 95"/>
+      <Unknown index="102" dependencies="1 3 91 92 94"/>
+      <Unknown index="103" dependencies="2 90 93 95"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3"/>
       <Unknown index="4"/>
@@ -385,6 +444,20 @@
       <Unknown index="13"/>
       <Unknown index="14"/>
       <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

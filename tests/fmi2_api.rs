@@ -433,9 +433,6 @@ fn refused_instantiations() {
     assert!(log.lock().unwrap()[0]
         .text
         .contains("is not this FMU's GUID"));
-    let (c, log) = instantiate_with("x", fmi2_type::MODEL_EXCHANGE, &ok, None);
-    assert!(c.is_null());
-    assert!(log.lock().unwrap()[0].text.contains("Co-Simulation only"));
     let (c, _) = instantiate_with("", cs, &ok, None);
     assert!(c.is_null());
     let (c, _) = instantiate_with("x", 7, &ok, None);
@@ -591,8 +588,11 @@ fn input_derivatives() {
         );
         fmi2Reset(ramp.c);
         ramp.start(None);
+        // A parameter is no known of a directional derivative.
+        let (unknown, known, seed) = (vr("pitch_rate"), vr("Ram"), 1.0);
+        let mut dv = 0.0;
         assert_eq!(
-            fmi2GetDirectionalDerivative(ramp.c, null(), 0, null(), 0, null(), null_mut()),
+            fmi2GetDirectionalDerivative(ramp.c, &unknown, 1, &known, 1, &seed, &mut dv),
             ERR
         );
     }
@@ -790,11 +790,14 @@ fn logging_rules() {
 }
 
 #[test]
-fn model_exchange_functions_refuse() {
+fn model_exchange_functions_refuse_in_co_simulation() {
     let f = Fmu::running(None);
     unsafe {
         assert_eq!(fmi2SetTime(f.c, 0.0), ERR);
-        assert!(f.last().text.contains("Co-Simulation only"));
+        assert!(f
+            .last()
+            .text
+            .contains("fmi2SetTime is not a function of Co-Simulation instances"));
         assert_eq!(fmi2EnterEventMode(f.c), ERR);
         assert_eq!(fmi2GetDerivatives(f.c, null_mut(), 0), ERR);
         assert_eq!(fmi2NewDiscreteStates(null_mut(), null_mut()), ERR);

@@ -103,6 +103,7 @@ fn structure_follows_the_standard() {
 
     // Top-level order per the XSD.
     let order = [
+        "ModelExchange",
         "CoSimulation",
         "UnitDefinitions",
         "LogCategories",
@@ -121,6 +122,21 @@ fn structure_follows_the_standard() {
         .find(|e| path_is(e, &["fmiModelDescription", "CoSimulation"]))
         .unwrap();
     assert_eq!(cs.attributes["modelIdentifier"], "TRMS");
+    let me = elements
+        .iter()
+        .find(|e| path_is(e, &["fmiModelDescription", "ModelExchange"]))
+        .unwrap();
+    assert_eq!(me.attributes["modelIdentifier"], "TRMS", "one binary");
+    for flag in [
+        "canGetAndSetFMUstate",
+        "canSerializeFMUstate",
+        "providesDirectionalDerivative",
+        "completedIntegratorStepNotNeeded",
+    ] {
+        assert_eq!(me.attributes[flag], "true", "ModelExchange {flag}");
+    }
+    assert_eq!(cs.attributes["providesDirectionalDerivative"], "true");
+    assert_eq!(root.attributes["numberOfEventIndicators"], "0");
     for flag in [
         "canHandleVariableCommunicationStepSize",
         "canGetAndSetFMUstate",
@@ -186,7 +202,7 @@ fn structure_follows_the_standard() {
         match causality {
             "input" => assert!(has_start && initial.is_none(), "{name}"),
             "parameter" => assert!(has_start && initial == Some("exact"), "{name}"),
-            "output" | "calculatedParameter" => {
+            "output" | "calculatedParameter" | "local" => {
                 assert!(!has_start && initial == Some("calculated"), "{name}")
             }
             other => panic!("unexpected causality {other}"),
@@ -207,6 +223,13 @@ fn structure_follows_the_standard() {
             .collect()
     };
     let expected_outputs = index_of(&|v| v.attributes["causality"] == "output");
+    // States: the variables some `derivative` attribute points to.
+    let derivative_of = |k: usize| types[k].attributes.get("derivative").map(|d| d.parse::<usize>().unwrap());
+    let states: BTreeSet<usize> = (0..types.len()).filter_map(derivative_of).collect();
+    let derivatives: Vec<usize> = (0..types.len())
+        .filter(|&k| derivative_of(k).is_some())
+        .map(|k| k + 1)
+        .collect();
     let expected_initial = index_of(&|v| {
         let c = v.attributes["causality"].as_str();
         let i = v
@@ -214,7 +237,11 @@ fn structure_follows_the_standard() {
             .get("initial")
             .map(String::as_str)
             .unwrap_or("calculated");
-        (c == "output" && i != "exact") || c == "calculatedParameter"
+        let k: usize = v.attributes["valueReference"].parse::<usize>().unwrap() + 1;
+        let continuous = states.contains(&k) || derivatives.contains(&k);
+        (c == "output" && i != "exact")
+            || c == "calculatedParameter"
+            || (continuous && i != "exact")
     });
     let listed = |section: &str| -> Vec<usize> {
         elements
@@ -230,9 +257,17 @@ fn structure_follows_the_standard() {
     };
     assert_eq!(listed("Outputs"), expected_outputs);
     assert_eq!(listed("InitialUnknowns"), expected_initial);
+    assert_eq!(listed("Derivatives"), derivatives, "every derivative, in order");
     assert_eq!(expected_outputs.len(), 12);
-    // Output dependencies name inputs only.
-    let inputs = index_of(&|v| v.attributes["causality"] == "input");
+    assert_eq!(states.len(), 8);
+    // Every state has a positive nominal.
+    for &k in &states {
+        let n: f64 = types[k - 1].attributes["nominal"].parse().unwrap();
+        assert!(n > 0.0);
+    }
+    // Output and derivative dependencies name inputs and states only.
+    let mut inputs = index_of(&|v| v.attributes["causality"] == "input");
+    inputs.extend(states.iter().copied());
     for e in elements.iter().filter(|e| {
         path_is(
             e,
@@ -240,6 +275,14 @@ fn structure_follows_the_standard() {
                 "fmiModelDescription",
                 "ModelStructure",
                 "Outputs",
+                "Unknown",
+            ],
+        ) || path_is(
+            e,
+            &[
+                "fmiModelDescription",
+                "ModelStructure",
+                "Derivatives",
                 "Unknown",
             ],
         )
@@ -251,4 +294,83 @@ fn structure_follows_the_standard() {
             );
         }
     }
+}
+
+/// The dependencies of Outputs and Derivatives are exactly the non-zero
+/// partial derivatives found by central differences of the nonlinear
+/// plant (its rates and outputs, not its Jacobians), over every effect
+/// combination, at three generic points of this test's own.
+#[test]
+fn dependencies_are_the_non_zeros_of_central_differences() {
+    use trms::plant::{Effect, Effects, Inputs, Parameters, Plant, State, OUTPUT_NAMES};
+    let text = generated();
+    let elements = parse(&text);
+    let variables: Vec<&Element> = elements
+        .iter()
+        .filter(|e| path_is(e, &["fmiModelDescription", "ModelVariables", "ScalarVariable"]))
+        .collect();
+    let name_of = |index: usize| variables[index - 1].attributes["name"].clone();
+    let listed = |section: &str| -> BTreeMap<String, BTreeSet<String>> {
+        elements
+            .iter()
+            .filter(|e| path_is(e, &["fmiModelDescription", "ModelStructure", section, "Unknown"]))
+            .map(|e| {
+                let deps = e.attributes["dependencies"]
+                    .split_whitespace()
+                    .map(|d| name_of(d.parse().unwrap()))
+                    .collect();
+                (name_of(e.attributes["index"].parse().unwrap()), deps)
+            })
+            .collect()
+    };
+    let state_names = ["pitch", "yaw", "p_theta", "p_psi", "h_m", "h_t", "i_m", "i_t"];
+    let known_names: Vec<&str> = state_names.iter().copied().chain(["Um", "Ut"]).collect();
+    let mut found_der: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut found_out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for s in state_names {
+        found_der.insert(format!("der({s})"), BTreeSet::new());
+    }
+    for o in OUTPUT_NAMES {
+        found_out.insert(o.to_string(), BTreeSet::new());
+    }
+    let points = [
+        ([0.12, 0.45, -0.031, 0.017, 0.052, -0.0081, 0.8, -0.35], [0.9, 1.3]),
+        ([-0.5, -1.2, 0.007, -0.04, -0.012, 0.0031, -0.2, 0.6], [-1.4, -0.7]),
+        ([1.1, 0.3, 0.02, 0.002, 0.03, 0.004, 0.1, 0.1], [2.1, 0.2]),
+    ];
+    for bits in 0..(1u16 << Effect::ALL.len()) {
+        let plant = Plant::new(Parameters::default(), Effects::from_bits(bits).unwrap()).unwrap();
+        for (x, u) in points {
+            let x = State::from(x);
+            let eval = |z: &[f64; 10]| {
+                let xs = State::from_column_slice(&z[..8]);
+                let us = Inputs { um: z[8], ut: z[9] };
+                (plant.derivatives(&xs, &us), plant.outputs(&xs, &us).to_array())
+            };
+            let mut z = [0.0; 10];
+            z[..8].copy_from_slice(x.as_slice());
+            z[8] = u[0];
+            z[9] = u[1];
+            for j in 0..10 {
+                let h = 1e-6 * z[j].abs().max(1e-3);
+                let (mut a, mut b) = (z, z);
+                a[j] += h;
+                b[j] -= h;
+                let (da, ya) = eval(&a);
+                let (db, yb) = eval(&b);
+                for i in 0..8 {
+                    if da[i] != db[i] {
+                        found_der.get_mut(&format!("der({})", state_names[i])).unwrap().insert(known_names[j].to_string());
+                    }
+                }
+                for i in 0..OUTPUT_NAMES.len() {
+                    if ya[i] != yb[i] {
+                        found_out.get_mut(OUTPUT_NAMES[i]).unwrap().insert(known_names[j].to_string());
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(listed("Derivatives"), found_der);
+    assert_eq!(listed("Outputs"), found_out);
 }

@@ -22,6 +22,15 @@ pub enum FmuError {
         /// The instance's state.
         state: &'static str,
     },
+    /// A function of the other interface (a Model-Exchange function in a
+    /// Co-Simulation instance or the reverse).
+    #[error("Illegal call sequence: {function} is not a function of {interface} instances")]
+    WrongInterface {
+        /// The function called.
+        function: &'static str,
+        /// The instance's interface.
+        interface: &'static str,
+    },
     /// A NULL pointer where the standard requires a valid one.
     #[error("argument '{0}' is NULL")]
     NullArgument(&'static str),

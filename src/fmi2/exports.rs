@@ -1,6 +1,8 @@
-//! The exported C functions of FMI 2.0 (section 2.1 common, 4.2
-//! Co-Simulation, and the Model-Exchange ones of section 3.2, which answer
-//! fmi2Error), unprefixed, as `binaries/linux64/TRMS.so` must export them.
+//! The exported C functions of FMI 2.0 (section 2.1 common, 3.2 Model
+//! Exchange, 4.2 Co-Simulation), unprefixed, as `binaries/linux64/TRMS.so`
+//! must export them. One binary serves both interfaces: fmi2Instantiate's
+//! fmuType chooses the instance's state machine, and every function's mask
+//! names the interfaces it belongs to (see [`super::instance`]).
 //!
 //! Every function: catches panics (none crosses the boundary); refuses a
 //! NULL or foreign component pointer (fmi2Error; a magic number in the
@@ -24,7 +26,7 @@ use crate::variables::{Type, Value};
 
 use super::error::FmuError;
 use super::fmu_state::{FmuStateError, Saved};
-use super::instance::{mask, Instance, Mask};
+use super::instance::{mask, Instance, Interface, Mask};
 use super::logging::{Category, Logger};
 use super::types::*;
 
@@ -269,7 +271,7 @@ fn resource_config(location: Option<&str>, logger: &Logger) -> Result<Config, Fm
 }
 
 /// fmi2Instantiate (section 2.1.5): checks the name, the type
-/// (Co-Simulation only), the GUID and the callbacks, reads the resources'
+/// (Model Exchange or Co-Simulation), the GUID and the callbacks, reads the resources'
 /// configuration; NULL (with a logged reason) on any refusal.
 ///
 /// # Safety
@@ -315,18 +317,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 Some("") => return refuse("instanceName is empty".into()),
                 Some(_) => {}
             }
-            match fmu_type {
-                fmi2_type::CO_SIMULATION => {}
-                fmi2_type::MODEL_EXCHANGE => return refuse(
-                    "fmuType fmi2ModelExchange is refused: this FMU implements Co-Simulation only"
-                        .into(),
-                ),
+            let interface = match fmu_type {
+                fmi2_type::CO_SIMULATION => Interface::CoSimulation,
+                fmi2_type::MODEL_EXCHANGE => Interface::ModelExchange,
                 other => {
                     return refuse(format!(
                         "fmuType {other} is neither fmi2ModelExchange nor fmi2CoSimulation"
                     ))
                 }
-            }
+            };
             let ours = guid();
             match given_guid {
                 Some(g) if g == ours => {}
@@ -340,7 +339,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             logger.info(Category::Events, "fmi2Instantiate: instantiated");
             let component = Box::new(Component {
                 magic: COMPONENT_MAGIC,
-                instance: Instance::new(logger, config),
+                instance: Instance::new(logger, config, interface),
             });
             Box::into_raw(component).cast::<c_void>()
         });
@@ -814,30 +813,33 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     }
 }
 
-/// fmi2GetDirectionalDerivative: not provided.
+/// fmi2GetDirectionalDerivative (section 2.1.9): see
+/// [`Instance::directional_derivative`]. Both interfaces.
 ///
 /// # Safety
-/// `c` from fmi2Instantiate.
+/// FMI 2.0 contract: arrays of `n_unknown` and `n_known` elements.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Fmi2Component,
-    _v_unknown_ref: *const Fmi2ValueReference,
-    _n_unknown: usize,
-    _v_known_ref: *const Fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const Fmi2Real,
-    _dv_unknown: *mut Fmi2Real,
+    v_unknown_ref: *const Fmi2ValueReference,
+    n_unknown: usize,
+    v_known_ref: *const Fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const Fmi2Real,
+    dv_unknown: *mut Fmi2Real,
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
         guard(
             c,
             "fmi2GetDirectionalDerivative",
-            mask::GET_DERIVATIVES,
-            |_| {
-                Err(FmuError::Unsupported(
-                    "providesDirectionalDerivative is false",
-                ))
+            mask::DIRECTIONAL,
+            |inst| {
+                let unknowns = slice(v_unknown_ref, n_unknown, "vUnknown_ref")?;
+                let knowns = slice(v_known_ref, n_known, "vKnown_ref")?;
+                let seed = slice(dv_known, n_known, "dvKnown")?;
+                let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
+                inst.directional_derivative(unknowns, knowns, seed, out)
             },
         )
     }
@@ -862,7 +864,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetRealInputDerivatives", mask::SET, |inst| {
+        guard(c, "fmi2SetRealInputDerivatives", mask::SET_INPUT_DERIVATIVES, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let orders = slice(order, nvr, "order")?;
             let values = slice(value, nvr, "value")?;
@@ -888,7 +890,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
         guard(
             c,
             "fmi2GetRealOutputDerivatives",
-            mask::GET_DERIVATIVES,
+            mask::GET_OUTPUT_DERIVATIVES,
             |_| Err(FmuError::Unsupported("maxOutputDerivativeOrder is 0")),
         )
     }
@@ -922,7 +924,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2CancelStep", mask::ANY, |_| {
+        guard(c, "fmi2CancelStep", mask::CANCEL, |_| {
             Err(FmuError::InvalidArgument(
                 "not in stepInProgress: fmi2DoStep is synchronous, there is no step to cancel"
                     .into(),
@@ -1055,47 +1057,218 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 }
 
 // ---------------------------------------------------------------------
-// Model Exchange (section 3.2): not implemented, fmi2Error with a reason
+// Model Exchange (section 3.2)
 // ---------------------------------------------------------------------
 
-const NO_MODEL_EXCHANGE: &str = "Model Exchange: this FMU implements Co-Simulation only";
-
-macro_rules! model_exchange {
-    ($( $(#[$doc:meta])* $name:ident ( $( $arg:ident : $ty:ty ),* ); )*) => {$(
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// `c` from fmi2Instantiate (no other argument is read).
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: Fmi2Component $(, $arg: $ty)*) -> Fmi2Status {
-            $( let _ = $arg; )*
-            // SAFETY: forwarded contract.
-            unsafe { guard(c, stringify!($name), mask::ANY, |_| Err(FmuError::Unsupported(NO_MODEL_EXCHANGE))) }
-        }
-    )*};
+/// fmi2EnterEventMode.
+///
+/// # Safety
+/// `c` from fmi2Instantiate.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(
+            c,
+            "fmi2EnterEventMode",
+            mask::EVENT_OR_CONTINUOUS,
+            Instance::enter_event_mode,
+        )
+    }
 }
 
-model_exchange! {
-    /// fmi2EnterEventMode (Model Exchange): fmi2Error.
-    fmi2EnterEventMode();
-    /// fmi2NewDiscreteStates (Model Exchange): fmi2Error.
-    fmi2NewDiscreteStates(event_info: *mut Fmi2EventInfo);
-    /// fmi2EnterContinuousTimeMode (Model Exchange): fmi2Error.
-    fmi2EnterContinuousTimeMode();
-    /// fmi2CompletedIntegratorStep (Model Exchange): fmi2Error.
-    fmi2CompletedIntegratorStep(no_set_prior: Fmi2Boolean, enter_event_mode: *mut Fmi2Boolean, terminate_simulation: *mut Fmi2Boolean);
-    /// fmi2SetTime (Model Exchange): fmi2Error.
-    fmi2SetTime(time: Fmi2Real);
-    /// fmi2SetContinuousStates (Model Exchange): fmi2Error.
-    fmi2SetContinuousStates(x: *const Fmi2Real, nx: usize);
-    /// fmi2GetDerivatives (Model Exchange): fmi2Error.
-    fmi2GetDerivatives(derivatives: *mut Fmi2Real, nx: usize);
-    /// fmi2GetEventIndicators (Model Exchange): fmi2Error.
-    fmi2GetEventIndicators(event_indicators: *mut Fmi2Real, ni: usize);
-    /// fmi2GetContinuousStates (Model Exchange): fmi2Error.
-    fmi2GetContinuousStates(x: *mut Fmi2Real, nx: usize);
-    /// fmi2GetNominalsOfContinuousStates (Model Exchange): fmi2Error.
-    fmi2GetNominalsOfContinuousStates(x_nominal: *mut Fmi2Real, nx: usize);
+/// fmi2NewDiscreteStates: the model has no events; the event info says
+/// that nothing needs an update and no time event is defined.
+///
+/// # Safety
+/// FMI 2.0 contract: `event_info` valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: Fmi2Component,
+    event_info: *mut Fmi2EventInfo,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2NewDiscreteStates", mask::EVENT, |inst| {
+            let slot = out(event_info, "fmi2EventInfo")?;
+            let info = inst.new_discrete_states()?;
+            let b = |x: bool| if x { FMI2_TRUE } else { FMI2_FALSE };
+            *slot = Fmi2EventInfo {
+                new_discrete_states_needed: b(info.new_discrete_states_needed),
+                terminate_simulation: b(info.terminate_simulation),
+                nominals_of_continuous_states_changed: b(info.nominals_changed),
+                values_of_continuous_states_changed: b(info.values_changed),
+                next_event_time_defined: b(info.next_event_time.is_some()),
+                next_event_time: info.next_event_time.unwrap_or(0.0),
+            };
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2EnterContinuousTimeMode.
+///
+/// # Safety
+/// `c` from fmi2Instantiate.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(
+            c,
+            "fmi2EnterContinuousTimeMode",
+            mask::EVENT,
+            Instance::enter_continuous_time_mode,
+        )
+    }
+}
+
+/// fmi2CompletedIntegratorStep: never asks for event mode or termination.
+///
+/// # Safety
+/// FMI 2.0 contract: both flags valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: Fmi2Component,
+    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean,
+    enter_event_mode: *mut Fmi2Boolean,
+    terminate_simulation: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2CompletedIntegratorStep", mask::CONTINUOUS, |inst| {
+            let enter = out(enter_event_mode, "enterEventMode")?;
+            let terminate = out(terminate_simulation, "terminateSimulation")?;
+            let (e, t) = inst.completed_integrator_step()?;
+            *enter = Fmi2Boolean::from(e);
+            *terminate = Fmi2Boolean::from(t);
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetTime.
+///
+/// # Safety
+/// `c` from fmi2Instantiate.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, time: Fmi2Real) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2SetTime", mask::EVENT_OR_CONTINUOUS, |inst| {
+            inst.set_time(time)
+        })
+    }
+}
+
+/// fmi2SetContinuousStates: all eight states, finite, or nothing.
+///
+/// # Safety
+/// FMI 2.0 contract: `x` an array of `nx` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: Fmi2Component,
+    x: *const Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2SetContinuousStates", mask::CONTINUOUS, |inst| {
+            if x.is_null() {
+                return Err(FmuError::NullArgument("x"));
+            }
+            inst.set_continuous_states(slice(x, nx, "x")?)
+        })
+    }
+}
+
+/// An ME output array of `n` elements that must not be NULL (even for
+/// a wrong `n`, which the instance then refuses by name).
+///
+/// # Safety
+/// As [`slice_mut`].
+unsafe fn states_out<'a>(p: *mut Fmi2Real, n: usize, name: &'static str) -> Result<&'a mut [f64], FmuError> {
+    if p.is_null() {
+        return Err(FmuError::NullArgument(name));
+    }
+    // SAFETY: per the contract.
+    unsafe { slice_mut(p, n, name) }
+}
+
+/// fmi2GetDerivatives.
+///
+/// # Safety
+/// FMI 2.0 contract: `derivatives` an array of `nx` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(
+    c: Fmi2Component,
+    derivatives: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2GetDerivatives", mask::GET_DERIVATIVES, |inst| {
+            inst.get_derivatives(states_out(derivatives, nx, "derivatives")?)
+        })
+    }
+}
+
+/// fmi2GetEventIndicators: the model has none (ni must be 0).
+///
+/// # Safety
+/// `c` from fmi2Instantiate (`event_indicators` is never written).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: Fmi2Component,
+    _event_indicators: *mut Fmi2Real,
+    ni: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2GetEventIndicators", mask::GET_STATES, |inst| {
+            inst.get_event_indicators(ni)
+        })
+    }
+}
+
+/// fmi2GetContinuousStates.
+///
+/// # Safety
+/// FMI 2.0 contract: `x` an array of `nx` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(
+    c: Fmi2Component,
+    x: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(c, "fmi2GetContinuousStates", mask::GET_STATES, |inst| {
+            inst.get_continuous_states(states_out(x, nx, "x")?)
+        })
+    }
+}
+
+/// fmi2GetNominalsOfContinuousStates: the `nominal` attributes of the
+/// model description.
+///
+/// # Safety
+/// FMI 2.0 contract: `x_nominal` an array of `nx` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: Fmi2Component,
+    x_nominal: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard(
+            c,
+            "fmi2GetNominalsOfContinuousStates",
+            mask::NOMINALS,
+            |inst| inst.get_nominals(states_out(x_nominal, nx, "x_nominal")?),
+        )
+    }
 }
 
 #[cfg(test)]

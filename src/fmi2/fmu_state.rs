@@ -1,12 +1,13 @@
 //! FMU states (FMI 2.0 section 2.1.8): a saved copy of an instance, and
 //! its serialized byte form.
 //!
-//! A saved state is plain data (no pointers): the state machine, the
-//! settings, and the simulation's [`Snapshot`]. Restoring it rebuilds the
-//! simulation with `Simulation::restore`, which reproduces the trajectory
-//! to the last bit.
+//! A saved state is plain data (no pointers): the interface, the state
+//! machine, the settings, and the simulation's [`Snapshot`] (CS) or the
+//! time and continuous state (ME). Restoring it rebuilds the simulation
+//! with `Simulation::restore`, which reproduces the trajectory to the last
+//! bit, or the ME plant from the settings.
 //!
-//! Byte format, version 1, every number little-endian:
+//! Byte format, version 3, every number little-endian:
 //!
 //! | field | bytes |
 //! | --- | --- |
@@ -26,16 +27,17 @@
 
 use thiserror::Error;
 
-use crate::plant::{Effects, Inputs, State, PARAMETERS, STATES};
+use crate::plant::{Effects, Inputs, Plant, State, PARAMETERS, STATES};
 use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot};
 use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
-use super::instance::{MachineState, Settings};
+use super::instance::{Interface, MachineState, Settings};
+use super::model_exchange::Continuous;
 
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -50,7 +52,7 @@ pub enum FmuStateError {
     #[error("serialized FMU state: bad magic (not a TRMS FMU state)")]
     Magic,
     /// Another format version.
-    #[error("serialized FMU state: format version {0} (this FMU reads version 1)")]
+    #[error("serialized FMU state: format version {0} (this FMU reads version {FORMAT_VERSION})")]
     Version(u32),
     /// From another model (interface).
     #[error("serialized FMU state: it belongs to the model with GUID {0}")]
@@ -69,12 +71,16 @@ pub enum FmuStateError {
 /// A saved instance state (what an fmi2FMUstate points to).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Saved {
+    /// The interface of the instance that saved it.
+    pub interface: Interface,
     /// The state machine's state.
     pub machine: MachineState,
     /// The settings.
     pub settings: Settings,
-    /// The simulation, once initialized.
+    /// CS: the simulation, once initialized.
     pub snapshot: Option<Snapshot>,
+    /// ME: the time and the continuous state, once initialized.
+    pub continuous: Option<(f64, State)>,
 }
 
 /// FNV-1a, 64 bit.
@@ -166,29 +172,50 @@ fn effects(bits: u16) -> Result<Effects, FmuStateError> {
 }
 
 impl Saved {
-    /// Checks the state and rebuilds its simulation (if any): every value
-    /// is validated, since a state may come from bytes.
-    pub fn check(&self) -> Result<Option<Simulation>, FmuStateError> {
+    /// Checks the state and rebuilds its simulation (CS) or continuous
+    /// state (ME), if any: every value is validated, since a state may
+    /// come from bytes.
+    #[allow(clippy::type_complexity)]
+    pub fn check(&self) -> Result<(Option<Simulation>, Option<Continuous>), FmuStateError> {
         self.settings.validate().map_err(FmuStateError::Invalid)?;
-        let needs_simulation = matches!(
-            self.machine,
-            MachineState::StepComplete | MachineState::StepFailed | MachineState::Terminated
-        );
-        let forbids_simulation = matches!(
-            self.machine,
-            MachineState::Instantiated | MachineState::InitializationMode
-        );
-        match (&self.snapshot, needs_simulation, forbids_simulation) {
-            (None, true, _) => Err(FmuStateError::Invalid(format!(
-                "state {} without a simulation",
+        let invalid = |why: &str| {
+            Err(FmuStateError::Invalid(format!(
+                "{} state {} {why}",
+                self.interface.name(),
                 self.machine.name()
-            ))),
-            (Some(_), _, true) => Err(FmuStateError::Invalid(format!(
-                "state {} with a simulation",
-                self.machine.name()
-            ))),
-            (Some(s), _, _) => Ok(Some(Simulation::restore(s)?)),
-            (None, _, _) => Ok(None),
+            )))
+        };
+        if self.machine.interface().is_some_and(|i| i != self.interface) {
+            return invalid("belongs to the other interface");
+        }
+        let running = self.snapshot.is_some() || self.continuous.is_some();
+        let error = self.machine == MachineState::Error;
+        if !error && running != self.machine.is_running() {
+            return invalid(if running {
+                "with a running model"
+            } else {
+                "without a running model"
+            });
+        }
+        match (self.interface, &self.snapshot, &self.continuous) {
+            (Interface::CoSimulation, s, None) => {
+                Ok((s.as_ref().map(Simulation::restore).transpose()?, None))
+            }
+            (Interface::ModelExchange, None, c) => {
+                let c = match c {
+                    Some((t, x)) => {
+                        let config = &self.settings.config;
+                        let plant = Plant::new(config.parameters, config.effects)
+                            .map_err(SimulationError::from)?;
+                        Some(
+                            Continuous::restore(plant, *t, *x).map_err(SimulationError::from)?,
+                        )
+                    }
+                    None => None,
+                };
+                Ok((None, c))
+            }
+            _ => invalid("with the other interface's model"),
         }
     }
 
@@ -200,8 +227,10 @@ impl Saved {
     /// states, input values, slopes, reference time, integrator memory
     /// next/previous step and previous error, the 5 statistics counters
     /// u64, input-changed u8, internal step past the time present u8 and
-    /// then its t0, t1 and 4 x 8 values x0, x1, d2, d3). Format version 2
-    /// added the last two fields.
+    /// then its t0, t1 and 4 x 8 values x0, x1, d2, d3); the interface
+    /// (u8, 0 ME, 1 CS), continuous state present u8, and then the time
+    /// and the 8 states. Format version 2 added the pending step and
+    /// input-changed fields, version 3 the interface and the ME state.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -256,6 +285,15 @@ impl Saved {
                     write_state(w, v);
                 }
             }
+        }
+        w.u8(match self.interface {
+            Interface::ModelExchange => 0,
+            Interface::CoSimulation => 1,
+        });
+        w.bool(self.continuous.is_some());
+        if let Some((t, x)) = &self.continuous {
+            w.f64(*t);
+            write_state(w, x);
         }
     }
 
@@ -340,10 +378,22 @@ impl Saved {
         } else {
             None
         };
+        let interface = match r.u8()? {
+            0 => Interface::ModelExchange,
+            1 => Interface::CoSimulation,
+            b => return Err(FmuStateError::Invalid(format!("interface code {b}"))),
+        };
+        let continuous = if r.bool()? {
+            Some((r.f64()?, read_state(r)?))
+        } else {
+            None
+        };
         Ok(Saved {
+            interface,
             machine,
             settings,
             snapshot,
+            continuous,
         })
     }
 

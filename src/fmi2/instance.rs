@@ -1,8 +1,17 @@
-//! One FMU instance: the state machine of FMI 2.0 Co-Simulation (section
-//! 4.2.4), the model's settings before initialization, the running
-//! [`Simulation`] after it, and the Get/Set dispatch of the variables
-//! table. No C here: the exported functions in [`super::exports`] check
-//! pointers and call these methods.
+//! One FMU instance: the state machines of FMI 2.0 Co-Simulation (section
+//! 4.2.4) and Model Exchange (section 3.2.3) on one set of states and one
+//! mask table, the model's settings before initialization, the running
+//! [`Simulation`] (CS) or [`Continuous`] state (ME) after it, and the
+//! Get/Set dispatch of the variables table. No C here: the exported
+//! functions in [`super::exports`] check pointers and call these methods.
+//!
+//! The masks: every function has one [`Mask`], the states it is allowed in
+//! plus the interfaces it belongs to ([`mask::CS`], [`mask::ME`]); a call
+//! passes when both the instance's state and its interface are in the mask.
+//! The states that only one interface reaches (stepComplete, eventMode,
+//! ...) need no interface bit of their own, but the shared ones
+//! (instantiated, terminated, error, ...) do: fmi2GetRealStatus in an ME
+//! instance's terminated state is refused by the interface bit.
 //!
 //! Choices, each documented where it is made:
 //! - Every call that returns fmi2Error moves the instance to the `error`
@@ -20,7 +29,7 @@
 
 use crate::config::Config;
 use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
-use crate::plant::{Effect, Inputs, Outputs, Plant, State, PARAMETERS};
+use crate::plant::{Effect, Inputs, Plant, State, OUTPUTS, OUTPUT_NAMES, PARAMETERS, STATES};
 use crate::simulation::{Simulation, TOLERANCE_RANGE};
 use crate::variables::model_description::guid;
 use crate::variables::{
@@ -29,12 +38,14 @@ use crate::variables::{
 
 use super::error::FmuError;
 use super::fmu_state::Saved;
+use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
 use super::logging::{Category, Logger};
 use super::types::Fmi2Status;
 
-/// The states of FMI 2.0 CS (section 4.2.4) that this FMU can be in.
-/// stepInProgress and stepCanceled never occur (fmi2DoStep is
-/// synchronous), nor does fatal (no error corrupts the process).
+/// The states of FMI 2.0 CS (section 4.2.4) and ME (section 3.2.3) that
+/// this FMU can be in. stepInProgress and stepCanceled never occur
+/// (fmi2DoStep is synchronous), nor does fatal (no error corrupts the
+/// process).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MachineState {
     /// After fmi2Instantiate or fmi2Reset.
@@ -50,17 +61,23 @@ pub enum MachineState {
     Terminated,
     /// After any fmi2Error.
     Error,
+    /// ME: after fmi2ExitInitializationMode or fmi2EnterEventMode.
+    EventMode,
+    /// ME: after fmi2EnterContinuousTimeMode (the importer integrates).
+    ContinuousTimeMode,
 }
 
 impl MachineState {
     /// Every state, in code order (also the serialized code).
-    pub const ALL: [MachineState; 6] = [
+    pub const ALL: [MachineState; 8] = [
         MachineState::Instantiated,
         MachineState::InitializationMode,
         MachineState::StepComplete,
         MachineState::StepFailed,
         MachineState::Terminated,
         MachineState::Error,
+        MachineState::EventMode,
+        MachineState::ContinuousTimeMode,
     ];
 
     /// The state's bit in a [`Mask`].
@@ -77,37 +94,155 @@ impl MachineState {
             MachineState::StepFailed => "stepFailed",
             MachineState::Terminated => "terminated",
             MachineState::Error => "error",
+            MachineState::EventMode => "eventMode",
+            MachineState::ContinuousTimeMode => "continuousTimeMode",
+        }
+    }
+
+    /// The interface whose state machine has this state, if only one has.
+    pub fn interface(self) -> Option<Interface> {
+        match self {
+            MachineState::StepComplete | MachineState::StepFailed => Some(Interface::CoSimulation),
+            MachineState::EventMode | MachineState::ContinuousTimeMode => {
+                Some(Interface::ModelExchange)
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether the running model exists in this state (after
+    /// initialization; in error it may or may not).
+    pub fn is_running(self) -> bool {
+        !matches!(
+            self,
+            MachineState::Instantiated | MachineState::InitializationMode | MachineState::Error
+        )
+    }
+}
+
+/// The interface an instance was created for (fmi2Instantiate's fmuType).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    /// fmi2ModelExchange.
+    ModelExchange,
+    /// fmi2CoSimulation.
+    CoSimulation,
+}
+
+impl Interface {
+    /// The interface's bit in a [`Mask`].
+    pub fn bit(self) -> Mask {
+        match self {
+            Interface::ModelExchange => mask::ME,
+            Interface::CoSimulation => mask::CS,
+        }
+    }
+
+    /// The interface's name in the standard.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
         }
     }
 }
 
-/// A set of states in which a function may be called.
+/// A set of states in which a function may be called, and the
+/// interfaces it belongs to (bits 8 and 9).
 pub type Mask = u32;
 
-/// The allowed-state masks of section 4.2.4 (Co-Simulation).
+/// The allowed-state masks of sections 4.2.4 (Co-Simulation) and 3.2.3
+/// (Model Exchange): one table for both interfaces.
 pub mod mask {
     use super::{MachineState::*, Mask};
-    /// Every state (SetDebugLogging, Reset, FreeInstance, FMU-state functions).
-    pub const ANY: Mask = (1 << 6) - 1;
+    const fn s(states: &[super::MachineState]) -> Mask {
+        let mut m = 0;
+        let mut k = 0;
+        while k < states.len() {
+            m |= 1 << states[k] as u32;
+            k += 1;
+        }
+        m
+    }
+    /// Functions of Co-Simulation instances.
+    pub const CS: Mask = 1 << 8;
+    /// Functions of Model-Exchange instances.
+    pub const ME: Mask = 1 << 9;
+    const BOTH: Mask = CS | ME;
+    /// Every state of either interface (SetDebugLogging, Reset,
+    /// FreeInstance, FMU-state functions).
+    pub const ANY: Mask = ((1 << super::MachineState::ALL.len()) - 1) | BOTH;
     /// fmi2SetupExperiment, fmi2EnterInitializationMode.
-    pub const INSTANTIATED: Mask = 1 << Instantiated as u32;
+    pub const INSTANTIATED: Mask = s(&[Instantiated]) | BOTH;
     /// fmi2ExitInitializationMode.
-    pub const INITIALIZATION: Mask = 1 << InitializationMode as u32;
+    pub const INITIALIZATION: Mask = s(&[InitializationMode]) | BOTH;
     /// fmi2DoStep.
-    pub const STEP_COMPLETE: Mask = 1 << StepComplete as u32;
-    /// fmi2Terminate.
-    pub const TERMINATE: Mask = STEP_COMPLETE | 1 << StepFailed as u32;
-    /// fmi2Get*: initializationMode (initial values), stepComplete and
-    /// terminated, and stepFailed/error for debugging.
-    pub const GET: Mask = INITIALIZATION | TERMINATE | 1 << Terminated as u32 | 1 << Error as u32;
-    /// fmi2Set*, fmi2SetRealInputDerivatives.
-    pub const SET: Mask = INSTANTIATED | INITIALIZATION | STEP_COMPLETE;
-    /// fmi2GetRealOutputDerivatives, fmi2GetDirectionalDerivative.
-    pub const GET_DERIVATIVES: Mask = GET;
+    pub const STEP_COMPLETE: Mask = s(&[StepComplete]) | CS;
+    /// fmi2Terminate: stepComplete or stepFailed (CS), eventMode or
+    /// continuousTimeMode (ME).
+    pub const TERMINATE: Mask =
+        s(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]) | BOTH;
+    /// fmi2Get*: initializationMode (initial values), stepComplete,
+    /// eventMode, continuousTimeMode and terminated, and stepFailed/error
+    /// for debugging.
+    pub const GET: Mask = s(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+        EventMode,
+        ContinuousTimeMode,
+    ]) | BOTH;
+    /// fmi2Set* (continuousTimeMode: continuous inputs only, checked per
+    /// variable).
+    pub const SET: Mask = s(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ]) | BOTH;
+    /// fmi2GetDirectionalDerivative (both interfaces, as fmi2Get*).
+    pub const DIRECTIONAL: Mask = GET;
+    /// fmi2SetRealInputDerivatives.
+    pub const SET_INPUT_DERIVATIVES: Mask =
+        s(&[Instantiated, InitializationMode, StepComplete]) | CS;
+    /// fmi2GetRealOutputDerivatives.
+    pub const GET_OUTPUT_DERIVATIVES: Mask =
+        s(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]) | CS;
+    /// fmi2CancelStep (refused with a reason in every state: the step is
+    /// never in progress).
+    pub const CANCEL: Mask = s(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]) | CS;
     /// fmi2Get*Status.
-    pub const STATUS: Mask = TERMINATE | 1 << Terminated as u32;
-    /// Functions never allowed (Model Exchange, fmi2CancelStep).
-    pub const NONE: Mask = 0;
+    pub const STATUS: Mask = s(&[StepComplete, StepFailed, Terminated]) | CS;
+    /// fmi2EnterEventMode, fmi2SetTime.
+    pub const EVENT_OR_CONTINUOUS: Mask = s(&[EventMode, ContinuousTimeMode]) | ME;
+    /// fmi2NewDiscreteStates, fmi2EnterContinuousTimeMode.
+    pub const EVENT: Mask = s(&[EventMode]) | ME;
+    /// fmi2CompletedIntegratorStep, fmi2SetContinuousStates.
+    pub const CONTINUOUS: Mask = s(&[ContinuousTimeMode]) | ME;
+    /// fmi2GetEventIndicators, fmi2GetContinuousStates.
+    pub const GET_STATES: Mask = s(&[
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]) | ME;
+    /// fmi2GetDerivatives.
+    pub const GET_DERIVATIVES: Mask =
+        s(&[EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
+    /// fmi2GetNominalsOfContinuousStates.
+    pub const NOMINALS: Mask =
+        s(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
 }
 
 /// Everything of an instance besides the running simulation: the
@@ -210,9 +345,13 @@ pub struct Instance {
     pub logger: Logger,
     defaults: Defaults,
     variables: Vec<Variable>,
+    interface: Interface,
     machine: MachineState,
     settings: Settings,
+    /// CS: the running simulation.
     simulation: Option<Simulation>,
+    /// ME: the continuous state the importer integrates.
+    continuous: Option<Continuous>,
     // Boxed: the importer holds the addresses, which must not move when
     // the vector grows.
     #[allow(clippy::vec_box)]
@@ -222,19 +361,24 @@ pub struct Instance {
 
 /// Which variables each state lets fmi2Set* change (section 4.2.4).
 const SETTABLE_BEFORE_INIT: &str = "only inputs and variables with initial exact or approx can be set before and during initialization";
-const SETTABLE_RUNNING: &str = "only inputs and tunable parameters can be set in stepComplete";
+const SETTABLE_RUNNING: &str =
+    "only inputs and tunable parameters can be set in stepComplete and eventMode";
+const SETTABLE_CONTINUOUS: &str = "only continuous inputs can be set in continuousTimeMode";
 
 impl Instance {
-    /// An instance in state instantiated, with `config` as its defaults.
-    pub fn new(logger: Logger, config: Config) -> Instance {
+    /// An instance of `interface` in state instantiated, with `config` as
+    /// its defaults.
+    pub fn new(logger: Logger, config: Config, interface: Interface) -> Instance {
         let defaults = Defaults::new(config);
         Instance {
             logger,
             settings: Settings::new(&defaults),
             defaults,
             variables: table(),
+            interface,
             machine: MachineState::Instantiated,
             simulation: None,
+            continuous: None,
             saved: Vec::new(),
             guid: guid(),
         }
@@ -250,8 +394,20 @@ impl Instance {
         self.machine
     }
 
-    /// Refuses a call outside its allowed states.
+    /// The interface the instance was created for.
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// Refuses a call outside its allowed states, or of the other
+    /// interface.
     pub fn check_state(&self, function: &'static str, allowed: Mask) -> Result<(), FmuError> {
+        if allowed & self.interface.bit() == 0 {
+            return Err(FmuError::WrongInterface {
+                function,
+                interface: self.interface.name(),
+            });
+        }
         if allowed & self.machine.bit() == 0 {
             return Err(FmuError::IllegalCall {
                 function,
@@ -264,7 +420,7 @@ impl Instance {
     /// Logs the reason of a failed call and enters the error state.
     pub fn fail(&mut self, function: &'static str, error: &FmuError) {
         let message = match error {
-            FmuError::IllegalCall { .. } => error.to_string(),
+            FmuError::IllegalCall { .. } | FmuError::WrongInterface { .. } => error.to_string(),
             _ => format!("{function}: {error}"),
         };
         self.logger.error(&message);
@@ -276,6 +432,7 @@ impl Instance {
     pub fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
         self.settings = Settings::new(&self.defaults);
         self.simulation = None;
+        self.continuous = None;
         self.machine = MachineState::Instantiated;
         self.logger.info(
             Category::Events,
@@ -325,12 +482,29 @@ impl Instance {
         Ok(Fmi2Status::Ok)
     }
 
-    /// fmi2ExitInitializationMode: builds the simulation from the
-    /// parameters set so far, at the initial state they ask for.
+    /// fmi2ExitInitializationMode: builds the simulation (CS) or the
+    /// continuous state (ME, then in eventMode) from the parameters set so
+    /// far, at the initial state they ask for.
     pub fn exit_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
         let s = &self.settings;
         let plant = Plant::new(s.config.parameters, s.config.effects)?;
         let x0 = s.initial_state(&plant);
+        if self.interface == Interface::ModelExchange {
+            self.logger.info(
+                Category::Events,
+                &format!(
+                    "fmi2ExitInitializationMode: eventMode at t = {}, pitch = {} rad, yaw = {} rad",
+                    s.start_time, x0[0], x0[1]
+                ),
+            );
+            self.continuous = Some(Continuous {
+                plant,
+                time: s.start_time,
+                state: x0,
+            });
+            self.machine = MachineState::EventMode;
+            return Ok(Fmi2Status::Ok);
+        }
         let mut sim = Simulation::new(plant, x0, s.start_time, s.tolerance)?;
         sim.set_inputs(s.inputs[0], s.inputs[1])?;
         if s.slopes != [0.0; 2] {
@@ -392,9 +566,41 @@ impl Instance {
 
     /// The simulated time (the start time before initialization).
     pub fn time(&self) -> f64 {
-        self.simulation
-            .as_ref()
-            .map_or(self.settings.start_time, Simulation::time)
+        match (&self.simulation, &self.continuous) {
+            (Some(sim), _) => sim.time(),
+            (None, Some(c)) => c.time,
+            (None, None) => self.settings.start_time,
+        }
+    }
+
+    /// Runs `f` on the plant, the state and the (clamped) commands now:
+    /// the simulation's (CS), the importer's (ME), or before initialization
+    /// the initial state the settings ask for.
+    fn at_point<R>(&self, f: impl FnOnce(&Plant, &State, &Inputs) -> R) -> Result<R, FmuError> {
+        if let Some(sim) = &self.simulation {
+            return Ok(f(sim.plant(), sim.state(), &sim.inputs()));
+        }
+        let u = self.commands();
+        if let Some(c) = &self.continuous {
+            return Ok(f(&c.plant, &c.state, &u));
+        }
+        let s = &self.settings;
+        let plant = Plant::new(s.config.parameters, s.config.effects)?;
+        Ok(f(&plant, &s.initial_state(&plant), &u))
+    }
+
+    /// The commands as set (before clamping) now.
+    fn commanded(&self) -> [f64; 2] {
+        match &self.simulation {
+            Some(sim) => current_signal(sim).0,
+            None => self.settings.inputs,
+        }
+    }
+
+    /// The clamped commands of the settings (ME and before initialization).
+    fn commands(&self) -> Inputs {
+        let [um, ut] = self.settings.inputs.map(|x| clamp_command(x).0);
+        Inputs { um, ut }
     }
 
     /// The row of `vr`, if it has type `ty`.
@@ -405,27 +611,6 @@ impl Instance {
             .ok_or(FmuError::UnknownValueReference { vr, ty: ty.name() })
     }
 
-    /// The plant's outputs now (in initializationMode: at the initial state).
-    fn outputs(&self) -> Result<Outputs, FmuError> {
-        if let Some(sim) = &self.simulation {
-            return Ok(sim.outputs());
-        }
-        let s = &self.settings;
-        let plant = Plant::new(s.config.parameters, s.config.effects)?;
-        let u = Inputs {
-            um: clamp_command(s.inputs[0]).0,
-            ut: clamp_command(s.inputs[1]).0,
-        };
-        Ok(plant.outputs(&s.initial_state(&plant), &u))
-    }
-
-    /// The state the simulation will start from (before initialization).
-    fn initial_state(&self) -> Result<State, FmuError> {
-        let s = &self.settings;
-        let plant = Plant::new(s.config.parameters, s.config.effects)?;
-        Ok(s.initial_state(&plant))
-    }
-
     /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...),
     /// handing each value to `write` with its position; allocates nothing.
     pub fn get(
@@ -434,7 +619,8 @@ impl Instance {
         ty: Type,
         mut write: impl FnMut(usize, Value),
     ) -> Result<(), FmuError> {
-        let mut outputs: Option<Outputs> = None;
+        let mut outputs: Option<[f64; OUTPUTS]> = None;
+        let mut derivatives: Option<State> = None;
         for (position, &vr) in vrs.iter().enumerate() {
             let v = self.variable(vr, ty)?;
             let s = &self.settings;
@@ -445,16 +631,25 @@ impl Instance {
                         Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
                         None => clamp_command(s.inputs[k]).0,
                     }),
-                    Access::State(k) => Value::Real(match &self.simulation {
-                        Some(sim) => sim.state()[k],
-                        None => self.initial_state()?[k],
+                    Access::State(k) => Value::Real(match (&self.simulation, &self.continuous) {
+                        (Some(sim), _) => sim.state()[k],
+                        (None, Some(c)) => c.state[k],
+                        (None, None) => self.at_point(|_, x, _| x[k])?,
                     }),
-                    Access::Output(get) => {
+                    Access::Output(k) => {
                         let o = match outputs {
                             Some(o) => o,
-                            None => *outputs.insert(self.outputs()?),
+                            None => *outputs
+                                .insert(self.at_point(|p, x, u| p.outputs(x, u).to_array())?),
                         };
-                        Value::Real(get(&o))
+                        Value::Real(o[k])
+                    }
+                    Access::Derivative(k) => {
+                        let d = match derivatives {
+                            Some(d) => d,
+                            None => *derivatives.insert(self.at_point(Plant::derivatives)?),
+                        };
+                        Value::Real(d[k])
                     }
                     Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
                     Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
@@ -462,12 +657,7 @@ impl Instance {
                     Access::StartAtRest => Value::Boolean(s.start_at_rest),
                     Access::InitialPitch => Value::Real(s.initial_pitch),
                     Access::InitialYaw => Value::Real(s.initial_yaw),
-                    Access::RestPitch => Value::Real(match &self.simulation {
-                        Some(sim) => sim.plant().beam().rest_pitch(),
-                        None => Plant::new(s.config.parameters, s.config.effects)?
-                            .beam()
-                            .rest_pitch(),
-                    }),
+                    Access::RestPitch => Value::Real(self.at_point(|p, _, _| p.beam().rest_pitch())?),
                 },
             );
         }
@@ -501,6 +691,10 @@ impl Instance {
             MachineState::Instantiated | MachineState::InitializationMode => (
                 input || (parameter && matches!(v.initial, Some(Initial::Exact | Initial::Approx))),
                 SETTABLE_BEFORE_INIT,
+            ),
+            MachineState::ContinuousTimeMode => (
+                input && v.variability == Variability::Continuous,
+                SETTABLE_CONTINUOUS,
             ),
             _ => (
                 input || (parameter && v.variability == Variability::Tunable),
@@ -645,6 +839,14 @@ impl Instance {
     fn set_effect(&mut self, effect: Effect, on: bool) -> Result<(), FmuError> {
         let mut effects = self.settings.config.effects;
         effects.set(effect, on);
+        let u = self.commands();
+        if let Some(c) = &mut self.continuous {
+            // ME (eventMode): the plant is rebuilt as parts; a current that
+            // becomes a state starts at the quasi-static value it had.
+            let plant = Plant::new(self.settings.config.parameters, effects)?;
+            c.state = plant.carry_state(&c.plant, &c.state, &u);
+            c.plant = plant;
+        }
         if let Some(sim) = &mut self.simulation {
             sim.set_effects(effects)?;
             let t = sim.time();
@@ -664,18 +866,28 @@ impl Instance {
     /// A plain-data copy of the instance's state (fmi2GetFMUstate).
     pub fn save(&self) -> Saved {
         Saved {
+            interface: self.interface,
             machine: self.machine,
             settings: self.settings,
             snapshot: self.simulation.as_ref().map(Simulation::snapshot),
+            continuous: self.continuous.as_ref().map(|c| (c.time, c.state)),
         }
     }
 
     /// Restores a saved state (fmi2SetFMUstate), validating it.
     pub fn restore(&mut self, saved: &Saved) -> Result<Fmi2Status, FmuError> {
-        let simulation = saved.check()?;
+        if saved.interface != self.interface {
+            return Err(FmuError::InvalidArgument(format!(
+                "the FMU state was saved by a {} instance, this one is {}",
+                saved.interface.name(),
+                self.interface.name()
+            )));
+        }
+        let (simulation, continuous) = saved.check()?;
         self.machine = saved.machine;
         self.settings = saved.settings;
         self.simulation = simulation;
+        self.continuous = continuous;
         self.logger.info(
             Category::Events,
             &format!(
@@ -717,10 +929,195 @@ impl Instance {
         }
     }
 
+    fn continuous(&mut self) -> Result<&mut Continuous, FmuError> {
+        // In eventMode and continuousTimeMode the continuous state exists
+        // (built on leaving initialization, kept by every path there).
+        self.continuous.as_mut().ok_or_else(|| {
+            FmuError::InvalidArgument("the instance has no continuous state (not initialized)".into())
+        })
+    }
+
+    /// fmi2EnterEventMode.
+    pub fn enter_event_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::EventMode;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2NewDiscreteStates: the model has no discrete states and no
+    /// events, so nothing ever needs an update ([`NO_EVENTS`]).
+    pub fn new_discrete_states(&mut self) -> Result<EventInfo, FmuError> {
+        Ok(NO_EVENTS)
+    }
+
+    /// fmi2EnterContinuousTimeMode.
+    pub fn enter_continuous_time_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::ContinuousTimeMode;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation),
+    /// never requested (no state events, no step events).
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), FmuError> {
+        Ok((false, false))
+    }
+
+    /// fmi2SetTime: the independent variable, finite.
+    pub fn set_time(&mut self, t: f64) -> Result<Fmi2Status, FmuError> {
+        if !t.is_finite() {
+            return Err(FmuError::NonFinite {
+                name: "time".into(),
+                value: t,
+            });
+        }
+        self.continuous()?.time = t;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2SetContinuousStates: all eight or nothing.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<Fmi2Status, FmuError> {
+        check_nx("nx", x.len())?;
+        self.continuous()?.set_states(x)?;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2GetContinuousStates (in initializationMode: the initial state).
+    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<Fmi2Status, FmuError> {
+        check_nx("nx", out.len())?;
+        let x = self.at_point(|_, x, _| *x)?;
+        out.copy_from_slice(x.as_slice());
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2GetDerivatives.
+    pub fn get_derivatives(&self, out: &mut [f64]) -> Result<Fmi2Status, FmuError> {
+        check_nx("nx", out.len())?;
+        let d = self.at_point(Plant::derivatives)?;
+        out.copy_from_slice(d.as_slice());
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2GetNominalsOfContinuousStates: the table's `nominal` of each
+    /// state (the model description's).
+    pub fn get_nominals(&self, out: &mut [f64]) -> Result<Fmi2Status, FmuError> {
+        check_nx("nx", out.len())?;
+        for v in &self.variables {
+            if let (Access::State(k), Some(n)) = (v.access, v.nominal) {
+                out[k] = n;
+            }
+        }
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2GetEventIndicators: the model has none (numberOfEventIndicators
+    /// = 0), so only ni = 0 is accepted.
+    pub fn get_event_indicators(&self, ni: usize) -> Result<Fmi2Status, FmuError> {
+        if ni != 0 {
+            return Err(FmuError::InvalidArgument(format!(
+                "ni = {ni} is refused: this FMU has no event indicators (numberOfEventIndicators = 0)"
+            )));
+        }
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// fmi2GetDirectionalDerivative (section 2.1.9): dv_unknown = J
+    /// dv_known, with the unknowns among the state derivatives and the
+    /// outputs and the knowns among the continuous states and the inputs,
+    /// from the plant's analytic Jacobians at the current point (CS: the
+    /// communication point; ME: the time and state the importer set;
+    /// initializationMode: the initial state). A command outside the
+    /// amplifiers' range is clamped, so the derivative with respect to it
+    /// is zero. Writes `out` only when every reference is valid.
+    pub fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<Fmi2Status, FmuError> {
+        let mut known = Vec::with_capacity(knowns.len());
+        for (&vr, &dv) in knowns.iter().zip(seed) {
+            let v = self.variable(vr, Type::Real)?;
+            let column = match v.access {
+                Access::State(j) => j,
+                Access::Input(k) => STATES + k,
+                _ => {
+                    return Err(FmuError::InvalidArgument(format!(
+                        "known '{}' (vr {vr}) is neither a continuous state nor an input: directional derivatives are with respect to states and inputs",
+                        v.name
+                    )))
+                }
+            };
+            if !dv.is_finite() {
+                return Err(FmuError::NonFinite {
+                    name: format!("dvKnown for '{}'", v.name),
+                    value: dv,
+                });
+            }
+            known.push((column, dv));
+        }
+        let mut rows = Vec::with_capacity(unknowns.len());
+        for &vr in unknowns {
+            let v = self.variable(vr, Type::Real)?;
+            let row = match v.access {
+                Access::Derivative(k) => Unknown::Derivative(k),
+                Access::Output(k) => Unknown::Output(k),
+                Access::State(k) if v.causality == Causality::Output => Unknown::Output(
+                    // pitch and yaw: the outputs of the same name.
+                    OUTPUT_NAMES.iter().position(|n| *n == v.name).unwrap_or(k),
+                ),
+                _ => {
+                    return Err(FmuError::InvalidArgument(format!(
+                        "unknown '{}' (vr {vr}) is neither a state derivative nor an output",
+                        v.name
+                    )))
+                }
+            };
+            rows.push(row);
+        }
+        let clamped = self.commanded().map(|x| clamp_command(x).1);
+        let (a, b, c, d) = self.at_point(|p, x, u| {
+            let (c, d) = p.output_jacobian(x, u);
+            (p.jacobian(x, u), p.input_jacobian(u), c, d)
+        })?;
+        for (slot, row) in out.iter_mut().zip(&rows) {
+            *slot = known
+                .iter()
+                .map(|&(j, dv)| {
+                    let partial = match (*row, j) {
+                        (_, j) if j >= STATES && clamped[j - STATES] => 0.0,
+                        (Unknown::Derivative(i), j) if j < STATES => a[(i, j)],
+                        (Unknown::Derivative(i), j) => b[(i, j - STATES)],
+                        (Unknown::Output(i), j) if j < STATES => c[(i, j)],
+                        (Unknown::Output(i), j) => d[(i, j - STATES)],
+                    };
+                    partial * dv
+                })
+                .sum();
+        }
+        Ok(Fmi2Status::Ok)
+    }
+
     /// GetRealStatus(fmi2LastSuccessfulTime): the time reached.
     pub fn last_successful_time(&self) -> f64 {
         self.time()
     }
+}
+
+/// A row of fmi2GetDirectionalDerivative: a state derivative or an output.
+#[derive(Clone, Copy)]
+enum Unknown {
+    Derivative(usize),
+    Output(usize),
+}
+
+/// Refuses an `nx` other than the number of continuous states.
+fn check_nx(name: &'static str, n: usize) -> Result<(), FmuError> {
+    if n != CONTINUOUS_STATES {
+        return Err(FmuError::InvalidArgument(format!(
+            "{name} = {n} is refused: this FMU has {CONTINUOUS_STATES} continuous states"
+        )));
+    }
+    Ok(())
 }
 
 /// The unclamped commands at the simulation's time and their slopes.

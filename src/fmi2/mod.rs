@@ -1,9 +1,11 @@
-//! The FMI 2.0 Co-Simulation interface of the TRMS model.
+//! The FMI 2.0 Model-Exchange and Co-Simulation interfaces of the TRMS model.
 //!
 //! - [`types`]: the C types of the standard's headers.
 //! - [`logging`]: messages through the importer's logger callback.
-//! - [`instance`]: one instance: the state machine of section 4.2.4, the
-//!   settings, the simulation, the variables' Get/Set.
+//! - [`instance`]: one instance: the state machines of sections 4.2.4 (CS)
+//!   and 3.2.3 (ME) on one mask table, the settings, the simulation, the
+//!   variables' Get/Set, the directional derivatives.
+//! - [`model_exchange`]: the continuous state of an ME instance.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
 //! - [`exports`]: the exported C functions, guarding every call.
 //! - [`error`]: the layer's errors, each an fmi2Error with a logged reason.
@@ -13,4 +15,5 @@ pub mod exports;
 pub mod fmu_state;
 pub mod instance;
 pub mod logging;
+pub mod model_exchange;
 pub mod types;

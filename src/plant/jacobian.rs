@@ -8,7 +8,10 @@
 
 use nalgebra::SMatrix;
 
-use super::{index::*, Inputs, Plant, State, STATES};
+use super::{
+    index::*, output_index, Effect, Effects, Inputs, Parameters, Plant, PlantError, PortVariables,
+    State, OUTPUTS, STATES,
+};
 
 /// The Jacobian matrix type, J[i][j] = d(dx_i/dt)/dx_j.
 pub type Jacobian = SMatrix<f64, STATES, STATES>;
@@ -27,12 +30,26 @@ fn quadratic_slope(coefficient: f64, w: f64) -> f64 {
     2.0 * coefficient * w.abs()
 }
 
+/// The gradients with respect to the state of the port variables that
+/// the rates and the outputs are built from (the chain rule through the
+/// junction structure, once, for [`Plant::jacobian`] and
+/// [`Plant::output_jacobian`]).
+struct PortGradients {
+    pitch_rate: Gradient,
+    yaw_rate: Gradient,
+    relative: [Gradient; 2],
+    current: [Gradient; 2],
+    thrust: [Gradient; 2],
+    drag: [Gradient; 2],
+    bearing: [Gradient; 2],
+    loss: [Gradient; 2],
+}
+
 impl Plant {
-    /// The analytic Jacobian of [`Plant::derivatives`] at (x, u).
-    pub fn jacobian(&self, x: &State, u: &Inputs) -> Jacobian {
+    /// The port variables at (x, u) and their state gradients.
+    fn port_gradients(&self, x: &State, u: &Inputs) -> (PortVariables, PortGradients) {
         let b = &self.beam;
-        let theta = x[THETA];
-        let (s, c) = theta.sin_cos();
+        let (s, c) = x[THETA].sin_cos();
         let v = self.port_variables_at(x, u, (s, c));
         let yaw_inertia = b.yaw_inertia_at((s, c));
         let d_yaw_inertia = 2.0 * (b.ix - b.iz) * s * c;
@@ -95,6 +112,36 @@ impl Plant {
             });
             g * (viscous + coulomb)
         });
+        let gradients = PortGradients {
+            pitch_rate: g_pitch_rate,
+            yaw_rate: g_yaw_rate,
+            relative: g_relative,
+            current: g_current,
+            thrust: g_thrust,
+            drag: g_drag,
+            bearing: g_bearing,
+            loss: g_loss,
+        };
+        (v, gradients)
+    }
+
+    /// The analytic Jacobian of [`Plant::derivatives`] at (x, u).
+    pub fn jacobian(&self, x: &State, u: &Inputs) -> Jacobian {
+        let b = &self.beam;
+        let (s, c) = x[THETA].sin_cos();
+        let coupled = b.rotor_coupling;
+        let (v, pg) = self.port_gradients(x, u);
+        let PortGradients {
+            pitch_rate: g_pitch_rate,
+            yaw_rate: g_yaw_rate,
+            relative: g_relative,
+            current: g_current,
+            thrust: g_thrust,
+            drag: g_drag,
+            bearing: g_bearing,
+            loss: g_loss,
+            ..
+        } = pg;
 
         let mut jac = Jacobian::zeros();
         jac.set_row(THETA, &g_pitch_rate.transpose());
@@ -164,6 +211,73 @@ impl Plant {
         b
     }
 
+    /// The output Jacobians at (x, u): C = d(outputs)/dx (12 x 8) and
+    /// D = d(outputs)/du (12 x 2), rows in [`output_index`] order, from the
+    /// same port gradients as [`Plant::jacobian`] (exact, no differences).
+    /// The stored energy's row is dH/dx: the flows for the momenta (the
+    /// I-field's law, dH/dp = flow), the spins and the beam rates they
+    /// couple to for the rotor momenta, dV/dtheta + dT/dtheta for the
+    /// pitch, M_cable for the yaw, La i for an inductive current.
+    /// Only the currents (when quasi-static) and the electrical power
+    /// depend on u directly.
+    pub fn output_jacobian(
+        &self,
+        x: &State,
+        u: &Inputs,
+    ) -> (SMatrix<f64, OUTPUTS, STATES>, SMatrix<f64, OUTPUTS, 2>) {
+        use output_index as o;
+        let b = &self.beam;
+        let (s, c) = x[THETA].sin_cos();
+        let (v, g) = self.port_gradients(x, u);
+        let mut cm = SMatrix::<f64, OUTPUTS, STATES>::zeros();
+        let mut row = |k: usize, grad: &Gradient| cm.set_row(k, &grad.transpose());
+        row(o::PITCH, &unit(THETA));
+        row(o::YAW, &unit(PSI));
+        row(o::PITCH_RATE, &g.pitch_rate);
+        row(o::YAW_RATE, &g.yaw_rate);
+        row(o::OMEGA_MAIN, &g.relative[0]);
+        row(o::OMEGA_TAIL, &g.relative[1]);
+        row(o::I_MAIN, &g.current[0]);
+        row(o::I_TAIL, &g.current[1]);
+        row(o::THRUST_MAIN, &g.thrust[0]);
+        row(o::THRUST_TAIL, &g.thrust[1]);
+        // dH/dx (MODEL.md section 4's H).
+        let mut h = Gradient::zeros();
+        h[P_THETA] = v.pitch_rate;
+        h[P_PSI] = v.yaw_rate;
+        h[H_M] = v.spin[0];
+        h[H_T] = v.spin[1];
+        h[THETA] = b.g1 * c + b.g2 * s - v.yaw_rate * v.yaw_rate * (b.ix - b.iz) * s * c;
+        if b.rotor_coupling {
+            h[H_M] -= c * v.yaw_rate;
+            h[H_T] += v.pitch_rate;
+            h[THETA] += v.yaw_rate * x[H_M] * s;
+        }
+        h[PSI] = v.cable;
+        for (k, i) in [(0, I_M), (1, I_T)] {
+            if let Some(la) = self.motor[k].inductance {
+                h[i] = la * x[i];
+            }
+        }
+        row(o::STORED_ENERGY, &h);
+        let power = g.current[0] * v.voltage[0] + g.current[1] * v.voltage[1];
+        row(o::ELECTRICAL_POWER, &power);
+        // Direct feedthrough: V = gain(U) enters the quasi-static current
+        // and the power V i.
+        let mut dm = SMatrix::<f64, OUTPUTS, 2>::zeros();
+        for (k, (current, command)) in [(o::I_MAIN, u.um), (o::I_TAIL, u.ut)].into_iter().enumerate() {
+            let motor = &self.motor[k];
+            let dv = self.gain[k].slope(command);
+            let di = match motor.inductance {
+                Some(_) => 0.0,
+                None => dv / motor.resistance,
+            };
+            dm[(current, k)] = di;
+            dm[(o::ELECTRICAL_POWER, k)] = dv * v.current[k] + v.voltage[k] * di;
+        }
+        (cm, dm)
+    }
+
     /// The armature-current transients a jump of the (clamped) commands
     /// from `before` to `after` starts, per motor with an inductance:
     /// `(current index, amplitude, time constant)`, with tau = La/Ra and
@@ -193,10 +307,71 @@ impl Plant {
     }
 }
 
+/// Which partial derivatives of the rates (A = df/dx, B = df/du) and of
+/// the outputs (C = dy/dx, D = dy/du) can be non-zero: the union of the
+/// analytic Jacobians' non-zeros over every effect combination (the
+/// switches are tunable, so the structure an importer is told must hold
+/// for all of them) at two generic states and commands, where no partial
+/// vanishes by accident. This is what ModelStructure's dependencies list.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Sparsity {
+    /// A[i][j]: d(dx_i/dt)/dx_j can be non-zero.
+    pub a: [[bool; STATES]; STATES],
+    /// B[i][k]: d(dx_i/dt)/du_k can be non-zero.
+    pub b: [[bool; 2]; STATES],
+    /// C[i][j]: d(y_i)/dx_j can be non-zero.
+    pub c: [[bool; STATES]; OUTPUTS],
+    /// D[i][k]: d(y_i)/du_k can be non-zero.
+    pub d: [[bool; 2]; OUTPUTS],
+}
+
+/// Generic points for [`sparsity`]: no coordinate zero, rotors spinning
+/// both ways, commands off the polynomials' stationary points.
+const GENERIC_POINTS: [([f64; STATES], [f64; 2]); 2] = [
+    ([0.31, -0.7, 0.013, -0.021, 0.041, -0.0047, 0.37, -0.22], [1.7, -1.1]),
+    ([-0.9, 1.8, -0.02, 0.05, -0.03, 0.006, -0.5, 0.4], [-2.2, 0.4]),
+];
+
+/// The structural sparsity of the plant with `parameters` (see [`Sparsity`]).
+pub fn sparsity(parameters: &Parameters) -> Result<Sparsity, PlantError> {
+    let mut s = Sparsity {
+        a: [[false; STATES]; STATES],
+        b: [[false; 2]; STATES],
+        c: [[false; STATES]; OUTPUTS],
+        d: [[false; 2]; OUTPUTS],
+    };
+    for bits in 0..(1u16 << Effect::ALL.len()) {
+        let plant = Plant::new(*parameters, Effects::from_bits(bits)?)?;
+        for (x, u) in GENERIC_POINTS {
+            let x = State::from(x);
+            let u = Inputs { um: u[0], ut: u[1] };
+            let (a, b) = (plant.jacobian(&x, &u), plant.input_jacobian(&u));
+            let (c, d) = plant.output_jacobian(&x, &u);
+            for i in 0..STATES {
+                for j in 0..STATES {
+                    s.a[i][j] |= a[(i, j)] != 0.0;
+                }
+                for k in 0..2 {
+                    s.b[i][k] |= b[(i, k)] != 0.0;
+                }
+            }
+            for i in 0..OUTPUTS {
+                for j in 0..STATES {
+                    s.c[i][j] |= c[(i, j)] != 0.0;
+                }
+                for k in 0..2 {
+                    s.d[i][k] |= d[(i, k)] != 0.0;
+                }
+            }
+        }
+    }
+    Ok(s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plant::{Effect, Effects, Parameters};
+    use crate::plant::{Effect, Effects, Parameters, OUTPUTS};
 
     /// Central differences of the rates, an independent check.
     fn numeric(p: &Plant, x: &State, u: &Inputs) -> Jacobian {
@@ -241,6 +416,53 @@ mod tests {
             }
         }
     }
+    #[test]
+    fn output_jacobians_match_central_differences_for_every_effect_combination() {
+        let x = State::from([0.31, -0.7, 0.013, -0.021, 0.041, -0.0047, 0.37, -0.22]);
+        let y = |p: &Plant, x: &State, u: &Inputs| {
+            nalgebra::SVector::<f64, OUTPUTS>::from(p.outputs(x, u).to_array())
+        };
+        for u in [Inputs { um: 1.7, ut: -1.1 }, Inputs { um: -2.2, ut: 0.4 }] {
+            for bits in 0..(1u16 << Effect::ALL.len()) {
+                let effects = Effects::from_bits(bits).unwrap();
+                let p = Plant::new(Parameters::default(), effects).unwrap();
+                let (c, d) = p.output_jacobian(&x, &u);
+                let mut nc = SMatrix::<f64, OUTPUTS, STATES>::zeros();
+                for k in 0..STATES {
+                    let h = 1e-6 * x[k].abs().max(1e-3);
+                    let (mut a, mut b) = (x, x);
+                    a[k] += h;
+                    b[k] -= h;
+                    nc.set_column(k, &((y(&p, &a, &u) - y(&p, &b, &u)) / (2.0 * h)));
+                }
+                let mut nd = SMatrix::<f64, OUTPUTS, 2>::zeros();
+                let e = 1e-6;
+                let columns = [
+                    (Inputs { um: u.um + e, ..u }, Inputs { um: u.um - e, ..u }),
+                    (Inputs { ut: u.ut + e, ..u }, Inputs { ut: u.ut - e, ..u }),
+                ];
+                for (k, (up, dn)) in columns.iter().enumerate() {
+                    nd.set_column(k, &((y(&p, &x, up) - y(&p, &x, dn)) / (2.0 * e)));
+                }
+                for i in 0..OUTPUTS {
+                    // Relative to the row's largest partial, as above.
+                    let scale = nc.row(i).amax().max(nd.row(i).amax()).max(1e-9);
+                    for j in 0..STATES + 2 {
+                        let (a, n) = if j < STATES {
+                            (c[(i, j)], nc[(i, j)])
+                        } else {
+                            (d[(i, j - STATES)], nd[(i, j - STATES)])
+                        };
+                        assert!(
+                            (a - n).abs() <= 1e-6 * scale,
+                            "{effects:?} output {i}, known {j}: {a} vs {n}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_command_jump_starts_the_armature_transient_to_the_new_quasi_static_current() {
         // Linear gain (interface nonlinearity off): dV = a1 dU on the main

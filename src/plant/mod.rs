@@ -236,6 +236,74 @@ pub struct Outputs {
     pub electrical_power: f64,
 }
 
+/// Number of outputs ([`Outputs`]).
+pub const OUTPUTS: usize = 12;
+
+/// Index of each output in [`Outputs::to_array`] (and in the rows of
+/// [`Plant::output_jacobian`]).
+pub mod output_index {
+    /// Pitch, rad.
+    pub const PITCH: usize = 0;
+    /// Yaw, rad.
+    pub const YAW: usize = 1;
+    /// Pitch rate, rad/s.
+    pub const PITCH_RATE: usize = 2;
+    /// Yaw rate, rad/s.
+    pub const YAW_RATE: usize = 3;
+    /// Main motor speed relative to the beam, rad/s.
+    pub const OMEGA_MAIN: usize = 4;
+    /// Tail motor speed relative to the beam, rad/s.
+    pub const OMEGA_TAIL: usize = 5;
+    /// Main armature current, A.
+    pub const I_MAIN: usize = 6;
+    /// Tail armature current, A.
+    pub const I_TAIL: usize = 7;
+    /// Main thrust, N.
+    pub const THRUST_MAIN: usize = 8;
+    /// Tail thrust, N.
+    pub const THRUST_TAIL: usize = 9;
+    /// Stored energy, J.
+    pub const STORED_ENERGY: usize = 10;
+    /// Electrical power, W.
+    pub const ELECTRICAL_POWER: usize = 11;
+}
+
+/// The names of the outputs, in [`output_index`] order (the FMU's names).
+pub const OUTPUT_NAMES: [&str; OUTPUTS] = [
+    "pitch",
+    "yaw",
+    "pitch_rate",
+    "yaw_rate",
+    "omega_main",
+    "omega_tail",
+    "i_main",
+    "i_tail",
+    "thrust_main",
+    "thrust_tail",
+    "stored_energy",
+    "electrical_power",
+];
+
+impl Outputs {
+    /// The outputs as an array in [`output_index`] order.
+    pub fn to_array(&self) -> [f64; OUTPUTS] {
+        [
+            self.pitch,
+            self.yaw,
+            self.pitch_rate,
+            self.yaw_rate,
+            self.omega_main,
+            self.omega_tail,
+            self.i_main,
+            self.i_tail,
+            self.thrust_main,
+            self.thrust_tail,
+            self.stored_energy,
+            self.electrical_power,
+        ]
+    }
+}
+
 /// The assembled plant: its sub-models, built from parameters and effects.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plant {

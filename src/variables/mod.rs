@@ -13,7 +13,7 @@ pub mod units;
 
 use crate::config::Config;
 use crate::plant::parameters::{Bound, ParameterSpec};
-use crate::plant::{index, Effect, Outputs, PARAMETERS};
+use crate::plant::{index, output_index as o, Effect, PARAMETERS};
 
 pub use crate::simulation::{DEFAULT_TOLERANCE, TOLERANCE_RANGE};
 
@@ -54,6 +54,9 @@ pub enum Causality {
     Input,
     /// Read by the master.
     Output,
+    /// Visible for reading only (the continuous states that are no
+    /// outputs, and the state derivatives).
+    Local,
 }
 
 impl Causality {
@@ -64,6 +67,7 @@ impl Causality {
             Causality::CalculatedParameter => "calculatedParameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Local => "local",
         }
     }
 }
@@ -130,12 +134,16 @@ pub enum Value {
 pub enum Access {
     /// Command `k` (0: Um, 1: Ut).
     Input(usize),
-    /// An output, read from the plant's outputs.
-    Output(fn(&Outputs) -> f64),
-    /// An output that is a state of the plant (pitch, yaw: index into
+    /// An output, read from the plant's outputs (index into
+    /// [`crate::plant::Outputs::to_array`], see [`crate::plant::output_index`]).
+    Output(usize),
+    /// A continuous state of the plant (index into
     /// [`crate::plant::State`]): read directly, without evaluating the
-    /// other outputs, since masters read these every step.
+    /// outputs (masters read pitch and yaw every step).
     State(usize),
+    /// The derivative dx_k/dt of state `k` (the `derivative` variables of
+    /// Model Exchange).
+    Derivative(usize),
     /// A plant parameter of [`PARAMETERS`].
     Parameter(&'static ParameterSpec),
     /// An effect switch `<id>.enabled`.
@@ -206,9 +214,9 @@ pub struct Variable {
     pub min: Option<f64>,
     /// Declared maximum (Real only).
     pub max: Option<f64>,
-    /// For outputs: the inputs (0: Um, 1: Ut) it may depend on directly
-    /// (ModelStructure/Outputs dependencies).
-    pub depends_on: &'static [usize],
+    /// The `nominal` attribute (continuous states only): the magnitude
+    /// fmi2GetNominalsOfContinuousStates reports.
+    pub nominal: Option<f64>,
     /// What the row reads or writes.
     pub access: Access,
 }
@@ -234,7 +242,9 @@ impl Variable {
             Access::StartAtRest => Value::Boolean(defaults.start_at_rest),
             Access::InitialPitch => Value::Real(defaults.initial_pitch),
             Access::InitialYaw => Value::Real(defaults.initial_yaw),
-            Access::Output(_) | Access::State(_) | Access::RestPitch => return None,
+            Access::Output(_) | Access::State(_) | Access::Derivative(_) | Access::RestPitch => {
+                return None
+            }
         })
     }
 }
@@ -247,26 +257,48 @@ type OutputRow = (
     &'static str,
     Option<&'static str>,
     Access,
-    &'static [usize],
     &'static str,
 );
 
-/// The outputs: name, unit, display unit, accessor, direct dependencies on
-/// the inputs, description.
-const OUTPUTS: [OutputRow; 12] = [
-    ("pitch", "rad", Some("deg"), Access::State(index::THETA), &[], "Pitch theta: elevation of the main-rotor end of the beam above the horizontal (> 0: main rotor up)"),
-    ("yaw", "rad", Some("deg"), Access::State(index::PSI), &[], "Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above"),
-    ("pitch_rate", "rad/s", None, Access::Output(|o| o.pitch_rate), &[], "Pitch rate theta'"),
-    ("yaw_rate", "rad/s", None, Access::Output(|o| o.yaw_rate), &[], "Yaw rate psi'"),
-    ("omega_main", "rad/s", None, Access::Output(|o| o.omega_main), &[], "Main motor speed relative to the beam (the tachometer's)"),
-    ("omega_tail", "rad/s", None, Access::Output(|o| o.omega_tail), &[], "Tail motor speed relative to the beam (the tachometer's)"),
-    ("i_main", "A", None, Access::Output(|o| o.i_main), &[0], "Main armature current (depends directly on Um when armature_inductance is off)"),
-    ("i_tail", "A", None, Access::Output(|o| o.i_tail), &[1], "Tail armature current (depends directly on Ut when armature_inductance is off)"),
-    ("thrust_main", "N", None, Access::Output(|o| o.thrust_main), &[], "Main rotor thrust, along +z_b"),
-    ("thrust_tail", "N", None, Access::Output(|o| o.thrust_tail), &[], "Tail rotor thrust (> 0: positive yaw moment)"),
-    ("stored_energy", "J", None, Access::Output(|o| o.stored_energy), &[], "Stored energy H: kinetic, gravitational, cable and magnetic"),
-    ("electrical_power", "W", None, Access::Output(|o| o.electrical_power), &[0, 1], "Electrical power delivered by the amplifiers, Vm i_m + Vt i_t"),
+/// The outputs, in [`crate::plant::output_index`] order: name, unit,
+/// display unit, accessor, description. Their dependencies on the states
+/// and inputs are the plant's Jacobian sparsity
+/// ([`crate::plant::jacobian::sparsity`]).
+const OUTPUTS: [OutputRow; crate::plant::OUTPUTS] = [
+    ("pitch", "rad", Some("deg"), Access::State(index::THETA), "Pitch theta: elevation of the main-rotor end of the beam above the horizontal (> 0: main rotor up); a continuous state"),
+    ("yaw", "rad", Some("deg"), Access::State(index::PSI), "Yaw psi: rotation of the beam about the vertical, counter-clockwise seen from above; a continuous state"),
+    ("pitch_rate", "rad/s", None, Access::Output(o::PITCH_RATE), "Pitch rate theta'"),
+    ("yaw_rate", "rad/s", None, Access::Output(o::YAW_RATE), "Yaw rate psi'"),
+    ("omega_main", "rad/s", None, Access::Output(o::OMEGA_MAIN), "Main motor speed relative to the beam (the tachometer's)"),
+    ("omega_tail", "rad/s", None, Access::Output(o::OMEGA_TAIL), "Tail motor speed relative to the beam (the tachometer's)"),
+    ("i_main", "A", None, Access::Output(o::I_MAIN), "Main armature current (depends directly on Um when armature_inductance is off)"),
+    ("i_tail", "A", None, Access::Output(o::I_TAIL), "Tail armature current (depends directly on Ut when armature_inductance is off)"),
+    ("thrust_main", "N", None, Access::Output(o::THRUST_MAIN), "Main rotor thrust, along +z_b"),
+    ("thrust_tail", "N", None, Access::Output(o::THRUST_TAIL), "Tail rotor thrust (> 0: positive yaw moment)"),
+    ("stored_energy", "J", None, Access::Output(o::STORED_ENERGY), "Stored energy H: kinetic, gravitational, cable and magnetic"),
+    ("electrical_power", "W", None, Access::Output(o::ELECTRICAL_POWER), "Electrical power delivered by the amplifiers, Vm i_m + Vt i_t"),
 ];
+
+/// The continuous states that are no outputs (pitch and yaw are): name
+/// (MODEL.md section 4), unit, nominal magnitude, description. The
+/// nominals are the sizes in a typical manoeuvre (MODEL.md section 5):
+/// I_y times 0.2 rad/s for the beam momenta, J_m 160 rad/s and J_t
+/// 180 rad/s for the rotors, 1 A for the currents.
+const LOCAL_STATES: [(&str, usize, &str, f64, &str); 6] = [
+    ("p_theta", index::P_THETA, "N.m.s", 0.01, "Pitch momentum p_theta (the beam's I-field, MODEL.md section 4)"),
+    ("p_psi", index::P_PSI, "N.m.s", 0.01, "Yaw momentum p_psi"),
+    ("h_m", index::H_M, "N.m.s", 0.04, "Main rotor spin momentum h_m = J_m w_m"),
+    ("h_t", index::H_T, "N.m.s", 0.006, "Tail rotor spin momentum h_t = J_t w_t"),
+    ("i_m", index::I_M, "A", 1.0, "Main armature current state (frozen, with derivative 0, when armature_inductance is off: i_main is then quasi-static)"),
+    ("i_t", index::I_T, "A", 1.0, "Tail armature current state (frozen, with derivative 0, when armature_inductance is off: i_tail is then quasi-static)"),
+];
+
+/// The units of the state derivatives, in state order.
+const DERIVATIVE_UNITS: [&str; crate::plant::STATES] =
+    ["rad/s", "rad/s", "N.m", "N.m", "N.m", "N.m", "A/s", "A/s"];
+
+/// The nominal magnitudes of pitch and yaw, rad.
+const ANGLE_NOMINAL: f64 = 1.0;
 
 /// The variable table, in value-reference order: inputs, outputs, plant
 /// parameters (MODEL.md order), effect switches (MODEL.md section 6
@@ -310,7 +342,7 @@ pub fn table() -> Vec<Variable> {
         description: description.to_string(),
         min: None,
         max: None,
-        depends_on: &[],
+        nominal: None,
         access,
     };
     for (k, name) in INPUT_NAMES.into_iter().enumerate() {
@@ -325,10 +357,10 @@ pub fn table() -> Vec<Variable> {
             &format!("Command to the {motor} motor's amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates"),
         ));
     }
-    for (name, unit, display, access, deps, description) in OUTPUTS {
+    for (name, unit, display, access, description) in OUTPUTS {
         push(Variable {
             display_unit: display,
-            depends_on: deps,
+            nominal: matches!(access, Access::State(_)).then_some(ANGLE_NOMINAL),
             ..real(
                 name,
                 Causality::Output,
@@ -433,5 +465,41 @@ pub fn table() -> Vec<Variable> {
             "Computed rest pitch at zero input, atan2(-G1, G2)",
         )
     });
+    for (name, k, unit, nominal, description) in LOCAL_STATES {
+        push(Variable {
+            nominal: Some(nominal),
+            ..real(
+                name,
+                Causality::Local,
+                Variability::Continuous,
+                Some(Initial::Calculated),
+                unit,
+                Access::State(k),
+                description,
+            )
+        });
+    }
+    for (k, unit) in DERIVATIVE_UNITS.into_iter().enumerate() {
+        let state = state_name(k);
+        push(real(
+            &format!("der({state})"),
+            Causality::Local,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+            unit,
+            Access::Derivative(k),
+            &format!("Time derivative of {state} (MODEL.md section 4)"),
+        ));
+    }
     rows
+}
+
+/// The FMU's name of continuous state `k`: pitch and yaw are the outputs,
+/// the others the MODEL.md symbols.
+pub fn state_name(k: usize) -> &'static str {
+    match k {
+        index::THETA => "pitch",
+        index::PSI => "yaw",
+        _ => crate::plant::STATE_NAMES[k],
+    }
 }

@@ -13,7 +13,9 @@ use std::fmt::Write;
 use quick_xml::escape::escape;
 
 use super::units::{exponents, UnknownUnit, BASE_NAMES};
-use super::{table, Causality, Defaults, Initial, Type, Value, Variable};
+use super::{state_name, table, Access, Causality, Defaults, Initial, Type, Value, Variable};
+use crate::plant::jacobian::sparsity;
+use crate::plant::{Parameters, PlantError, OUTPUT_NAMES, STATES};
 use crate::config::Config;
 use crate::fmi2::logging::Category;
 
@@ -42,7 +44,7 @@ fn fnv1a(basis: u64, bytes: &[u8]) -> u64 {
 /// calibrated configuration has the same GUID (its start values differ,
 /// its interface does not).
 pub fn guid() -> String {
-    let mut text = format!("{MODEL_IDENTIFIER} FMI 2.0 CS\n");
+    let mut text = format!("{MODEL_IDENTIFIER} FMI 2.0 ME CS\n");
     for v in table() {
         let _ = writeln!(
             text,
@@ -115,7 +117,7 @@ fn yes(b: bool) -> String {
 ///
 /// Fails only if a unit of the table cannot be decomposed (a programming
 /// error caught by the tests).
-pub fn model_description_xml(config: &Config) -> Result<String, UnknownUnit> {
+pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError> {
     let defaults = Defaults::new(*config);
     let rows = table();
     let mut x = Xml {
@@ -138,6 +140,21 @@ pub fn model_description_xml(config: &Config) -> Result<String, UnknownUnit> {
             ("numberOfEventIndicators", "0".into()),
         ],
     );
+    // One binary for both interfaces (same modelIdentifier); the
+    // ModelExchange element comes first (fmi2ModelDescription.xsd).
+    x.empty(
+        "ModelExchange",
+        &[
+            ("modelIdentifier", MODEL_IDENTIFIER.into()),
+            ("needsExecutionTool", yes(false)),
+            ("completedIntegratorStepNotNeeded", yes(true)),
+            ("canBeInstantiatedOnlyOncePerProcess", yes(false)),
+            ("canNotUseMemoryManagementFunctions", yes(true)),
+            ("canGetAndSetFMUstate", yes(true)),
+            ("canSerializeFMUstate", yes(true)),
+            ("providesDirectionalDerivative", yes(true)),
+        ],
+    );
     x.empty(
         "CoSimulation",
         &[
@@ -151,7 +168,7 @@ pub fn model_description_xml(config: &Config) -> Result<String, UnknownUnit> {
             ("canNotUseMemoryManagementFunctions", yes(true)),
             ("canGetAndSetFMUstate", yes(true)),
             ("canSerializeFMUstate", yes(true)),
-            ("providesDirectionalDerivative", yes(false)),
+            ("providesDirectionalDerivative", yes(true)),
         ],
     );
     unit_definitions(&mut x, &rows)?;
@@ -178,10 +195,10 @@ pub fn model_description_xml(config: &Config) -> Result<String, UnknownUnit> {
     );
     x.open("ModelVariables", &[]);
     for v in &rows {
-        scalar_variable(&mut x, v, &defaults);
+        scalar_variable(&mut x, v, &rows, &defaults);
     }
     x.close("ModelVariables");
-    model_structure(&mut x, &rows);
+    model_structure(&mut x, &rows, &config.parameters)?;
     x.close("fmiModelDescription");
     Ok(x.out)
 }
@@ -223,7 +240,7 @@ fn unit_definitions(x: &mut Xml, rows: &[Variable]) -> Result<(), UnknownUnit> {
     Ok(())
 }
 
-fn scalar_variable(x: &mut Xml, v: &Variable, defaults: &Defaults) {
+fn scalar_variable(x: &mut Xml, v: &Variable, rows: &[Variable], defaults: &Defaults) {
     let mut attributes = vec![
         ("name", v.name.clone()),
         ("valueReference", v.value_reference.to_string()),
@@ -249,42 +266,124 @@ fn scalar_variable(x: &mut Xml, v: &Variable, defaults: &Defaults) {
         if let Some(m) = v.max {
             inner.push(("max", real(m)));
         }
+        if let Some(n) = v.nominal {
+            inner.push(("nominal", real(n)));
+        }
     }
     match v.start(defaults) {
         Some(Value::Real(s)) => inner.push(("start", real(s))),
         Some(Value::Boolean(b)) => inner.push(("start", yes(b))),
         None => {}
     }
+    if let Access::Derivative(k) = v.access {
+        inner.push(("derivative", index(state_row(rows, k))));
+    }
     x.empty(v.ty.name(), &inner);
     x.close("ScalarVariable");
 }
 
-fn model_structure(x: &mut Xml, rows: &[Variable]) {
-    let index = |v: &Variable| (v.value_reference + 1).to_string();
-    let input_index = |k: usize| {
-        rows.iter()
-            .find(|v| matches!(v.access, super::Access::Input(j) if j == k))
-            .map_or(String::new(), index)
-    };
+/// The 1-based ModelVariables index of a row.
+fn index(v: &Variable) -> String {
+    (v.value_reference + 1).to_string()
+}
+
+/// The row of continuous state `k` (pitch, yaw or a local state).
+fn state_row(rows: &[Variable], k: usize) -> &Variable {
+    // Every state has a row (the table's construction); a missing one is
+    // caught by the model-description tests, never reached at run time.
+    rows.iter()
+        .find(|v| matches!(v.access, Access::State(j) if j == k))
+        .expect("every state has a row")
+}
+
+/// The dependency list of one unknown: the states `j` with `on_state[j]`
+/// and the inputs `k` with `on_input[k]`, as sorted ModelVariables indices.
+fn dependencies(rows: &[Variable], on_state: &[bool], on_input: &[bool]) -> String {
+    let mut deps: Vec<u32> = rows
+        .iter()
+        .filter(|v| match v.access {
+            Access::State(j) => on_state[j],
+            Access::Input(k) => on_input[k],
+            _ => false,
+        })
+        .map(|v| v.value_reference + 1)
+        .collect();
+    deps.sort_unstable();
+    deps.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")
+}
+
+/// ModelStructure (section 2.2.8). Outputs and Derivatives list their
+/// dependencies on the states and inputs from the plant's Jacobian
+/// sparsity ([`sparsity`]: the union over the tunable effect switches).
+/// InitialUnknowns lists outputs, the calculated parameter, the states
+/// and the derivatives without `dependencies` (= on every known): in
+/// initialization mode the knowns are the inputs and the exact
+/// parameters, and the initial state itself is computed from the
+/// parameters (the rest pitch atan2(-G1, G2) from a dozen masses and
+/// lengths), a dependency the Jacobian does not describe.
+fn model_structure(
+    x: &mut Xml,
+    rows: &[Variable],
+    parameters: &Parameters,
+) -> Result<(), DescriptionError> {
+    let s = sparsity(parameters)?;
     x.open("ModelStructure", &[]);
     x.open("Outputs", &[]);
     for v in rows.iter().filter(|v| v.causality == Causality::Output) {
-        let deps: Vec<String> = v.depends_on.iter().map(|&k| input_index(k)).collect();
+        let k = OUTPUT_NAMES
+            .iter()
+            .position(|n| *n == v.name)
+            .ok_or_else(|| DescriptionError::NoOutput(v.name.clone()))?;
         x.empty(
             "Unknown",
-            &[("index", index(v)), ("dependencies", deps.join(" "))],
+            &[
+                ("index", index(v)),
+                ("dependencies", dependencies(rows, &s.c[k], &s.d[k])),
+            ],
         );
     }
     x.close("Outputs");
+    x.open("Derivatives", &[]);
+    for k in 0..STATES {
+        let v = rows
+            .iter()
+            .find(|v| matches!(v.access, Access::Derivative(j) if j == k))
+            .ok_or_else(|| DescriptionError::NoOutput(format!("der({})", state_name(k))))?;
+        x.empty(
+            "Unknown",
+            &[
+                ("index", index(v)),
+                ("dependencies", dependencies(rows, &s.a[k], &s.b[k])),
+            ],
+        );
+    }
+    x.close("Derivatives");
     x.open("InitialUnknowns", &[]);
     // Rows are in value-reference order, so the indices come out sorted.
     for v in rows.iter().filter(|v| {
         (v.causality == Causality::Output
             && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
             || v.causality == Causality::CalculatedParameter
+            || matches!(v.access, Access::State(_) | Access::Derivative(_))
     }) {
         x.empty("Unknown", &[("index", index(v))]);
     }
     x.close("InitialUnknowns");
     x.close("ModelStructure");
+    Ok(())
+}
+
+/// Why the model description cannot be generated (programming errors
+/// in the table, caught by the tests).
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    /// A unit that does not decompose into SI base units.
+    #[error(transparent)]
+    Unit(#[from] UnknownUnit),
+    /// The plant refused the parameters (no sparsity).
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// An output or derivative row the plant does not know.
+    #[error("no plant output or derivative for the row '{0}'")]
+    NoOutput(String),
 }
