@@ -22,8 +22,8 @@ use zip::{CompressionMethod, ZipWriter};
 
 use crate::config::Config;
 use crate::plant::Effect;
-use crate::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
 use crate::variables::model_description::DescriptionError;
+use crate::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
 use crate::variables::{table, Defaults, Value};
 
 /// The default output path, relative to the crate.

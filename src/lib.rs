@@ -11,6 +11,7 @@ pub mod config;
 pub mod diagnose;
 pub mod experiment;
 pub mod fmi2;
+pub mod linearize;
 #[path = "../fmu/package.rs"]
 pub mod package;
 pub mod plant;

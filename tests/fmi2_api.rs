@@ -14,46 +14,14 @@
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
 use trms::variables::model_description::guid;
 use trms::variables::table;
 
-#[derive(Clone, Debug)]
-struct Message {
-    status: Fmi2Status,
-    category: String,
-    text: String,
-}
-
-type Log = Mutex<Vec<Message>>;
-
-extern "C" fn test_logger(
-    env: Fmi2ComponentEnvironment,
-    name: Fmi2String,
-    status: Fmi2Status,
-    category: Fmi2String,
-    message: Fmi2String,
-) {
-    assert!(!name.is_null() && !category.is_null() && !message.is_null());
-    // SAFETY: `env` is the `Log` the test passed; strings from the FMU.
-    let log = unsafe { &*(env as *const Log) };
-    let s = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    log.lock().unwrap().push(Message {
-        status,
-        category: s(category),
-        text: s(message),
-    });
-}
-
-fn logger() -> Fmi2CallbackLogger {
-    type Fixed =
-        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
-    // SAFETY: see the module comment (fixed arguments only, same ABI).
-    unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(test_logger) }
-}
+mod common;
+use common::{logger, Log, Message};
 
 fn vr(name: &str) -> u32 {
     table()

@@ -224,7 +224,12 @@ fn structure_follows_the_standard() {
     };
     let expected_outputs = index_of(&|v| v.attributes["causality"] == "output");
     // States: the variables some `derivative` attribute points to.
-    let derivative_of = |k: usize| types[k].attributes.get("derivative").map(|d| d.parse::<usize>().unwrap());
+    let derivative_of = |k: usize| {
+        types[k]
+            .attributes
+            .get("derivative")
+            .map(|d| d.parse::<usize>().unwrap())
+    };
     let states: BTreeSet<usize> = (0..types.len()).filter_map(derivative_of).collect();
     let derivatives: Vec<usize> = (0..types.len())
         .filter(|&k| derivative_of(k).is_some())
@@ -257,7 +262,11 @@ fn structure_follows_the_standard() {
     };
     assert_eq!(listed("Outputs"), expected_outputs);
     assert_eq!(listed("InitialUnknowns"), expected_initial);
-    assert_eq!(listed("Derivatives"), derivatives, "every derivative, in order");
+    assert_eq!(
+        listed("Derivatives"),
+        derivatives,
+        "every derivative, in order"
+    );
     assert_eq!(expected_outputs.len(), 12);
     assert_eq!(states.len(), 8);
     // Every state has a positive nominal.
@@ -307,13 +316,23 @@ fn dependencies_are_the_non_zeros_of_central_differences() {
     let elements = parse(&text);
     let variables: Vec<&Element> = elements
         .iter()
-        .filter(|e| path_is(e, &["fmiModelDescription", "ModelVariables", "ScalarVariable"]))
+        .filter(|e| {
+            path_is(
+                e,
+                &["fmiModelDescription", "ModelVariables", "ScalarVariable"],
+            )
+        })
         .collect();
     let name_of = |index: usize| variables[index - 1].attributes["name"].clone();
     let listed = |section: &str| -> BTreeMap<String, BTreeSet<String>> {
         elements
             .iter()
-            .filter(|e| path_is(e, &["fmiModelDescription", "ModelStructure", section, "Unknown"]))
+            .filter(|e| {
+                path_is(
+                    e,
+                    &["fmiModelDescription", "ModelStructure", section, "Unknown"],
+                )
+            })
             .map(|e| {
                 let deps = e.attributes["dependencies"]
                     .split_whitespace()
@@ -323,7 +342,9 @@ fn dependencies_are_the_non_zeros_of_central_differences() {
             })
             .collect()
     };
-    let state_names = ["pitch", "yaw", "p_theta", "p_psi", "h_m", "h_t", "i_m", "i_t"];
+    let state_names = [
+        "pitch", "yaw", "p_theta", "p_psi", "h_m", "h_t", "i_m", "i_t",
+    ];
     let known_names: Vec<&str> = state_names.iter().copied().chain(["Um", "Ut"]).collect();
     let mut found_der: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     let mut found_out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -334,8 +355,14 @@ fn dependencies_are_the_non_zeros_of_central_differences() {
         found_out.insert(o.to_string(), BTreeSet::new());
     }
     let points = [
-        ([0.12, 0.45, -0.031, 0.017, 0.052, -0.0081, 0.8, -0.35], [0.9, 1.3]),
-        ([-0.5, -1.2, 0.007, -0.04, -0.012, 0.0031, -0.2, 0.6], [-1.4, -0.7]),
+        (
+            [0.12, 0.45, -0.031, 0.017, 0.052, -0.0081, 0.8, -0.35],
+            [0.9, 1.3],
+        ),
+        (
+            [-0.5, -1.2, 0.007, -0.04, -0.012, 0.0031, -0.2, 0.6],
+            [-1.4, -0.7],
+        ),
         ([1.1, 0.3, 0.02, 0.002, 0.03, 0.004, 0.1, 0.1], [2.1, 0.2]),
     ];
     for bits in 0..(1u16 << Effect::ALL.len()) {
@@ -345,7 +372,10 @@ fn dependencies_are_the_non_zeros_of_central_differences() {
             let eval = |z: &[f64; 10]| {
                 let xs = State::from_column_slice(&z[..8]);
                 let us = Inputs { um: z[8], ut: z[9] };
-                (plant.derivatives(&xs, &us), plant.outputs(&xs, &us).to_array())
+                (
+                    plant.derivatives(&xs, &us),
+                    plant.outputs(&xs, &us).to_array(),
+                )
             };
             let mut z = [0.0; 10];
             z[..8].copy_from_slice(x.as_slice());
@@ -360,12 +390,18 @@ fn dependencies_are_the_non_zeros_of_central_differences() {
                 let (db, yb) = eval(&b);
                 for i in 0..8 {
                     if da[i] != db[i] {
-                        found_der.get_mut(&format!("der({})", state_names[i])).unwrap().insert(known_names[j].to_string());
+                        found_der
+                            .get_mut(&format!("der({})", state_names[i]))
+                            .unwrap()
+                            .insert(known_names[j].to_string());
                     }
                 }
                 for i in 0..OUTPUT_NAMES.len() {
                     if ya[i] != yb[i] {
-                        found_out.get_mut(OUTPUT_NAMES[i]).unwrap().insert(known_names[j].to_string());
+                        found_out
+                            .get_mut(OUTPUT_NAMES[i])
+                            .unwrap()
+                            .insert(known_names[j].to_string());
                     }
                 }
             }

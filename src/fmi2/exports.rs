@@ -287,62 +287,61 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: Fmi2Boolean,
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
-    let result =
-        catch_unwind(|| {
-            if functions.is_null() || !functions.is_aligned() {
-                return std::ptr::null_mut();
+    let result = catch_unwind(|| {
+        if functions.is_null() || !functions.is_aligned() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-NULL and valid during the call (contract); copied.
+        let callbacks = unsafe { *functions };
+        // SAFETY: the strings per the contract.
+        let (name, given_guid, location) = unsafe {
+            (
+                text(instance_name),
+                text(fmu_guid),
+                text(fmu_resource_location),
+            )
+        };
+        let logger = Logger::new(
+            callbacks.logger,
+            callbacks.component_environment,
+            name.as_deref().unwrap_or("TRMS"),
+            logging_on != FMI2_FALSE,
+        );
+        let refuse = |why: String| {
+            logger.error(&format!("fmi2Instantiate: {why}"));
+            std::ptr::null_mut()
+        };
+        match name.as_deref() {
+            None => return refuse("instanceName is NULL".into()),
+            Some("") => return refuse("instanceName is empty".into()),
+            Some(_) => {}
+        }
+        let interface = match fmu_type {
+            fmi2_type::CO_SIMULATION => Interface::CoSimulation,
+            fmi2_type::MODEL_EXCHANGE => Interface::ModelExchange,
+            other => {
+                return refuse(format!(
+                    "fmuType {other} is neither fmi2ModelExchange nor fmi2CoSimulation"
+                ))
             }
-            // SAFETY: non-NULL and valid during the call (contract); copied.
-            let callbacks = unsafe { *functions };
-            // SAFETY: the strings per the contract.
-            let (name, given_guid, location) = unsafe {
-                (
-                    text(instance_name),
-                    text(fmu_guid),
-                    text(fmu_resource_location),
-                )
-            };
-            let logger = Logger::new(
-                callbacks.logger,
-                callbacks.component_environment,
-                name.as_deref().unwrap_or("TRMS"),
-                logging_on != FMI2_FALSE,
-            );
-            let refuse = |why: String| {
-                logger.error(&format!("fmi2Instantiate: {why}"));
-                std::ptr::null_mut()
-            };
-            match name.as_deref() {
-                None => return refuse("instanceName is NULL".into()),
-                Some("") => return refuse("instanceName is empty".into()),
-                Some(_) => {}
-            }
-            let interface = match fmu_type {
-                fmi2_type::CO_SIMULATION => Interface::CoSimulation,
-                fmi2_type::MODEL_EXCHANGE => Interface::ModelExchange,
-                other => {
-                    return refuse(format!(
-                        "fmuType {other} is neither fmi2ModelExchange nor fmi2CoSimulation"
-                    ))
-                }
-            };
-            let ours = guid();
-            match given_guid {
-                Some(g) if g == ours => {}
-                Some(g) => return refuse(format!("fmuGUID '{g}' is not this FMU's GUID '{ours}'")),
-                None => return refuse("fmuGUID is NULL".into()),
-            }
-            let config = match resource_config(location.as_deref(), &logger) {
-                Ok(c) => c,
-                Err(e) => return refuse(e.to_string()),
-            };
-            logger.info(Category::Events, "fmi2Instantiate: instantiated");
-            let component = Box::new(Component {
-                magic: COMPONENT_MAGIC,
-                instance: Instance::new(logger, config, interface),
-            });
-            Box::into_raw(component).cast::<c_void>()
+        };
+        let ours = guid();
+        match given_guid {
+            Some(g) if g == ours => {}
+            Some(g) => return refuse(format!("fmuGUID '{g}' is not this FMU's GUID '{ours}'")),
+            None => return refuse("fmuGUID is NULL".into()),
+        }
+        let config = match resource_config(location.as_deref(), &logger) {
+            Ok(c) => c,
+            Err(e) => return refuse(e.to_string()),
+        };
+        logger.info(Category::Events, "fmi2Instantiate: instantiated");
+        let component = Box::new(Component {
+            magic: COMPONENT_MAGIC,
+            instance: Instance::new(logger, config, interface),
         });
+        Box::into_raw(component).cast::<c_void>()
+    });
     result.unwrap_or(std::ptr::null_mut())
 }
 
@@ -864,12 +863,17 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetRealInputDerivatives", mask::SET_INPUT_DERIVATIVES, |inst| {
-            let vrs = slice(vr, nvr, "vr")?;
-            let orders = slice(order, nvr, "order")?;
-            let values = slice(value, nvr, "value")?;
-            inst.set_input_derivatives(vrs, orders, values)
-        })
+        guard(
+            c,
+            "fmi2SetRealInputDerivatives",
+            mask::SET_INPUT_DERIVATIVES,
+            |inst| {
+                let vrs = slice(vr, nvr, "vr")?;
+                let orders = slice(order, nvr, "order")?;
+                let values = slice(value, nvr, "value")?;
+                inst.set_input_derivatives(vrs, orders, values)
+            },
+        )
     }
 }
 
@@ -1187,7 +1191,11 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
 ///
 /// # Safety
 /// As [`slice_mut`].
-unsafe fn states_out<'a>(p: *mut Fmi2Real, n: usize, name: &'static str) -> Result<&'a mut [f64], FmuError> {
+unsafe fn states_out<'a>(
+    p: *mut Fmi2Real,
+    n: usize,
+    name: &'static str,
+) -> Result<&'a mut [f64], FmuError> {
     if p.is_null() {
         return Err(FmuError::NullArgument(name));
     }

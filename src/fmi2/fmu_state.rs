@@ -185,7 +185,11 @@ impl Saved {
                 self.machine.name()
             )))
         };
-        if self.machine.interface().is_some_and(|i| i != self.interface) {
+        if self
+            .machine
+            .interface()
+            .is_some_and(|i| i != self.interface)
+        {
             return invalid("belongs to the other interface");
         }
         let running = self.snapshot.is_some() || self.continuous.is_some();
@@ -207,9 +211,7 @@ impl Saved {
                         let config = &self.settings.config;
                         let plant = Plant::new(config.parameters, config.effects)
                             .map_err(SimulationError::from)?;
-                        Some(
-                            Continuous::restore(plant, *t, *x).map_err(SimulationError::from)?,
-                        )
+                        Some(Continuous::restore(plant, *t, *x).map_err(SimulationError::from)?)
                     }
                     None => None,
                 };

@@ -38,8 +38,8 @@ use crate::variables::{
 
 use super::error::FmuError;
 use super::fmu_state::Saved;
-use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
 use super::logging::{Category, Logger};
+use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
 use super::types::Fmi2Status;
 
 /// The states of FMI 2.0 CS (section 4.2.4) and ME (section 3.2.3) that
@@ -209,8 +209,13 @@ pub mod mask {
     pub const SET_INPUT_DERIVATIVES: Mask =
         s(&[Instantiated, InitializationMode, StepComplete]) | CS;
     /// fmi2GetRealOutputDerivatives.
-    pub const GET_OUTPUT_DERIVATIVES: Mask =
-        s(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]) | CS;
+    pub const GET_OUTPUT_DERIVATIVES: Mask = s(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]) | CS;
     /// fmi2CancelStep (refused with a reason in every state: the step is
     /// never in progress).
     pub const CANCEL: Mask = s(&[
@@ -238,11 +243,15 @@ pub mod mask {
         Error,
     ]) | ME;
     /// fmi2GetDerivatives.
-    pub const GET_DERIVATIVES: Mask =
-        s(&[EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
+    pub const GET_DERIVATIVES: Mask = s(&[EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
     /// fmi2GetNominalsOfContinuousStates.
-    pub const NOMINALS: Mask =
-        s(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
+    pub const NOMINALS: Mask = s(&[
+        Instantiated,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    ]) | ME;
 }
 
 /// Everything of an instance besides the running simulation: the
@@ -657,7 +666,9 @@ impl Instance {
                     Access::StartAtRest => Value::Boolean(s.start_at_rest),
                     Access::InitialPitch => Value::Real(s.initial_pitch),
                     Access::InitialYaw => Value::Real(s.initial_yaw),
-                    Access::RestPitch => Value::Real(self.at_point(|p, _, _| p.beam().rest_pitch())?),
+                    Access::RestPitch => {
+                        Value::Real(self.at_point(|p, _, _| p.beam().rest_pitch())?)
+                    }
                 },
             );
         }
@@ -933,7 +944,9 @@ impl Instance {
         // In eventMode and continuousTimeMode the continuous state exists
         // (built on leaving initialization, kept by every path there).
         self.continuous.as_mut().ok_or_else(|| {
-            FmuError::InvalidArgument("the instance has no continuous state (not initialized)".into())
+            FmuError::InvalidArgument(
+                "the instance has no continuous state (not initialized)".into(),
+            )
         })
     }
 

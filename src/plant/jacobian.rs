@@ -265,7 +265,10 @@ impl Plant {
         // Direct feedthrough: V = gain(U) enters the quasi-static current
         // and the power V i.
         let mut dm = SMatrix::<f64, OUTPUTS, 2>::zeros();
-        for (k, (current, command)) in [(o::I_MAIN, u.um), (o::I_TAIL, u.ut)].into_iter().enumerate() {
+        for (k, (current, command)) in [(o::I_MAIN, u.um), (o::I_TAIL, u.ut)]
+            .into_iter()
+            .enumerate()
+        {
             let motor = &self.motor[k];
             let dv = self.gain[k].slope(command);
             let di = match motor.inductance {
@@ -328,8 +331,14 @@ pub struct Sparsity {
 /// Generic points for [`sparsity`]: no coordinate zero, rotors spinning
 /// both ways, commands off the polynomials' stationary points.
 const GENERIC_POINTS: [([f64; STATES], [f64; 2]); 2] = [
-    ([0.31, -0.7, 0.013, -0.021, 0.041, -0.0047, 0.37, -0.22], [1.7, -1.1]),
-    ([-0.9, 1.8, -0.02, 0.05, -0.03, 0.006, -0.5, 0.4], [-2.2, 0.4]),
+    (
+        [0.31, -0.7, 0.013, -0.021, 0.041, -0.0047, 0.37, -0.22],
+        [1.7, -1.1],
+    ),
+    (
+        [-0.9, 1.8, -0.02, 0.05, -0.03, 0.006, -0.5, 0.4],
+        [-2.2, 0.4],
+    ),
 ];
 
 /// The structural sparsity of the plant with `parameters` (see [`Sparsity`]).

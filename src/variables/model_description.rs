@@ -14,10 +14,10 @@ use quick_xml::escape::escape;
 
 use super::units::{exponents, UnknownUnit, BASE_NAMES};
 use super::{state_name, table, Access, Causality, Defaults, Initial, Type, Value, Variable};
-use crate::plant::jacobian::sparsity;
-use crate::plant::{Parameters, PlantError, OUTPUT_NAMES, STATES};
 use crate::config::Config;
 use crate::fmi2::logging::Category;
+use crate::plant::jacobian::sparsity;
+use crate::plant::{Parameters, PlantError, OUTPUT_NAMES, STATES};
 
 /// The model identifier: the binary's name (`binaries/linux64/TRMS.so`)
 /// and the CoSimulation element's attribute.
@@ -309,7 +309,10 @@ fn dependencies(rows: &[Variable], on_state: &[bool], on_input: &[bool]) -> Stri
         .map(|v| v.value_reference + 1)
         .collect();
     deps.sort_unstable();
-    deps.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")
+    deps.iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// ModelStructure (section 2.2.8). Outputs and Derivatives list their

@@ -1,12 +1,14 @@
 //! Helpers shared by several test binaries: an initialized FMU instance
-//! through the exported C API, and a per-thread counting allocator. Each
+//! through the exported C API, a logger that captures messages, and a
+//! per-thread counting allocator. Each
 //! binary uses a part of them.
 #![allow(dead_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::{c_void, CString};
+use std::ffi::{c_void, CStr, CString};
 use std::ptr::null;
+use std::sync::Mutex;
 
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
@@ -110,4 +112,46 @@ pub fn allocations_of(f: impl FnOnce()) -> usize {
     let before = allocations();
     f();
     allocations() - before
+}
+
+/// A message the FMU logged, captured by [`logger`].
+#[derive(Clone, Debug)]
+pub struct Message {
+    pub status: Fmi2Status,
+    pub category: String,
+    pub text: String,
+}
+
+/// The messages of one instance (its component environment).
+pub type Log = Mutex<Vec<Message>>;
+
+extern "C" fn test_logger(
+    env: Fmi2ComponentEnvironment,
+    name: Fmi2String,
+    status: Fmi2Status,
+    category: Fmi2String,
+    message: Fmi2String,
+) {
+    assert!(!name.is_null() && !category.is_null() && !message.is_null());
+    // SAFETY: `env` is the `Log` the test passed; strings from the FMU.
+    let log = unsafe { &*(env as *const Log) };
+    let s = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+    log.lock().unwrap().push(Message {
+        status,
+        category: s(category),
+        text: s(message),
+    });
+}
+
+/// A logger that appends every message to the [`Log`] passed as the
+/// component environment. Rust cannot define a C-variadic function on
+/// stable, so it is a non-variadic `extern "C" fn` with the 5 fixed
+/// arguments, cast to the variadic type: on x86_64 System V (and aarch64)
+/// the fixed arguments of a variadic call are passed as for a
+/// non-variadic one, and the FMU passes a preformatted message only.
+pub fn logger() -> Fmi2CallbackLogger {
+    type Fixed =
+        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
+    // SAFETY: see the doc comment (fixed arguments only, same ABI).
+    unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(test_logger) }
 }
