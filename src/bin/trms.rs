@@ -29,6 +29,10 @@ enum Command {
     Package(PackageArgs),
     /// Compare the model with a measured record, name and add the missing effects.
     Diagnose(DiagnoseArgs),
+    /// The steady state and commands that hold a pitch and yaw (or where given commands settle).
+    Trim(TrimArgs),
+    /// A, B, C, D at rest, at a trim point or at a given state; modes; JSON and MAT files.
+    Linearize(LinearizeArgs),
 }
 
 #[derive(Args)]
@@ -103,6 +107,8 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate(&args),
         Command::Package(args) => package(&args),
         Command::Diagnose(args) => diagnose(&args),
+        Command::Trim(args) => trim(&args),
+        Command::Linearize(args) => linearize(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -319,5 +325,155 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
     for path in written {
         eprintln!("wrote {}", path.display());
     }
+    Ok(())
+}
+
+/// Where to trim or linearize.
+#[derive(Args)]
+struct PointArgs {
+    /// Target pitch, rad (trim by angles; yaw defaults to 0).
+    #[arg(long, allow_negative_numbers = true)]
+    pitch: Option<f64>,
+    /// Target yaw, rad (trim by angles; pitch defaults to the rest pitch).
+    #[arg(long, allow_negative_numbers = true)]
+    yaw: Option<f64>,
+    /// Main command, V: trim to where it settles (or, with --state, the command there).
+    #[arg(long, allow_negative_numbers = true)]
+    um: Option<f64>,
+    /// Tail command, V (as --um).
+    #[arg(long, allow_negative_numbers = true)]
+    ut: Option<f64>,
+    /// A state instead of a trim point: 8 comma-separated values
+    /// pitch,yaw,p_theta,p_psi,h_m,h_t,i_m,i_t (SI units).
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    state: Option<String>,
+    /// Model configuration (TOML, as for `simulate --config`).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct TrimArgs {
+    #[command(flatten)]
+    point: PointArgs,
+}
+
+#[derive(Args)]
+struct LinearizeArgs {
+    #[command(flatten)]
+    point: PointArgs,
+    /// The JSON file (A, B, C, D, names, modes).
+    #[arg(long, value_name = "FILE", default_value = "results/linear_model.json")]
+    json: PathBuf,
+    /// The MATLAB MAT file (A, B, C, D, x0, u0, eigenvalues, names).
+    #[arg(long, value_name = "FILE", default_value = "results/linear_model.mat")]
+    mat: PathBuf,
+}
+
+/// The operating point the arguments ask for: a given state, a trim by
+/// angles, a trim by commands, or the rest state.
+fn operating_point(
+    args: &PointArgs,
+) -> Result<(trms::plant::Plant, trms::linearize::OperatingPoint), String> {
+    use trms::linearize::{trim, OperatingPoint, TrimTarget};
+    use trms::plant::{Inputs, State, STATES};
+    let config = load_config(args.config.as_deref())?;
+    let plant = config.plant().map_err(|e| e.to_string())?;
+    let commands = Inputs {
+        um: args.um.unwrap_or(0.0),
+        ut: args.ut.unwrap_or(0.0),
+    };
+    let point = if let Some(text) = &args.state {
+        if args.pitch.is_some() || args.yaw.is_some() {
+            return Err("--state gives pitch and yaw itself: drop --pitch/--yaw".into());
+        }
+        let values: Vec<f64> = text
+            .split(',')
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("--state: '{}' is not a number", v.trim()))
+            })
+            .collect::<Result<_, _>>()?;
+        if values.len() != STATES {
+            return Err(format!(
+                "--state has {} values: it needs {STATES} (pitch,yaw,p_theta,p_psi,h_m,h_t,i_m,i_t)",
+                values.len()
+            ));
+        }
+        OperatingPoint {
+            state: State::from_column_slice(&values),
+            inputs: commands,
+        }
+    } else if args.pitch.is_some() || args.yaw.is_some() {
+        if args.um.is_some() || args.ut.is_some() {
+            return Err(
+                "trim either by angles (--pitch/--yaw) or by commands (--um/--ut), not both".into(),
+            );
+        }
+        let target = TrimTarget::Angles {
+            pitch: args.pitch.unwrap_or(plant.beam().rest_pitch()),
+            yaw: args.yaw.unwrap_or(0.0),
+        };
+        trim(&plant, target).map_err(|e| e.to_string())?
+    } else if args.um.is_some() || args.ut.is_some() {
+        let target = TrimTarget::Commands {
+            um: commands.um,
+            ut: commands.ut,
+        };
+        trim(&plant, target).map_err(|e| e.to_string())?
+    } else {
+        OperatingPoint {
+            state: plant.rest_state(),
+            inputs: Inputs::default(),
+        }
+    };
+    Ok((plant, point))
+}
+
+fn trim(args: &TrimArgs) -> Result<(), String> {
+    let (plant, point) = operating_point(&args.point)?;
+    let x = &point.state;
+    let rates = plant.derivatives(x, &point.inputs);
+    let o = plant.outputs(x, &point.inputs);
+    let mut text = format!(
+        "Um = {:.10} V\nUt = {:.10} V\n",
+        point.inputs.um, point.inputs.ut
+    );
+    for k in 0..trms::plant::STATES {
+        text += &format!("{:>8} = {:.10}\n", trms::variables::state_name(k), x[k]);
+    }
+    text += &format!(
+        "omega_main = {:.6} rad/s, omega_tail = {:.6} rad/s, thrust_main = {:.6} N, thrust_tail = {:.6} N\n",
+        o.omega_main, o.omega_tail, o.thrust_main, o.thrust_tail
+    );
+    text += &format!("largest state rate |dx/dt| = {:.3e}\n", rates.amax());
+    emit(&text)
+}
+
+/// Writes `text` to stdout; a closed pipe (`| head`) is not an error.
+fn emit(text: &str) -> Result<(), String> {
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(format!("stdout: {e}")),
+        _ => Ok(()),
+    }
+}
+
+fn linearize(args: &LinearizeArgs) -> Result<(), String> {
+    use trms::linearize::{export, linearize, modes::modes};
+    let (plant, point) = operating_point(&args.point)?;
+    let model = linearize(&plant, &point).map_err(|e| e.to_string())?;
+    let modes = modes(&model);
+    emit(&export::to_text(&model, &modes))?;
+    for path in [&args.json, &args.mat] {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+    }
+    let json = serde_json::to_string_pretty(&export::to_json(&model, &modes))
+        .map_err(|e| e.to_string())?;
+    std::fs::write(&args.json, json).map_err(|e| format!("{}: {e}", args.json.display()))?;
+    export::write_mat(&args.mat, &model, &modes).map_err(|e| e.to_string())?;
+    eprintln!("wrote {} and {}", args.json.display(), args.mat.display());
     Ok(())
 }

@@ -138,3 +138,76 @@ pub fn write_mat(path: &Path, model: &LinearModel, modes: &[Mode]) -> Result<(),
     }
     Ok(())
 }
+
+/// A matrix as text: a header of column names, one named row per line.
+fn table(title: &str, m: &DMatrix<f64>, rows: &[&str], columns: &[&str]) -> String {
+    let mut s = format!("{title} ({} x {}):\n{:>18}", m.nrows(), m.ncols(), "");
+    for c in columns {
+        s += &format!(" {c:>12}");
+    }
+    s.push('\n');
+    for (i, r) in rows.iter().enumerate() {
+        s += &format!("{r:>18}");
+        for j in 0..m.ncols() {
+            s += &format!(" {:>12.5e}", m[(i, j)]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The model and its modes as text for a terminal: the operating point,
+/// A, B, C, D with named rows and columns, the eigenvalues with their
+/// physical modes, and the controllability and observability statement.
+pub fn to_text(model: &LinearModel, modes: &[Mode]) -> String {
+    let p = &model.point;
+    let mut s = String::from("operating point:\n");
+    for (k, n) in model.states.iter().enumerate() {
+        s += &format!("  {n:>8} = {:.10}\n", p.state[k]);
+    }
+    s += &format!(
+        "  {:>8} = {:.10} V\n  {:>8} = {:.10} V\n\n",
+        "Um", p.inputs.um, "Ut", p.inputs.ut
+    );
+    s += &table("A", &model.a, &model.states, &model.states);
+    s += &table("B", &model.b, &model.states, &model.inputs);
+    s += &table("C", &model.c, &model.outputs, &model.states);
+    s += &table("D", &model.d, &model.outputs, &model.inputs);
+    s += "\nmodes (slowest first):\n";
+    s += &format!(
+        "  {:>26} {:>12} {:>10} {:<22} {:>12} {:>12}\n",
+        "eigenvalue (1/s)", "|lambda|", "damping", "mode", "ctrb(Um,Ut)", "obsv(pitch,yaw)"
+    );
+    for m in modes {
+        let l = m.eigenvalue;
+        s += &format!(
+            "  {:>26} {:>12.6} {:>10.4} {:<22} {:>12.2e} {:>12.2e}\n",
+            format!("{:.6} {:+.6}i", l.re, l.im),
+            m.natural_frequency,
+            m.damping,
+            m.name,
+            m.controllability,
+            m.observability
+        );
+    }
+    let uncontrollable: Vec<&str> = modes
+        .iter()
+        .filter(|m| !m.controllable())
+        .map(|m| m.name)
+        .collect();
+    let unobservable: Vec<&str> = modes
+        .iter()
+        .filter(|m| !m.observable())
+        .map(|m| m.name)
+        .collect();
+    let verdict = |bad: &[&str], what: &str| {
+        if bad.is_empty() {
+            format!("{what}: yes (every mode passes the PBH test)\n")
+        } else {
+            format!("{what}: no, not: {}\n", bad.join(", "))
+        }
+    };
+    s += &verdict(&uncontrollable, "\n(A, B) controllable from Um, Ut");
+    s += &verdict(&unobservable, "(A, C) observable from pitch and yaw");
+    s
+}

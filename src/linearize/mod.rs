@@ -66,18 +66,6 @@ pub enum LinearizeError {
         /// The value.
         value: f64,
     },
-    /// The target needs a command beyond the amplifiers' range.
-    #[error(
-        "{target} cannot be held within +-{COMMAND_LIMIT} V: it needs {command} = {needed:.4} V"
-    )]
-    OutOfReach {
-        /// The target, in words.
-        target: String,
-        /// Um or Ut.
-        command: &'static str,
-        /// The command the steady state needs, V.
-        needed: f64,
-    },
     /// A command outside the amplifiers' range.
     #[error("{command} = {value} V is outside the amplifiers' range [-{COMMAND_LIMIT}, {COMMAND_LIMIT}] V")]
     CommandRange {
@@ -85,6 +73,23 @@ pub enum LinearizeError {
         command: &'static str,
         /// The value.
         value: f64,
+    },
+    /// A target that needs a motor voltage the amplifier cannot give
+    /// within +-2.5 V.
+    #[error("{target} cannot be held within +-{COMMAND_LIMIT} V: it needs a {motor} motor voltage of {needed:.3} V, and {command} in [-{COMMAND_LIMIT}, {COMMAND_LIMIT}] V gives [{low:.3}, {high:.3}] V")]
+    VoltageOutOfReach {
+        /// The target, in words.
+        target: String,
+        /// main or tail.
+        motor: &'static str,
+        /// Um or Ut.
+        command: &'static str,
+        /// The voltage the steady state needs, V.
+        needed: f64,
+        /// The amplifier's voltage at -2.5 V.
+        low: f64,
+        /// The amplifier's voltage at +2.5 V.
+        high: f64,
     },
     /// No steady state found (Newton's method did not converge).
     #[error("no steady state for {target}: {why}")]
@@ -159,11 +164,15 @@ fn first_guess(p: &Parameters, plant: &Plant, target: TrimTarget) -> (State, Inp
             (pitch, yaw, wm, wt)
         }
         TrimTarget::Commands { um, ut } => {
-            // Ka (V - Ka w)/Ra = Cv w (drag left out): w = Ka V / (Ka^2 + Ra Cv).
-            let w = |v: f64, ka: f64, ra: f64, cv: f64| ka * v / (ka * ka + ra * cv);
-            let wm = w(p.a1 * um, p.Kam, p.Ram, p.Cmv);
-            let wt = w(p.b1 * ut, p.Kat, p.Rat, p.Ctv);
-            let thrust = p.Cmtp * wm * wm.abs();
+            // Ka (V - Ka w)/Ra = Cv w + Cd w|w|: a quadratic in |w|.
+            let w = |v: f64, ka: f64, ra: f64, cv: f64, cd: f64| {
+                let (b, c) = (cv + ka * ka / ra, ka * v.abs() / ra);
+                v.signum() * (2.0 * c / (b + (b * b + 4.0 * cd * c).sqrt()))
+            };
+            let [vm, vt] = plant.motor_voltages(&Inputs { um, ut });
+            let wm = w(vm, p.Kam, p.Ram, p.Cmv, p.Cdm);
+            let wt = w(vt, p.Kat, p.Rat, p.Ctv, p.Cdt);
+            let thrust = if wm >= 0.0 { p.Cmtp } else { p.Cmtn } * wm * wm.abs();
             let r = beam.g1.hypot(beam.g2);
             let alpha = beam.g1.atan2(beam.g2);
             let theta = (p.lm * thrust / r).clamp(-1.0, 1.0).asin() - alpha;
@@ -204,6 +213,67 @@ fn first_guess(p: &Parameters, plant: &Plant, target: TrimTarget) -> (State, Inp
 /// inductance off the current states are set to the quasi-static
 /// currents (they carry no dynamics).
 pub fn trim(plant: &Plant, target: TrimTarget) -> Result<OperatingPoint, LinearizeError> {
+    let TrimTarget::Angles { .. } = target else {
+        return solve_trim(plant, target);
+    };
+    // The steady state depends on the commands only through the motor
+    // voltages: solve with the linear gain V = a1 U, b1 U (no limit on U,
+    // no stationary point of the polynomial for Newton to stall on), then
+    // find the commands that give those voltages through the actual gain.
+    let p = plant.parameters();
+    let mut effects = plant.effects();
+    effects.set(Effect::InterfaceNonlinearity, false);
+    let linear = Plant::new(*p, effects)?;
+    let point = solve_trim(&linear, target)?;
+    let voltages = linear.motor_voltages(&point.inputs);
+    let mut u = [0.0; 2];
+    for k in 0..2 {
+        let gain = |x: f64| {
+            let c = if k == 0 {
+                Inputs { um: x, ut: 0.0 }
+            } else {
+                Inputs { um: 0.0, ut: x }
+            };
+            plant.motor_voltages(&c)[k]
+        };
+        let (lo, hi) = (gain(-COMMAND_LIMIT), gain(COMMAND_LIMIT));
+        if !(lo..=hi).contains(&voltages[k]) {
+            return Err(LinearizeError::VoltageOutOfReach {
+                target: target.describe(),
+                motor: ["main", "tail"][k],
+                command: INPUT_NAMES[k],
+                needed: voltages[k],
+                low: lo,
+                high: hi,
+            });
+        }
+        // The gain is monotone on the range (MODEL.md section 2): bisection.
+        let (mut a, mut b) = (-COMMAND_LIMIT, COMMAND_LIMIT);
+        for _ in 0..200 {
+            let m = 0.5 * (a + b);
+            if gain(m) < voltages[k] {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        u[k] = 0.5 * (a + b);
+    }
+    let point = OperatingPoint {
+        state: point.state,
+        inputs: Inputs { um: u[0], ut: u[1] },
+    };
+    let rate = plant.derivatives(&point.state, &point.inputs).amax();
+    if rate > TRIM_TOLERANCE {
+        return Err(LinearizeError::NoSteadyState {
+            target: target.describe(),
+            why: format!("the commands through the nonlinear gain leave a rate of {rate:e}"),
+        });
+    }
+    Ok(point)
+}
+
+fn solve_trim(plant: &Plant, target: TrimTarget) -> Result<OperatingPoint, LinearizeError> {
     let described = target.describe();
     match target {
         TrimTarget::Angles { pitch, yaw } => {
@@ -278,6 +348,17 @@ pub fn trim(plant: &Plant, target: TrimTarget) -> Result<OperatingPoint, Lineari
         target: described.clone(),
         why,
     };
+    if let TrimTarget::Commands { .. } = target {
+        // The main thrust's moment against the largest gravity moment
+        // R = sqrt(G1^2 + G2^2) (at the first guess's rotor speed).
+        let lift = plant.parameters().lm * plant.port_variables(&x, &u).thrust[0];
+        let r = plant.beam().g1.hypot(plant.beam().g2);
+        if lift.abs() > r {
+            return Err(fail(format!(
+                "the main thrust's moment, about {lift:.4} N m, exceeds the largest gravity moment {r:.4} N m: the beam turns over"
+            )));
+        }
+    }
     // Converged: every rate ten times below the requirement (rounding in
     // di/dt = (V - Ra i - Ka W)/La alone is about 3e-12 A/s).
     let done = |x: &State, u: &Inputs| residual(x, u).amax() <= 0.1 * TRIM_TOLERANCE;
@@ -318,15 +399,6 @@ pub fn trim(plant: &Plant, target: TrimTarget) -> Result<OperatingPoint, Lineari
         return Err(fail(
             "Newton's method did not converge in 200 iterations".into(),
         ));
-    }
-    for (command, needed) in [(INPUT_NAMES[0], u.um), (INPUT_NAMES[1], u.ut)] {
-        if needed.abs() > COMMAND_LIMIT {
-            return Err(LinearizeError::OutOfReach {
-                target: described,
-                command,
-                needed,
-            });
-        }
     }
     if n < STATES {
         let v = plant.port_variables(&x, &u);

@@ -16,15 +16,21 @@
 //! Controllability and observability: the PBH eigenvector test (Hautus):
 //! a mode is controllable iff w^T B != 0 (w^T A = lambda w^T) and
 //! observable from pitch and
-//! yaw iff C_py v != 0, measured relative to |w| |B| and |v| |C_py| and
-//! compared with 1e-9.
+//! yaw iff C_py v != 0, measured relative to |w| |B| and |v| |C_py|. A
+//! measure below [`PBH_THRESHOLD`] (1e-12, rounding level) counts as zero;
+//! the measure itself is reported, since a mode can be reachable through
+//! a weak path only (at rest the rotors' thrust has zero slope and the
+//! beam is reached through the motors' reaction torques alone: measures
+//! near 1e-6).
 
 use nalgebra::{Complex, DMatrix, DVector};
 
 use super::LinearModel;
 
-/// The threshold of the PBH tests (relative).
-pub const PBH_THRESHOLD: f64 = 1e-9;
+/// The threshold of the PBH tests (relative): below it a mode is
+/// uncontrollable (unobservable); the exact zeros of a decoupled structure
+/// come out near 1e-20.
+pub const PBH_THRESHOLD: f64 = 1e-12;
 
 /// One eigenvalue of A and what it is.
 #[derive(Clone, Debug, PartialEq)]
@@ -71,17 +77,20 @@ fn complex(m: &DMatrix<f64>) -> DMatrix<Complex<f64>> {
     m.map(|x| Complex::new(x, 0.0))
 }
 
-/// One inverse-iteration step: a vector close to the null space of
-/// (M - lambda I).
+/// Two inverse-iteration steps: a vector in the null space of
+/// (M - lambda I) up to about (1e-10)^2 of the other directions (one step
+/// leaves 1e-10, which would blur an exact zero of the PBH tests).
 fn null_vector(m: &DMatrix<Complex<f64>>, lambda: Complex<f64>) -> DVector<Complex<f64>> {
     let n = m.nrows();
     let shift = lambda + Complex::new(1e-10 * lambda.norm().max(1e-6), 0.0);
-    let shifted = m - DMatrix::<Complex<f64>>::identity(n, n) * shift;
-    let ones = DVector::from_element(n, Complex::new(1.0, 0.0));
-    let mut v = shifted.lu().solve(&ones).unwrap_or(ones);
-    let norm = v.norm();
-    if norm > 0.0 && norm.is_finite() {
-        v /= Complex::new(norm, 0.0);
+    let lu = (m - DMatrix::<Complex<f64>>::identity(n, n) * shift).lu();
+    let mut v = DVector::from_element(n, Complex::new(1.0, 0.0));
+    for _ in 0..2 {
+        v = lu.solve(&v).unwrap_or(v);
+        let norm = v.norm();
+        if norm > 0.0 && norm.is_finite() {
+            v /= Complex::new(norm, 0.0);
+        }
     }
     v
 }

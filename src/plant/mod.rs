@@ -471,6 +471,12 @@ impl Plant {
         }
     }
 
+    /// The motor voltages (Vm, Vt) the interface gain gives for the
+    /// commands `u`, V.
+    pub fn motor_voltages(&self, u: &Inputs) -> [f64; 2] {
+        [self.gain[MAIN].voltage(u.um), self.gain[TAIL].voltage(u.ut)]
+    }
+
     /// The state rates dx/dt of MODEL.md section 4.
     pub fn derivatives(&self, x: &State, u: &Inputs) -> State {
         let trig = x[THETA].sin_cos();

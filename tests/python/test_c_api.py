@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fmu_api import ERROR, MODEL_EXCHANGE, OK, WARNING, Slave
+from fmu_api import ERROR, OK, WARNING, Slave
 from trms_model import Model
 
 MODEL = Model()
@@ -112,7 +112,7 @@ def test_instantiate_checks_guid_type_and_name(new, model_description):
     assert not s.instantiate(guid="{00000000-0000-0000-0000-000000000000}")
     assert any(m.status == ERROR for m in s.messages), "the refusal is logged"
     s.messages.clear()
-    assert not s.instantiate(kind=MODEL_EXCHANGE), "Model Exchange is not offered"
+    assert not s.instantiate(kind=7), "fmuType is fmi2ModelExchange or fmi2CoSimulation"
     assert any(m.status == ERROR for m in s.messages)
     assert not s.instantiate(name=""), "instanceName must be non-empty"
     c = s.instantiate()
@@ -662,14 +662,15 @@ def test_every_common_and_co_simulation_function_is_exported(unzipped):
 
 
 def test_capabilities_not_offered_answer_error(new):
-    """providesDirectionalDerivative is false and maxOutputDerivativeOrder
-    is 0: both calls are exported but refused with a reason; fmi2GetStatus
-    (only defined after fmi2Pending) likewise."""
+    """maxOutputDerivativeOrder is 0: fmi2GetRealOutputDerivatives is
+    exported but refused with a reason; fmi2GetStatus (only defined after
+    fmi2Pending) likewise. fmi2GetDirectionalDerivative is provided: with
+    respect to a parameter (no state, no input) it is refused."""
     from fmu_api import status_of
     from fmpy.fmi2 import fmi2Real, fmi2ValueReference
     s = started(new)
-    vr = (fmi2ValueReference * 1)(s.vr["pitch"])
-    kn = (fmi2ValueReference * 1)(s.vr["Um"])
+    vr = (fmi2ValueReference * 1)(s.vr["pitch_rate"])
+    kn = (fmi2ValueReference * 1)(s.vr["lm"])
     dk, dv = (fmi2Real * 1)(1.0), (fmi2Real * 1)()
     assert status_of(s.fmu.fmi2GetDirectionalDerivative, s.fmu.component, vr, 1, kn, 1, dk,
                      dv) == ERROR

@@ -102,7 +102,11 @@ def test_header_and_capabilities(model_description):
     assert md.guid
     cs = md.coSimulation
     assert cs is not None and cs.modelIdentifier == "TRMS"
-    assert md.modelExchange is None, "Model Exchange is not offered (CS only)"
+    me = md.modelExchange
+    assert me is not None and me.modelIdentifier == "TRMS", "one binary, both interfaces"
+    assert me.providesDirectionalDerivative and cs.providesDirectionalDerivative
+    assert len(md.derivatives) == 8
+    assert md.numberOfEventIndicators == 0
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate
     assert cs.canSerializeFMUstate
