@@ -14,7 +14,8 @@ from trms_model import Model
 MODEL = Model()
 RTOL = 1e-8
 # The bound: ME and CS, and ME and the scipy reference, agree to
-# 1e-5 rad (measured: below 1e-6 rad in every case here).
+# 1e-5 rad (measured: at most 1.2e-6 rad, tail step; CVode at rtol 1e-8
+# with absolute tolerances 1e-8 times the nominals is the larger error).
 ANGLE_TOL = 1e-5
 
 
