@@ -318,13 +318,13 @@ impl Plant {
 /// vanishes by accident. This is what ModelStructure's dependencies list.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Sparsity {
-    /// A[i][j]: d(dx_i/dt)/dx_j can be non-zero.
+    /// `a[i][j]`: d(dx_i/dt)/dx_j can be non-zero.
     pub a: [[bool; STATES]; STATES],
-    /// B[i][k]: d(dx_i/dt)/du_k can be non-zero.
+    /// `b[i][k]`: d(dx_i/dt)/du_k can be non-zero.
     pub b: [[bool; 2]; STATES],
-    /// C[i][j]: d(y_i)/dx_j can be non-zero.
+    /// `c[i][j]`: d(y_i)/dx_j can be non-zero.
     pub c: [[bool; STATES]; OUTPUTS],
-    /// D[i][k]: d(y_i)/du_k can be non-zero.
+    /// `d[i][k]`: d(y_i)/du_k can be non-zero.
     pub d: [[bool; 2]; OUTPUTS],
 }
 
