@@ -21,7 +21,7 @@ use trms::variables::model_description::guid;
 use trms::variables::table;
 
 mod common;
-use common::{logger, Log, Message};
+use common::{capturing_callbacks, Log, Message};
 
 fn vr(name: &str) -> u32 {
     table()
@@ -49,13 +49,7 @@ fn instantiate_with(
     resources: Option<&str>,
 ) -> (Fmi2Component, Box<Log>) {
     let log: Box<Log> = Box::default();
-    let callbacks = Fmi2CallbackFunctions {
-        logger: Some(logger()),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: &*log as *const Log as *mut c_void,
-    };
+    let callbacks = capturing_callbacks(&log);
     let name = CString::new(name).unwrap();
     let guid = CString::new(guid).unwrap();
     let res = resources.map(|r| CString::new(r).unwrap());

@@ -7,7 +7,7 @@
 //! fmi2GetDerivatives (ME) and of the outputs (CS) for every effect
 //! combination, its bad input, and ME FMU states.
 
-use std::ffi::{c_void, CString};
+use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 use trms::fmi2::exports::*;
@@ -17,7 +17,7 @@ use trms::variables::model_description::guid;
 use trms::variables::{state_name, table, Access};
 
 mod common;
-use common::{logger, Log, Message};
+use common::{capturing_callbacks, Log, Message};
 
 const OK: Fmi2Status = Fmi2Status::Ok;
 const ERR: Fmi2Status = Fmi2Status::Error;
@@ -54,13 +54,7 @@ struct Fmu {
 impl Fmu {
     fn new(kind: i32) -> Fmu {
         let log: Box<Log> = Box::default();
-        let callbacks = Fmi2CallbackFunctions {
-            logger: Some(logger()),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Log as *mut c_void,
-        };
+        let callbacks = capturing_callbacks(&log);
         let name = CString::new("me").unwrap();
         let guid = CString::new(guid()).unwrap();
         let c = unsafe {

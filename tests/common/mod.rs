@@ -155,3 +155,14 @@ pub fn logger() -> Fmi2CallbackLogger {
     // SAFETY: see the doc comment (fixed arguments only, same ABI).
     unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(test_logger) }
 }
+
+/// Callbacks whose logger appends to `log` (the component environment).
+pub fn capturing_callbacks(log: &Log) -> Fmi2CallbackFunctions {
+    Fmi2CallbackFunctions {
+        logger: Some(logger()),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: log as *const Log as *mut c_void,
+    }
+}
