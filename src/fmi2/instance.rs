@@ -203,6 +203,12 @@ pub fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
+/// The longest communication step: with held inputs the integrator's
+/// steps are capped at [`crate::simulation::MAX_LOOKAHEAD_STEP`] (0.1 s)
+/// and one call may take 10^6 of them, so a longer step would run for
+/// seconds and then fail; it is refused at once instead.
+pub const MAX_COMMUNICATION_STEP: f64 = 1e5;
+
 /// One FMU instance.
 #[derive(Debug)]
 pub struct Instance {
@@ -371,6 +377,20 @@ impl Instance {
         if !(h.is_finite() && h > 0.0) {
             return Err(FmuError::InvalidArgument(format!(
                 "communicationStepSize {h} is refused: it must be finite and > 0"
+            )));
+        }
+        // A step below the resolution of time at t is no step the
+        // integrator can take (its smallest is a few ulps of t): refused
+        // with that reason, not left to fail inside the solver.
+        let resolution = 16.0 * f64::EPSILON * t.abs().max(1.0);
+        if h > MAX_COMMUNICATION_STEP {
+            return Err(FmuError::InvalidArgument(format!(
+                "communicationStepSize {h:e} is refused: one step integrates at most {MAX_COMMUNICATION_STEP:e} s (it would exhaust the integrator's step budget)"
+            )));
+        }
+        if h < resolution {
+            return Err(FmuError::InvalidArgument(format!(
+                "communicationStepSize {h:e} is below the resolution of time at t = {t} ({resolution:e} s)"
             )));
         }
         if !(current.is_finite() && (current - t).abs() <= time_tolerance(t)) {

@@ -1,0 +1,1657 @@
+//! Hostile callers: a seeded property test that drives the exported C API
+//! with random call sequences and random arguments, and checks each answer
+//! against an independent model of the standard's state machine
+//! (FMI 2.0 section 4.2.4) kept beside every instance.
+//!
+//! What is thrown at the FMU: every exported function (the Model-Exchange
+//! ones too) in every state; NULL, foreign, misaligned and stale pointers
+//! (components, arrays, FMU states); unknown value references and value
+//! references of the wrong type; NaN, infinities, huge, zero, negative and
+//! tiny step sizes and communication points; refused instantiations (NULL
+//! or empty name, wrong type, wrong or NULL GUID, NULL callbacks, bad
+//! resource URIs, a malformed `config.toml`); several instances at once,
+//! instances freed in any state (stepping, with FMU states outstanding);
+//! serialized FMU states replayed whole, truncated, extended, with one bit
+//! flipped, or from another instance.
+//!
+//! What must hold after every call: the process is alive (a crash aborts
+//! the test binary); the status is fmi2OK/Warning/Error only, and exactly
+//! the one the model predicts (fmi2Error for a call outside its states or
+//! with a refused argument, OK or Warning for a legal one); every
+//! fmi2Error and fmi2Warning of an instance was explained through its
+//! logger (a declared, non-NULL category); no message reports a caught
+//! panic (so no panic happened inside, let alone escaped); values read
+//! back are finite, fmi2LastSuccessfulTime is the model's time to the bit;
+//! and after an error, the documented recovery (fmi2Reset, or
+//! fmi2SetFMUstate to a state saved earlier) returns the instance to a
+//! state where fmi2DoStep works again (counted, and required to happen).
+//!
+//! Parameters set to random values make the later life cycle uncertain
+//! (the plant may refuse them): such an instance is "tainted" and its
+//! ExitInitializationMode/DoStep/Get may then answer OK or Error, but no
+//! other status, and it is untainted by fmi2Reset.
+//!
+//! Run length and seed: `TRMS_HOSTILE_CALLS` (default 240,000) and
+//! `TRMS_HOSTILE_SEED` (default fixed); a failure prints the seed, the call
+//! number and the last calls. The longer campaign of the README:
+//! `TRMS_HOSTILE_CALLS=20000000 cargo test --release --test fmi2_hostile -- --nocapture`.
+
+use std::collections::VecDeque;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::ptr::{null, null_mut};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rand::seq::IndexedRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use trms::fmi2::exports::*;
+use trms::fmi2::types::*;
+use trms::variables::model_description::guid;
+use trms::variables::{table, Causality, Defaults, Initial, Type, Value, Variability, Variable};
+
+/// What an instance's logger saw (the logger's `componentEnvironment`).
+#[derive(Default)]
+struct Log {
+    errors: AtomicUsize,
+    warnings: AtomicUsize,
+    /// A message broke a logging rule (NULL or undeclared category, NULL text).
+    bad: AtomicBool,
+    /// A message reported a caught panic.
+    panicked: AtomicBool,
+    /// The last message (for failure reports).
+    last: std::sync::Mutex<String>,
+}
+
+const CATEGORIES: [&str; 4] = ["logEvents", "logStatusWarning", "logStatusError", "logAll"];
+
+/// The test's logger: never panics (it runs inside the FMU's call).
+extern "C" fn logger(
+    env: Fmi2ComponentEnvironment,
+    name: Fmi2String,
+    status: Fmi2Status,
+    category: Fmi2String,
+    message: Fmi2String,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the Log this test passed to fmi2Instantiate, alive
+    // as long as the instance.
+    let log = unsafe { &*(env as *const Log) };
+    if name.is_null() || category.is_null() || message.is_null() {
+        log.bad.store(true, Ordering::Relaxed);
+        return;
+    }
+    // SAFETY: non-NULL C strings from the FMU, valid during the call.
+    let (category, message) = unsafe { (CStr::from_ptr(category), CStr::from_ptr(message)) };
+    let category = category.to_string_lossy();
+    if !CATEGORIES.contains(&category.as_ref()) {
+        log.bad.store(true, Ordering::Relaxed);
+    }
+    let text = message.to_string_lossy();
+    if let Ok(mut last) = log.last.lock() {
+        last.clear();
+        last.push_str(&text);
+    }
+    if text.contains("caught panic") {
+        log.panicked.store(true, Ordering::Relaxed);
+    }
+    match status {
+        Fmi2Status::Error => log.errors.fetch_add(1, Ordering::Relaxed),
+        Fmi2Status::Warning => log.warnings.fetch_add(1, Ordering::Relaxed),
+        _ => 0,
+    };
+}
+
+fn c_logger() -> Fmi2CallbackLogger {
+    type Fixed =
+        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
+    // SAFETY: as in tests/fmi2_api.rs: the FMU passes the 5 fixed arguments
+    // only (a preformatted message), ABI-compatible on x86_64 SysV/aarch64.
+    unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(logger) }
+}
+
+/// The states of section 4.2.4 an instance can be in (the model's view).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum St {
+    Instantiated,
+    Init,
+    StepComplete,
+    Terminated,
+    Error,
+}
+use St::*;
+
+/// The standard's table (FMI 2.0 section 4.2.4, CS), written out here
+/// independently of the FMU's masks: may `f` be called in `s`?
+fn allowed(f: &str, s: St) -> bool {
+    match f {
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => s == Instantiated,
+        "fmi2ExitInitializationMode" => s == Init,
+        "fmi2DoStep" => s == StepComplete,
+        "fmi2Terminate" => s == StepComplete,
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => s != Instantiated,
+        "fmi2SetReal"
+        | "fmi2SetInteger"
+        | "fmi2SetBoolean"
+        | "fmi2SetString"
+        | "fmi2SetRealInputDerivatives" => matches!(s, Instantiated | Init | StepComplete),
+        "fmi2GetStatus"
+        | "fmi2GetRealStatus"
+        | "fmi2GetIntegerStatus"
+        | "fmi2GetBooleanStatus"
+        | "fmi2GetStringStatus" => {
+            matches!(s, StepComplete | Terminated)
+        }
+        // Reset, SetDebugLogging, the FMU-state functions: every state.
+        _ => true,
+    }
+}
+
+/// Far from t = 0 (the experiments started at 1e9 s) the solver's smallest
+/// step, relative to t, can exceed what an input jump needs (the armature
+/// currents' time constants): fmi2DoStep may then refuse the step with a
+/// logged reason ("step size too small"), which is allowed, not a crash.
+fn far(t: f64) -> bool {
+    t.abs() > 1e6
+}
+
+/// What the model of an instance remembers (also what a saved FMU state
+/// restores).
+#[derive(Clone, Copy, Debug)]
+struct Model {
+    state: St,
+    time: f64,
+    stop: Option<f64>,
+    tainted: bool,
+}
+
+impl Model {
+    fn new() -> Model {
+        Model {
+            state: Instantiated,
+            time: 0.0,
+            stop: None,
+            tainted: false,
+        }
+    }
+}
+
+struct Fmu {
+    c: Fmi2Component,
+    log: Box<Log>,
+    logged: bool,
+    model: Model,
+    /// FMU states handed out, with the model they restore.
+    states: Vec<(Fmi2FmuState, Model)>,
+    /// Addresses of FMU states already freed (stale pointers to try).
+    freed: Vec<Fmi2FmuState>,
+    /// Serialized states, with the model they restore.
+    bytes: Vec<(Vec<u8>, Model)>,
+    /// Left the error state by a documented recovery, no step done since.
+    recovering: bool,
+}
+
+/// The allowed outcomes of one call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Expect {
+    Ok,
+    OkOrWarning,
+    Warning,
+    Error,
+    /// A tainted instance: OK, Warning or Error.
+    Any,
+}
+
+impl Expect {
+    fn admits(self, s: Fmi2Status) -> bool {
+        match self {
+            Expect::Ok => s == Fmi2Status::Ok,
+            Expect::OkOrWarning => matches!(s, Fmi2Status::Ok | Fmi2Status::Warning),
+            Expect::Warning => s == Fmi2Status::Warning,
+            Expect::Error => s == Fmi2Status::Error,
+            Expect::Any => matches!(s, Fmi2Status::Ok | Fmi2Status::Warning | Fmi2Status::Error),
+        }
+    }
+    /// The outcome of several values set in order (the FMU stops at the
+    /// first refusal).
+    fn then(self, next: Expect) -> Expect {
+        use Expect::*;
+        match (self, next) {
+            // A definite refusal ends the call with fmi2Error, whatever
+            // the values before it did.
+            (Error, _) | (_, Error) => Error,
+            (Any, _) | (_, Any) => Any,
+            (Warning, _) | (_, Warning) => Warning,
+            (OkOrWarning, _) | (_, OkOrWarning) => OkOrWarning,
+            (Ok, Ok) => Ok,
+        }
+    }
+}
+
+/// Counters for the README's table.
+#[derive(Default, Debug)]
+struct Tally {
+    calls: usize,
+    errors: usize,
+    warnings: usize,
+    instantiations: usize,
+    refused_instantiations: usize,
+    frees_while_stepping: usize,
+    corrupted_states_refused: usize,
+    recoveries: usize,
+    steps: usize,
+}
+
+struct Campaign {
+    rng: ChaCha8Rng,
+    seed: u64,
+    fmus: Vec<Fmu>,
+    vars: Vec<Variable>,
+    defaults: Defaults,
+    guid: CString,
+    history: VecDeque<String>,
+    tally: Tally,
+    bad_config_dir: tempfile::TempDir,
+    /// A zeroed, aligned block: a "component" or "FMU state" that is not one.
+    decoy: Box<[u64; 64]>,
+    /// The current call passes the instance's own component (so its
+    /// logger must explain an error).
+    genuine: bool,
+    last_at: std::time::Instant,
+    slowest: (f64, String),
+}
+
+macro_rules! check {
+    ($camp:expr, $cond:expr, $($fmt:tt)*) => {
+        if !$cond {
+            $camp.fail(&format!($($fmt)*));
+        }
+    };
+}
+
+impl Campaign {
+    fn new(seed: u64) -> Campaign {
+        let bad_config_dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            bad_config_dir.path().join("config.toml"),
+            "[parameters\nRam = = 'x'",
+        )
+        .unwrap();
+        Campaign {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            seed,
+            fmus: Vec::new(),
+            vars: table(),
+            defaults: Defaults::new(trms::config::Config::default()),
+            guid: CString::new(guid()).unwrap(),
+            history: VecDeque::new(),
+            tally: Tally::default(),
+            bad_config_dir,
+            decoy: Box::new([0; 64]),
+            genuine: true,
+            last_at: std::time::Instant::now(),
+            slowest: (0.0, String::new()),
+        }
+    }
+
+    fn fail(&self, what: &str) -> ! {
+        let last: Vec<&String> = self.history.iter().collect();
+        panic!(
+            "hostile-caller property failed at call {} with TRMS_HOSTILE_SEED={}: {what}\nlast calls (oldest first):\n  {}",
+            self.tally.calls,
+            self.seed,
+            last.iter().map(|s| s.as_str()).collect::<Vec<_>>().join("\n  ")
+        );
+    }
+
+    fn note(&mut self, what: String) {
+        let now = std::time::Instant::now();
+        if let Some(last) = self.history.back() {
+            let dt = now.duration_since(self.last_at).as_secs_f64();
+            if dt > self.slowest.0 {
+                self.slowest = (dt, last.clone());
+            }
+        }
+        self.last_at = now;
+        if self.history.len() == 24 {
+            self.history.pop_front();
+        }
+        self.history.push_back(what);
+        self.tally.calls += 1;
+    }
+
+    /// Checks a status against the model, the logger's explanation, and
+    /// moves the model to the error state on fmi2Error.
+    fn judge(&mut self, k: usize, before: (usize, usize), status: Fmi2Status, expect: Expect) {
+        let f = &self.fmus[k];
+        check!(
+            self,
+            expect.admits(status),
+            "{} returned {}, expected {expect:?} (instance in {:?}; last message: {})",
+            self.history.back().unwrap(),
+            status.name(),
+            f.model.state,
+            f.log.last.lock().map(|m| m.clone()).unwrap_or_default()
+        );
+        if f.logged && self.genuine {
+            let errors = f.log.errors.load(Ordering::Relaxed);
+            let warnings = f.log.warnings.load(Ordering::Relaxed);
+            if status == Fmi2Status::Error {
+                check!(
+                    self,
+                    errors > before.0,
+                    "an fmi2Error without a logged reason"
+                );
+            }
+            if status == Fmi2Status::Warning {
+                check!(
+                    self,
+                    warnings > before.1,
+                    "an fmi2Warning without a logged reason"
+                );
+            }
+        }
+        check!(
+            self,
+            !f.log.bad.load(Ordering::Relaxed),
+            "a log message broke the rules"
+        );
+        check!(
+            self,
+            !f.log.panicked.load(Ordering::Relaxed),
+            "the FMU caught a panic"
+        );
+        match status {
+            // A foreign component reaches no instance: its state is unchanged.
+            Fmi2Status::Error if !self.genuine => self.tally.errors += 1,
+            Fmi2Status::Error => {
+                self.tally.errors += 1;
+                let f = &mut self.fmus[k];
+                f.model.state = Error;
+                f.recovering = false;
+            }
+            Fmi2Status::Warning => self.tally.warnings += 1,
+            _ => {}
+        }
+    }
+
+    fn counts(&self, k: usize) -> (usize, usize) {
+        let log = &self.fmus[k].log;
+        (
+            log.errors.load(Ordering::Relaxed),
+            log.warnings.load(Ordering::Relaxed),
+        )
+    }
+
+    /// The component to pass for instance `k`: usually its own, sometimes
+    /// NULL, a decoy (zeroed memory) or a misaligned address.
+    fn component(&mut self, k: usize) -> (Fmi2Component, bool) {
+        match self.rng.random_range(0..40) {
+            0 => (null_mut(), false),
+            1 => (self.decoy.as_mut_ptr().cast(), false),
+            2 => (self.fmus[k].c.cast::<u8>().wrapping_add(1).cast(), false),
+            _ => (self.fmus[k].c, true),
+        }
+    }
+
+    fn instantiate(&mut self) {
+        let log = Box::<Log>::default();
+        let env = &*log as *const Log as *mut c_void;
+        let functions = Fmi2CallbackFunctions {
+            logger: Some(c_logger()),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: env,
+        };
+        let silent = Fmi2CallbackFunctions {
+            logger: None,
+            ..functions
+        };
+        let name = CString::new(format!("hostile{}", self.tally.instantiations)).unwrap();
+        let bad_guid = CString::new("{not-the-guid}").unwrap();
+        let bad_uri = CString::new("http://example.com/resources").unwrap();
+        let missing = CString::new("file:///nonexistent/trms%20resources").unwrap();
+        let bad_config =
+            CString::new(format!("file://{}", self.bad_config_dir.path().display())).unwrap();
+        let empty = CString::new("").unwrap();
+        let mut valid = true;
+        let mut logged = true;
+        let r = &mut self.rng;
+        let name_p: *const c_char = match r.random_range(0..30) {
+            0 => {
+                valid = false;
+                null()
+            }
+            1 => {
+                valid = false;
+                empty.as_ptr()
+            }
+            _ => name.as_ptr(),
+        };
+        let kind = match r.random_range(0..30) {
+            0 => {
+                valid = false;
+                fmi2_type::MODEL_EXCHANGE
+            }
+            1 => {
+                valid = false;
+                r.random_range(2..1000)
+            }
+            _ => fmi2_type::CO_SIMULATION,
+        };
+        let guid_p = match r.random_range(0..30) {
+            0 => {
+                valid = false;
+                null()
+            }
+            1 => {
+                valid = false;
+                bad_guid.as_ptr()
+            }
+            _ => self.guid.as_ptr(),
+        };
+        let location = match r.random_range(0..30) {
+            0 => {
+                valid = false;
+                bad_uri.as_ptr()
+            }
+            1 => {
+                valid = false;
+                bad_config.as_ptr()
+            }
+            2 => missing.as_ptr(),
+            _ => null(),
+        };
+        let callbacks: *const Fmi2CallbackFunctions = match r.random_range(0..30) {
+            0 => {
+                valid = false;
+                null()
+            }
+            1 => {
+                logged = false;
+                &silent
+            }
+            _ => &functions,
+        };
+        let logging_on = r.random_range(0..2);
+        self.note(format!(
+            "fmi2Instantiate(kind {kind}, valid arguments: {valid}, logger: {logged})"
+        ));
+        // SAFETY: every pointer is NULL or valid during the call.
+        let c = unsafe {
+            fmi2Instantiate(
+                name_p, kind, guid_p, location, callbacks, FMI2_FALSE, logging_on,
+            )
+        };
+        if !valid {
+            check!(
+                self,
+                c.is_null(),
+                "a refused instantiation returned an instance"
+            );
+            if !callbacks.is_null() && logged {
+                check!(
+                    self,
+                    log.errors.load(Ordering::Relaxed) > 0,
+                    "a refused instantiation without a logged reason"
+                );
+            }
+            self.tally.refused_instantiations += 1;
+            return;
+        }
+        check!(self, !c.is_null(), "a valid instantiation returned NULL");
+        self.tally.instantiations += 1;
+        self.fmus.push(Fmu {
+            c,
+            log,
+            logged,
+            model: Model::new(),
+            states: Vec::new(),
+            freed: Vec::new(),
+            bytes: Vec::new(),
+            recovering: false,
+        });
+    }
+
+    fn free(&mut self, k: usize) {
+        let f = self.fmus.swap_remove(k);
+        if f.model.state == StepComplete {
+            self.tally.frees_while_stepping += 1;
+        }
+        self.note(format!(
+            "fmi2FreeInstance(in {:?}, {} FMU states outstanding)",
+            f.model.state,
+            f.states.len()
+        ));
+        // SAFETY: `c` from fmi2Instantiate, never used again.
+        unsafe { fmi2FreeInstance(f.c) };
+    }
+
+    /// A value reference: of a variable of the type (mostly), of another
+    /// type, or of none.
+    fn vr(&mut self, ty: Type) -> u32 {
+        match self.rng.random_range(0..20) {
+            0 => u32::MAX,
+            1 => self.vars.len() as u32 + self.rng.random_range(0..1000),
+            _ => {
+                let of_type: Vec<u32> = self
+                    .vars
+                    .iter()
+                    .filter(|v| v.ty == ty || self.rng.random_range(0..10) == 0)
+                    .map(|v| v.value_reference)
+                    .collect();
+                *of_type.choose(&mut self.rng).unwrap_or(&0)
+            }
+        }
+    }
+
+    fn real(&mut self) -> f64 {
+        let r = &mut self.rng;
+        *[
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            1e308,
+            -1e308,
+            5e-324,
+            1.0,
+            -3.0,
+            2.5,
+            -2.5,
+            2.5000000001,
+            r.random_range(-3.0..3.0),
+            r.random_range(-1e3..1e3),
+        ]
+        .choose(r)
+        .unwrap()
+    }
+
+    /// The outcome of setting variable `vr` of type `ty` to `value` in state `s`.
+    fn set_outcome(&self, s: St, vr: u32, ty: Type, value: Value, tainted: &mut bool) -> Expect {
+        let Some(v) = self.vars.get(vr as usize).filter(|v| v.ty == ty) else {
+            return Expect::Error;
+        };
+        let settable = match v.causality {
+            Causality::Input => true,
+            Causality::Parameter => match s {
+                Instantiated | Init => matches!(v.initial, Some(Initial::Exact | Initial::Approx)),
+                _ => v.variability == Variability::Tunable,
+            },
+            _ => false,
+        };
+        if !settable {
+            return Expect::Error;
+        }
+        match value {
+            Value::Real(x) if !x.is_finite() => Expect::Error,
+            Value::Real(x) if v.causality == Causality::Input => {
+                if x.abs() <= 2.5 {
+                    Expect::Ok
+                } else {
+                    Expect::Warning
+                }
+            }
+            Value::Real(x) => {
+                if Some(Value::Real(x)) == v.start(&self.defaults) {
+                    Expect::Ok
+                } else {
+                    *tainted = true;
+                    Expect::Any
+                }
+            }
+            Value::Boolean(b) => {
+                if Some(Value::Boolean(b)) == v.start(&self.defaults) && s != StepComplete {
+                    Expect::Ok
+                } else {
+                    *tainted = true;
+                    Expect::Any
+                }
+            }
+        }
+    }
+
+    /// One random call on instance `k`.
+    fn call(&mut self, k: usize) {
+        let (c, real_c) = self.component(k);
+        self.genuine = real_c;
+        let before = self.counts(k);
+        let s = self.fmus[k].model.state;
+        let tainted = self.fmus[k].model.tainted;
+        // Outside its states every call is fmi2Error; a foreign component too.
+        let gate = |f: &str, legal: Expect| -> Expect {
+            if !real_c || !allowed(f, s) {
+                Expect::Error
+            } else {
+                legal
+            }
+        };
+        let op = self.rng.random_range(0..100);
+        let (status, expect) = match op {
+            0..=2 => {
+                let on = self.rng.random_range(0..2);
+                let names: Vec<CString> = (0..self.rng.random_range(0..3))
+                    .map(|_| {
+                        let n = if self.rng.random_range(0..4) == 0 {
+                            "logNothing"
+                        } else {
+                            CATEGORIES.choose(&mut self.rng).unwrap()
+                        };
+                        CString::new(n).unwrap()
+                    })
+                    .collect();
+                let mut ptrs: Vec<*const c_char> = names.iter().map(|n| n.as_ptr()).collect();
+                let mut valid = names.iter().all(|n| n.to_str() != Ok("logNothing"));
+                let arr = match self.rng.random_range(0..10) {
+                    0 if !ptrs.is_empty() => {
+                        valid = false;
+                        null()
+                    }
+                    1 if !ptrs.is_empty() => {
+                        valid = false;
+                        ptrs[0] = null();
+                        ptrs.as_ptr()
+                    }
+                    _ => ptrs.as_ptr(),
+                };
+                self.note(format!(
+                    "fmi2SetDebugLogging({on}, {names:?}, valid {valid})"
+                ));
+                // SAFETY: `arr` NULL or `ptrs.len()` valid entries (NULL or C strings).
+                let st = unsafe { fmi2SetDebugLogging(c, on, ptrs.len(), arr) };
+                let legal = if valid { Expect::Ok } else { Expect::Error };
+                (st, gate("fmi2SetDebugLogging", legal))
+            }
+            3..=6 => {
+                let r = &mut self.rng;
+                let tol_defined = r.random_range(0..2);
+                let tol = *[1e-6, 1e-4, 0.0, -1.0, f64::NAN, 1.0, 1e-13]
+                    .choose(r)
+                    .unwrap();
+                let start = *[0.0, 0.0, 1.5, -3.0, 1e9, f64::NAN, f64::INFINITY]
+                    .choose(r)
+                    .unwrap();
+                let stop_defined = r.random_range(0..2);
+                let stop = start + *[10.0, 0.5, -1.0, f64::NAN].choose(r).unwrap();
+                let valid = (tol_defined == 0 || (1e-12..=1e-2).contains(&tol))
+                    && start.is_finite()
+                    && (stop_defined == 0 || (stop.is_finite() && stop >= start));
+                self.note(format!(
+                    "fmi2SetupExperiment(tol {tol_defined}:{tol}, start {start}, stop {stop_defined}:{stop})"
+                ));
+                // SAFETY: a component (or not) and plain values.
+                let st =
+                    unsafe { fmi2SetupExperiment(c, tol_defined, tol, start, stop_defined, stop) };
+                let expect = gate(
+                    "fmi2SetupExperiment",
+                    if valid { Expect::Ok } else { Expect::Error },
+                );
+                if expect == Expect::Ok && st == Fmi2Status::Ok {
+                    let m = &mut self.fmus[k].model;
+                    m.time = start;
+                    m.stop = (stop_defined != 0).then_some(stop);
+                }
+                (st, expect)
+            }
+            7..=9 => {
+                self.note("fmi2EnterInitializationMode".into());
+                // SAFETY: as above.
+                let st = unsafe { fmi2EnterInitializationMode(c) };
+                let e = gate("fmi2EnterInitializationMode", Expect::Ok);
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.state = Init;
+                }
+                (st, e)
+            }
+            10..=12 => {
+                self.note("fmi2ExitInitializationMode".into());
+                // SAFETY: as above.
+                let st = unsafe { fmi2ExitInitializationMode(c) };
+                let legal = if tainted { Expect::Any } else { Expect::Ok };
+                let e = gate("fmi2ExitInitializationMode", legal);
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.state = StepComplete;
+                }
+                (st, e)
+            }
+            13 => {
+                self.note("fmi2Terminate".into());
+                // SAFETY: as above.
+                let st = unsafe { fmi2Terminate(c) };
+                let e = gate("fmi2Terminate", Expect::Ok);
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.state = Terminated;
+                }
+                (st, e)
+            }
+            14..=16 => {
+                self.note(format!("fmi2Reset (from {s:?})"));
+                // SAFETY: as above.
+                let st = unsafe { fmi2Reset(c) };
+                let e = gate("fmi2Reset", Expect::Ok);
+                if st == Fmi2Status::Ok {
+                    let f = &mut self.fmus[k];
+                    f.recovering |= s == Error;
+                    f.model = Model::new();
+                }
+                (st, e)
+            }
+            17..=26 => self.get(c, k, gate),
+            27..=38 => self.set(c, k, gate),
+            39..=41 => self.set_derivatives(c, k, gate),
+            42..=58 => self.do_step(c, k, gate),
+            59..=61 => self.statuses(c, k, gate),
+            62..=64 => self.unsupported(c, gate),
+            65..=89 => self.fmu_state(c, k, real_c),
+            _ => self.serialized(c, k, real_c),
+        };
+        self.judge(k, before, status, expect);
+    }
+
+    fn get(
+        &mut self,
+        c: Fmi2Component,
+        k: usize,
+        gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let s = self.fmus[k].model.state;
+        let tainted = self.fmus[k].model.tainted;
+        let ty = *[
+            Type::Real,
+            Type::Real,
+            Type::Boolean,
+            Type::Integer,
+            Type::String,
+        ]
+        .choose(&mut self.rng)
+        .unwrap();
+        let n = self.rng.random_range(0..5);
+        let vrs: Vec<u32> = (0..n).map(|_| self.vr(ty)).collect();
+        let mut legal = if vrs
+            .iter()
+            .all(|&vr| self.vars.get(vr as usize).is_some_and(|v| v.ty == ty))
+        {
+            Expect::Ok
+        } else {
+            Expect::Error
+        };
+        // Before initialization (and in error) the outputs are computed
+        // from the parameters set so far, which a tainted instance may have
+        // made unacceptable.
+        if tainted && legal == Expect::Ok {
+            legal = Expect::Any;
+        }
+        let null_vr = n > 0 && self.rng.random_range(0..15) == 0;
+        let null_values = n > 0 && self.rng.random_range(0..15) == 0;
+        if null_vr || null_values {
+            legal = Expect::Error;
+        }
+        let vr_p = if null_vr { null() } else { vrs.as_ptr() };
+        self.note(format!(
+            "fmi2Get{}({vrs:?}, NULL vr {null_vr}, NULL values {null_values}) in {s:?}",
+            ty.name()
+        ));
+        let (f, st) = match ty {
+            Type::Real => {
+                let mut out = vec![f64::NAN; n];
+                let p = if null_values {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                // SAFETY: arrays of n elements or NULL.
+                let st = unsafe { fmi2GetReal(c, vr_p, n, p) };
+                if st == Fmi2Status::Ok && !tainted {
+                    check!(
+                        self,
+                        out.iter().all(|x| x.is_finite()),
+                        "fmi2GetReal gave {out:?}"
+                    );
+                }
+                ("fmi2GetReal", st)
+            }
+            Type::Boolean => {
+                let mut out = vec![-7; n];
+                let p = if null_values {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                // SAFETY: as above.
+                let st = unsafe { fmi2GetBoolean(c, vr_p, n, p) };
+                if st == Fmi2Status::Ok {
+                    check!(
+                        self,
+                        out.iter().all(|&b| b == 0 || b == 1),
+                        "fmi2GetBoolean gave {out:?}"
+                    );
+                }
+                ("fmi2GetBoolean", st)
+            }
+            Type::Integer => {
+                let mut out = vec![0; n];
+                let p = if null_values {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                // SAFETY: as above.
+                ("fmi2GetInteger", unsafe { fmi2GetInteger(c, vr_p, n, p) })
+            }
+            Type::String => {
+                let mut out = vec![null(); n];
+                let p = if null_values {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                // SAFETY: as above.
+                ("fmi2GetString", unsafe { fmi2GetString(c, vr_p, n, p) })
+            }
+        };
+        (st, gate(f, legal))
+    }
+
+    fn set(
+        &mut self,
+        c: Fmi2Component,
+        k: usize,
+        gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let s = self.fmus[k].model.state;
+        let ty = *[
+            Type::Real,
+            Type::Real,
+            Type::Real,
+            Type::Boolean,
+            Type::Integer,
+            Type::String,
+        ]
+        .choose(&mut self.rng)
+        .unwrap();
+        let n = self.rng.random_range(0..4);
+        let vrs: Vec<u32> = (0..n).map(|_| self.vr(ty)).collect();
+        let null_vr = n > 0 && self.rng.random_range(0..15) == 0;
+        let null_values = n > 0 && self.rng.random_range(0..15) == 0;
+        let vr_p = if null_vr { null() } else { vrs.as_ptr() };
+        let mut taint = false;
+        let mut legal = Expect::Ok;
+        let st;
+        let f;
+        match ty {
+            Type::Real | Type::Boolean => {
+                let values: Vec<Value> = vrs
+                    .iter()
+                    .map(|&vr| {
+                        let start = self
+                            .vars
+                            .get(vr as usize)
+                            .and_then(|v| v.start(&self.defaults));
+                        if ty == Type::Real {
+                            match start {
+                                Some(Value::Real(x)) if self.rng.random_range(0..2) == 0 => {
+                                    Value::Real(x)
+                                }
+                                _ => Value::Real(self.real()),
+                            }
+                        } else {
+                            Value::Boolean(self.rng.random_range(0..2) == 1)
+                        }
+                    })
+                    .collect();
+                for (&vr, &v) in vrs.iter().zip(&values) {
+                    legal = legal.then(self.set_outcome(s, vr, ty, v, &mut taint));
+                }
+                self.note(format!(
+                    "fmi2Set{}({vrs:?}, {values:?}, NULL vr {null_vr}, NULL values {null_values}) in {s:?}",
+                    ty.name()
+                ));
+                if ty == Type::Real {
+                    let xs: Vec<f64> = values
+                        .iter()
+                        .map(|v| match v {
+                            Value::Real(x) => *x,
+                            Value::Boolean(_) => 0.0,
+                        })
+                        .collect();
+                    let p = if null_values { null() } else { xs.as_ptr() };
+                    // SAFETY: arrays of n elements or NULL.
+                    st = unsafe { fmi2SetReal(c, vr_p, n, p) };
+                    f = "fmi2SetReal";
+                } else {
+                    let xs: Vec<Fmi2Boolean> = values
+                        .iter()
+                        .map(|v| i32::from(matches!(v, Value::Boolean(true))))
+                        .collect();
+                    let p = if null_values { null() } else { xs.as_ptr() };
+                    // SAFETY: as above.
+                    st = unsafe { fmi2SetBoolean(c, vr_p, n, p) };
+                    f = "fmi2SetBoolean";
+                }
+            }
+            Type::Integer => {
+                legal = if n == 0 { Expect::Ok } else { Expect::Error };
+                self.note(format!("fmi2SetInteger({vrs:?}) in {s:?}"));
+                let xs = vec![3; n];
+                let p = if null_values { null() } else { xs.as_ptr() };
+                // SAFETY: as above.
+                st = unsafe { fmi2SetInteger(c, vr_p, n, p) };
+                f = "fmi2SetInteger";
+            }
+            Type::String => {
+                legal = if n == 0 { Expect::Ok } else { Expect::Error };
+                self.note(format!("fmi2SetString({vrs:?}) in {s:?}"));
+                let text = CString::new("%s%n%x").unwrap();
+                let xs = vec![text.as_ptr(); n];
+                let p = if null_values { null() } else { xs.as_ptr() };
+                // SAFETY: as above.
+                st = unsafe { fmi2SetString(c, vr_p, n, p) };
+                f = "fmi2SetString";
+            }
+        }
+        if null_vr || null_values {
+            legal = Expect::Error;
+            taint = false;
+        }
+        let expect = gate(f, legal);
+        if taint && expect != Expect::Error {
+            self.fmus[k].model.tainted = true;
+        }
+        (st, expect)
+    }
+
+    fn set_derivatives(
+        &mut self,
+        c: Fmi2Component,
+        k: usize,
+        gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let s = self.fmus[k].model.state;
+        let n = self.rng.random_range(0..3);
+        let vrs: Vec<u32> = (0..n)
+            .map(|_| {
+                if self.rng.random_range(0..3) == 0 {
+                    self.vr(Type::Real)
+                } else {
+                    self.rng.random_range(0..2)
+                }
+            })
+            .collect();
+        let orders: Vec<i32> = (0..n)
+            .map(|_| *[1, 1, 1, 0, 2, -1].choose(&mut self.rng).unwrap())
+            .collect();
+        let values: Vec<f64> = (0..n).map(|_| self.real()).collect();
+        let mut legal = Expect::Ok;
+        for ((&vr, &o), &x) in vrs.iter().zip(&orders).zip(&values) {
+            let input = self
+                .vars
+                .get(vr as usize)
+                .is_some_and(|v| v.causality == Causality::Input);
+            if !(input && o == 1 && x.is_finite()) {
+                legal = Expect::Error;
+            }
+        }
+        let null_vr = n > 0 && self.rng.random_range(0..15) == 0;
+        if null_vr {
+            legal = Expect::Error;
+        }
+        self.note(format!(
+            "fmi2SetRealInputDerivatives({vrs:?}, {orders:?}, {values:?}, NULL vr {null_vr}) in {s:?}"
+        ));
+        let vr_p = if null_vr { null() } else { vrs.as_ptr() };
+        // SAFETY: arrays of n elements or NULL.
+        let st =
+            unsafe { fmi2SetRealInputDerivatives(c, vr_p, n, orders.as_ptr(), values.as_ptr()) };
+        let expect = gate("fmi2SetRealInputDerivatives", legal);
+        // Absurd but finite slopes (1e308 V/s) are accepted and can make a
+        // later step fail on a non-finite right-hand side (with a logged
+        // reason): what follows is uncertain, as after random parameters.
+        if expect == Expect::Ok && values.iter().any(|x| x.abs() > 1e6) {
+            self.fmus[k].model.tainted = true;
+        }
+        (st, expect)
+    }
+
+    fn do_step(
+        &mut self,
+        c: Fmi2Component,
+        k: usize,
+        gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let m = self.fmus[k].model;
+        let t = m.time;
+        let tol = 1e-9 * t.abs().max(1.0);
+        let r = &mut self.rng;
+        let (current, current_ok) = match r.random_range(0..20) {
+            0 => (f64::NAN, false),
+            1 => (f64::INFINITY, false),
+            2 => (t + 0.5 + t.abs() * 1e-6, false),
+            3 => (t - 1.0 - t.abs() * 1e-6, false),
+            4 => (t + 0.1 * tol, true),
+            _ => (t, true),
+        };
+        let (h, h_ok) = match r.random_range(0..40) {
+            0 => (0.0, false),
+            1 => (-0.01, false),
+            2 => (f64::NAN, false),
+            3 => (f64::INFINITY, false),
+            4 => (f64::NEG_INFINITY, false),
+            5 => (-0.0, false),
+            6 => (1e-12, true),
+            // Below the resolution of time (16 ulps of max(1, |t|)): refused.
+            7 => (5e-324, false),
+            8 => (r.random_range(0.5..3.0), true),
+            // A long step: 1000 integrator steps of the 0.1 s cap.
+            9 if r.random_range(0..4) == 0 => (100.0, true),
+            _ => (*[1e-3, 0.01, 0.01, 0.02, 0.05].choose(r).unwrap(), true),
+        };
+        // A huge step (past anything one call can integrate): refused at
+        // once, not after seconds of work (the test's time shows it).
+        let (h, h_ok) = if r.random_range(0..50) == 0 {
+            (*[1e300, 1e30, 1e6].choose(r).unwrap(), false)
+        } else {
+            (h, h_ok)
+        };
+        let past_stop = m
+            .stop
+            .is_some_and(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));
+        let valid = current_ok && h_ok && !past_stop;
+        let legal = match (valid, m.tainted || far(t)) {
+            (false, _) => Expect::Error,
+            (true, false) => Expect::Ok,
+            (true, true) => Expect::Any,
+        };
+        self.note(format!(
+            "fmi2DoStep({current}, {h:e}) at t = {t} in {:?}",
+            m.state
+        ));
+        // SAFETY: a component (or not) and plain values.
+        let st = unsafe { fmi2DoStep(c, current, h, FMI2_TRUE) };
+        let expect = gate("fmi2DoStep", legal);
+        if st == Fmi2Status::Ok && expect != Expect::Error {
+            self.tally.steps += 1;
+            let f = &mut self.fmus[k];
+            f.model.time = t + h;
+            if f.recovering {
+                f.recovering = false;
+                self.tally.recoveries += 1;
+            }
+        }
+        (st, expect)
+    }
+
+    fn statuses(
+        &mut self,
+        c: Fmi2Component,
+        k: usize,
+        gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let s = self.fmus[k].model.state;
+        let t = self.fmus[k].model.time;
+        let kind = self.rng.random_range(-1..6);
+        let null_value = self.rng.random_range(0..8) == 0;
+        match self.rng.random_range(0..5) {
+            0 => {
+                self.note(format!(
+                    "fmi2GetRealStatus({kind}, NULL {null_value}) in {s:?}"
+                ));
+                let mut v = f64::NAN;
+                let p = if null_value {
+                    null_mut()
+                } else {
+                    &mut v as *mut f64
+                };
+                // SAFETY: `p` NULL or valid.
+                let st = unsafe { fmi2GetRealStatus(c, kind, p) };
+                let legal = if kind == fmi2_status_kind::LAST_SUCCESSFUL_TIME && !null_value {
+                    Expect::Ok
+                } else {
+                    Expect::Error
+                };
+                let expect = gate("fmi2GetRealStatus", legal);
+                if st == Fmi2Status::Ok && expect == Expect::Ok {
+                    check!(
+                        self,
+                        v.to_bits() == t.to_bits(),
+                        "fmi2LastSuccessfulTime {v} is not the model's time {t}"
+                    );
+                }
+                (st, expect)
+            }
+            1 => {
+                self.note(format!(
+                    "fmi2GetBooleanStatus({kind}, NULL {null_value}) in {s:?}"
+                ));
+                let mut v = -1;
+                let p = if null_value {
+                    null_mut()
+                } else {
+                    &mut v as *mut i32
+                };
+                // SAFETY: as above.
+                let st = unsafe { fmi2GetBooleanStatus(c, kind, p) };
+                let legal = if kind == fmi2_status_kind::TERMINATED && !null_value {
+                    Expect::Ok
+                } else {
+                    Expect::Error
+                };
+                let expect = gate("fmi2GetBooleanStatus", legal);
+                if st == Fmi2Status::Ok {
+                    check!(self, v == FMI2_FALSE, "fmi2Terminated = {v}");
+                }
+                (st, expect)
+            }
+            2 => {
+                self.note(format!("fmi2GetStatus({kind}) in {s:?}"));
+                let mut v = Fmi2Status::Ok;
+                // SAFETY: as above.
+                let st = unsafe { fmi2GetStatus(c, kind, &mut v) };
+                (st, gate("fmi2GetStatus", Expect::Error))
+            }
+            3 => {
+                self.note(format!("fmi2GetIntegerStatus({kind}) in {s:?}"));
+                let mut v = 0;
+                // SAFETY: as above.
+                let st = unsafe { fmi2GetIntegerStatus(c, kind, &mut v) };
+                (st, gate("fmi2GetIntegerStatus", Expect::Error))
+            }
+            _ => {
+                self.note(format!("fmi2GetStringStatus({kind}) in {s:?}"));
+                let mut v = null();
+                // SAFETY: as above.
+                let st = unsafe { fmi2GetStringStatus(c, kind, &mut v) };
+                (st, gate("fmi2GetStringStatus", Expect::Error))
+            }
+        }
+    }
+
+    /// Functions this FMU does not provide: fmi2Error in every state.
+    fn unsupported(
+        &mut self,
+        c: Fmi2Component,
+        _gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let mut x = [0.0; 8];
+        let vrs = [0u32, 1, 2];
+        let which = self.rng.random_range(0..8);
+        self.note(format!("unsupported function #{which}"));
+        // SAFETY: every pointer valid for the sizes given (or NULL).
+        let st = unsafe {
+            match which {
+                0 => fmi2CancelStep(c),
+                1 => fmi2GetDirectionalDerivative(
+                    c,
+                    vrs.as_ptr(),
+                    1,
+                    vrs.as_ptr(),
+                    1,
+                    x.as_ptr(),
+                    x.as_mut_ptr(),
+                ),
+                2 => fmi2GetRealOutputDerivatives(c, vrs.as_ptr(), 1, [1].as_ptr(), x.as_mut_ptr()),
+                3 => fmi2EnterEventMode(c),
+                4 => fmi2SetTime(c, 1.0),
+                5 => fmi2GetDerivatives(c, x.as_mut_ptr(), 8),
+                6 => fmi2SetContinuousStates(c, null(), 8),
+                _ => fmi2GetEventIndicators(c, null_mut(), usize::MAX),
+            }
+        };
+        (st, Expect::Error)
+    }
+
+    /// A pointer to pass as an fmi2FMUstate: one of ours (mostly), one of
+    /// another instance, a stale (freed) one, the decoy, or NULL; and the
+    /// model it restores if it is one of ours now.
+    fn state_arg(&mut self, k: usize) -> (Fmi2FmuState, Option<Model>) {
+        let p = match self.rng.random_range(0..12) {
+            0 => null_mut(),
+            1 => self.decoy.as_mut_ptr().cast(),
+            2 => {
+                let j = self.rng.random_range(0..self.fmus.len());
+                match self.fmus[j].states.choose(&mut self.rng) {
+                    Some(&(p, _)) => p,
+                    None => null_mut(),
+                }
+            }
+            3 => self.fmus[k]
+                .freed
+                .choose(&mut self.rng)
+                .copied()
+                .unwrap_or(null_mut()),
+            _ => match self.fmus[k].states.choose(&mut self.rng) {
+                Some(&(p, _)) => p,
+                None => null_mut(),
+            },
+        };
+        // Ours if it is among the live states of this instance now (a stale
+        // address may have been reused for a newer state).
+        let model = self.fmus[k]
+            .states
+            .iter()
+            .find(|(q, _)| *q == p)
+            .map(|(_, m)| *m);
+        (p, model)
+    }
+
+    fn fmu_state(&mut self, c: Fmi2Component, k: usize, real_c: bool) -> (Fmi2Status, Expect) {
+        let m = self.fmus[k].model;
+        match self.rng.random_range(0..8) {
+            0..=2 => {
+                // Into a fresh slot (mostly), over one of ours, over a
+                // foreign one, or a NULL slot pointer.
+                let choice = self.rng.random_range(0..10);
+                let (mut slot, ours) = match choice {
+                    0..=5 => (null_mut(), None),
+                    _ => self.state_arg(k),
+                };
+                let null_slot = self.rng.random_range(0..20) == 0;
+                let legal = if null_slot || (!slot.is_null() && ours.is_none()) {
+                    Expect::Error
+                } else {
+                    Expect::Ok
+                };
+                self.note(format!(
+                    "fmi2GetFMUstate(slot {slot:?}, NULL slot {null_slot}) in {:?}",
+                    m.state
+                ));
+                let p = if null_slot {
+                    null_mut()
+                } else {
+                    &mut slot as *mut Fmi2FmuState
+                };
+                // SAFETY: `p` NULL or a valid slot.
+                let st = unsafe { fmi2GetFMUstate(c, p) };
+                let expect = if real_c { legal } else { Expect::Error };
+                if st == Fmi2Status::Ok && expect == Expect::Ok {
+                    let f = &mut self.fmus[k];
+                    match f.states.iter_mut().find(|(q, _)| *q == slot) {
+                        Some(entry) => entry.1 = m,
+                        None => {
+                            f.freed.retain(|&q| q != slot);
+                            f.states.push((slot, m));
+                        }
+                    }
+                }
+                (st, expect)
+            }
+            3..=5 => {
+                let (p, ours) = self.state_arg(k);
+                self.note(format!(
+                    "fmi2SetFMUstate({p:?}, ours {}) in {:?}",
+                    ours.is_some(),
+                    m.state
+                ));
+                // SAFETY: `p` is only compared with the instance's own states.
+                let st = unsafe { fmi2SetFMUstate(c, p) };
+                let expect = if real_c && ours.is_some() {
+                    Expect::Ok
+                } else {
+                    Expect::Error
+                };
+                if st == Fmi2Status::Ok && expect == Expect::Ok {
+                    let f = &mut self.fmus[k];
+                    f.recovering |= m.state == Error;
+                    f.model = ours.unwrap();
+                }
+                (st, expect)
+            }
+            _ => {
+                let (p, ours) = self.state_arg(k);
+                let mut slot = p;
+                let null_slot = self.rng.random_range(0..10) == 0;
+                self.note(format!(
+                    "fmi2FreeFMUstate({p:?}, ours {}, NULL slot {null_slot})",
+                    ours.is_some()
+                ));
+                let arg = if null_slot {
+                    null_mut()
+                } else {
+                    &mut slot as *mut Fmi2FmuState
+                };
+                // SAFETY: `arg` NULL or a valid slot.
+                let st = unsafe { fmi2FreeFMUstate(c, arg) };
+                let legal = if null_slot || p.is_null() || ours.is_some() {
+                    Expect::Ok
+                } else {
+                    Expect::Error
+                };
+                let expect = if real_c { legal } else { Expect::Error };
+                if st == Fmi2Status::Ok && ours.is_some() && !null_slot && real_c {
+                    check!(self, slot.is_null(), "fmi2FreeFMUstate left the slot set");
+                    let f = &mut self.fmus[k];
+                    f.states.retain(|(q, _)| *q != p);
+                    f.freed.push(p);
+                }
+                (st, expect)
+            }
+        }
+    }
+
+    fn serialized(&mut self, c: Fmi2Component, k: usize, real_c: bool) -> (Fmi2Status, Expect) {
+        if self.rng.random_range(0..2) == 0 {
+            // Size and serialize one of ours (or a foreign pointer).
+            let (p, ours) = self.state_arg(k);
+            let mut size = 0usize;
+            let null_size = self.rng.random_range(0..20) == 0;
+            self.note(format!(
+                "fmi2SerializedFMUstateSize({p:?}, ours {})",
+                ours.is_some()
+            ));
+            let sp = if null_size {
+                null_mut()
+            } else {
+                &mut size as *mut usize
+            };
+            let before = self.counts(k);
+            // SAFETY: `sp` NULL or valid; `p` compared only.
+            let st = unsafe { fmi2SerializedFMUstateSize(c, p, sp) };
+            let expect = if real_c && ours.is_some() && !null_size {
+                Expect::Ok
+            } else {
+                Expect::Error
+            };
+            self.judge(k, before, st, expect);
+            if st != Fmi2Status::Ok || expect != Expect::Ok {
+                return (Fmi2Status::Ok, Expect::Ok);
+            }
+            let short = self.rng.random_range(0..10) == 0;
+            let null_buffer = self.rng.random_range(0..20) == 0;
+            let mut buf = vec![0u8; size + 16];
+            let n = if short {
+                size - 1
+            } else {
+                size + self.rng.random_range(0..16)
+            };
+            self.note(format!(
+                "fmi2SerializeFMUstate(size {n} of {size}, NULL {null_buffer})"
+            ));
+            let bp = if null_buffer {
+                null_mut()
+            } else {
+                buf.as_mut_ptr().cast::<Fmi2Byte>()
+            };
+            // SAFETY: `bp` NULL or valid for n <= size + 16 bytes.
+            let st = unsafe { fmi2SerializeFMUstate(c, p, bp, n) };
+            let expect = if short || null_buffer {
+                Expect::Error
+            } else {
+                Expect::Ok
+            };
+            if st == Fmi2Status::Ok && expect == Expect::Ok {
+                check!(
+                    self,
+                    buf[size..].iter().all(|&b| b == 0),
+                    "fmi2SerializeFMUstate wrote past its size"
+                );
+                buf.truncate(size);
+                let f = &mut self.fmus[k];
+                if f.bytes.len() > 16 {
+                    f.bytes.swap_remove(0);
+                }
+                f.bytes.push((buf, ours.unwrap()));
+            }
+            return (st, expect);
+        }
+        // Deserialize: whole, or corrupted; ours or another instance's.
+        let j = self.rng.random_range(0..self.fmus.len());
+        let Some((bytes, model)) = self.fmus[j].bytes.choose(&mut self.rng).cloned() else {
+            self.note("fmi2DeSerializeFMUstate(garbage)".into());
+            let junk: Vec<u8> = (0..self.rng.random_range(0..64))
+                .map(|_| self.rng.random())
+                .collect();
+            let mut slot = null_mut();
+            // SAFETY: `junk` valid for its length.
+            let st =
+                unsafe { fmi2DeSerializeFMUstate(c, junk.as_ptr().cast(), junk.len(), &mut slot) };
+            return (st, Expect::Error);
+        };
+        let mut data = bytes.clone();
+        let how = self.rng.random_range(0..6);
+        let intact = match how {
+            0 => {
+                let n = self.rng.random_range(0..data.len());
+                data.truncate(n);
+                false
+            }
+            1 => {
+                let bit = self.rng.random_range(0..data.len() * 8);
+                data[bit / 8] ^= 1 << (bit % 8);
+                false
+            }
+            2 => {
+                data.extend((0..self.rng.random_range(1..9)).map(|_| self.rng.random::<u8>()));
+                false
+            }
+            _ => true,
+        };
+        let null_slot = self.rng.random_range(0..20) == 0;
+        self.note(format!(
+            "fmi2DeSerializeFMUstate({} bytes of {}, corruption {how}, from instance {j} of {k}, NULL slot {null_slot})",
+            data.len(),
+            bytes.len()
+        ));
+        let mut slot = null_mut();
+        let sp = if null_slot {
+            null_mut()
+        } else {
+            &mut slot as *mut Fmi2FmuState
+        };
+        // SAFETY: `data` valid for its length; `sp` NULL or valid.
+        let st = unsafe { fmi2DeSerializeFMUstate(c, data.as_ptr().cast(), data.len(), sp) };
+        let expect = if real_c && intact && !null_slot {
+            Expect::Ok
+        } else {
+            Expect::Error
+        };
+        if !intact && real_c && st == Fmi2Status::Error {
+            self.tally.corrupted_states_refused += 1;
+        }
+        if st == Fmi2Status::Ok && expect == Expect::Ok {
+            let f = &mut self.fmus[k];
+            f.freed.retain(|&q| q != slot);
+            f.states.push((slot, model));
+        }
+        (st, expect)
+    }
+
+    /// A call a well-behaved master would make next (so the random calls
+    /// meet every state, not only the error state): the life cycle, steps
+    /// with inputs, and the documented ways out of the error state.
+    fn guided(&mut self, k: usize) {
+        self.genuine = true;
+        let c = self.fmus[k].c;
+        let before = self.counts(k);
+        let m = self.fmus[k].model;
+        let pick = self.rng.random_range(0..10);
+        let (status, expect) = match m.state {
+            Instantiated if pick == 0 => {
+                let stop = m.time + [0.5, 10.0][self.rng.random_range(0..2)];
+                self.note(format!(
+                    "guided fmi2SetupExperiment(1e-6, {}, {stop})",
+                    m.time
+                ));
+                // SAFETY: a genuine component and plain values.
+                let st =
+                    unsafe { fmi2SetupExperiment(c, FMI2_TRUE, 1e-6, m.time, FMI2_TRUE, stop) };
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.stop = Some(stop);
+                }
+                (st, Expect::Ok)
+            }
+            Instantiated => {
+                self.note("guided fmi2EnterInitializationMode".into());
+                // SAFETY: as above.
+                let st = unsafe { fmi2EnterInitializationMode(c) };
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.state = Init;
+                }
+                (st, Expect::Ok)
+            }
+            Init => {
+                self.note("guided fmi2ExitInitializationMode".into());
+                // SAFETY: as above.
+                let st = unsafe { fmi2ExitInitializationMode(c) };
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.state = StepComplete;
+                }
+                (st, if m.tainted { Expect::Any } else { Expect::Ok })
+            }
+            StepComplete if pick < 3 => {
+                let u = [
+                    self.rng.random_range(-2.5..2.5),
+                    self.rng.random_range(-2.5..2.5),
+                ];
+                self.note(format!("guided fmi2SetReal(Um, Ut = {u:?})"));
+                // SAFETY: arrays of 2.
+                let st = unsafe { fmi2SetReal(c, [0u32, 1].as_ptr(), 2, u.as_ptr()) };
+                (st, Expect::Ok)
+            }
+            StepComplete => {
+                let h = [0.005, 0.01, 0.02][self.rng.random_range(0..3)];
+                let stop = m.stop.unwrap_or(f64::INFINITY);
+                if m.time + h > stop + 1e-9 * stop.abs().max(1.0) {
+                    self.note("guided fmi2Terminate at the stop time".into());
+                    // SAFETY: as above.
+                    let st = unsafe { fmi2Terminate(c) };
+                    if st == Fmi2Status::Ok {
+                        self.fmus[k].model.state = Terminated;
+                    }
+                    (st, Expect::Ok)
+                } else {
+                    self.note(format!("guided fmi2DoStep({}, {h})", m.time));
+                    // SAFETY: as above.
+                    let st = unsafe { fmi2DoStep(c, m.time, h, FMI2_FALSE) };
+                    if st == Fmi2Status::Ok {
+                        self.tally.steps += 1;
+                        let f = &mut self.fmus[k];
+                        f.model.time = m.time + h;
+                        if f.recovering {
+                            f.recovering = false;
+                            self.tally.recoveries += 1;
+                        }
+                    }
+                    let uncertain = m.tainted || far(m.time);
+                    (st, if uncertain { Expect::Any } else { Expect::Ok })
+                }
+            }
+            Error => {
+                // fmi2SetFMUstate to a saved state that is not in error, if
+                // there is one (half of the time), else fmi2Reset.
+                let earlier = self.fmus[k]
+                    .states
+                    .iter()
+                    .filter(|(_, s)| s.state != Error)
+                    .map(|&(p, s)| (p, s))
+                    .collect::<Vec<_>>();
+                match earlier.choose(&mut self.rng) {
+                    Some(&(p, saved)) if pick < 5 => {
+                        self.note(format!(
+                            "guided fmi2SetFMUstate({p:?}) to leave the error state"
+                        ));
+                        // SAFETY: one of the instance's states.
+                        let st = unsafe { fmi2SetFMUstate(c, p) };
+                        if st == Fmi2Status::Ok {
+                            let f = &mut self.fmus[k];
+                            f.model = saved;
+                            f.recovering = true;
+                        }
+                        (st, Expect::Ok)
+                    }
+                    _ => {
+                        self.note("guided fmi2Reset to leave the error state".into());
+                        // SAFETY: as above.
+                        let st = unsafe { fmi2Reset(c) };
+                        if st == Fmi2Status::Ok {
+                            let f = &mut self.fmus[k];
+                            f.model = Model::new();
+                            f.recovering = true;
+                        }
+                        (st, Expect::Ok)
+                    }
+                }
+            }
+            Terminated => {
+                self.note("guided fmi2Reset after fmi2Terminate".into());
+                // SAFETY: as above.
+                let st = unsafe { fmi2Reset(c) };
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model = Model::new();
+                }
+                (st, Expect::Ok)
+            }
+        };
+        self.judge(k, before, status, expect);
+    }
+
+    fn run(&mut self, calls: usize) {
+        while self.tally.calls < calls {
+            if self.fmus.is_empty() || (self.fmus.len() < 4 && self.rng.random_range(0..200) == 0) {
+                self.instantiate();
+                continue;
+            }
+            let k = self.rng.random_range(0..self.fmus.len());
+            match self.rng.random_range(0..1000) {
+                0 => self.free(k),
+                1 => {
+                    // Calls with a NULL component to functions outside the
+                    // guard's body too.
+                    self.note("fmi2FreeInstance(NULL), version, platform".into());
+                    // SAFETY: NULL is allowed and ignored.
+                    unsafe { fmi2FreeInstance(null_mut()) };
+                    // SAFETY: static strings.
+                    let v = unsafe { CStr::from_ptr(fmi2GetVersion()) };
+                    check!(self, v.to_bytes() == b"2.0", "fmi2GetVersion");
+                }
+                2..=599 => self.guided(k),
+                _ => self.call(k),
+            }
+        }
+        while !self.fmus.is_empty() {
+            self.free(0);
+        }
+    }
+}
+
+#[test]
+fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
+    let seed = std::env::var("TRMS_HOSTILE_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0x5452_4d53);
+    let calls = std::env::var("TRMS_HOSTILE_CALLS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(240_000);
+    let started = std::time::Instant::now();
+    let mut campaign = Campaign::new(seed);
+    campaign.run(calls);
+    let t = &campaign.tally;
+    println!("slowest call: {:?}", campaign.slowest);
+    println!(
+        "hostile callers, seed {seed}: {} calls in {:.1} s: {} fmi2Error, {} fmi2Warning, {} steps, {} instances ({} refused), {} freed while stepping, {} corrupted states refused, {} recoveries after an error",
+        t.calls,
+        started.elapsed().as_secs_f64(),
+        t.errors,
+        t.warnings,
+        t.steps,
+        t.instantiations,
+        t.refused_instantiations,
+        t.frees_while_stepping,
+        t.corrupted_states_refused,
+        t.recoveries
+    );
+    // The campaign reached what it is meant to exercise.
+    assert!(t.calls >= calls);
+    let scale = calls / 10_000;
+    assert!(t.steps >= 100 * scale, "{t:?}");
+    assert!(t.recoveries >= scale, "{t:?}");
+    assert!(t.corrupted_states_refused >= scale, "{t:?}");
+    assert!(
+        t.frees_while_stepping >= 1 && t.refused_instantiations >= 1,
+        "{t:?}"
+    );
+}
