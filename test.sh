@@ -11,6 +11,18 @@ CARGO_TEST=(cargo test --release)
 
 ensure_venv
 
+# The memory check (tests/memcheck.rs) runs the FMU under valgrind.
+if ! command -v valgrind >/dev/null 2>&1; then
+    if [[ "$(id -u)" == 0 ]] && command -v apt-get >/dev/null 2>&1; then
+        echo "== installing valgrind (apt-get) for the memory check"
+        apt-get update -q
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q valgrind
+    else
+        echo "error: valgrind is missing (sudo apt-get install valgrind)" >&2
+        exit 1
+    fi
+fi
+
 echo "== building the FMU: cargo run --release -- package"
 cargo run --release -- package
 

@@ -1,0 +1,85 @@
+//! Memory: a C importer (`tests/memcheck/driver.c`) loads the release FMU
+//! binary with dlopen and repeats instantiate / step / get-set FMU state /
+//! serialize-deserialize / illegal calls / free, under valgrind's memcheck:
+//! no invalid access, no leak (definite, indirect or possible), and every
+//! block freed. A control run, in which the driver itself leaks one block,
+//! must be caught, so the check is known to be able to fail.
+//!
+//! valgrind must be installed (`./test.sh` installs it with apt-get when it
+//! is missing); without it the test fails and says so, unless
+//! `TRMS_SKIP_VALGRIND=1` is set.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use trms::variables::model_description::guid;
+
+fn driver(dir: &Path) -> PathBuf {
+    let exe = dir.join("driver");
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/memcheck/driver.c");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let status = Command::new(cc)
+        .args(["-Wall", "-Wextra", "-Werror", "-O1", "-g", "-o"])
+        .arg(&exe)
+        .arg(&source)
+        .arg("-ldl")
+        .status()
+        .expect("a C compiler (cc) to build the driver");
+    assert!(status.success(), "building {}", source.display());
+    exe
+}
+
+/// Runs the driver under memcheck; returns (exit code, valgrind's report).
+fn memcheck(driver: &Path, library: &Path, iterations: u32, leak: bool) -> (i32, String) {
+    let mut cmd = Command::new("valgrind");
+    cmd.args([
+        "--leak-check=full",
+        "--show-leak-kinds=definite,indirect,possible",
+        "--errors-for-leak-kinds=definite,indirect,possible",
+        "--error-exitcode=97",
+    ])
+    .arg(driver)
+    .arg(library)
+    .arg(guid())
+    .arg(iterations.to_string());
+    if leak {
+        cmd.arg("leak");
+    }
+    let out = cmd.output().expect("valgrind runs");
+    let report =
+        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout);
+    (out.status.code().unwrap_or(-1), report)
+}
+
+#[test]
+fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_memory() {
+    let have = Command::new("valgrind").arg("--version").output().is_ok();
+    if !have {
+        assert!(
+            std::env::var_os("TRMS_SKIP_VALGRIND").is_some(),
+            "valgrind is not installed: apt-get install valgrind (./test.sh does), or set TRMS_SKIP_VALGRIND=1"
+        );
+        eprintln!("skipped: valgrind missing and TRMS_SKIP_VALGRIND set");
+        return;
+    }
+    let library = trms::package::library().expect("the release FMU binary");
+    let dir = tempfile::tempdir().unwrap();
+    let exe = driver(dir.path());
+
+    let (code, report) = memcheck(&exe, &library, 12, false);
+    assert_eq!(
+        code, 0,
+        "memcheck found errors or the driver failed:\n{report}"
+    );
+    assert!(report.contains("ERROR SUMMARY: 0 errors"), "{report}");
+    assert!(report.contains("All heap blocks were freed"), "{report}");
+    assert!(
+        report.contains("memcheck driver: 12 iterations"),
+        "{report}"
+    );
+
+    // The control: a leak of the driver's own is reported and fails the run.
+    let (code, report) = memcheck(&exe, &library, 1, true);
+    assert_eq!(code, 97, "the control leak was not caught:\n{report}");
+    assert!(report.contains("definitely lost: 64 bytes"), "{report}");
+}
