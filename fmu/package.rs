@@ -4,7 +4,13 @@
 //! configuration, read back by the binary at instantiation so that binary
 //! and XML start values agree) and `documentation/index.html`.
 //!
-//! The cdylib is found in `<target>/release/`, where `<target>` is
+//! The binary's directory is named from the build target (linux64,
+//! win64, darwin64; `.so`, `.dll`, `.dylib`), and binaries built on other
+//! machines can be merged in (`--add-binary PLATFORM=PATH`), so one FMU
+//! serves several platforms.
+//!
+//! The cdylib is found in `<target>/release/` (`<target>/<triple>/release/`
+//! for `--target`), where `<target>` is
 //! `$CARGO_TARGET_DIR` if set, else the cargo target directory that holds
 //! the running executable (the ancestor with cargo's `CACHEDIR.TAG`), else
 //! `target/` of this crate. If it is missing or older than the sources
@@ -52,6 +58,27 @@ pub enum PackageError {
     /// No FMI 2.0 platform name for this target.
     #[error("no FMI 2.0 platform for this target (linux64, darwin64, win64 are supported)")]
     Platform,
+    /// A platform name FMI 2.0 does not define.
+    #[error(
+        "unknown FMI 2.0 platform {0}: one of linux64, linux32, win64, win32, darwin64, darwin32"
+    )]
+    UnknownPlatform(String),
+    /// A Rust target triple with no FMI 2.0 platform.
+    #[error("target {0} has no FMI 2.0 platform (Linux, Windows or macOS, 32 or 64 bit)")]
+    Target(String),
+    /// A binary added for a platform it was not built for.
+    #[error("--add-binary {platform}={path}: the file {why}")]
+    WrongBinary {
+        /// The platform it was given for.
+        platform: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// Two binaries for one platform.
+    #[error("two binaries for {0}: give each platform once")]
+    DuplicatePlatform(&'static str),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackageError + '_ {
@@ -61,17 +88,170 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackageError + '_ {
     }
 }
 
-/// The FMI 2.0 platform directory, the cdylib's file name from cargo, and
-/// the binary's extension.
-pub fn platform() -> Result<(&'static str, &'static str, &'static str), PackageError> {
-    if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
-        Ok(("linux64", "libtrms.so", "so"))
-    } else if cfg!(all(target_os = "macos", target_pointer_width = "64")) {
-        Ok(("darwin64", "libtrms.dylib", "dylib"))
-    } else if cfg!(all(target_os = "windows", target_pointer_width = "64")) {
-        Ok(("win64", "trms.dll", "dll"))
+/// An FMI 2.0 binary platform (section 2.3: `binaries/<name>/`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Platform {
+    /// The directory name: linux64, win64, darwin64, ...
+    pub name: &'static str,
+    /// The binary's extension there (so, dll, dylib).
+    pub ext: &'static str,
+    /// The cdylib's file name as cargo writes it for such a target.
+    pub cargo_file: &'static str,
+    /// Pointer width, bits.
+    pub bits: u32,
+}
+
+/// Every platform FMI 2.0 names (section 2.3).
+pub const PLATFORMS: [Platform; 6] = [
+    Platform {
+        name: "linux64",
+        ext: "so",
+        cargo_file: "libtrms.so",
+        bits: 64,
+    },
+    Platform {
+        name: "linux32",
+        ext: "so",
+        cargo_file: "libtrms.so",
+        bits: 32,
+    },
+    Platform {
+        name: "win64",
+        ext: "dll",
+        cargo_file: "trms.dll",
+        bits: 64,
+    },
+    Platform {
+        name: "win32",
+        ext: "dll",
+        cargo_file: "trms.dll",
+        bits: 32,
+    },
+    Platform {
+        name: "darwin64",
+        ext: "dylib",
+        cargo_file: "libtrms.dylib",
+        bits: 64,
+    },
+    Platform {
+        name: "darwin32",
+        ext: "dylib",
+        cargo_file: "libtrms.dylib",
+        bits: 32,
+    },
+];
+
+/// The platform of that name.
+pub fn platform_named(name: &str) -> Result<Platform, PackageError> {
+    PLATFORMS
+        .into_iter()
+        .find(|p| p.name == name)
+        .ok_or_else(|| PackageError::UnknownPlatform(name.to_string()))
+}
+
+/// The platform a Rust target triple builds for (`x86_64-pc-windows-msvc`
+/// -> win64, `aarch64-apple-darwin` -> darwin64, ...).
+pub fn platform_of_target(triple: &str) -> Result<Platform, PackageError> {
+    let arch = triple.split('-').next().unwrap_or("");
+    let bits = match arch {
+        "x86_64" | "aarch64" | "arm64" | "powerpc64" | "powerpc64le" | "riscv64gc" | "s390x"
+        | "loongarch64" => 64,
+        "i686" | "i586" | "i386" | "arm" | "armv7" | "thumbv7neon" => 32,
+        _ => return Err(PackageError::Target(triple.to_string())),
+    };
+    let os = if triple.contains("-linux") {
+        "linux"
+    } else if triple.contains("-windows") {
+        "win"
+    } else if triple.contains("-apple-darwin") {
+        "darwin"
     } else {
-        Err(PackageError::Platform)
+        return Err(PackageError::Target(triple.to_string()));
+    };
+    platform_named(&format!("{os}{bits}"))
+}
+
+/// The platform of the running build (the default target).
+pub fn host_platform() -> Result<Platform, PackageError> {
+    let os = if cfg!(target_os = "linux") {
+        "linux"
+    } else if cfg!(target_os = "windows") {
+        "win"
+    } else if cfg!(target_os = "macos") {
+        "darwin"
+    } else {
+        return Err(PackageError::Platform);
+    };
+    platform_named(&format!("{os}{}", usize::BITS))
+}
+
+/// Checks that `bytes` are a shared library of `platform`'s format and
+/// pointer width (ELF, PE or Mach-O), so that a binary added from another
+/// machine cannot land in the wrong directory unnoticed.
+pub fn check_binary(platform: Platform, bytes: &[u8]) -> Result<(), String> {
+    let os = &platform.name[..platform.name.len() - 2];
+    let wide = platform.bits == 64;
+    let ok = match os {
+        "linux" => bytes.starts_with(b"\x7fELF") && bytes.get(4) == Some(&if wide { 2 } else { 1 }),
+        "win" => {
+            // MZ header; at 0x3c the PE header's offset; "PE\0\0", then the
+            // machine: x86-64 or ARM64 for win64, i386 for win32.
+            let at = |k: usize, n: usize| bytes.get(k..k + n);
+            let pe = at(0x3c, 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+            bytes.starts_with(b"MZ")
+                && pe.is_some_and(|o| {
+                    at(o, 4) == Some(b"PE\0\0")
+                        && at(o + 4, 2).is_some_and(|m| {
+                            let machine = u16::from_le_bytes([m[0], m[1]]);
+                            if wide {
+                                machine == 0x8664 || machine == 0xaa64
+                            } else {
+                                machine == 0x014c
+                            }
+                        })
+                })
+        }
+        _ => {
+            let magic: &[u8] = if wide {
+                &[0xcf, 0xfa, 0xed, 0xfe]
+            } else {
+                &[0xce, 0xfa, 0xed, 0xfe]
+            };
+            bytes.starts_with(magic) || bytes.starts_with(&[0xca, 0xfe, 0xba, 0xbe])
+        }
+    };
+    let format = match os {
+        "linux" => "an ELF",
+        "win" => "a PE (Windows DLL)",
+        _ => "a Mach-O",
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("is not {format} {}-bit library", platform.bits))
+    }
+}
+
+/// A binary built elsewhere, for `--add-binary PLATFORM=PATH`.
+#[derive(Clone, Debug)]
+pub struct AddedBinary {
+    /// Its platform.
+    pub platform: Platform,
+    /// Its file.
+    pub path: PathBuf,
+}
+
+impl std::str::FromStr for AddedBinary {
+    type Err = PackageError;
+    /// `PLATFORM=PATH`, e.g. `win64=trms.dll`.
+    fn from_str(spec: &str) -> Result<Self, Self::Err> {
+        let (name, path) = spec.split_once('=').ok_or_else(|| {
+            PackageError::UnknownPlatform(format!("'{spec}' (expected PLATFORM=PATH)"))
+        })?;
+        Ok(AddedBinary {
+            platform: platform_named(name)?,
+            path: PathBuf::from(path),
+        })
     }
 }
 
@@ -118,11 +298,27 @@ fn sources_modified() -> Option<SystemTime> {
     newest
 }
 
-/// The release cdylib, built first if missing or stale.
+/// The release cdylib of the running build's target, built first if
+/// missing or stale.
 pub fn library() -> Result<PathBuf, PackageError> {
-    let (_, file, _) = platform()?;
-    let target = target_dir();
-    let lib = target.join("release").join(file);
+    library_for(None).map(|(_, lib)| lib)
+}
+
+/// The release cdylib for `target` (a Rust target triple; None: the
+/// default target), built first if missing or stale, with its platform.
+/// A cross build needs that target's standard library and linker
+/// (`rustup target add`); the README says how to build on the machine.
+pub fn library_for(target: Option<&str>) -> Result<(Platform, PathBuf), PackageError> {
+    let platform = match target {
+        Some(t) => platform_of_target(t)?,
+        None => host_platform()?,
+    };
+    let root = target_dir();
+    let dir = match target {
+        Some(t) => root.join(t).join("release"),
+        None => root.join("release"),
+    };
+    let lib = dir.join(platform.cargo_file);
     let stale = match (modified(&lib), sources_modified()) {
         (None, _) => true,
         (Some(built), Some(sources)) => built < sources,
@@ -131,15 +327,21 @@ pub fn library() -> Result<PathBuf, PackageError> {
     if stale {
         let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let status = std::process::Command::new(cargo)
+        let mut command = std::process::Command::new(cargo);
+        command
             .args(["build", "--release", "--lib", "--manifest-path"])
             .arg(&manifest)
-            .env("CARGO_TARGET_DIR", &target)
+            .env("CARGO_TARGET_DIR", &root);
+        if let Some(t) = target {
+            command.args(["--target", t]);
+        }
+        let status = command
             .status()
             .map_err(|e| PackageError::Library(format!("running cargo: {e}")))?;
         if !status.success() {
             return Err(PackageError::Library(format!(
-                "cargo build --release --lib failed ({status})"
+                "cargo build --release --lib{} failed ({status})",
+                target.map(|t| format!(" --target {t}")).unwrap_or_default()
             )));
         }
     }
@@ -149,25 +351,63 @@ pub fn library() -> Result<PathBuf, PackageError> {
             lib.display()
         )));
     }
-    Ok(lib)
+    Ok((platform, lib))
 }
 
 /// Packages the FMU for `config` at `out` (the release library located,
 /// or built, as the module documentation says).
 pub fn package(config: &Config, out: &Path) -> Result<PathBuf, PackageError> {
-    let lib = library()?;
-    package_with_library(config, &lib, out)
+    package_for(config, None, &[], out)
 }
 
-/// Packages the FMU with a given binary (the part of [`package`] that
-/// needs no build; the tests use it with any file).
+/// Packages the FMU with the binary built for `target` (None: the default
+/// target) and the binaries `added` from other machines, one per platform.
+pub fn package_for(
+    config: &Config,
+    target: Option<&str>,
+    added: &[AddedBinary],
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
+    let (platform, lib) = library_for(target)?;
+    package_with_binaries(config, platform, &lib, added, out)
+}
+
+/// Packages the FMU with a given binary for the running build's platform
+/// (the part of [`package`] that needs no build; the tests use it with any
+/// file).
 pub fn package_with_library(
     config: &Config,
     library: &Path,
     out: &Path,
 ) -> Result<PathBuf, PackageError> {
-    let (platform, _, ext) = platform()?;
-    let binary = std::fs::read(library).map_err(io(library))?;
+    package_with_binaries(config, host_platform()?, library, &[], out)
+}
+
+/// Packages the FMU: `library` as the binary of `platform` (taken as it
+/// is), and each of `added` in its platform's directory once it is checked
+/// to be a library of that platform ([`check_binary`]). The model
+/// description is the same whatever the binaries: FMI 2.0 lists no
+/// platforms in it, every binary is `<modelIdentifier>.<ext>`.
+pub fn package_with_binaries(
+    config: &Config,
+    platform: Platform,
+    library: &Path,
+    added: &[AddedBinary],
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
+    let mut binaries = vec![(platform, std::fs::read(library).map_err(io(library))?)];
+    for a in added {
+        if binaries.iter().any(|(p, _)| p.name == a.platform.name) {
+            return Err(PackageError::DuplicatePlatform(a.platform.name));
+        }
+        let bytes = std::fs::read(&a.path).map_err(io(&a.path))?;
+        check_binary(a.platform, &bytes).map_err(|why| PackageError::WrongBinary {
+            platform: a.platform.name,
+            path: a.path.clone(),
+            why,
+        })?;
+        binaries.push((a.platform, bytes));
+    }
     let xml = model_description_xml(config)?;
     let toml = config.to_toml();
     let html = documentation(config);
@@ -177,15 +417,15 @@ pub fn package_with_library(
     let file = std::fs::File::create(out).map_err(io(out))?;
     let mut zip = ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
-    let entries: [(String, &[u8]); 4] = [
-        ("modelDescription.xml".into(), xml.as_bytes()),
-        (
-            format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"),
-            &binary,
-        ),
-        ("resources/config.toml".into(), toml.as_bytes()),
-        ("documentation/index.html".into(), html.as_bytes()),
-    ];
+    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
+    for (p, bytes) in &binaries {
+        entries.push((
+            format!("binaries/{}/{MODEL_IDENTIFIER}.{}", p.name, p.ext),
+            bytes,
+        ));
+    }
+    entries.push(("resources/config.toml".into(), toml.as_bytes()));
+    entries.push(("documentation/index.html".into(), html.as_bytes()));
     for (name, data) in entries {
         zip.start_file(name, options)?;
         zip.write_all(data).map_err(io(out))?;

@@ -138,3 +138,122 @@ fn real_fmu_exports_every_function() {
         std::fs::metadata(&fmu).unwrap().len()
     );
 }
+
+/// A minimal PE header of a DLL for `machine` (MZ, e_lfanew = 0x40, "PE\0\0").
+fn fake_pe(machine: u16) -> Vec<u8> {
+    let mut b = vec![0u8; 0x80];
+    b[..2].copy_from_slice(b"MZ");
+    b[0x3c..0x40].copy_from_slice(&0x40u32.to_le_bytes());
+    b[0x40..0x44].copy_from_slice(b"PE\0\0");
+    b[0x44..0x46].copy_from_slice(&machine.to_le_bytes());
+    b
+}
+
+#[test]
+fn binary_directories_follow_the_build_target() {
+    use trms::package::{host_platform, platform_of_target};
+    let cases = [
+        ("x86_64-unknown-linux-gnu", "linux64", "so", "libtrms.so"),
+        ("aarch64-unknown-linux-gnu", "linux64", "so", "libtrms.so"),
+        ("i686-unknown-linux-gnu", "linux32", "so", "libtrms.so"),
+        ("x86_64-pc-windows-msvc", "win64", "dll", "trms.dll"),
+        ("x86_64-pc-windows-gnu", "win64", "dll", "trms.dll"),
+        ("i686-pc-windows-msvc", "win32", "dll", "trms.dll"),
+        ("aarch64-apple-darwin", "darwin64", "dylib", "libtrms.dylib"),
+        ("x86_64-apple-darwin", "darwin64", "dylib", "libtrms.dylib"),
+    ];
+    for (triple, name, ext, file) in cases {
+        let p = platform_of_target(triple).unwrap();
+        assert_eq!((p.name, p.ext, p.cargo_file), (name, ext, file), "{triple}");
+    }
+    assert!(platform_of_target("wasm32-unknown-unknown").is_err());
+    assert!(platform_of_target("x86_64-unknown-freebsd").is_err());
+    // This machine builds the linux64 binary (the CI and test machines are
+    // x86-64 Linux).
+    assert_eq!(host_platform().unwrap().name, "linux64");
+}
+
+#[test]
+fn foreign_binaries_are_merged_into_one_fmu_with_the_same_description() {
+    use trms::package::{host_platform, package_with_binaries, AddedBinary};
+    let dir = tempfile::tempdir().unwrap();
+    let so = dir.path().join("libtrms.so");
+    std::fs::write(&so, b"\x7fELF\x02\x01\x01 a linux64 build").unwrap();
+    let dll = dir.path().join("trms.dll");
+    std::fs::write(&dll, fake_pe(0x8664)).unwrap();
+    let dylib = dir.path().join("libtrms.dylib");
+    std::fs::write(&dylib, [0xcf, 0xfa, 0xed, 0xfe, 7, 0, 0, 1]).unwrap();
+    let added = |spec: &str| spec.parse::<AddedBinary>().unwrap();
+    let config = Config::default();
+    let out = dir.path().join("TRMS.fmu");
+    package_with_binaries(
+        &config,
+        host_platform().unwrap(),
+        &so,
+        &[
+            added(&format!("win64={}", dll.display())),
+            added(&format!("darwin64={}", dylib.display())),
+        ],
+        &out,
+    )
+    .unwrap();
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+    let mut names: Vec<String> = archive.file_names().map(str::to_string).collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "binaries/darwin64/TRMS.dylib",
+            "binaries/linux64/TRMS.so",
+            "binaries/win64/TRMS.dll",
+            "documentation/index.html",
+            "modelDescription.xml",
+            "resources/config.toml",
+        ]
+    );
+    assert_eq!(
+        entry(&mut archive, "binaries/win64/TRMS.dll"),
+        fake_pe(0x8664)
+    );
+    let xml = String::from_utf8(entry(&mut archive, "modelDescription.xml")).unwrap();
+    // The description is the one-platform FMU's, and its modelIdentifier
+    // names every binary (section 2.3).
+    assert_eq!(xml, model_description_xml(&config).unwrap());
+    assert!(xml.contains("modelIdentifier=\"TRMS\""));
+}
+
+#[test]
+fn a_binary_for_the_wrong_platform_or_twice_is_refused() {
+    use trms::package::{host_platform, package_with_binaries, AddedBinary, PackageError};
+    let dir = tempfile::tempdir().unwrap();
+    let so = dir.path().join("libtrms.so");
+    std::fs::write(&so, b"\x7fELF\x02\x01\x01 linux64").unwrap();
+    let win32 = dir.path().join("trms32.dll");
+    std::fs::write(&win32, fake_pe(0x014c)).unwrap();
+    let out = dir.path().join("TRMS.fmu");
+    let try_with = |spec: String| {
+        package_with_binaries(
+            &Config::default(),
+            host_platform().unwrap(),
+            &so,
+            &[spec.parse::<AddedBinary>().unwrap()],
+            &out,
+        )
+    };
+    // A Linux library offered as the Windows one, a 32-bit DLL as win64.
+    let e = try_with(format!("win64={}", so.display())).unwrap_err();
+    assert!(matches!(e, PackageError::WrongBinary { .. }), "{e}");
+    assert!(e.to_string().contains("PE (Windows DLL) 64-bit"), "{e}");
+    let e = try_with(format!("win64={}", win32.display())).unwrap_err();
+    assert!(matches!(e, PackageError::WrongBinary { .. }), "{e}");
+    assert!(try_with(format!("win32={}", win32.display())).is_ok());
+    let e = try_with(format!("darwin64={}", so.display())).unwrap_err();
+    assert!(e.to_string().contains("Mach-O"), "{e}");
+    let e = try_with(format!("linux64={}", so.display())).unwrap_err();
+    assert!(
+        matches!(e, PackageError::DuplicatePlatform("linux64")),
+        "{e}"
+    );
+    assert!("win65=x.dll".parse::<AddedBinary>().is_err());
+    assert!("trms.dll".parse::<AddedBinary>().is_err());
+}

@@ -40,6 +40,14 @@ struct PackageArgs {
     /// Where to write the FMU.
     #[arg(long, value_name = "PATH", default_value = trms::package::DEFAULT_OUT)]
     out: PathBuf,
+    /// Build the binary for this Rust target triple (default: this
+    /// machine's); its FMI platform directory follows (linux64, win64, darwin64).
+    #[arg(long, value_name = "TRIPLE")]
+    target: Option<String>,
+    /// Also ship a binary built on another machine, e.g. win64=trms.dll
+    /// (checked to be a library of that platform). Repeatable.
+    #[arg(long, value_name = "PLATFORM=PATH")]
+    add_binary: Vec<trms::package::AddedBinary>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -210,7 +218,9 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
 
 fn package(args: &PackageArgs) -> Result<(), String> {
     let config = load_config(args.config.as_deref())?;
-    let path = trms::package::package(&config, &args.out).map_err(|e| e.to_string())?;
+    let path =
+        trms::package::package_for(&config, args.target.as_deref(), &args.add_binary, &args.out)
+            .map_err(|e| e.to_string())?;
     eprintln!("wrote {}", path.display());
     Ok(())
 }
