@@ -11,14 +11,21 @@ CARGO_TEST=(cargo test --release)
 
 ensure_venv
 
-# The memory check (tests/memcheck.rs) runs the FMU under valgrind.
-if ! command -v valgrind >/dev/null 2>&1; then
+# System packages the tests need: valgrind (the memory check,
+# tests/memcheck.rs) and libclang (bindgen, in the build of the `fmi`
+# crate, the Rust importer of tests/fmi_crate_importer.rs).
+missing=()
+command -v valgrind >/dev/null 2>&1 || missing+=(valgrind)
+compgen -G "/usr/lib/llvm-*/lib/libclang.so*" >/dev/null \
+    || compgen -G "/usr/lib/*/libclang-[0-9]*.so*" >/dev/null \
+    || [[ -n "${LIBCLANG_PATH:-}" ]] || missing+=(libclang-dev)
+if [[ ${#missing[@]} -gt 0 ]]; then
     if [[ "$(id -u)" == 0 ]] && command -v apt-get >/dev/null 2>&1; then
-        echo "== installing valgrind (apt-get) for the memory check"
+        echo "== installing ${missing[*]} (apt-get)"
         apt-get update -q
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -q valgrind
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q "${missing[@]}"
     else
-        echo "error: valgrind is missing (sudo apt-get install valgrind)" >&2
+        echo "error: missing ${missing[*]} (sudo apt-get install ${missing[*]})" >&2
         exit 1
     fi
 fi

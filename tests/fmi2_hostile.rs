@@ -230,6 +230,26 @@ impl Expect {
     }
 }
 
+/// What the model description declares, where it changes what a call
+/// may answer (Model Exchange, directional derivatives).
+struct Capabilities {
+    model_exchange: bool,
+    directional_derivatives: bool,
+}
+
+impl Capabilities {
+    fn of_this_fmu() -> Capabilities {
+        let xml = trms::variables::model_description::model_description_xml(
+            &trms::config::Config::default(),
+        )
+        .unwrap();
+        Capabilities {
+            model_exchange: xml.contains("<ModelExchange"),
+            directional_derivatives: xml.contains("providesDirectionalDerivative=\"true\""),
+        }
+    }
+}
+
 /// Counters for the README's table.
 #[derive(Default, Debug)]
 struct Tally {
@@ -259,6 +279,7 @@ struct Campaign {
     /// The current call passes the instance's own component (so its
     /// logger must explain an error).
     genuine: bool,
+    capabilities: Capabilities,
     last_at: std::time::Instant,
     slowest: (f64, String),
 }
@@ -291,6 +312,7 @@ impl Campaign {
             bad_config_dir,
             decoy: Box::new([0; 64]),
             genuine: true,
+            capabilities: Capabilities::of_this_fmu(),
             last_at: std::time::Instant::now(),
             slowest: (0.0, String::new()),
         }
@@ -431,9 +453,14 @@ impl Campaign {
             }
             _ => name.as_ptr(),
         };
+        let mut model_exchange = false;
         let kind = match r.random_range(0..30) {
             0 => {
-                valid = false;
+                // Valid only if the FMU declares Model Exchange; such an
+                // instance is freed at once (this campaign models the
+                // Co-Simulation state machine).
+                model_exchange = self.capabilities.model_exchange;
+                valid &= model_exchange;
                 fmi2_type::MODEL_EXCHANGE
             }
             1 => {
@@ -504,6 +531,11 @@ impl Campaign {
         }
         check!(self, !c.is_null(), "a valid instantiation returned NULL");
         self.tally.instantiations += 1;
+        if model_exchange {
+            // SAFETY: `c` from fmi2Instantiate, not used again.
+            unsafe { fmi2FreeInstance(c) };
+            return;
+        }
         self.fmus.push(Fmu {
             c,
             log,
@@ -1177,7 +1209,13 @@ impl Campaign {
     ) -> (Fmi2Status, Expect) {
         let mut x = [0.0; 8];
         let vrs = [0u32, 1, 2];
-        let which = self.rng.random_range(0..8);
+        // fmi2GetDirectionalDerivative only where the FMU does not provide it.
+        let which = loop {
+            let w = self.rng.random_range(0..8);
+            if w != 1 || !self.capabilities.directional_derivatives {
+                break w;
+            }
+        };
         self.note(format!("unsupported function #{which}"));
         // SAFETY: every pointer valid for the sizes given (or NULL).
         let st = unsafe {
