@@ -777,7 +777,7 @@ impl Campaign {
             39..=41 => self.set_derivatives(c, k, gate),
             42..=58 => self.do_step(c, k, gate),
             59..=61 => self.statuses(c, k, gate),
-            62..=64 => self.unsupported(c, gate),
+            62..=64 => self.unsupported(c),
             65..=89 => self.fmu_state(c, k, real_c),
             _ => self.serialized(c, k, real_c),
         };
@@ -1202,11 +1202,7 @@ impl Campaign {
     }
 
     /// Functions this FMU does not provide: fmi2Error in every state.
-    fn unsupported(
-        &mut self,
-        c: Fmi2Component,
-        _gate: impl Fn(&str, Expect) -> Expect,
-    ) -> (Fmi2Status, Expect) {
+    fn unsupported(&mut self, c: Fmi2Component) -> (Fmi2Status, Expect) {
         let mut x = [0.0; 8];
         let vrs = [0u32, 1, 2];
         // fmi2GetDirectionalDerivative only where the FMU does not provide it.
