@@ -14,46 +14,14 @@
 
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
 use trms::variables::model_description::guid;
 use trms::variables::table;
 
-#[derive(Clone, Debug)]
-struct Message {
-    status: Fmi2Status,
-    category: String,
-    text: String,
-}
-
-type Log = Mutex<Vec<Message>>;
-
-extern "C" fn test_logger(
-    env: Fmi2ComponentEnvironment,
-    name: Fmi2String,
-    status: Fmi2Status,
-    category: Fmi2String,
-    message: Fmi2String,
-) {
-    assert!(!name.is_null() && !category.is_null() && !message.is_null());
-    // SAFETY: `env` is the `Log` the test passed; strings from the FMU.
-    let log = unsafe { &*(env as *const Log) };
-    let s = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    log.lock().unwrap().push(Message {
-        status,
-        category: s(category),
-        text: s(message),
-    });
-}
-
-fn logger() -> Fmi2CallbackLogger {
-    type Fixed =
-        extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, Fmi2Status, Fmi2String, Fmi2String);
-    // SAFETY: see the module comment (fixed arguments only, same ABI).
-    unsafe { std::mem::transmute::<Fixed, Fmi2CallbackLogger>(test_logger) }
-}
+mod common;
+use common::{capturing_callbacks, Log, Message};
 
 fn vr(name: &str) -> u32 {
     table()
@@ -81,13 +49,7 @@ fn instantiate_with(
     resources: Option<&str>,
 ) -> (Fmi2Component, Box<Log>) {
     let log: Box<Log> = Box::default();
-    let callbacks = Fmi2CallbackFunctions {
-        logger: Some(logger()),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: &*log as *const Log as *mut c_void,
-    };
+    let callbacks = capturing_callbacks(&log);
     let name = CString::new(name).unwrap();
     let guid = CString::new(guid).unwrap();
     let res = resources.map(|r| CString::new(r).unwrap());
@@ -433,9 +395,6 @@ fn refused_instantiations() {
     assert!(log.lock().unwrap()[0]
         .text
         .contains("is not this FMU's GUID"));
-    let (c, log) = instantiate_with("x", fmi2_type::MODEL_EXCHANGE, &ok, None);
-    assert!(c.is_null());
-    assert!(log.lock().unwrap()[0].text.contains("Co-Simulation only"));
     let (c, _) = instantiate_with("", cs, &ok, None);
     assert!(c.is_null());
     let (c, _) = instantiate_with("x", 7, &ok, None);
@@ -591,8 +550,11 @@ fn input_derivatives() {
         );
         fmi2Reset(ramp.c);
         ramp.start(None);
+        // A parameter is no known of a directional derivative.
+        let (unknown, known, seed) = (vr("pitch_rate"), vr("Ram"), 1.0);
+        let mut dv = 0.0;
         assert_eq!(
-            fmi2GetDirectionalDerivative(ramp.c, null(), 0, null(), 0, null(), null_mut()),
+            fmi2GetDirectionalDerivative(ramp.c, &unknown, 1, &known, 1, &seed, &mut dv),
             ERR
         );
     }
@@ -790,11 +752,14 @@ fn logging_rules() {
 }
 
 #[test]
-fn model_exchange_functions_refuse() {
+fn model_exchange_functions_refuse_in_co_simulation() {
     let f = Fmu::running(None);
     unsafe {
         assert_eq!(fmi2SetTime(f.c, 0.0), ERR);
-        assert!(f.last().text.contains("Co-Simulation only"));
+        assert!(f
+            .last()
+            .text
+            .contains("fmi2SetTime is not a function of Co-Simulation instances"));
         assert_eq!(fmi2EnterEventMode(f.c), ERR);
         assert_eq!(fmi2GetDerivatives(f.c, null_mut(), 0), ERR);
         assert_eq!(fmi2NewDiscreteStates(null_mut(), null_mut()), ERR);
