@@ -1,8 +1,11 @@
 //! The model configuration file: TOML with a `[parameters]` table of
-//! MODEL.md names = values and an `[effects]` table of effect ids =
-//! true/false. Anything absent keeps its default. The same file
-//! configures `trms simulate`, `trms package` (baked into the FMU) and
-//! `trms diagnose` (read, and written back calibrated).
+//! MODEL.md names = values, an `[effects]` table of effect ids =
+//! true/false, and an `[uncertainty]` table of MODEL.md names = relative
+//! standard uncertainties of the configured values (read by `trms
+//! diagnose` as its prior knowledge; see [`Uncertainty`]). Anything absent
+//! keeps its default. The same file configures `trms simulate`, `trms
+//! package` (baked into the FMU) and `trms diagnose` (read, and written
+//! back calibrated).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -41,7 +44,7 @@ pub enum ConfigError {
     },
 }
 
-/// The file's shape: two optional tables, nothing else.
+/// The file's shape: three optional tables, nothing else.
 #[derive(Serialize, Deserialize, Default, Debug)]
 #[serde(deny_unknown_fields)]
 struct ConfigFile {
@@ -49,6 +52,90 @@ struct ConfigFile {
     parameters: BTreeMap<String, f64>,
     #[serde(default)]
     effects: BTreeMap<String, bool>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    uncertainty: BTreeMap<String, f64>,
+}
+
+/// Number of parameters in the table.
+const N_PARAMETERS: usize = PARAMETERS.len();
+
+/// The default relative standard uncertainty of the Table 1 parameters
+/// that `trms diagnose` may re-estimate (5 %: "a few percent", the spread
+/// of the identified values between the seed's rigs).
+pub const DEFAULT_RELATIVE_UNCERTAINTY: f64 = 0.05;
+
+/// The parameters with [`DEFAULT_RELATIVE_UNCERTAINTY`] by default: the
+/// rotor spin inertias, the beam inertias about the pitch and yaw axes,
+/// the thrust and drag coefficients, the bearing frictions, the armature
+/// resistances and inductances, the motor constants and the beam's
+/// damping and dry friction. Masses, lengths, the cable and interface
+/// polynomials, the friction smoothing and g have 0 (held, unless the
+/// `[uncertainty]` table asks otherwise).
+pub const UNCERTAIN_BY_DEFAULT: [&str; 24] = [
+    "Jmrz", "Jtry", "Jmy", "Jmz", "Jty", "Jtz", "Cmtp", "Cmtn", "Cttp", "Cttn", "Cdm", "Cdt",
+    "Cmv", "Ctv", "Ram", "Rat", "Lam", "Lat", "Kam", "Kat", "r_theta", "r_psi", "Fc_yaw",
+    "Fc_pitch",
+];
+
+/// How well each configured parameter value is known: its relative
+/// standard uncertainty (the standard deviation of a log-normal prior,
+/// in ln units: 0.05 is about 5 %). 0 holds the parameter at its value;
+/// infinity (`inf` in TOML) makes its prior flat. `trms diagnose`
+/// re-estimates the uncertain parameters that a record informs and
+/// regularises the others towards their values (maximum a posteriori).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Uncertainty {
+    relative: [f64; N_PARAMETERS],
+}
+
+impl Default for Uncertainty {
+    fn default() -> Self {
+        let mut relative = [0.0; N_PARAMETERS];
+        for (k, spec) in PARAMETERS.iter().enumerate() {
+            if UNCERTAIN_BY_DEFAULT.contains(&spec.name) {
+                relative[k] = DEFAULT_RELATIVE_UNCERTAINTY;
+            }
+        }
+        Uncertainty { relative }
+    }
+}
+
+impl Uncertainty {
+    fn index(name: &str) -> Result<usize, PlantError> {
+        PARAMETERS
+            .iter()
+            .position(|s| s.name == name)
+            .ok_or_else(|| PlantError::UnknownParameter(name.to_string()))
+    }
+
+    /// The relative standard uncertainty of `name`.
+    pub fn get(&self, name: &str) -> Result<f64, PlantError> {
+        Ok(self.relative[Self::index(name)?])
+    }
+
+    /// Sets the relative standard uncertainty of `name`: a number >= 0
+    /// (0 holds it, infinity frees it); NaN and negative values are refused.
+    pub fn set(&mut self, name: &str, relative: f64) -> Result<(), PlantError> {
+        let k = Self::index(name)?;
+        if relative.is_nan() || relative < 0.0 {
+            return Err(PlantError::InvalidParameter {
+                name: PARAMETERS[k].name,
+                value: relative,
+                requirement: "an uncertainty >= 0 (0: held, inf: no prior)",
+            });
+        }
+        self.relative[k] = relative;
+        Ok(())
+    }
+
+    /// Every parameter with a non-zero uncertainty, in table order.
+    pub fn uncertain(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        PARAMETERS
+            .iter()
+            .zip(self.relative)
+            .filter(|(_, u)| *u > 0.0)
+            .map(|(s, u)| (s.name, u))
+    }
 }
 
 /// A checked model configuration: parameter values and effect switches.
@@ -73,6 +160,25 @@ impl Config {
 
     /// Parses and checks configuration text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        Config::parse_with_uncertainty(text, origin).map(|c| c.0)
+    }
+
+    /// Reads a configuration file with its `[uncertainty]` table
+    /// (defaults where the table is silent).
+    pub fn load_with_uncertainty(path: &Path) -> Result<(Config, Uncertainty), ConfigError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        Config::parse_with_uncertainty(&text, &name)
+    }
+
+    /// Parses and checks configuration text with its `[uncertainty]` table.
+    pub fn parse_with_uncertainty(
+        text: &str,
+        origin: &str,
+    ) -> Result<(Config, Uncertainty), ConfigError> {
         let file: ConfigFile = toml::from_str(text).map_err(|e| ConfigError::Syntax {
             path: origin.to_string(),
             message: e.to_string(),
@@ -89,7 +195,11 @@ impl Config {
             config.effects.set(Effect::from_id(id).map_err(model)?, *on);
         }
         config.plant().map_err(model)?;
-        Ok(config)
+        let mut uncertainty = Uncertainty::default();
+        for (name, value) in &file.uncertainty {
+            uncertainty.set(name, *value).map_err(model)?;
+        }
+        Ok((config, uncertainty))
     }
 
     /// The plant this configuration describes.
@@ -100,7 +210,21 @@ impl Config {
     /// The configuration as TOML text, every parameter and effect written
     /// out (so a calibrated file says everything it assumes).
     pub fn to_toml(&self) -> String {
+        self.toml_text(None)
+    }
+
+    /// The configuration as TOML text with an `[uncertainty]` table of
+    /// every uncertain parameter (the calibrated file of `trms diagnose`
+    /// carries the posterior uncertainties, a prior for the next record).
+    pub fn to_toml_with(&self, uncertainty: &Uncertainty) -> String {
+        self.toml_text(Some(uncertainty))
+    }
+
+    fn toml_text(&self, uncertainty: Option<&Uncertainty>) -> String {
         let file = ConfigFile {
+            uncertainty: uncertainty
+                .map(|u| u.uncertain().map(|(n, v)| (n.to_string(), v)).collect())
+                .unwrap_or_default(),
             parameters: PARAMETERS
                 .iter()
                 .map(|s| (s.name.to_string(), (s.get)(&self.parameters)))
@@ -149,6 +273,30 @@ mod tests {
         assert!(err("[effects]\nmagic = true\n").contains("unknown effect 'magic'"));
         assert!(err("[parameters]\nRam = \"eight\"\n").starts_with("cfg.toml:"));
         assert!(err("[solver]\nrtol = 1\n").contains("solver"));
+        assert!(err("[uncertainty]\nRamm = 0.1\n").contains("unknown parameter 'Ramm'"));
+        assert!(err("[uncertainty]\nRam = -0.1\n").contains("Ram = -0.1"));
+        assert!(err("[uncertainty]\nRam = nan\n").contains("Ram = NaN"));
+    }
+
+    #[test]
+    fn uncertainty_defaults_and_overrides() {
+        let (c, u) = Config::parse_with_uncertainty(
+            "[parameters]\nRam = 7.5\n[uncertainty]\nRam = 0.2\nmm = 0.01\nCmtp = 0\nKat = inf\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(c.parameters.Ram, 7.5);
+        assert_eq!(u.get("Ram").unwrap(), 0.2);
+        assert_eq!(u.get("mm").unwrap(), 0.01);
+        assert_eq!(u.get("Cmtp").unwrap(), 0.0);
+        assert!(u.get("Kat").unwrap().is_infinite());
+        // Untouched: the defaults (Table 1 dynamics uncertain, geometry held).
+        assert_eq!(u.get("Rat").unwrap(), DEFAULT_RELATIVE_UNCERTAINTY);
+        assert_eq!(u.get("lm").unwrap(), 0.0);
+        assert_eq!(u.get("K0").unwrap(), 0.0);
+        // The uncertainty table round-trips through the written file.
+        let (c2, u2) = Config::parse_with_uncertainty(&c.to_toml_with(&u), "rt").unwrap();
+        assert_eq!((c2, u2), (c, u));
     }
 
     #[test]

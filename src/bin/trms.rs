@@ -286,14 +286,21 @@ struct DiagnoseArgs {
 
 fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
     use trms::diagnose::{self, report, Options, Record};
-    let config = load_config(args.config.as_deref())?;
+    // The configuration's [uncertainty] table is the diagnosis' prior.
+    let (config, uncertainty) = match args.config.as_deref() {
+        Some(p) => Config::load_with_uncertainty(p).map_err(|e| e.to_string())?,
+        None => (Config::default(), Default::default()),
+    };
+    let options = Options {
+        uncertainty,
+        ..Options::default()
+    };
     let record = Record::load(&args.measured).map_err(|e| e.to_string())?;
     let started = std::time::Instant::now();
     let progress = |line: &str| {
         eprintln!("[{:6.1} s] {line}", started.elapsed().as_secs_f64());
     };
-    let d = diagnose::diagnose(&record, &config, &Options::default(), &progress)
-        .map_err(|e| e.to_string())?;
+    let d = diagnose::diagnose(&record, &config, &options, &progress).map_err(|e| e.to_string())?;
     let source = args.measured.display().to_string();
     let written =
         report::write_report(&args.out, &d, &record, &source).map_err(|e| e.to_string())?;

@@ -1,24 +1,22 @@
-//! The diagnosis loop of issue 5: measure the disagreement, fit every
-//! missing effect of the library with the identifiable parameters
-//! re-estimated beside it, score by BIC, add the winner if significant,
-//! and go on until no candidate is.
+//! The diagnosis loop of issues 5 and 12: measure the disagreement, rank
+//! the uncertain parameters by what the record tells about them, fit
+//! every missing effect of the library with the informed parameters
+//! re-estimated beside it (maximum a posteriori, the configuration's
+//! values as priors), score by BIC, add the winner if it passes the
+//! rules of [`super::accept`], and go on until no candidate does.
 
 use rayon::prelude::*;
 
-use crate::config::Config;
-use crate::plant::{Effect, Effects};
+use crate::config::{Config, Uncertainty};
+use crate::plant::Effect;
 
-use super::fit::{fit, screen, Estimate, Fit, FitSpec};
+use super::accept::{self, CrossValidation};
+use super::clues::{self, Clues};
+use super::fit::{fit, screen, Estimate, Fit};
+use super::prior::{self, Informedness, Posterior, Priors};
 use super::record::{simulate, Record, Trajectory};
 use super::stats::{self, CorrelationTest};
 use super::DiagnoseError;
-
-/// The parameters re-estimated in every fit, whatever the candidate: the
-/// thrust coefficients (the rotors' gains), and one inertia per axis
-/// (Jmy sets I_y, Jmz sets I_z; nothing else in the model depends on
-/// them). Each is identified by angles alone: the steady pitch and yaw
-/// under thrust, and the pitch pendulum's and yaw's time scales.
-pub const ALWAYS_REESTIMATED: [&str; 4] = ["Cmtp", "Cttp", "Jmy", "Jmz"];
 
 /// Settings of the diagnosis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +43,12 @@ pub struct Options {
     /// Candidates fitted fully after screening: the best this many by
     /// their screened BIC, and any other within `alike_margin` of the best.
     pub full_fits: usize,
+    /// How well the given configuration's values are known (the priors;
+    /// the `[uncertainty]` table of the configuration file).
+    pub uncertainty: Uncertainty,
+    /// Candidates cross-validated per round at most (in BIC order, each
+    /// one that passes the other rules, until one passes all).
+    pub max_cross_validations: usize,
 }
 
 impl Default for Options {
@@ -58,6 +62,8 @@ impl Default for Options {
             refit_budget: 30,
             screening_iterations: 3,
             full_fits: 2,
+            uncertainty: Uncertainty::default(),
+            max_cross_validations: 2,
         }
     }
 }
@@ -213,6 +219,13 @@ pub struct Candidate {
     pub explained: f64,
     /// Share of the base's residual in excess of the noise floor it removes.
     pub excess_explained: f64,
+    /// The BIC difference with an autoregressive noise model
+    /// ([`accept::whitened_bic`]).
+    pub whitened_delta_bic: f64,
+    /// The blocked cross-validation, where it was run.
+    pub cross_validation: Option<CrossValidation>,
+    /// Why it was not added although it was fitted, if so.
+    pub rejected: Option<String>,
     /// What the record can or cannot reveal about it.
     pub identifiability: String,
     /// Simulations its fits ran (every start, screening included).
@@ -265,35 +278,29 @@ pub struct Diagnosis {
     /// standard uncertainties) from the given configuration:
     /// (estimate, given value).
     pub reestimated: Vec<(Estimate, f64)>,
+    /// How much the record informs each uncertain parameter (the ranking
+    /// of [`prior::informedness`]; informed first).
+    pub informedness: Vec<Informedness>,
+    /// Every uncertain parameter after calibration: given value,
+    /// estimate, posterior uncertainty, informed or not.
+    pub parameters: Vec<Posterior>,
     /// Statements about residuals no effect of the library explains.
     pub unexplained: Vec<String>,
+    /// What the unexplained residual looks like, per channel not at the
+    /// noise (empty when both are).
+    pub clues: Vec<Clues>,
 }
 
-/// The parameters re-estimated for a model with `effects`:
-/// [`ALWAYS_REESTIMATED`], the one-coefficient dissipative elements that
-/// are on (r_theta, r_psi, Fc_pitch, Fc_yaw), and every parameter of the
-/// effects this diagnosis added. The others (geometry, masses, motor
-/// constants, the given cable and interface polynomials) keep the
-/// configuration's values: angles alone cannot separate them from the
-/// ones above.
-fn base_names(effects: Effects, added: &[Effect]) -> Vec<&'static str> {
-    let mut names: Vec<&'static str> = ALWAYS_REESTIMATED.to_vec();
-    for e in [
-        Effect::PitchDamping,
-        Effect::YawDamping,
-        Effect::PitchCoulombFriction,
-        Effect::YawCoulombFriction,
-    ] {
-        if effects.is_on(e) {
-            names.extend(e.parameters());
-        }
-    }
-    for e in added {
-        names.extend(e.parameters());
-    }
-    let mut unique = Vec::with_capacity(names.len());
-    for n in names {
-        if !unique.contains(&n) {
+/// The parameters re-estimated for a model to which the diagnosis added
+/// `added`: the informed uncertain parameters of the given configuration
+/// (with their priors), and every parameter of the effects added (flat).
+/// The other uncertain parameters stay at their configured values (their
+/// prior median; see [`prior`]), and the ones with no uncertainty
+/// (geometry, masses, the given cable and interface polynomials) are held.
+fn base_names(informed: &[&'static str], added: &[Effect]) -> Vec<&'static str> {
+    let mut unique: Vec<&'static str> = informed.to_vec();
+    for n in added.iter().flat_map(|e| e.parameters()) {
+        if !unique.contains(n) {
             unique.push(n);
         }
     }
@@ -429,6 +436,7 @@ type Screened = (Candidate, Vec<&'static str>, Vec<Result<Fit, String>>);
 /// counts their simulations, and scores it against `base`.
 fn settle(
     c: &mut Candidate,
+    record: &Record,
     fits: &[Result<Fit, String>],
     base: &Fit,
     weights: [f64; 2],
@@ -447,14 +455,14 @@ fn settle(
             (Err(e), Err(_)) => Err(e),
         })
         .unwrap_or_else(|| Err("no start".into()));
-    score(c, base, weights, noise);
+    score(c, record, base, weights, noise);
 }
 
 /// Scores a fitted candidate against `base`: its BIC difference, the
 /// likelihood-ratio statistic, the parameters it adds, and the shares of
 /// the base's weighted residual (in all, and in excess of the noise
 /// floors `noise`) it removes.
-fn score(c: &mut Candidate, base: &Fit, weights: [f64; 2], noise: [f64; 2]) {
+fn score(c: &mut Candidate, record: &Record, base: &Fit, weights: [f64; 2], noise: [f64; 2]) {
     let base_w = weighted_sse(base, weights);
     // The part of base_w that the noise alone would leave.
     let excess_floor = (0..2)
@@ -464,6 +472,8 @@ fn score(c: &mut Candidate, base: &Fit, weights: [f64; 2], noise: [f64; 2]) {
         Ok(f) => {
             let w = weighted_sse(f, weights);
             c.delta_bic = f.bic - base.bic;
+            c.whitened_delta_bic =
+                accept::whitened_bic(record, f) - accept::whitened_bic(record, base);
             c.likelihood_ratio =
                 (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((2 * f.n) as f64).ln();
             c.extra_parameters = f.k.saturating_sub(base.k);
@@ -472,6 +482,7 @@ fn score(c: &mut Candidate, base: &Fit, weights: [f64; 2], noise: [f64; 2]) {
         }
         Err(_) => {
             c.delta_bic = f64::INFINITY;
+            c.whitened_delta_bic = f64::INFINITY;
             c.likelihood_ratio = 0.0;
             c.extra_parameters = 0;
             c.explained = 0.0;
@@ -505,15 +516,38 @@ pub fn diagnose(
     ));
     let mut added: Vec<Effect> = Vec::new();
     let mut current = *given;
-    let names = base_names(current.effects, &added);
-    progress(&format!("re-estimating {}", names.join(", ")));
+    let mut priors = Priors {
+        given: *given,
+        uncertainty: options.uncertainty,
+        added: Vec::new(),
+    };
+    let informedness = prior::informedness(record, &priors, first, weights, options.rtol)?;
+    let informed: Vec<&'static str> = informedness
+        .iter()
+        .filter(|i| i.informed)
+        .map(|i| i.name)
+        .collect();
+    progress(&format!(
+        "informed by the record (information / prior precision >= {}): {}; held at their \
+         given values: {}",
+        prior::INFORMED_RATIO,
+        informedness
+            .iter()
+            .filter(|i| i.informed)
+            .map(|i| format!("{} ({:.0})", i.name, i.ratio))
+            .collect::<Vec<_>>()
+            .join(", "),
+        informedness
+            .iter()
+            .filter(|i| !i.informed)
+            .map(|i| i.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    let names = base_names(&informed, &added);
     let mut base = fit(
         record,
-        &FitSpec {
-            config: current,
-            names: names.clone(),
-            initial: first,
-        },
+        &priors.spec(current, &names, first),
         weights,
         options.rtol,
         options.refit_budget,
@@ -588,7 +622,7 @@ pub fn diagnose(
                 library.effects.set(effect, true);
                 let mut absent = library;
                 start_near_absence(&mut absent, effect);
-                let mut names = base_names_now.clone();
+                let mut names: Vec<&'static str> = base_names_now.clone();
                 for p in effect.parameters() {
                     if !names.contains(p) {
                         names.push(p);
@@ -617,11 +651,7 @@ pub fn diagnose(
                 let fits: Vec<Result<Fit, String>> = starts
                     .into_par_iter()
                     .map(|(config, initial)| {
-                        let spec = FitSpec {
-                            config,
-                            names: names.clone(),
-                            initial,
-                        };
+                        let spec = priors.spec(config, &names, initial);
                         screen(
                             record,
                             &spec,
@@ -642,10 +672,13 @@ pub fn diagnose(
                     extra_parameters: 0,
                     explained: 0.0,
                     excess_explained: 0.0,
+                    whitened_delta_bic: f64::INFINITY,
+                    cross_validation: None,
+                    rejected: None,
                     simulations: 0,
                     fully_fitted: false,
                 };
-                settle(&mut c, &fits, &base, weights, noise);
+                settle(&mut c, record, &fits, &base, weights, noise);
                 c.fully_fitted = !fits
                     .iter()
                     .any(|f| f.as_ref().is_ok_and(Fit::stopped_by_screening));
@@ -670,11 +703,7 @@ pub fn diagnose(
                 .par_iter()
                 .map(|f| match f {
                     Ok(s) if s.stopped_by_screening() => {
-                        let spec = FitSpec {
-                            config: s.config,
-                            names: names.clone(),
-                            initial: s.initial,
-                        };
+                        let spec = priors.spec(s.config, names, s.initial);
                         match fit(record, &spec, weights, options.rtol, options.budget) {
                             Ok(mut full) => {
                                 full.simulations += s.simulations;
@@ -699,7 +728,7 @@ pub fn diagnose(
                 })
                 .collect();
             *fits = done;
-            settle(c, fits, base, weights, noise);
+            settle(c, record, fits, base, weights, noise);
             c.fully_fitted = true;
             progress(&format!(
                 "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  (full fit: {} simulations in all, {})",
@@ -748,11 +777,7 @@ pub fn diagnose(
             off.effects.set(effect, false);
             let rebased = fit(
                 record,
-                &FitSpec {
-                    config: off,
-                    names: base_names_now.clone(),
-                    initial: f.initial,
-                },
+                &priors.spec(off, &base_names_now, f.initial),
                 weights,
                 options.rtol,
                 // The screening budget: where the candidate's element is
@@ -770,32 +795,115 @@ pub fn diagnose(
                     ));
                     base = r;
                     for s in screened.iter_mut() {
-                        score(&mut s.0, &base, weights, noise);
+                        score(&mut s.0, record, &base, weights, noise);
                     }
                     screened.sort_by(|a, b| a.0.delta_bic.total_cmp(&b.0.delta_bic));
                 }
                 _ => break,
             }
         }
-        let candidates: Vec<Candidate> = screened.into_iter().map(|s| s.0).collect();
-        let significant =
-            |c: &Candidate| !base_at_noise && c.delta_bic < -options.bic_margin && c.fit.is_ok();
-        let winner = candidates
-            .first()
-            .filter(|c| significant(c))
-            .map(|c| c.effect);
-        let alike: Vec<Effect> = match candidates.first() {
-            Some(best) if winner.is_some() => candidates[1..]
+        let mut candidates: Vec<Candidate> = screened.into_iter().map(|s| s.0).collect();
+        // The rules of [`accept`], in BIC order: the first candidate that
+        // passes them all wins. The cheap ones first; the
+        // cross-validation only for a candidate that passed them.
+        let mut validations = 0;
+        let mut winner_index = None;
+        for (k, c) in candidates.iter_mut().enumerate() {
+            let f = match &c.fit {
+                Ok(f) if c.delta_bic < -options.bic_margin && !base_at_noise => f.clone(),
+                _ => break,
+            };
+            if !c.fully_fitted {
+                c.rejected = Some("screened only: its full fit was not reached".into());
+                continue;
+            }
+            if c.whitened_delta_bic >= -options.bic_margin {
+                c.rejected = Some(format!(
+                    "with an AR({}) noise model its BIC gain is {:.1}, not beyond the margin \
+                     of {}: what it fits, the residual's own past predicts",
+                    accept::AR_ORDER,
+                    -c.whitened_delta_bic,
+                    options.bic_margin
+                ));
+                continue;
+            }
+            if c.excess_explained < accept::EXCESS_SHARE {
+                c.rejected = Some(format!(
+                    "explains {:.1} % of the excess over the noise floor, under the {:.0} % \
+                     required: it takes up a part of another fault",
+                    100.0 * c.excess_explained,
+                    100.0 * accept::EXCESS_SHARE
+                ));
+                continue;
+            }
+            if validations == options.max_cross_validations {
+                c.rejected = Some("not cross-validated: the round's budget was spent".into());
+                continue;
+            }
+            validations += 1;
+            let mut names = base_names_now.clone();
+            for p in c.effect.parameters() {
+                if !names.contains(p) {
+                    names.push(p);
+                }
+            }
+            let cv = accept::cross_validate(
+                record,
+                &priors.spec(base.config, &base_names_now, base.initial),
+                &priors.spec(f.config, &names, f.initial),
+                weights,
+                options.rtol,
+                options.budget,
+            )?;
+            progress(&format!(
+                "  {:<24} cross-validation over {} blocks: held-out weighted SSE {} ({} \
+                 simulations)",
+                c.effect.id(),
+                accept::FOLDS,
+                cv.folds
+                    .iter()
+                    .map(|f| format!("{:.0} -> {:.0}", f.2, f.3))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                cv.simulations
+            ));
+            let passes = cv.passes();
+            c.simulations += cv.simulations;
+            c.cross_validation = Some(cv);
+            if passes {
+                winner_index = Some(k);
+                break;
+            }
+            c.rejected = Some(
+                "fitted on two thirds of the record, it predicts the held-out third worse \
+                 than the base in sum: not confirmed out of sample"
+                    .into(),
+            );
+        }
+        let winner = winner_index.map(|k| candidates[k].effect);
+        // Alike: other candidates that pass the cheap rules with a BIC
+        // within the margin of the winner's.
+        let alike: Vec<Effect> = match winner_index {
+            Some(w) => candidates
                 .iter()
-                .filter(|c| significant(c) && c.delta_bic - best.delta_bic < options.alike_margin)
-                .map(|c| c.effect)
+                .enumerate()
+                .filter(|&(k, c)| {
+                    k != w
+                        && c.fit.is_ok()
+                        && c.delta_bic - candidates[w].delta_bic < options.alike_margin
+                        && c.whitened_delta_bic < -options.bic_margin
+                        && c.excess_explained >= accept::EXCESS_SHARE
+                })
+                .map(|(_, c)| c.effect)
                 .collect(),
-            _ => Vec::new(),
+            None => Vec::new(),
         };
-        let next = candidates
-            .first()
-            .filter(|_| winner.is_some())
-            .and_then(|c| c.fit.as_ref().ok().cloned());
+        for c in &candidates {
+            if let Some(r) = &c.rejected {
+                progress(&format!("  {:<24} not added: {r}", c.effect.id()));
+            }
+        }
+        let next = winner_index.and_then(|k| candidates[k].fit.as_ref().ok().cloned());
         iterations.push(Iteration {
             base: base.clone(),
             base_names: base_names_now.clone(),
@@ -808,7 +916,8 @@ pub fn diagnose(
         match (winner, next) {
             (Some(effect), Some(f)) => {
                 added.push(effect);
-                base_names_now = base_names(f.config.effects, &added);
+                priors.added = added.clone();
+                base_names_now = base_names(&informed, &added);
                 progress(&format!(
                     "added {} ({}); refitting {} quantities to convergence",
                     effect.id(),
@@ -821,11 +930,7 @@ pub fn diagnose(
                 // round's candidates to absorb.
                 let refit = fit(
                     record,
-                    &FitSpec {
-                        config: f.config,
-                        names: base_names_now.clone(),
-                        initial: f.initial,
-                    },
+                    &priors.spec(f.config, &base_names_now, f.initial),
                     weights,
                     options.rtol,
                     options.refit_budget,
@@ -854,22 +959,45 @@ pub fn diagnose(
         }
     }
     let after = analyse(record, &base.trajectory, options.max_lag);
-    let reestimated = base
-        .estimates
+    let final_weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
+    let parameters = prior::posterior(
+        record,
+        &priors,
+        &informedness,
+        &base,
+        final_weights,
+        options.rtol,
+    )?;
+    let reestimated = parameters
         .iter()
-        .filter_map(|e| {
-            let given_value = given.parameters.get(&e.name).ok()?;
-            let added_here = added
-                .iter()
-                .any(|a| a.parameters().contains(&e.name.as_str()));
-            (!added_here && (e.value - given_value).abs() > 3.0 * e.std)
-                .then(|| (e.clone(), given_value))
+        .filter(|p| p.informed && (p.value - p.given).abs() > 3.0 * p.std)
+        .map(|p| {
+            (
+                Estimate {
+                    name: p.name.to_string(),
+                    value: p.value,
+                    std: p.std,
+                    start: p.given,
+                },
+                p.given,
+            )
         })
         .collect();
-    let unexplained = after
+    let unexplained_channels: Vec<usize> = (0..2).filter(|&c| !after[c].at_noise()).collect();
+    let clues: Vec<Clues> = if unexplained_channels.is_empty() {
+        Vec::new()
+    } else {
+        let outputs =
+            super::record::simulate_outputs(&base.config, record, base.initial, options.rtol)?;
+        unexplained_channels
+            .iter()
+            .map(|&c| clues::clues(record, &outputs, c, &after[c].residual))
+            .collect()
+    };
+    let unexplained = unexplained_channels
         .iter()
-        .filter(|a| !a.at_noise())
-        .map(describe_unexplained)
+        .zip(&clues)
+        .map(|(&c, cl)| describe_unexplained(&after[c], cl))
         .collect();
     Ok(Diagnosis {
         given: *given,
@@ -880,13 +1008,16 @@ pub fn diagnose(
         last: base,
         after,
         reestimated,
+        informedness,
+        parameters,
         unexplained,
+        clues,
     })
 }
 
-/// Where an unexplained residual lies: channel, time, frequency, and what
-/// it correlates with.
-fn describe_unexplained(a: &ChannelAnalysis) -> String {
+/// Where an unexplained residual lies: channel, time, frequency, what it
+/// correlates with, and the clues' hints.
+fn describe_unexplained(a: &ChannelAnalysis, clues: &Clues) -> String {
     let (t0, t1, w) = a.worst_window();
     let corr = a.strongest_correlation().map_or(String::new(), |t| {
         format!(
@@ -898,7 +1029,7 @@ fn describe_unexplained(a: &ChannelAnalysis) -> String {
         "{}: residual unexplained by the library: RMSE {:.2e} rad against a noise floor of \
          {:.2e} rad (Ljung-Box p = {:.1e}); largest in {t0:.1}-{t1:.1} s (RMS {w:.2e} rad), \
          maximum {:.2e} rad at {:.2} s; {:.0} % of its variance below 1 Hz, spectral peak at \
-         {:.2} Hz{corr}",
+         {:.2} Hz{corr}{}",
         a.channel,
         a.rmse,
         a.noise_floor,
@@ -907,5 +1038,10 @@ fn describe_unexplained(a: &ChannelAnalysis) -> String {
         a.max_error_time,
         100.0 * a.low_frequency_share,
         a.dominant_frequency,
+        if clues.hints.is_empty() {
+            String::new()
+        } else {
+            format!(". Clues: {}", clues.hints.join("; "))
+        }
     )
 }

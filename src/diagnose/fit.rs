@@ -3,6 +3,13 @@
 //! angles at every row, with parameters mapped so that they stay physical,
 //! forward-difference Jacobians computed in parallel (rayon), and
 //! uncertainties from the Gauss-Newton covariance at the optimum.
+//!
+//! A parameter with a [`Prior`] adds one residual to the data's, its
+//! deviation from the prior's mean in prior standard deviations: the
+//! least squares is then a maximum a posteriori estimate with a
+//! log-normal prior (Gaussian in ln of the value; Gaussian in the value
+//! for sign-free parameters), and the Gauss-Newton covariance includes
+//! the prior's precision.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
@@ -60,6 +67,31 @@ impl Map {
     }
 }
 
+/// The prior knowledge of a parameter: a log-normal distribution of
+/// median `mean` and standard deviation `sigma` in ln units (for a
+/// sign-free parameter, a normal one of deviation `sigma` |mean|).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prior {
+    /// The configured value.
+    pub mean: f64,
+    /// Relative standard uncertainty (finite, > 0).
+    pub sigma: f64,
+}
+
+impl Prior {
+    /// The residual of `value` against the prior: its deviation in prior
+    /// standard deviations (the square is -2 ln of the prior density,
+    /// up to a constant).
+    pub fn residual(&self, name: &str, value: f64) -> f64 {
+        match Parameters::spec(name) {
+            Some(spec) if spec.bound != Bound::Free && self.mean > 0.0 && value > 0.0 => {
+                (value / self.mean).ln() / self.sigma
+            }
+            _ => (value - self.mean) / (self.sigma * self.mean.abs().max(f64::MIN_POSITIVE)),
+        }
+    }
+}
+
 /// One fitted quantity: its value, its standard uncertainty, its start.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
@@ -88,9 +120,16 @@ pub struct Fit {
     pub sse: [f64; 2],
     /// Rows per channel.
     pub n: usize,
-    /// Number of fitted quantities (parameters + 2 initial angles).
+    /// Number of fitted quantities without a prior (the parameters of
+    /// effects the diagnosis adds, and the 2 initial angles): the BIC's k.
+    /// A parameter with a prior pays with its prior residual instead.
     pub k: usize,
-    /// The BIC of [`stats::bic`].
+    /// Sum of the squared prior residuals at the optimum (-2 ln of the
+    /// prior density, up to a constant).
+    pub prior_penalty: f64,
+    /// The BIC of [`stats::bic`] with `k` quantities, plus `prior_penalty`:
+    /// -2 ln of the posterior at the optimum, up to a constant, with the
+    /// BIC's penalty for the quantities that have no prior.
     pub bic: f64,
     /// The simulated angles at the optimum.
     pub trajectory: Trajectory,
@@ -127,6 +166,11 @@ pub struct FitSpec {
     pub names: Vec<&'static str>,
     /// Start of the initial angles (pitch, yaw), rad.
     pub initial: (f64, f64),
+    /// The prior of each parameter of `names` (None: flat).
+    pub priors: Vec<Option<Prior>>,
+    /// Rows left out of the fit (blocked cross-validation): simulated,
+    /// but their residuals do not count.
+    pub held_out: Option<std::ops::Range<usize>>,
 }
 
 struct Problem<'a> {
@@ -134,6 +178,8 @@ struct Problem<'a> {
     base: Config,
     names: Vec<&'static str>,
     maps: Vec<Map>,
+    priors: Vec<Option<Prior>>,
+    held_out: std::ops::Range<usize>,
     weights: [f64; 2],
     rtol: f64,
     z: DVector<f64>,
@@ -185,21 +231,46 @@ impl Problem<'_> {
     }
 
     fn weighted(&self, z: &DVector<f64>) -> DVector<f64> {
-        self.weighted_of(self.trajectory(z).ok().as_ref())
+        self.weighted_of(z, self.trajectory(z).ok().as_ref())
     }
 
-    fn weighted_of(&self, tr: Option<&Trajectory>) -> DVector<f64> {
+    /// The weighted data residuals (rows held out: 0), then one prior
+    /// residual per parameter with a prior, at z.
+    fn weighted_of(&self, z: &DVector<f64>, tr: Option<&Trajectory>) -> DVector<f64> {
         let n = self.record.len();
+        let priors = self.priors.iter().flatten().count();
         match tr {
-            Some(tr) => DVector::from_iterator(
-                2 * n,
-                (0..2).flat_map(|c| {
-                    let (m, s, w) = (self.record.channel(c), tr.channel(c), self.weights[c]);
-                    (0..n).map(move |k| (m[k] - s[k]) * w)
-                }),
-            ),
-            None => DVector::from_element(2 * n, FAILED_RESIDUAL),
+            Some(tr) => {
+                let held = &self.held_out;
+                DVector::from_iterator(
+                    2 * n + priors,
+                    (0..2)
+                        .flat_map(|c| {
+                            let (m, s, w) =
+                                (self.record.channel(c), tr.channel(c), self.weights[c]);
+                            (0..n).map(move |k| {
+                                if held.contains(&k) {
+                                    0.0
+                                } else {
+                                    (m[k] - s[k]) * w
+                                }
+                            })
+                        })
+                        .chain(self.prior_residuals(z)),
+                )
+            }
+            None => DVector::from_element(2 * n + priors, FAILED_RESIDUAL),
         }
+    }
+
+    /// The prior residuals at z, in the order of `names`.
+    fn prior_residuals<'a>(&'a self, z: &'a DVector<f64>) -> impl Iterator<Item = f64> + 'a {
+        self.priors
+            .iter()
+            .enumerate()
+            .filter_map(move |(k, prior)| {
+                prior.map(|p| p.residual(self.names[k], self.maps[k].value(z[k])))
+            })
     }
 
     /// Remembers the point z with its trajectory (None: it failed).
@@ -249,7 +320,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
             return;
         }
         let tr = self.trajectory(z).ok();
-        self.residuals = self.weighted_of(tr.as_ref());
+        self.residuals = self.weighted_of(z, tr.as_ref());
         self.remember(z, &self.residuals, tr);
     }
 
@@ -341,6 +412,8 @@ fn fit_limited(
         base: spec.config,
         names: spec.names.clone(),
         maps,
+        priors: spec.priors.clone(),
+        held_out: spec.held_out.clone().unwrap_or(0..0),
         weights,
         rtol,
         z: DVector::zeros(p),
@@ -351,7 +424,7 @@ fn fit_limited(
         cache: Default::default(),
     };
     let z0 = DVector::zeros(p);
-    let r_start = problem.weighted_of(Some(&start));
+    let r_start = problem.weighted_of(&z0, Some(&start));
     problem.remember(&z0, &r_start, Some(start));
     problem.set_params(&z0);
     let (problem, report) = LevenbergMarquardt::new()
@@ -367,20 +440,23 @@ fn fit_limited(
         Some((_, Some(tr))) => (tr, 0),
         _ => (simulate(&config, record, initial, rtol)?, 1),
     };
+    let n = record.len();
+    let data_rows = 2 * n;
+    let fitted_rows = 2 * (n - problem.held_out.len().min(n));
+    let dof = fitted_rows.saturating_sub(p).max(1) as f64;
+    let s2 = r0.rows(0, data_rows).norm_squared() / dof;
+    let prior_penalty = r0.rows(data_rows, r0.len() - data_rows).norm_squared();
     // A screened fit stopped by its limit gets no uncertainties: it is
     // either completed by a full fit or reported as screened only.
     let cov = if limited {
         DMatrix::from_element(p, p, f64::NAN)
     } else {
-        covariance(&problem.jacobian_at(&z, &r0))
+        covariance(&information(&problem.jacobian_at(&z, &r0), data_rows, s2))
     };
-    let n = record.len();
     let sse = [0, 1].map(|c| {
         let (m, s) = (record.channel(c), trajectory.channel(c));
         (0..n).map(|k| (m[k] - s[k]).powi(2)).sum::<f64>()
     });
-    let dof = (2 * n).saturating_sub(p).max(1) as f64;
-    let s2 = r0.norm_squared() / dof;
     let mut estimates = Vec::with_capacity(p);
     for (k, map) in problem.maps.iter().enumerate() {
         let name = match k.checked_sub(spec.names.len()) {
@@ -394,7 +470,7 @@ fn fit_limited(
         estimates.push(Estimate {
             name,
             value: map.value(z[k]),
-            std: (s2 * cov[(k, k)]).sqrt() * map.derivative(z[k]).abs(),
+            std: cov[(k, k)].sqrt() * map.derivative(z[k]).abs(),
             start,
         });
     }
@@ -405,14 +481,16 @@ fn fit_limited(
         // the cache did not have it.
         + 1
         + missed;
+    let free = p - spec.priors.iter().flatten().count();
     Ok(Fit {
         config,
         initial,
         estimates,
         sse,
         n,
-        k: p,
-        bic: stats::bic(sse, [n, n], p),
+        k: free,
+        prior_penalty,
+        bic: stats::bic(sse, [n, n], free) + prior_penalty,
         trajectory,
         simulations,
         converged: report.termination.was_successful(),
@@ -424,13 +502,68 @@ fn fit_limited(
     })
 }
 
-/// (J^T J)^-1 by symmetric eigen-decomposition, with directions the
-/// record does not inform (eigenvalue below 1e-12 of the largest) given
-/// infinite variance instead of a made-up finite one.
-fn covariance(jac: &DMatrix<f64>) -> DMatrix<f64> {
-    let jtj = jac.transpose() * jac;
+/// The information matrix of a weighted Jacobian whose first `data_rows`
+/// rows are the data's, of residual variance `s2` (1 when the weights are
+/// the true noise), and whose other rows are prior residuals (variance 1
+/// by construction): J_d^T J_d / s2 + J_p^T J_p.
+fn information(jac: &DMatrix<f64>, data_rows: usize, s2: f64) -> DMatrix<f64> {
+    let d = jac.rows(0, data_rows);
+    let pr = jac.rows(data_rows, jac.nrows() - data_rows);
+    d.transpose() * d / s2.max(f64::MIN_POSITIVE) + pr.transpose() * pr
+}
+
+/// The Jacobian of the weighted data residuals of `spec` (rows: pitch
+/// then yaw, one per record row; held-out rows zero) with respect to its
+/// mapped coordinates at the start (columns: `names`, then the initial
+/// pitch and yaw): for a positive parameter the coordinate is ln of its
+/// value relative to the start, for a sign-free one its change relative
+/// to |start|, for an angle its change in units of 0.01 rad. Forward
+/// differences, in parallel. Returned with the weighted residuals at the
+/// start.
+pub fn jacobian(
+    record: &Record,
+    spec: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
+    let mut maps: Vec<Map> = spec
+        .names
+        .iter()
+        .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
+        .collect::<Result<_, _>>()?;
+    for x0 in [spec.initial.0, spec.initial.1] {
+        maps.push(Map::Linear { x0, scale: 0.01 });
+    }
+    let p = maps.len();
+    let start = simulate(&spec.config, record, spec.initial, rtol)?;
+    let problem = Problem {
+        record,
+        base: spec.config,
+        names: spec.names.clone(),
+        maps,
+        // The data's rows only.
+        priors: vec![None; spec.names.len()],
+        held_out: spec.held_out.clone().unwrap_or(0..0),
+        weights,
+        rtol,
+        z: DVector::zeros(p),
+        residuals: DVector::zeros(0),
+        simulations: 0.into(),
+        jacobians: 0.into(),
+        max_jacobians: None,
+        cache: Default::default(),
+    };
+    let z0 = DVector::zeros(p);
+    let r0 = problem.weighted_of(&z0, Some(&start));
+    Ok((problem.jacobian_at(&z0, &r0), r0))
+}
+
+/// The inverse of an information matrix by symmetric eigen-decomposition,
+/// with directions the record does not inform (eigenvalue below 1e-12 of
+/// the largest) given infinite variance instead of a made-up finite one.
+pub fn covariance(jtj: &DMatrix<f64>) -> DMatrix<f64> {
     let p = jtj.nrows();
-    let eig = jtj.symmetric_eigen();
+    let eig = jtj.clone().symmetric_eigen();
     let top = eig.eigenvalues.iter().fold(0.0f64, |m, v| m.max(*v));
     let mut cov = DMatrix::zeros(p, p);
     for (i, &lambda) in eig.eigenvalues.iter().enumerate() {
@@ -477,7 +610,7 @@ mod tests {
     #[test]
     fn covariance_of_an_uninformed_direction_is_infinite() {
         let jac = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 2.0, 0.0, 2.0, 0.0]);
-        let cov = covariance(&jac);
+        let cov = covariance(&(jac.transpose() * &jac));
         assert!((cov[(0, 0)] - 1.0 / 9.0).abs() < 1e-12);
         assert!(cov[(1, 1)].is_infinite());
     }

@@ -2,8 +2,11 @@
 //! missing effect of the library (MODEL.md section 6) explains it, fitted
 //! and added, until no candidate is significant.
 
+pub mod accept;
+pub mod clues;
 pub mod engine;
 pub mod fit;
+pub mod prior;
 pub mod record;
 pub mod report;
 pub mod stats;

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use crate::config::Config;
 use crate::experiment::read_columns;
+use crate::plant::Outputs;
 use crate::simulation::Simulation;
 
 use super::DiagnoseError;
@@ -153,6 +154,33 @@ pub fn simulate(
         let o = sim.outputs();
         out.pitch.push(o.pitch);
         out.yaw.push(o.yaw);
+    }
+    Ok(out)
+}
+
+/// The plant's outputs (angles, rates, rotor speeds, currents, thrusts)
+/// at every row of `record`, simulated as in [`simulate`]: for the clues
+/// of an unexplained residual, which compare it with the states.
+pub fn simulate_outputs(
+    config: &Config,
+    record: &Record,
+    initial: (f64, f64),
+    rtol: f64,
+) -> Result<Vec<Outputs>, DiagnoseError> {
+    let plant = config.plant()?;
+    let x0 = plant.state_at_rest(initial.0, initial.1);
+    let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
+    let mut out = Vec::with_capacity(record.len());
+    for k in 0..record.len() {
+        if k > 0 {
+            sim.advance_to(record.time[k])
+                .map_err(|source| DiagnoseError::Simulation {
+                    time: record.time[k - 1],
+                    source,
+                })?;
+        }
+        sim.set_inputs(record.um[k], record.ut[k])?;
+        out.push(sim.outputs());
     }
     Ok(out)
 }

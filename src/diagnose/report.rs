@@ -113,6 +113,14 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
                     "extra_parameters": c.extra_parameters,
                     "explained": c.explained,
                     "excess_explained": c.excess_explained,
+                    "whitened_delta_bic": c.whitened_delta_bic,
+                    "cross_validation": c.cross_validation.as_ref().map(|cv| json!({
+                        "passes": cv.passes(),
+                        "folds": cv.folds.iter().map(|f| json!({
+                            "start": f.0, "end": f.1, "base_sse": f.2, "candidate_sse": f.3,
+                        })).collect::<Vec<_>>(),
+                    })),
+                    "rejected": c.rejected,
                     "identifiability": c.identifiability,
                     "fully_fitted": c.fully_fitted,
                     "simulations": c.simulations,
@@ -132,7 +140,26 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
             "rows": record.len(),
             "duration_s": record.duration(),
         },
-        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n); a candidate is significant when it lowers the BIC by more than 10",
+        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts held-out thirds of the record better than the base (blocked cross-validation)",
+        "parameters": d.parameters.iter().map(|p| json!({
+            "name": p.name, "given": p.given, "value": p.value, "std": p.std,
+            "prior_relative_std": p.prior_sigma, "informed": p.informed,
+            "information_over_prior": p.ratio,
+        })).collect::<Vec<_>>(),
+        "clues": d.clues.iter().map(|c| json!({
+            "channel": c.channel,
+            "hints": c.hints,
+            "input_correlations": c.inputs.iter().map(|p| json!({
+                "input": p.name, "lag_s": p.lag, "value": p.value, "band95": p.band,
+            })).collect::<Vec<_>>(),
+            "spectral_peak": {"hz": c.spectral_peak.0, "over_median": c.spectral_peak.1},
+            "time_concentration": {"share": c.time_concentration.0, "start": c.time_concentration.1, "end": c.time_concentration.2},
+            "regions": c.regions.iter().map(|r| json!({
+                "variable": r.variable,
+                "bins": r.bins.iter().map(|b| json!({"bin": b.0, "rms": b.1, "rows": b.2})).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+            "state_correlations": c.states.iter().map(|(n, r)| json!({"state": n, "r": r})).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
         "effects_added": added,
         "rmse_before": pair(before),
         "rmse_after": pair(after),
@@ -224,6 +251,28 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
             }
         ));
     }
+    s.push_str(
+        "\n## Parameters with a prior\n\nThe configuration's values are the priors' medians \
+         (log-normal, relative deviation as configured). Informed: the record's information \
+         about the parameter, beyond the ones ranked before it, is at least 10 times the \
+         prior's precision; it was re-estimated (maximum a posteriori). The others are held \
+         at their given values. The uncertainty is the posterior standard deviation over all \
+         of them.\n\n| parameter | given | estimate | uncertainty | change | information / prior | informed |\n\
+         | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for p in &d.parameters {
+        s.push_str(&format!(
+            "| {} | {:.4e} | {:.4e} | {:.1e} ({:.1} %) | {:+.2} % | {:.3} | {} |\n",
+            p.name,
+            p.given,
+            p.value,
+            p.std,
+            100.0 * p.std / p.value.abs(),
+            100.0 * (p.value / p.given - 1.0),
+            p.ratio,
+            if p.informed { "yes" } else { "no" }
+        ));
+    }
     s.push_str("\n## Re-estimated parameters (moved by more than 3 standard uncertainties)\n\n");
     if d.reestimated.is_empty() {
         s.push_str("None.\n");
@@ -238,21 +287,31 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
     for (i, it) in d.iterations.iter().enumerate() {
         s.push_str(&format!(
             "\n## Round {}\n\nRe-estimated beside each candidate: {}, and the initial angles.\n\n\
-             | candidate | dBIC | LR (df) | explains | of the excess | identifiability |\n\
-             | --- | --- | --- | --- | --- | --- |\n",
+             | candidate | dBIC | dBIC, AR(4) noise | LR (df) | explains | of the excess | \
+             held-out SSE (base -> candidate) | identifiability | not added because |\n\
+             | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
             i + 1,
             it.base_names.join(", ")
         ));
         for c in &it.candidates {
+            let cv = c.cross_validation.as_ref().map_or("-".to_string(), |cv| {
+                let (b, k) = cv
+                    .folds
+                    .iter()
+                    .fold((0.0, 0.0), |(b, k), f| (b + f.2, k + f.3));
+                format!("{b:.0} -> {k:.0}")
+            });
             s.push_str(&format!(
-                "| `{}` | {:.1} | {:.1} ({}) | {:.1} % | {:.1} % | {} |\n",
+                "| `{}` | {:.1} | {:.1} | {:.1} ({}) | {:.1} % | {:.1} % | {cv} | {} | {} |\n",
                 c.effect.id(),
                 c.delta_bic,
+                c.whitened_delta_bic,
                 c.likelihood_ratio,
                 c.extra_parameters,
                 100.0 * c.explained,
                 100.0 * c.excess_explained,
-                c.identifiability
+                c.identifiability,
+                c.rejected.as_deref().unwrap_or("")
             ));
         }
         let screened: Vec<String> = it
@@ -325,9 +384,54 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
     for u in &d.unexplained {
         s.push_str(&format!("- {u}\n"));
     }
+    for c in &d.clues {
+        s.push_str(&format!(
+            "\n### Clues: {}\n\n| measurement | value |\n| --- | --- |\n",
+            c.channel
+        ));
+        for p in &c.inputs {
+            s.push_str(&format!(
+                "| correlation with {} (peak over +-1 s) | {:.3} at {:+.2} s (95 % band +-{:.3}) |\n",
+                p.name, p.value, p.lag, p.band
+            ));
+        }
+        s.push_str(&format!(
+            "| spectral peak above 0.2 Hz | {:.2} Hz, {:.1} times the median density |\n\
+             | worst tenth of the record | {:.1}-{:.1} s, {:.0} % of the energy |\n",
+            c.spectral_peak.0,
+            c.spectral_peak.1,
+            c.time_concentration.1,
+            c.time_concentration.2,
+            100.0 * c.time_concentration.0
+        ));
+        for r in &c.regions {
+            let bins: Vec<String> = r
+                .bins
+                .iter()
+                .map(|b| format!("{}: {:.2e}", b.0, b.1))
+                .collect();
+            s.push_str(&format!(
+                "| RMS by {} | {} |\n",
+                r.variable,
+                bins.join(", ")
+            ));
+        }
+        for (name, r) in &c.states {
+            s.push_str(&format!("| correlation with the {name} | {r:.3} |\n"));
+        }
+        if c.hints.is_empty() {
+            s.push_str("\nNo measurement passes its threshold.\n");
+        }
+        for h in &c.hints {
+            s.push_str(&format!("\n- {h}"));
+        }
+        s.push('\n');
+    }
     s.push_str(
-        "\nCaveat: the BIC and the uncertainties assume white Gaussian residuals; where the \
-         residual tests fail they are optimistic.\n",
+        "\nCaveat: the uncertainties assume white Gaussian residuals; where the residual \
+         tests fail they are optimistic. The acceptance of an effect does not: it also \
+         scores it with an AR(4) noise model, asks for a share of the excess and confirms it \
+         out of sample.\n",
     );
     s
 }
@@ -433,7 +537,18 @@ pub fn write_report(
             .map_err(|e| out(&dir.join("report.json"), e.to_string()))?,
     )?;
     text("report.md", report_markdown(d, record, source))?;
-    text("calibrated.toml", d.last.config.to_toml())?;
+    // The calibrated file carries the posterior uncertainties (relative),
+    // a prior for the next record of the same rig.
+    let mut posterior = crate::config::Uncertainty::default();
+    for p in &d.parameters {
+        let relative = (p.std / p.value.abs()).min(p.prior_sigma);
+        if relative.is_finite() && relative > 0.0 {
+            posterior
+                .set(p.name, relative)
+                .map_err(|e| out(&dir.join("calibrated.toml"), e.to_string()))?;
+        }
+    }
+    text("calibrated.toml", d.last.config.to_toml_with(&posterior))?;
     for (name, figure) in [
         (
             "fit.png",

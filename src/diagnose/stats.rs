@@ -305,6 +305,44 @@ pub fn bic(sse: [f64; 2], n: [usize; 2], k: usize) -> f64 {
     fit + k as f64 * ((n[0] + n[1]) as f64).ln()
 }
 
+/// The one-step prediction error variance of `e` under an
+/// autoregressive model of order `order` fitted by Yule-Walker
+/// (Levinson-Durbin recursion on the biased autocovariance, which keeps
+/// the fitted model stable): the variance of the prewhitened residual,
+/// whose Gaussian likelihood is the likelihood of a residual with AR
+/// noise (Box and Jenkins, ch. 7, conditional on the first rows).
+pub fn ar_innovation_variance(e: &[f64], order: usize) -> f64 {
+    let n = e.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let m = mean(e);
+    let acov: Vec<f64> = (0..=order.min(n - 1))
+        .map(|k| (k..n).map(|t| (e[t] - m) * (e[t - k] - m)).sum::<f64>() / n as f64)
+        .collect();
+    let mut v = acov[0];
+    let mut a: Vec<f64> = Vec::with_capacity(order);
+    for k in 1..acov.len() {
+        if v <= 0.0 {
+            break;
+        }
+        let reflection = (acov[k]
+            - a.iter()
+                .enumerate()
+                .map(|(j, aj)| aj * acov[k - 1 - j])
+                .sum::<f64>())
+            / v;
+        let prev = a.clone();
+        for (j, aj) in a.iter_mut().enumerate() {
+            *aj = prev[j] - reflection * prev[k - 2 - j];
+        }
+        a.push(reflection);
+        v *= 1.0 - reflection * reflection;
+    }
+    // The mean is part of the residual the model leaves: add it back.
+    v.max(0.0) + m * m
+}
+
 /// The residual's share of variance per frequency band, from a Welch
 /// periodogram (Hann windows of `segment` samples, half overlap) on the
 /// mean sample interval `dt`: (frequency in Hz, power density in
@@ -462,6 +500,31 @@ mod tests {
         assert!((chi2_survival(3.841, 1.0) - 0.05).abs() < 0.005);
         assert!((normal_quantile(0.975) - 1.959_964).abs() < 1e-5);
         assert!((normal_quantile(1.0 - 0.025 / 40.0) - 3.227).abs() < 2e-3);
+    }
+
+    #[test]
+    fn ar_innovation_variance_recovers_the_driving_noise() {
+        // AR(2) e[k] = 1.2 e[k-1] - 0.5 e[k-2] + w[k], var(w) = 1: an
+        // order-4 fit finds var(w) (its extra terms near zero); the raw
+        // variance is far larger, (1 + 0.5)/((1 - 0.5)((1 + 0.5)^2 - 1.2^2)) = 3.73...
+        let n = 20000;
+        let w = gaussian(n, 7);
+        let mut e = vec![0.0; n];
+        for k in 2..n {
+            e[k] = 1.2 * e[k - 1] - 0.5 * e[k - 2] + w[k];
+        }
+        let raw = e.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let expected_raw = 1.5 / (0.5 * (1.5f64.powi(2) - 1.44));
+        assert!(
+            (raw / expected_raw - 1.0).abs() < 0.1,
+            "{raw} {expected_raw}"
+        );
+        let v = ar_innovation_variance(&e, 4);
+        assert!((v - 1.0).abs() < 0.04, "{v}");
+        // White noise: the innovation variance is the variance.
+        let v = ar_innovation_variance(&w, 4);
+        let var = w.iter().map(|x| x * x).sum::<f64>() / n as f64;
+        assert!((v / var - 1.0).abs() < 0.003, "{v} {var}");
     }
 
     #[test]

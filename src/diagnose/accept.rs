@@ -1,0 +1,150 @@
+//! The rules an effect must pass to be added (issue 12), beside the BIC
+//! margin of [`super::Options::bic_margin`]: a margin that still holds
+//! when the residual's correlation is modelled, a stated share of the
+//! excess over the noise floor, and a confirmation out of sample.
+//!
+//! Why: with white residuals the BIC is -2 ln L plus a penalty, but a
+//! model that misses something leaves a coloured residual, and the white
+//! likelihood then counts every row as new evidence although neighbouring
+//! rows repeat one another. A small element (a dry friction 30 times
+//! below its library value) that bends a slow misfit a little then gains
+//! a BIC of hundreds while explaining under 1 % of it. The three rules
+//! below each refuse such a candidate for a different reason.
+
+use rayon::prelude::*;
+
+use super::fit::{fit, Fit, FitSpec};
+use super::record::Record;
+use super::stats;
+use super::DiagnoseError;
+
+/// Order of the autoregressive noise model of [`whitened_bic`]: 4 rows
+/// (40 ms at 100 Hz) whiten a residual whose colour comes from dynamics
+/// slower than the sampling (the misfit of a mechanical mode at 0.1-3 Hz
+/// is predicted from 4 rows to within the noise); more terms change the
+/// whitened score of the scenario records by under 1 %.
+pub const AR_ORDER: usize = 4;
+
+/// The share of the base's weighted residual in excess of the noise
+/// floor that an effect must remove: 10 %. A real missing element is
+/// the cause of a large part of the misfit it is named for (in the
+/// scenario records every hidden effect removes more than half of the
+/// excess when it is the only one, and over 20 % when three are hidden);
+/// the effects that took up other faults on the blind records removed
+/// under 1 %.
+pub const EXCESS_SHARE: f64 = 0.1;
+
+/// Blocks of the cross-validation over time: 3 contiguous thirds, each
+/// held out once (long enough to contain steps of every kind of the
+/// record, few enough that the six fits cost about one candidate's).
+pub const FOLDS: usize = 3;
+
+/// The BIC of a fit with an autoregressive noise model of order
+/// [`AR_ORDER`] per channel (the variance of the prewhitened residual,
+/// concentrated out, instead of the raw one):
+/// sum_c n ln(s2_c) + k ln(2 n) + the prior penalty, with s2_c the
+/// one-step prediction error variance of [`stats::ar_innovation_variance`].
+/// For white residuals it equals [`Fit::bic`]; for coloured ones it
+/// counts what a candidate explains beyond what the residual's own past
+/// predicts. The AR terms are the same in every model and their penalty
+/// cancels in a difference.
+pub fn whitened_bic(record: &Record, f: &Fit) -> f64 {
+    let n = record.len();
+    let data: f64 = (0..2)
+        .map(|c| {
+            let (m, s) = (record.channel(c), f.trajectory.channel(c));
+            let e: Vec<f64> = (0..n).map(|k| m[k] - s[k]).collect();
+            n as f64
+                * stats::ar_innovation_variance(&e, AR_ORDER)
+                    .max(f64::MIN_POSITIVE)
+                    .ln()
+        })
+        .sum();
+    data + f.k as f64 * ((2 * n) as f64).ln() + f.prior_penalty
+}
+
+/// The outcome of the blocked cross-validation of a candidate against
+/// its base: per fold, the held-out weighted sums of squares of the base
+/// and of the candidate, each fitted on the other folds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CrossValidation {
+    /// (start time, end time, base, candidate) per held-out block, s, s,
+    /// weighted rad^2.
+    pub folds: Vec<(f64, f64, f64, f64)>,
+    /// Simulations the fits ran.
+    pub simulations: usize,
+}
+
+impl CrossValidation {
+    /// Whether the candidate predicts the held-out blocks better than the
+    /// base in sum (a fold without the element's excitation may go either
+    /// way by a little; an element that only fits noise or takes up
+    /// another fault loses in sum).
+    pub fn passes(&self) -> bool {
+        let (b, c) = self
+            .folds
+            .iter()
+            .fold((0.0, 0.0), |(b, c), f| (b + f.2, c + f.3));
+        c < b
+    }
+}
+
+/// The rows of fold `k` of [`FOLDS`].
+fn block(n: usize, k: usize) -> std::ops::Range<usize> {
+    k * n / FOLDS..(k + 1) * n / FOLDS
+}
+
+/// Weighted sum of squares of `f` over `rows`.
+fn held_out_sse(record: &Record, f: &Fit, rows: std::ops::Range<usize>, w: [f64; 2]) -> f64 {
+    (0..2)
+        .map(|c| {
+            let (m, s) = (record.channel(c), f.trajectory.channel(c));
+            rows.clone()
+                .map(|k| ((m[k] - s[k]) * w[c]).powi(2))
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Blocked cross-validation over time: for each of [`FOLDS`] contiguous
+/// blocks, the base and the candidate are fitted (from their optima on
+/// the whole record, to convergence within `budget`) with the block's
+/// residuals left out, and judged on the block. The simulation runs
+/// through the held-out block (the beam's state is continuous); only its
+/// residuals do not count.
+pub fn cross_validate(
+    record: &Record,
+    base: &FitSpec,
+    candidate: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+    budget: usize,
+) -> Result<CrossValidation, DiagnoseError> {
+    let n = record.len();
+    let jobs: Vec<(usize, &FitSpec)> = (0..FOLDS)
+        .flat_map(|k| [(k, base), (k, candidate)])
+        .collect();
+    let fits: Vec<Fit> = jobs
+        .par_iter()
+        .map(|&(k, spec)| {
+            let mut s = spec.clone();
+            s.held_out = Some(block(n, k));
+            fit(record, &s, weights, rtol, budget)
+        })
+        .collect::<Result<_, _>>()?;
+    let folds = (0..FOLDS)
+        .map(|k| {
+            let rows = block(n, k);
+            (
+                record.time[rows.start],
+                record.time[rows.end - 1],
+                held_out_sse(record, &fits[2 * k], rows.clone(), weights),
+                held_out_sse(record, &fits[2 * k + 1], rows, weights),
+            )
+        })
+        .collect();
+    Ok(CrossValidation {
+        folds,
+        simulations: fits.iter().map(|f| f.simulations).sum(),
+    })
+}

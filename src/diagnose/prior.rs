@@ -1,0 +1,316 @@
+//! The configuration's values as prior knowledge (issue 12): which
+//! uncertain parameters a record informs, decided from the record's own
+//! sensitivities, and the posterior of every uncertain parameter after a
+//! fit.
+//!
+//! Informedness is an orthogonalised-sensitivity ranking (Yao et al.
+//! 2003, "Modeling ethylene/butene copolymerization with multi-site
+//! catalysts: parameter estimability and experimental design"; Lund and
+//! Foss 2008): each uncertain parameter's sensitivity column, in ln of
+//! the parameter and scaled by its prior deviation (so its squared norm
+//! is the record's information about it relative to the prior's
+//! precision), is taken in order of the largest norm left after
+//! projecting out the columns already taken (the initial angles, always
+//! fitted, come first). A parameter is informed while that orthogonalised
+//! norm squared is at least [`INFORMED_RATIO`]: the record, beyond the
+//! parameters ranked before it, knows it at least that many times better
+//! than the prior. The others are held at their configured values, the
+//! prior's median, which is their maximum a posteriori value to first
+//! order (the record does not move them), and their posterior deviation
+//! is computed with the informed ones (see [`posterior`]).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::config::{Config, Uncertainty};
+use crate::plant::Effect;
+
+use super::fit::{covariance, jacobian, Fit, FitSpec, Prior};
+use super::record::Record;
+use super::DiagnoseError;
+
+/// The informedness threshold: the orthogonalised information about a
+/// parameter must be at least 10 times its prior precision, i.e. the
+/// record alone would cut the prior's standard uncertainty by a factor
+/// of 3 or more. Below that the record's say on it is too weak to be
+/// worth a column of every Jacobian, and it is comparable to the
+/// finite-difference noise of an adaptive simulation (rtol 1e-6) on a
+/// parameter that does not act at the record's time scale (the armature
+/// inductances at 100 Hz).
+pub const INFORMED_RATIO: f64 = 10.0;
+
+/// The prior of each parameter: the given configuration's value and the
+/// configured relative uncertainty, except the parameters of effects the
+/// given configuration lacks (see [`Priors::of`]).
+#[derive(Clone, Debug)]
+pub struct Priors {
+    /// The given configuration (the priors' medians).
+    pub given: Config,
+    /// The configured uncertainties.
+    pub uncertainty: Uncertainty,
+    /// Effects added by the diagnosis.
+    pub added: Vec<Effect>,
+}
+
+impl Priors {
+    /// The prior of `name` (None: flat, or held). The parameters of an
+    /// effect the given configuration lacks have none: the library's
+    /// value of an element the configuration does not have is no
+    /// knowledge of the rig.
+    pub fn of(&self, name: &str) -> Option<Prior> {
+        if Effect::ALL
+            .iter()
+            .any(|e| e.parameters().contains(&name) && !self.given.effects.is_on(*e))
+        {
+            return None;
+        }
+        let sigma = self.uncertainty.get(name).ok()?;
+        let mean = self.given.parameters.get(name).ok()?;
+        (sigma > 0.0 && sigma.is_finite()).then_some(Prior { mean, sigma })
+    }
+
+    /// The priors of `names`, in order.
+    pub fn for_names(&self, names: &[&'static str]) -> Vec<Option<Prior>> {
+        names.iter().map(|n| self.of(n)).collect()
+    }
+
+    /// A fit specification of `names` from `config` and `initial`, with
+    /// these priors and every row fitted.
+    pub fn spec(&self, config: Config, names: &[&'static str], initial: (f64, f64)) -> FitSpec {
+        FitSpec {
+            config,
+            names: names.to_vec(),
+            initial,
+            priors: self.for_names(names),
+            held_out: None,
+        }
+    }
+
+    /// The uncertain parameters that act in a model with the given
+    /// configuration's effects: every parameter with a non-zero
+    /// uncertainty, except those of effects that are off.
+    pub fn uncertain(&self) -> Vec<&'static str> {
+        self.uncertainty
+            .uncertain()
+            .map(|(n, _)| n)
+            .filter(|n| {
+                Effect::ALL
+                    .iter()
+                    .all(|e| !e.parameters().contains(n) || self.given.effects.is_on(*e))
+            })
+            .collect()
+    }
+}
+
+/// One uncertain parameter's standing in the record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Informedness {
+    /// The MODEL.md name.
+    pub name: &'static str,
+    /// The relative prior uncertainty (ln units; infinite: flat).
+    pub sigma: f64,
+    /// The record's information about it beyond the parameters ranked
+    /// before it, relative to its prior precision (infinite for a flat
+    /// prior with any sensitivity).
+    pub ratio: f64,
+    /// Its place in the ranking (0: the most informed).
+    pub rank: usize,
+    /// Whether the ratio reaches [`INFORMED_RATIO`].
+    pub informed: bool,
+}
+
+/// Ranks the sensitivity columns `columns` (of `jac`, in ln units, the
+/// last two the initial angles) scaled by `sigmas` (ln units), after the
+/// initial angles; see the module documentation.
+pub fn rank(jac: &DMatrix<f64>, sigmas: &[f64]) -> Vec<(usize, f64)> {
+    let p = sigmas.len();
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    let project = |v: &mut DVector<f64>, basis: &[DVector<f64>]| {
+        // Twice (modified Gram-Schmidt, re-orthogonalised): the columns
+        // are nearly collinear, where one pass leaves round-off.
+        for _ in 0..2 {
+            for q in basis {
+                let c = q.dot(v);
+                v.axpy(-c, q, 1.0);
+            }
+        }
+    };
+    for j in [p, p + 1] {
+        let mut v = jac.column(j).into_owned();
+        project(&mut v, &basis);
+        let norm = v.norm();
+        if norm > 0.0 {
+            basis.push(v / norm);
+        }
+    }
+    let mut left: Vec<usize> = (0..p).collect();
+    let mut order = Vec::with_capacity(p);
+    while !left.is_empty() {
+        let scored: Vec<(usize, DVector<f64>, f64)> = left
+            .iter()
+            .map(|&j| {
+                let mut v = jac.column(j).into_owned();
+                project(&mut v, &basis);
+                let ratio = if sigmas[j].is_finite() {
+                    v.norm_squared() * sigmas[j] * sigmas[j]
+                } else if v.norm_squared() > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                };
+                (j, v, ratio)
+            })
+            .collect();
+        let (best, v, ratio) = scored
+            .into_iter()
+            .max_by(|a, b| a.2.total_cmp(&b.2))
+            .expect("a column is left");
+        order.push((best, ratio));
+        left.retain(|&j| j != best);
+        let norm = v.norm();
+        if norm > 0.0 {
+            basis.push(v / norm);
+        }
+    }
+    order
+}
+
+/// The informedness of every uncertain parameter of `priors` in `record`
+/// at the given configuration, from one forward-difference Jacobian
+/// (weighted by `weights`, 1 / the noise floors).
+pub fn informedness(
+    record: &Record,
+    priors: &Priors,
+    initial: (f64, f64),
+    weights: [f64; 2],
+    rtol: f64,
+) -> Result<Vec<Informedness>, DiagnoseError> {
+    let names = priors.uncertain();
+    let spec = priors.spec(priors.given, &names, initial);
+    let (jac, _) = jacobian(record, &spec, weights, rtol)?;
+    let sigmas: Vec<f64> = names
+        .iter()
+        .map(|n| priors.uncertainty.get(n).unwrap_or(0.0))
+        .collect();
+    let mut out: Vec<Informedness> = rank(&jac, &sigmas)
+        .into_iter()
+        .enumerate()
+        .map(|(rank, (j, ratio))| Informedness {
+            name: names[j],
+            sigma: sigmas[j],
+            ratio,
+            rank,
+            informed: ratio >= INFORMED_RATIO,
+        })
+        .collect();
+    // An uninformed parameter ranks after every informed one (the ranking
+    // stops counting there), in the order found.
+    out.sort_by_key(|i| (!i.informed, i.rank));
+    Ok(out)
+}
+
+/// One uncertain parameter after the diagnosis: the given value, the
+/// estimate, the posterior deviation and whether the record informed it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Posterior {
+    /// The MODEL.md name.
+    pub name: &'static str,
+    /// The configured value (the prior's median).
+    pub given: f64,
+    /// The relative prior uncertainty.
+    pub prior_sigma: f64,
+    /// The calibrated value (the given one where it was not estimated).
+    pub value: f64,
+    /// Its posterior standard uncertainty (SI).
+    pub std: f64,
+    /// Whether the record informed it (and it was estimated).
+    pub informed: bool,
+    /// The record's information relative to the prior's (see [`rank`]).
+    pub ratio: f64,
+}
+
+/// The posterior of every uncertain parameter at the fit `last`: one
+/// Jacobian over all of them (informed or not), the effects' fitted
+/// parameters and the initial angles, the record's information added to
+/// the priors' precision (J^T J / s^2 + diag(1 / sigma^2) in ln units),
+/// inverted. Uninformed parameters come out near their prior deviation;
+/// informed ones get the deviation that also counts what the uninformed
+/// ones, held at their medians, might contribute.
+pub fn posterior(
+    record: &Record,
+    priors: &Priors,
+    ranking: &[Informedness],
+    last: &Fit,
+    weights: [f64; 2],
+    rtol: f64,
+) -> Result<Vec<Posterior>, DiagnoseError> {
+    let mut names: Vec<&'static str> = ranking.iter().map(|i| i.name).collect();
+    for e in &priors.added {
+        for p in e.parameters() {
+            if !names.contains(p) {
+                names.push(p);
+            }
+        }
+    }
+    let spec = priors.spec(last.config, &names, last.initial);
+    let (jac, r0) = jacobian(record, &spec, weights, rtol)?;
+    let dof = (r0.len().saturating_sub(names.len() + 2)).max(1) as f64;
+    let s2 = (r0.norm_squared() / dof).max(f64::MIN_POSITIVE);
+    let mut info = jac.transpose() * &jac / s2;
+    for (k, prior) in spec.priors.iter().enumerate() {
+        if let Some(p) = prior {
+            info[(k, k)] += 1.0 / (p.sigma * p.sigma);
+        }
+    }
+    let cov = covariance(&info);
+    Ok(ranking
+        .iter()
+        .enumerate()
+        .map(|(k, i)| {
+            let value = last.config.parameters.get(i.name).unwrap_or(f64::NAN);
+            Posterior {
+                name: i.name,
+                given: priors.given.parameters.get(i.name).unwrap_or(f64::NAN),
+                prior_sigma: i.sigma,
+                value,
+                // ln units to SI at the value (the positive map's
+                // coordinate is ln(value / start)).
+                std: cov[(k, k)].sqrt() * value.abs(),
+                informed: i.informed,
+                ratio: i.ratio,
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranking_drops_a_collinear_column_and_a_weak_one() {
+        // Rows: 100. Columns: a (strong), b = 2 a (collinear), c (weak,
+        // orthogonal), then two "initial angle" columns.
+        let n = 100;
+        let col = |f: &dyn Fn(usize) -> f64| DVector::from_iterator(n, (0..n).map(f));
+        let a = col(&|k| (k as f64 * 0.1).sin());
+        let b = &a * 2.0;
+        let c = col(&|k| if k % 2 == 0 { 0.01 } else { -0.01 });
+        let i0 = col(&|k| if k < 50 { 1.0 } else { 0.0 });
+        let i1 = col(&|k| if k >= 50 { 1.0 } else { 0.0 });
+        let jac = DMatrix::from_columns(&[a.clone(), b, c, i0, i1]);
+        let sig = [1.0, 1.0, 1.0];
+        let order = rank(&jac, &sig);
+        // b (norm^2 = 4 |a|^2) first; a then has nothing left.
+        assert_eq!(order[0].0, 1);
+        let a_left = order.iter().find(|o| o.0 == 0).unwrap().1;
+        assert!(a_left < 1e-12 * a.norm_squared(), "{a_left}");
+        // c: its own information 100 * 1e-4 = 0.01 (almost orthogonal to
+        // the step columns: it alternates).
+        let c_ratio = order.iter().find(|o| o.0 == 2).unwrap().1;
+        assert!((c_ratio - 0.01).abs() < 1e-3, "{c_ratio}");
+        // Scaling by the prior deviation scales the ratio by its square.
+        let order = rank(&jac, &[1.0, 1.0, 100.0]);
+        let c_ratio = order.iter().find(|o| o.0 == 2).unwrap().1;
+        assert!((c_ratio - 100.0).abs() < 10.0, "{c_ratio}");
+    }
+}
