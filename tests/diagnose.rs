@@ -4,10 +4,16 @@
 //! noise (2e-3 rad) and encoder quantization (4096 counts per turn), under
 //! steps and a pseudo-random sequence on both motors. The hidden effect is
 //! never passed to the tool. Run with `cargo test --release --test diagnose`.
+//! Every "perturbed" rig also has the parameters of issue 12 off (rotor
+//! spin inertias, Ram, Cdm: see `synthetic::PERTURBATION`). Each test
+//! prints its time per record.
 
 use trms::config::Config;
 use trms::diagnose::synthetic::WORKED_EXAMPLE_SEED;
-use trms::diagnose::synthetic::{given_without, measure, noise_rms, true_rig, worked_example};
+use trms::diagnose::synthetic::{
+    given_without, measure, measure_with, noise_rms, offset, true_rig, worked_example, Measurement,
+    Outside,
+};
 use trms::diagnose::{diagnose, Diagnosis, Options, Record};
 use trms::plant::Effect;
 
@@ -238,6 +244,158 @@ fn does_not_invent_the_armature_inductance() {
         c.identifiability.starts_with("not identifiable"),
         "{}",
         c.identifiability
+    );
+}
+
+/// Every uncertain parameter's posterior covers the truth: within 3
+/// posterior standard uncertainties.
+fn assert_recovered(d: &Diagnosis, truth: &Config) {
+    for p in &d.parameters {
+        let t = truth.parameters.get(p.name).unwrap();
+        assert!(
+            (p.value - t).abs() <= 3.0 * p.std,
+            "{}: estimate {:.4e} +- {:.1e}, truth {t:.4e} (given {:.4e}, informed {})",
+            p.name,
+            p.value,
+            p.std,
+            p.given,
+            p.informed
+        );
+    }
+}
+
+/// Nothing hidden; the four parameters the tool did not fit before
+/// issue 12 are 3-4 % off: nothing added, every parameter's posterior
+/// covers the truth, the residual at the noise floor.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
+fn recovers_offsets_of_the_parameters_not_fitted_before() {
+    let given = Config::default();
+    let mut truth = given;
+    offset(
+        &mut truth,
+        &[
+            ("Jmrz", 0.04),
+            ("Jtry", -0.035),
+            ("Ram", 0.035),
+            ("Cdm", -0.04),
+        ],
+    );
+    let record = measure(&truth, DURATION, 25);
+    let d = run(&given, &record);
+    assert!(d.added.is_empty(), "invented {:?}", d.added);
+    assert!(d.unexplained.is_empty(), "{:?}", d.unexplained);
+    assert_recovered(&d, &truth);
+    assert_at_noise(&d);
+    // The report says which parameters the record informed: some are
+    // (the thrust gain at least), and the inductances are not.
+    assert!(d.parameters.iter().any(|p| p.informed));
+    assert!(d.parameters.iter().any(|p| p.name == "Lam" && !p.informed));
+}
+
+/// Three effects hidden at once, with the parameter offsets.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
+fn finds_three_hidden_effects() {
+    let hidden = [
+        Effect::CableStiffness,
+        Effect::PitchDamping,
+        Effect::RotorDrag,
+    ];
+    let given = given_without(&hidden);
+    let record = measure(&true_rig(&given, &hidden, true), DURATION, 26);
+    let d = run(&given, &record);
+    let mut added = d.added.clone();
+    added.sort_by_key(|e| e.id());
+    let mut expected = hidden.to_vec();
+    expected.sort_by_key(|e| e.id());
+    assert_eq!(added, expected);
+    assert_at_noise(&d);
+}
+
+/// A closed-loop record (PIDs on the noisy angles) with the pitch damping
+/// hidden: the commands depend on the past noise, the diagnosis replays
+/// them as recorded.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
+fn finds_an_effect_in_a_closed_loop_record() {
+    let hidden = [Effect::PitchDamping];
+    let given = given_without(&hidden);
+    let m = Measurement {
+        closed_loop: true,
+        ..Measurement::open_loop(DURATION, 27)
+    };
+    let record = measure_with(&true_rig(&given, &hidden, true), &m);
+    let d = run(&given, &record);
+    assert_eq!(d.added, hidden);
+    assert_at_noise(&d);
+}
+
+/// A 50 Hz record with the reaction torque hidden.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
+fn finds_an_effect_at_50_hz() {
+    let hidden = [Effect::ReactionTorque];
+    let given = given_without(&hidden);
+    let m = Measurement {
+        rate: 50.0,
+        ..Measurement::open_loop(DURATION, 28)
+    };
+    let record = measure_with(&true_rig(&given, &hidden, true), &m);
+    let d = run(&given, &record);
+    assert_eq!(d.added, hidden);
+    assert_at_noise(&d);
+}
+
+/// The true rig has a 3 Hz mode on the measured pitch that no effect of
+/// the library describes (a flexible mount, `synthetic::Outside`): no
+/// effect is named, the pitch residual is reported unexplained, and its
+/// clues name the spectral peak at 3 Hz.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
+fn names_no_effect_for_a_dynamic_outside_the_library() {
+    let given = Config::default();
+    let m = Measurement {
+        outside: Some(Outside::Resonance {
+            hz: 3.0,
+            zeta: 0.02,
+            gain: 0.02,
+        }),
+        ..Measurement::open_loop(DURATION, 29)
+    };
+    let record = measure_with(&true_rig(&given, &[], true), &m);
+    let d = run(&given, &record);
+    assert!(d.added.is_empty(), "named {:?}", d.added);
+    assert!(
+        d.unexplained.iter().any(|u| u.starts_with("pitch")),
+        "{:?}",
+        d.unexplained
+    );
+    let pitch = d.clues.iter().find(|c| c.channel == "pitch").unwrap();
+    assert!(
+        (pitch.spectral_peak.0 - 3.0).abs() < 0.2,
+        "{:?}",
+        pitch.spectral_peak
+    );
+    assert!(
+        pitch.hints.iter().any(|h| h.contains("resonance")),
+        "{:?}",
+        pitch.hints
     );
 }
 
