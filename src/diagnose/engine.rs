@@ -46,6 +46,9 @@ pub struct Options {
     /// How well the given configuration's values are known (the priors;
     /// the `[uncertainty]` table of the configuration file).
     pub uncertainty: Uncertainty,
+    /// Informed parameters re-estimated in screening (the most informed
+    /// this many; full fits re-estimate all).
+    pub screening_parameters: usize,
     /// Candidates cross-validated per round at most (in BIC order, each
     /// one that passes the other rules, until one passes all).
     pub max_cross_validations: usize,
@@ -64,6 +67,7 @@ impl Default for Options {
             full_fits: 2,
             uncertainty: Uncertainty::default(),
             max_cross_validations: 2,
+            screening_parameters: 6,
         }
     }
 }
@@ -545,9 +549,36 @@ pub fn diagnose(
             .join(", ")
     ));
     let names = base_names(&informed, &added);
+    // The most informed parameters: the only ones screening re-estimates
+    // (a screened candidate is then always fitted fully before it counts),
+    // and the first stage of the first base fit, which takes the given
+    // model near the record cheaply before every informed parameter joins.
+    let core: Vec<&'static str> = informed
+        .iter()
+        .copied()
+        .take(options.screening_parameters)
+        .collect();
+    let mut start = (current, first);
+    if core.len() < informed.len() {
+        let near = fit(
+            record,
+            &priors.spec(current, &core, first),
+            weights,
+            options.rtol,
+            options.refit_budget,
+        )?;
+        progress(&format!(
+            "first stage ({}): RMSE {:.3e}/{:.3e} rad, {} simulations",
+            core.join(", "),
+            near.rmse()[0],
+            near.rmse()[1],
+            near.simulations
+        ));
+        start = (near.config, near.initial);
+    }
     let mut base = fit(
         record,
-        &priors.spec(current, &names, first),
+        &priors.spec(start.0, &names, start.1),
         weights,
         options.rtol,
         options.refit_budget,
@@ -587,10 +618,30 @@ pub fn diagnose(
             // No candidate can be significant (see [`at_noise_floor`]):
             // fitting them would only spend time.
             progress("the model explains the record to the noise floor: stop");
+            // Listed unfitted, with what the record can reveal about each
+            // (an effect the record cannot reveal is said so either way).
+            let unfitted = missing
+                .iter()
+                .map(|&effect| Candidate {
+                    effect,
+                    identifiability: identifiability(record, &current, effect),
+                    fit: Err("not fitted: the model is at the noise floor".into()),
+                    delta_bic: f64::INFINITY,
+                    likelihood_ratio: 0.0,
+                    extra_parameters: 0,
+                    explained: 0.0,
+                    excess_explained: 0.0,
+                    whitened_delta_bic: f64::INFINITY,
+                    cross_validation: None,
+                    rejected: Some("not fitted: the model is at the noise floor".into()),
+                    simulations: 0,
+                    fully_fitted: false,
+                })
+                .collect();
             iterations.push(Iteration {
                 base: base.clone(),
                 base_names: base_names_now.clone(),
-                candidates: Vec::new(),
+                candidates: unfitted,
                 winner: None,
                 alike: Vec::new(),
                 base_at_noise,
@@ -623,11 +674,16 @@ pub fn diagnose(
                 let mut absent = library;
                 start_near_absence(&mut absent, effect);
                 let mut names: Vec<&'static str> = base_names_now.clone();
+                let mut screened_names = base_names(&core, &added);
                 for p in effect.parameters() {
                     if !names.contains(p) {
                         names.push(p);
                     }
+                    if !screened_names.contains(p) {
+                        screened_names.push(p);
+                    }
                 }
+                let subset = screened_names.len() < names.len();
                 // Three starts: the element at the configuration's
                 // (library) values; near its absence (where the candidate
                 // equals the base, so the fit can only improve on it); and
@@ -651,7 +707,7 @@ pub fn diagnose(
                 let fits: Vec<Result<Fit, String>> = starts
                     .into_par_iter()
                     .map(|(config, initial)| {
-                        let spec = priors.spec(config, &names, initial);
+                        let spec = priors.spec(config, &screened_names, initial);
                         screen(
                             record,
                             &spec,
@@ -660,6 +716,14 @@ pub fn diagnose(
                             options.budget,
                             options.screening_iterations,
                         )
+                        .map(|mut f| {
+                            // Fitted with the core parameters only: to be
+                            // completed with all of them before it counts.
+                            if subset {
+                                f.mark_screened();
+                            }
+                            f
+                        })
                         .map_err(|e| e.to_string())
                     })
                     .collect();
@@ -708,8 +772,11 @@ pub fn diagnose(
                             Ok(mut full) => {
                                 full.simulations += s.simulations;
                                 // The start is the screening's.
-                                for (e, e0) in full.estimates.iter_mut().zip(&s.estimates) {
-                                    e.start = e0.start;
+                                for e in full.estimates.iter_mut() {
+                                    if let Some(e0) = s.estimates.iter().find(|x| x.name == e.name)
+                                    {
+                                        e.start = e0.start;
+                                    }
                                 }
                                 // The fit run to its end counts, as
                                 // without screening (its BIC can be a

@@ -149,6 +149,13 @@ impl Fit {
         self.termination == SCREENING_LIMIT
     }
 
+    /// Marks the fit as stopped by screening (it fitted fewer quantities
+    /// than its completion will): [`Fit::stopped_by_screening`] then holds.
+    pub fn mark_screened(&mut self) {
+        self.termination = SCREENING_LIMIT.to_string();
+        self.converged = false;
+    }
+
     /// RMSE per channel (pitch, yaw), rad.
     pub fn rmse(&self) -> [f64; 2] {
         self.sse.map(|s| (s / self.n as f64).sqrt())

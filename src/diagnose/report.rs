@@ -317,7 +317,7 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         let screened: Vec<String> = it
             .candidates
             .iter()
-            .filter(|c| !c.fully_fitted)
+            .filter(|c| !c.fully_fitted && c.fit.is_ok())
             .map(|c| format!("`{}`", c.effect.id()))
             .collect();
         if !screened.is_empty() {
