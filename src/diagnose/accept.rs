@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use super::fit::{fit, Fit, FitSpec};
+use super::fit::{screen, Fit, FitSpec};
 use super::record::Record;
 use super::stats;
 use super::DiagnoseError;
@@ -107,11 +107,15 @@ fn held_out_sse(record: &Record, f: &Fit, rows: std::ops::Range<usize>, w: [f64;
 }
 
 /// Blocked cross-validation over time: for each of [`FOLDS`] contiguous
-/// blocks, the base and the candidate are fitted (from their optima on
-/// the whole record, to convergence within `budget`) with the block's
+/// blocks, the base and the candidate are fitted with the block's
 /// residuals left out, and judged on the block. The simulation runs
 /// through the held-out block (the beam's state is continuous); only its
-/// residuals do not count.
+/// residuals do not count. Each fold's fit starts at the whole record's
+/// optimum and runs at most `iterations` Levenberg-Marquardt iterations
+/// (the optimum of two thirds of a record lies near that of the whole, and
+/// a full fit per fold would cost six candidates' fits; base and candidate
+/// are treated alike, so a start that favours the held-out block favours
+/// both).
 pub fn cross_validate(
     record: &Record,
     base: &FitSpec,
@@ -119,6 +123,7 @@ pub fn cross_validate(
     weights: [f64; 2],
     rtol: f64,
     budget: usize,
+    iterations: usize,
 ) -> Result<CrossValidation, DiagnoseError> {
     let n = record.len();
     let jobs: Vec<(usize, &FitSpec)> = (0..FOLDS)
@@ -129,7 +134,7 @@ pub fn cross_validate(
         .map(|&(k, spec)| {
             let mut s = spec.clone();
             s.held_out = Some(block(n, k));
-            fit(record, &s, weights, rtol, budget)
+            screen(record, &s, weights, rtol, budget, iterations)
         })
         .collect::<Result<_, _>>()?;
     let folds = (0..FOLDS)

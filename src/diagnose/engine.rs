@@ -921,6 +921,7 @@ pub fn diagnose(
                 weights,
                 options.rtol,
                 options.budget,
+                options.screening_iterations,
             )?;
             progress(&format!(
                 "  {:<24} cross-validation over {} blocks: held-out weighted SSE {} ({} \

@@ -134,27 +134,15 @@ pub fn simulate(
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
     SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let plant = config.plant()?;
-    let x0 = plant.state_at_rest(initial.0, initial.1);
-    let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
     let n = record.len();
     let mut out = Trajectory {
         pitch: Vec::with_capacity(n),
         yaw: Vec::with_capacity(n),
     };
-    for k in 0..n {
-        if k > 0 {
-            sim.advance_to(record.time[k])
-                .map_err(|source| DiagnoseError::Simulation {
-                    time: record.time[k - 1],
-                    source,
-                })?;
-        }
-        sim.set_inputs(record.um[k], record.ut[k])?;
-        let o = sim.outputs();
+    run(config, record, initial, rtol, |o| {
         out.pitch.push(o.pitch);
         out.yaw.push(o.yaw);
-    }
+    })?;
     Ok(out)
 }
 
@@ -167,10 +155,23 @@ pub fn simulate_outputs(
     initial: (f64, f64),
     rtol: f64,
 ) -> Result<Vec<Outputs>, DiagnoseError> {
+    let mut out = Vec::with_capacity(record.len());
+    run(config, record, initial, rtol, |o| out.push(o))?;
+    Ok(out)
+}
+
+/// The simulation of [`simulate`], handing the outputs at every row to
+/// `take`.
+fn run(
+    config: &Config,
+    record: &Record,
+    initial: (f64, f64),
+    rtol: f64,
+    mut take: impl FnMut(Outputs),
+) -> Result<(), DiagnoseError> {
     let plant = config.plant()?;
     let x0 = plant.state_at_rest(initial.0, initial.1);
     let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
-    let mut out = Vec::with_capacity(record.len());
     for k in 0..record.len() {
         if k > 0 {
             sim.advance_to(record.time[k])
@@ -180,9 +181,9 @@ pub fn simulate_outputs(
                 })?;
         }
         sim.set_inputs(record.um[k], record.ut[k])?;
-        out.push(sim.outputs());
+        take(sim.outputs());
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Simulations run by [`simulate`] in this process (every thread).
