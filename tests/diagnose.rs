@@ -147,7 +147,7 @@ fn finds_hidden_pitch_coulomb_friction() {
     ignore = "minutes without optimizations: run cargo test --release --test diagnose"
 )]
 fn finds_two_hidden_effects() {
-    assert_finds_both([Effect::CableStiffness, Effect::PitchDamping], 20);
+    assert_finds_all(&[Effect::CableStiffness, Effect::PitchDamping], 20);
 }
 
 /// The calibrated model's residual is at the sensor noise on both channels.
@@ -157,11 +157,11 @@ fn assert_at_noise(d: &Diagnosis) {
     }
 }
 
-/// With both `hidden` effects absent from the given model, exactly those
-/// two are added (in any order), and the residual falls to the noise.
-fn assert_finds_both(hidden: [Effect; 2], seed: u64) {
-    let given = given_without(&hidden);
-    let record = measure(&true_rig(&given, &hidden, true), DURATION, seed);
+/// With the `hidden` effects absent from the given model, exactly those
+/// are added (in any order), and the residual falls to the noise.
+fn assert_finds_all(hidden: &[Effect], seed: u64) {
+    let given = given_without(hidden);
+    let record = measure(&true_rig(&given, hidden, true), DURATION, seed);
     let d = run(&given, &record);
     let mut added = d.added.clone();
     added.sort_by_key(|e| e.id());
@@ -180,7 +180,7 @@ fn assert_finds_both(hidden: [Effect; 2], seed: u64) {
     ignore = "minutes without optimizations: run cargo test --release --test diagnose"
 )]
 fn finds_hidden_reaction_torque_and_cable_stiffness() {
-    assert_finds_both([Effect::ReactionTorque, Effect::CableStiffness], 24);
+    assert_finds_all(&[Effect::ReactionTorque, Effect::CableStiffness], 24);
 }
 
 #[test]
@@ -303,20 +303,14 @@ fn recovers_offsets_of_the_parameters_not_fitted_before() {
     ignore = "minutes without optimizations: run cargo test --release --test diagnose"
 )]
 fn finds_three_hidden_effects() {
-    let hidden = [
-        Effect::CableStiffness,
-        Effect::PitchDamping,
-        Effect::RotorDrag,
-    ];
-    let given = given_without(&hidden);
-    let record = measure(&true_rig(&given, &hidden, true), DURATION, 26);
-    let d = run(&given, &record);
-    let mut added = d.added.clone();
-    added.sort_by_key(|e| e.id());
-    let mut expected = hidden.to_vec();
-    expected.sort_by_key(|e| e.id());
-    assert_eq!(added, expected);
-    assert_at_noise(&d);
+    assert_finds_all(
+        &[
+            Effect::CableStiffness,
+            Effect::PitchDamping,
+            Effect::RotorDrag,
+        ],
+        26,
+    );
 }
 
 /// A closed-loop record (PIDs on the noisy angles) with the pitch damping

@@ -239,6 +239,28 @@ pub struct Candidate {
     pub fully_fitted: bool,
 }
 
+impl Candidate {
+    /// `effect` not (yet) fitted, with `why` as its fit's error and what
+    /// `record` can reveal about it in a model like `config`.
+    fn unfitted(effect: Effect, record: &Record, config: &Config, why: &str) -> Candidate {
+        Candidate {
+            effect,
+            identifiability: identifiability(record, config, effect),
+            fit: Err(why.into()),
+            delta_bic: f64::INFINITY,
+            likelihood_ratio: 0.0,
+            extra_parameters: 0,
+            explained: 0.0,
+            excess_explained: 0.0,
+            whitened_delta_bic: f64::INFINITY,
+            cross_validation: None,
+            rejected: None,
+            simulations: 0,
+            fully_fitted: false,
+        }
+    }
+}
+
 /// One round of the loop.
 #[derive(Clone, Debug)]
 pub struct Iteration {
@@ -622,20 +644,11 @@ pub fn diagnose(
             // (an effect the record cannot reveal is said so either way).
             let unfitted = missing
                 .iter()
-                .map(|&effect| Candidate {
-                    effect,
-                    identifiability: identifiability(record, &current, effect),
-                    fit: Err("not fitted: the model is at the noise floor".into()),
-                    delta_bic: f64::INFINITY,
-                    likelihood_ratio: 0.0,
-                    extra_parameters: 0,
-                    explained: 0.0,
-                    excess_explained: 0.0,
-                    whitened_delta_bic: f64::INFINITY,
-                    cross_validation: None,
-                    rejected: Some("not fitted: the model is at the noise floor".into()),
-                    simulations: 0,
-                    fully_fitted: false,
+                .map(|&effect| {
+                    let why = "not fitted: the model is at the noise floor";
+                    let mut c = Candidate::unfitted(effect, record, &current, why);
+                    c.rejected = Some(why.into());
+                    c
                 })
                 .collect();
             iterations.push(Iteration {
@@ -727,21 +740,7 @@ pub fn diagnose(
                         .map_err(|e| e.to_string())
                     })
                     .collect();
-                let mut c = Candidate {
-                    effect,
-                    identifiability: identifiability(record, &current, effect),
-                    fit: Err("no start".into()),
-                    delta_bic: f64::INFINITY,
-                    likelihood_ratio: 0.0,
-                    extra_parameters: 0,
-                    explained: 0.0,
-                    excess_explained: 0.0,
-                    whitened_delta_bic: f64::INFINITY,
-                    cross_validation: None,
-                    rejected: None,
-                    simulations: 0,
-                    fully_fitted: false,
-                };
+                let mut c = Candidate::unfitted(effect, record, &current, "no start");
                 settle(&mut c, record, &fits, &base, weights, noise);
                 c.fully_fitted = !fits
                     .iter()

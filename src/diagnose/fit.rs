@@ -350,6 +350,20 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 }
 
+/// The maps of a fit's quantities: its parameters', then the initial
+/// angles' (0.01 rad per unit).
+fn maps_for(spec: &FitSpec) -> Result<Vec<Map>, DiagnoseError> {
+    let mut maps: Vec<Map> = spec
+        .names
+        .iter()
+        .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
+        .collect::<Result<_, _>>()?;
+    for x0 in [spec.initial.0, spec.initial.1] {
+        maps.push(Map::Linear { x0, scale: 0.01 });
+    }
+    Ok(maps)
+}
+
 /// The mapping of a parameter from its start value and its bound.
 fn map_for(name: &str, start: f64) -> Map {
     match Parameters::spec(name) {
@@ -403,14 +417,7 @@ fn fit_limited(
     budget: usize,
     max_jacobians: Option<usize>,
 ) -> Result<Fit, DiagnoseError> {
-    let mut maps: Vec<Map> = spec
-        .names
-        .iter()
-        .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
-        .collect::<Result<_, _>>()?;
-    for x0 in [spec.initial.0, spec.initial.1] {
-        maps.push(Map::Linear { x0, scale: 0.01 });
-    }
+    let maps = maps_for(spec)?;
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
     let start = simulate(&spec.config, record, spec.initial, rtol)?;
@@ -533,14 +540,7 @@ pub fn jacobian(
     weights: [f64; 2],
     rtol: f64,
 ) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
-    let mut maps: Vec<Map> = spec
-        .names
-        .iter()
-        .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
-        .collect::<Result<_, _>>()?;
-    for x0 in [spec.initial.0, spec.initial.1] {
-        maps.push(Map::Linear { x0, scale: 0.01 });
-    }
+    let maps = maps_for(spec)?;
     let p = maps.len();
     let start = simulate(&spec.config, record, spec.initial, rtol)?;
     let problem = Problem {
