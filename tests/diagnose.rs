@@ -211,16 +211,16 @@ fn re_estimates_a_mis_set_parameter_instead_of_adding_an_effect() {
     let record = measure(&truth, DURATION, 22);
     let d = run(&given, &record);
     assert!(d.added.is_empty(), "invented {:?}", d.added);
-    // Cmtp is 4 % off: reported as re-estimated, within 1 % of the truth.
-    let cmtp = d
-        .reestimated
-        .iter()
-        .find(|(e, _)| e.name == "Cmtp")
-        .expect("Cmtp reported as re-estimated");
+    // Cmtp is 4 % off: reported as re-estimated. Ram and Kam, also
+    // uncertain, trade with it along one direction the angles see, so
+    // the truth is asserted within the posterior uncertainties, for every
+    // parameter, not within a fixed 1 %.
     assert!(
-        (cmtp.0.value / truth.parameters.Cmtp - 1.0).abs() < 0.01,
-        "{cmtp:?}"
+        d.reestimated.iter().any(|(e, _)| e.name == "Cmtp"),
+        "{:?}",
+        d.reestimated
     );
+    assert_recovered(&d, &truth);
     assert_at_noise(&d);
 }
 

@@ -89,9 +89,14 @@ impl CrossValidation {
     }
 }
 
-/// The rows of fold `k` of [`FOLDS`].
+/// The rows of fold `k` of [`FOLDS`]. The first 5 % of the record are
+/// never held out: the initial angles are fitted quantities, and with the
+/// record's start held out nothing but the later dynamics would pin them
+/// (the first fold's fits could then put them anywhere, and its held-out
+/// score would measure that, not the element).
 fn block(n: usize, k: usize) -> std::ops::Range<usize> {
-    k * n / FOLDS..(k + 1) * n / FOLDS
+    let start = if k == 0 { n / 20 } else { k * n / FOLDS };
+    start..(k + 1) * n / FOLDS
 }
 
 /// Weighted sum of squares of `f` over `rows`.

@@ -957,6 +957,7 @@ pub fn diagnose(
                 .filter(|&(k, c)| {
                     k != w
                         && c.fit.is_ok()
+                        && c.rejected.is_none()
                         && c.delta_bic - candidates[w].delta_bic < options.alike_margin
                         && c.whitened_delta_bic < -options.bic_margin
                         && c.excess_explained >= accept::EXCESS_SHARE
