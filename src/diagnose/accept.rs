@@ -18,11 +18,10 @@ use super::record::Record;
 use super::stats;
 use super::DiagnoseError;
 
-/// Order of the autoregressive noise model of [`whitened_bic`]: 4 rows
-/// (40 ms at 100 Hz) whiten a residual whose colour comes from dynamics
-/// slower than the sampling (the misfit of a mechanical mode at 0.1-3 Hz
-/// is predicted from 4 rows to within the noise); more terms change the
-/// whitened score of the scenario records by under 1 %.
+/// Order of the autoregressive noise model of [`whitened_delta_bic`]: 4
+/// rows (40 ms at 100 Hz) whiten a residual whose colour comes from
+/// dynamics slower than the sampling (the misfit of a mechanical mode at
+/// 0.1-3 Hz is predicted from 4 rows to within the noise).
 pub const AR_ORDER: usize = 4;
 
 /// The share of the base's weighted residual in excess of the noise
@@ -39,28 +38,38 @@ pub const EXCESS_SHARE: f64 = 0.1;
 /// record, few enough that the six fits cost about one candidate's).
 pub const FOLDS: usize = 3;
 
-/// The BIC of a fit with an autoregressive noise model of order
-/// [`AR_ORDER`] per channel (the variance of the prewhitened residual,
-/// concentrated out, instead of the raw one):
-/// sum_c n ln(s2_c) + k ln(2 n) + the prior penalty, with s2_c the
-/// one-step prediction error variance of [`stats::ar_innovation_variance`].
-/// For white residuals it equals [`Fit::bic`]; for coloured ones it
-/// counts what a candidate explains beyond what the residual's own past
-/// predicts. The AR terms are the same in every model and their penalty
-/// cancels in a difference.
-pub fn whitened_bic(record: &Record, f: &Fit) -> f64 {
-    let n = record.len();
+fn residual(record: &Record, f: &Fit, c: usize) -> Vec<f64> {
+    let (m, s) = (record.channel(c), f.trajectory.channel(c));
+    m.iter().zip(s).map(|(a, b)| a - b).collect()
+}
+
+/// The BIC difference of `candidate` over `base` with prewhitened
+/// residuals: per channel, an autoregressive model of order [`AR_ORDER`]
+/// is fitted to the candidate's residual (the larger model's, closer to
+/// the noise) and both residuals are filtered with it; their mean squares
+/// replace the raw ones in n ln(SSE/n), the penalties and prior terms as
+/// in [`Fit::bic`]. For white residuals the filter is the identity and
+/// this is the plain difference. For coloured ones it counts what the
+/// candidate explains beyond what the residual's own past predicts: a
+/// change confined to the slow, predictable part of the misfit (an
+/// element that bends a drift a little) shrinks to what it is worth. One
+/// filter for both: filters fitted to each residual would credit a base
+/// whose large smooth drift is AR-predictable with a small innovation.
+pub fn whitened_delta_bic(record: &Record, base: &Fit, candidate: &Fit) -> f64 {
+    let n = record.len() as f64;
     let data: f64 = (0..2)
         .map(|c| {
-            let (m, s) = (record.channel(c), f.trajectory.channel(c));
-            let e: Vec<f64> = (0..n).map(|k| m[k] - s[k]).collect();
-            n as f64
-                * stats::ar_innovation_variance(&e, AR_ORDER)
-                    .max(f64::MIN_POSITIVE)
-                    .ln()
+            let (eb, ec) = (residual(record, base, c), residual(record, candidate, c));
+            let a = stats::ar_fit(&ec, AR_ORDER);
+            let (sb, sc) = (
+                stats::prewhitened_mean_square(&eb, &a),
+                stats::prewhitened_mean_square(&ec, &a),
+            );
+            n * (sc.max(f64::MIN_POSITIVE) / sb.max(f64::MIN_POSITIVE)).ln()
         })
         .sum();
-    data + f.k as f64 * ((2 * n) as f64).ln() + f.prior_penalty
+    data + (candidate.k as f64 - base.k as f64) * (2.0 * n).ln() + candidate.prior_penalty
+        - base.prior_penalty
 }
 
 /// The outcome of the blocked cross-validation of a candidate against

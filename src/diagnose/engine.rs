@@ -223,8 +223,8 @@ pub struct Candidate {
     pub explained: f64,
     /// Share of the base's residual in excess of the noise floor it removes.
     pub excess_explained: f64,
-    /// The BIC difference with an autoregressive noise model
-    /// ([`accept::whitened_bic`]).
+    /// The BIC difference with prewhitened residuals
+    /// ([`accept::whitened_delta_bic`]).
     pub whitened_delta_bic: f64,
     /// The blocked cross-validation, where it was run.
     pub cross_validation: Option<CrossValidation>,
@@ -498,8 +498,7 @@ fn score(c: &mut Candidate, record: &Record, base: &Fit, weights: [f64; 2], nois
         Ok(f) => {
             let w = weighted_sse(f, weights);
             c.delta_bic = f.bic - base.bic;
-            c.whitened_delta_bic =
-                accept::whitened_bic(record, f) - accept::whitened_bic(record, base);
+            c.whitened_delta_bic = accept::whitened_delta_bic(record, base, f);
             c.likelihood_ratio =
                 (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((2 * f.n) as f64).ln();
             c.extra_parameters = f.k.saturating_sub(base.k);

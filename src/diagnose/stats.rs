@@ -305,16 +305,14 @@ pub fn bic(sse: [f64; 2], n: [usize; 2], k: usize) -> f64 {
     fit + k as f64 * ((n[0] + n[1]) as f64).ln()
 }
 
-/// The one-step prediction error variance of `e` under an
-/// autoregressive model of order `order` fitted by Yule-Walker
+/// An autoregressive model of order `order` fitted to `e` by Yule-Walker
 /// (Levinson-Durbin recursion on the biased autocovariance, which keeps
-/// the fitted model stable): the variance of the prewhitened residual,
-/// whose Gaussian likelihood is the likelihood of a residual with AR
-/// noise (Box and Jenkins, ch. 7, conditional on the first rows).
-pub fn ar_innovation_variance(e: &[f64], order: usize) -> f64 {
+/// the fitted model stable): the coefficients a_1..a_p of
+/// e[t] = sum_j a_j e[t-j] + w[t] (Box and Jenkins, ch. 7).
+pub fn ar_fit(e: &[f64], order: usize) -> Vec<f64> {
     let n = e.len();
     if n == 0 {
-        return 0.0;
+        return Vec::new();
     }
     let m = mean(e);
     let acov: Vec<f64> = (0..=order.min(n - 1))
@@ -339,8 +337,28 @@ pub fn ar_innovation_variance(e: &[f64], order: usize) -> f64 {
         a.push(reflection);
         v *= 1.0 - reflection * reflection;
     }
-    // The mean is part of the residual the model leaves: add it back.
-    v.max(0.0) + m * m
+    a
+}
+
+/// The mean square of `e` prewhitened by the AR coefficients `a`:
+/// w[t] = e[t] - sum_j a_j e[t-j], over t >= p (conditional on the first
+/// p rows).
+pub fn prewhitened_mean_square(e: &[f64], a: &[f64]) -> f64 {
+    let p = a.len();
+    if e.len() <= p {
+        return 0.0;
+    }
+    let s: f64 = (p..e.len())
+        .map(|t| {
+            let w = e[t]
+                - a.iter()
+                    .enumerate()
+                    .map(|(j, aj)| aj * e[t - 1 - j])
+                    .sum::<f64>();
+            w * w
+        })
+        .sum();
+    s / (e.len() - p) as f64
 }
 
 /// The residual's share of variance per frequency band, from a Welch
@@ -503,10 +521,11 @@ mod tests {
     }
 
     #[test]
-    fn ar_innovation_variance_recovers_the_driving_noise() {
+    fn ar_fit_recovers_the_coefficients_and_prewhitens_to_the_driving_noise() {
         // AR(2) e[k] = 1.2 e[k-1] - 0.5 e[k-2] + w[k], var(w) = 1: an
-        // order-4 fit finds var(w) (its extra terms near zero); the raw
-        // variance is far larger, (1 + 0.5)/((1 - 0.5)((1 + 0.5)^2 - 1.2^2)) = 3.73...
+        // order-4 fit finds the two coefficients (the others near zero),
+        // and the prewhitened residual has the driving noise's variance,
+        // while the raw variance is (1 + 0.5)/((1 - 0.5)((1 + 0.5)^2 - 1.2^2)).
         let n = 20000;
         let w = gaussian(n, 7);
         let mut e = vec![0.0; n];
@@ -519,10 +538,16 @@ mod tests {
             (raw / expected_raw - 1.0).abs() < 0.1,
             "{raw} {expected_raw}"
         );
-        let v = ar_innovation_variance(&e, 4);
+        let a = ar_fit(&e, 4);
+        assert!(
+            (a[0] - 1.2).abs() < 0.03 && (a[1] + 0.5).abs() < 0.03,
+            "{a:?}"
+        );
+        assert!(a[2].abs() < 0.03 && a[3].abs() < 0.03, "{a:?}");
+        let v = prewhitened_mean_square(&e, &a);
         assert!((v - 1.0).abs() < 0.04, "{v}");
-        // White noise: the innovation variance is the variance.
-        let v = ar_innovation_variance(&w, 4);
+        // White noise: nothing to whiten.
+        let v = prewhitened_mean_square(&w, &ar_fit(&w, 4));
         let var = w.iter().map(|x| x * x).sum::<f64>() / n as f64;
         assert!((v / var - 1.0).abs() < 0.003, "{v} {var}");
     }
