@@ -214,7 +214,7 @@ impl Config {
     }
 
     /// The configuration as TOML text with an `[uncertainty]` table of
-    /// every uncertain parameter (the calibrated file of `trms diagnose`
+    /// every parameter (0: held; the calibrated file of `trms diagnose`
     /// carries the posterior uncertainties, a prior for the next record).
     pub fn to_toml_with(&self, uncertainty: &Uncertainty) -> String {
         self.toml_text(Some(uncertainty))
@@ -223,7 +223,13 @@ impl Config {
     fn toml_text(&self, uncertainty: Option<&Uncertainty>) -> String {
         let file = ConfigFile {
             uncertainty: uncertainty
-                .map(|u| u.uncertain().map(|(n, v)| (n.to_string(), v)).collect())
+                .map(|u| {
+                    PARAMETERS
+                        .iter()
+                        .zip(u.relative)
+                        .map(|(s, v)| (s.name.to_string(), v))
+                        .collect()
+                })
                 .unwrap_or_default(),
             parameters: PARAMETERS
                 .iter()

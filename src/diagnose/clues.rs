@@ -400,7 +400,7 @@ mod tests {
             "{:?}",
             c.spectral_peak
         );
-        assert!(c.hints[0].contains("3.0"), "{:?}", c.hints);
+        assert!(c.hints[0].contains("resonance"), "{:?}", c.hints);
         // A residual that is the input 0.25 s later (plus noise).
         let mut r2 = Rng(6);
         let u: Vec<f64> = (0..n).map(|_| r2.gaussian()).collect();
