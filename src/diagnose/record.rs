@@ -6,6 +6,7 @@ use std::path::Path;
 
 use crate::config::Config;
 use crate::experiment::read_columns;
+use crate::plant::Outputs;
 use crate::simulation::Simulation;
 
 use super::DiagnoseError;
@@ -133,15 +134,45 @@ pub fn simulate(
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
     SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let plant = config.plant()?;
-    let x0 = plant.state_at_rest(initial.0, initial.1);
-    let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
     let n = record.len();
     let mut out = Trajectory {
         pitch: Vec::with_capacity(n),
         yaw: Vec::with_capacity(n),
     };
-    for k in 0..n {
+    run(config, record, initial, rtol, |o| {
+        out.pitch.push(o.pitch);
+        out.yaw.push(o.yaw);
+    })?;
+    Ok(out)
+}
+
+/// The plant's outputs (angles, rates, rotor speeds, currents, thrusts)
+/// at every row of `record`, simulated as in [`simulate`]: for the clues
+/// of an unexplained residual, which compare it with the states.
+pub fn simulate_outputs(
+    config: &Config,
+    record: &Record,
+    initial: (f64, f64),
+    rtol: f64,
+) -> Result<Vec<Outputs>, DiagnoseError> {
+    let mut out = Vec::with_capacity(record.len());
+    run(config, record, initial, rtol, |o| out.push(o))?;
+    Ok(out)
+}
+
+/// The simulation of [`simulate`], handing the outputs at every row to
+/// `take`.
+fn run(
+    config: &Config,
+    record: &Record,
+    initial: (f64, f64),
+    rtol: f64,
+    mut take: impl FnMut(Outputs),
+) -> Result<(), DiagnoseError> {
+    let plant = config.plant()?;
+    let x0 = plant.state_at_rest(initial.0, initial.1);
+    let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
+    for k in 0..record.len() {
         if k > 0 {
             sim.advance_to(record.time[k])
                 .map_err(|source| DiagnoseError::Simulation {
@@ -150,11 +181,9 @@ pub fn simulate(
                 })?;
         }
         sim.set_inputs(record.um[k], record.ut[k])?;
-        let o = sim.outputs();
-        out.pitch.push(o.pitch);
-        out.yaw.push(o.yaw);
+        take(sim.outputs());
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Simulations run by [`simulate`] in this process (every thread).

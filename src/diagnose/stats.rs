@@ -305,6 +305,62 @@ pub fn bic(sse: [f64; 2], n: [usize; 2], k: usize) -> f64 {
     fit + k as f64 * ((n[0] + n[1]) as f64).ln()
 }
 
+/// An autoregressive model of order `order` fitted to `e` by Yule-Walker
+/// (Levinson-Durbin recursion on the biased autocovariance, which keeps
+/// the fitted model stable): the coefficients a_1..a_p of
+/// e[t] = sum_j a_j e[t-j] + w[t] (Box and Jenkins, ch. 7).
+pub fn ar_fit(e: &[f64], order: usize) -> Vec<f64> {
+    let n = e.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let m = mean(e);
+    let acov: Vec<f64> = (0..=order.min(n - 1))
+        .map(|k| (k..n).map(|t| (e[t] - m) * (e[t - k] - m)).sum::<f64>() / n as f64)
+        .collect();
+    let mut v = acov[0];
+    let mut a: Vec<f64> = Vec::with_capacity(order);
+    for k in 1..acov.len() {
+        if v <= 0.0 {
+            break;
+        }
+        let reflection = (acov[k]
+            - a.iter()
+                .enumerate()
+                .map(|(j, aj)| aj * acov[k - 1 - j])
+                .sum::<f64>())
+            / v;
+        let prev = a.clone();
+        for (j, aj) in a.iter_mut().enumerate() {
+            *aj = prev[j] - reflection * prev[k - 2 - j];
+        }
+        a.push(reflection);
+        v *= 1.0 - reflection * reflection;
+    }
+    a
+}
+
+/// The mean square of `e` prewhitened by the AR coefficients `a`:
+/// w[t] = e[t] - sum_j a_j e[t-j], over t >= p (conditional on the first
+/// p rows).
+pub fn prewhitened_mean_square(e: &[f64], a: &[f64]) -> f64 {
+    let p = a.len();
+    if e.len() <= p {
+        return 0.0;
+    }
+    let s: f64 = (p..e.len())
+        .map(|t| {
+            let w = e[t]
+                - a.iter()
+                    .enumerate()
+                    .map(|(j, aj)| aj * e[t - 1 - j])
+                    .sum::<f64>();
+            w * w
+        })
+        .sum();
+    s / (e.len() - p) as f64
+}
+
 /// The residual's share of variance per frequency band, from a Welch
 /// periodogram (Hann windows of `segment` samples, half overlap) on the
 /// mean sample interval `dt`: (frequency in Hz, power density in
@@ -462,6 +518,38 @@ mod tests {
         assert!((chi2_survival(3.841, 1.0) - 0.05).abs() < 0.005);
         assert!((normal_quantile(0.975) - 1.959_964).abs() < 1e-5);
         assert!((normal_quantile(1.0 - 0.025 / 40.0) - 3.227).abs() < 2e-3);
+    }
+
+    #[test]
+    fn ar_fit_recovers_the_coefficients_and_prewhitens_to_the_driving_noise() {
+        // AR(2) e[k] = 1.2 e[k-1] - 0.5 e[k-2] + w[k], var(w) = 1: an
+        // order-4 fit finds the two coefficients (the others near zero),
+        // and the prewhitened residual has the driving noise's variance,
+        // while the raw variance is (1 + 0.5)/((1 - 0.5)((1 + 0.5)^2 - 1.2^2)).
+        let n = 20000;
+        let w = gaussian(n, 7);
+        let mut e = vec![0.0; n];
+        for k in 2..n {
+            e[k] = 1.2 * e[k - 1] - 0.5 * e[k - 2] + w[k];
+        }
+        let raw = e.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let expected_raw = 1.5 / (0.5 * (1.5f64.powi(2) - 1.44));
+        assert!(
+            (raw / expected_raw - 1.0).abs() < 0.1,
+            "{raw} {expected_raw}"
+        );
+        let a = ar_fit(&e, 4);
+        assert!(
+            (a[0] - 1.2).abs() < 0.03 && (a[1] + 0.5).abs() < 0.03,
+            "{a:?}"
+        );
+        assert!(a[2].abs() < 0.03 && a[3].abs() < 0.03, "{a:?}");
+        let v = prewhitened_mean_square(&e, &a);
+        assert!((v - 1.0).abs() < 0.04, "{v}");
+        // White noise: nothing to whiten.
+        let v = prewhitened_mean_square(&w, &ar_fit(&w, 4));
+        let var = w.iter().map(|x| x * x).sum::<f64>() / n as f64;
+        assert!((v / var - 1.0).abs() < 0.003, "{v} {var}");
     }
 
     #[test]
