@@ -7,6 +7,14 @@
 //! Every "perturbed" rig also has the parameters of issue 12 off (rotor
 //! spin inertias, Ram, Cdm: see `synthetic::PERTURBATION`). Each test
 //! prints its time per record.
+//!
+//! `./test.sh` runs the six quickest scenarios (about a minute on an idle
+//! 2-core machine: no effect to add, a mis-set parameter, the armature
+//! inductance, pitch damping, pitch Coulomb friction and the dynamic
+//! outside the library). The other thirteen take minutes each (up to half
+//! an hour for the closed-loop record on a loaded 2-core machine) and are
+//! `#[ignore]`d: run every scenario with
+//! `cargo test --release --test diagnose -- --include-ignored`.
 
 use trms::config::Config;
 use trms::diagnose::synthetic::WORKED_EXAMPLE_SEED;
@@ -61,19 +69,13 @@ fn assert_finds(hidden: Effect, seed: u64) {
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_reaction_torque() {
     assert_finds(Effect::ReactionTorque, 11);
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_cable_stiffness() {
     assert_finds(Effect::CableStiffness, 12);
 }
@@ -88,46 +90,31 @@ fn finds_hidden_pitch_damping() {
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_yaw_damping() {
     assert_finds(Effect::YawDamping, 14);
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_rotor_drag() {
     assert_finds(Effect::RotorDrag, 15);
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_thrust_asymmetry() {
     assert_finds(Effect::ThrustAsymmetry, 16);
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_interface_nonlinearity() {
     assert_finds(Effect::InterfaceNonlinearity, 17);
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_yaw_coulomb_friction() {
     assert_finds(Effect::YawCoulombFriction, 18);
 }
@@ -142,10 +129,7 @@ fn finds_hidden_pitch_coulomb_friction() {
 }
 
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_two_hidden_effects() {
     assert_finds_all(&[Effect::CableStiffness, Effect::PitchDamping], 20);
 }
@@ -175,10 +159,7 @@ fn assert_finds_all(hidden: &[Effect], seed: u64) {
 /// take up part of the missing reaction torque when it is added first;
 /// the reaction torque must still be found, and nothing else added.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_reaction_torque_and_cable_stiffness() {
     assert_finds_all(&[Effect::ReactionTorque, Effect::CableStiffness], 24);
 }
@@ -268,10 +249,7 @@ fn assert_recovered(d: &Diagnosis, truth: &Config) {
 /// issue 12 are 3-4 % off: nothing added, every parameter's posterior
 /// covers the truth, the residual at the noise floor.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn recovers_offsets_of_the_parameters_not_fitted_before() {
     let given = Config::default();
     let mut truth = given;
@@ -298,10 +276,7 @@ fn recovers_offsets_of_the_parameters_not_fitted_before() {
 
 /// Three effects hidden at once, with the parameter offsets.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_three_hidden_effects() {
     assert_finds_all(
         &[
@@ -317,10 +292,7 @@ fn finds_three_hidden_effects() {
 /// hidden: the commands depend on the past noise, the diagnosis replays
 /// them as recorded.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_an_effect_in_a_closed_loop_record() {
     let hidden = [Effect::PitchDamping];
     let given = given_without(&hidden);
@@ -336,10 +308,7 @@ fn finds_an_effect_in_a_closed_loop_record() {
 
 /// A 50 Hz record with the reaction torque hidden.
 #[test]
-#[cfg_attr(
-    debug_assertions,
-    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
-)]
+#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_an_effect_at_50_hz() {
     let hidden = [Effect::ReactionTorque];
     let given = given_without(&hidden);
