@@ -12,7 +12,8 @@ use crate::plant::{
     StoredEnergy, STATES,
 };
 use crate::solver::{
-    DenseStep, IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
+    DenseStep, ExponentialSplit, FastMode, IntegratorMemory, OdeSystem, Rosenbrock, SolverError,
+    SolverSettings, SplitSystem, Statistics,
 };
 
 /// The default relative tolerance of the integrator.
@@ -134,6 +135,18 @@ impl OdeSystem<STATES> for PlantOde<'_> {
     }
 }
 
+/// The plant's armature currents as the fast linear modes of the
+/// exponential split ([`Plant::armature_modes`], [`Plant::quasi_static_rates`]).
+impl SplitSystem<STATES, 2> for PlantOde<'_> {
+    fn fast_modes(&self) -> [Option<FastMode>; 2] {
+        self.plant.armature_modes()
+    }
+
+    fn quasi_static(&self, t: f64, x: &State) -> (State, [f64; 2]) {
+        self.plant.quasi_static_rates(x, &self.input.at(t))
+    }
+}
+
 /// A plain-data copy of everything that determines the simulation's
 /// future: restoring it reproduces the trajectory to the last bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,8 +163,10 @@ pub struct Snapshot {
     pub state: State,
     /// The inputs over the current step.
     pub input: InputSignal,
-    /// The integrator's step-size memory.
+    /// The Rodas4 integrator's step-size memory (held inputs).
     pub integrator: IntegratorMemory,
+    /// The exponential split's step-size memory (changing inputs).
+    pub split: IntegratorMemory,
     /// The integrator's cumulative counts.
     pub statistics: Statistics,
     /// The internal step that reaches past `time`, if any (see
@@ -169,6 +184,8 @@ pub struct Simulation {
     state: State,
     input: InputSignal,
     integrator: Rosenbrock<STATES>,
+    /// The integrator of the steps after an input change (see `step`).
+    split: ExponentialSplit<STATES>,
     statistics: Statistics,
     /// The last internal step, when it reaches past `time` (inputs held):
     /// `state` is its continuous extension at `time`, and integration
@@ -190,9 +207,12 @@ impl Simulation {
             }
             .into());
         }
-        let integrator = Rosenbrock::new(solver_settings(&plant, rtol)?)?;
+        let settings = solver_settings(&plant, rtol)?;
+        let integrator = Rosenbrock::new(settings)?;
+        let split = ExponentialSplit::new(settings)?;
         Ok(Simulation {
             plant,
+            split,
             time: t0,
             state: x0,
             input: InputSignal {
@@ -228,13 +248,7 @@ impl Simulation {
             slope: self.input.slope,
             t_ref: self.time,
         };
-        let (before, after) = (self.input.at(self.time), new.at(self.time));
         self.replace_input(new);
-        if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
-            let transients = self.plant.armature_transients(&before, &after);
-            self.integrator
-                .restart_for_transients(&self.state, &transients);
-        }
         Ok(Clamped {
             um: clamp_command(um).1,
             ut: clamp_command(ut).1,
@@ -335,9 +349,16 @@ impl Simulation {
             self.ahead = Some(ahead);
         } else {
             let mut x = self.state;
-            stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
+            stats = self.split.integrate(&ode, self.time, &mut x, t_end)?;
             self.state = x;
             self.ahead = None;
+            // Should the inputs now be held, Rodas4 continues from here
+            // with the split's proposal (the transient has decayed by
+            // e^(-h/tau)) and no controller history.
+            self.integrator.set_memory(IntegratorMemory {
+                next_step: self.split.memory().next_step,
+                ..IntegratorMemory::default()
+            });
         }
         self.time = t_end;
         self.input_changed = false;
@@ -360,6 +381,7 @@ impl Simulation {
         self.state = plant.carry_state(&self.plant, &self.state, &self.input.at(self.time));
         self.plant = plant;
         self.integrator.restart();
+        self.split.restart();
         self.ahead = None;
         self.input_changed = true;
         Ok(())
@@ -367,9 +389,12 @@ impl Simulation {
 
     /// Sets the relative tolerance (the absolute ones follow it).
     pub fn set_tolerance(&mut self, rtol: f64) -> Result<(), SimulationError> {
-        let memory = self.integrator.memory();
-        self.integrator = Rosenbrock::new(solver_settings(&self.plant, rtol)?)?;
+        let (memory, split) = (self.integrator.memory(), self.split.memory());
+        let settings = solver_settings(&self.plant, rtol)?;
+        self.integrator = Rosenbrock::new(settings)?;
         self.integrator.set_memory(memory);
+        self.split = ExponentialSplit::new(settings)?;
+        self.split.set_memory(split);
         // The step past now was made at the old tolerance.
         self.ahead = None;
         Ok(())
@@ -437,6 +462,7 @@ impl Simulation {
             state: self.state,
             input: self.input,
             integrator: self.integrator.memory(),
+            split: self.split.memory(),
             statistics: self.statistics,
             ahead: self.ahead,
             input_changed: self.input_changed,
@@ -469,23 +495,12 @@ impl Simulation {
         }
         sim.input = snapshot.input;
         sim.integrator.set_memory(snapshot.integrator);
+        sim.split.set_memory(snapshot.split);
         sim.statistics = snapshot.statistics;
         sim.ahead = snapshot.ahead;
         sim.input_changed = snapshot.input_changed;
         Ok(sim)
     }
-}
-
-/// Whether a command changing from `before` to `after` (V) is a jump the
-/// step-size control must restart for. A difference of rounding size is
-/// not: a master that passes secant slopes (u(t+h) - u(t))/h, so that the
-/// ramp ends on the next sample, lands there only to a few ulps, and a
-/// restart per communication step for that would cost a fresh starting
-/// step each time. The bound, 1e-12 V, gives a current transient of about
-/// 1e-12 A (gain ~6.5 V/V over Ra = 8 ohm), below the currents' absolute
-/// tolerance at the tightest admissible rtol (1e-12 x 1 A).
-fn jumps(before: f64, after: f64) -> bool {
-    (after - before).abs() > 1e-12
 }
 
 /// The integrator's settings for a plant: the relative tolerance, and

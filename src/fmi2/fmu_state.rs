@@ -35,7 +35,7 @@ use super::instance::{MachineState, Settings};
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -197,11 +197,12 @@ impl Saved {
     /// start_at_rest u8, initial pitch and yaw, inputs, slopes, start time,
     /// stop time defined u8 and value); snapshot present u8, and then the
     /// snapshot (parameters as above, effect bits, rtol, time, the 8
-    /// states, input values, slopes, reference time, integrator memory
-    /// next/previous step and previous error, the 5 statistics counters
+    /// states, input values, slopes, reference time, the Rodas4 and then the
+    /// exponential split's memory, each next/previous step and previous
+    /// error, the 5 statistics counters
     /// u64, input-changed u8, internal step past the time present u8 and
     /// then its t0, t1 and 4 x 8 values x0, x1, d2, d3). Format version 2
-    /// added the last two fields.
+    /// added the last two fields, version 3 the split's memory.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -233,9 +234,10 @@ impl Saved {
             for x in [i.value.um, i.value.ut, i.slope[0], i.slope[1], i.t_ref] {
                 w.f64(x);
             }
-            let m = &n.integrator;
-            for x in [m.next_step, m.previous_step, m.previous_error] {
-                w.f64(x);
+            for m in [&n.integrator, &n.split] {
+                for x in [m.next_step, m.previous_step, m.previous_error] {
+                    w.f64(x);
+                }
             }
             let c = &n.statistics;
             for x in [
@@ -300,11 +302,15 @@ impl Saved {
                 slope: [r.f64()?, r.f64()?],
                 t_ref: r.f64()?,
             };
-            let integrator = IntegratorMemory {
-                next_step: r.f64()?,
-                previous_step: r.f64()?,
-                previous_error: r.f64()?,
+            let mut memory = || -> Result<IntegratorMemory, FmuStateError> {
+                Ok(IntegratorMemory {
+                    next_step: r.f64()?,
+                    previous_step: r.f64()?,
+                    previous_error: r.f64()?,
+                })
             };
+            let integrator = memory()?;
+            let split = memory()?;
             let statistics = Statistics {
                 steps: r.u64()?,
                 rejected: r.u64()?,
@@ -333,6 +339,7 @@ impl Saved {
                 state,
                 input,
                 integrator,
+                split,
                 statistics,
                 ahead,
                 input_changed,

@@ -24,6 +24,7 @@ pub mod jacobian;
 pub mod motor;
 pub mod parameters;
 pub mod rotor;
+mod split;
 
 use nalgebra::SVector;
 use thiserror::Error;

@@ -13,9 +13,11 @@ use nalgebra::{SMatrix, SVector};
 
 mod lu;
 mod rosenbrock;
+mod split;
 mod tableau;
 
 pub use rosenbrock::{DenseStep, Rosenbrock};
+pub use split::{ExponentialSplit, FastMode, SplitSystem};
 
 /// Lower floor (in units of the variable) inside the finite-difference
 /// increment `sqrt(eps * max(FD_FLOOR, |v|))`, as in Hairer's `radau5.f`

@@ -1,0 +1,96 @@
+//! The plant split into its stiff linear part and the rest, for the
+//! exponential split integrator ([`crate::solver::ExponentialSplit`]).
+//!
+//! Each armature obeys `La di/dt = V - Ra i - Ka W` (MODEL.md section 4):
+//! linear in `i` with the time constant `tau = La/Ra` (0.11 ms), driven by
+//! the quasi-static current `F = (V - Ka W)/Ra`. The current enters the
+//! rest of the plant only as the torque `Ka i` on its rotor
+//! (`h' = Ka i - ...`), so the rotor's momentum plus the motor's share
+//! `p = h + Ka tau i` obeys `p' = (h' with i replaced by F)`: the rates of
+//! the quasi-static plant, with no current in them. That is what this
+//! module gives the integrator.
+
+use super::{index::*, Inputs, Plant, State};
+use crate::solver::FastMode;
+
+impl Plant {
+    /// The armature currents as fast linear modes (`None` for a motor
+    /// whose current is quasi-static, `armature_inductance` off): state
+    /// index of the current, of the rotor momentum it drives, the
+    /// coupling `Ka` and the time constant `La/Ra`.
+    pub fn armature_modes(&self) -> [Option<FastMode>; 2] {
+        [(I_M, H_M, 0), (I_T, H_T, 1)].map(|(index, slow, k)| {
+            let motor = &self.motor[k];
+            motor.inductance.map(|la| FastMode {
+                index,
+                slow,
+                coupling: motor.torque_constant,
+                tau: la / motor.resistance,
+            })
+        })
+    }
+
+    /// The rates of the quasi-static plant at `x` (every armature current
+    /// replaced by its quasi-static value `F = (V - Ka W)/Ra`; the current
+    /// entries of `x` are not read) with zero in the current rows, and the
+    /// quasi-static currents `F` of both motors, A. One evaluation of the
+    /// junction structure, as [`Plant::derivatives`].
+    pub fn quasi_static_rates(&self, x: &State, u: &Inputs) -> (State, [f64; 2]) {
+        let trig = x[THETA].sin_cos();
+        let mut v = self.port_variables_at(x, u, trig);
+        let quasi_static = [0, 1].map(|k| {
+            let m = &self.motor[k];
+            (v.voltage[k] - m.torque_constant * v.relative_speed[k]) / m.resistance
+        });
+        v.current = quasi_static;
+        let mut dx = self.rates_at(x, &v, trig);
+        dx[I_M] = 0.0;
+        dx[I_T] = 0.0;
+        (dx, quasi_static)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::{Effect, Effects, Parameters};
+
+    /// With the currents set to their quasi-static values, the full
+    /// rates' mechanical rows are the quasi-static rates, and the current
+    /// rates vanish (the definition of F, independently: V - Ra F - Ka W = 0).
+    #[test]
+    fn quasi_static_rates_are_the_rates_at_the_quasi_static_currents() {
+        let plant = Plant::new(Parameters::default(), Effects::default()).unwrap();
+        let mut x = plant.state_at_rest(-0.3, 0.2);
+        x[P_THETA] = 0.01;
+        x[P_PSI] = -0.02;
+        x[H_M] = 0.03;
+        x[H_T] = -0.004;
+        let u = Inputs { um: 1.3, ut: -0.7 };
+        let (g, f) = plant.quasi_static_rates(&x, &u);
+        let mut xq = x;
+        xq[I_M] = f[0];
+        xq[I_T] = f[1];
+        let full = plant.derivatives(&xq, &u);
+        for k in 0..6 {
+            assert!(
+                (g[k] - full[k]).abs() <= 1e-15 * full[k].abs().max(1e-3),
+                "{k}"
+            );
+        }
+        assert!(full[I_M].abs() < 1e-9 && full[I_T].abs() < 1e-9);
+        assert_eq!((g[I_M], g[I_T]), (0.0, 0.0));
+        let modes = plant.armature_modes();
+        let p = Parameters::default();
+        let main = modes[0].unwrap();
+        assert_eq!((main.index, main.slow), (I_M, H_M));
+        assert!((main.tau - p.Lam / p.Ram).abs() < 1e-18 && main.coupling == p.Kam);
+        // Inductance off: no fast modes.
+        let off = Plant::new(
+            Parameters::default(),
+            Effects::default().with(Effect::ArmatureInductance, false),
+        )
+        .unwrap();
+        assert_eq!(off.armature_modes(), [None, None]);
+    }
+}

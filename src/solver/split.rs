@@ -1,0 +1,501 @@
+//! The exponential split integrator for inputs that change at every
+//! communication point: the stiff linear modes (the armature currents)
+//! advanced by their exact exponential, the rest by the explicit
+//! Bogacki-Shampine 3(2) pair (P. Bogacki, L. F. Shampine, Appl. Math.
+//! Lett. 2 (1989) 321-325; the `ode23` pair), on variables from which the
+//! fast modes have been removed.
+//!
+//! The system: `N` states, `M` of them fast linear modes
+//! `i' = (F(t, x) - i)/tau` (a [`FastMode`] each), which enter the other
+//! ("slow") rates only as `coupling * i` in the rate of one slow state
+//! `h` (a DC motor: `h' = Ka i - ...`, `La i' = V - Ra i - Ka W`). Then
+//! `p = h + coupling tau i` obeys `p' = G(x)`, the slow rates with every
+//! fast mode at its quasi-static value `F` (the currents cancel:
+//! `Ka i + Ka tau (F - i)/tau = Ka F`). `p` has no boundary layer after an
+//! input jump: the transient the jump starts in `i` (0.11 ms on the TRMS)
+//! is in `i` alone, and the slow states depend on it only through the
+//! small shift `coupling tau i` between `p` and `h`. So:
+//!
+//! - `p` is advanced by the explicit pair with steps chosen by the
+//!   accuracy of the slow motion (tens of ms on the TRMS), not by the
+//!   transient; the stages are evaluated at `h = p - coupling tau i(t)`;
+//! - `i(t)` is the exact solution of the linear equation for `F` linear
+//!   over the step: `i(s) = F0 + (F(s) - F0) psi(s/tau) + (i0 - F0) e^(-s/tau)`
+//!   with `psi(y) = 1 - (1 - e^-y)/y` (exponential time differencing of
+//!   order 2, Cox and Matthews, J. Comput. Phys. 176 (2002) 430-455; `F(s)`
+//!   extrapolated from the earlier stages inside the step, exact `F` at
+//!   the step end);
+//! - the transient `(i0 - F0) e^(-s/tau)` reaches the slow rates (through
+//!   the shift) at the stage points; the stages' weights would integrate it
+//!   to `b1 h` instead of its exact integral `tau (1 - e^(-h/tau))` (a
+//!   boundary layer under-resolved by an explicit quadrature), so its
+//!   amplitude at the inner stages is corrected by a common `delta` that
+//!   makes the propagating weights integrate it exactly (to first order in
+//!   the shift, which is `2e-6` relative on the TRMS).
+//!
+//! The pair is FSAL: the last stage is evaluated at the step's end, so an
+//! accepted step costs 3 evaluations of `G` (plus one at the start of
+//! each call). The error is estimated on the slow states only: the fast
+//! ones are exact up to the linearity of `F` over the step. Stability:
+//! the slow part must be non-stiff (its eigenvalues times the step inside
+//! the pair's stability region, `|h lambda| < 2.5`); on the TRMS the
+//! slowest-to-fastest slow modes are 0.2-7 /s, so steps up to 0.3 s are
+//! stable and accuracy sets them. Why hand-written: no crate offers an
+//! allocation-free exponential split on fixed-size vectors.
+
+use nalgebra::SVector;
+
+use super::{IntegratorMemory, SolverError, SolverSettings, Statistics};
+
+/// A stiff linear mode `x[index]' = (F - x[index]) / tau` whose state
+/// enters the slow rates only as `coupling * x[index]` in the rate of
+/// `x[slow]` (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FastMode {
+    /// Index of the fast state (an armature current).
+    pub index: usize,
+    /// Index of the slow state it drives (its rotor's momentum).
+    pub slow: usize,
+    /// The coefficient of the fast state in that slow rate (Ka).
+    pub coupling: f64,
+    /// The mode's time constant, s (La/Ra); finite and `>= 0`.
+    pub tau: f64,
+}
+
+/// An ODE with `M` fast linear modes, for [`ExponentialSplit`].
+pub trait SplitSystem<const N: usize, const M: usize> {
+    /// The fast modes; `None` for a slot without one (e.g. a quasi-static
+    /// current: its state is then a slow state of rate zero).
+    fn fast_modes(&self) -> [Option<FastMode>; M];
+
+    /// At `(t, x)`: the slow rates with every fast mode at its
+    /// quasi-static value (the fast states' entries of `x` are not read;
+    /// their rows are ignored), and the quasi-static values `F` of the
+    /// `M` slots (ignored for `None` slots).
+    fn quasi_static(&self, t: f64, x: &SVector<f64, N>) -> (SVector<f64, N>, [f64; M]);
+}
+
+/// Nodes of the Bogacki-Shampine pair.
+const NODES: [f64; 4] = [0.0, 0.5, 0.75, 1.0];
+/// Its propagating (order 3) weights, also the last stage's coefficients
+/// (FSAL).
+const WEIGHTS: [f64; 3] = [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0];
+/// Order-3 minus order-2 weights (the embedded weights are 7/24, 1/4,
+/// 1/3, 1/8).
+const ERROR_WEIGHTS: [f64; 4] = [-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0];
+/// The controller's exponent `1/(q+1)`, `q = 2` the embedded order.
+const ERROR_EXPONENT: f64 = 1.0 / 3.0;
+/// Safety factor, growth and shrink limits of the step-size controller
+/// (as for Rodas4, Hairer-Wanner II, Sect. IV.8).
+const SAFETY: f64 = 0.9;
+const MAX_GROWTH: f64 = 6.0;
+const MAX_SHRINK: f64 = 0.2;
+/// The last step of a call may be up to this factor longer than proposed.
+const STRETCH: f64 = 1.1;
+/// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
+const MIN_STEP_ULPS: f64 = 10.0;
+
+/// The exponential split integrator (see the module documentation):
+/// settings, step-size memory between calls, cumulative statistics.
+#[derive(Clone, Debug)]
+pub struct ExponentialSplit<const N: usize> {
+    settings: SolverSettings<N>,
+    memory: IntegratorMemory,
+    statistics: Statistics,
+}
+
+/// The scalars of one fast mode in one step of `r = h/tau` time
+/// constants, at the four nodes.
+#[derive(Clone, Copy)]
+struct ModeStep {
+    mode: FastMode,
+    /// `e^(-c r)`.
+    decay: [f64; 4],
+    /// `psi(c r)`, the share of F's change over `[0, c h]` the current
+    /// has followed.
+    follow: [f64; 4],
+    /// The transient's amplitude at the stage points (`decay`, with the
+    /// inner stages corrected so that the weights integrate it exactly).
+    weight: [f64; 4],
+}
+
+impl ModeStep {
+    fn new(mode: FastMode, h: f64) -> Self {
+        let r = h / mode.tau;
+        // e^(-r/4) = 1 + m; the powers and their complements from m, so
+        // that nothing cancels when r is small.
+        let m = (-0.25 * r).exp_m1();
+        let e = 1.0 + m;
+        let decay = [1.0, e * e, e * e * e, (e * e) * (e * e)];
+        let complement = [
+            0.0,
+            -m * (2.0 + m),
+            -m * (3.0 + m * (3.0 + m)),
+            -m * (2.0 + m) * (2.0 + m * (2.0 + m)),
+        ];
+        let mut follow = [0.0; 4];
+        for k in 1..4 {
+            let y = NODES[k] * r;
+            follow[k] = if y.is_finite() {
+                1.0 - complement[k] / y
+            } else {
+                1.0
+            };
+        }
+        // Exact integral over the step / h = (1 - e^-r)/r = 1 - psi(r);
+        // what the weights give with the plain decay, minus that:
+        let missing =
+            (1.0 - follow[3]) - (WEIGHTS[0] + WEIGHTS[1] * decay[1] + WEIGHTS[2] * decay[2]);
+        let delta = missing / (WEIGHTS[1] + WEIGHTS[2]);
+        let weight = [1.0, decay[1] + delta, decay[2] + delta, decay[3]];
+        ModeStep {
+            mode,
+            decay,
+            follow,
+            weight,
+        }
+    }
+}
+
+/// Outcome of one attempt: the end state, its slow rates and quasi-static
+/// values (the next step's first stage), and the error norm; `None` if a
+/// stage or the result is not finite.
+type Attempt<const N: usize, const M: usize> =
+    Option<(SVector<f64, N>, SVector<f64, N>, [f64; M], f64)>;
+
+impl<const N: usize> ExponentialSplit<N> {
+    /// An integrator with validated `settings`, no history, zero counts.
+    pub fn new(settings: SolverSettings<N>) -> Result<Self, SolverError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            memory: IntegratorMemory::default(),
+            statistics: Statistics::default(),
+        })
+    }
+
+    /// Integrates from `(t0, x)` exactly to `t_end`, writing the result
+    /// into `x`; on error `x` and the memory are unchanged. Allocates
+    /// nothing. The counts of the call are returned (`rhs_evaluations`
+    /// counts calls of [`SplitSystem::quasi_static`]; no Jacobian, no LU).
+    pub fn integrate<S: SplitSystem<N, M>, const M: usize>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        x: &mut SVector<f64, N>,
+        t_end: f64,
+    ) -> Result<Statistics, SolverError> {
+        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+            return Err(SolverError::InvalidInterval { t0, t_end });
+        }
+        let mut stats = Statistics::default();
+        if t_end == t0 {
+            return Ok(stats);
+        }
+        let mut memory = self.memory;
+        let result = self.run(system, t0, *x, t_end, &mut memory, &mut stats);
+        self.statistics += stats;
+        *x = result?;
+        self.memory = memory;
+        Ok(stats)
+    }
+
+    fn run<S: SplitSystem<N, M>, const M: usize>(
+        &self,
+        system: &S,
+        t0: f64,
+        x0: SVector<f64, N>,
+        t_end: f64,
+        memory: &mut IntegratorMemory,
+        stats: &mut Statistics,
+    ) -> Result<SVector<f64, N>, SolverError> {
+        let modes = system.fast_modes();
+        let mut fast = [false; N];
+        for mode in modes.iter().flatten() {
+            fast[mode.index] = true;
+        }
+        let max_step = self.settings.max_step;
+        let h_min = MIN_STEP_ULPS * f64::EPSILON * t0.abs().max(t_end.abs());
+        let (mut t, mut x) = (t0, x0);
+        if !finite(x.as_slice()) {
+            return Err(SolverError::NonFiniteState { t });
+        }
+        stats.rhs_evaluations += 1;
+        let (mut g, mut f) = system.quasi_static(t, &x);
+        if !(finite(g.as_slice()) && finite(&f)) {
+            return Err(SolverError::NonFiniteState { t });
+        }
+        let mut h = memory.next_step;
+        if !(h.is_finite() && h > 0.0) {
+            h = self.initial_step(system, t, &x, &g, &fast, t_end - t, stats);
+        }
+        let mut attempts = 0usize;
+        loop {
+            let mut rejected = false;
+            loop {
+                if attempts >= self.settings.max_steps_per_call {
+                    return Err(SolverError::TooManySteps { t, steps: attempts });
+                }
+                attempts += 1;
+                h = h.min(max_step);
+                let remaining = t_end - t;
+                let (h_try, last) = if remaining <= STRETCH * h && remaining <= max_step {
+                    (remaining, true)
+                } else if remaining < 2.0 * h {
+                    (0.5 * remaining, false)
+                } else {
+                    (h, false)
+                };
+                if !last && h_try < h_min {
+                    return Err(SolverError::StepSizeTooSmall { t, h: h_try });
+                }
+                let t_next = if last { t_end } else { t + h_try };
+                match self.attempt(system, t, &x, &g, &f, h_try, t_next, &modes, &fast, stats) {
+                    Some((x_new, g_new, f_new, err)) if err <= 1.0 => {
+                        stats.steps += 1;
+                        let mut h_new = h_try * growth(err);
+                        if rejected {
+                            h_new = h_new.min(h_try);
+                        }
+                        memory.previous_step = h_try;
+                        memory.previous_error = err;
+                        // A step shortened only to meet t_end says nothing
+                        // against the longer proposal: keep it.
+                        h = if h_try < h && !rejected {
+                            h_new.max(h)
+                        } else {
+                            h_new
+                        };
+                        (t, x, g, f) = (t_next, x_new, g_new, f_new);
+                        if last || t >= t_end {
+                            memory.next_step = h;
+                            return Ok(x);
+                        }
+                        break;
+                    }
+                    Some((.., err)) => h = h_try * growth(err).min(1.0),
+                    None => h = h_try * MAX_SHRINK,
+                }
+                stats.rejected += 1;
+                rejected = true;
+            }
+        }
+    }
+
+    /// One step of size `h` from `(t, x)` with `g, f = quasi_static(t, x)`,
+    /// its last stage at `t_next`.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt<S: SplitSystem<N, M>, const M: usize>(
+        &self,
+        system: &S,
+        t: f64,
+        x: &SVector<f64, N>,
+        g: &SVector<f64, N>,
+        f: &[f64; M],
+        h: f64,
+        t_next: f64,
+        modes: &[Option<FastMode>; M],
+        fast: &[bool; N],
+        stats: &mut Statistics,
+    ) -> Attempt<N, M> {
+        let steps = modes.map(|m| m.map(|m| ModeStep::new(m, h)));
+        // p = x + coupling tau i on the driven slow states.
+        let mut p = *x;
+        let mut transient = [0.0; M];
+        for (k, s) in steps.iter().enumerate() {
+            if let Some(s) = s {
+                p[s.mode.slow] += s.mode.coupling * s.mode.tau * x[s.mode.index];
+                transient[k] = x[s.mode.index] - f[k];
+            }
+        }
+        let mut gs = [*g; 4];
+        let mut fs = [*f; 4];
+        let mut point = p;
+        for stage in 1..4 {
+            // Slow states: p + h sum_j a_sj G_j (the last stage: the weights).
+            point = p;
+            let a: &[f64] = match stage {
+                1 => &[0.5],
+                2 => &[0.0, 0.75],
+                _ => &WEIGHTS,
+            };
+            for (j, &aj) in a.iter().enumerate() {
+                if aj != 0.0 {
+                    point += (h * aj) * gs[j];
+                }
+            }
+            // Fast states: the exponential solution, F extrapolated
+            // linearly from the step start through the last stage.
+            for (k, s) in steps.iter().enumerate() {
+                if let Some(s) = s {
+                    let reach = if stage == 1 {
+                        0.0
+                    } else {
+                        (fs[stage - 1][k] - f[k]) * (NODES[stage] / NODES[stage - 1])
+                    };
+                    let i = f[k] + reach * s.follow[stage] + s.weight[stage] * transient[k];
+                    point[s.mode.slow] -= s.mode.coupling * s.mode.tau * i;
+                    point[s.mode.index] = i;
+                }
+            }
+            let t_stage = if stage == 3 {
+                t_next
+            } else {
+                t + NODES[stage] * h
+            };
+            stats.rhs_evaluations += 1;
+            let (gk, fk) = system.quasi_static(t_stage, &point);
+            if !(finite(gk.as_slice()) && finite(&fk)) {
+                return None;
+            }
+            gs[stage] = gk;
+            fs[stage] = fk;
+        }
+        // The end: the last stage's point (FSAL), with the currents from
+        // the exact F there.
+        let mut x_new = point;
+        for (k, s) in steps.iter().enumerate() {
+            if let Some(s) = s {
+                x_new[s.mode.index] =
+                    f[k] + (fs[3][k] - f[k]) * s.follow[3] + s.decay[3] * transient[k];
+            }
+        }
+        if !finite(x_new.as_slice()) {
+            return None;
+        }
+        let st = &self.settings;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in (0..N).filter(|&i| !fast[i]) {
+            let mut e = 0.0;
+            for (k, w) in ERROR_WEIGHTS.iter().enumerate() {
+                e += w * gs[k][i];
+            }
+            let sc = st.atol[i] + st.rtol * x[i].abs().max(x_new[i].abs());
+            let r = h * e / sc;
+            sum += r * r;
+            count += 1;
+        }
+        let err = (sum / count.max(1) as f64).sqrt();
+        err.is_finite().then_some((x_new, gs[3], fs[3], err))
+    }
+
+    /// Starting step (Hairer-Nørsett-Wanner I, Sect. II.4) on the slow
+    /// states: `h0 = 0.01 |x|/|G|`, one explicit Euler step for the
+    /// second derivative, `h1 = (0.01 / max(|G|, |G'|))^(1/3)`; the result
+    /// `min(100 h0, h1)`, capped by `max_step` and the interval.
+    #[allow(clippy::too_many_arguments)]
+    fn initial_step<S: SplitSystem<N, M>, const M: usize>(
+        &self,
+        system: &S,
+        t: f64,
+        x: &SVector<f64, N>,
+        g: &SVector<f64, N>,
+        fast: &[bool; N],
+        span: f64,
+        stats: &mut Statistics,
+    ) -> f64 {
+        let s = &self.settings;
+        let norm = |v: &SVector<f64, N>| -> f64 {
+            let mut sum = 0.0;
+            for i in (0..N).filter(|&i| !fast[i]) {
+                let r = v[i] / (s.atol[i] + s.rtol * x[i].abs());
+                sum += r * r;
+            }
+            (sum / N as f64).sqrt()
+        };
+        let cap = s.max_step.min(span);
+        let (d0, d1) = (norm(x), norm(g));
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        }
+        .min(cap);
+        stats.rhs_evaluations += 1;
+        let (g1, _) = system.quasi_static(t + h0, &(x + g * h0));
+        let d2 = norm(&(g1 - g)) / h0;
+        let d12 = d1.max(d2);
+        let h1 = if d12 <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d12).powf(ERROR_EXPONENT)
+        };
+        let h = (100.0 * h0).min(h1).min(cap);
+        if h.is_finite() && h > 0.0 {
+            h
+        } else {
+            h0
+        }
+    }
+
+    /// Snapshot of the memory between calls (for FMU state save).
+    pub fn memory(&self) -> IntegratorMemory {
+        self.memory
+    }
+
+    /// Restores a snapshot from [`ExponentialSplit::memory`]; with the same
+    /// state and settings the continuation is bit-exact. Invalid values
+    /// mean "no history".
+    pub fn set_memory(&mut self, memory: IntegratorMemory) {
+        self.memory = memory;
+    }
+
+    /// Forgets the step-size history.
+    pub fn restart(&mut self) {
+        self.memory = IntegratorMemory::default();
+    }
+
+    /// Cumulative statistics since construction.
+    pub fn statistics(&self) -> Statistics {
+        self.statistics
+    }
+}
+
+/// `h_new / h` of the standard controller, `SAFETY err^(-1/(q+1))`, within
+/// `[MAX_SHRINK, MAX_GROWTH]`.
+fn growth(err: f64) -> f64 {
+    if err <= 0.0 {
+        return MAX_GROWTH;
+    }
+    (SAFETY / err.cbrt()).clamp(MAX_SHRINK, MAX_GROWTH)
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, c| ok & c.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The corrected transient weights integrate e^(-s/tau) exactly for
+    /// every h/tau, and tend to the plain decay for h << tau.
+    #[test]
+    fn transient_weights_integrate_the_decay_exactly() {
+        for r in [1e-6, 1e-3, 0.1, 1.0, 9.3, 93.0, 1e4] {
+            let mode = FastMode {
+                index: 0,
+                slow: 1,
+                coupling: 1.0,
+                tau: 1.0,
+            };
+            let s = ModeStep::new(mode, r);
+            let exact = -(-r).exp_m1() / r;
+            let got: f64 = (0..3).map(|k| WEIGHTS[k] * s.weight[k]).sum();
+            assert!((got - exact).abs() < 1e-14, "r {r}: {got} vs {exact}");
+            for k in 0..4 {
+                assert!((s.decay[k] - (-NODES[k] * r).exp()).abs() < 1e-15);
+                let y = NODES[k] * r;
+                let psi = if y == 0.0 {
+                    0.0
+                } else {
+                    1.0 + (-y).exp_m1() / y
+                };
+                assert!((s.follow[k] - psi).abs() < 1e-12 || k == 0, "{k} {r}");
+            }
+            if r < 1e-2 {
+                assert!((s.weight[1] - s.decay[1]).abs() < 1e-8);
+            }
+        }
+    }
+}
