@@ -28,7 +28,8 @@ struct Row {
     rtol: Option<f64>,
     seconds: f64,
     stats: Statistics,
-    /// Error against the same case at rtol 1e-12 (integration error only).
+    /// Error against the same case by Rodas4 at rtol 1e-12 (integration
+    /// error only).
     solver_error: f64,
     /// Error against the exact-input solution (integration + input holding
     /// or ramping).
@@ -114,7 +115,7 @@ impl Bench {
                 .zip(&mirror_traj)
                 .all(|(a, b)| a[0].to_bits() == b[0].to_bits() && a[1].to_bits() == b[1].to_bits());
         let solver_error = if solver_error {
-            let (reference, _) = self.fmu.run(signal, drive, h, Some(1e-12));
+            let reference = input_reference(&self.fmu.config, signal, Some(drive), h);
             let every = (GRID / h).round() as usize;
             let grid: Vec<_> = reference
                 .iter()
@@ -165,6 +166,19 @@ fn main() {
         // One run of one case, for valgrind --tool=callgrind: e.g.
         // TRMS_BENCH_PROFILE=step,held,0.01 (the loop runs 100 s / h times).
         let f: Vec<&str> = case.split(',').collect();
+        if f[0] == "pid" || f[0] == "peer-pid" || f[0] == "peer-held" {
+            // TRMS_BENCH_PROFILE=pid,0.01 | peer-pid,0.01 | peer-held,0.01
+            let h = f[1].parse().unwrap();
+            let peer = (f[0] != "pid").then(|| Fmu::load(&build_peer(&out_dir)));
+            let which = peer.as_ref().unwrap_or(&fmu);
+            let s = if f[0] == "peer-held" {
+                which.run(Signal::Sine, Drive::Held, h, None).1
+            } else {
+                which.pid(h, None).1
+            };
+            println!("{case}: {s} s");
+            return;
+        }
         let signal = if f[0] == "step" {
             Signal::Step
         } else {
@@ -256,6 +270,69 @@ fn main() {
         held.exact_error / secant.exact_error
     );
 
+    // Inputs that change at every communication point: the held sine and
+    // the PID loop, TRMS.fmu beside the plain RK4 C FMU (benches/peer),
+    // both through the same loader and loop, against Rodas4 at 1e-12 in the
+    // same loop.
+    let peer = Fmu::load(&build_peer(&out_dir));
+    println!("\n== inputs changing at every communication point: TRMS.fmu vs the RK4 peer (C, 0.25 ms substeps), 100 s, min of {reps} runs");
+    println!(
+        "{:<5} {:<8} {:>6} {:>12} {:>11} {:>12} {:>12} {:>14}",
+        "case", "FMU", "h", "real-time x", "us/doStep", "err 30 s", "err 100 s", "TRMS/peer speed"
+    );
+    let mut changing = Vec::new();
+    for h in [1e-2, 1e-3] {
+        for pid in [false, true] {
+            let reference = input_reference(
+                &bench.fmu.config,
+                Signal::Sine,
+                (!pid).then_some(Drive::Held),
+                h,
+            );
+            let mut times = [0.0; 2];
+            for (j, f) in [&bench.fmu, &peer].into_iter().enumerate() {
+                let reps = if h < 5e-3 { reps.div_ceil(2) } else { reps };
+                let mut best = f64::INFINITY;
+                let mut traj = Vec::new();
+                for _ in 0..reps.max(1) {
+                    let (tr, s) = if pid {
+                        f.pid(h, None)
+                    } else {
+                        f.run(Signal::Sine, Drive::Held, h, None)
+                    };
+                    best = best.min(s);
+                    traj = tr;
+                }
+                times[j] = best;
+                let e30 = max_error_until(&traj, &reference, h, 30.0);
+                let e100 = max_error_until(&traj, &reference, h, HORIZON);
+                let name = ["TRMS", "RK4 peer"][j];
+                let case = if pid { "pid" } else { "sine" };
+                let ratio = if j == 1 {
+                    format!("{:.2}x", times[1] / times[0])
+                } else {
+                    String::new()
+                };
+                println!(
+                    "{:<5} {:<8} {:>4}ms {:>12.0} {:>11.3} {:>12.1e} {:>12.1e} {:>14}",
+                    case,
+                    name,
+                    h * 1e3,
+                    HORIZON / best,
+                    best / (HORIZON / h) * 1e6,
+                    e30,
+                    e100,
+                    ratio
+                );
+                changing.push(format!(
+                    "{{\"case\":\"{case}\",\"fmu\":\"{name}\",\"h\":{h:e},\"seconds\":{best:e},\"rtf\":{:e},\"error_30s\":{e30:e},\"error_100s\":{e100:e}}}",
+                    HORIZON / best
+                ));
+            }
+        }
+    }
+    println!("(errors: max |d pitch|, |d yaw| over the communication points, rad, against the full plant by Rodas4 at rtol 1e-12 with the same held inputs or in the same closed loop; TRMS/peer speed = peer time / TRMS time, same process)");
+
     // The communication steps a master may pick for a target accuracy
     // (run.py matches scipy's tolerance to these errors).
     println!("\n== sine with slopes, default rtol: error against communication step");
@@ -309,14 +386,15 @@ fn main() {
 
     let list = |v: &[Row]| v.iter().map(Row::json).collect::<Vec<_>>().join(",\n  ");
     let json = format!(
-        "{{\"fmu\":\"{}\",\"reps\":{reps},\"reference_spread\":[{:e},{:e}],\"step_api_vs_library\":{:e},\n\"cases\":[\n  {}],\n\"ladder\":[\n  {}],\n\"work_precision\":[\n  {}]}}\n",
+        "{{\"fmu\":\"{}\",\"reps\":{reps},\"reference_spread\":[{:e},{:e}],\"step_api_vs_library\":{:e},\n\"cases\":[\n  {}],\n\"ladder\":[\n  {}],\n\"work_precision\":[\n  {}],\n\"changing_inputs\":[\n  {}]}}\n",
         path.display(),
         reference_spread[0],
         reference_spread[1],
         step_api_vs_lib,
         list(&rows),
         list(&ladder),
-        list(&wp)
+        list(&wp),
+        changing.join(",\n  ")
     );
     std::fs::write(out_dir.join("fmu.json"), json).unwrap();
     println!("\nwrote {}", out_dir.join("fmu.json").display());

@@ -31,6 +31,16 @@ pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
 /// not depend on how often the master looks.
 pub const MAX_LOOKAHEAD_STEP: f64 = 0.1;
 
+/// The longest step of the exponential split (the steps after an input
+/// change), s: 1/274 of the pitch pendulum's period. The split's error
+/// control (an order-2 estimate per step) lets the global error grow with
+/// the step where nothing else cuts it; measured on the seed paper's
+/// 1.5 V 0.16 Hz sine held at 50 ms against Rodas4 at 1e-12 (default
+/// rtol): no cap 2.7e-5 rad (1.46 steps per communication step), 25 ms
+/// 5.5e-6, 16.7 ms 2.4e-6, 12.5 ms 8.5e-7 (4.7). Communication steps of
+/// 10 ms or less are not affected.
+pub const MAX_SPLIT_STEP: f64 = 0.0125;
+
 /// Errors of the simulation layer.
 #[derive(Error, Debug, Clone, PartialEq)]
 pub enum SimulationError {
@@ -147,6 +157,34 @@ impl SplitSystem<STATES, 2> for PlantOde<'_> {
     }
 }
 
+/// The exponential split's last stage: the quasi-static rates and
+/// currents ([`Plant::quasi_static_rates`]) at the simulation's state, for
+/// the inputs `input` at that time. The next step after an input change
+/// starts from it, shifted to the new inputs
+/// ([`Plant::shift_quasi_static`]), instead of a new evaluation (first
+/// same as last across calls).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitStage {
+    /// The quasi-static rates.
+    pub rates: State,
+    /// The quasi-static currents, A.
+    pub currents: [f64; 2],
+    /// The (clamped) commands they were evaluated with.
+    pub input: Inputs,
+}
+
+impl SplitStage {
+    /// Whether every number is finite.
+    pub fn is_valid(&self) -> bool {
+        self.rates
+            .iter()
+            .chain(&self.currents)
+            .all(|v| v.is_finite())
+            && self.input.um.is_finite()
+            && self.input.ut.is_finite()
+    }
+}
+
 /// A plain-data copy of everything that determines the simulation's
 /// future: restoring it reproduces the trajectory to the last bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -167,6 +205,8 @@ pub struct Snapshot {
     pub integrator: IntegratorMemory,
     /// The exponential split's step-size memory (changing inputs).
     pub split: IntegratorMemory,
+    /// The split's last stage at `state`, if any.
+    pub split_stage: Option<SplitStage>,
     /// The integrator's cumulative counts.
     pub statistics: Statistics,
     /// The internal step that reaches past `time`, if any (see
@@ -185,7 +225,9 @@ pub struct Simulation {
     input: InputSignal,
     integrator: Rosenbrock<STATES>,
     /// The integrator of the steps after an input change (see `step`).
-    split: ExponentialSplit<STATES>,
+    split: ExponentialSplit<STATES, 2>,
+    /// The split's last stage at `state`, if the last step was the split's.
+    split_stage: Option<SplitStage>,
     statistics: Statistics,
     /// The last internal step, when it reaches past `time` (inputs held):
     /// `state` is its continuous extension at `time`, and integration
@@ -209,10 +251,11 @@ impl Simulation {
         }
         let settings = solver_settings(&plant, rtol)?;
         let integrator = Rosenbrock::new(settings)?;
-        let split = ExponentialSplit::new(settings)?;
+        let split = ExponentialSplit::new(split_settings(settings))?;
         Ok(Simulation {
             plant,
             split,
+            split_stage: None,
             time: t0,
             state: x0,
             input: InputSignal {
@@ -334,6 +377,7 @@ impl Simulation {
             input: self.input,
         };
         let mut stats = Statistics::default();
+        let stage = self.split_stage.take();
         if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
             self.state = ahead.at(t_end);
         } else if self.input.slope == [0.0, 0.0] && !self.input_changed {
@@ -341,15 +385,34 @@ impl Simulation {
                 .ahead
                 .as_ref()
                 .map_or((self.time, self.state), |a| (a.t1, a.x1));
-            let (ahead, call) =
-                self.integrator
-                    .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP)?;
+            let (ahead, call) = self
+                .integrator
+                .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP)
+                .inspect_err(|_| self.split_stage = stage)?;
             stats = call;
             self.state = ahead.at(t_end);
             self.ahead = Some(ahead);
         } else {
             let mut x = self.state;
-            stats = self.split.integrate(&ode, self.time, &mut x, t_end)?;
+            let now = self.input.at(self.time);
+            let first = stage.map(|s| {
+                self.plant
+                    .shift_quasi_static((s.rates, s.currents), &s.input, &now)
+            });
+            let (call, (rates, currents)) =
+                match self.split.integrate(&ode, self.time, &mut x, t_end, first) {
+                    Ok(done) => done,
+                    Err(e) => {
+                        self.split_stage = stage;
+                        return Err(e.into());
+                    }
+                };
+            stats = call;
+            self.split_stage = Some(SplitStage {
+                rates,
+                currents,
+                input: self.input.at(t_end),
+            });
             self.state = x;
             self.ahead = None;
             // Should the inputs now be held, Rodas4 continues from here
@@ -382,6 +445,7 @@ impl Simulation {
         self.plant = plant;
         self.integrator.restart();
         self.split.restart();
+        self.split_stage = None;
         self.ahead = None;
         self.input_changed = true;
         Ok(())
@@ -393,7 +457,7 @@ impl Simulation {
         let settings = solver_settings(&self.plant, rtol)?;
         self.integrator = Rosenbrock::new(settings)?;
         self.integrator.set_memory(memory);
-        self.split = ExponentialSplit::new(settings)?;
+        self.split = ExponentialSplit::new(split_settings(settings))?;
         self.split.set_memory(split);
         // The step past now was made at the old tolerance.
         self.ahead = None;
@@ -463,6 +527,7 @@ impl Simulation {
             input: self.input,
             integrator: self.integrator.memory(),
             split: self.split.memory(),
+            split_stage: self.split_stage,
             statistics: self.statistics,
             ahead: self.ahead,
             input_changed: self.input_changed,
@@ -496,10 +561,31 @@ impl Simulation {
         sim.input = snapshot.input;
         sim.integrator.set_memory(snapshot.integrator);
         sim.split.set_memory(snapshot.split);
+        if let Some(stage) = &snapshot.split_stage {
+            if !stage.is_valid() {
+                return Err(SimulationError::InvalidSnapshot(
+                    "its last stage of the split integrator is not finite",
+                ));
+            }
+        }
+        sim.split_stage = snapshot.split_stage;
         sim.statistics = snapshot.statistics;
         sim.ahead = snapshot.ahead;
         sim.input_changed = snapshot.input_changed;
         Ok(sim)
+    }
+}
+
+/// The exponential split's settings: the integrator's, with steps of at
+/// most [`MAX_SPLIT_STEP`].
+fn split_settings(settings: SolverSettings<STATES>) -> SolverSettings<STATES> {
+    let cap = std::env::var("TRMS_CAP")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(MAX_SPLIT_STEP);
+    SolverSettings {
+        max_step: cap,
+        ..settings
     }
 }
 

@@ -9,74 +9,9 @@
 #[path = "../benches/common/closed_loop.rs"]
 mod closed_loop;
 
-use closed_loop::Controller;
-use trms::plant::{index, Effect, Effects, Inputs, Parameters, Plant, State, STATES};
+use closed_loop::{Controller, Reference};
+use trms::plant::{index, Effect, Effects, Parameters, Plant};
 use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
-use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
-
-/// The plant with inputs `u0 + slope (t - t0)` over one step.
-struct Ramp<'a> {
-    plant: &'a Plant,
-    u0: [f64; 2],
-    slope: [f64; 2],
-    t0: f64,
-}
-
-impl Ramp<'_> {
-    fn u(&self, t: f64) -> Inputs {
-        let c = |k: usize| (self.u0[k] + self.slope[k] * (t - self.t0)).clamp(-2.5, 2.5);
-        Inputs { um: c(0), ut: c(1) }
-    }
-}
-
-impl OdeSystem<STATES> for Ramp<'_> {
-    fn rhs(&self, t: f64, x: &State) -> State {
-        self.plant.derivatives(x, &self.u(t))
-    }
-    fn jacobian(&self, t: f64, x: &State, _: &State) -> nalgebra::SMatrix<f64, STATES, STATES> {
-        self.plant.jacobian(x, &self.u(t))
-    }
-}
-
-/// The reference: Rodas4 on the full plant at rtol 1e-12, one exact
-/// landing per communication step.
-struct Reference {
-    plant: Plant,
-    solver: Rosenbrock<STATES>,
-    x: State,
-}
-
-impl Reference {
-    fn new(plant: Plant) -> Self {
-        Self::with(plant, 1e-12)
-    }
-
-    fn with(plant: Plant, rtol: f64) -> Self {
-        let b = plant.beam();
-        let p = plant.parameters();
-        let scale = State::from([1.0, 1.0, b.iy, b.iz, 10.0 * p.Jmrz, 10.0 * p.Jtry, 1.0, 1.0]);
-        let solver = Rosenbrock::new(SolverSettings {
-            rtol,
-            atol: scale * rtol,
-            max_step: f64::INFINITY,
-            max_steps_per_call: 10_000_000,
-        })
-        .unwrap();
-        let x = plant.rest_state();
-        Reference { plant, solver, x }
-    }
-
-    fn step(&mut self, t: f64, h: f64, u: [f64; 2], slope: [f64; 2]) {
-        let ode = Ramp {
-            plant: &self.plant,
-            u0: u,
-            slope,
-            t0: t,
-        };
-        self.solver.restart();
-        self.solver.integrate(&ode, t, &mut self.x, t + h).unwrap();
-    }
-}
 
 /// How the inputs are chosen at each communication point.
 #[derive(Clone, Copy, Debug)]
@@ -97,25 +32,37 @@ enum Drive {
 #[derive(Debug)]
 struct Deviation {
     angle: f64,
-    angle_30s: f64,
     rotor: f64,
     current: f64,
     steps_per_cs: f64,
 }
 
 fn run(effects: Effects, drive: Drive, h: f64, duration: f64) -> Deviation {
-    run_at(effects, drive, h, duration, DEFAULT_TOLERANCE)
+    run_with(
+        Parameters::default(),
+        effects,
+        drive,
+        h,
+        duration,
+        DEFAULT_TOLERANCE,
+    )
 }
 
-fn run_at(effects: Effects, drive: Drive, h: f64, duration: f64, rtol: f64) -> Deviation {
-    let plant = Plant::new(Parameters::default(), effects).unwrap();
+fn run_with(
+    parameters: Parameters,
+    effects: Effects,
+    drive: Drive,
+    h: f64,
+    duration: f64,
+    rtol: f64,
+) -> Deviation {
+    let plant = Plant::new(parameters, effects).unwrap();
     let mut reference = Reference::new(plant.clone());
     let mut sim = Simulation::at_rest(plant, rtol).unwrap();
     let (mut pid_sim, mut pid_ref) = (Controller::default(), Controller::default());
     let n = (duration / h).round() as usize;
     let mut d = Deviation {
         angle: 0.0,
-        angle_30s: 0.0,
         rotor: 0.0,
         current: 0.0,
         steps_per_cs: 0.0,
@@ -151,9 +98,6 @@ fn run_at(effects: Effects, drive: Drive, h: f64, duration: f64, rtol: f64) -> D
             .abs()
             .max((x[index::PSI] - r[index::PSI]).abs());
         d.angle = d.angle.max(angle);
-        if t + h <= 30.0 + 1e-9 {
-            d.angle_30s = d.angle_30s.max(angle);
-        }
         for (j, (hi, ii)) in [(index::H_M, index::I_M), (index::H_T, index::I_T)]
             .into_iter()
             .enumerate()
@@ -174,13 +118,144 @@ fn effects(inductance: bool) -> Effects {
     Effects::default().with(Effect::ArmatureInductance, inductance)
 }
 
-#[test]
-fn explore() {
-    for h in [1e-3, 1e-2, 5e-2] {
-        for ind in [true, false] {
-            let t0 = std::time::Instant::now();
-            let d = run(effects(ind), Drive::Pid, h, 30.0);
-            println!("pid h {h} ind {ind}: {d:?} {:?}", t0.elapsed());
+/// The seed paper's sine cases (tests/python/test_sine_cases.py):
+/// (Um amplitude V, frequency Hz), (Ut likewise).
+const SEED_CASES: [((f64, f64), (f64, f64)); 5] = [
+    ((1.5, 0.16), (0.0, 0.16)),
+    ((0.0, 0.08), (0.6, 0.08)),
+    ((0.8, 0.05), (0.5, 0.05)),
+    ((1.0, 0.02), (0.0, 0.02)),
+    ((2.5, 1.0), (2.5, 1.0)),
+];
+
+/// The issue's bounds for inputs that change at every communication
+/// point: angles 1e-5 rad, rotor momenta 1e-5 relative, currents at the
+/// communication points 1e-4 A.
+fn assert_within_bounds(what: &str, d: &Deviation) {
+    println!("{what}: {d:?}");
+    assert!(d.angle < 1e-5, "{what}: angles off by {:e} rad", d.angle);
+    assert!(
+        d.rotor < 1e-5,
+        "{what}: rotors off by {:e} (relative)",
+        d.rotor
+    );
+    assert!(
+        d.current < 1e-4,
+        "{what}: currents off by {:e} A",
+        d.current
+    );
+}
+
+/// Every seed case at communication step `h` over `duration` s, with and
+/// without armature inductance, with and without input derivatives.
+fn seed_cases(h: f64, duration: f64) {
+    for (um, ut) in SEED_CASES {
+        for inductance in [true, false] {
+            for slopes in [false, true] {
+                let d = run(
+                    effects(inductance),
+                    Drive::Sine { um, ut, slopes },
+                    h,
+                    duration,
+                );
+                let what =
+                    format!("Um {um:?} Ut {ut:?} h {h} inductance {inductance} slopes {slopes}");
+                assert_within_bounds(&what, &d);
+            }
         }
+    }
+}
+
+#[test]
+fn seed_sine_cases_at_1_ms() {
+    seed_cases(1e-3, 2.0);
+}
+
+#[test]
+fn seed_sine_cases_at_10_ms() {
+    seed_cases(1e-2, 20.0);
+}
+
+#[test]
+fn seed_sine_cases_at_50_ms() {
+    seed_cases(5e-2, 40.0);
+}
+
+/// The PID loop: both loops (the simulation's and the reference's) read
+/// their own angles, so differences grow with the loop's sensitivity.
+/// Bound: 1e-5 rad over the first 30 s at 1 ms (run for 10 s, the
+/// reference is costly there) and 10 ms, the issue's target. At 50 ms it
+/// is met with inductance (8.4e-6 rad) and just missed without (1.1e-5
+/// rad, docs/benchmarks.md): the loop amplifies the integration's error
+/// about 10x in 30 s there; the bound at 50 ms, 1e-4 rad, catches a
+/// regression.
+#[test]
+fn pid_loop_agrees_with_the_reference() {
+    for (h, duration) in [(1e-3, 10.0), (1e-2, 30.0), (5e-2, 30.0)] {
+        for inductance in [true, false] {
+            let d = run(effects(inductance), Drive::Pid, h, duration);
+            println!("PID h {h} inductance {inductance}: {d:?}");
+            let bound = if h > 0.02 { 1e-4 } else { 1e-5 };
+            assert!(d.angle < bound, "PID h {h} inductance {inductance}: {d:?}");
+            assert!(d.current < 30.0 * bound && d.rotor < 10.0 * bound, "{d:?}");
+        }
+    }
+}
+
+/// A slow armature (La x 100: tau = 10.75 ms, about the communication
+/// step) is no boundary layer: the split's exponential formulas must then
+/// be accurate with the transient resolved, not only decayed. At 1 ms the
+/// issue's bounds hold; at 10 ms (tau = h) the rotors are off by 3.5e-5
+/// relative and the currents by 1.2e-4 A (a known limitation, in the
+/// notes), so only the angles are held to 1e-5 rad there.
+#[test]
+fn slow_armature_agrees_with_the_reference() {
+    let mut p = Parameters::default();
+    p.Lam *= 100.0;
+    p.Lat *= 100.0;
+    let drive = Drive::Sine {
+        um: (2.5, 1.0),
+        ut: (2.5, 1.0),
+        slopes: false,
+    };
+    let d = run_with(p, effects(true), drive, 1e-2, 5.0, DEFAULT_TOLERANCE);
+    println!("La x 100, h 0.01: {d:?}");
+    assert!(
+        d.angle < 1e-5 && d.rotor < 1e-4 && d.current < 1e-3,
+        "{d:?}"
+    );
+    let d = run_with(p, effects(true), drive, 1e-3, 5.0, DEFAULT_TOLERANCE);
+    assert_within_bounds("La x 100, h 0.001", &d);
+}
+
+/// Internal steps (and right-hand sides) per communication step for the
+/// held 1 Hz 2.5 V sine, the case of issue 9: with Rodas4 resolving each
+/// jump's transient it was 15.8 steps (94.6 rhs) at 10 ms and 7.3 (43.7)
+/// at 1 ms. The split takes about one step of 3 evaluations (first same
+/// as last across calls).
+#[test]
+fn held_sine_takes_about_one_step_per_communication_step() {
+    for (h, max_steps, max_rhs) in [(1e-2, 1.15, 3.5), (1e-3, 1.01, 3.05)] {
+        let plant = Plant::new(Parameters::default(), Effects::default()).unwrap();
+        let mut sim = Simulation::at_rest(plant, DEFAULT_TOLERANCE).unwrap();
+        let n = (20.0 / h) as usize;
+        for k in 0..n {
+            let u = 2.5 * (2.0 * std::f64::consts::PI * k as f64 * h).sin();
+            sim.set_inputs(u, u).unwrap();
+            sim.step(h).unwrap();
+        }
+        let s = sim.statistics();
+        let (steps, rhs) = (
+            s.steps as f64 / n as f64,
+            s.rhs_evaluations as f64 / n as f64,
+        );
+        println!(
+            "h {h}: {steps:.4} steps, {rhs:.3} rhs, {} rejected per cs",
+            s.rejected as f64 / n as f64
+        );
+        assert!(
+            steps <= max_steps && rhs <= max_rhs,
+            "h {h}: {steps} steps, {rhs} rhs per cs"
+        );
     }
 }

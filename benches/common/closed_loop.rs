@@ -16,6 +16,9 @@
 
 #![allow(dead_code)]
 
+use trms::plant::{Inputs, Plant, State, STATES};
+use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
+
 /// The amplifiers' command range, V.
 pub const LIMIT: f64 = 2.5;
 /// Derivative filter time constant, s.
@@ -118,5 +121,73 @@ impl Controller {
             self.pitch.command(pitch_reference(t) - pitch, h),
             self.yaw.command(yaw_reference(t) - yaw, h),
         ]
+    }
+}
+
+/// The plant with inputs `u0 + slope (t - t0)` over one step.
+struct Ramp<'a> {
+    plant: &'a Plant,
+    u0: [f64; 2],
+    slope: [f64; 2],
+    t0: f64,
+}
+
+impl Ramp<'_> {
+    fn u(&self, t: f64) -> Inputs {
+        let c = |k: usize| (self.u0[k] + self.slope[k] * (t - self.t0)).clamp(-2.5, 2.5);
+        Inputs { um: c(0), ut: c(1) }
+    }
+}
+
+impl OdeSystem<STATES> for Ramp<'_> {
+    fn rhs(&self, t: f64, x: &State) -> State {
+        self.plant.derivatives(x, &self.u(t))
+    }
+    fn jacobian(&self, t: f64, x: &State, _: &State) -> nalgebra::SMatrix<f64, STATES, STATES> {
+        self.plant.jacobian(x, &self.u(t))
+    }
+}
+
+/// The reference: Rodas4 on the full plant at rtol 1e-12, one exact
+/// landing per communication step.
+pub struct Reference {
+    plant: Plant,
+    pub solver: Rosenbrock<STATES>,
+    /// The state after the last step.
+    pub x: State,
+}
+
+impl Reference {
+    /// At rest, rtol 1e-12.
+    pub fn new(plant: Plant) -> Self {
+        Self::with(plant, 1e-12)
+    }
+
+    /// At rest, at `rtol`.
+    pub fn with(plant: Plant, rtol: f64) -> Self {
+        let b = plant.beam();
+        let p = plant.parameters();
+        let scale = State::from([1.0, 1.0, b.iy, b.iz, 10.0 * p.Jmrz, 10.0 * p.Jtry, 1.0, 1.0]);
+        let solver = Rosenbrock::new(SolverSettings {
+            rtol,
+            atol: scale * rtol,
+            max_step: f64::INFINITY,
+            max_steps_per_call: 10_000_000,
+        })
+        .unwrap();
+        let x = plant.rest_state();
+        Reference { plant, solver, x }
+    }
+
+    /// One communication step from `t` with inputs `u + slope (s - t)`.
+    pub fn step(&mut self, t: f64, h: f64, u: [f64; 2], slope: [f64; 2]) {
+        let ode = Ramp {
+            plant: &self.plant,
+            u0: u,
+            slope,
+            t0: t,
+        };
+        self.solver.restart();
+        self.solver.integrate(&ode, t, &mut self.x, t + h).unwrap();
     }
 }

@@ -5,6 +5,8 @@
 
 #![allow(dead_code)]
 
+pub mod closed_loop;
+
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -331,6 +333,68 @@ impl Fmu {
         (out, elapsed)
     }
 
+    /// The PID closed loop ([`closed_loop::Controller`]) over [`HORIZON`]
+    /// at communication step `h`: after each fmi2DoStep, fmi2GetReal(pitch,
+    /// yaw), the controller, fmi2SetReal(Um, Ut) before the next. Returns
+    /// (pitch, yaw) after every step and the wall time of the loop
+    /// (controller included: a few ns), s.
+    pub fn pid(&self, h: f64, rtol: Option<f64>) -> (Vec<[f64; 2]>, f64) {
+        let n = (HORIZON / h).round() as usize;
+        let mut out = vec![[0.0f64; 2]; n];
+        let callbacks = Fmi2CallbackFunctions {
+            logger: Some(logger()),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        };
+        let ok = |s: Fmi2Status, what: &str| assert!(s <= Fmi2Status::Warning, "{what}: {s:?}");
+        let inputs = [self.vr[0], self.vr[1]];
+        let outputs = [self.vr[2], self.vr[3]];
+        let mut controller = closed_loop::Controller::default();
+        // SAFETY: the FMI 2.0 calling sequence with valid pointers.
+        unsafe {
+            let c = (self.instantiate)(
+                c"trms-bench".as_ptr(),
+                fmi2_type::CO_SIMULATION,
+                self.guid.as_ptr(),
+                self.resources.as_ptr() as *const c_char,
+                &callbacks,
+                FMI2_FALSE,
+                FMI2_FALSE,
+            );
+            assert!(!c.is_null(), "fmi2Instantiate failed");
+            let tol = (rtol.is_some() as i32, rtol.unwrap_or(0.0));
+            ok((self.setup)(c, tol.0, tol.1, 0.0, FMI2_FALSE, 0.0), "setup");
+            ok((self.enter_init)(c), "enter init");
+            ok((self.exit_init)(c), "exit init");
+            let mut y = [0.0f64; 2];
+            ok(
+                (self.get_real)(c, outputs.as_ptr(), 2, y.as_mut_ptr()),
+                "fmi2GetReal",
+            );
+            let start = Instant::now();
+            for (k, o) in out.iter_mut().enumerate() {
+                let t = k as f64 * h;
+                let u = controller.commands(t, y[0], y[1], h);
+                ok(
+                    (self.set_real)(c, inputs.as_ptr(), 2, u.as_ptr()),
+                    "fmi2SetReal",
+                );
+                ok((self.do_step)(c, t, h, FMI2_TRUE), "fmi2DoStep");
+                ok(
+                    (self.get_real)(c, outputs.as_ptr(), 2, y.as_mut_ptr()),
+                    "fmi2GetReal",
+                );
+                *o = y;
+            }
+            let elapsed = start.elapsed().as_secs_f64();
+            ok((self.terminate)(c), "terminate");
+            (self.free)(c);
+            (out, elapsed)
+        }
+    }
+
     /// The minimum wall time of `reps` runs (and the last trajectory).
     pub fn timed(
         &self,
@@ -488,4 +552,76 @@ pub fn fmu_path() -> PathBuf {
     std::env::var_os("TRMS_FMU")
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmu/TRMS.fmu"))
+}
+
+/// The reference of a case: the full plant by Rodas4 at rtol 1e-12 between
+/// the same inputs as the FMU gets at every communication step `h` (held or
+/// ramped: `drive`), or, with `drive = None`, in the same PID closed loop.
+/// Independent of the FMU's integration after input changes (the
+/// exponential split) and of its stepping past communication points.
+pub fn input_reference(
+    config: &Config,
+    signal: Signal,
+    drive: Option<Drive>,
+    h: f64,
+) -> Vec<[f64; 2]> {
+    let plant = config.plant().expect("valid config");
+    let mut r = closed_loop::Reference::new(plant);
+    let mut controller = closed_loop::Controller::default();
+    let n = (HORIZON / h).round() as usize;
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let t = k as f64 * h;
+        let (u, slope) = match drive {
+            None => (controller.commands(t, r.x[0], r.x[1], h), [0.0; 2]),
+            Some(d) => (signal.value(t), d.slope(signal, t, h).unwrap_or([0.0; 2])),
+        };
+        r.step(t, h, u, slope);
+        out.push([r.x[0], r.x[1]]);
+    }
+    out
+}
+
+/// Max over every communication point up to `until` s of max(|d pitch|,
+/// |d yaw|), rad (both trajectories at the same step `h`).
+pub fn max_error_until(traj: &[[f64; 2]], reference: &[[f64; 2]], h: f64, until: f64) -> f64 {
+    let n = ((until / h).round() as usize).min(traj.len());
+    traj[..n]
+        .iter()
+        .zip(reference)
+        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// Builds the peer FMU (benches/peer: MODEL.md in C, fixed-step RK4 with
+/// 0.25 ms substeps) with the system C compiler (`CC`, default `cc`) and
+/// packages it like TRMS.fmu (modelDescription.xml and
+/// binaries/linux64/TRMS_RK4.so in a zip) at `dir`/TRMS_RK4.fmu.
+pub fn build_peer(dir: &Path) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/peer");
+    let build = tempfile::tempdir().expect("temp dir");
+    let so = build.path().join("TRMS_RK4.so");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let status = std::process::Command::new(&cc)
+        .args(["-O2", "-shared", "-fPIC", "-o"])
+        .arg(&so)
+        .arg(src.join("trms_rk4.c"))
+        .arg("-lm")
+        .status()
+        .unwrap_or_else(|e| panic!("{cc}: {e} (the peer needs a C compiler)"));
+    assert!(status.success(), "{cc} failed on benches/peer/trms_rk4.c");
+    let fmu = dir.join("TRMS_RK4.fmu");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    zip.start_file("modelDescription.xml", options).unwrap();
+    std::io::Write::write_all(
+        &mut zip,
+        &std::fs::read(src.join("modelDescription.xml")).unwrap(),
+    )
+    .unwrap();
+    zip.start_file("binaries/linux64/TRMS_RK4.so", options)
+        .unwrap();
+    std::io::Write::write_all(&mut zip, &std::fs::read(&so).unwrap()).unwrap();
+    zip.finish().unwrap();
+    fmu
 }

@@ -27,7 +27,7 @@
 use thiserror::Error;
 
 use crate::plant::{Effects, Inputs, State, PARAMETERS, STATES};
-use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot};
+use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot, SplitStage};
 use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
 use super::instance::{MachineState, Settings};
@@ -199,10 +199,11 @@ impl Saved {
     /// snapshot (parameters as above, effect bits, rtol, time, the 8
     /// states, input values, slopes, reference time, the Rodas4 and then the
     /// exponential split's memory, each next/previous step and previous
-    /// error, the 5 statistics counters
+    /// error, the split's last stage present u8 and then its 8 rates, 2
+    /// currents and 2 commands, the 5 statistics counters
     /// u64, input-changed u8, internal step past the time present u8 and
     /// then its t0, t1 and 4 x 8 values x0, x1, d2, d3). Format version 2
-    /// added the last two fields, version 3 the split's memory.
+    /// added the last two fields, version 3 the split's memory and last stage.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -236,6 +237,13 @@ impl Saved {
             }
             for m in [&n.integrator, &n.split] {
                 for x in [m.next_step, m.previous_step, m.previous_error] {
+                    w.f64(x);
+                }
+            }
+            w.bool(n.split_stage.is_some());
+            if let Some(st) = &n.split_stage {
+                write_state(w, &st.rates);
+                for x in [st.currents[0], st.currents[1], st.input.um, st.input.ut] {
                     w.f64(x);
                 }
             }
@@ -311,6 +319,18 @@ impl Saved {
             };
             let integrator = memory()?;
             let split = memory()?;
+            let split_stage = if r.bool()? {
+                Some(SplitStage {
+                    rates: read_state(r)?,
+                    currents: [r.f64()?, r.f64()?],
+                    input: Inputs {
+                        um: r.f64()?,
+                        ut: r.f64()?,
+                    },
+                })
+            } else {
+                None
+            };
             let statistics = Statistics {
                 steps: r.u64()?,
                 rejected: r.u64()?,
@@ -340,6 +360,7 @@ impl Saved {
                 input,
                 integrator,
                 split,
+                split_stage,
                 statistics,
                 ahead,
                 input_changed,

@@ -48,6 +48,33 @@ impl Plant {
         dx[I_T] = 0.0;
         (dx, quasi_static)
     }
+
+    /// [`Plant::quasi_static_rates`] at the same state after the commands
+    /// change from `before` to `after`, from their values before: only the
+    /// motor voltages move, and with them `F` by `dV/Ra` and the rotor
+    /// rates by `Ka dV/Ra` (the rates depend on the commands through the
+    /// currents alone). Lets the integrator start a step after an input
+    /// change from the last stage of the step before (first same as last)
+    /// instead of a new evaluation.
+    pub fn shift_quasi_static(
+        &self,
+        (rates, currents): (State, [f64; 2]),
+        before: &Inputs,
+        after: &Inputs,
+    ) -> (State, [f64; 2]) {
+        let (mut rates, mut currents) = (rates, currents);
+        let change = [(before.um, after.um, H_M, 0), (before.ut, after.ut, H_T, 1)];
+        for (b, a, h, k) in change {
+            if a != b {
+                let m = &self.motor[k];
+                let g = &self.gain[k];
+                let di = (g.voltage(a) - g.voltage(b)) / m.resistance;
+                currents[k] += di;
+                rates[h] += m.torque_constant * di;
+            }
+        }
+        (rates, currents)
+    }
 }
 
 #[cfg(test)]
@@ -92,5 +119,19 @@ mod tests {
         )
         .unwrap();
         assert_eq!(off.armature_modes(), [None, None]);
+        // The shifted values are those evaluated at the new commands.
+        let v = Inputs { um: -0.4, ut: 2.5 };
+        let (gs, fs) = plant.shift_quasi_static((g, f), &u, &v);
+        let (ge, fe) = plant.quasi_static_rates(&x, &v);
+        for k in 0..8 {
+            assert!(
+                (gs[k] - ge[k]).abs() <= 1e-15 * ge[k].abs().max(1e-3),
+                "{k}"
+            );
+        }
+        for k in 0..2 {
+            assert!((fs[k] - fe[k]).abs() < 1e-14 * fe[k].abs().max(1.0));
+            assert!((fs[k] - f[k]).abs() > 0.1);
+        }
     }
 }

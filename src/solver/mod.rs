@@ -17,7 +17,7 @@ mod split;
 mod tableau;
 
 pub use rosenbrock::{DenseStep, Rosenbrock};
-pub use split::{ExponentialSplit, FastMode, SplitSystem};
+pub use split::{ExponentialSplit, FastMode, QuasiStatic, SplitSystem};
 
 /// Lower floor (in units of the variable) inside the finite-difference
 /// increment `sqrt(eps * max(FD_FLOOR, |v|))`, as in Hairer's `radau5.f`

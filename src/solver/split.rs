@@ -98,15 +98,22 @@ const MIN_STEP_ULPS: f64 = 10.0;
 /// The exponential split integrator (see the module documentation):
 /// settings, step-size memory between calls, cumulative statistics.
 #[derive(Clone, Debug)]
-pub struct ExponentialSplit<const N: usize> {
+pub struct ExponentialSplit<const N: usize, const M: usize> {
     settings: SolverSettings<N>,
     memory: IntegratorMemory,
     statistics: Statistics,
+    /// The modes' step scalars for the last step size (a pure function of
+    /// `h` and the modes: caching it changes no result; a co-simulation
+    /// repeats the same step size).
+    cache: Option<(f64, [Option<ModeStep>; M])>,
 }
+
+/// The quasi-static rates and values at a state ([`SplitSystem::quasi_static`]).
+pub type QuasiStatic<const N: usize, const M: usize> = (SVector<f64, N>, [f64; M]);
 
 /// The scalars of one fast mode in one step of `r = h/tau` time
 /// constants, at the four nodes.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct ModeStep {
     mode: FastMode,
     /// `e^(-c r)`.
@@ -163,7 +170,7 @@ impl ModeStep {
 type Attempt<const N: usize, const M: usize> =
     Option<(SVector<f64, N>, SVector<f64, N>, [f64; M], f64)>;
 
-impl<const N: usize> ExponentialSplit<N> {
+impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
     /// An integrator with validated `settings`, no history, zero counts.
     pub fn new(settings: SolverSettings<N>) -> Result<Self, SolverError> {
         settings.validate()?;
@@ -171,44 +178,66 @@ impl<const N: usize> ExponentialSplit<N> {
             settings,
             memory: IntegratorMemory::default(),
             statistics: Statistics::default(),
+            cache: None,
         })
     }
 
     /// Integrates from `(t0, x)` exactly to `t_end`, writing the result
     /// into `x`; on error `x` and the memory are unchanged. Allocates
-    /// nothing. The counts of the call are returned (`rhs_evaluations`
-    /// counts calls of [`SplitSystem::quasi_static`]; no Jacobian, no LU).
-    pub fn integrate<S: SplitSystem<N, M>, const M: usize>(
+    /// nothing. `first`: [`SplitSystem::quasi_static`] at `(t0, x)` if the
+    /// caller has it (the last stage of its previous call, FSAL), else it
+    /// is evaluated. Returns the counts of the call (`rhs_evaluations`
+    /// counts calls of [`SplitSystem::quasi_static`]; no Jacobian, no LU)
+    /// and the quasi-static rates at the end (the next call's `first`).
+    pub fn integrate<S: SplitSystem<N, M>>(
         &mut self,
         system: &S,
         t0: f64,
         x: &mut SVector<f64, N>,
         t_end: f64,
-    ) -> Result<Statistics, SolverError> {
-        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+        first: Option<QuasiStatic<N, M>>,
+    ) -> Result<(Statistics, QuasiStatic<N, M>), SolverError> {
+        if !(t0.is_finite() && t_end.is_finite() && t_end > t0) {
             return Err(SolverError::InvalidInterval { t0, t_end });
         }
         let mut stats = Statistics::default();
-        if t_end == t0 {
-            return Ok(stats);
-        }
         let mut memory = self.memory;
-        let result = self.run(system, t0, *x, t_end, &mut memory, &mut stats);
+        let result = self.run(system, t0, *x, t_end, first, &mut memory, &mut stats);
         self.statistics += stats;
-        *x = result?;
+        let (x_end, last) = result?;
+        *x = x_end;
         self.memory = memory;
-        Ok(stats)
+        Ok((stats, last))
     }
 
-    fn run<S: SplitSystem<N, M>, const M: usize>(
-        &self,
+    /// The modes' step scalars for a step `h`, from the cache when `h` is
+    /// the last one seen.
+    fn mode_steps(&mut self, modes: &[Option<FastMode>; M], h: f64) -> [Option<ModeStep>; M] {
+        if let Some((hc, steps)) = &self.cache {
+            let same = steps
+                .iter()
+                .zip(modes)
+                .all(|(s, m)| s.map(|s| s.mode) == *m);
+            if *hc == h && same {
+                return *steps;
+            }
+        }
+        let steps = modes.map(|m| m.map(|m| ModeStep::new(m, h)));
+        self.cache = Some((h, steps));
+        steps
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run<S: SplitSystem<N, M>>(
+        &mut self,
         system: &S,
         t0: f64,
         x0: SVector<f64, N>,
         t_end: f64,
+        first: Option<QuasiStatic<N, M>>,
         memory: &mut IntegratorMemory,
         stats: &mut Statistics,
-    ) -> Result<SVector<f64, N>, SolverError> {
+    ) -> Result<(SVector<f64, N>, QuasiStatic<N, M>), SolverError> {
         let modes = system.fast_modes();
         let mut fast = [false; N];
         for mode in modes.iter().flatten() {
@@ -220,8 +249,10 @@ impl<const N: usize> ExponentialSplit<N> {
         if !finite(x.as_slice()) {
             return Err(SolverError::NonFiniteState { t });
         }
-        stats.rhs_evaluations += 1;
-        let (mut g, mut f) = system.quasi_static(t, &x);
+        let (mut g, mut f) = first.unwrap_or_else(|| {
+            stats.rhs_evaluations += 1;
+            system.quasi_static(t, &x)
+        });
         if !(finite(g.as_slice()) && finite(&f)) {
             return Err(SolverError::NonFiniteState { t });
         }
@@ -250,26 +281,29 @@ impl<const N: usize> ExponentialSplit<N> {
                     return Err(SolverError::StepSizeTooSmall { t, h: h_try });
                 }
                 let t_next = if last { t_end } else { t + h_try };
-                match self.attempt(system, t, &x, &g, &f, h_try, t_next, &modes, &fast, stats) {
+                let steps = self.mode_steps(&modes, h_try);
+                match self.attempt(system, t, &x, &g, &f, h_try, t_next, &steps, &fast, stats) {
                     Some((x_new, g_new, f_new, err)) if err <= 1.0 => {
                         stats.steps += 1;
-                        let mut h_new = h_try * growth(err);
-                        if rejected {
-                            h_new = h_new.min(h_try);
-                        }
                         memory.previous_step = h_try;
                         memory.previous_error = err;
                         // A step shortened only to meet t_end says nothing
-                        // against the longer proposal: keep it.
-                        h = if h_try < h && !rejected {
-                            h_new.max(h)
+                        // against the longer proposal: keep it (without
+                        // the root when even the largest growth stays
+                        // below it, as at 1 ms communication steps).
+                        h = if rejected {
+                            (h_try * growth(err)).min(h_try)
+                        } else if h_try < h && h_try * MAX_GROWTH <= h {
+                            h
+                        } else if h_try < h {
+                            (h_try * growth(err)).max(h)
                         } else {
-                            h_new
+                            h_try * growth(err)
                         };
                         (t, x, g, f) = (t_next, x_new, g_new, f_new);
                         if last || t >= t_end {
                             memory.next_step = h;
-                            return Ok(x);
+                            return Ok((x, (g, f)));
                         }
                         break;
                     }
@@ -285,7 +319,7 @@ impl<const N: usize> ExponentialSplit<N> {
     /// One step of size `h` from `(t, x)` with `g, f = quasi_static(t, x)`,
     /// its last stage at `t_next`.
     #[allow(clippy::too_many_arguments)]
-    fn attempt<S: SplitSystem<N, M>, const M: usize>(
+    fn attempt<S: SplitSystem<N, M>>(
         &self,
         system: &S,
         t: f64,
@@ -294,11 +328,10 @@ impl<const N: usize> ExponentialSplit<N> {
         f: &[f64; M],
         h: f64,
         t_next: f64,
-        modes: &[Option<FastMode>; M],
+        steps: &[Option<ModeStep>; M],
         fast: &[bool; N],
         stats: &mut Statistics,
     ) -> Attempt<N, M> {
-        let steps = modes.map(|m| m.map(|m| ModeStep::new(m, h)));
         // p = x + coupling tau i on the driven slow states.
         let mut p = *x;
         let mut transient = [0.0; M];
@@ -344,12 +377,12 @@ impl<const N: usize> ExponentialSplit<N> {
                 t + NODES[stage] * h
             };
             stats.rhs_evaluations += 1;
-            let (gk, fk) = system.quasi_static(t_stage, &point);
-            if !(finite(gk.as_slice()) && finite(&fk)) {
-                return None;
-            }
-            gs[stage] = gk;
-            fs[stage] = fk;
+            // No check here: every stage's rates enter the error estimate
+            // with a non-zero weight and every F the next stage's point or
+            // the end's currents, so a non-finite value makes the
+            // estimate or the end state non-finite (checked below), and the
+            // last stage's values are checked before they are returned.
+            (gs[stage], fs[stage]) = system.quasi_static(t_stage, &point);
         }
         // The end: the last stage's point (FSAL), with the currents from
         // the exact F there.
@@ -376,7 +409,7 @@ impl<const N: usize> ExponentialSplit<N> {
             count += 1;
         }
         let err = (sum / count.max(1) as f64).sqrt();
-        err.is_finite().then_some((x_new, gs[3], fs[3], err))
+        (err.is_finite() && finite(&fs[3])).then_some((x_new, gs[3], fs[3], err))
     }
 
     /// Starting step (Hairer-Nørsett-Wanner I, Sect. II.4) on the slow
@@ -384,7 +417,7 @@ impl<const N: usize> ExponentialSplit<N> {
     /// second derivative, `h1 = (0.01 / max(|G|, |G'|))^(1/3)`; the result
     /// `min(100 h0, h1)`, capped by `max_step` and the interval.
     #[allow(clippy::too_many_arguments)]
-    fn initial_step<S: SplitSystem<N, M>, const M: usize>(
+    fn initial_step<S: SplitSystem<N, M>>(
         &self,
         system: &S,
         t: f64,
