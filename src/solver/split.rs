@@ -516,15 +516,15 @@ mod tests {
             let exact = -(-r).exp_m1() / r;
             let got: f64 = (0..3).map(|k| WEIGHTS[k] * s.weight[k]).sum();
             assert!((got - exact).abs() < 1e-14, "r {r}: {got} vs {exact}");
-            for k in 0..4 {
-                assert!((s.decay[k] - (-NODES[k] * r).exp()).abs() < 1e-15);
-                let y = NODES[k] * r;
+            for (k, c) in NODES.iter().enumerate() {
+                assert!((s.decay[k] - (-c * r).exp()).abs() < 1e-15);
+                let y = c * r;
                 let psi = if y == 0.0 {
                     0.0
                 } else {
                     1.0 + (-y).exp_m1() / y
                 };
-                assert!((s.follow[k] - psi).abs() < 1e-12 || k == 0, "{k} {r}");
+                assert!((s.follow[k] - psi).abs() < 1e-12, "{k} {r}");
             }
             if r < 1e-2 {
                 assert!((s.weight[1] - s.decay[1]).abs() < 1e-8);
