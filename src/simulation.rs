@@ -32,14 +32,18 @@ pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
 pub const MAX_LOOKAHEAD_STEP: f64 = 0.1;
 
 /// The longest step of the exponential split (the steps after an input
-/// change), s: 1/274 of the pitch pendulum's period. The split's error
+/// change), s: 1/343 of the pitch pendulum's period. The split's error
 /// control (an order-2 estimate per step) lets the global error grow with
 /// the step where nothing else cuts it; measured on the seed paper's
 /// 1.5 V 0.16 Hz sine held at 50 ms against Rodas4 at 1e-12 (default
 /// rtol): no cap 2.7e-5 rad (1.46 steps per communication step), 25 ms
-/// 5.5e-6, 16.7 ms 2.4e-6, 12.5 ms 8.5e-7 (4.7). Communication steps of
+/// 5.5e-6, 16.7 ms 2.4e-6, 12.5 ms 8.5e-7 (4.7); 12.5 ms still let a
+/// random piecewise-constant input held at 50 ms part from the 1 ms run by
+/// 1.44e-6 rad in 60 s (tests/python/test_step_independence.py bounds it
+/// at 1e-6), so 10 ms, plus 1 % so that a 10 ms communication step stays
+/// one step whatever the rounding of its end time. Communication steps of
 /// 10 ms or less are not affected.
-pub const MAX_SPLIT_STEP: f64 = 0.0125;
+pub const MAX_SPLIT_STEP: f64 = 0.0101;
 
 /// Errors of the simulation layer.
 #[derive(Error, Debug, Clone, PartialEq)]

@@ -184,20 +184,16 @@ fn seed_sine_cases_at_50_ms() {
 /// The PID loop: both loops (the simulation's and the reference's) read
 /// their own angles, so differences grow with the loop's sensitivity.
 /// Bound: 1e-5 rad over the first 30 s at 1 ms (run for 10 s, the
-/// reference is costly there) and 10 ms, the target. At 50 ms it
-/// is met with inductance (8.4e-6 rad) and just missed without (1.1e-5
-/// rad, docs/benchmarks.md): the loop amplifies the integration's error
-/// about 10x in 30 s there; the bound at 50 ms, 1e-4 rad, catches a
-/// regression.
+/// reference is costly there), 10 ms and 50 ms (with the 10 ms step cap:
+/// 4.0e-6 rad with inductance, 6.0e-6 without), the target.
 #[test]
 fn pid_loop_agrees_with_the_reference() {
     for (h, duration) in [(1e-3, 10.0), (1e-2, 30.0), (5e-2, 30.0)] {
         for inductance in [true, false] {
             let d = run(effects(inductance), Drive::Pid, h, duration);
             println!("PID h {h} inductance {inductance}: {d:?}");
-            let bound = if h > 0.02 { 1e-4 } else { 1e-5 };
-            assert!(d.angle < bound, "PID h {h} inductance {inductance}: {d:?}");
-            assert!(d.current < 30.0 * bound && d.rotor < 10.0 * bound, "{d:?}");
+            assert!(d.angle < 1e-5, "PID h {h} inductance {inductance}: {d:?}");
+            assert!(d.current < 3e-4 && d.rotor < 1e-4, "{d:?}");
         }
     }
 }
