@@ -12,7 +12,8 @@ use crate::plant::{
     StoredEnergy, STATES,
 };
 use crate::solver::{
-    DenseStep, IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
+    DenseStep, ExponentialSplit, FastMode, IntegratorMemory, OdeSystem, Rosenbrock, SolverError,
+    SolverSettings, SplitSystem, Statistics,
 };
 
 /// The default relative tolerance of the integrator.
@@ -29,6 +30,20 @@ pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
 /// not a multiple of the communication step, so that the internal steps do
 /// not depend on how often the master looks.
 pub const MAX_LOOKAHEAD_STEP: f64 = 0.1;
+
+/// The longest step of the exponential split (the steps after an input
+/// change), s: 1/343 of the pitch pendulum's period. The split's error
+/// control (an order-2 estimate per step) lets the global error grow with
+/// the step where nothing else cuts it; measured on the seed paper's
+/// 1.5 V 0.16 Hz sine held at 50 ms against Rodas4 at 1e-12 (default
+/// rtol): no cap 2.7e-5 rad (1.46 steps per communication step), 25 ms
+/// 5.5e-6, 16.7 ms 2.4e-6, 12.5 ms 8.5e-7 (4.7); 12.5 ms still let a
+/// random piecewise-constant input held at 50 ms part from the 1 ms run by
+/// 1.44e-6 rad in 60 s (tests/python/test_step_independence.py bounds it
+/// at 1e-6), so 10 ms, plus 1 % so that a 10 ms communication step stays
+/// one step whatever the rounding of its end time. Communication steps of
+/// 10 ms or less are not affected.
+pub const MAX_SPLIT_STEP: f64 = 0.0101;
 
 /// Errors of the simulation layer.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -134,6 +149,46 @@ impl OdeSystem<STATES> for PlantOde<'_> {
     }
 }
 
+/// The plant's armature currents as the fast linear modes of the
+/// exponential split ([`Plant::armature_modes`], [`Plant::quasi_static_rates`]).
+impl SplitSystem<STATES, 2> for PlantOde<'_> {
+    fn fast_modes(&self) -> [Option<FastMode>; 2] {
+        self.plant.armature_modes()
+    }
+
+    fn quasi_static(&self, t: f64, x: &State) -> (State, [f64; 2]) {
+        self.plant.quasi_static_rates(x, &self.input.at(t))
+    }
+}
+
+/// The exponential split's last stage: the quasi-static rates and
+/// currents ([`Plant::quasi_static_rates`]) at the simulation's state, for
+/// the inputs `input` at that time. The next step after an input change
+/// starts from it, shifted to the new inputs
+/// ([`Plant::shift_quasi_static`]), instead of a new evaluation (first
+/// same as last across calls).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitStage {
+    /// The quasi-static rates.
+    pub rates: State,
+    /// The quasi-static currents, A.
+    pub currents: [f64; 2],
+    /// The (clamped) commands they were evaluated with.
+    pub input: Inputs,
+}
+
+impl SplitStage {
+    /// Whether every number is finite.
+    pub fn is_valid(&self) -> bool {
+        self.rates
+            .iter()
+            .chain(&self.currents)
+            .all(|v| v.is_finite())
+            && self.input.um.is_finite()
+            && self.input.ut.is_finite()
+    }
+}
+
 /// A plain-data copy of everything that determines the simulation's
 /// future: restoring it reproduces the trajectory to the last bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,8 +205,12 @@ pub struct Snapshot {
     pub state: State,
     /// The inputs over the current step.
     pub input: InputSignal,
-    /// The integrator's step-size memory.
+    /// The Rodas4 integrator's step-size memory (held inputs).
     pub integrator: IntegratorMemory,
+    /// The exponential split's step-size memory (changing inputs).
+    pub split: IntegratorMemory,
+    /// The split's last stage at `state`, if any.
+    pub split_stage: Option<SplitStage>,
     /// The integrator's cumulative counts.
     pub statistics: Statistics,
     /// The internal step that reaches past `time`, if any (see
@@ -169,6 +228,10 @@ pub struct Simulation {
     state: State,
     input: InputSignal,
     integrator: Rosenbrock<STATES>,
+    /// The integrator of the steps after an input change (see `step`).
+    split: ExponentialSplit<STATES, 2>,
+    /// The split's last stage at `state`, if the last step was the split's.
+    split_stage: Option<SplitStage>,
     statistics: Statistics,
     /// The last internal step, when it reaches past `time` (inputs held):
     /// `state` is its continuous extension at `time`, and integration
@@ -190,9 +253,13 @@ impl Simulation {
             }
             .into());
         }
-        let integrator = Rosenbrock::new(solver_settings(&plant, rtol)?)?;
+        let settings = solver_settings(&plant, rtol)?;
+        let integrator = Rosenbrock::new(settings)?;
+        let split = ExponentialSplit::new(split_settings(settings))?;
         Ok(Simulation {
             plant,
+            split,
+            split_stage: None,
             time: t0,
             state: x0,
             input: InputSignal {
@@ -228,13 +295,7 @@ impl Simulation {
             slope: self.input.slope,
             t_ref: self.time,
         };
-        let (before, after) = (self.input.at(self.time), new.at(self.time));
         self.replace_input(new);
-        if jumps(before.um, after.um) || jumps(before.ut, after.ut) {
-            let transients = self.plant.armature_transients(&before, &after);
-            self.integrator
-                .restart_for_transients(&self.state, &transients);
-        }
         Ok(Clamped {
             um: clamp_command(um).1,
             ut: clamp_command(ut).1,
@@ -320,6 +381,7 @@ impl Simulation {
             input: self.input,
         };
         let mut stats = Statistics::default();
+        let stage = self.split_stage.take();
         if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
             self.state = ahead.at(t_end);
         } else if self.input.slope == [0.0, 0.0] && !self.input_changed {
@@ -327,17 +389,43 @@ impl Simulation {
                 .ahead
                 .as_ref()
                 .map_or((self.time, self.state), |a| (a.t1, a.x1));
-            let (ahead, call) =
-                self.integrator
-                    .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP)?;
+            let (ahead, call) = self
+                .integrator
+                .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP)
+                .inspect_err(|_| self.split_stage = stage)?;
             stats = call;
             self.state = ahead.at(t_end);
             self.ahead = Some(ahead);
         } else {
             let mut x = self.state;
-            stats = self.integrator.integrate(&ode, self.time, &mut x, t_end)?;
+            let now = self.input.at(self.time);
+            let first = stage.map(|s| {
+                self.plant
+                    .shift_quasi_static((s.rates, s.currents), &s.input, &now)
+            });
+            let (call, (rates, currents)) =
+                match self.split.integrate(&ode, self.time, &mut x, t_end, first) {
+                    Ok(done) => done,
+                    Err(e) => {
+                        self.split_stage = stage;
+                        return Err(e.into());
+                    }
+                };
+            stats = call;
+            self.split_stage = Some(SplitStage {
+                rates,
+                currents,
+                input: self.input.at(t_end),
+            });
             self.state = x;
             self.ahead = None;
+            // Should the inputs now be held, Rodas4 continues from here
+            // with the split's proposal (the transient has decayed by
+            // e^(-h/tau)) and no controller history.
+            self.integrator.set_memory(IntegratorMemory {
+                next_step: self.split.memory().next_step,
+                ..IntegratorMemory::default()
+            });
         }
         self.time = t_end;
         self.input_changed = false;
@@ -360,6 +448,8 @@ impl Simulation {
         self.state = plant.carry_state(&self.plant, &self.state, &self.input.at(self.time));
         self.plant = plant;
         self.integrator.restart();
+        self.split.restart();
+        self.split_stage = None;
         self.ahead = None;
         self.input_changed = true;
         Ok(())
@@ -367,9 +457,12 @@ impl Simulation {
 
     /// Sets the relative tolerance (the absolute ones follow it).
     pub fn set_tolerance(&mut self, rtol: f64) -> Result<(), SimulationError> {
-        let memory = self.integrator.memory();
-        self.integrator = Rosenbrock::new(solver_settings(&self.plant, rtol)?)?;
+        let (memory, split) = (self.integrator.memory(), self.split.memory());
+        let settings = solver_settings(&self.plant, rtol)?;
+        self.integrator = Rosenbrock::new(settings)?;
         self.integrator.set_memory(memory);
+        self.split = ExponentialSplit::new(split_settings(settings))?;
+        self.split.set_memory(split);
         // The step past now was made at the old tolerance.
         self.ahead = None;
         Ok(())
@@ -437,6 +530,8 @@ impl Simulation {
             state: self.state,
             input: self.input,
             integrator: self.integrator.memory(),
+            split: self.split.memory(),
+            split_stage: self.split_stage,
             statistics: self.statistics,
             ahead: self.ahead,
             input_changed: self.input_changed,
@@ -469,6 +564,15 @@ impl Simulation {
         }
         sim.input = snapshot.input;
         sim.integrator.set_memory(snapshot.integrator);
+        sim.split.set_memory(snapshot.split);
+        if let Some(stage) = &snapshot.split_stage {
+            if !stage.is_valid() {
+                return Err(SimulationError::InvalidSnapshot(
+                    "its last stage of the split integrator is not finite",
+                ));
+            }
+        }
+        sim.split_stage = snapshot.split_stage;
         sim.statistics = snapshot.statistics;
         sim.ahead = snapshot.ahead;
         sim.input_changed = snapshot.input_changed;
@@ -476,16 +580,17 @@ impl Simulation {
     }
 }
 
-/// Whether a command changing from `before` to `after` (V) is a jump the
-/// step-size control must restart for. A difference of rounding size is
-/// not: a master that passes secant slopes (u(t+h) - u(t))/h, so that the
-/// ramp ends on the next sample, lands there only to a few ulps, and a
-/// restart per communication step for that would cost a fresh starting
-/// step each time. The bound, 1e-12 V, gives a current transient of about
-/// 1e-12 A (gain ~6.5 V/V over Ra = 8 ohm), below the currents' absolute
-/// tolerance at the tightest admissible rtol (1e-12 x 1 A).
-fn jumps(before: f64, after: f64) -> bool {
-    (after - before).abs() > 1e-12
+/// The exponential split's settings: the integrator's, with steps of at
+/// most [`MAX_SPLIT_STEP`].
+fn split_settings(settings: SolverSettings<STATES>) -> SolverSettings<STATES> {
+    let cap = std::env::var("TRMS_CAP")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(MAX_SPLIT_STEP);
+    SolverSettings {
+        max_step: cap,
+        ..settings
+    }
 }
 
 /// The integrator's settings for a plant: the relative tolerance, and

@@ -7,7 +7,7 @@
 //! with `Simulation::restore`, which reproduces the trajectory to the last
 //! bit, or the ME plant from the settings.
 //!
-//! Byte format, version 3, every number little-endian:
+//! Byte format, version 4, every number little-endian:
 //!
 //! | field | bytes |
 //! | --- | --- |
@@ -28,7 +28,7 @@
 use thiserror::Error;
 
 use crate::plant::{Effects, Inputs, Plant, State, PARAMETERS, STATES};
-use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot};
+use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot, SplitStage};
 use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
 use super::instance::{Interface, MachineState, Settings};
@@ -37,7 +37,7 @@ use super::model_exchange::Continuous;
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -226,13 +226,16 @@ impl Saved {
     /// start_at_rest u8, initial pitch and yaw, inputs, slopes, start time,
     /// stop time defined u8 and value); snapshot present u8, and then the
     /// snapshot (parameters as above, effect bits, rtol, time, the 8
-    /// states, input values, slopes, reference time, integrator memory
-    /// next/previous step and previous error, the 5 statistics counters
+    /// states, input values, slopes, reference time, the Rodas4 and then the
+    /// exponential split's memory, each next/previous step and previous
+    /// error, the split's last stage present u8 and then its 8 rates, 2
+    /// currents and 2 commands, the 5 statistics counters
     /// u64, input-changed u8, internal step past the time present u8 and
     /// then its t0, t1 and 4 x 8 values x0, x1, d2, d3); the interface
     /// (u8, 0 ME, 1 CS), continuous state present u8, and then the time
     /// and the 8 states. Format version 2 added the pending step and
-    /// input-changed fields, version 3 the interface and the ME state.
+    /// input-changed fields, version 3 the interface and the ME state,
+    /// version 4 the exponential split's memory and last stage.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -264,9 +267,17 @@ impl Saved {
             for x in [i.value.um, i.value.ut, i.slope[0], i.slope[1], i.t_ref] {
                 w.f64(x);
             }
-            let m = &n.integrator;
-            for x in [m.next_step, m.previous_step, m.previous_error] {
-                w.f64(x);
+            for m in [&n.integrator, &n.split] {
+                for x in [m.next_step, m.previous_step, m.previous_error] {
+                    w.f64(x);
+                }
+            }
+            w.bool(n.split_stage.is_some());
+            if let Some(st) = &n.split_stage {
+                write_state(w, &st.rates);
+                for x in [st.currents[0], st.currents[1], st.input.um, st.input.ut] {
+                    w.f64(x);
+                }
             }
             let c = &n.statistics;
             for x in [
@@ -340,10 +351,26 @@ impl Saved {
                 slope: [r.f64()?, r.f64()?],
                 t_ref: r.f64()?,
             };
-            let integrator = IntegratorMemory {
-                next_step: r.f64()?,
-                previous_step: r.f64()?,
-                previous_error: r.f64()?,
+            let mut memory = || -> Result<IntegratorMemory, FmuStateError> {
+                Ok(IntegratorMemory {
+                    next_step: r.f64()?,
+                    previous_step: r.f64()?,
+                    previous_error: r.f64()?,
+                })
+            };
+            let integrator = memory()?;
+            let split = memory()?;
+            let split_stage = if r.bool()? {
+                Some(SplitStage {
+                    rates: read_state(r)?,
+                    currents: [r.f64()?, r.f64()?],
+                    input: Inputs {
+                        um: r.f64()?,
+                        ut: r.f64()?,
+                    },
+                })
+            } else {
+                None
             };
             let statistics = Statistics {
                 steps: r.u64()?,
@@ -373,6 +400,8 @@ impl Saved {
                 state,
                 input,
                 integrator,
+                split,
+                split_stage,
                 statistics,
                 ahead,
                 input_changed,
