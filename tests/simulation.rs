@@ -357,8 +357,10 @@ fn a_ten_millisecond_step_takes_few_internal_steps() {
         "held 0.16 Hz sine at 10 ms, rtol 1e-6: {steps:.2} internal steps, {rejected:.2} rejections per step"
     );
     assert!(steps < 20.0, "{steps} internal steps per 10 ms");
-    // The first step after each jump is sized from the armature transient
-    // it starts (Rosenbrock::restart_for_transients): hardly ever rejected.
+    // Every step after an input change is taken by the exponential split
+    // (src/solver/split.rs), which advances the armature transient a jump
+    // starts by its exact exponential and sizes its steps by the slow
+    // motion: hardly ever rejected.
     assert!(rejected < 0.5, "{rejected} rejections per 10 ms");
 }
 

@@ -3,8 +3,7 @@
 //! variable carries its gradient with respect to the eight states. The
 //! stiff integrator needs it at every step; computed analytically it costs
 //! about two right-hand-side evaluations instead of the eight of finite
-//! differences, and it is exact. Also the input Jacobian d(dx/dt)/du and
-//! what it gives for an input jump: the armature transients it starts.
+//! differences, and it is exact. Also the input Jacobian d(dx/dt)/du.
 
 use nalgebra::SMatrix;
 
@@ -280,34 +279,6 @@ impl Plant {
         }
         (cm, dm)
     }
-
-    /// The armature-current transients a jump of the (clamped) commands
-    /// from `before` to `after` starts, per motor with an inductance:
-    /// `(current index, amplitude, time constant)`, with tau = La/Ra and
-    /// amplitude = |change of di/dt| tau, the distance from the current to
-    /// its new quasi-static value (|dV|/Ra). The change of di/dt is
-    /// (df/du) du with df/du at the midpoint of the jump: exact for a
-    /// linear gain, and not zero for a jump onto the amplifiers' limit
-    /// (where the gain's slope is). A quasi-static current has none
-    /// (amplitude 0): its rate is always 0.
-    pub fn armature_transients(&self, before: &Inputs, after: &Inputs) -> [(usize, f64, f64); 2] {
-        let midpoint = Inputs {
-            um: 0.5 * (before.um + after.um),
-            ut: 0.5 * (before.ut + after.ut),
-        };
-        let change = self.input_jacobian(&midpoint)
-            * nalgebra::Vector2::new(after.um - before.um, after.ut - before.ut);
-        [(I_M, 0), (I_T, 1)].map(|(i, k)| {
-            let motor = &self.motor[k];
-            match motor.inductance {
-                Some(la) => {
-                    let tau = la / motor.resistance;
-                    (i, change[i].abs() * tau, tau)
-                }
-                None => (i, 0.0, 1.0),
-            }
-        })
-    }
 }
 
 /// Which partial derivatives of the rates (A = df/dx, B = df/du) and of
@@ -469,36 +440,6 @@ mod tests {
                     }
                 }
             }
-        }
-    }
-
-    #[test]
-    fn a_command_jump_starts_the_armature_transient_to_the_new_quasi_static_current() {
-        // Linear gain (interface nonlinearity off): dV = a1 dU on the main
-        // motor, b1 dU on the tail; the current relaxes with La/Ra towards
-        // (V - Ka W)/Ra, i.e. by |dV|/Ra (MODEL.md section 4).
-        let p = Parameters::default();
-        let mut effects = Effects::default();
-        effects.set(Effect::InterfaceNonlinearity, false);
-        let plant = Plant::new(p, effects).unwrap();
-        let (before, after) = (Inputs { um: 0.3, ut: 1.0 }, Inputs { um: 1.1, ut: -0.5 });
-        let [main, tail] = plant.armature_transients(&before, &after);
-        let expect = |(i, a, tau): (usize, f64, f64), index, dv: f64, ra: f64, la: f64| {
-            assert_eq!(i, index);
-            assert!((tau - la / ra).abs() <= 1e-15 * tau, "{tau}");
-            assert!(
-                (a - dv.abs() / ra).abs() <= 1e-12 * a,
-                "{a} vs {}",
-                dv.abs() / ra
-            );
-        };
-        expect(main, I_M, p.a1 * 0.8, p.Ram, p.Lam);
-        expect(tail, I_T, p.b1 * -1.5, p.Rat, p.Lat);
-        // Quasi-static currents: no transient.
-        effects.set(Effect::ArmatureInductance, false);
-        let plant = Plant::new(p, effects).unwrap();
-        for (_, a, _) in plant.armature_transients(&before, &after) {
-            assert_eq!(a, 0.0);
         }
     }
 

@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::lu::Lu;
-use super::tableau::{decay_estimate, DECAY_ESTIMATE_PEAK, DECAY_ESTIMATE_PEAK_Z, RODAS4, STAGES};
+use super::tableau::{RODAS4, STAGES};
 use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
 /// Safety factor of the step-size controller (`rodas.f`: `SAFE = 0.9`).
@@ -19,14 +19,6 @@ const STRETCH: f64 = 1.1;
 const MIN_PREVIOUS_ERROR: f64 = 1e-2;
 /// Consecutive exactly singular iteration matrices tolerated (`rodas.f`: 5).
 const MAX_SINGULAR: u32 = 5;
-/// The weighted error estimate aimed at by the first step after an input
-/// jump ([`Rosenbrock::restart_for_transients`]): below the controller's
-/// own aim of `SAFETY^4 = 0.66`, so that the model's approximations do
-/// not cost a rejection.
-const JUMP_TARGET_ERROR: f64 = 0.5;
-/// Bisections (in log h over a factor 1e6) for the first step after a
-/// jump: they pin it to a factor 1e6^(1/2^12) = 1.003.
-const JUMP_BISECTIONS: u32 = 12;
 /// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
 const MIN_STEP_ULPS: f64 = 10.0;
 
@@ -682,125 +674,6 @@ impl<const N: usize> Rosenbrock<N> {
     /// step tuned for the smooth past.
     pub fn restart(&mut self) {
         self.memory = IntegratorMemory::default();
-    }
-
-    /// Restarts the step-size control after an input jump that starts
-    /// decaying transients in stiff components, with a first step sized
-    /// from them instead of the generic heuristic. `transients` lists
-    /// `(component, amplitude, time constant)`: component `i` of `x` will
-    /// relax by `amplitude` with time constant `tau`. The error estimate a
-    /// step `h` makes on such a mode is `amplitude decay_estimate(-h/tau)`
-    /// (the tableau's test-equation estimate, filtered), so the weighted RMS
-    /// estimate of the first step is known before it is taken:
-    ///
-    /// - if even the estimate's peak over all step lengths
-    ///   ([`decay_estimate`]'s maximum) meets [`JUMP_TARGET_ERROR`] (a
-    ///   jump too small to matter), the proposal is kept;
-    /// - otherwise the first step is the longest that meets it on the
-    ///   estimate's rising branch (`h/tau` up to the estimate's peak, where
-    ///   the step resolves the transient; no longer than the proposal),
-    ///   found by bisection in log h. It is then accepted at once instead
-    ///   of rejected two to four times after the generic start, which is
-    ///   dominated by `di/dt = dV/La` and too long.
-    ///
-    /// The controller's history is cleared either way (the past error says
-    /// nothing about the transient). Without a proposal (first call) this
-    /// is [`Rosenbrock::restart`]. With no transient (all amplitudes zero,
-    /// e.g. quasi-static currents) the memory is left as it is: a step that
-    /// starts at the jump steps over no discontinuity.
-    pub fn restart_for_transients(
-        &mut self,
-        x: &SVector<f64, N>,
-        transients: &[(usize, f64, f64)],
-    ) {
-        if transients.iter().all(|&(_, amplitude, _)| amplitude == 0.0) {
-            return;
-        }
-        let proposal = self.memory.next_step;
-        if !(proposal.is_finite() && proposal > 0.0) {
-            self.restart();
-            return;
-        }
-        // Cheap first: at the estimate's peak over all step lengths.
-        let worst = self.transient_estimate(x, transients, |_| DECAY_ESTIMATE_PEAK);
-        let next_step = if worst <= JUMP_TARGET_ERROR {
-            proposal
-        } else {
-            match self.first_step_on_rising_branch(x, transients, proposal) {
-                Some(h) => h,
-                None => {
-                    self.restart();
-                    return;
-                }
-            }
-        };
-        self.memory = IntegratorMemory {
-            next_step,
-            ..IntegratorMemory::default()
-        };
-    }
-
-    /// The longest step up to `proposal` on the rising branch of the
-    /// transients' estimate that meets [`JUMP_TARGET_ERROR`] (see
-    /// [`Rosenbrock::restart_for_transients`]); `None` if not even a step a
-    /// million times shorter does.
-    fn first_step_on_rising_branch(
-        &self,
-        x: &SVector<f64, N>,
-        transients: &[(usize, f64, f64)],
-        proposal: f64,
-    ) -> Option<f64> {
-        let estimate =
-            |h: f64| self.transient_estimate(x, transients, |tau| decay_estimate(-h / tau));
-        // Only the estimate's rising branch, h <= DECAY_ESTIMATE_PEAK_Z
-        // tau_min, where the step resolves the transient and each term
-        // grows with h: steps past it would rely on the L-stable damping
-        // of the transient (the falling branch), where its coupling into
-        // the slow components, which the model leaves out, gets them
-        // rejected.
-        let tau_min = transients
-            .iter()
-            .filter(|&&(_, a, _)| a > 0.0)
-            .map(|&(_, _, tau)| tau)
-            .fold(f64::INFINITY, f64::min);
-        let rising = proposal.min(DECAY_ESTIMATE_PEAK_Z * tau_min);
-        if estimate(rising) <= JUMP_TARGET_ERROR {
-            return Some(rising);
-        }
-        let (mut good, mut bad) = (rising * 1e-6, rising);
-        let at_good = estimate(good);
-        if at_good.is_nan() || at_good > JUMP_TARGET_ERROR {
-            return None;
-        }
-        for _ in 0..JUMP_BISECTIONS {
-            let mid = (good * bad).sqrt();
-            if estimate(mid) <= JUMP_TARGET_ERROR {
-                good = mid;
-            } else {
-                bad = mid;
-            }
-        }
-        Some(good)
-    }
-
-    /// The weighted RMS norm (as [`error_norm`], weights `atol_i + rtol
-    /// |x_i|`) of the estimates `amplitude_i * per_mode(tau_i)` of the
-    /// `transients` (component, amplitude, time constant).
-    fn transient_estimate(
-        &self,
-        x: &SVector<f64, N>,
-        transients: &[(usize, f64, f64)],
-        per_mode: impl Fn(f64) -> f64,
-    ) -> f64 {
-        let s = &self.settings;
-        let sum: f64 = transients
-            .iter()
-            .map(|&(i, amplitude, tau)| {
-                let e = amplitude * per_mode(tau) / (s.atol[i] + s.rtol * x[i].abs());
-                e * e
-            })
-            .sum();
-        (sum / N as f64).sqrt()
     }
 
     /// Snapshot of the memory between calls (for FMU state save).

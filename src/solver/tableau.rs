@@ -49,40 +49,6 @@ pub(crate) struct Tableau {
     pub dense: [[f64; STAGES]; 2],
 }
 
-/// The largest value of [`decay_estimate`] over `z < 0` (at `z = -7.86`;
-/// rounded up): a transient whose amplitude times this is within the
-/// tolerance cannot cost a rejection at any step length.
-pub(crate) const DECAY_ESTIMATE_PEAK: f64 = 2.54e-2;
-/// Where [`decay_estimate`] peaks, in time constants (`z = -7.86`): it
-/// grows with `|z|` below it.
-pub(crate) const DECAY_ESTIMATE_PEAK_Z: f64 = 7.86;
-
-/// Rodas4's error estimate on the test equation `x' = lambda x` with
-/// `x0 = 1`, after Shampine's filter (see `rosenbrock.rs`): with
-/// `z = h lambda`, the stages of the transformed form become
-/// `(1/gamma - z) u_i = z (1 + sum_j a_ij u_j) + sum_j c_ij u_j`, the
-/// estimate is `sum_i e_i u_i` (= `R(z) - R_hat(z)`, the difference of the
-/// two solutions' stability functions) and the filter divides it by
-/// `1 - gamma z`. For `z < 0` it grows like `4.9e-3 z^4` from 0, peaks
-/// and falls off like `1/z^2`: a decaying transient of amplitude `A` costs
-/// an estimate of `A decay_estimate(z)` in a step of `z` time constants.
-pub(crate) fn decay_estimate(z: f64) -> f64 {
-    let t = &RODAS4;
-    let mut u = [0.0; STAGES];
-    let mut estimate = 0.0;
-    for i in 0..STAGES {
-        let mut arg = 1.0;
-        let mut coupling = 0.0;
-        for (j, uj) in u.iter().enumerate().take(i) {
-            arg += t.a[i][j] * uj;
-            coupling += t.c[i][j] * uj;
-        }
-        u[i] = (z * arg + coupling) / (1.0 / t.gamma - z);
-        estimate += t.e[i] * u[i];
-    }
-    (estimate / (1.0 - t.gamma * z)).abs()
-}
-
 const A51: f64 = 1.221_224_509_226_641;
 const A52: f64 = 6.019_134_481_288_629;
 const A53: f64 = 12.537_083_329_320_87;
@@ -355,46 +321,5 @@ mod tests {
         // The embedded method is stiffly accurate too: R_hat(-inf) = 0.
         let r_hat = stability(&cl, false, Complex::new(-1e12, 0.0)).norm();
         assert!(r_hat < 1e-9, "{r_hat}");
-    }
-
-    #[test]
-    fn decay_estimate_is_the_filtered_difference_of_the_stability_functions() {
-        // Independently: R(z) - R_hat(z) from the classical coefficients
-        // (the stability functions above), divided by the filter 1 - gamma z.
-        let cl = classical(&RODAS4);
-        for k in 0..=60 {
-            let z = -(10f64.powf(-3.0 + k as f64 / 10.0));
-            let zc = Complex::new(z, 0.0);
-            let difference = (stability(&cl, true, zc) - stability(&cl, false, zc)).re;
-            let expected = (difference / (1.0 - RODAS4.gamma * z)).abs();
-            let got = decay_estimate(z);
-            assert!(
-                (got - expected).abs() <= 1e-9 * expected + 1e-16,
-                "z {z}: {got} vs {expected}"
-            );
-        }
-        // The shape the restart relies on: ~z^4 near 0, small again far out.
-        let small = decay_estimate(-1e-2) / 1e-8;
-        assert!((4.6e-3..4.9e-3).contains(&small), "{small}");
-        assert!(decay_estimate(-1e4) < 1e-4 * decay_estimate(-3.0));
-    }
-
-    #[test]
-    fn decay_estimate_peak_bounds_it_everywhere() {
-        let mut peak: f64 = 0.0;
-        for k in 0..=90_000 {
-            let z = -(10f64.powf(-3.0 + k as f64 / 10_000.0));
-            peak = peak.max(decay_estimate(z));
-        }
-        assert!(peak <= DECAY_ESTIMATE_PEAK, "{peak}");
-        assert!(peak > 0.999 * DECAY_ESTIMATE_PEAK, "{peak}");
-        // Increasing up to the peak's position, decreasing just after it.
-        let mut previous = 0.0;
-        for k in 1..=786 {
-            let e = decay_estimate(-(k as f64) / 100.0);
-            assert!(e > previous, "not increasing at z = -{}", k as f64 / 100.0);
-            previous = e;
-        }
-        assert!(decay_estimate(-1.05 * DECAY_ESTIMATE_PEAK_Z) < previous);
     }
 }
