@@ -281,9 +281,10 @@ impl Simulation {
 
     /// Sets the commands (V), held from now on. Non-finite commands are
     /// refused and nothing changes; commands outside [-2.5, 2.5] V are
-    /// clamped (reported, so the caller can warn). A change of the inputs
-    /// restarts the integrator's step-size control, since the currents
-    /// jump.
+    /// clamped (reported, so the caller can warn). After a change of the
+    /// inputs the steps are taken by the exponential split
+    /// (`src/solver/split.rs`), which advances the currents' jump by its
+    /// exact exponential, until the inputs have been held over a whole step.
     pub fn set_inputs(&mut self, um: f64, ut: f64) -> Result<Clamped, SimulationError> {
         for (name, value) in [("Um", um), ("Ut", ut)] {
             if !value.is_finite() {

@@ -125,8 +125,8 @@ impl Trajectory {
 /// the angles `initial` (pitch, yaw) at the first row's time, and returns
 /// the angles at every row. The outputs are needed at every row; where the
 /// inputs are held from row to row the integrator steps past the rows and
-/// interpolates (see [`Simulation::step`]), and it restarts its step-size
-/// control only where an input jumps.
+/// interpolates (see [`Simulation::step`]); after an input jump the
+/// exponential split takes the steps to the next rows.
 pub fn simulate(
     config: &Config,
     record: &Record,
