@@ -127,6 +127,60 @@ impl<const N: usize> Default for SolverSettings<N> {
     }
 }
 
+/// Starting step size, Hairer-Nørsett-Wanner I, Sect. II.4 ("Starting
+/// step size"), shared by Rodas4 and the exponential split: with
+/// `d0 = |x0|`, `d1 = |f0|` (weighted RMS norms over the components that
+/// `counted` selects, divided by `N`; weights `atol_i + rtol |x0_i|`),
+/// `h0 = 0.01 d0/d1` (or `1e-6` if either is below `1e-5`); one explicit
+/// Euler step gives `f1 = rhs_at(h0, x0 + h0 f0)` and
+/// `d2 = |f1 - f0| / h0`; `h1 = root(0.01 / max(d1, d2))`, `root` being
+/// the method's `(.)^(1/(q+1))` for its error estimate of order `q + 1`
+/// (or `max(1e-6, 1e-3 h0)` if `max(d1, d2) <= 1e-15`); the result is
+/// `min(100 h0, h1)`, capped by `max_step` and `span`. A non-finite `f1`
+/// (`d2` NaN or infinite) gives no information: the result is then `h0`,
+/// which the error control corrects.
+pub(crate) fn starting_step<const N: usize>(
+    settings: &SolverSettings<N>,
+    x: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    span: f64,
+    counted: impl Fn(usize) -> bool,
+    root: impl Fn(f64) -> f64,
+    rhs_at: impl FnOnce(f64, &SVector<f64, N>) -> SVector<f64, N>,
+) -> f64 {
+    let s = settings;
+    let norm = |v: &SVector<f64, N>| -> f64 {
+        let mut sum = 0.0;
+        for i in (0..N).filter(|&i| counted(i)) {
+            let r = v[i] / (s.atol[i] + s.rtol * x[i].abs());
+            sum += r * r;
+        }
+        (sum / N as f64).sqrt()
+    };
+    let cap = s.max_step.min(span);
+    let (d0, d1) = (norm(x), norm(f0));
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    }
+    .min(cap);
+    let f1 = rhs_at(h0, &(x + f0 * h0));
+    let d2 = norm(&(f1 - f0)) / h0;
+    let d12 = d1.max(d2);
+    let h1 = if d12 <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        root(0.01 / d12)
+    };
+    let h = (100.0 * h0).min(h1).min(cap);
+    if h.is_finite() && h > 0.0 {
+        h
+    } else {
+        h0
+    }
+}
+
 /// Smallest accepted relative tolerance (below it the error estimate is
 /// dominated by rounding).
 pub const MIN_RTOL: f64 = 1e-12;

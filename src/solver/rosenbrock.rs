@@ -614,14 +614,8 @@ impl<const N: usize> Rosenbrock<N> {
         true
     }
 
-    /// Starting step size, Hairer-Nørsett-Wanner I, Sect. II.4 ("Starting
-    /// step size"): with `d0 = |x0|`, `d1 = |f0|` (weighted norms, weights
-    /// `atol_i + rtol |x0_i|`), `h0 = 0.01 d0/d1` (or `1e-6` if either is
-    /// below `1e-5`); one explicit Euler step gives `d2 = |f1 - f0| / h0`;
-    /// `h1 = (0.01 / max(d1, d2))^(1/(q+1))` (or `max(1e-6, 1e-3 h0)` if
-    /// `max(d1, d2) <= 1e-15`); result `min(100 h0, h1)`, capped by
-    /// `max_step` and the interval. `q + 1 = 4` is the order of the local
-    /// error estimate of Rodas4.
+    /// Starting step size ([`super::starting_step`] over all components,
+    /// with `q + 1 = 4`, the order of Rodas4's local error estimate).
     fn initial_step<S: OdeSystem<N>>(
         &self,
         system: &S,
@@ -631,41 +625,18 @@ impl<const N: usize> Rosenbrock<N> {
         span: f64,
         stats: &mut Statistics,
     ) -> f64 {
-        let s = &self.settings;
-        let norm = |v: &SVector<f64, N>| -> f64 {
-            let mut sum = 0.0;
-            for i in 0..N {
-                let r = v[i] / (s.atol[i] + s.rtol * x[i].abs());
-                sum += r * r;
-            }
-            (sum / N as f64).sqrt()
-        };
-        let cap = s.max_step.min(span);
-        let (d0, d1) = (norm(x), norm(fx));
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        }
-        .min(cap);
-        let x1 = x + fx * h0;
-        stats.rhs_evaluations += 1;
-        let f1 = system.rhs(t + h0, &x1);
-        let d2 = norm(&(f1 - fx)) / h0;
-        let d12 = d1.max(d2);
-        let h1 = if d12 <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            error_root(0.01 / d12)
-        };
-        let h = (100.0 * h0).min(h1).min(cap);
-        // A non-finite f1 (d2 = NaN or inf) gives no information: fall back
-        // on h0, which the error control then corrects.
-        if h.is_finite() && h > 0.0 {
-            h
-        } else {
-            h0
-        }
+        super::starting_step(
+            &self.settings,
+            x,
+            fx,
+            span,
+            |_| true,
+            error_root,
+            |h0, x1| {
+                stats.rhs_evaluations += 1;
+                system.rhs(t + h0, x1)
+            },
+        )
     }
 
     /// Forgets the step-size history: the next call chooses a fresh

@@ -412,10 +412,8 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         (err.is_finite() && finite(&fs[3])).then_some((x_new, gs[3], fs[3], err))
     }
 
-    /// Starting step (Hairer-Nørsett-Wanner I, Sect. II.4) on the slow
-    /// states: `h0 = 0.01 |x|/|G|`, one explicit Euler step for the
-    /// second derivative, `h1 = (0.01 / max(|G|, |G'|))^(1/3)`; the result
-    /// `min(100 h0, h1)`, capped by `max_step` and the interval.
+    /// Starting step ([`super::starting_step`]) on the slow states, with
+    /// the order-3 estimate's exponent.
     #[allow(clippy::too_many_arguments)]
     fn initial_step<S: SplitSystem<N, M>>(
         &self,
@@ -427,38 +425,18 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         span: f64,
         stats: &mut Statistics,
     ) -> f64 {
-        let s = &self.settings;
-        let norm = |v: &SVector<f64, N>| -> f64 {
-            let mut sum = 0.0;
-            for i in (0..N).filter(|&i| !fast[i]) {
-                let r = v[i] / (s.atol[i] + s.rtol * x[i].abs());
-                sum += r * r;
-            }
-            (sum / N as f64).sqrt()
-        };
-        let cap = s.max_step.min(span);
-        let (d0, d1) = (norm(x), norm(g));
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        }
-        .min(cap);
-        stats.rhs_evaluations += 1;
-        let (g1, _) = system.quasi_static(t + h0, &(x + g * h0));
-        let d2 = norm(&(g1 - g)) / h0;
-        let d12 = d1.max(d2);
-        let h1 = if d12 <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d12).powf(ERROR_EXPONENT)
-        };
-        let h = (100.0 * h0).min(h1).min(cap);
-        if h.is_finite() && h > 0.0 {
-            h
-        } else {
-            h0
-        }
+        super::starting_step(
+            &self.settings,
+            x,
+            g,
+            span,
+            |i| !fast[i],
+            |r| r.powf(ERROR_EXPONENT),
+            |h0, x1| {
+                stats.rhs_evaluations += 1;
+                system.quasi_static(t + h0, x1).0
+            },
+        )
     }
 
     /// Snapshot of the memory between calls (for FMU state save).
