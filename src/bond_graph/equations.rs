@@ -19,18 +19,19 @@ use std::sync::Arc;
 use super::causality::Causality;
 use super::graph::{Arg, BondGraph, Expr, Kind, Resistance};
 use super::law::{FieldLaw, Law, Linear};
+use super::tape::{Buffers, Tape};
 use super::{BondGraphError, CausalIssue};
 
 /// What an operand of a law refers to once compiled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Operand {
+pub(super) enum Operand {
     Var(usize),
     State(usize),
     Input(usize),
 }
 
 #[derive(Clone)]
-enum Op {
+pub(super) enum Op {
     Law {
         law: Arc<dyn Law>,
         args: Vec<Operand>,
@@ -50,9 +51,9 @@ enum Op {
 }
 
 #[derive(Clone)]
-struct Assignment {
-    target: usize,
-    op: Op,
+pub(super) struct Assignment {
+    pub(super) target: usize,
+    pub(super) op: Op,
 }
 
 /// One stored energy variable.
@@ -82,13 +83,7 @@ pub struct PowerAudit {
 /// Evaluation buffers, reused between calls (no allocation per call).
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
-    values: Vec<f64>,
-    grads: Vec<f64>,
-    partials: Vec<f64>,
-    args: Vec<f64>,
-    field_y: Vec<f64>,
-    field_jac: Vec<f64>,
-    field_x: Vec<f64>,
+    tape: Buffers,
 }
 
 /// The compiled state equations of a bond graph.
@@ -98,8 +93,8 @@ pub struct Equations {
     causality: Causality,
     states: Vec<StateInfo>,
     inputs: usize,
-    vars: usize,
-    schedule: Vec<Assignment>,
+    /// The ordered schedule, flattened (see [`super::tape`]).
+    tape: Tape,
     /// Variable index of each state's rate.
     rate_var: Vec<usize>,
 }
@@ -317,13 +312,13 @@ impl Equations {
             })
             .collect();
         let inputs = graph.inputs();
+        let tape = Tape::compile(&schedule, vars, states.len(), inputs);
         Ok(Self {
             graph,
             causality,
             states,
             inputs,
-            vars,
-            schedule,
+            tape,
             rate_var,
         })
     }
@@ -356,9 +351,15 @@ impl Equations {
     /// A workspace sized for these equations.
     pub fn workspace(&self) -> Workspace {
         Workspace {
-            values: vec![0.0; self.vars],
-            ..Workspace::default()
+            tape: self.tape.buffers(),
         }
+    }
+
+    /// Number of partial derivatives the Jacobian stores: the structural
+    /// nonzeros of the gradients of all bond variables (see
+    /// [`super::tape`]), against `(n + m)` per variable for dense rows.
+    pub fn stored_partials(&self) -> usize {
+        self.tape.stored_partials()
     }
 
     fn check_sizes(&self, x: &[f64], u: &[f64]) {
@@ -369,41 +370,22 @@ impl Equations {
     /// Evaluates every bond variable at `(x, u)` into `ws`.
     pub fn evaluate(&self, x: &[f64], u: &[f64], ws: &mut Workspace) {
         self.check_sizes(x, u);
-        ws.values.resize(self.vars, 0.0);
-        for a in &self.schedule {
-            let v = match &a.op {
-                Op::Law { law, args } => eval_law(law.as_ref(), args, x, u, ws),
-                Op::Scale {
-                    modulus,
-                    x: v,
-                    divide,
-                } => {
-                    if *divide {
-                        ws.values[*v] / ws.values[*modulus]
-                    } else {
-                        ws.values[*v] * ws.values[*modulus]
-                    }
-                }
-                Op::Sum(terms) => terms.iter().map(|&(c, v)| c * ws.values[v]).sum(),
-                Op::Field { law, states, k } => {
-                    eval_field(law.as_ref(), states, x, ws);
-                    ws.field_y[*k]
-                }
-            };
-            ws.values[a.target] = v;
-        }
+        self.tape.evaluate(x, u, &mut ws.tape);
     }
 
     /// The state rates `x' = f(x, u)`.
     pub fn rates(&self, x: &[f64], u: &[f64], ws: &mut Workspace, dx: &mut [f64]) {
         self.evaluate(x, u, ws);
         for (d, &v) in dx.iter_mut().zip(&self.rate_var) {
-            *d = ws.values[v];
+            *d = ws.tape.values[v];
         }
     }
 
     /// The rates and their exact Jacobians: `jx[i * n + j] = df_i/dx_j`
     /// (`n` states), `ju[i * m + k] = df_i/du_k` (`m` inputs).
+    /// Forward-mode differentiation over the sparse supports of the
+    /// compiled tape ([`super::tape`]); the entries outside the structure
+    /// are zero.
     pub fn jacobian(
         &self,
         x: &[f64],
@@ -415,106 +397,35 @@ impl Equations {
     ) {
         self.check_sizes(x, u);
         let (n, m) = (self.states.len(), self.inputs);
-        let d = n + m;
-        ws.values.resize(self.vars, 0.0);
-        ws.grads.clear();
-        ws.grads.resize(self.vars * d, 0.0);
-        for a in &self.schedule {
-            let t = a.target;
-            let mut row = vec![0.0; 0];
-            std::mem::swap(&mut row, &mut ws.grads);
-            let (before, rest) = row.split_at_mut(t * d);
-            let (target_row, after) = rest.split_at_mut(d);
-            let grad_of = |v: usize| -> &[f64] {
-                // Dependencies are scheduled before their users, but their
-                // index may be above or below the target's.
-                if v < t {
-                    &before[v * d..(v + 1) * d]
-                } else {
-                    &after[(v - t - 1) * d..(v - t) * d]
-                }
-            };
-            target_row.fill(0.0);
-            let value = match &a.op {
-                Op::Law { law, args } => {
-                    let value = eval_law(law.as_ref(), args, x, u, ws);
-                    for (o, &p) in args.iter().zip(&ws.partials) {
-                        match *o {
-                            Operand::Var(v) => {
-                                for (r, g) in target_row.iter_mut().zip(grad_of(v)) {
-                                    *r += p * g;
-                                }
-                            }
-                            Operand::State(i) => target_row[i] += p,
-                            Operand::Input(k) => target_row[n + k] += p,
-                        }
-                    }
-                    value
-                }
-                Op::Scale {
-                    modulus,
-                    x: v,
-                    divide,
-                } => {
-                    let (mv, xv) = (ws.values[*modulus], ws.values[*v]);
-                    let (gm, gx) = (grad_of(*modulus), grad_of(*v));
-                    if *divide {
-                        let y = xv / mv;
-                        for ((r, a), b) in target_row.iter_mut().zip(gx).zip(gm) {
-                            *r = (a - y * b) / mv;
-                        }
-                        y
-                    } else {
-                        for ((r, a), b) in target_row.iter_mut().zip(gx).zip(gm) {
-                            *r = mv * a + xv * b;
-                        }
-                        mv * xv
-                    }
-                }
-                Op::Sum(terms) => {
-                    let mut s = 0.0;
-                    for &(c, v) in terms {
-                        s += c * ws.values[v];
-                        for (r, g) in target_row.iter_mut().zip(grad_of(v)) {
-                            *r += c * g;
-                        }
-                    }
-                    s
-                }
-                Op::Field { law, states, k } => {
-                    eval_field(law.as_ref(), states, x, ws);
-                    let p = law.ports();
-                    for (j, &i) in states.iter().enumerate() {
-                        target_row[i] += ws.field_jac[k * p + j];
-                    }
-                    ws.field_y[*k]
-                }
-            };
-            std::mem::swap(&mut row, &mut ws.grads);
-            ws.values[t] = value;
-        }
+        self.tape.differentiate(x, u, &mut ws.tape);
+        jx[..n * n].fill(0.0);
+        ju[..n * m].fill(0.0);
         for (i, &v) in self.rate_var.iter().enumerate() {
-            dx[i] = ws.values[v];
-            let g = &ws.grads[v * d..(v + 1) * d];
-            jx[i * n..(i + 1) * n].copy_from_slice(&g[..n]);
-            ju[i * m..(i + 1) * m].copy_from_slice(&g[n..]);
+            dx[i] = ws.tape.values[v];
+            for (j, g) in self.tape.gradient(v, &ws.tape) {
+                if j < n {
+                    jx[i * n + j] = g;
+                } else {
+                    ju[i * m + j - n] = g;
+                }
+            }
         }
     }
 
     /// Effort of bond `b` after [`Equations::evaluate`].
     pub fn effort(&self, ws: &Workspace, b: usize) -> f64 {
-        ws.values[effort(b)]
+        ws.tape.values[effort(b)]
     }
 
     /// Flow of bond `b` after [`Equations::evaluate`].
     pub fn flow(&self, ws: &Workspace, b: usize) -> f64 {
-        ws.values[flow(b)]
+        ws.tape.values[flow(b)]
     }
 
     /// Power `e f` on bond `b` (positive in its direction) after
     /// [`Equations::evaluate`].
     pub fn power(&self, ws: &Workspace, b: usize) -> f64 {
-        ws.values[effort(b)] * ws.values[flow(b)]
+        ws.tape.values[effort(b)] * ws.tape.values[flow(b)]
     }
 
     /// The power audit after [`Equations::evaluate`]: what the sources
@@ -549,7 +460,6 @@ impl Equations {
     /// `d(e f) = e df + f de` from the gradients the Jacobian computed.
     pub fn power_audit_gradient(&self, ws: &Workspace) -> [Vec<f64>; 3] {
         let n = self.states.len();
-        let d = n + self.inputs;
         let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
         for (b, bond) in self.graph.bonds().iter().enumerate() {
             let which = match (
@@ -560,11 +470,18 @@ impl Equations {
                 (_, Kind::R(_)) => 1,
                 _ => continue,
             };
-            let (e, f) = (ws.values[effort(b)], ws.values[flow(b)]);
+            let (e, f) = (ws.tape.values[effort(b)], ws.tape.values[flow(b)]);
             let sign = (e * f).signum();
-            let (ge, gf) = (&ws.grads[effort(b) * d..], &ws.grads[flow(b) * d..]);
-            for j in 0..n {
-                let g = e * gf[j] + f * ge[j];
+            // d(e f) = e df + f de, over the two sparse gradients.
+            let de = self
+                .tape
+                .gradient(effort(b), &ws.tape)
+                .map(|(j, g)| (j, f * g));
+            let df = self
+                .tape
+                .gradient(flow(b), &ws.tape)
+                .map(|(j, g)| (j, e * g));
+            for (j, g) in de.chain(df).filter(|&(j, _)| j < n) {
                 out[which][j] += g;
                 out[2][j] += sign * g;
             }
@@ -597,28 +514,6 @@ impl Equations {
         }
         Some(total)
     }
-}
-
-/// `law(args)` with the operands read from the values, states and
-/// inputs; the partials are left in `ws.partials`.
-fn eval_law(law: &dyn Law, args: &[Operand], x: &[f64], u: &[f64], ws: &mut Workspace) -> f64 {
-    ws.args.clear();
-    ws.args.extend(args.iter().map(|o| match *o {
-        Operand::Var(v) => ws.values[v],
-        Operand::State(i) => x[i],
-        Operand::Input(k) => u[k],
-    }));
-    ws.partials.resize(args.len(), 0.0);
-    law.eval(&ws.args, &mut ws.partials)
-}
-
-fn eval_field(law: &dyn FieldLaw, states: &[usize], x: &[f64], ws: &mut Workspace) {
-    let p = law.ports();
-    ws.field_x.clear();
-    ws.field_x.extend(states.iter().map(|&i| x[i]));
-    ws.field_y.resize(p, 0.0);
-    ws.field_jac.resize(p * p, 0.0);
-    law.eval(&ws.field_x, &mut ws.field_y, &mut ws.field_jac);
 }
 
 /// Orders the assignments so that each follows those it reads; a cycle is

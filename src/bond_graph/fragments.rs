@@ -9,10 +9,10 @@
 //! `R = Rz(psi) Ry(theta) Rx(phi)` maps body to inertial components (seed
 //! eq. 13).
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::graph::{Arg, BondGraph, Expr, Kind, Resistance};
-use super::law::{FnLaw, Linear, LinearField, SignedSquare};
+use super::law::{Entry, FnLaw, Linear, LinearField, SignedSquare, VectorLaw, Weighted};
 use super::BondGraphError;
 
 type Result<T> = std::result::Result<T, BondGraphError>;
@@ -51,6 +51,89 @@ pub fn rotation(psi: f64, theta: f64, phi: f64) -> (Mat3, [Mat3; 3]) {
             mul(&rz, &mul(&ry, &drx)),
         ],
     )
+}
+
+/// The rotation matrix `R(psi, theta, phi)` of [`rotation`] as a vector
+/// law of the three angles: outputs `R[a][b]` at `3 a + b`. One instance
+/// for the whole program, so that every CTF entry of the same body's
+/// angles shares one evaluation in the compiled tape.
+struct Rotation;
+
+impl VectorLaw for Rotation {
+    fn outputs(&self) -> usize {
+        9
+    }
+    fn arity(&self) -> usize {
+        3
+    }
+    fn eval(&self, args: &[f64], values: &mut [f64], partials: &mut [f64]) {
+        let (r, dr) = rotation(args[0], args[1], args[2]);
+        for a in 0..3 {
+            for b in 0..3 {
+                let k = 3 * a + b;
+                values[k] = r[a][b];
+                for (j, d) in dr.iter().enumerate() {
+                    partials[3 * k + j] = d[a][b];
+                }
+            }
+        }
+    }
+    fn describe(&self, k: usize) -> String {
+        format!("R{}{}", k / 3, k % 3)
+    }
+}
+
+fn rotation_law() -> Arc<dyn VectorLaw> {
+    static LAW: OnceLock<Arc<dyn VectorLaw>> = OnceLock::new();
+    LAW.get_or_init(|| Arc::new(Rotation)).clone()
+}
+
+/// The (row, column) of the entries of the Euler-angle transform
+/// `E(theta, phi)` (angle rates `= E w`, seed sect. 3.3, Fig. 12) that are neither
+/// 0 nor 1, in the output order of [`Eatf`].
+const EATF_ENTRIES: [(usize, usize); 6] = [(0, 1), (0, 2), (1, 1), (1, 2), (2, 1), (2, 2)];
+
+/// The entries [`EATF_ENTRIES`] of the Euler-angle transform as a vector
+/// law of (theta, phi): `sin phi / cos theta`, `cos phi / cos theta`,
+/// `cos phi`, `-sin phi`, `sin phi tan theta`, `cos phi tan theta`.
+struct Eatf;
+
+impl VectorLaw for Eatf {
+    fn outputs(&self) -> usize {
+        6
+    }
+    fn arity(&self) -> usize {
+        2
+    }
+    fn eval(&self, args: &[f64], v: &mut [f64], d: &mut [f64]) {
+        let (st, ct) = args[0].sin_cos();
+        let (sf, cf) = args[1].sin_cos();
+        let (sec, tan) = (1.0 / ct, st / ct);
+        let sec2 = sec * sec;
+        // (value, d/dtheta, d/dphi) per entry.
+        let e = [
+            (sf * sec, sf * tan * sec, cf * sec),
+            (cf * sec, cf * tan * sec, -sf * sec),
+            (cf, 0.0, -sf),
+            (-sf, 0.0, -cf),
+            (sf * tan, sf * sec2, cf * tan),
+            (cf * tan, cf * sec2, -sf * tan),
+        ];
+        for (k, (val, dt, df)) in e.into_iter().enumerate() {
+            v[k] = val;
+            d[2 * k] = dt;
+            d[2 * k + 1] = df;
+        }
+    }
+    fn describe(&self, k: usize) -> String {
+        let (r, c) = EATF_ENTRIES[k];
+        format!("E{r}{c}")
+    }
+}
+
+fn eatf_law() -> Arc<dyn VectorLaw> {
+    static LAW: OnceLock<Arc<dyn VectorLaw>> = OnceLock::new();
+    LAW.get_or_init(|| Arc::new(Eatf)).clone()
 }
 
 /// An energy-free displacement observer: a C element with zero effort
@@ -182,13 +265,12 @@ pub fn rigid_body(
         g.connect(&gy, &w[b])?;
         // p' = F - w x p: GY of modulus m w_i from v_{i+2} to v_{i+1},
         // with w_i = (J^-1 L)_i.
-        let row = jinv[i].map(|c| mass * c);
+        let row = jinv[i].map(|c| mass * c).to_vec();
         let gy = n(&format!("ejs_v{i}"));
-        let law = FnLaw::new(format!("m w{i}"), move |l: &[f64], d: &mut [f64]| {
-            d.copy_from_slice(&row);
-            row[0] * l[0] + row[1] * l[1] + row[2] * l[2]
-        });
-        g.add(gy.clone(), Kind::Gy(Expr::new(law, l_args.clone())))?;
+        g.add(
+            gy.clone(),
+            Kind::Gy(Expr::new(Weighted(row), l_args.clone())),
+        )?;
         g.connect(&v[b], &gy)?;
         g.connect(&gy, &v[a])?;
     }
@@ -198,40 +280,7 @@ pub fn rigid_body(
         g.add(a.clone(), Kind::C(law))?;
     }
     let tp = [Arg::state(&angle[1]), Arg::state(&angle[2])];
-    type Entry = fn(f64, f64, &mut [f64]) -> f64;
-    // (row, column, entry(theta, phi) with partials [d/dtheta, d/dphi]).
-    let entries: [(usize, usize, Entry); 6] = [
-        (0, 1, |t, f, d| {
-            d[0] = f.sin() * t.sin() / t.cos().powi(2);
-            d[1] = f.cos() / t.cos();
-            f.sin() / t.cos()
-        }),
-        (0, 2, |t, f, d| {
-            d[0] = f.cos() * t.sin() / t.cos().powi(2);
-            d[1] = -f.sin() / t.cos();
-            f.cos() / t.cos()
-        }),
-        (1, 1, |_t, f, d| {
-            d[0] = 0.0;
-            d[1] = -f.sin();
-            f.cos()
-        }),
-        (1, 2, |_t, f, d| {
-            d[0] = 0.0;
-            d[1] = -f.cos();
-            -f.sin()
-        }),
-        (2, 1, |t, f, d| {
-            d[0] = f.sin() / t.cos().powi(2);
-            d[1] = f.cos() * t.tan();
-            f.sin() * t.tan()
-        }),
-        (2, 2, |t, f, d| {
-            d[0] = f.cos() / t.cos().powi(2);
-            d[1] = -f.sin() * t.tan();
-            f.cos() * t.tan()
-        }),
-    ];
+    let eatf = eatf_law();
     let sums = ["s_psi", "s_theta", "s_phi"].map(n);
     for k in 0..3 {
         g.add(sums[k].clone(), Kind::Zero)?;
@@ -240,11 +289,9 @@ pub fn rigid_body(
     }
     // phi' = w_x + ...: a plain bond.
     g.connect(&w[0], &sums[2])?;
-    for (row, col, f) in entries {
+    for (k, (row, col)) in EATF_ENTRIES.into_iter().enumerate() {
         let tf = n(&format!("eatf{row}{col}"));
-        let law = FnLaw::new(format!("E{row}{col}"), move |a: &[f64], d: &mut [f64]| {
-            f(a[0], a[1], d)
-        });
+        let law = Entry::new(eatf.clone(), k).expect("six entries");
         g.add(tf.clone(), Kind::Tf(Expr::new(law, tp.to_vec())))?;
         g.connect(&w[col], &tf)?;
         g.connect(&tf, &sums[row])?;
@@ -326,13 +373,7 @@ pub fn ctf_rows(
         g.add(o.clone(), Kind::One)?;
         for (j, f) in from.iter().enumerate() {
             let (a, b) = if inverse { (j, i) } else { (i, j) };
-            let law = FnLaw::new(format!("R{a}{b}"), move |x: &[f64], d: &mut [f64]| {
-                let (r, dr) = rotation(x[0], x[1], x[2]);
-                for k in 0..3 {
-                    d[k] = dr[k][a][b];
-                }
-                r[a][b]
-            });
+            let law = Entry::new(rotation_law(), 3 * a + b).expect("nine entries");
             let tf = n(&format!("T{i}{j}"));
             g.add(tf.clone(), Kind::Tf(Expr::new(law, angles.to_vec())))?;
             g.connect(f, &tf)?;

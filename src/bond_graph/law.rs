@@ -28,6 +28,72 @@ pub trait Law: Send + Sync {
 
     /// A short description for messages and the DOT export.
     fn describe(&self) -> String;
+
+    /// The law's affine form `y = c + sum_j k_j a_j` as `(c, [k_j])`,
+    /// when it has one; the compiled tape ([`super::tape`]) then folds
+    /// it into a weighted sum instead of calling it. Default: none.
+    fn affine(&self) -> Option<(f64, Vec<f64>)> {
+        None
+    }
+
+    /// When the law is output `k` of a [`VectorLaw`] (an entry of a
+    /// rotation matrix, say), that law and `k`: the compiled tape
+    /// evaluates the vector law once per distinct argument list and
+    /// shares it between its entries (common-subexpression elimination).
+    /// Default: none.
+    fn entry_of(&self) -> Option<(Arc<dyn VectorLaw>, usize)> {
+        None
+    }
+}
+
+/// A function of a few arguments with several outputs that share their
+/// work (the nine entries of a rotation matrix share three `sin_cos`),
+/// evaluated once with all its partials; single entries become laws
+/// through [`Entry`].
+pub trait VectorLaw: Send + Sync {
+    /// Number of outputs.
+    fn outputs(&self) -> usize;
+    /// Number of arguments.
+    fn arity(&self) -> usize;
+    /// Writes output `k` into `values[k]` and `d values[k] / d args[j]`
+    /// into `partials[k * arity + j]`.
+    fn eval(&self, args: &[f64], values: &mut [f64], partials: &mut [f64]);
+    /// A short description of output `k`.
+    fn describe(&self, k: usize) -> String;
+}
+
+/// Output `k` of a [`VectorLaw`] as a scalar [`Law`]. Its own
+/// [`Law::eval`] evaluates the whole vector law (allocating its buffers):
+/// the compiled tape does not call it, it shares one evaluation between
+/// the entries (see [`Law::entry_of`]).
+#[derive(Clone)]
+pub struct Entry {
+    law: Arc<dyn VectorLaw>,
+    k: usize,
+}
+
+impl Entry {
+    /// Output `k` of `law`; `None` unless `k < law.outputs()`.
+    pub fn new(law: Arc<dyn VectorLaw>, k: usize) -> Option<Self> {
+        (k < law.outputs()).then_some(Self { law, k })
+    }
+}
+
+impl Law for Entry {
+    fn eval(&self, args: &[f64], partials: &mut [f64]) -> f64 {
+        let (n, a) = (self.law.outputs(), self.law.arity());
+        let mut values = vec![0.0; n];
+        let mut all = vec![0.0; n * a];
+        self.law.eval(args, &mut values, &mut all);
+        partials.copy_from_slice(&all[self.k * a..(self.k + 1) * a]);
+        values[self.k]
+    }
+    fn describe(&self) -> String {
+        self.law.describe(self.k)
+    }
+    fn entry_of(&self) -> Option<(Arc<dyn VectorLaw>, usize)> {
+        Some((self.law.clone(), self.k))
+    }
 }
 
 /// `y = k a_0`: a linear law (an inertia `f = p / m` is `Linear(1/m)`, a
@@ -48,6 +114,27 @@ impl Law for Linear {
     fn describe(&self) -> String {
         format!("{}", self.0)
     }
+    fn affine(&self) -> Option<(f64, Vec<f64>)> {
+        Some((0.0, vec![self.0]))
+    }
+}
+
+/// `y = sum_j k_j a_j`: a weighted sum of the arguments (the modulus
+/// `m w_i = m (J^-1 L)_i` of the Euler junction structure, say).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Weighted(pub Vec<f64>);
+
+impl Law for Weighted {
+    fn eval(&self, args: &[f64], partials: &mut [f64]) -> f64 {
+        partials.copy_from_slice(&self.0);
+        self.0.iter().zip(args).map(|(k, a)| k * a).sum()
+    }
+    fn describe(&self) -> String {
+        format!("weighted sum {:?}", self.0)
+    }
+    fn affine(&self) -> Option<(f64, Vec<f64>)> {
+        Some((0.0, self.0.clone()))
+    }
 }
 
 /// `y = c`: a constant (an unmodulated source or modulus; no arguments).
@@ -60,6 +147,9 @@ impl Law for Constant {
     }
     fn describe(&self) -> String {
         format!("{}", self.0)
+    }
+    fn affine(&self) -> Option<(f64, Vec<f64>)> {
+        Some((self.0, Vec::new()))
     }
 }
 
@@ -165,6 +255,12 @@ pub trait FieldLaw: Send + Sync {
     fn energy(&self, x: &[f64]) -> Option<f64>;
     /// A short description.
     fn describe(&self) -> String;
+    /// The field's matrix `M` (row-major `n x n`) when it is linear,
+    /// `y = M x`: the compiled tape then folds each port into a weighted
+    /// sum of the states. Default: none.
+    fn matrix(&self) -> Option<&[f64]> {
+        None
+    }
 }
 
 /// A linear field `y = M x` with `M` symmetric (an I field's inverse mass
@@ -215,6 +311,9 @@ impl FieldLaw for LinearField {
     }
     fn describe(&self) -> String {
         format!("linear {}-port", self.n)
+    }
+    fn matrix(&self) -> Option<&[f64]> {
+        Some(&self.m)
     }
 }
 

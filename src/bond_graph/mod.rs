@@ -20,6 +20,7 @@ pub mod fragments;
 pub mod graph;
 pub mod law;
 pub mod ode;
+pub mod tape;
 pub mod text;
 pub mod trms;
 
