@@ -6,7 +6,9 @@
 //! Ut = 0.6 sin(2 pi 0.08 t), sampled and held at 10 ms (the inputs
 //! change at every step), default tolerance 1e-6; and the cost of one
 //! right-hand side and one exact Jacobian of the full model. The minimum
-//! of `TRMS_BENCH_REPS` repetitions (default 3) is reported.
+//! of `TRMS_BENCH_REPS` repetitions (default 3) is reported. The full
+//! model's accuracy is its largest deviation in pitch and yaw at the
+//! communication points from the same run at rtol 1e-10.
 
 use std::time::Instant;
 
@@ -16,6 +18,8 @@ use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
 
 const DURATION: f64 = 60.0;
 const H: f64 = 0.01;
+/// Tolerance of the full model's reference run.
+const REFERENCE_TOLERANCE: f64 = 1e-10;
 
 fn inputs(t: f64) -> [f64; 2] {
     let w = 2.0 * std::f64::consts::PI;
@@ -59,15 +63,30 @@ fn main() {
         PadValues::default(),
     )
     .expect("assembles");
-    let (t_full, (pitch_f, st_f)) = best(|| {
-        let mut sim = FullSimulation::at_rest(model.clone(), DEFAULT_TOLERANCE).expect("defaults");
+    // Pitch and yaw at every communication point (read as an FMU's
+    // master would: the outputs after each step).
+    let run_full = |rtol: f64| {
+        let mut sim = FullSimulation::at_rest(model.clone(), rtol).expect("valid tolerance");
+        let mut out = Vec::with_capacity(steps);
         for k in 0..steps {
             let [um, ut] = inputs(k as f64 * H);
             sim.set_inputs(um, ut);
             sim.step(H).expect("integrates");
+            let y = sim.outputs();
+            out.push([y.pitch, y.yaw]);
         }
-        (sim.outputs().pitch, sim.statistics())
-    });
+        (sim.outputs().pitch, sim.statistics(), out)
+    };
+    let (t_full, (pitch_f, st_f, path)) = best(|| run_full(DEFAULT_TOLERANCE));
+    // Accuracy: the same run against the full model itself at a tight
+    // tolerance (the error of the default run, not a model gap).
+    let (_, _, reference) = run_full(REFERENCE_TOLERANCE);
+    let mut worst = [0.0f64; 2];
+    for (a, b) in path.iter().zip(&reference) {
+        for k in 0..2 {
+            worst[k] = worst[k].max((a[k] - b[k]).abs());
+        }
+    }
     let eq = model.equations();
     let x = model.rest_state();
     let mut ws = eq.workspace();
@@ -106,10 +125,16 @@ fn main() {
         );
     }
     println!(
-        "full model: {} elements, {} bonds; one rhs {:.1} us, one exact Jacobian {:.1} us",
+        "full model: {} elements, {} bonds; one rhs {:.1} us, one exact Jacobian {:.1} us ({} stored partials)",
         eq.graph().elements().len(),
         eq.graph().bonds().len(),
         1e6 * t_rhs / calls as f64,
-        1e6 * t_jac / calls as f64
+        1e6 * t_jac / calls as f64,
+        eq.stored_partials()
+    );
+    println!(
+        "full model at rtol {DEFAULT_TOLERANCE:e} against itself at rtol {REFERENCE_TOLERANCE:e}: \
+         max |d pitch| {:.2e} rad, max |d yaw| {:.2e} rad over the {steps} communication points",
+        worst[0], worst[1]
     );
 }

@@ -558,13 +558,21 @@ impl FullSimulation {
 
     /// Sets the commands (clamped to [-2.5, 2.5] V); returns whether
     /// either was clamped.
+    ///
+    /// The step-size history is kept across an input change: the change
+    /// happens at a step boundary (inputs are held over a communication
+    /// step), so no step straddles it, and the first step after it is
+    /// error-controlled like any other (rejected and retried if the
+    /// armature's fast response to the new voltage needs it). Forgetting
+    /// the history here, as this did at first, cost a starting-step
+    /// heuristic and a second step in every 10 ms communication step
+    /// (2.01 steps per step instead of 1.02 on the benchmark's sines) for
+    /// no accuracy: both stay within 1e-8 rad of an rtol 1e-10 reference
+    /// (`cargo bench --bench bond_graph`).
     pub fn set_inputs(&mut self, um: f64, ut: f64) -> bool {
         let (a, ca) = clamp_command(um);
         let (b, cb) = clamp_command(ut);
-        if [a, b] != self.u {
-            self.u = [a, b];
-            self.solver.restart();
-        }
+        self.u = [a, b];
         ca || cb
     }
 
