@@ -147,6 +147,30 @@ fn exact_jacobian_matches_central_differences() {
     let (mut dx, mut jx, mut ju) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; 2 * n]);
     eq.jacobian(x.as_slice(), &u, &mut ws, &mut dx, &mut jx, &mut ju);
     assert_eq!(dx, rates(&m, &x, u));
+    // The integrator's paths: the rates without the copies and dead
+    // instructions, and the sparse entries of the same Jacobian (each
+    // once; all others zero).
+    let mut fast = vec![0.0; n];
+    eq.rates_only(x.as_slice(), &u, &mut ws, &mut fast);
+    assert_eq!(fast, dx);
+    let mut seen = vec![0.0; n * (n + 2)];
+    let mut count = 0;
+    eq.jacobian_entries(x.as_slice(), &u, &mut ws, |i, j, g| {
+        assert_eq!(seen[i * (n + 2) + j], 0.0, "({i}, {j}) twice");
+        seen[i * (n + 2) + j] = g;
+        count += 1;
+    });
+    for i in 0..n {
+        for j in 0..n + 2 {
+            let dense = if j < n {
+                jx[i * n + j]
+            } else {
+                ju[i * 2 + j - n]
+            };
+            assert_eq!(seen[i * (n + 2) + j], dense, "({i}, {j})");
+        }
+    }
+    println!("{count} structural nonzeros of [df/dx df/du]");
     let mut worst = 0.0_f64;
     for j in 0..n + 2 {
         let (mut xp, mut xm, mut up, mut um) = (x, x, u, u);

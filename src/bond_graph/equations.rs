@@ -301,7 +301,7 @@ impl Equations {
         }
         let vars = 2 * nb + moduli;
         let schedule = order(g, schedule, vars)?;
-        let rate_var = states
+        let rate_var: Vec<usize> = states
             .iter()
             .map(|s| {
                 if s.inertial {
@@ -312,7 +312,7 @@ impl Equations {
             })
             .collect();
         let inputs = graph.inputs();
-        let tape = Tape::compile(&schedule, vars, states.len(), inputs);
+        let tape = Tape::compile(&schedule, vars, states.len(), inputs, &rate_var);
         Ok(Self {
             graph,
             causality,
@@ -374,11 +374,23 @@ impl Equations {
     }
 
     /// The state rates `x' = f(x, u)`.
+    /// Every bond variable is evaluated (as by [`Equations::evaluate`]),
+    /// so the efforts, flows and powers of `ws` are those at `(x, u)`.
     pub fn rates(&self, x: &[f64], u: &[f64], ws: &mut Workspace, dx: &mut [f64]) {
         self.evaluate(x, u, ws);
         for (d, &v) in dx.iter_mut().zip(&self.rate_var) {
             *d = ws.tape.values[v];
         }
+    }
+
+    /// The state rates alone, as the integrator needs them: only the
+    /// instructions they depend on are run, without the copies of
+    /// junction variables (about half of the tape of the full TRMS). The
+    /// bond variables of `ws` are not all updated: read efforts, flows
+    /// and powers after [`Equations::rates`] or [`Equations::evaluate`].
+    pub fn rates_only(&self, x: &[f64], u: &[f64], ws: &mut Workspace, dx: &mut [f64]) {
+        self.check_sizes(x, u);
+        self.tape.rates(x, u, &mut ws.tape, dx);
     }
 
     /// The rates and their exact Jacobians: `jx[i * n + j] = df_i/dx_j`
@@ -408,6 +420,27 @@ impl Equations {
                 } else {
                     ju[i * m + j - n] = g;
                 }
+            }
+        }
+    }
+
+    /// The structural nonzeros of the Jacobians at `(x, u)`, without a
+    /// dense matrix: `entry(i, j, df_i/dx_j)` for `j < n`, and
+    /// `entry(i, n + k, df_i/du_k)` for the inputs. Each `(i, j)` comes
+    /// once; the entries not reported are zero. The bond variables and
+    /// their gradients in `ws` are updated as by [`Equations::jacobian`].
+    pub fn jacobian_entries(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        ws: &mut Workspace,
+        mut entry: impl FnMut(usize, usize, f64),
+    ) {
+        self.check_sizes(x, u);
+        self.tape.differentiate(x, u, &mut ws.tape);
+        for (i, &v) in self.rate_var.iter().enumerate() {
+            for (j, g) in self.tape.gradient(v, &ws.tape) {
+                entry(i, j, g);
             }
         }
     }

@@ -40,7 +40,7 @@ impl<'a, const N: usize> GraphOde<'a, N> {
 impl<const N: usize> OdeSystem<N> for GraphOde<'_, N> {
     fn rhs(&self, _t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
         let mut dx = SVector::<f64, N>::zeros();
-        self.eq.rates(
+        self.eq.rates_only(
             x.as_slice(),
             self.u,
             &mut self.ws.borrow_mut(),
@@ -49,17 +49,18 @@ impl<const N: usize> OdeSystem<N> for GraphOde<'_, N> {
         dx
     }
 
-    /// The exact Jacobian (row-major from the evaluator, transposed into
-    /// nalgebra's column-major storage).
+    /// The exact Jacobian, its structural nonzeros
+    /// ([`Equations::jacobian_entries`]) written into a zero matrix.
     fn jacobian(&self, _t: f64, x: &SVector<f64, N>, _fx: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         let mut ws = self.ws.borrow_mut();
-        let m = self.eq.inputs();
-        let mut dx = [0.0; N];
-        let mut jx = vec![0.0; N * N];
-        let mut ju = vec![0.0; N * m];
+        let mut jac = SMatrix::<f64, N, N>::zeros();
         self.eq
-            .jacobian(x.as_slice(), self.u, &mut ws, &mut dx, &mut jx, &mut ju);
-        SMatrix::from_row_slice(&jx)
+            .jacobian_entries(x.as_slice(), self.u, &mut ws, |i, j, g| {
+                if j < N {
+                    jac[(i, j)] = g;
+                }
+            });
+        jac
     }
 
     /// Held inputs: the system is autonomous.

@@ -115,6 +115,12 @@ pub(super) struct Tape {
     /// Largest arity of a law, partial count of a vector law.
     max_args: usize,
     max_partials: usize,
+    /// The instructions the rates need, in order, without copies (see
+    /// [`Tape::rates`]).
+    rates_program: Vec<u32>,
+    /// The slot each rate is read from (its variable or, if that is a
+    /// copy, the copy's source).
+    rate_slots: Vec<Slot>,
 }
 
 /// Evaluation buffers of a [`Tape`].
@@ -157,6 +163,7 @@ impl Tape {
         vars: usize,
         states: usize,
         inputs: usize,
+        rate_vars: &[usize],
     ) -> Self {
         let state = |i: usize| (vars + i) as Slot;
         let slot_of = |o: &Operand| -> Slot {
@@ -183,6 +190,8 @@ impl Tape {
             index: Vec::new(),
             max_args: 0,
             max_partials: 2,
+            rates_program: Vec::new(),
+            rate_slots: Vec::new(),
         };
         // Vector laws already emitted: (law, argument slots) -> first
         // output slot.
@@ -272,8 +281,88 @@ impl Tape {
                 }
             }
         }
+        t.propagate_copies(rate_vars);
         t.compile_gradients();
         t
+    }
+
+    /// The source of a copy instruction (`target = 1 * source`).
+    fn copy_of(&self, ins: &Instr) -> Option<(Slot, Slot)> {
+        match ins {
+            Instr::Affine { target, c, terms } if *c == 0.0 => match terms.of(&self.terms) {
+                [(k, src)] if *k == 1.0 => Some((*target, *src)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
+    /// Copy propagation and dead-code elimination for the rates: every
+    /// read of a copy's target is redirected to its source (the copies
+    /// stay in the full evaluation, which fills every bond variable, but
+    /// nothing waits for them), and the instructions the rates need are
+    /// listed in `rates_program`.
+    fn propagate_copies(&mut self, rate_vars: &[usize]) {
+        let mut root: Vec<Slot> = (0..self.slots as Slot).collect();
+        let mut copy = vec![false; self.instrs.len()];
+        for (i, ins) in self.instrs.iter().enumerate() {
+            if let Some((target, src)) = self.copy_of(ins) {
+                // Sources are assigned earlier: their root is final.
+                root[target as usize] = root[src as usize];
+                copy[i] = true;
+            }
+        }
+        for (_, s) in self.terms.iter_mut() {
+            *s = root[*s as usize];
+        }
+        for s in self.arg_slots.iter_mut() {
+            *s = root[*s as usize];
+        }
+        for ins in self.instrs.iter_mut() {
+            if let Instr::Mul { a, b, .. } | Instr::Div { a, b, .. } = ins {
+                *a = root[*a as usize];
+                *b = root[*b as usize];
+            }
+        }
+        self.rate_slots = rate_vars.iter().map(|&v| root[v]).collect();
+        let mut needed = vec![false; self.slots];
+        for &s in &self.rate_slots {
+            needed[s as usize] = true;
+        }
+        let mut program = Vec::new();
+        for (i, ins) in self.instrs.iter().enumerate().rev() {
+            if copy[i] {
+                continue;
+            }
+            let reads: Vec<Slot> = match ins {
+                Instr::Affine { target, terms, .. } if needed[*target as usize] => {
+                    terms.of(&self.terms).iter().map(|&(_, s)| s).collect()
+                }
+                Instr::Mul { target, a, b } | Instr::Div { target, a, b }
+                    if needed[*target as usize] =>
+                {
+                    vec![*a, *b]
+                }
+                Instr::Law { target, args, .. } if needed[*target as usize] => {
+                    args.of(&self.arg_slots).to_vec()
+                }
+                Instr::Vector { args, outputs, .. }
+                    if outputs
+                        .of(&self.out_slots)
+                        .iter()
+                        .any(|&o| needed[o as usize]) =>
+                {
+                    args.of(&self.arg_slots).to_vec()
+                }
+                _ => continue,
+            };
+            for s in reads {
+                needed[s as usize] = true;
+            }
+            program.push(i as u32);
+        }
+        program.reverse();
+        self.rates_program = program;
     }
 
     /// Supports, gradient storage and chain-rule maps of every
@@ -424,6 +513,18 @@ impl Tape {
         let (v, n) = (self.vars, self.states);
         b.values[v..v + n].copy_from_slice(x);
         b.values[v + n..v + n + self.inputs].copy_from_slice(&u[..self.inputs]);
+    }
+
+    /// The rates `dx` at `(x, u)`: only the instructions they need, copies
+    /// left out (the other slots of `b.values` are stale afterwards).
+    pub(super) fn rates(&self, x: &[f64], u: &[f64], b: &mut Buffers, dx: &mut [f64]) {
+        self.prepare(x, u, b);
+        for &i in &self.rates_program {
+            self.value(&self.instrs[i as usize], b, false);
+        }
+        for (d, &s) in dx.iter_mut().zip(&self.rate_slots) {
+            *d = b.values[s as usize];
+        }
     }
 
     /// Every slot's value at `(x, u)` into `b.values`.
