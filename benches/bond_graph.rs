@@ -9,6 +9,8 @@
 //! of `TRMS_BENCH_REPS` repetitions (default 3) is reported. The full
 //! model's accuracy is its largest deviation in pitch and yaw at the
 //! communication points from the same run at rtol 1e-10.
+//! `TRMS_BENCH_PROFILE=full` runs the full model's default run once and
+//! nothing else (for `valgrind --tool=callgrind`).
 
 use std::time::Instant;
 
@@ -77,6 +79,13 @@ fn main() {
         }
         (sim.outputs().pitch, sim.statistics(), out)
     };
+    if std::env::var("TRMS_BENCH_PROFILE").as_deref() == Ok("full") {
+        // One run of the full model only, for valgrind --tool=callgrind
+        // (instructions per communication step = total / 6000).
+        let (_, st, _) = run_full(DEFAULT_TOLERANCE);
+        println!("full model, one run: {st:?}");
+        return;
+    }
     let (t_full, (pitch_f, st_f, path)) = best(|| run_full(DEFAULT_TOLERANCE));
     // Accuracy: the same run against the full model itself at a tight
     // tolerance (the error of the default run, not a model gap).

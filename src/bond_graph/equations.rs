@@ -427,8 +427,10 @@ impl Equations {
     /// The structural nonzeros of the Jacobians at `(x, u)`, without a
     /// dense matrix: `entry(i, j, df_i/dx_j)` for `j < n`, and
     /// `entry(i, n + k, df_i/du_k)` for the inputs. Each `(i, j)` comes
-    /// once; the entries not reported are zero. The bond variables and
-    /// their gradients in `ws` are updated as by [`Equations::jacobian`].
+    /// once; the entries not reported are zero. As for
+    /// [`Equations::rates_only`], only what the rates need is evaluated:
+    /// read bond variables and power gradients after
+    /// [`Equations::jacobian`].
     pub fn jacobian_entries(
         &self,
         x: &[f64],
@@ -437,8 +439,8 @@ impl Equations {
         mut entry: impl FnMut(usize, usize, f64),
     ) {
         self.check_sizes(x, u);
-        self.tape.differentiate(x, u, &mut ws.tape);
-        for (i, &v) in self.rate_var.iter().enumerate() {
+        self.tape.differentiate_rates(x, u, &mut ws.tape);
+        for (i, v) in self.tape.rate_slots().enumerate() {
             for (j, g) in self.tape.gradient(v, &ws.tape) {
                 entry(i, j, g);
             }

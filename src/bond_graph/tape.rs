@@ -481,6 +481,14 @@ impl Tape {
                         map,
                     });
                 }
+                // An operand with the target's own support first (see
+                // `differentiate`).
+                if let Some(k) = self.ops[o0 as usize..]
+                    .iter()
+                    .position(|op| op.map == IDENTITY)
+                {
+                    self.ops.swap(o0 as usize, o0 as usize + k);
+                }
                 if len > 0 {
                     self.specs.push(GradSpec {
                         target: off,
@@ -599,29 +607,72 @@ impl Tape {
 
     /// Values and the sparse gradients of every slot at `(x, u)`.
     pub(super) fn differentiate(&self, x: &[f64], u: &[f64], b: &mut Buffers) {
+        self.prepare_gradients(x, u, b);
+        for i in 0..self.instrs.len() {
+            self.chain_rule(i, b);
+        }
+    }
+
+    /// Values and gradients of the rates only at `(x, u)` (the
+    /// instructions of [`Tape::rates`]; the other slots are stale).
+    pub(super) fn differentiate_rates(&self, x: &[f64], u: &[f64], b: &mut Buffers) {
+        self.prepare_gradients(x, u, b);
+        for &i in &self.rates_program {
+            self.chain_rule(i as usize, b);
+        }
+    }
+
+    /// The slots a rate is read from (see [`Tape::gradient`]).
+    pub(super) fn rate_slots(&self) -> impl Iterator<Item = usize> + '_ {
+        self.rate_slots.iter().map(|&s| s as usize)
+    }
+
+    fn prepare_gradients(&self, x: &[f64], u: &[f64], b: &mut Buffers) {
         self.prepare(x, u, b);
         if b.grads.len() != self.index.len() {
             b.grads = vec![0.0; self.index.len()];
         }
         b.grads[..self.states + self.inputs].fill(1.0);
-        for (ins, span) in self.instrs.iter().zip(&self.grad) {
-            self.value(ins, b, true);
-            for spec in span.of(&self.specs) {
-                let (below, above) = b.grads.split_at_mut(spec.target as usize);
-                let tg = &mut above[..spec.len as usize];
-                tg.fill(0.0);
-                for op in spec.ops.of(&self.ops) {
+    }
+
+    /// Instruction `i`'s value(s), partials and gradients.
+    #[inline(always)]
+    fn chain_rule(&self, i: usize, b: &mut Buffers) {
+        let (ins, span) = (&self.instrs[i], &self.grad[i]);
+        self.value(ins, b, true);
+        for spec in span.of(&self.specs) {
+            let (below, above) = b.grads.split_at_mut(spec.target as usize);
+            let tg = &mut above[..spec.len as usize];
+            let ops = spec.ops.of(&self.ops);
+            // The first operand assigns when its support is the
+            // target's (most often), so the target need not be zeroed.
+            let rest = match ops.first() {
+                Some(op) if op.map == IDENTITY => {
                     let p = b.partials[op.partial as usize];
                     let src = &below[op.src as usize..(op.src + op.len) as usize];
-                    if op.map == IDENTITY {
-                        for (t, s) in tg.iter_mut().zip(src) {
-                            *t += p * s;
-                        }
-                    } else {
-                        let map = &self.maps[op.map as usize..(op.map + op.len) as usize];
-                        for (s, &k) in src.iter().zip(map) {
-                            tg[k as usize] += p * s;
-                        }
+                    for (t, s) in tg.iter_mut().zip(src) {
+                        *t = p * s;
+                    }
+                    &ops[1..]
+                }
+                _ => {
+                    for t in tg.iter_mut() {
+                        *t = 0.0;
+                    }
+                    ops
+                }
+            };
+            for op in rest {
+                let p = b.partials[op.partial as usize];
+                let src = &below[op.src as usize..(op.src + op.len) as usize];
+                if op.map == IDENTITY {
+                    for (t, s) in tg.iter_mut().zip(src) {
+                        *t += p * s;
+                    }
+                } else {
+                    let map = &self.maps[op.map as usize..(op.map + op.len) as usize];
+                    for (s, &k) in src.iter().zip(map) {
+                        tg[k as usize] += p * s;
                     }
                 }
             }
