@@ -1,9 +1,13 @@
 //! Memory: a C importer (`tests/memcheck/driver.c`) loads the release FMU
 //! binary with dlopen and repeats instantiate / step / get-set FMU state /
 //! serialize-deserialize / illegal calls / free, under valgrind's memcheck:
-//! no invalid access, no leak (definite, indirect or possible), and every
-//! block freed (uninitialised-value checks are off: see `memcheck`). A control run, in which the driver itself leaks one block,
-//! must be caught, so the check is known to be able to fail.
+//! no invalid access, no use of an uninitialised value, no leak (definite,
+//! indirect or possible), and every block freed. The one uninitialised use
+//! memcheck reports, an optimizer's speculated `sincos` whose result is
+//! discarded, is suppressed by `tests/memcheck/speculated_sincos.supp`,
+//! which shows why it is harmless. Two control runs, in which the driver
+//! itself leaks one block or branches on memory it never wrote, must be
+//! caught, so the check is known to be able to fail.
 //!
 //! valgrind must be installed (`./test.sh` installs it with apt-get when it
 //! is missing); without it the test fails and says so, unless
@@ -29,31 +33,32 @@ fn driver(dir: &Path) -> PathBuf {
     exe
 }
 
-/// Runs the driver under memcheck; returns (exit code, valgrind's report).
-fn memcheck(driver: &Path, library: &Path, iterations: u32, leak: bool) -> (i32, String) {
+/// Runs the driver under memcheck, with the driver's `control` mode
+/// (`leak`, `uninit`) if any; returns (exit code, valgrind's report).
+fn memcheck(
+    driver: &Path,
+    library: &Path,
+    iterations: u32,
+    control: Option<&str>,
+) -> (i32, String) {
+    let suppressions =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/memcheck/speculated_sincos.supp");
     let mut cmd = Command::new("valgrind");
     cmd.args([
-        // Invalid reads/writes and leaks are errors. Uses of uninitialised
-        // values are not checked: since the merge of Model Exchange
-        // (main 8825ff7) memcheck reports one in `sincos` called from
-        // fmi2GetReal, the value created by a stack allocation in
-        // fmi2Instantiate (`--track-origins=yes`). It is probably a value
-        // the optimizer computes speculatively and throws away (an
-        // `Option`'s unset payload); that is not established, and it is
-        // open in the notes of issue 11.
-        "--undef-value-errors=no",
+        // Invalid reads/writes, uses of uninitialised values and leaks are
+        // errors, but for the speculated sincos the suppression file
+        // explains.
         "--leak-check=full",
         "--show-leak-kinds=definite,indirect,possible",
         "--errors-for-leak-kinds=definite,indirect,possible",
         "--error-exitcode=97",
     ])
+    .arg(format!("--suppressions={}", suppressions.display()))
     .arg(driver)
     .arg(library)
     .arg(guid())
     .arg(iterations.to_string());
-    if leak {
-        cmd.arg("leak");
-    }
+    cmd.args(control);
     let out = cmd.output().expect("valgrind runs");
     let report =
         String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout);
@@ -61,7 +66,7 @@ fn memcheck(driver: &Path, library: &Path, iterations: u32, leak: bool) -> (i32,
 }
 
 #[test]
-fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_memory() {
+fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_or_uninitialised_memory() {
     let have = Command::new("valgrind").arg("--version").output().is_ok();
     if !have {
         assert!(
@@ -75,7 +80,7 @@ fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_memory(
     let dir = tempfile::tempdir().unwrap();
     let exe = driver(dir.path());
 
-    let (code, report) = memcheck(&exe, &library, 12, false);
+    let (code, report) = memcheck(&exe, &library, 12, None);
     assert_eq!(
         code, 0,
         "memcheck found errors or the driver failed:\n{report}"
@@ -88,7 +93,19 @@ fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_memory(
     );
 
     // The control: a leak of the driver's own is reported and fails the run.
-    let (code, report) = memcheck(&exe, &library, 1, true);
+    let (code, report) = memcheck(&exe, &library, 1, Some("leak"));
     assert_eq!(code, 97, "the control leak was not caught:\n{report}");
     assert!(report.contains("definitely lost: 64 bytes"), "{report}");
+
+    // The control: a branch on never-written memory is reported, outside the
+    // suppression's reach, and fails the run.
+    let (code, report) = memcheck(&exe, &library, 1, Some("uninit"));
+    assert_eq!(
+        code, 97,
+        "the control uninitialised use was not caught:\n{report}"
+    );
+    assert!(
+        report.contains("Conditional jump or move depends on uninitialised value"),
+        "{report}"
+    );
 }

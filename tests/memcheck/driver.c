@@ -4,9 +4,10 @@
  * serialize, deserialize / illegal calls / free, with a variadic logger
  * that formats the message with vsnprintf as printf-style importers do.
  *
- * Usage: driver LIBRARY GUID ITERATIONS [leak]
- * Exit status 0 when every call answered as expected. With `leak`, the
- * driver itself leaks one block (the check's control: valgrind must see it). */
+ * Usage: driver LIBRARY GUID ITERATIONS [leak|uninit]
+ * Exit status 0 when every call answered as expected. The controls (valgrind
+ * must see them): with `leak` the driver itself leaks one block; with
+ * `uninit` it branches on a heap word it never wrote. */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -81,7 +82,7 @@ typedef fmi2Status (*fmi2SetDebugLogging_t)(fmi2Component, int, size_t, const ch
 
 int main(int argc, char **argv) {
     if (argc != 4 && argc != 5) {
-        fprintf(stderr, "usage: driver LIBRARY GUID ITERATIONS [leak]\n");
+        fprintf(stderr, "usage: driver LIBRARY GUID ITERATIONS [leak|uninit]\n");
         return 2;
     }
     void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
@@ -149,6 +150,11 @@ int main(int argc, char **argv) {
     if (argc == 5 && strcmp(argv[4], "leak") == 0) {
         sink = malloc(64);
         sink = NULL;
+    }
+    if (argc == 5 && strcmp(argv[4], "uninit") == 0) {
+        int *never_written = malloc(sizeof *never_written);
+        if (*(volatile int *)never_written == 12345) printf("uninit control\n");
+        free(never_written);
     }
     printf("memcheck driver: %d iterations, %d messages logged\n", iterations, messages);
     return messages > 0 ? 0 : 1;
