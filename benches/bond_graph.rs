@@ -102,21 +102,34 @@ fn main() {
     let n = FULL_STATES;
     let (mut dx, mut jx, mut ju) = (vec![0.0; n], vec![0.0; n * n], vec![0.0; 2 * n]);
     let calls = 2000;
+    let u = [1.0, 0.5];
+    // The integrator's paths (what a Rodas4 step calls): the rates alone
+    // and the Jacobian's structural nonzeros.
     let (t_rhs, _) = best(|| {
         for _ in 0..calls {
-            eq.rates(x.as_slice(), &[1.0, 0.5], &mut ws, &mut dx);
+            eq.rates_only(x.as_slice(), &u, &mut ws, &mut dx);
+        }
+    });
+    let mut jac = vec![0.0; n * n];
+    let (t_entries, _) = best(|| {
+        for _ in 0..calls {
+            eq.jacobian_entries(x.as_slice(), &u, &mut ws, |i, j, g| {
+                if j < n {
+                    jac[i * n + j] = g;
+                }
+            });
+        }
+    });
+    // Every bond variable, and every bond variable's gradient with the
+    // dense Jacobians (for power audits and outputs).
+    let (t_all, _) = best(|| {
+        for _ in 0..calls {
+            eq.rates(x.as_slice(), &u, &mut ws, &mut dx);
         }
     });
     let (t_jac, _) = best(|| {
         for _ in 0..calls {
-            eq.jacobian(
-                x.as_slice(),
-                &[1.0, 0.5],
-                &mut ws,
-                &mut dx,
-                &mut jx,
-                &mut ju,
-            );
+            eq.jacobian(x.as_slice(), &u, &mut ws, &mut dx, &mut jx, &mut ju);
         }
     });
     println!("| model | states | wall time for {DURATION} s | x real time | internal steps | rejected | steps per 10 ms | final pitch (rad) |");
@@ -133,13 +146,17 @@ fn main() {
             st.steps as f64 / steps as f64
         );
     }
+    let us = |t: f64| 1e6 * t / calls as f64;
     println!(
-        "full model: {} elements, {} bonds; one rhs {:.1} us, one exact Jacobian {:.1} us ({} stored partials)",
+        "full model: {} elements, {} bonds, {} stored partials; integrator's rhs {:.1} us, \
+         Jacobian entries {:.1} us; all bond variables {:.1} us, dense Jacobians with all bond gradients {:.1} us",
         eq.graph().elements().len(),
         eq.graph().bonds().len(),
-        1e6 * t_rhs / calls as f64,
-        1e6 * t_jac / calls as f64,
-        eq.stored_partials()
+        eq.stored_partials(),
+        us(t_rhs),
+        us(t_entries),
+        us(t_all),
+        us(t_jac)
     );
     println!(
         "full model at rtol {DEFAULT_TOLERANCE:e} against itself at rtol {REFERENCE_TOLERANCE:e}: \
