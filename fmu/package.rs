@@ -456,6 +456,7 @@ pub fn documentation(config: &Config) -> String {
         let start = match v.start(&defaults) {
             Some(Value::Real(x)) => real(x),
             Some(Value::Boolean(b)) => b.to_string(),
+            Some(Value::String(t)) => escape(t.to_string_lossy().as_ref()).into_owned(),
             None => String::new(),
         };
         vars.push_str(&format!(

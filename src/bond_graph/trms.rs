@@ -32,7 +32,7 @@ use super::ode::GraphOde;
 use super::BondGraphError;
 use crate::plant::interface::{clamp_command, InterfaceGain};
 use crate::plant::{Effect, Effects, Parameters};
-use crate::solver::{Rosenbrock, SolverError, SolverSettings, Statistics};
+use crate::solver::{IntegratorMemory, Rosenbrock, SolverError, SolverSettings, Statistics};
 
 /// Number of states of the full TRMS: four rigid bodies of nine (three
 /// momenta, three angular momenta, three Euler angles), 13 translational
@@ -539,21 +539,38 @@ pub struct FullSimulation {
 impl FullSimulation {
     /// Starts at rest (no input) with relative tolerance `rtol`.
     pub fn at_rest(model: FullTrms, rtol: f64) -> Result<Self, SolverError> {
+        let x = model.rest_state();
+        Self::new(model, x, 0.0, rtol)
+    }
+
+    /// Starts from state `x0` at time `t0` (no input) with relative
+    /// tolerance `rtol` (the FMU's initial state and start time).
+    pub fn new(model: FullTrms, x0: FullState, t0: f64, rtol: f64) -> Result<Self, SolverError> {
         let settings = SolverSettings {
             rtol,
             atol: model.absolute_tolerances(1e-6),
             ..SolverSettings::default()
         };
-        let x = model.rest_state();
         let ws = model.eq.workspace();
         Ok(Self {
             solver: Rosenbrock::new(settings)?,
             model,
-            x,
-            t: 0.0,
+            x: x0,
+            t: t0,
             u: [0.0; 2],
             ws,
         })
+    }
+
+    /// The integrator's step-size memory (saved in FMU states).
+    pub fn memory(&self) -> IntegratorMemory {
+        self.solver.memory()
+    }
+
+    /// Restores [`FullSimulation::memory`]: with the same model, state,
+    /// time and inputs the continuation is bit-exact (FMU states).
+    pub fn set_memory(&mut self, memory: IntegratorMemory) {
+        self.solver.set_memory(memory);
     }
 
     /// Sets the commands (clamped to [-2.5, 2.5] V); returns whether

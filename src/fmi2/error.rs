@@ -75,6 +75,9 @@ pub enum FmuError {
     /// The simulation failed (the state is unchanged).
     #[error(transparent)]
     Simulation(#[from] SimulationError),
+    /// The full model (`model = full`) refused a value or failed.
+    #[error(transparent)]
+    FullModel(#[from] super::full_model::FullModelError),
     /// The configuration in the resources is malformed.
     #[error("resources/config.toml: {0}")]
     Config(#[from] ConfigError),

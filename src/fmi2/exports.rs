@@ -15,7 +15,8 @@
 
 #![allow(non_snake_case)]
 
-use std::ffi::CStr;
+use std::borrow::Cow;
+use std::ffi::{CStr, CString};
 use std::os::raw::{c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -494,6 +495,7 @@ fn as_real(v: Value) -> Fmi2Real {
         Value::Real(x) => x,
         // The table lookup matched the type: a Real row gives a Real.
         Value::Boolean(b) => f64::from(u8::from(b)),
+        Value::String(_) => f64::NAN,
     }
 }
 
@@ -502,6 +504,7 @@ fn as_boolean(v: Value) -> Fmi2Boolean {
         Value::Boolean(b) => Fmi2Boolean::from(b),
         // As above: a Boolean row gives a Boolean.
         Value::Real(x) => Fmi2Boolean::from(x != 0.0),
+        Value::String(_) => FMI2_FALSE,
     }
 }
 
@@ -561,7 +564,8 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     }
 }
 
-/// fmi2GetString (this FMU has no String variable).
+/// fmi2GetString (the String variable is `model`): the pointers handed
+/// out are static C strings, valid for ever.
 ///
 /// # Safety
 /// FMI 2.0 contract: arrays of `nvr` elements.
@@ -572,10 +576,12 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut Fmi2String,
 ) -> Fmi2Status {
-    // SAFETY: forwarded contract; no row has type String.
+    // SAFETY: forwarded contract. A String row gives a borrowed static
+    // (`ModelKind::c_name`), so the pointer outlives the call.
     unsafe {
-        get(c, "fmi2GetString", vr, nvr, value, Type::String, |_| {
-            std::ptr::null()
+        get(c, "fmi2GetString", vr, nvr, value, Type::String, |v| match v {
+            Value::String(Cow::Borrowed(s)) => s.as_ptr(),
+            _ => std::ptr::null(),
         })
     }
 }
@@ -633,10 +639,13 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     }
 }
 
-/// fmi2SetString (this FMU has no String variable).
+/// fmi2SetString (the String variable is `model`): each string is
+/// copied during the call; a NULL string reads as empty (and is refused
+/// as no model's name).
 ///
 /// # Safety
-/// FMI 2.0 contract: arrays of `nvr` elements.
+/// FMI 2.0 contract: arrays of `nvr` elements, each a NUL-terminated
+/// string or NULL.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetString(
     c: Fmi2Component,
@@ -644,11 +653,14 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const Fmi2String,
 ) -> Fmi2Status {
-    // SAFETY: forwarded contract; no row has type String, so the strings
-    // are never read.
+    // SAFETY: forwarded contract; non-NULL strings are NUL-terminated.
     unsafe {
-        set(c, "fmi2SetString", vr, nvr, value, Type::String, |_| {
-            Value::Boolean(false)
+        set(c, "fmi2SetString", vr, nvr, value, Type::String, |p| {
+            Value::String(Cow::Owned(if p.is_null() {
+                CString::default()
+            } else {
+                CStr::from_ptr(p).to_owned()
+            }))
         })
     }
 }

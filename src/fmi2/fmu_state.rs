@@ -2,12 +2,14 @@
 //! its serialized byte form.
 //!
 //! A saved state is plain data (no pointers): the interface, the state
-//! machine, the settings, and the simulation's [`Snapshot`] (CS) or the
-//! time and continuous state (ME). Restoring it rebuilds the simulation
-//! with `Simulation::restore`, which reproduces the trajectory to the last
-//! bit, or the ME plant from the settings.
+//! machine, the settings, and the simulation's [`Snapshot`] (CS), the full
+//! model's [`FullSnapshot`] (CS, `model = full`: 61 states and the
+//! integrator's memory) or the time and continuous state (ME). Restoring
+//! it rebuilds the simulation with `Simulation::restore` or
+//! `FullRun::restore`, which reproduce the trajectory to the last bit, or
+//! the ME plant from the settings.
 //!
-//! Byte format, version 4, every number little-endian:
+//! Byte format, version 5, every number little-endian:
 //!
 //! | field | bytes |
 //! | --- | --- |
@@ -31,13 +33,16 @@ use crate::plant::{Effects, Inputs, Plant, State, PARAMETERS, STATES};
 use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot, SplitStage};
 use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
+use super::full_model::{FullRun, FullSnapshot};
 use super::instance::{Interface, MachineState, Settings};
 use super::model_exchange::Continuous;
+use crate::bond_graph::trms::{FullState, FULL_STATES};
+use crate::variables::ModelKind;
 
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -66,6 +71,9 @@ pub enum FmuStateError {
     /// The simulation refused the snapshot.
     #[error("FMU state: {0}")]
     Simulation(#[from] SimulationError),
+    /// The full model refused the snapshot.
+    #[error("FMU state: {0}")]
+    Full(#[from] super::full_model::FullModelError),
 }
 
 /// A saved instance state (what an fmi2FMUstate points to).
@@ -81,6 +89,19 @@ pub struct Saved {
     pub snapshot: Option<Snapshot>,
     /// ME: the time and the continuous state, once initialized.
     pub continuous: Option<(f64, State)>,
+    /// CS with `model = full`: the full model, once initialized.
+    pub full: Option<FullSnapshot>,
+}
+
+/// What a checked [`Saved`] rebuilds: at most one of the three.
+#[derive(Debug)]
+pub struct Restored {
+    /// CS, `model = reduced`.
+    pub simulation: Option<Simulation>,
+    /// ME.
+    pub continuous: Option<Continuous>,
+    /// CS, `model = full`.
+    pub full: Option<FullRun>,
 }
 
 /// FNV-1a, 64 bit.
@@ -172,11 +193,10 @@ fn effects(bits: u16) -> Result<Effects, FmuStateError> {
 }
 
 impl Saved {
-    /// Checks the state and rebuilds its simulation (CS) or continuous
-    /// state (ME), if any: every value is validated, since a state may
-    /// come from bytes.
-    #[allow(clippy::type_complexity)]
-    pub fn check(&self) -> Result<(Option<Simulation>, Option<Continuous>), FmuStateError> {
+    /// Checks the state and rebuilds its simulation (CS), full model (CS)
+    /// or continuous state (ME), if any: every value is validated, since a
+    /// state may come from bytes.
+    pub fn check(&self) -> Result<Restored, FmuStateError> {
         self.settings.validate().map_err(FmuStateError::Invalid)?;
         let invalid = |why: &str| {
             Err(FmuStateError::Invalid(format!(
@@ -192,7 +212,7 @@ impl Saved {
         {
             return invalid("belongs to the other interface");
         }
-        let running = self.snapshot.is_some() || self.continuous.is_some();
+        let running = self.snapshot.is_some() || self.continuous.is_some() || self.full.is_some();
         let error = self.machine == MachineState::Error;
         if !error && running != self.machine.is_running() {
             return invalid(if running {
@@ -201,10 +221,23 @@ impl Saved {
                 "without a running model"
             });
         }
+        let full_model = self.settings.model == ModelKind::Full;
+        if full_model && self.interface == Interface::ModelExchange {
+            return invalid("with model = full (Model Exchange runs the reduced model only)");
+        }
+        if (full_model && self.snapshot.is_some()) || (!full_model && self.full.is_some()) {
+            return invalid("with the other model's simulation");
+        }
         match (self.interface, &self.snapshot, &self.continuous) {
-            (Interface::CoSimulation, s, None) => {
-                Ok((s.as_ref().map(Simulation::restore).transpose()?, None))
-            }
+            (Interface::CoSimulation, s, None) => Ok(Restored {
+                simulation: s.as_ref().map(Simulation::restore).transpose()?,
+                continuous: None,
+                full: self
+                    .full
+                    .as_ref()
+                    .map(|f| FullRun::restore(&self.settings.config, self.settings.tolerance, f))
+                    .transpose()?,
+            }),
             (Interface::ModelExchange, None, c) => {
                 let c = match c {
                     Some((t, x)) => {
@@ -215,7 +248,11 @@ impl Saved {
                     }
                     None => None,
                 };
-                Ok((None, c))
+                Ok(Restored {
+                    simulation: None,
+                    continuous: c,
+                    full: None,
+                })
             }
             _ => invalid("with the other interface's model"),
         }
@@ -235,7 +272,10 @@ impl Saved {
     /// (u8, 0 ME, 1 CS), continuous state present u8, and then the time
     /// and the 8 states. Format version 2 added the pending step and
     /// input-changed fields, version 3 the interface and the ME state,
-    /// version 4 the exponential split's memory and last stage.
+    /// version 4 the exponential split's memory and last stage; then
+    /// (version 5) the model (u8, 0 reduced, 1 full), full snapshot
+    /// present u8, and then its time, 61 states, the two commands as set
+    /// and Rodas4's memory (next step, previous step, previous error).
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -308,6 +348,27 @@ impl Saved {
             w.f64(*t);
             write_state(w, x);
         }
+        w.u8(match self.settings.model {
+            ModelKind::Reduced => 0,
+            ModelKind::Full => 1,
+        });
+        w.bool(self.full.is_some());
+        if let Some(f) = &self.full {
+            w.f64(f.time);
+            for x in f.state.iter() {
+                w.f64(*x);
+            }
+            let m = &f.memory;
+            for x in [
+                f.commanded[0],
+                f.commanded[1],
+                m.next_step,
+                m.previous_step,
+                m.previous_error,
+            ] {
+                w.f64(x);
+            }
+        }
     }
 
     fn read(r: &mut Reader) -> Result<Saved, FmuStateError> {
@@ -328,6 +389,7 @@ impl Saved {
             slopes: [0.0; 2],
             start_time: 0.0,
             stop_time: None,
+            model: ModelKind::Reduced,
         };
         settings.initial_pitch = r.f64()?;
         settings.initial_yaw = r.f64()?;
@@ -419,12 +481,36 @@ impl Saved {
         } else {
             None
         };
+        let code = r.u8()?;
+        settings.model = *ModelKind::ALL
+            .get(usize::from(code))
+            .ok_or_else(|| FmuStateError::Invalid(format!("model code {code}")))?;
+        let full = if r.bool()? {
+            let time = r.f64()?;
+            let mut state = FullState::zeros();
+            for k in 0..FULL_STATES {
+                state[k] = r.f64()?;
+            }
+            Some(FullSnapshot {
+                time,
+                state,
+                commanded: [r.f64()?, r.f64()?],
+                memory: IntegratorMemory {
+                    next_step: r.f64()?,
+                    previous_step: r.f64()?,
+                    previous_error: r.f64()?,
+                },
+            })
+        } else {
+            None
+        };
         Ok(Saved {
             interface,
             machine,
             settings,
             snapshot,
             continuous,
+            full,
         })
     }
 
@@ -435,7 +521,7 @@ impl Saved {
         let mut w = Writer(Vec::with_capacity(payload.0.len() + 64));
         w.0.extend_from_slice(&MAGIC);
         w.u32(FORMAT_VERSION);
-        // GUIDs are 38 characters and payloads under a kilobyte: the casts
+        // GUIDs are 38 characters and payloads a few kilobytes: the casts
         // cannot truncate.
         w.u32(guid.len() as u32);
         w.0.extend_from_slice(guid.as_bytes());

@@ -33,11 +33,13 @@ use crate::plant::{Effect, Inputs, Plant, State, OUTPUTS, OUTPUT_NAMES, PARAMETE
 use crate::simulation::{Simulation, TOLERANCE_RANGE};
 use crate::variables::model_description::guid;
 use crate::variables::{
-    table, Access, Causality, Defaults, Initial, Type, Value, Variability, Variable, INPUT_NAMES,
+    table, Access, Causality, Defaults, Initial, ModelKind, Type, Value, Variability, Variable,
+    INPUT_NAMES,
 };
 
 use super::error::FmuError;
-use super::fmu_state::Saved;
+use super::fmu_state::{Restored, Saved};
+use super::full_model::FullRun;
 use super::logging::{Category, Logger};
 use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
 use super::types::Fmi2Status;
@@ -277,6 +279,8 @@ pub struct Settings {
     pub start_time: f64,
     /// fmi2SetupExperiment's stopTime, if defined.
     pub stop_time: Option<f64>,
+    /// The structural parameter `model`.
+    pub model: ModelKind,
 }
 
 impl Settings {
@@ -292,6 +296,7 @@ impl Settings {
             slopes: [0.0; 2],
             start_time: 0.0,
             stop_time: None,
+            model: defaults.model,
         }
     }
 
@@ -363,8 +368,10 @@ pub struct Instance {
     interface: Interface,
     machine: MachineState,
     settings: Settings,
-    /// CS: the running simulation.
+    /// CS: the running simulation (`model = reduced`).
     simulation: Option<Simulation>,
+    /// CS: the running full model (`model = full`).
+    full: Option<FullRun>,
     /// ME: the continuous state the importer integrates.
     continuous: Option<Continuous>,
     // Boxed: the importer holds the addresses, which must not move when
@@ -393,6 +400,7 @@ impl Instance {
             interface,
             machine: MachineState::Instantiated,
             simulation: None,
+            full: None,
             continuous: None,
             saved: Vec::new(),
             guid: guid(),
@@ -447,6 +455,7 @@ impl Instance {
     pub fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
         self.settings = Settings::new(&self.defaults);
         self.simulation = None;
+        self.full = None;
         self.continuous = None;
         self.machine = MachineState::Instantiated;
         self.logger.info(
@@ -520,6 +529,22 @@ impl Instance {
             self.machine = MachineState::EventMode;
             return Ok(Fmi2Status::Ok);
         }
+        if s.model == ModelKind::Full {
+            let at = (!s.start_at_rest).then_some((s.initial_pitch, s.initial_yaw));
+            let mut full = FullRun::start(&s.config, at, s.start_time, s.tolerance)?;
+            full.set_commands(s.inputs);
+            let o = full.outputs();
+            self.logger.info(
+                Category::Events,
+                &format!(
+                    "fmi2ExitInitializationMode: running the full model (61 states, seed pads) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
+                    s.start_time, o.pitch, o.yaw, s.tolerance
+                ),
+            );
+            self.full = Some(full);
+            self.machine = MachineState::StepComplete;
+            return Ok(Fmi2Status::Ok);
+        }
         let mut sim = Simulation::new(plant, x0, s.start_time, s.tolerance)?;
         sim.set_inputs(s.inputs[0], s.inputs[1])?;
         if s.slopes != [0.0; 2] {
@@ -555,8 +580,10 @@ impl Instance {
     /// fmi2DoStep (section 4.2.2).
     pub fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
         let stop = self.settings.stop_time;
-        let sim = self.running()?;
-        let t = sim.time();
+        let t = match &self.full {
+            Some(full) => full.time(),
+            None => self.running()?.time(),
+        };
         if !(h.is_finite() && h > 0.0) {
             return Err(FmuError::InvalidArgument(format!(
                 "communicationStepSize {h} is refused: it must be finite and > 0"
@@ -589,25 +616,35 @@ impl Instance {
                 )));
             }
         }
-        sim.step(h)?;
+        match &mut self.full {
+            Some(full) => full.step(h)?,
+            None => {
+                self.running()?.step(h)?;
+            }
+        }
         Ok(Fmi2Status::Ok)
     }
 
     /// The simulated time (the start time before initialization).
     pub fn time(&self) -> f64 {
-        match (&self.simulation, &self.continuous) {
-            (Some(sim), _) => sim.time(),
-            (None, Some(c)) => c.time,
-            (None, None) => self.settings.start_time,
+        match (&self.simulation, &self.continuous, &self.full) {
+            (Some(sim), _, _) => sim.time(),
+            (None, Some(c), _) => c.time,
+            (None, None, Some(full)) => full.time(),
+            (None, None, None) => self.settings.start_time,
         }
     }
 
     /// Runs `f` on the plant, the state and the (clamped) commands now:
-    /// the simulation's (CS), the importer's (ME), or before initialization
-    /// the initial state the settings ask for.
+    /// the simulation's (CS), the importer's (ME), the reduced plant at
+    /// the full model's equivalent state (CS, `model = full`), or before
+    /// initialization the initial state the settings ask for.
     fn at_point<R>(&self, f: impl FnOnce(&Plant, &State, &Inputs) -> R) -> Result<R, FmuError> {
         if let Some(sim) = &self.simulation {
             return Ok(f(sim.plant(), sim.state(), &sim.inputs()));
+        }
+        if let Some(full) = &self.full {
+            return Ok(f(full.plant(), &full.equivalent_state(), &full.inputs()));
         }
         let u = self.commands();
         if let Some(c) = &self.continuous {
@@ -620,9 +657,10 @@ impl Instance {
 
     /// The commands as set (before clamping) now.
     fn commanded(&self) -> [f64; 2] {
-        match &self.simulation {
-            Some(sim) => current_signal(sim).0,
-            None => self.settings.inputs,
+        match (&self.simulation, &self.full) {
+            (Some(sim), _) => current_signal(sim).0,
+            (None, Some(full)) => full.commanded(),
+            (None, None) => self.settings.inputs,
         }
     }
 
@@ -658,7 +696,7 @@ impl Instance {
                 match v.access {
                     Access::Input(k) => Value::Real(match &self.simulation {
                         Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
-                        None => clamp_command(s.inputs[k]).0,
+                        None => clamp_command(self.commanded()[k]).0,
                     }),
                     Access::State(k) => Value::Real(match (&self.simulation, &self.continuous) {
                         (Some(sim), _) => sim.state()[k],
@@ -666,13 +704,20 @@ impl Instance {
                         (None, None) => self.at_point(|_, x, _| x[k])?,
                     }),
                     Access::Output(k) => {
-                        let o = match outputs {
-                            Some(o) => o,
-                            None => *outputs
+                        let o = match (outputs, &self.full) {
+                            (Some(o), _) => o,
+                            (None, Some(full)) => {
+                                *outputs.insert(full.outputs().as_plant_outputs().to_array())
+                            }
+                            (None, None) => *outputs
                                 .insert(self.at_point(|p, x, u| p.outputs(x, u).to_array())?),
                         };
                         Value::Real(o[k])
                     }
+                    Access::FullOutput(k) => {
+                        Value::Real(self.full.as_ref().map_or(0.0, |f| f.extra_outputs()[k]))
+                    }
+                    Access::Model => Value::String(s.model.c_name().into()),
                     Access::Derivative(k) => {
                         let d = match derivatives {
                             Some(d) => d,
@@ -783,6 +828,7 @@ impl Instance {
                 self.settings.tolerance = x;
             }
             (Access::StartAtRest, Value::Boolean(b)) => self.settings.start_at_rest = b,
+            (Access::Model, Value::String(text)) => self.set_model(&text.to_string_lossy())?,
             (Access::InitialPitch | Access::InitialYaw, Value::Real(x)) => {
                 if !x.is_finite() {
                     return Err(non_finite(self, x));
@@ -804,8 +850,43 @@ impl Instance {
         Ok(Fmi2Status::Ok)
     }
 
+    /// Sets the structural parameter `model` (in instantiated or
+    /// initializationMode: `check_settable` has refused every other
+    /// state). `full` is refused in a Model-Exchange instance: the number
+    /// of continuous states (8) is fixed by modelDescription.xml, and the
+    /// full model has 61. Refusing it here, at the fmi2SetString, is the
+    /// earliest point and leaves nothing half-built.
+    fn set_model(&mut self, text: &str) -> Result<(), FmuError> {
+        let Some(kind) = ModelKind::from_name(text) else {
+            return Err(FmuError::InvalidArgument(format!(
+                "model = '{}' is refused: it must be 'reduced' or 'full'",
+                text.escape_debug()
+            )));
+        };
+        if kind == ModelKind::Full && self.interface == Interface::ModelExchange {
+            return Err(FmuError::InvalidArgument(
+                "model = 'full' is refused in Model Exchange: modelDescription.xml fixes the continuous states at the reduced model's 8, the full model has 61; use a Co-Simulation instance for the full model".into(),
+            ));
+        }
+        if kind == ModelKind::Full && self.settings.slopes != [0.0; 2] {
+            return Err(FmuError::InvalidArgument(
+                "model = 'full' is refused: input derivatives were set, and the full model holds its inputs over each step".into(),
+            ));
+        }
+        self.settings.model = kind;
+        Ok(())
+    }
+
     /// Sets command `k` (already checked finite); its slope returns to 0.
     fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
+        if let Some(full) = &mut self.full {
+            let mut u = full.commanded();
+            if u[k] != x {
+                u[k] = x;
+                full.set_commands(u);
+            }
+            return Ok(());
+        }
         match &mut self.simulation {
             None => {
                 self.settings.inputs[k] = x;
@@ -855,6 +936,15 @@ impl Instance {
                     value: x,
                 });
             }
+            if self.settings.model == ModelKind::Full {
+                if x != 0.0 {
+                    return Err(FmuError::InvalidArgument(format!(
+                        "der({}) = {x} is refused: with model = full the inputs are held over each step (the 61-state model integrates piecewise-constant inputs); only the reduced model ramps them",
+                        v.name
+                    )));
+                }
+                continue;
+            }
             match &mut self.simulation {
                 None => self.settings.slopes[k] = x,
                 Some(sim) => {
@@ -877,6 +967,20 @@ impl Instance {
             let plant = Plant::new(self.settings.config.parameters, effects)?;
             c.state = plant.carry_state(&c.plant, &c.state, &u);
             c.plant = plant;
+        }
+        if let Some(full) = &mut self.full {
+            full.set_effects(&self.settings.config, effects)?;
+        }
+        let time = self.full.as_ref().map(FullRun::time);
+        if let Some(t) = time {
+            self.logger.info(
+                Category::Events,
+                &format!(
+                    "effect {} switched {} at t = {t} (full model)",
+                    effect.id(),
+                    if on { "on" } else { "off" }
+                ),
+            );
         }
         if let Some(sim) = &mut self.simulation {
             sim.set_effects(effects)?;
@@ -902,6 +1006,7 @@ impl Instance {
             settings: self.settings,
             snapshot: self.simulation.as_ref().map(Simulation::snapshot),
             continuous: self.continuous.as_ref().map(|c| (c.time, c.state)),
+            full: self.full.as_ref().map(FullRun::snapshot),
         }
     }
 
@@ -914,11 +1019,23 @@ impl Instance {
                 self.interface.name()
             )));
         }
-        let (simulation, continuous) = saved.check()?;
+        if saved.settings.model != self.settings.model {
+            return Err(FmuError::InvalidArgument(format!(
+                "the FMU state was saved with model = {}, this instance has model = {}: restore it into an instance of the same model (set model before fmi2ExitInitializationMode)",
+                saved.settings.model.name(),
+                self.settings.model.name()
+            )));
+        }
+        let Restored {
+            simulation,
+            continuous,
+            full,
+        } = saved.check()?;
         self.machine = saved.machine;
         self.settings = saved.settings;
         self.simulation = simulation;
         self.continuous = continuous;
+        self.full = full;
         self.logger.info(
             Category::Events,
             &format!(
@@ -1067,6 +1184,11 @@ impl Instance {
         seed: &[f64],
         out: &mut [f64],
     ) -> Result<Fmi2Status, FmuError> {
+        if self.full.is_some() {
+            return Err(FmuError::InvalidArgument(
+                "fmi2GetDirectionalDerivative is refused with model = full: its unknowns and knowns are the reduced model's states, which the 61-state model does not have".into(),
+            ));
+        }
         let mut known = Vec::with_capacity(knowns.len());
         for (&vr, &dv) in knowns.iter().zip(seed) {
             let v = self.variable(vr, Type::Real)?;
@@ -1093,6 +1215,8 @@ impl Instance {
             let v = self.variable(vr, Type::Real)?;
             let row = match v.access {
                 Access::Derivative(k) => Unknown::Derivative(k),
+                // Roll and the pivot deflections are 0 in the reduced model.
+                Access::FullOutput(_) => Unknown::Zero,
                 Access::Output(k) => Unknown::Output(k),
                 Access::State(k) if v.causality == Causality::Output => Unknown::Output(
                     // pitch and yaw: the outputs of the same name.
@@ -1122,6 +1246,7 @@ impl Instance {
                         (Unknown::Derivative(i), j) => b[(i, j - STATES)],
                         (Unknown::Output(i), j) if j < STATES => c[(i, j)],
                         (Unknown::Output(i), j) => d[(i, j - STATES)],
+                        (Unknown::Zero, _) => 0.0,
                     };
                     partial * dv
                 })
@@ -1141,6 +1266,8 @@ impl Instance {
 enum Unknown {
     Derivative(usize),
     Output(usize),
+    /// An output that is identically 0 (the full model's, in the reduced).
+    Zero,
 }
 
 /// Refuses an `nx` other than the number of continuous states.

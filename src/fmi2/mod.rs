@@ -6,6 +6,8 @@
 //!   and 3.2.3 (ME) on one mask table, the settings, the simulation, the
 //!   variables' Get/Set, the directional derivatives.
 //! - [`model_exchange`]: the continuous state of an ME instance.
+//! - [`full_model`]: the full 61-state model of a CS instance with
+//!   `model = full`.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
 //! - [`exports`]: the exported C functions, guarding every call.
 //! - [`error`]: the layer's errors, each an fmi2Error with a logged reason.
@@ -13,6 +15,7 @@
 pub mod error;
 pub mod exports;
 pub mod fmu_state;
+pub mod full_model;
 pub mod instance;
 pub mod logging;
 pub mod model_exchange;

@@ -11,6 +11,9 @@
 pub mod model_description;
 pub mod units;
 
+use std::borrow::Cow;
+use std::ffi::CStr;
+
 use crate::config::Config;
 use crate::plant::parameters::{Bound, ParameterSpec};
 use crate::plant::{index, output_index as o, Effect, PARAMETERS};
@@ -120,12 +123,54 @@ impl Initial {
 }
 
 /// A variable's value.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// An fmi2Real.
     Real(f64),
     /// An fmi2Boolean.
     Boolean(bool),
+    /// An fmi2String: borrowed from a static when the FMU hands it out
+    /// (fmi2GetString returns a pointer that must stay valid), owned when
+    /// an importer passes it in (fmi2SetString: copied during the call).
+    String(Cow<'static, CStr>),
+}
+
+/// Which plant an instance runs: the structural parameter `model`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ModelKind {
+    /// The reduced 8-state model of MODEL.md (`src/plant/`), the default.
+    #[default]
+    Reduced,
+    /// The seed paper's full bond graph, 61 states
+    /// ([`crate::bond_graph::trms::FullSimulation`]); Co-Simulation only.
+    Full,
+}
+
+impl ModelKind {
+    /// Both kinds, in serialized-code order.
+    pub const ALL: [ModelKind; 2] = [ModelKind::Reduced, ModelKind::Full];
+
+    /// The value of `model` that selects it, as a C string (fmi2GetString
+    /// hands out this static pointer).
+    pub fn c_name(self) -> &'static CStr {
+        match self {
+            ModelKind::Reduced => c"reduced",
+            ModelKind::Full => c"full",
+        }
+    }
+
+    /// The value of `model` that selects it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Reduced => "reduced",
+            ModelKind::Full => "full",
+        }
+    }
+
+    /// The kind a value of `model` names (exact, case-sensitive).
+    pub fn from_name(name: &str) -> Option<ModelKind> {
+        ModelKind::ALL.into_iter().find(|k| k.name() == name)
+    }
 }
 
 /// What a row reads or writes in an instance (dispatched by the fmi2 layer:
@@ -158,6 +203,12 @@ pub enum Access {
     InitialYaw,
     /// The computed rest pitch atan2(-G1, G2).
     RestPitch,
+    /// The structural parameter `model` ([`ModelKind`]).
+    Model,
+    /// An output only the full model has (index into [`FULL_OUTPUTS`]);
+    /// 0 in the reduced model, whose constraints hold exactly (no roll,
+    /// a rigid pivot).
+    FullOutput(usize),
 }
 
 /// The defaults an instance starts from (and returns to on fmi2Reset):
@@ -174,6 +225,8 @@ pub struct Defaults {
     pub initial_pitch: f64,
     /// `initial_yaw`, rad.
     pub initial_yaw: f64,
+    /// `model`.
+    pub model: ModelKind,
 }
 
 impl Defaults {
@@ -185,6 +238,7 @@ impl Defaults {
             start_at_rest: true,
             initial_pitch: 0.0,
             initial_yaw: 0.0,
+            model: ModelKind::Reduced,
         }
     }
 }
@@ -242,9 +296,12 @@ impl Variable {
             Access::StartAtRest => Value::Boolean(defaults.start_at_rest),
             Access::InitialPitch => Value::Real(defaults.initial_pitch),
             Access::InitialYaw => Value::Real(defaults.initial_yaw),
-            Access::Output(_) | Access::State(_) | Access::Derivative(_) | Access::RestPitch => {
-                return None
-            }
+            Access::Model => Value::String(Cow::Borrowed(defaults.model.c_name())),
+            Access::Output(_)
+            | Access::State(_)
+            | Access::Derivative(_)
+            | Access::RestPitch
+            | Access::FullOutput(_) => return None,
         })
     }
 }
@@ -277,6 +334,18 @@ const OUTPUTS: [OutputRow; crate::plant::OUTPUTS] = [
     ("thrust_tail", "N", None, Access::Output(o::THRUST_TAIL), "Tail rotor thrust (> 0: positive yaw moment)"),
     ("stored_energy", "J", None, Access::Output(o::STORED_ENERGY), "Stored energy H: kinetic, gravitational, cable and magnetic"),
     ("electrical_power", "W", None, Access::Output(o::ELECTRICAL_POWER), "Electrical power delivered by the amplifiers, Vm i_m + Vt i_t"),
+];
+
+/// The outputs only the full model has, in [`Access::FullOutput`] order:
+/// name, unit, display unit, description. They depend on no input
+/// directly (roll and the pivot deflections are states of the full model;
+/// in the reduced model they are 0), so their ModelStructure
+/// `dependencies` are empty.
+pub const FULL_OUTPUTS: [(&str, &str, Option<&str>, &str); 4] = [
+    ("roll", "rad", Some("deg"), "Roll of the beam about its long axis (the roll-lock pad's deflection, seed Fig. 12); model = full only, 0 in the reduced model (its pivot forbids roll exactly)"),
+    ("pivot_deflection_x", "m", None, "Deflection of the pivot pad along the inertial x axis (seed Fig. 13, Cp of MODEL.md section 7); model = full only, 0 in the reduced model (rigid pivot)"),
+    ("pivot_deflection_y", "m", None, "Deflection of the pivot pad along the inertial y axis; model = full only, 0 in the reduced model"),
+    ("pivot_deflection_z", "m", None, "Deflection of the pivot pad along the inertial z axis (negative: the column carries the TRMS's weight); model = full only, 0 in the reduced model"),
 ];
 
 /// The continuous states that are no outputs (pitch and yaw are): name
@@ -317,6 +386,16 @@ const ANGLE_NOMINAL: f64 = 1.0;
 /// - Effect switches are tunable: setting one in stepComplete rebuilds the
 ///   plant as parts (`Simulation::set_effects`). Every other parameter is
 ///   fixed.
+/// - `model` is a String parameter, fixed, initial exact (FMI 2.0 has no
+///   `structuralParameter` causality, which is FMI 3.0's; a fixed
+///   parameter may be set exactly where a structural one must be, in
+///   instantiated and initializationMode). A String rather than an
+///   Enumeration: fmpy's `start_values={'model': 'full'}` sets a String
+///   by name but converts an Enumeration's value with `int()`, and
+///   OMSimulator (`setString`) and libcosim (string variables) set
+///   Strings by name too, where an Enumeration would be an opaque integer.
+///   It and the full model's outputs are the last rows, so every older
+///   value reference is unchanged.
 pub fn table() -> Vec<Variable> {
     let mut rows: Vec<Variable> = Vec::new();
     let mut push = |mut v: Variable| {
@@ -491,6 +570,35 @@ pub fn table() -> Vec<Variable> {
             &format!("Time derivative of {state} (MODEL.md section 4)"),
         ));
     }
+    // Rows added with the full model go last, so that the value
+    // references of the rows above stay what they were.
+    for (k, (name, unit, display, description)) in FULL_OUTPUTS.into_iter().enumerate() {
+        push(Variable {
+            display_unit: display,
+            ..real(
+                name,
+                Causality::Output,
+                Variability::Continuous,
+                Some(Initial::Calculated),
+                unit,
+                Access::FullOutput(k),
+                description,
+            )
+        });
+    }
+    push(Variable {
+        ty: Type::String,
+        unit: None,
+        ..real(
+            "model",
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Initial::Exact),
+            "",
+            Access::Model,
+            "Which plant runs: 'reduced' (the 8-state model of MODEL.md, default) or 'full' (the seed paper's 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)",
+        )
+    });
     rows
 }
 

@@ -273,6 +273,7 @@ fn scalar_variable(x: &mut Xml, v: &Variable, rows: &[Variable], defaults: &Defa
     match v.start(defaults) {
         Some(Value::Real(s)) => inner.push(("start", real(s))),
         Some(Value::Boolean(b)) => inner.push(("start", yes(b))),
+        Some(Value::String(t)) => inner.push(("start", t.to_string_lossy().into_owned())),
         None => {}
     }
     if let Access::Derivative(k) = v.access {
@@ -333,6 +334,16 @@ fn model_structure(
     x.open("ModelStructure", &[]);
     x.open("Outputs", &[]);
     for v in rows.iter().filter(|v| v.causality == Causality::Output) {
+        if let Access::FullOutput(_) = v.access {
+            // No direct dependence on an input, and no continuous state of
+            // this description (roll and the pivot deflections are states
+            // of the full model only): an empty list (section 2.2.8).
+            x.empty(
+                "Unknown",
+                &[("index", index(v)), ("dependencies", String::new())],
+            );
+            continue;
+        }
         let k = OUTPUT_NAMES
             .iter()
             .position(|n| *n == v.name)
