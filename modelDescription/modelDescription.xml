@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{b09f7fce-3516-4d62-a2fe-7fd8a032d107}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{dd0f87d3-4dfb-fa16-d421-44342cf43921}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="TRMS" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="TRMS" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -404,6 +404,21 @@
     <ScalarVariable name="der(i_t)" valueReference="102" description="Time derivative of i_t (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="A/s" derivative="95"/>
     </ScalarVariable>
+    <ScalarVariable name="roll" valueReference="103" description="Roll of the beam about its long axis (the roll-lock pad&apos;s deflection, seed Fig. 12); model = full only, 0 in the reduced model (its pivot forbids roll exactly)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="pivot_deflection_x" valueReference="104" description="Deflection of the pivot pad along the inertial x axis (seed Fig. 13, Cp of MODEL.md section 7); model = full only, 0 in the reduced model (rigid pivot)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="pivot_deflection_y" valueReference="105" description="Deflection of the pivot pad along the inertial y axis; model = full only, 0 in the reduced model" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="pivot_deflection_z" valueReference="106" description="Deflection of the pivot pad along the inertial z axis (negative: the column carries the TRMS&apos;s weight); model = full only, 0 in the reduced model" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="model" valueReference="107" description="Which plant runs: &apos;reduced&apos; (the 8-state model of MODEL.md, default) or &apos;full&apos; (the seed paper&apos;s 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)" causality="parameter" variability="fixed" initial="exact">
+      <String start="reduced"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -419,6 +434,10 @@
       <Unknown index="12" dependencies="93"/>
       <Unknown index="13" dependencies="3 4 90 91 92 93 94 95"/>
       <Unknown index="14" dependencies="1 2 3 90 91 92 93 94 95"/>
+      <Unknown index="104" dependencies=""/>
+      <Unknown index="105" dependencies=""/>
+      <Unknown index="106" dependencies=""/>
+      <Unknown index="107" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="96" dependencies="90 93"/>
@@ -458,6 +477,10 @@
       <Unknown index="101"/>
       <Unknown index="102"/>
       <Unknown index="103"/>
+      <Unknown index="104"/>
+      <Unknown index="105"/>
+      <Unknown index="106"/>
+      <Unknown index="107"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

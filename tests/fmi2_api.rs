@@ -765,3 +765,304 @@ fn model_exchange_functions_refuse_in_co_simulation() {
         assert_eq!(fmi2NewDiscreteStates(null_mut(), null_mut()), ERR);
     }
 }
+
+/// The structural parameter `model` and the full 61-state model behind the
+/// C API: where `model` may be set, its values, Model Exchange's refusal,
+/// the full model's outputs against physics and against the independent
+/// reduced model, FMU states of the full model and their cross-restore.
+mod full_model {
+    use super::*;
+    use trms::fmi2::full_model::equivalent_state;
+    use trms::plant::{Effects, Inputs, Parameters, Plant};
+
+    fn set_model(f: &Fmu, value: &str) -> Fmi2Status {
+        let text = CString::new(value).unwrap();
+        let p = text.as_ptr();
+        unsafe { fmi2SetString(f.c, &vr("model"), 1, &p) }
+    }
+
+    /// The serialized current state (without [`serialize`]'s refused
+    /// short buffer, which leaves the instance in error).
+    fn bytes_of(f: &Fmu) -> Vec<u8> {
+        unsafe {
+            let mut s: Fmi2FmuState = null_mut();
+            assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK);
+            let mut size = 0;
+            assert_eq!(fmi2SerializedFMUstateSize(f.c, s, &mut size), OK);
+            let mut bytes = vec![0u8; size];
+            assert_eq!(
+                fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size),
+                OK
+            );
+            assert_eq!(fmi2FreeFMUstate(f.c, &mut s), OK);
+            bytes
+        }
+    }
+
+    fn get_model(f: &Fmu) -> String {
+        let mut p: Fmi2String = null();
+        assert_eq!(unsafe { fmi2GetString(f.c, &vr("model"), 1, &mut p) }, OK);
+        unsafe { CStr::from_ptr(p) }.to_str().unwrap().to_owned()
+    }
+
+    /// A Co-Simulation instance running the full model from rest.
+    fn full() -> Fmu {
+        let f = Fmu::new();
+        assert_eq!(set_model(&f, "full"), OK);
+        f.start(None);
+        f
+    }
+
+    #[test]
+    fn model_is_settable_before_initialization_only() {
+        let f = Fmu::new();
+        assert_eq!(set_model(&f, "full"), OK, "instantiated");
+        unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+        assert_eq!(get_model(&f), "full");
+        assert_eq!(set_model(&f, "reduced"), OK, "initializationMode");
+        assert_eq!(get_model(&f), "reduced");
+        assert_eq!(set_model(&f, "full"), OK);
+        unsafe { assert_eq!(fmi2ExitInitializationMode(f.c), OK) };
+        assert_eq!(get_model(&f), "full");
+        f.clear();
+        assert_eq!(set_model(&f, "reduced"), ERR, "fixed: not in stepComplete");
+        let m = f.last();
+        assert!(
+            m.text
+                .contains("'model' cannot be set in state stepComplete"),
+            "{}",
+            m.text
+        );
+        // Reset returns to the default.
+        unsafe { assert_eq!(fmi2Reset(f.c), OK) };
+        unsafe { assert_eq!(fmi2EnterInitializationMode(f.c), OK) };
+        assert_eq!(get_model(&f), "reduced");
+    }
+
+    #[test]
+    fn unknown_values_and_null_are_refused_by_name() {
+        for bad in ["Full", "", "full ", "%s%n", "reduced\u{e9}"] {
+            let f = Fmu::new();
+            assert_eq!(set_model(&f, bad), ERR, "{bad:?}");
+            let m = f.last();
+            assert_eq!(m.status, ERR);
+            assert!(
+                m.text.contains("it must be 'reduced' or 'full'"),
+                "{}",
+                m.text
+            );
+        }
+        let f = Fmu::new();
+        let p: Fmi2String = null();
+        assert_eq!(unsafe { fmi2SetString(f.c, &vr("model"), 1, &p) }, ERR);
+        // A String value reference that is no String variable.
+        let f = Fmu::new();
+        let text = CString::new("full").unwrap();
+        let p = text.as_ptr();
+        assert_eq!(unsafe { fmi2SetString(f.c, &vr("Um"), 1, &p) }, ERR);
+    }
+
+    #[test]
+    fn model_exchange_refuses_the_full_model_at_once() {
+        let (c, log) = instantiate_with("me", fmi2_type::MODEL_EXCHANGE, &guid(), None);
+        let f = Fmu { c, log };
+        assert_eq!(set_model(&f, "reduced"), OK);
+        assert_eq!(set_model(&f, "full"), ERR);
+        let m = f.last();
+        assert!(
+            m.text.contains("refused in Model Exchange") && m.text.contains("61"),
+            "{}",
+            m.text
+        );
+    }
+
+    #[test]
+    fn full_model_outputs_follow_physics_and_the_reduced_model() {
+        let p = Parameters::default();
+        // Independently of the bond graph: the pivot pad carries the
+        // whole TRMS's weight, deflecting by M g / Cp (MODEL.md section 7,
+        // Cp = 1e5 N/m), downwards.
+        let mass =
+            trms::plant::beam::support_beam_mass(&p) + p.mcb + p.mb + p.mm + p.mmr + p.mt + p.mtr;
+        let f = full();
+        let r = Fmu::running(None);
+        assert_eq!(r.get("roll"), 0.0, "the reduced model has no roll");
+        assert_eq!(r.get("pivot_deflection_z"), 0.0);
+        assert_eq!(f.get("pitch"), r.get("pitch"), "the same rest pitch");
+        f.run(0.0, 0.01, 100);
+        r.run(0.0, 0.01, 100);
+        let dz = f.get("pivot_deflection_z");
+        assert!(
+            (dz + mass * p.g / 1e5).abs() < 1e-3 * mass * p.g / 1e5,
+            "pivot deflection {dz} m, weight / Cp = {} m",
+            mass * p.g / 1e5
+        );
+        assert!(f.get("pivot_deflection_x").abs() < 1e-3 * dz.abs());
+        // A main-motor step: both models lift the beam; over 3 s they
+        // agree within the pads' compliance (gap table of
+        // docs/benchmarks.md: 1.7e-3 rad over 60 s with the seed's pads).
+        for g in [&f, &r] {
+            assert_eq!(g.set("Um", 1.2), OK);
+        }
+        let (mut gap, mut roll) = (0.0f64, 0.0f64);
+        for k in 0..300 {
+            let t = 1.0 + 0.01 * k as f64;
+            assert_eq!(f.step(t, 0.01), OK, "{:?}", f.messages());
+            assert_eq!(r.step(t, 0.01), OK);
+            gap = gap.max((f.get("pitch") - r.get("pitch")).abs());
+            gap = gap.max((f.get("yaw") - r.get("yaw")).abs());
+            roll = roll.max(f.get("roll").abs());
+        }
+        assert!(r.get("pitch") > r.get("rest_pitch") + 0.05);
+        assert!(gap < 1e-3, "full vs reduced {gap} rad");
+        // The rotational pads (10 N m/rad) give way under the rotors'
+        // torques (about 1e-3 N m): a small, non-zero roll.
+        assert!(roll > 1e-7 && roll < 1e-2, "roll {roll} rad");
+        for name in ["omega_main", "i_main", "thrust_main", "electrical_power"] {
+            let (a, b) = (f.get(name), r.get(name));
+            assert!(
+                (a - b).abs() < 2e-2 * b.abs(),
+                "{name}: full {a}, reduced {b}"
+            );
+        }
+    }
+
+    #[test]
+    fn equivalent_state_inverts_the_reduced_outputs() {
+        // For the reduced model's own outputs the equivalent state is the
+        // state they came from: the inversion of the beam's flows and the
+        // rotor junctions is exact.
+        for bits in [0, u16::MAX >> 6, 0b1_0000_0001] {
+            let Ok(effects) = Effects::from_bits(bits) else {
+                continue;
+            };
+            let plant = Plant::new(Parameters::default(), effects).unwrap();
+            let mut x = plant.state_at_rest(0.3, -0.2);
+            for (k, v) in [0.03, -0.02, 0.05, -0.004, 0.7, -0.3]
+                .into_iter()
+                .enumerate()
+            {
+                x[2 + k] = v;
+            }
+            let u = Inputs { um: 1.0, ut: -0.5 };
+            let y = equivalent_state(&plant, &plant.outputs(&x, &u));
+            for k in 0..6 {
+                assert!((y[k] - x[k]).abs() < 1e-12, "effects {bits:b}, state {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn full_model_state_round_trip_is_bit_exact() {
+        let f = full();
+        assert_eq!(f.set("Um", 1.1), OK);
+        assert_eq!(f.set("Ut", -0.4), OK);
+        f.run(0.0, 0.01, 20);
+        let mut s: Fmi2FmuState = null_mut();
+        unsafe { assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK) };
+        let bytes = bytes_of(&f);
+        let roll = |f: &Fmu| {
+            (0..20)
+                .map(|k| {
+                    assert_eq!(f.set("Um", 1.1 + 0.01 * k as f64), OK);
+                    let t = 0.2 + 0.01 * k as f64;
+                    assert_eq!(f.step(t, 0.01), OK, "{:?}", f.messages());
+                    ["pitch", "yaw", "roll", "pivot_deflection_y", "i_main"]
+                        .map(|n| f.get(n).to_bits())
+                })
+                .collect::<Vec<_>>()
+        };
+        let expected = roll(&f);
+        unsafe { assert_eq!(fmi2SetFMUstate(f.c, s), OK) };
+        assert_eq!(roll(&f), expected, "SetFMUstate");
+        let g = Fmu::new();
+        assert_eq!(set_model(&g, "full"), OK);
+        assert_eq!(deserialize(&g, &bytes), OK);
+        assert_eq!(get_model(&g), "full");
+        assert_eq!(roll(&g), expected, "deserialized in a fresh instance");
+        unsafe { assert_eq!(fmi2FreeFMUstate(f.c, &mut s), OK) };
+    }
+
+    #[test]
+    fn a_state_of_one_model_is_refused_by_the_other() {
+        let f = full();
+        f.run(0.0, 0.01, 5);
+        let full_bytes = bytes_of(&f);
+        let r = Fmu::running(None);
+        r.run(0.0, 0.01, 5);
+        let reduced_bytes = bytes_of(&r);
+        let refused = |g: &Fmu, bytes: &[u8], saved: &str, running: &str| unsafe {
+            let mut s: Fmi2FmuState = null_mut();
+            assert_eq!(
+                fmi2DeSerializeFMUstate(g.c, bytes.as_ptr().cast(), bytes.len(), &mut s),
+                OK
+            );
+            assert_eq!(fmi2SetFMUstate(g.c, s), ERR);
+            let m = g.last();
+            assert!(
+                m.text.contains(&format!(
+                    "saved with model = {saved}, this instance has model = {running}"
+                )),
+                "{}",
+                m.text
+            );
+            assert_eq!(fmi2FreeFMUstate(g.c, &mut s), OK);
+        };
+        refused(&Fmu::running(None), &full_bytes, "full", "reduced");
+        refused(&full(), &reduced_bytes, "reduced", "full");
+        // The same instance: a state saved before `model` was set.
+        let g = Fmu::new();
+        let mut s: Fmi2FmuState = null_mut();
+        unsafe { assert_eq!(fmi2GetFMUstate(g.c, &mut s), OK) };
+        assert_eq!(set_model(&g, "full"), OK);
+        unsafe { assert_eq!(fmi2SetFMUstate(g.c, s), ERR) };
+    }
+
+    #[test]
+    fn input_derivatives_and_armature_switch_are_refused_with_a_reason() {
+        let f = full();
+        let order = 1;
+        let zero = 0.0;
+        unsafe {
+            assert_eq!(
+                fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &zero),
+                OK,
+                "a zero slope is a held input"
+            );
+        }
+        let slope = 0.5;
+        unsafe {
+            assert_eq!(
+                fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &slope),
+                ERR
+            );
+        }
+        assert!(f
+            .last()
+            .text
+            .contains("with model = full the inputs are held"));
+        let g = full();
+        assert_eq!(g.set_bool("armature_inductance.enabled", false), ERR);
+        assert!(g
+            .last()
+            .text
+            .contains("armature_inductance cannot be switched"));
+        // Another switch rebuilds the graph and keeps the 61 states.
+        let h = full();
+        assert_eq!(h.set("Um", 1.0), OK);
+        h.run(0.0, 0.01, 10);
+        let pitch = h.get("pitch");
+        assert_eq!(h.set_bool("rotor_drag.enabled", false), OK);
+        assert_eq!(h.get("pitch"), pitch, "state carried over");
+        assert_eq!(h.step(0.1, 0.01), OK);
+        // Slopes set before `model = full` make it refused.
+        let k = Fmu::new();
+        unsafe {
+            assert_eq!(
+                fmi2SetRealInputDerivatives(k.c, &vr("Ut"), 1, &order, &slope),
+                OK
+            );
+        }
+        assert_eq!(set_model(&k, "full"), ERR);
+    }
+}

@@ -644,6 +644,18 @@ impl Campaign {
                     Expect::Any
                 }
             }
+            // `model`: its start value is accepted (settable exactly
+            // before initialization, by the check above); anything else
+            // this campaign passes ("Full", printf directives) is no
+            // model's name. ("full" itself is left to tests/fmi2_api.rs:
+            // the 61-state model would make the campaign's long steps slow.)
+            Value::String(t) => {
+                if Some(Value::String(t)) == v.start(&self.defaults) {
+                    Expect::Ok
+                } else {
+                    Expect::Error
+                }
+            }
         }
     }
 
@@ -935,8 +947,8 @@ impl Campaign {
                         }
                     })
                     .collect();
-                for (&vr, &v) in vrs.iter().zip(&values) {
-                    legal = legal.then(self.set_outcome(s, vr, ty, v, &mut taint));
+                for (&vr, v) in vrs.iter().zip(&values) {
+                    legal = legal.then(self.set_outcome(s, vr, ty, v.clone(), &mut taint));
                 }
                 self.note(format!(
                     "fmi2Set{}({vrs:?}, {values:?}, NULL vr {null_vr}, NULL values {null_values}) in {s:?}",
@@ -947,7 +959,7 @@ impl Campaign {
                         .iter()
                         .map(|v| match v {
                             Value::Real(x) => *x,
-                            Value::Boolean(_) => 0.0,
+                            _ => 0.0,
                         })
                         .collect();
                     let p = if null_values { null() } else { xs.as_ptr() };
@@ -975,10 +987,16 @@ impl Campaign {
                 f = "fmi2SetInteger";
             }
             Type::String => {
-                legal = if n == 0 { Expect::Ok } else { Expect::Error };
-                self.note(format!("fmi2SetString({vrs:?}) in {s:?}"));
-                let text = CString::new("%s%n%x").unwrap();
-                let xs = vec![text.as_ptr(); n];
+                let texts = ["%s%n%x", "reduced", "Full"].map(|t| CString::new(t).unwrap());
+                let picked: Vec<&CString> = (0..n)
+                    .map(|_| texts.choose(&mut self.rng).unwrap())
+                    .collect();
+                for (&vr, t) in vrs.iter().zip(&picked) {
+                    let value = Value::String((*t).clone().into());
+                    legal = legal.then(self.set_outcome(s, vr, ty, value, &mut taint));
+                }
+                self.note(format!("fmi2SetString({vrs:?}, {picked:?}) in {s:?}"));
+                let xs: Vec<_> = picked.iter().map(|t| t.as_ptr()).collect();
                 let p = if null_values { null() } else { xs.as_ptr() };
                 // SAFETY: as above.
                 st = unsafe { fmi2SetString(c, vr_p, n, p) };

@@ -267,7 +267,19 @@ fn structure_follows_the_standard() {
         derivatives,
         "every derivative, in order"
     );
-    assert_eq!(expected_outputs.len(), 12);
+    // The reduced model's 12 and the full model's roll and pivot
+    // deflections.
+    assert_eq!(expected_outputs.len(), 12 + 4);
+    // The structural parameter: a fixed String parameter, start "reduced".
+    let model = variables
+        .iter()
+        .zip(&types)
+        .find(|(v, _)| v.attributes["name"] == "model")
+        .expect("a variable model");
+    assert_eq!(model.1.path[3], "String");
+    assert_eq!(model.0.attributes["causality"], "parameter");
+    assert_eq!(model.0.attributes["variability"], "fixed");
+    assert_eq!(model.1.attributes["start"], "reduced");
     assert_eq!(states.len(), 8);
     // Every state has a positive nominal.
     for &k in &states {
@@ -352,6 +364,11 @@ fn dependencies_are_the_non_zeros_of_central_differences() {
         found_der.insert(format!("der({s})"), BTreeSet::new());
     }
     for o in OUTPUT_NAMES {
+        found_out.insert(o.to_string(), BTreeSet::new());
+    }
+    // The full model's outputs are identically 0 in the reduced model
+    // (no roll, a rigid pivot): no dependency at all.
+    for (o, ..) in trms::variables::FULL_OUTPUTS {
         found_out.insert(o.to_string(), BTreeSet::new());
     }
     let points = [

@@ -579,10 +579,18 @@ pub unsafe extern "C" fn fmi2GetString(
     // SAFETY: forwarded contract. A String row gives a borrowed static
     // (`ModelKind::c_name`), so the pointer outlives the call.
     unsafe {
-        get(c, "fmi2GetString", vr, nvr, value, Type::String, |v| match v {
-            Value::String(Cow::Borrowed(s)) => s.as_ptr(),
-            _ => std::ptr::null(),
-        })
+        get(
+            c,
+            "fmi2GetString",
+            vr,
+            nvr,
+            value,
+            Type::String,
+            |v| match v {
+                Value::String(Cow::Borrowed(s)) => s.as_ptr(),
+                _ => std::ptr::null(),
+            },
+        )
     }
 }
 

@@ -21,9 +21,7 @@ use std::cell::{Cell, RefCell};
 use std::fmt;
 
 use crate::bond_graph::equations::Workspace;
-use crate::bond_graph::trms::{
-    FullOutputs, FullSimulation, FullState, FullTrms, PadValues,
-};
+use crate::bond_graph::trms::{FullOutputs, FullSimulation, FullState, FullTrms, PadValues};
 use crate::bond_graph::BondGraphError;
 use crate::config::Config;
 use crate::plant::index::{H_M, H_T, I_M, I_T, PSI, P_PSI, P_THETA, THETA};
@@ -155,7 +153,9 @@ impl FullRun {
             .into_iter()
             .find(|(_, v)| !v.is_finite())
         {
-            return Err(FullModelError::Invalid(format!("{name} = {v} is not finite")));
+            return Err(FullModelError::Invalid(format!(
+                "{name} = {v} is not finite"
+            )));
         }
         let model = FullTrms::new(&config.parameters, config.effects, pads())?;
         let mut run = Self::build(config, model, snapshot.state, snapshot.time, rtol)?;
@@ -301,10 +301,7 @@ pub fn equivalent_state(plant: &Plant, o: &Outputs) -> State {
     };
     let (h_m, h_t) = (p.Jmrz * spin_m, p.Jtry * spin_t);
     let (p_theta, p_psi) = {
-        let (pt, pp) = (
-            b.iy * o.pitch_rate,
-            b.yaw_inertia(o.pitch) * o.yaw_rate,
-        );
+        let (pt, pp) = (b.iy * o.pitch_rate, b.yaw_inertia(o.pitch) * o.yaw_rate);
         if coupled {
             (pt - h_t, pp + h_m * cos)
         } else {
