@@ -179,6 +179,19 @@ fn main() {
             println!("{case}: {s} s");
             return;
         }
+        if f[0] == "full" {
+            // TRMS_BENCH_PROFILE=full,sine,0.01: the 61-state model, held
+            // inputs changing every step.
+            let signal = if f[1] == "step" {
+                Signal::Step
+            } else {
+                Signal::Sine
+            };
+            let h = f[2].parse().unwrap();
+            let (_, s) = fmu.run_model(Some(c"full"), signal, Drive::Held, h, None);
+            println!("{case}: {s} s");
+            return;
+        }
         let signal = if f[0] == "step" {
             Signal::Step
         } else {
@@ -384,9 +397,54 @@ fn main() {
         }
     }
 
+    // The full 61-state model (`model = full`) in the same loop as the
+    // reduced model's rows above: inputs changing at every 10 ms step
+    // (the held sine), and the step. Error: against the reduced model's
+    // exact-input reference, i.e. model gap (the pads' compliance) plus
+    // integration error.
+    println!("\n== model = full (61-state bond graph) beside model = reduced, through the C API, 100 s, min of {reps} runs");
+    println!(
+        "{:<5} {:<8} {:>6} {:>12} {:>11} {:>14}",
+        "case", "model", "h", "real-time x", "us/doStep", "|full-reduced|"
+    );
+    let mut full_rows = Vec::new();
+    for signal in [Signal::Sine, Signal::Step] {
+        let h = 1e-2;
+        let mut traj = [Vec::new(), Vec::new()];
+        for (j, model) in [None, Some(c"full")].into_iter().enumerate() {
+            let reps = if model.is_some() { reps.min(3) } else { reps };
+            let mut best = f64::INFINITY;
+            for _ in 0..reps.max(1) {
+                let (tr, s) = bench.fmu.run_model(model, signal, Drive::Held, h, None);
+                best = best.min(s);
+                traj[j] = tr;
+            }
+            let name = ["reduced", "full"][j];
+            let gap = if j == 1 {
+                max_error(&traj[1], h, &traj[0])
+            } else {
+                0.0
+            };
+            println!(
+                "{:<5} {:<8} {:>4}ms {:>12.1} {:>11.1} {:>14.1e}",
+                signal.name(),
+                name,
+                h * 1e3,
+                HORIZON / best,
+                best / (HORIZON / h) * 1e6,
+                gap
+            );
+            full_rows.push(format!(
+                "{{\"case\":\"{}\",\"model\":\"{name}\",\"h\":{h:e},\"seconds\":{best:e},\"rtf\":{:e},\"gap\":{gap:e}}}",
+                signal.name(),
+                HORIZON / best
+            ));
+        }
+    }
+
     let list = |v: &[Row]| v.iter().map(Row::json).collect::<Vec<_>>().join(",\n  ");
     let json = format!(
-        "{{\"fmu\":\"{}\",\"reps\":{reps},\"reference_spread\":[{:e},{:e}],\"step_api_vs_library\":{:e},\n\"cases\":[\n  {}],\n\"ladder\":[\n  {}],\n\"work_precision\":[\n  {}],\n\"changing_inputs\":[\n  {}]}}\n",
+        "{{\"fmu\":\"{}\",\"reps\":{reps},\"reference_spread\":[{:e},{:e}],\"step_api_vs_library\":{:e},\n\"cases\":[\n  {}],\n\"ladder\":[\n  {}],\n\"work_precision\":[\n  {}],\n\"changing_inputs\":[\n  {}],\n\"full_model\":[\n  {}]}}\n",
         path.display(),
         reference_spread[0],
         reference_spread[1],
@@ -394,7 +452,8 @@ fn main() {
         list(&rows),
         list(&ladder),
         list(&wp),
-        changing.join(",\n  ")
+        changing.join(",\n  "),
+        full_rows.join(",\n  ")
     );
     std::fs::write(out_dir.join("fmu.json"), json).unwrap();
     println!("\nwrote {}", out_dir.join("fmu.json").display());

@@ -116,6 +116,8 @@ type GetReal = unsafe extern "C" fn(Fmi2Component, *const u32, usize, *mut f64) 
 type SetDer =
     unsafe extern "C" fn(Fmi2Component, *const u32, usize, *const i32, *const f64) -> Fmi2Status;
 type DoStep = unsafe extern "C" fn(Fmi2Component, f64, f64, Fmi2Boolean) -> Fmi2Status;
+type SetString =
+    unsafe extern "C" fn(Fmi2Component, *const u32, usize, *const Fmi2String) -> Fmi2Status;
 
 /// The FMU unpacked in a temporary directory, its binary dlopen'ed.
 pub struct Fmu {
@@ -134,6 +136,10 @@ pub struct Fmu {
     get_real: GetReal,
     set_der: SetDer,
     do_step: DoStep,
+    set_string: SetString,
+    /// The value reference of the structural parameter `model`, if the
+    /// FMU has one (TRMS.fmu since issue 13; not the peer).
+    model_vr: Option<u32>,
     /// The configuration the FMU's resources carry (for the mirror).
     pub config: Config,
 }
@@ -200,6 +206,11 @@ impl Fmu {
                 .parse()
                 .unwrap()
         });
+        let model_vr = xml.contains("name=\"model\"").then(|| {
+            attribute(&xml, "name=\"model\"", "valueReference")
+                .parse()
+                .unwrap()
+        });
         let so = dir.path().join(format!("binaries/linux64/{id}.so"));
         let cso = CString::new(so.to_str().unwrap()).unwrap();
         // SAFETY: loading a shared library; its initializers are Rust's.
@@ -242,6 +253,8 @@ impl Fmu {
                     "fmi2SetRealInputDerivatives",
                 )),
                 do_step: std::mem::transmute::<*mut c_void, DoStep>(sym("fmi2DoStep")),
+                set_string: std::mem::transmute::<*mut c_void, SetString>(sym("fmi2SetString")),
+                model_vr,
                 _dir: dir,
                 handle,
                 guid: CString::new(guid).unwrap(),
@@ -261,6 +274,20 @@ impl Fmu {
     /// time of the stepping loop alone, s.
     pub fn run(
         &self,
+        signal: Signal,
+        drive: Drive,
+        h: f64,
+        rtol: Option<f64>,
+    ) -> (Vec<[f64; 2]>, f64) {
+        self.run_model(None, signal, drive, h, rtol)
+    }
+
+    /// [`Fmu::run`] with the structural parameter `model` set to `model`
+    /// (fmi2SetString in instantiated) when given: `c"full"` runs the
+    /// 61-state bond graph behind the same loop.
+    pub fn run_model(
+        &self,
+        model: Option<&CStr>,
         signal: Signal,
         drive: Drive,
         h: f64,
@@ -292,6 +319,13 @@ impl Fmu {
                 FMI2_FALSE,
             );
             assert!(!c.is_null(), "fmi2Instantiate failed");
+            if let Some(m) = model {
+                let vr = self.model_vr.expect("this FMU has no parameter 'model'");
+                ok(
+                    (self.set_string)(c, &vr, 1, &m.as_ptr()),
+                    "fmi2SetString(model)",
+                );
+            }
             ok(
                 (self.setup)(
                     c,

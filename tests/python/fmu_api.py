@@ -98,9 +98,12 @@ class Slave:
     def exit_init(self):
         return status_of(self.fmu.exitInitializationMode)
 
-    def initialize(self, start=0.0, stop=None, tolerance=None, reals=None, booleans=None):
+    def initialize(self, start=0.0, stop=None, tolerance=None, reals=None, booleans=None,
+                   strings=None):
         """setupExperiment, parameters (instantiated), init mode, exit."""
         assert self.setup(start, stop, tolerance) == OK, self.messages
+        if strings:
+            assert self.set_string(strings) == OK, self.messages
         if reals:
             assert self.set_real(reals) == OK, self.messages
         if booleans:
@@ -149,6 +152,20 @@ class Slave:
         vr = (fmi2ValueReference * len(refs))(*refs)
         val = (fmi2Boolean * len(refs))(*[1 if v else 0 for v in values.values()])
         return status_of(self.fmu.fmi2SetBoolean, self.fmu.component, vr, len(refs), val)
+
+    def set_string(self, values):
+        refs = self._refs(values.keys())
+        vr = (fmi2ValueReference * len(refs))(*refs)
+        val = (fmi2String * len(refs))(*[v.encode() for v in values.values()])
+        return status_of(self.fmu.fmi2SetString, self.fmu.component, vr, len(refs), val)
+
+    def get_string(self, names):
+        refs = self._refs(names)
+        vr = (fmi2ValueReference * len(refs))(*refs)
+        val = (fmi2String * len(refs))()
+        s = status_of(self.fmu.fmi2GetString, self.fmu.component, vr, len(refs), val)
+        assert s == OK, (s, self.messages[-3:])
+        return [v.decode() for v in val]
 
     def get_real_status(self, names):
         refs = self._refs(names)

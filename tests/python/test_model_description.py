@@ -65,6 +65,9 @@ OUTPUTS = {
     "i_main": (0, 0, 0, 1, 0), "i_tail": (0, 0, 0, 1, 0),
     "thrust_main": (1, 1, -2, 0, 0), "thrust_tail": (1, 1, -2, 0, 0),
     "stored_energy": (1, 2, -2, 0, 0), "electrical_power": (1, 2, -3, 0, 0),
+    # the full model's (0 in the reduced model)
+    "roll": (0, 0, 0, 0, 1), "pivot_deflection_x": (0, 1, 0, 0, 0),
+    "pivot_deflection_y": (0, 1, 0, 0, 0), "pivot_deflection_z": (0, 1, 0, 0, 0),
 }
 
 
@@ -209,3 +212,13 @@ def test_log_categories(model_description):
     assert {"logStatusWarning", "logStatusError"} <= set(cats)
     for c in model_description.logCategories:
         assert c.description, f"category {c.name} has a description"
+
+
+def test_structural_parameter_model(model_description):
+    """`model` (issue 13): a String parameter, fixed, start "reduced" (FMI
+    2.0 has no structuralParameter causality; fixed parameters are settable
+    exactly before fmi2ExitInitializationMode)."""
+    v = variables(model_description)["model"]
+    assert v.type == "String" and v.causality == "parameter"
+    assert v.variability == "fixed" and v.initial in (None, "exact")
+    assert v.start == "reduced"
