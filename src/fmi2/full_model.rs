@@ -261,19 +261,17 @@ impl FullRun {
                 "armature_inductance cannot be switched while the full model runs: its armature state changes meaning (flux linkage or charge observer); set it before fmi2ExitInitializationMode".into(),
             ));
         }
-        let plant = Plant::new(config.parameters, effects)?;
-        let rtol = self.rtol;
+        let config = Config {
+            parameters: config.parameters,
+            effects,
+        };
         let mut next = Self::build(
-            &Config {
-                parameters: config.parameters,
-                effects,
-            },
+            &config,
             model,
             *self.sim.state(),
             self.sim.time(),
-            rtol,
+            self.rtol,
         )?;
-        next.plant = plant;
         next.set_commands(self.commanded);
         *self = next;
         Ok(())

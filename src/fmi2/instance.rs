@@ -1,8 +1,9 @@
 //! One FMU instance: the state machines of FMI 2.0 Co-Simulation (section
 //! 4.2.4) and Model Exchange (section 3.2.3) on one set of states and one
 //! mask table, the model's settings before initialization, the running
-//! [`Simulation`] (CS) or [`Continuous`] state (ME) after it, and the
-//! Get/Set dispatch of the variables table. No C here: the exported
+//! [`Simulation`] (CS, `model = reduced`), [`FullRun`] (CS, `model =
+//! full`) or [`Continuous`] state (ME) after it, and the Get/Set dispatch
+//! of the variables table. No C here: the exported
 //! functions in [`super::exports`] check pointers and call these methods.
 //!
 //! The masks: every function has one [`Mask`], the states it is allowed in
