@@ -600,7 +600,10 @@ fn fmu_state_restores_bit_exact() {
     }
 }
 
-fn serialize(f: &Fmu) -> Vec<u8> {
+/// The serialized current state; with `short_buffer`, also checks that a
+/// buffer one byte too short is refused (which leaves the instance in
+/// error).
+fn serialize_checked(f: &Fmu, short_buffer: bool) -> Vec<u8> {
     unsafe {
         let mut s: Fmi2FmuState = null_mut();
         assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK);
@@ -611,10 +614,12 @@ fn serialize(f: &Fmu) -> Vec<u8> {
             fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size),
             OK
         );
-        assert_eq!(
-            fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size - 1),
-            ERR
-        );
+        if short_buffer {
+            assert_eq!(
+                fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size - 1),
+                ERR
+            );
+        }
         assert_eq!(
             fmi2FreeFMUstate(f.c, &mut s),
             OK,
@@ -622,6 +627,10 @@ fn serialize(f: &Fmu) -> Vec<u8> {
         );
         bytes
     }
+}
+
+fn serialize(f: &Fmu) -> Vec<u8> {
+    serialize_checked(f, true)
 }
 
 fn deserialize(f: &Fmu, bytes: &[u8]) -> Fmi2Status {
@@ -781,22 +790,9 @@ mod full_model {
         unsafe { fmi2SetString(f.c, &vr("model"), 1, &p) }
     }
 
-    /// The serialized current state (without [`serialize`]'s refused
-    /// short buffer, which leaves the instance in error).
+    /// The serialized current state, the instance left running.
     fn bytes_of(f: &Fmu) -> Vec<u8> {
-        unsafe {
-            let mut s: Fmi2FmuState = null_mut();
-            assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK);
-            let mut size = 0;
-            assert_eq!(fmi2SerializedFMUstateSize(f.c, s, &mut size), OK);
-            let mut bytes = vec![0u8; size];
-            assert_eq!(
-                fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr().cast(), size),
-                OK
-            );
-            assert_eq!(fmi2FreeFMUstate(f.c, &mut s), OK);
-            bytes
-        }
+        serialize_checked(f, false)
     }
 
     fn get_model(f: &Fmu) -> String {

@@ -436,20 +436,26 @@ pub fn table() -> Vec<Variable> {
             &format!("Command to the {motor} motor's amplifier, V; outside [-2.5, 2.5] V it is clamped (fmi2Warning), as the amplifier saturates"),
         ));
     }
+    // An output row (the reduced model's and the full model's).
+    let output = |name: &str,
+                  unit: &'static str,
+                  display: Option<&'static str>,
+                  access: Access,
+                  description: &str| Variable {
+        display_unit: display,
+        nominal: matches!(access, Access::State(_)).then_some(ANGLE_NOMINAL),
+        ..real(
+            name,
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+            unit,
+            access,
+            description,
+        )
+    };
     for (name, unit, display, access, description) in OUTPUTS {
-        push(Variable {
-            display_unit: display,
-            nominal: matches!(access, Access::State(_)).then_some(ANGLE_NOMINAL),
-            ..real(
-                name,
-                Causality::Output,
-                Variability::Continuous,
-                Some(Initial::Calculated),
-                unit,
-                access,
-                description,
-            )
-        });
+        push(output(name, unit, display, access, description));
     }
     for spec in PARAMETERS {
         push(Variable {
@@ -573,18 +579,13 @@ pub fn table() -> Vec<Variable> {
     // Rows added with the full model go last, so that the value
     // references of the rows above stay what they were.
     for (k, (name, unit, display, description)) in FULL_OUTPUTS.into_iter().enumerate() {
-        push(Variable {
-            display_unit: display,
-            ..real(
-                name,
-                Causality::Output,
-                Variability::Continuous,
-                Some(Initial::Calculated),
-                unit,
-                Access::FullOutput(k),
-                description,
-            )
-        });
+        push(output(
+            name,
+            unit,
+            display,
+            Access::FullOutput(k),
+            description,
+        ));
     }
     push(Variable {
         ty: Type::String,

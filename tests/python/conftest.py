@@ -51,3 +51,19 @@ def unzipped(fmu_path):
     d = extract(str(fmu_path), unzipdir=tempfile.mkdtemp(prefix="trms-fmu-"))
     yield d
     shutil.rmtree(d, ignore_errors=True)
+
+
+@pytest.fixture
+def new(model_description, unzipped):
+    """A factory of instances (fmu_api.Slave), all freed at the end of the
+    test."""
+    from fmu_api import Slave
+    made = []
+
+    def make(**kwargs):
+        s = Slave(model_description, unzipped, **kwargs)
+        made.append(s)
+        return s
+    yield make
+    for s in made:
+        s.free()

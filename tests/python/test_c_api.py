@@ -22,20 +22,6 @@ OUT = ["pitch", "yaw", "pitch_rate", "yaw_rate", "omega_main", "omega_tail",
        "i_main", "i_tail", "thrust_main", "thrust_tail"]
 
 
-@pytest.fixture
-def new(model_description, unzipped):
-    """A factory of instances, all freed at the end of the test."""
-    made = []
-
-    def make(**kwargs):
-        s = Slave(model_description, unzipped, **kwargs)
-        made.append(s)
-        return s
-    yield make
-    for s in made:
-        s.free()
-
-
 def started(new, stop=None, reals=None, booleans=None, tolerance=None, **kw):
     s = new(**kw)
     s.initialize(stop=stop, reals=reals, booleans=booleans, tolerance=tolerance)

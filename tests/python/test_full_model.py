@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from fmu_api import ERROR, OK, Slave
+from fmu_api import ERROR, OK
 from helpers import FMU_PATH, input_table, sine
 from trms_model import Model
 
@@ -96,19 +96,6 @@ def test_model_exchange_refuses_the_full_model():
     with pytest.raises(Exception):
         simulate_fmu(str(FMU_PATH), fmi_type="ModelExchange", stop_time=0.1,
                      start_values=FULL)
-
-
-@pytest.fixture
-def new(model_description, unzipped):
-    made = []
-
-    def make(**kwargs):
-        s = Slave(model_description, unzipped, **kwargs)
-        made.append(s)
-        return s
-    yield make
-    for s in made:
-        s.free()
 
 
 def _inputs(t):
