@@ -885,6 +885,12 @@ mod full_model {
         assert_eq!(r.get("roll"), 0.0, "the reduced model has no roll");
         assert_eq!(r.get("pivot_deflection_z"), 0.0);
         assert_eq!(f.get("pitch"), r.get("pitch"), "the same rest pitch");
+        // stored_energy means the same in both (gravity included): at rest
+        // the full model adds only the pads' static energy, about
+        // (M g)^2 / (2 Cp) per pad chain, a few mJ.
+        let (ef, er) = (f.get("stored_energy"), r.get("stored_energy"));
+        assert!(er.abs() > 0.1, "the reduced rest potential {er} J");
+        assert!((ef - er).abs() < 1e-2, "full {ef} J, reduced {er} J");
         f.run(0.0, 0.01, 100);
         r.run(0.0, 0.01, 100);
         let dz = f.get("pivot_deflection_z");
@@ -914,7 +920,13 @@ mod full_model {
         // The rotational pads (10 N m/rad) give way under the rotors'
         // torques (about 1e-3 N m): a small, non-zero roll.
         assert!(roll > 1e-7 && roll < 1e-2, "roll {roll} rad");
-        for name in ["omega_main", "i_main", "thrust_main", "electrical_power"] {
+        for name in [
+            "omega_main",
+            "i_main",
+            "thrust_main",
+            "electrical_power",
+            "stored_energy",
+        ] {
             let (a, b) = (f.get(name), r.get(name));
             assert!(
                 (a - b).abs() < 2e-2 * b.abs(),

@@ -220,6 +220,18 @@ impl FullRun {
         o
     }
 
+    /// The outputs in the reduced model's form, with the same meaning:
+    /// `stored_energy` adds the gravitational potential at the full
+    /// model's pitch (`Beam::potential_energy`, MODEL.md section 3) to the
+    /// graph's stored energy, since the bond graph has gravity as a
+    /// source, not a potential (its stored energy is kinetic, pads, cable
+    /// and magnetic).
+    pub fn plant_outputs(&self) -> Outputs {
+        let mut o = self.outputs().as_plant_outputs();
+        o.stored_energy += self.plant.beam().potential_energy(o.pitch);
+        o
+    }
+
     /// The outputs only the full model has, in
     /// [`crate::variables::FULL_OUTPUTS`] order.
     pub fn extra_outputs(&self) -> [f64; 4] {
@@ -236,7 +248,7 @@ impl FullRun {
     /// The reduced model's state equivalent to the full model's now
     /// ([`equivalent_state`]).
     pub fn equivalent_state(&self) -> State {
-        equivalent_state(&self.plant, &self.outputs().as_plant_outputs())
+        equivalent_state(&self.plant, &self.plant_outputs())
     }
 
     /// Switches effects at run time: the bond graph is rebuilt with them

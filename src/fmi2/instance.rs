@@ -707,9 +707,7 @@ impl Instance {
                     Access::Output(k) => {
                         let o = match (outputs, &self.full) {
                             (Some(o), _) => o,
-                            (None, Some(full)) => {
-                                *outputs.insert(full.outputs().as_plant_outputs().to_array())
-                            }
+                            (None, Some(full)) => *outputs.insert(full.plant_outputs().to_array()),
                             (None, None) => *outputs
                                 .insert(self.at_point(|p, x, u| p.outputs(x, u).to_array())?),
                         };
