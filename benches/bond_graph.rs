@@ -8,15 +8,19 @@
 //! right-hand side and one exact Jacobian of the full model. The minimum
 //! of `TRMS_BENCH_REPS` repetitions (default 3) is reported. The full
 //! model's accuracy is its largest deviation in pitch and yaw at the
-//! communication points from the same run at rtol 1e-10.
+//! communication points from the same inputs integrated with rtol and
+//! every absolute tolerance at 1e-10.
 //! `TRMS_BENCH_PROFILE=full` runs the full model's default run once and
 //! nothing else (for `valgrind --tool=callgrind`).
 
 use std::time::Instant;
 
 use trms::bond_graph::trms::{FullSimulation, FullTrms, PadValues, FULL_STATES};
+use trms::bond_graph::GraphOde;
+use trms::plant::interface::clamp_command;
 use trms::plant::{Effects, Parameters, Plant};
 use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
+use trms::solver::{Rosenbrock, SolverSettings};
 
 const DURATION: f64 = 60.0;
 const H: f64 = 0.01;
@@ -89,7 +93,32 @@ fn main() {
     let (t_full, (pitch_f, st_f, path)) = best(|| run_full(DEFAULT_TOLERANCE));
     // Accuracy: the same run against the full model itself at a tight
     // tolerance (the error of the default run, not a model gap).
-    let (_, _, reference) = run_full(REFERENCE_TOLERANCE);
+    let reference = {
+        // Rodas4 on the graph directly, with rtol and every absolute
+        // tolerance (momenta, angles, pad forces) at 1e-10.
+        let eq = model.equations();
+        let atol = model.tolerances(REFERENCE_TOLERANCE, REFERENCE_TOLERANCE);
+        let settings = SolverSettings {
+            rtol: REFERENCE_TOLERANCE,
+            atol,
+            ..SolverSettings::default()
+        };
+        let mut solver = Rosenbrock::<FULL_STATES>::new(settings).expect("valid settings");
+        let (mut x, mut ws) = (model.rest_state(), eq.workspace());
+        let mut out = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let t = k as f64 * H;
+            let u = inputs(t).map(|v| clamp_command(v).0);
+            let ode = GraphOde::<FULL_STATES>::new(eq, &u, ws);
+            solver
+                .integrate(&ode, t, &mut x, t + H)
+                .expect("integrates");
+            ws = ode.into_workspace();
+            let y = model.outputs(&x, u, &mut ws);
+            out.push([y.pitch, y.yaw]);
+        }
+        out
+    };
     let mut worst = [0.0f64; 2];
     for (a, b) in path.iter().zip(&reference) {
         for k in 0..2 {
@@ -159,7 +188,7 @@ fn main() {
         us(t_jac)
     );
     println!(
-        "full model at rtol {DEFAULT_TOLERANCE:e} against itself at rtol {REFERENCE_TOLERANCE:e}: \
+        "full model at rtol {DEFAULT_TOLERANCE:e} against itself at rtol = atol = {REFERENCE_TOLERANCE:e}: \
          max |d pitch| {:.2e} rad, max |d yaw| {:.2e} rad over the {steps} communication points",
         worst[0], worst[1]
     );

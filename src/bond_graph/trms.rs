@@ -509,11 +509,17 @@ impl FullTrms {
     /// `atol` in units of force over the stiffness for pad deflections
     /// (a deflection error of `atol / k` is a force error of `atol`).
     pub fn absolute_tolerances(&self, atol: f64) -> SVector<f64, FULL_STATES> {
+        self.tolerances(atol, atol)
+    }
+
+    /// Per-state absolute tolerances: `atol` for momenta and angles, and
+    /// `pad_force` (N or N m) over the stiffness for pad deflections.
+    pub fn tolerances(&self, atol: f64, pad_force: f64) -> SVector<f64, FULL_STATES> {
         let mut a = SVector::repeat(atol);
         for (i, s) in self.eq.states().iter().enumerate() {
             if s.name.ends_with(".C") {
                 let translational = !s.name.contains("pad_r");
-                a[i] = atol
+                a[i] = pad_force
                     / if translational {
                         self.pads.translational_stiffness
                     } else {
@@ -524,6 +530,24 @@ impl FullTrms {
         a
     }
 }
+
+/// Absolute tolerance of the pads' forces (N, or N m for rotational
+/// pads) in [`FullSimulation`]: a pad deflection's error weight is this
+/// over the pad's stiffness.
+///
+/// Why 1e-4 and not the 1e-6 of the momenta and angles: the pads' lightly
+/// damped modes (280-5,200 rad/s, damping ratios 0.001-0.03) are excited
+/// by every input change, and resolving their forces to 1e-6 N forced
+/// about four Rodas4 steps per 10 ms on a 1 Hz 2.5 V sine on both motors
+/// (8,082 steps and 1,240 rejections in 20 s). At 1e-4 (1e-4 of the
+/// weights the pads carry) it takes one step per communication step and
+/// no rejection; pitch and yaw then stay within 1.6e-7 rad of a run with
+/// rtol and every atol at 1e-10 (1.0e-8 at 1e-6 N: a trade, 15 times the
+/// error for a quarter of the steps, still below the reduced model's own
+/// error at rtol 1e-6, 6e-7 rad). Measured with both pad families
+/// loosened together; loosening either alone still needs 2.5-4 steps per
+/// 10 ms. `1e-6` restores the tighter behaviour.
+pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 
 /// The full model advanced by Rodas4 with inputs held between calls (the
 /// co-simulation contract of the FMU).
@@ -548,7 +572,7 @@ impl FullSimulation {
     pub fn new(model: FullTrms, x0: FullState, t0: f64, rtol: f64) -> Result<Self, SolverError> {
         let settings = SolverSettings {
             rtol,
-            atol: model.absolute_tolerances(1e-6),
+            atol: model.tolerances(1e-6, PAD_FORCE_TOLERANCE),
             ..SolverSettings::default()
         };
         let ws = model.eq.workspace();
