@@ -11,7 +11,8 @@
 
 use std::time::Instant;
 
-use trms::diagnose::record::simulation_count;
+use trms::diagnose::fit::jacobian_simulation_count;
+use trms::diagnose::record::{simulate, simulation_count};
 use trms::diagnose::synthetic::{measure, worked_example, WORKED_EXAMPLE_SEED};
 use trms::diagnose::{diagnose, Options};
 
@@ -30,13 +31,17 @@ fn main() {
         rayon::current_num_threads()
     );
     let started = Instant::now();
+    let cpu0 = cpu_seconds();
     let sims0 = simulation_count();
+    let jac0 = jacobian_simulation_count();
     let d = diagnose(&record, &given, &Options::default(), &|line| {
         println!("[{:6.1} s] {line}", started.elapsed().as_secs_f64())
     })
     .expect("diagnosis");
     let wall = started.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - cpu0;
     let total = simulation_count() - sims0;
+    let in_jacobians = jacobian_simulation_count() - jac0;
     println!();
     println!("| round | simulations | candidate: simulations |");
     println!("| --- | --- | --- |");
@@ -54,7 +59,27 @@ fn main() {
         "| (given model and first base fit) | {} | |",
         total - in_rounds
     );
+    // The profile: the cost of one simulation (serial, the final model),
+    // the Jacobians' share, and what the two threads gave (CPU / wall).
+    let reps = 10;
+    let one = Instant::now();
+    for _ in 0..reps {
+        simulate(&d.last.config, &record, d.last.initial, Options::default().rtol)
+            .expect("the final model simulates");
+    }
+    let per_simulation = one.elapsed().as_secs_f64() / reps as f64;
     println!();
+    println!(
+        "profile: {:.2} ms per simulation (serial); {in_jacobians} simulations ({:.0} %) for \
+         forward-difference Jacobian columns; CPU {:.1} s = {:.2} x wall; {:.1} s of CPU in \
+         simulations ({:.0} % of it)",
+        1e3 * per_simulation,
+        100.0 * in_jacobians as f64 / total as f64,
+        cpu,
+        cpu / wall,
+        per_simulation * total as f64,
+        100.0 * per_simulation * total as f64 / cpu
+    );
     println!(
         "diagnosis of {:.0} s at 100 Hz: {wall:.1} s wall, {total} simulations; added [{}]; \
          RMSE pitch {:.3e} -> {:.3e} rad, yaw {:.3e} -> {:.3e} rad",
@@ -69,4 +94,16 @@ fn main() {
         d.before[1].rmse,
         d.after[1].rmse
     );
+}
+
+/// User + system CPU time of this process so far, s (getrusage).
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes the struct it is handed; zeroed is a valid
+    // start for a plain C struct.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(u.ru_utime) + s(u.ru_stime)
 }

@@ -761,6 +761,26 @@ pub fn diagnose(
             if c.fully_fitted {
                 return;
             }
+            // Only the starts that screened best go on: those within
+            // `alike_margin` of the candidate's best screened start. The
+            // others, behind after the same screening effort from the same
+            // model, are dropped: a full fit of each would cost as much as
+            // the best one's and (measured on the benchmark's and the
+            // scenarios' records) never overtook it.
+            let best_start = fits
+                .iter()
+                .filter_map(|f| f.as_ref().ok().map(|f| f.bic))
+                .fold(f64::INFINITY, f64::min);
+            let kept = |f: &Result<Fit, String>| {
+                f.as_ref()
+                    .is_ok_and(|f| f.bic - best_start < options.alike_margin)
+            };
+            let dropped: usize = fits
+                .iter()
+                .filter(|f| !kept(f))
+                .map(|f| f.as_ref().map_or(0, |f| f.simulations))
+                .sum();
+            fits.retain(kept);
             let done: Vec<Result<Fit, String>> = fits
                 .par_iter()
                 .map(|f| match f {
@@ -794,6 +814,7 @@ pub fn diagnose(
                 .collect();
             *fits = done;
             settle(c, record, fits, base, weights, noise);
+            c.simulations += dropped;
             c.fully_fitted = true;
             progress(&format!(
                 "  {:<24} dBIC {:>12.1}  explains {:>5.1} %  (full fit: {} simulations in all, {})",
@@ -840,16 +861,32 @@ pub fn diagnose(
             let effect = c.effect;
             let mut off = f.config;
             off.effects.set(effect, false);
-            let rebased = fit(
+            // The screening budget, and as many iterations: where the
+            // candidate's element is large, the base cannot follow it from
+            // there, and a fit run to its end would only spend a refit's
+            // effort to learn so (measured: 68 iterations, 1174
+            // simulations, for the reaction torque of the benchmark). A
+            // refit that beats the base within them is completed.
+            let spec = priors.spec(off, &base_names_now, f.initial);
+            let rebased = screen(
                 record,
-                &priors.spec(off, &base_names_now, f.initial),
+                &spec,
                 weights,
                 options.rtol,
-                // The screening budget: where the candidate's element is
-                // large, the base cannot follow it from there and the fit
-                // would only spend a refit's budget to learn so.
                 options.budget,
-            );
+                options.budget,
+            )
+            .and_then(|r| {
+                if r.bic < base.bic && r.stopped_by_screening() {
+                    let spec = priors.spec(r.config, &base_names_now, r.initial);
+                    fit(record, &spec, weights, options.rtol, options.budget).map(|mut full| {
+                        full.simulations += r.simulations;
+                        full
+                    })
+                } else {
+                    Ok(r)
+                }
+            });
             match rebased {
                 Ok(r) if r.bic < base.bic => {
                     progress(&format!(

@@ -27,12 +27,31 @@ use super::DiagnoseError;
 /// either way (a "few percent" mis-set parameter, and an effect started
 /// near its absence at 1/100 of its MODEL.md size, fit well inside).
 pub const POSITIVE_RANGE: f64 = 1000.0;
-/// Forward-difference step in the mapped coordinates (1e-3: a relative
-/// change of 0.1 % for positive parameters).
-const FD_STEP: f64 = 1e-3;
+/// Forward-difference step in the mapped coordinates (1e-2: a relative
+/// change of 1 % for positive parameters, 1e-4 rad for an initial angle).
+/// The simulated angles carry an error of the order of the tolerance
+/// that jumps where a parameter change alters the adaptive step sequence
+/// (about 1e-6 rad at rtol 1e-6); a weakly informed parameter moves the
+/// angles by only ~1e-3 rad per unit of ln, so a step of 1e-3 left such a
+/// column with tens of percent of that noise, and Levenberg-Marquardt
+/// crawled (the benchmark's first base fit: 94 iterations, 1436
+/// simulations; with 1e-2: 29 iterations, 510 simulations). The forward
+/// difference's truncation error, half the step times the curvature, is
+/// then about 0.5 % of a column: well inside what the optimizer needs.
+const FD_STEP: f64 = 1e-2;
 /// Weighted residual that stands in for a row where a trial's simulation
 /// failed: far above any real residual, so the trial step is rejected.
 const FAILED_RESIDUAL: f64 = 1e3;
+
+/// Simulations run for forward-difference Jacobian columns in this
+/// process (every thread): the profile's share of the Jacobians.
+static JACOBIAN_SIMULATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// The number of simulations run for Jacobian columns in this process
+/// (part of [`super::record::simulation_count`]).
+pub fn jacobian_simulation_count() -> usize {
+    JACOBIAN_SIMULATIONS.load(std::sync::atomic::Ordering::Relaxed)
+}
 
 /// How a fitted quantity is mapped to the unconstrained coordinate z
 /// (z = 0 at the start value).
@@ -197,12 +216,42 @@ struct Problem<'a> {
     /// The screening limit: no Jacobian beyond this many (the optimizer
     /// then stops at its best point).
     max_jacobians: Option<usize>,
+    /// The Jacobian the optimizer was last handed, with the point and
+    /// residuals it belongs to, and how many Broyden updates it has had
+    /// since its forward differences (see [`BROYDEN_UPDATES`]).
+    last_jacobian: std::sync::Mutex<Option<LastJacobian>>,
     /// The last few points the optimizer set, by the bits of z, with
     /// their weighted residuals and trajectories: the optimizer returns
     /// to its best point after a rejected last step, and the fit reads
     /// the trajectory at the optimum, without simulating either again.
     cache: std::sync::Mutex<Vec<CachedPoint>>,
 }
+
+/// A Jacobian handed to the optimizer: the point z, the residuals there,
+/// the matrix, and the Broyden updates since its forward differences.
+struct LastJacobian {
+    z: DVector<f64>,
+    residuals: DVector<f64>,
+    jacobian: DMatrix<f64>,
+    updates: usize,
+}
+
+/// Levenberg-Marquardt iterations between two forward-difference
+/// Jacobians: after each accepted step the Jacobian is updated by
+/// Broyden's rank-one formula (J += (dr - J dz) dz^T / dz^T dz, the
+/// "good" Broyden update: exact along the step just taken, unchanged
+/// across it) instead of p new simulations, this many times in a row;
+/// then forward differences again. 91 % of the benchmark's simulations
+/// were forward-difference columns, one iteration each: with two updates
+/// between them an iteration costs a third as many on average. A fit
+/// whose optimizer stops on an updated Jacobian is restarted from its end
+/// with forward differences (see [`fit`]), so convergence is always
+/// judged on a true Jacobian.
+const BROYDEN_UPDATES: usize = 2;
+
+/// Restarts of the optimizer with a forward-difference Jacobian after it
+/// stopped on a Broyden-updated one, at most.
+const RESTARTS: usize = 4;
 
 /// The termination of a fit [`screen`] stopped at its iteration limit.
 const SCREENING_LIMIT: &str = "screening limit";
@@ -301,6 +350,7 @@ impl Problem<'_> {
     }
 
     fn jacobian_at(&self, z: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
+        JACOBIAN_SIMULATIONS.fetch_add(z.len(), std::sync::atomic::Ordering::Relaxed);
         let columns: Vec<DVector<f64>> = (0..z.len())
             .into_par_iter()
             .map(|j| {
@@ -346,7 +396,34 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         if self.max_jacobians.is_some_and(|m| done >= m) {
             return None;
         }
-        Some(self.jacobian_at(&self.z, &self.residuals))
+        let mut last = self.last_jacobian.lock().unwrap();
+        let jacobian = match last.take() {
+            Some(l) if l.updates < BROYDEN_UPDATES && l.z != self.z => {
+                let dz = &self.z - &l.z;
+                let dr = &self.residuals - &l.residuals;
+                let mut j = l.jacobian;
+                let miss = dr - &j * &dz;
+                j.ger(1.0 / dz.norm_squared(), &miss, &dz, 1.0);
+                *last = Some(LastJacobian {
+                    z: self.z.clone(),
+                    residuals: self.residuals.clone(),
+                    jacobian: j.clone(),
+                    updates: l.updates + 1,
+                });
+                j
+            }
+            _ => {
+                let j = self.jacobian_at(&self.z, &self.residuals);
+                *last = Some(LastJacobian {
+                    z: self.z.clone(),
+                    residuals: self.residuals.clone(),
+                    jacobian: j.clone(),
+                    updates: 0,
+                });
+                j
+            }
+        };
+        Some(jacobian)
     }
 }
 
@@ -435,17 +512,43 @@ fn fit_limited(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians,
+        last_jacobian: Default::default(),
         cache: Default::default(),
     };
     let z0 = DVector::zeros(p);
     let r_start = problem.weighted_of(&z0, Some(&start));
     problem.remember(&z0, &r_start, Some(start));
     problem.set_params(&z0);
-    let (problem, report) = LevenbergMarquardt::new()
+    let lm = LevenbergMarquardt::new()
         .with_ftol(1e-6)
         .with_xtol(1e-5)
-        .with_patience(budget.max(1))
-        .minimize(problem);
+        .with_patience(budget.max(1));
+    let (mut problem, mut report) = lm.minimize(problem);
+    // Converged on a Broyden-updated Jacobian: judged again with forward
+    // differences from where it stopped (the optimizer's first step then
+    // uses them), until it stops on a true Jacobian (a fit out of budget
+    // or at the screening limit stops there).
+    for _ in 0..RESTARTS {
+        let updated = problem
+            .last_jacobian
+            .lock()
+            .unwrap()
+            .as_ref()
+            .is_some_and(|l| l.updates > 0);
+        let stopped_converged = matches!(
+            report.termination,
+            TerminationReason::Converged { .. }
+                | TerminationReason::Orthogonal
+                | TerminationReason::NoImprovementPossible(_)
+        );
+        if !updated || !stopped_converged {
+            break;
+        }
+        *problem.last_jacobian.lock().unwrap() = None;
+        let z = problem.z.clone();
+        problem.set_params(&z);
+        (problem, report) = lm.minimize(problem);
+    }
     let z = problem.z.clone();
     let r0 = problem.residuals.clone();
     let limited = report.termination == TerminationReason::User("jacobian");
@@ -465,7 +568,15 @@ fn fit_limited(
     let cov = if limited {
         DMatrix::from_element(p, p, f64::NAN)
     } else {
-        covariance(&information(&problem.jacobian_at(&z, &r0), data_rows, s2))
+        let fresh = problem
+            .last_jacobian
+            .lock()
+            .unwrap()
+            .take()
+            .filter(|l| l.updates == 0 && l.z == z)
+            .map(|l| l.jacobian);
+        let jac = fresh.unwrap_or_else(|| problem.jacobian_at(&z, &r0));
+        covariance(&information(&jac, data_rows, s2))
     };
     let sse = [0, 1].map(|c| {
         let (m, s) = (record.channel(c), trajectory.channel(c));
@@ -558,6 +669,7 @@ pub fn jacobian(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians: None,
+        last_jacobian: Default::default(),
         cache: Default::default(),
     };
     let z0 = DVector::zeros(p);
