@@ -7,13 +7,23 @@
 //! per round and per candidate, and the result (effects added, RMSE).
 //! A benchmark, not a test: nothing is asserted about the time.
 //!
-//! Environment: `TRMS_BENCH_DURATION` (record length, s; default 100).
+//! It also prints the profile: the CPU time of one simulation of the
+//! record (serial), the share of the simulations that went into
+//! forward-difference Jacobian columns, the CPU time against the wall
+//! time (what the threads gave), and the CPU time the simulations took.
+//!
+//! Environment: `TRMS_BENCH_DURATION` (record length, s; default 100),
+//! `TRMS_BENCH_CLOSED_LOOP=1` (a closed-loop record of the same rig: the
+//! PID controllers of the generator compute the commands from the noisy
+//! angles).
 
 use std::time::Instant;
 
 use trms::diagnose::fit::jacobian_simulation_count;
 use trms::diagnose::record::{simulate, simulation_count};
-use trms::diagnose::synthetic::{measure, worked_example, WORKED_EXAMPLE_SEED};
+use trms::diagnose::synthetic::{
+    measure, measure_with, worked_example, Measurement, WORKED_EXAMPLE_SEED,
+};
 use trms::diagnose::{diagnose, Options};
 
 fn main() {
@@ -22,16 +32,32 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(100.0);
     let (given, truth, hidden) = worked_example();
-    let record = measure(&truth, duration, WORKED_EXAMPLE_SEED);
+    let closed_loop = std::env::var("TRMS_BENCH_CLOSED_LOOP").is_ok_and(|v| v == "1");
+    let record = if closed_loop {
+        measure_with(
+            &truth,
+            &Measurement {
+                closed_loop,
+                ..Measurement::open_loop(duration, WORKED_EXAMPLE_SEED)
+            },
+        )
+    } else {
+        measure(&truth, duration, WORKED_EXAMPLE_SEED)
+    };
     println!(
-        "record: {} rows, {:.0} s; hidden: {}; {} threads",
+        "record: {} rows, {:.0} s, {}; hidden: {}; {} threads",
         record.len(),
         record.duration(),
+        if closed_loop {
+            "closed loop"
+        } else {
+            "open loop"
+        },
         hidden.map(|e| e.id()).join(", "),
         rayon::current_num_threads()
     );
     let started = Instant::now();
-    let cpu0 = cpu_seconds();
+    let cpu0 = cpu_seconds(libc::RUSAGE_SELF);
     let sims0 = simulation_count();
     let jac0 = jacobian_simulation_count();
     let d = diagnose(&record, &given, &Options::default(), &|line| {
@@ -39,7 +65,7 @@ fn main() {
     })
     .expect("diagnosis");
     let wall = started.elapsed().as_secs_f64();
-    let cpu = cpu_seconds() - cpu0;
+    let cpu = cpu_seconds(libc::RUSAGE_SELF) - cpu0;
     let total = simulation_count() - sims0;
     let in_jacobians = jacobian_simulation_count() - jac0;
     println!();
@@ -61,16 +87,23 @@ fn main() {
     );
     // The profile: the cost of one simulation (serial, the final model),
     // the Jacobians' share, and what the two threads gave (CPU / wall).
+    // Thread CPU time, so that other processes on the machine do not
+    // count.
     let reps = 10;
-    let one = Instant::now();
+    let one = cpu_seconds(libc::RUSAGE_THREAD);
     for _ in 0..reps {
-        simulate(&d.last.config, &record, d.last.initial, Options::default().rtol)
-            .expect("the final model simulates");
+        simulate(
+            &d.last.config,
+            &record,
+            d.last.initial,
+            Options::default().rtol,
+        )
+        .expect("the final model simulates");
     }
-    let per_simulation = one.elapsed().as_secs_f64() / reps as f64;
+    let per_simulation = (cpu_seconds(libc::RUSAGE_THREAD) - one) / reps as f64;
     println!();
     println!(
-        "profile: {:.2} ms per simulation (serial); {in_jacobians} simulations ({:.0} %) for \
+        "profile: {:.2} ms of CPU per simulation (serial); {in_jacobians} simulations ({:.0} %) for \
          forward-difference Jacobian columns; CPU {:.1} s = {:.2} x wall; {:.1} s of CPU in \
          simulations ({:.0} % of it)",
         1e3 * per_simulation,
@@ -96,12 +129,13 @@ fn main() {
     );
 }
 
-/// User + system CPU time of this process so far, s (getrusage).
-fn cpu_seconds() -> f64 {
+/// User + system CPU time so far of this process (`RUSAGE_SELF`) or of
+/// the calling thread (`RUSAGE_THREAD`), s (getrusage).
+fn cpu_seconds(who: libc::c_int) -> f64 {
     // SAFETY: getrusage writes the struct it is handed; zeroed is a valid
     // start for a plain C struct.
     let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+    if unsafe { libc::getrusage(who, &mut u) } != 0 {
         return f64::NAN;
     }
     let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;

@@ -19,7 +19,7 @@ use crate::config::Config;
 use crate::plant::parameters::Bound;
 use crate::plant::Parameters;
 
-use super::record::{simulate, Record, Trajectory};
+use super::record::{simulate, simulate_within, Record, Trajectory};
 use super::stats;
 use super::DiagnoseError;
 
@@ -27,25 +27,21 @@ use super::DiagnoseError;
 /// either way (a "few percent" mis-set parameter, and an effect started
 /// near its absence at 1/100 of its MODEL.md size, fit well inside).
 pub const POSITIVE_RANGE: f64 = 1000.0;
-/// Forward-difference step in the mapped coordinates (1e-2: a relative
-/// change of 1 % for positive parameters, 1e-4 rad for an initial angle).
-/// The simulated angles carry an error of the order of the tolerance
-/// that jumps where a parameter change alters the adaptive step sequence
-/// (about 1e-6 rad at rtol 1e-6); a weakly informed parameter moves the
-/// angles by only ~1e-3 rad per unit of ln, so a step of 1e-3 left such a
-/// column with tens of percent of that noise, and Levenberg-Marquardt
-/// crawled (the benchmark's first base fit: 94 iterations, 1436
-/// simulations; with 1e-2: 29 iterations, 510 simulations). The forward
-/// difference's truncation error, half the step times the curvature, is
-/// then about 0.5 % of a column: well inside what the optimizer needs.
-const FD_STEP: f64 = 1e-2;
+/// Forward-difference step in the mapped coordinates (1e-3: a relative
+/// change of 0.1 % for positive parameters). A step of 1e-2 was tried: it
+/// changed which of two nearly collinear parameters the informedness
+/// ranking took (Cttn and Cdm instead of Rat and Cmtn on the mis-set
+/// Cmtp scenario), and with it the answer; with the Broyden updates it
+/// was also slower on the benchmark (3874 simulations against 2953).
+const FD_STEP: f64 = 1e-3;
 /// Weighted residual that stands in for a row where a trial's simulation
 /// failed: far above any real residual, so the trial step is rejected.
 const FAILED_RESIDUAL: f64 = 1e3;
 
 /// Simulations run for forward-difference Jacobian columns in this
 /// process (every thread): the profile's share of the Jacobians.
-static JACOBIAN_SIMULATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static JACOBIAN_SIMULATIONS: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
 
 /// The number of simulations run for Jacobian columns in this process
 /// (part of [`super::record::simulation_count`]).
@@ -216,6 +212,9 @@ struct Problem<'a> {
     /// The screening limit: no Jacobian beyond this many (the optimizer
     /// then stops at its best point).
     max_jacobians: Option<usize>,
+    /// The bound on the integrator's step attempts of every trial and
+    /// Jacobian column (see [`TRIAL_COST_FACTOR`]).
+    max_steps: u64,
     /// The Jacobian the optimizer was last handed, with the point and
     /// residuals it belongs to, and how many Broyden updates it has had
     /// since its forward differences (see [`BROYDEN_UPDATES`]).
@@ -248,6 +247,23 @@ struct LastJacobian {
 /// with forward differences (see [`fit`]), so convergence is always
 /// judged on a true Jacobian.
 const BROYDEN_UPDATES: usize = 2;
+
+/// A trial or Jacobian column of a fit may take at most this many times
+/// the integrator steps of the fit's start (plus one per row), else it is
+/// refused like a failed simulation (see
+/// [`super::record::simulate_within`]): a normal change of parameters
+/// changes the cost by a few percent; a trial 10 times as costly has
+/// left the physical range (on the cable-stiffness scenario, 334 trials
+/// of dry frictions in stick-slip chatter took 4 s each, 300 times a
+/// normal simulation, and the diagnosis 473 s instead of 20).
+const TRIAL_COST_FACTOR: u64 = 10;
+
+/// The step bound of a fit's trials from its start's step attempts.
+fn trial_bound(start_steps: u64, rows: usize) -> u64 {
+    TRIAL_COST_FACTOR
+        .saturating_mul(start_steps)
+        .saturating_add(rows as u64)
+}
 
 /// Restarts of the optimizer with a forward-difference Jacobian after it
 /// stopped on a Broyden-updated one, at most.
@@ -283,11 +299,7 @@ impl Problem<'_> {
         self.simulations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (config, initial) = self.at(z)?;
-        simulate(&config, self.record, initial, self.rtol)
-    }
-
-    fn weighted(&self, z: &DVector<f64>) -> DVector<f64> {
-        self.weighted_of(z, self.trajectory(z).ok().as_ref())
+        simulate_within(&config, self.record, initial, self.rtol, self.max_steps).map(|(tr, _)| tr)
     }
 
     /// The weighted data residuals (rows held out: 0), then one prior
@@ -354,11 +366,22 @@ impl Problem<'_> {
         let columns: Vec<DVector<f64>> = (0..z.len())
             .into_par_iter()
             .map(|j| {
-                let mut zj = z.clone();
-                zj[j] += FD_STEP;
                 // r = (measured - simulated) w, so dr/dz is the negated
-                // change of the simulated angles.
-                (self.weighted(&zj) - r0) / FD_STEP
+                // change of the simulated angles. Where the forward point
+                // does not simulate (or costs too much), the backward
+                // one; where neither does, the column is left zero (the
+                // optimizer then does not move that quantity this
+                // iteration) rather than filled with the failure's
+                // stand-in.
+                let difference = |h: f64| {
+                    let mut zj = z.clone();
+                    zj[j] += h;
+                    let tr = self.trajectory(&zj).ok()?;
+                    Some((self.weighted_of(&zj, Some(&tr)) - r0) / h)
+                };
+                difference(FD_STEP)
+                    .or_else(|| difference(-FD_STEP))
+                    .unwrap_or_else(|| DVector::zeros(r0.len()))
             })
             .collect();
         DMatrix::from_columns(&columns)
@@ -497,7 +520,7 @@ fn fit_limited(
     let maps = maps_for(spec)?;
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
-    let start = simulate(&spec.config, record, spec.initial, rtol)?;
+    let (start, start_steps) = simulate_within(&spec.config, record, spec.initial, rtol, u64::MAX)?;
     let mut problem = Problem {
         record,
         base: spec.config,
@@ -512,6 +535,7 @@ fn fit_limited(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians,
+        max_steps: trial_bound(start_steps, record.len()),
         last_jacobian: Default::default(),
         cache: Default::default(),
     };
@@ -653,7 +677,7 @@ pub fn jacobian(
 ) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
     let maps = maps_for(spec)?;
     let p = maps.len();
-    let start = simulate(&spec.config, record, spec.initial, rtol)?;
+    let (start, start_steps) = simulate_within(&spec.config, record, spec.initial, rtol, u64::MAX)?;
     let problem = Problem {
         record,
         base: spec.config,
@@ -669,6 +693,7 @@ pub fn jacobian(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians: None,
+        max_steps: trial_bound(start_steps, record.len()),
         last_jacobian: Default::default(),
         cache: Default::default(),
     };

@@ -49,6 +49,15 @@ pub enum DiagnoseError {
         /// The cause.
         source: SimulationError,
     },
+    /// A simulation took more integrator steps than its bound (see
+    /// [`record::simulate_within`]).
+    #[error("simulating the model: more than {steps} integrator steps by t = {time} s")]
+    TooCostly {
+        /// The time reached, s.
+        time: f64,
+        /// The bound.
+        steps: u64,
+    },
     /// A report file could not be written.
     #[error("{path}: {message}")]
     Output {

@@ -133,17 +133,35 @@ pub fn simulate(
     initial: (f64, f64),
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
+    simulate_within(config, record, initial, rtol, u64::MAX).map(|(tr, _)| tr)
+}
+
+/// The simulation of [`simulate`], refused with
+/// [`DiagnoseError::TooCostly`] once its integrator has taken more than
+/// `max_steps` step attempts (accepted and rejected); returned with the
+/// attempts it took. The fits bound their trials so: a parameter set
+/// whose simulation costs many times the start's (a dry friction pushed
+/// into stick-slip chatter took 670 000 steps for a 40 s record, 300
+/// times a normal simulation) is refused as a failed trial instead of
+/// stalling the diagnosis.
+pub fn simulate_within(
+    config: &Config,
+    record: &Record,
+    initial: (f64, f64),
+    rtol: f64,
+    max_steps: u64,
+) -> Result<(Trajectory, u64), DiagnoseError> {
     SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let n = record.len();
     let mut out = Trajectory {
         pitch: Vec::with_capacity(n),
         yaw: Vec::with_capacity(n),
     };
-    run(config, record, initial, rtol, |o| {
+    let steps = run(config, record, initial, rtol, max_steps, |o| {
         out.pitch.push(o.pitch);
         out.yaw.push(o.yaw);
     })?;
-    Ok(out)
+    Ok((out, steps))
 }
 
 /// The plant's outputs (angles, rates, rotor speeds, currents, thrusts)
@@ -156,22 +174,27 @@ pub fn simulate_outputs(
     rtol: f64,
 ) -> Result<Vec<Outputs>, DiagnoseError> {
     let mut out = Vec::with_capacity(record.len());
-    run(config, record, initial, rtol, |o| out.push(o))?;
+    run(config, record, initial, rtol, u64::MAX, |o| out.push(o))?;
     Ok(out)
 }
 
 /// The simulation of [`simulate`], handing the outputs at every row to
-/// `take`.
+/// `take`, refused beyond `max_steps` step attempts; returns the attempts.
 fn run(
     config: &Config,
     record: &Record,
     initial: (f64, f64),
     rtol: f64,
+    max_steps: u64,
     mut take: impl FnMut(Outputs),
-) -> Result<(), DiagnoseError> {
+) -> Result<u64, DiagnoseError> {
     let plant = config.plant()?;
     let x0 = plant.state_at_rest(initial.0, initial.1);
     let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
+    let attempts = |sim: &Simulation| {
+        let s = sim.statistics();
+        s.steps + s.rejected
+    };
     for k in 0..record.len() {
         if k > 0 {
             sim.advance_to(record.time[k])
@@ -179,11 +202,17 @@ fn run(
                     time: record.time[k - 1],
                     source,
                 })?;
+            if attempts(&sim) > max_steps {
+                return Err(DiagnoseError::TooCostly {
+                    time: record.time[k],
+                    steps: max_steps,
+                });
+            }
         }
         sim.set_inputs(record.um[k], record.ut[k])?;
         take(sim.outputs());
     }
-    Ok(())
+    Ok(attempts(&sim))
 }
 
 /// Simulations run by [`simulate`] in this process (every thread).
