@@ -422,11 +422,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         let mut last = self.last_jacobian.lock().unwrap();
         let jacobian = match last.take() {
             Some(l) if l.updates < BROYDEN_UPDATES && l.z != self.z => {
-                let dz = &self.z - &l.z;
-                let dr = &self.residuals - &l.residuals;
                 let mut j = l.jacobian;
-                let miss = dr - &j * &dz;
-                j.ger(1.0 / dz.norm_squared(), &miss, &dz, 1.0);
+                broyden_update(&mut j, &(&self.z - &l.z), &(&self.residuals - &l.residuals));
                 *last = Some(LastJacobian {
                     z: self.z.clone(),
                     residuals: self.residuals.clone(),
@@ -448,6 +445,15 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         };
         Some(jacobian)
     }
+}
+
+/// Broyden's ("good") rank-one update of the Jacobian `j` after a step
+/// `dz` that changed the residuals by `dr`: J += (dr - J dz) dz^T /
+/// (dz^T dz), the smallest change (Frobenius norm) that makes J dz = dr
+/// (Dennis and Schnabel 1983, section 8.1).
+fn broyden_update(j: &mut DMatrix<f64>, dz: &DVector<f64>, dr: &DVector<f64>) {
+    let miss = dr - &*j * dz;
+    j.ger(1.0 / dz.norm_squared(), &miss, dz, 1.0);
 }
 
 /// The maps of a fit's quantities: its parameters', then the initial
@@ -749,6 +755,20 @@ mod tests {
         assert_eq!(l.value(2.0), 0.5);
         assert!(matches!(map_for("Cmtp", 0.0), Map::Positive { x0 } if x0 == 1.2e-5));
         assert!(matches!(map_for("a4", 0.0), Map::Linear { scale, .. } if scale == 0.01));
+    }
+
+    #[test]
+    fn broyden_update_meets_the_secant_condition_and_keeps_the_rest() {
+        let mut j = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 0.0, 1.0, -1.0, 3.0]);
+        let j0 = j.clone();
+        let dz = DVector::from_column_slice(&[0.5, -0.25]);
+        let dr = DVector::from_column_slice(&[0.1, 0.7, -2.0]);
+        broyden_update(&mut j, &dz, &dr);
+        // The step's change is reproduced exactly ...
+        assert!((&j * &dz - &dr).amax() < 1e-14);
+        // ... and a direction orthogonal to the step is not touched.
+        let across = DVector::from_column_slice(&[0.25, 0.5]);
+        assert!((&j * &across - &j0 * &across).amax() < 1e-14);
     }
 
     #[test]

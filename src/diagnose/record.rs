@@ -236,6 +236,22 @@ mod tests {
     }
 
     #[test]
+    fn a_simulation_beyond_its_step_bound_is_refused() {
+        let rows = super::super::synthetic::inputs(10.0, 3);
+        let record = Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, -0.6, 0.0])).unwrap();
+        let config = Config::default();
+        let free = simulate(&config, &record, (-0.6, 0.0), 1e-6).unwrap();
+        let (bounded, steps) =
+            simulate_within(&config, &record, (-0.6, 0.0), 1e-6, u64::MAX).unwrap();
+        assert_eq!(bounded, free);
+        assert!(steps > 0);
+        // Its own count is within the bound; half of it is not.
+        assert!(simulate_within(&config, &record, (-0.6, 0.0), 1e-6, steps).is_ok());
+        let e = simulate_within(&config, &record, (-0.6, 0.0), 1e-6, steps / 2).unwrap_err();
+        assert!(matches!(e, DiagnoseError::TooCostly { .. }), "{e}");
+    }
+
+    #[test]
     fn bad_files_give_one_error_naming_the_line() {
         let good: String = (0..60)
             .map(|k| format!("{},0,0,-0.6,0\n", k as f64 * 0.01))
