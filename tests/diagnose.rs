@@ -8,13 +8,16 @@
 //! spin inertias, Ram, Cdm: see `synthetic::PERTURBATION`). Each test
 //! prints its time per record.
 //!
-//! `./test.sh` runs the six quickest scenarios (about a minute on an idle
-//! 2-core machine: no effect to add, a mis-set parameter, the armature
-//! inductance, pitch damping, pitch Coulomb friction and the dynamic
-//! outside the library). The other thirteen take minutes each (up to half
-//! an hour for the closed-loop record on a loaded 2-core machine) and are
-//! `#[ignore]`d: run every scenario with
-//! `cargo test --release --test diagnose -- --include-ignored`.
+//! `./test.sh` runs the thirteen quickest scenarios (each 1-10 s with
+//! the machine loaded by other builds; under a minute together): no
+//! effect to add, a mis-set parameter, the four parameter offsets, the
+//! armature inductance, pitch damping, pitch Coulomb friction, the
+//! reaction torque, rotor drag, thrust asymmetry, the interface
+//! nonlinearity, the closed-loop and the 50 Hz records, and the dynamic
+//! outside the library. The other six (the cable stiffness alone and with
+//! the reaction torque, two and three effects, yaw damping, yaw Coulomb
+//! friction: 15-45 s each, loaded) are `#[ignore]`d: run every scenario
+//! with `cargo test --release --test diagnose -- --include-ignored`.
 
 use trms::config::Config;
 use trms::diagnose::synthetic::WORKED_EXAMPLE_SEED;
@@ -28,7 +31,11 @@ use trms::plant::Effect;
 /// Record length, s, at 100 Hz.
 const DURATION: f64 = 40.0;
 
-fn run(given: &Config, record: &Record) -> Diagnosis {
+/// Diagnoses `record` against `given` and prints the time, the effects
+/// added, the RMSE, and how far each informed parameter's estimate is
+/// from `truth` (relative to the given value, and in posterior standard
+/// uncertainties).
+fn run(given: &Config, truth: &Config, record: &Record) -> Diagnosis {
     let started = std::time::Instant::now();
     let d = diagnose(record, given, &Options::default(), &|line| {
         eprintln!("{line}")
@@ -43,6 +50,31 @@ fn run(given: &Config, record: &Record) -> Diagnosis {
         d.after[0].rmse,
         d.after[1].rmse
     );
+    let mut worst = (0.0f64, "");
+    let mut informed = Vec::new();
+    for p in &d.parameters {
+        let t = truth.parameters.get(p.name).unwrap();
+        let z = (p.value - t) / p.std;
+        if z.abs() > worst.0 {
+            worst = (z.abs(), p.name);
+        }
+        if p.informed {
+            informed.push(format!(
+                "{} {:+.1} % (truth {:+.1} %, {:+.1} sd)",
+                p.name,
+                100.0 * (p.value / p.given - 1.0),
+                100.0 * (t / p.given - 1.0),
+                z
+            ));
+        }
+    }
+    eprintln!("informed estimates vs given: {}", informed.join(", "));
+    eprintln!(
+        "largest |estimate - truth| / posterior sd over all {} uncertain parameters: {:.1} ({})",
+        d.parameters.len(),
+        worst.0,
+        worst.1
+    );
     d
 }
 
@@ -52,8 +84,9 @@ fn run(given: &Config, record: &Record) -> Diagnosis {
 /// it was large.
 fn assert_finds(hidden: Effect, seed: u64) {
     let given = given_without(&[hidden]);
-    let record = measure(&true_rig(&given, &[hidden], true), DURATION, seed);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, &[hidden], true);
+    let record = measure(&truth, DURATION, seed);
+    let d = run(&given, &truth, &record);
     assert_eq!(d.added.first(), Some(&hidden), "first named");
     assert_eq!(d.added, [hidden], "exactly the hidden effect added");
     for c in 0..2 {
@@ -69,13 +102,16 @@ fn assert_finds(hidden: Effect, seed: u64) {
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_reaction_torque() {
     assert_finds(Effect::ReactionTorque, 11);
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[ignore = "long (tens of seconds in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_cable_stiffness() {
     assert_finds(Effect::CableStiffness, 12);
 }
@@ -90,31 +126,40 @@ fn finds_hidden_pitch_damping() {
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[ignore = "long (tens of seconds in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_yaw_damping() {
     assert_finds(Effect::YawDamping, 14);
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_rotor_drag() {
     assert_finds(Effect::RotorDrag, 15);
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_thrust_asymmetry() {
     assert_finds(Effect::ThrustAsymmetry, 16);
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_hidden_interface_nonlinearity() {
     assert_finds(Effect::InterfaceNonlinearity, 17);
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[ignore = "long (tens of seconds in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_yaw_coulomb_friction() {
     assert_finds(Effect::YawCoulombFriction, 18);
 }
@@ -129,7 +174,7 @@ fn finds_hidden_pitch_coulomb_friction() {
 }
 
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[ignore = "long (tens of seconds in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_two_hidden_effects() {
     assert_finds_all(&[Effect::CableStiffness, Effect::PitchDamping], 20);
 }
@@ -145,8 +190,9 @@ fn assert_at_noise(d: &Diagnosis) {
 /// are added (in any order), and the residual falls to the noise.
 fn assert_finds_all(hidden: &[Effect], seed: u64) {
     let given = given_without(hidden);
-    let record = measure(&true_rig(&given, hidden, true), DURATION, seed);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, hidden, true);
+    let record = measure(&truth, DURATION, seed);
+    let d = run(&given, &truth, &record);
     let mut added = d.added.clone();
     added.sort_by_key(|e| e.id());
     let mut expected = hidden.to_vec();
@@ -159,7 +205,7 @@ fn assert_finds_all(hidden: &[Effect], seed: u64) {
 /// take up part of the missing reaction torque when it is added first;
 /// the reaction torque must still be found, and nothing else added.
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[ignore = "long (tens of seconds in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_hidden_reaction_torque_and_cable_stiffness() {
     assert_finds_all(&[Effect::ReactionTorque, Effect::CableStiffness], 24);
 }
@@ -171,8 +217,9 @@ fn finds_hidden_reaction_torque_and_cable_stiffness() {
 )]
 fn adds_nothing_to_a_record_of_the_model_itself() {
     let given = Config::default();
-    let record = measure(&true_rig(&given, &[], false), DURATION, 21);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, &[], false);
+    let record = measure(&truth, DURATION, 21);
+    let d = run(&given, &truth, &record);
     assert!(d.added.is_empty(), "invented {:?}", d.added);
     assert!(d.unexplained.is_empty(), "{:?}", d.unexplained);
     // The stop round either found the model at the noise floor, or fitted
@@ -190,7 +237,7 @@ fn re_estimates_a_mis_set_parameter_instead_of_adding_an_effect() {
     let given = Config::default();
     let truth = true_rig(&given, &[], true);
     let record = measure(&truth, DURATION, 22);
-    let d = run(&given, &record);
+    let d = run(&given, &truth, &record);
     assert!(d.added.is_empty(), "invented {:?}", d.added);
     // Cmtp is 4 % off: reported as re-estimated. Ram and Kam, also
     // uncertain, trade with it along one direction the angles see, so
@@ -213,8 +260,9 @@ fn re_estimates_a_mis_set_parameter_instead_of_adding_an_effect() {
 fn does_not_invent_the_armature_inductance() {
     let hidden = [Effect::ArmatureInductance];
     let given = given_without(&hidden);
-    let record = measure(&true_rig(&given, &hidden, true), DURATION, 23);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, &hidden, true);
+    let record = measure(&truth, DURATION, 23);
+    let d = run(&given, &truth, &record);
     assert!(d.added.is_empty(), "invented {:?}", d.added);
     let c = d.iterations[0]
         .candidates
@@ -249,7 +297,10 @@ fn assert_recovered(d: &Diagnosis, truth: &Config) {
 /// issue 12 are 3-4 % off: nothing added, every parameter's posterior
 /// covers the truth, the residual at the noise floor.
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn recovers_offsets_of_the_parameters_not_fitted_before() {
     let given = Config::default();
     let mut truth = given;
@@ -263,7 +314,7 @@ fn recovers_offsets_of_the_parameters_not_fitted_before() {
         ],
     );
     let record = measure(&truth, DURATION, 25);
-    let d = run(&given, &record);
+    let d = run(&given, &truth, &record);
     assert!(d.added.is_empty(), "invented {:?}", d.added);
     assert!(d.unexplained.is_empty(), "{:?}", d.unexplained);
     assert_recovered(&d, &truth);
@@ -276,7 +327,7 @@ fn recovers_offsets_of_the_parameters_not_fitted_before() {
 
 /// Three effects hidden at once, with the parameter offsets.
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[ignore = "long (tens of seconds in release): run cargo test --release --test diagnose -- --include-ignored"]
 fn finds_three_hidden_effects() {
     assert_finds_all(
         &[
@@ -292,7 +343,10 @@ fn finds_three_hidden_effects() {
 /// hidden: the commands depend on the past noise, the diagnosis replays
 /// them as recorded.
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_an_effect_in_a_closed_loop_record() {
     let hidden = [Effect::PitchDamping];
     let given = given_without(&hidden);
@@ -300,15 +354,19 @@ fn finds_an_effect_in_a_closed_loop_record() {
         closed_loop: true,
         ..Measurement::open_loop(DURATION, 27)
     };
-    let record = measure_with(&true_rig(&given, &hidden, true), &m);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, &hidden, true);
+    let record = measure_with(&truth, &m);
+    let d = run(&given, &truth, &record);
     assert_eq!(d.added, hidden);
     assert_at_noise(&d);
 }
 
 /// A 50 Hz record with the reaction torque hidden.
 #[test]
-#[ignore = "long (minutes in release): run cargo test --release --test diagnose -- --include-ignored"]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes without optimizations: run cargo test --release --test diagnose"
+)]
 fn finds_an_effect_at_50_hz() {
     let hidden = [Effect::ReactionTorque];
     let given = given_without(&hidden);
@@ -316,8 +374,9 @@ fn finds_an_effect_at_50_hz() {
         rate: 50.0,
         ..Measurement::open_loop(DURATION, 28)
     };
-    let record = measure_with(&true_rig(&given, &hidden, true), &m);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, &hidden, true);
+    let record = measure_with(&truth, &m);
+    let d = run(&given, &truth, &record);
     assert_eq!(d.added, hidden);
     assert_at_noise(&d);
 }
@@ -341,8 +400,9 @@ fn names_no_effect_for_a_dynamic_outside_the_library() {
         }),
         ..Measurement::open_loop(DURATION, 29)
     };
-    let record = measure_with(&true_rig(&given, &[], true), &m);
-    let d = run(&given, &record);
+    let truth = true_rig(&given, &[], true);
+    let record = measure_with(&truth, &m);
+    let d = run(&given, &truth, &record);
     assert!(d.added.is_empty(), "named {:?}", d.added);
     assert!(
         d.unexplained.iter().any(|u| u.starts_with("pitch")),
