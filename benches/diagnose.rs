@@ -15,23 +15,41 @@
 //! Environment: `TRMS_BENCH_DURATION` (record length, s; default 100),
 //! `TRMS_BENCH_CLOSED_LOOP=1` (a closed-loop record of the same rig: the
 //! PID controllers of the generator compute the commands from the noisy
-//! angles).
+//! angles), `TRMS_BENCH_HIDDEN=id,id` (another rig: those effects hidden,
+//! the parameter offsets of the scenario tests).
 
 use std::time::Instant;
 
 use trms::diagnose::fit::jacobian_simulation_count;
 use trms::diagnose::record::{simulate, simulation_count};
 use trms::diagnose::synthetic::{
-    measure, measure_with, worked_example, Measurement, WORKED_EXAMPLE_SEED,
+    given_without, measure, measure_with, true_rig, worked_example, Measurement,
+    WORKED_EXAMPLE_SEED,
 };
 use trms::diagnose::{diagnose, Options};
+use trms::plant::Effect;
 
 fn main() {
     let duration: f64 = std::env::var("TRMS_BENCH_DURATION")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(100.0);
-    let (given, truth, hidden) = worked_example();
+    // Another rig: the effects named in TRMS_BENCH_HIDDEN (comma-separated
+    // ids) hidden, with the perturbation of the scenario tests.
+    let (given, truth, hidden) = match std::env::var("TRMS_BENCH_HIDDEN") {
+        Ok(ids) => {
+            let hidden: Vec<Effect> = ids
+                .split(',')
+                .map(|id| Effect::from_id(id.trim()).expect("an effect id of MODEL.md section 6"))
+                .collect();
+            let given = given_without(&hidden);
+            (given, true_rig(&given, &hidden, true), hidden)
+        }
+        Err(_) => {
+            let (given, truth, hidden) = worked_example();
+            (given, truth, hidden.to_vec())
+        }
+    };
     let closed_loop = std::env::var("TRMS_BENCH_CLOSED_LOOP").is_ok_and(|v| v == "1");
     let record = if closed_loop {
         measure_with(
@@ -53,7 +71,7 @@ fn main() {
         } else {
             "open loop"
         },
-        hidden.map(|e| e.id()).join(", "),
+        hidden.iter().map(|e| e.id()).collect::<Vec<_>>().join(", "),
         rayon::current_num_threads()
     );
     let started = Instant::now();
