@@ -16,7 +16,7 @@
 //! nonlinearity, the closed-loop and the 50 Hz records, and the dynamic
 //! outside the library. The other six (the cable stiffness alone and with
 //! the reaction torque, two and three effects, yaw damping, yaw Coulomb
-//! friction: 15-45 s each, loaded) are `#[ignore]`d: run every scenario
+//! friction: 6-25 s each, loaded) are `#[ignore]`d: run every scenario
 //! with `cargo test --release --test diagnose -- --include-ignored`.
 
 use trms::config::Config;
