@@ -771,9 +771,11 @@ pub fn diagnose(
                 .iter()
                 .filter_map(|f| f.as_ref().ok().map(|f| f.bic))
                 .fold(f64::INFINITY, f64::min);
+            // (A failed start is kept: it costs nothing to complete, and
+            // its error is the candidate's message if every start failed.)
             let kept = |f: &Result<Fit, String>| {
                 f.as_ref()
-                    .is_ok_and(|f| f.bic - best_start < options.alike_margin)
+                    .map_or(true, |f| f.bic - best_start < options.alike_margin)
             };
             let dropped: usize = fits
                 .iter()
