@@ -1,8 +1,11 @@
-//! Packaging the FMU (FMI 2.0 section 2.3): a zip with
+//! Packaging the FMUs (FMI 2.0 section 2.3). `TRMS.fmu`: a zip with
 //! `modelDescription.xml`, `binaries/<platform>/TRMS.<ext>` (the crate's
 //! cdylib, renamed to the model identifier), `resources/config.toml` (the
 //! configuration, read back by the binary at instantiation so that binary
 //! and XML start values agree) and `documentation/index.html`.
+//! `TRMS_PID.fmu` ([`package_pid_for`]): the same cdylib as
+//! `binaries/<platform>/TRMS_PID.<ext>` with the PID model's description
+//! ([`crate::fmi2::pid`]; the binary chooses the model by the GUID).
 //!
 //! The binary's directory is named from the build target (linux64,
 //! win64, darwin64; `.so`, `.dll`, `.dylib`), and binaries built on other
@@ -27,6 +30,7 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 
 use crate::config::Config;
+use crate::fmi2::pid::variables::MODEL_IDENTIFIER as PID_IDENTIFIER;
 use crate::plant::Effect;
 use crate::variables::model_description::DescriptionError;
 use crate::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
@@ -34,6 +38,8 @@ use crate::variables::{table, Defaults, Value};
 
 /// The default output path, relative to the crate.
 pub const DEFAULT_OUT: &str = "target/fmu/TRMS.fmu";
+/// The default output path of the PID FMU, relative to the crate.
+pub const DEFAULT_PID_OUT: &str = "target/fmu/TRMS_PID.fmu";
 
 /// Errors of packaging.
 #[derive(Error, Debug)]
@@ -395,6 +401,29 @@ pub fn package_with_binaries(
     added: &[AddedBinary],
     out: &Path,
 ) -> Result<PathBuf, PackageError> {
+    let binaries = binaries(platform, library, added)?;
+    let xml = model_description_xml(config)?;
+    let toml = config.to_toml();
+    let html = documentation(config);
+    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
+    for (p, bytes) in &binaries {
+        entries.push((
+            format!("binaries/{}/{MODEL_IDENTIFIER}.{}", p.name, p.ext),
+            bytes,
+        ));
+    }
+    entries.push(("resources/config.toml".into(), toml.as_bytes()));
+    entries.push(("documentation/index.html".into(), html.as_bytes()));
+    write_archive(out, &entries)
+}
+
+/// The binaries of an FMU: `library` for `platform` and each of `added`
+/// once checked ([`check_binary`]), one per platform.
+fn binaries(
+    platform: Platform,
+    library: &Path,
+    added: &[AddedBinary],
+) -> Result<Vec<(Platform, Vec<u8>)>, PackageError> {
     let mut binaries = vec![(platform, std::fs::read(library).map_err(io(library))?)];
     for a in added {
         if binaries.iter().any(|(p, _)| p.name == a.platform.name) {
@@ -408,30 +437,95 @@ pub fn package_with_binaries(
         })?;
         binaries.push((a.platform, bytes));
     }
-    let xml = model_description_xml(config)?;
-    let toml = config.to_toml();
-    let html = documentation(config);
+    Ok(binaries)
+}
+
+/// Writes a zip of `entries` (name, bytes) at `out`, deflated.
+pub fn write_archive(out: &Path, entries: &[(String, &[u8])]) -> Result<PathBuf, PackageError> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
     }
     let file = std::fs::File::create(out).map_err(io(out))?;
     let mut zip = ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
-    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
-    for (p, bytes) in &binaries {
-        entries.push((
-            format!("binaries/{}/{MODEL_IDENTIFIER}.{}", p.name, p.ext),
-            bytes,
-        ));
-    }
-    entries.push(("resources/config.toml".into(), toml.as_bytes()));
-    entries.push(("documentation/index.html".into(), html.as_bytes()));
     for (name, data) in entries {
-        zip.start_file(name, options)?;
+        zip.start_file(name.as_str(), options)?;
         zip.write_all(data).map_err(io(out))?;
     }
     zip.finish()?;
     Ok(out.to_path_buf())
+}
+
+/// Packages `TRMS_PID.fmu` with the binary built for `target` (None: the
+/// default target) and the binaries `added`, as [`package_for`] does for
+/// `TRMS.fmu`.
+pub fn package_pid_for(
+    target: Option<&str>,
+    added: &[AddedBinary],
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
+    let (platform, lib) = library_for(target)?;
+    package_pid_with_binaries(platform, &lib, added, out)
+}
+
+/// Packages `TRMS_PID.fmu`: `library` (the crate's cdylib) as
+/// `binaries/<platform>/TRMS_PID.<ext>`, the PID model's description and
+/// its documentation page.
+pub fn package_pid_with_binaries(
+    platform: Platform,
+    library: &Path,
+    added: &[AddedBinary],
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
+    let binaries = binaries(platform, library, added)?;
+    let xml = crate::fmi2::pid::variables::model_description_xml()?;
+    let html = pid_documentation();
+    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
+    for (p, bytes) in &binaries {
+        entries.push((
+            format!("binaries/{}/{PID_IDENTIFIER}.{}", p.name, p.ext),
+            bytes,
+        ));
+    }
+    entries.push(("documentation/index.html".into(), html.as_bytes()));
+    write_archive(out, &entries)
+}
+
+/// The PID FMU's documentation page: the law and the variable table.
+pub fn pid_documentation() -> String {
+    use crate::fmi2::pid::variables::{table, Tuning};
+    let tuning = Tuning::default();
+    let mut vars = String::from(
+        "<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n",
+    );
+    for v in table() {
+        vars.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name.as_str()),
+            v.value_reference,
+            v.causality.name(),
+            v.variability.name(),
+            escape(v.unit),
+            v.start(&tuning).map(real).unwrap_or_default(),
+            escape(v.description.as_str())
+        ));
+    }
+    vars.push_str("</table>");
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>TRMS_PID {version}</title></head><body>\n\
+<h1>TRMS_PID {version}: PID control of the twin-rotor MIMO system</h1>\n\
+<p>GUID <code>{guid}</code>. The seed paper's controller (section 4, Fig. 29, Table 2) per axis: \
+<code>u = clamp(u0 + Kp e + I + D, -u_max, u_max)</code> with <code>e = reference - measured</code>, \
+the derivative of the error through a first-order filter of time constant <code>Tf</code> (backward Euler), \
+the integral by forward Euler over each communication step with back-calculation anti-windup \
+(<code>I += h (Ki e + (u - v)/Tt)</code>). It samples at every communication point: Um and Ut \
+follow the inputs set at that point (direct feedthrough), fmi2DoStep moves the memory over the step. \
+Connect <code>Um</code>, <code>Ut</code> to TRMS.fmu's inputs and TRMS's <code>pitch</code>, <code>yaw</code> \
+to the inputs of the same names; <code>TRMS_closed_loop.ssp</code> does that.</p>\n\
+<h2>Variables</h2>\n{vars}\n</body></html>\n",
+        version = env!("CARGO_PKG_VERSION"),
+        guid = crate::fmi2::pid::variables::guid(),
+    )
 }
 
 /// The documentation page: the template `fmu/index.html` with the

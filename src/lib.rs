@@ -9,6 +9,7 @@
 
 pub mod bond_graph;
 pub mod config;
+pub mod controller;
 pub mod diagnose;
 pub mod experiment;
 pub mod fmi2;
@@ -19,4 +20,6 @@ pub mod plant;
 pub mod plot;
 pub mod simulation;
 pub mod solver;
+#[path = "../fmu/ssp.rs"]
+pub mod ssp;
 pub mod variables;

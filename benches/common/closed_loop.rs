@@ -2,79 +2,14 @@
 //! and yaw with the seed paper's Table 2 gains, shared by the bench and the
 //! tests (`#[path]`-included), so both run the same controller.
 //!
-//! Per axis: `u = Kp e + I + D` (+ a feed-forward), clamped to +-2.5 V;
-//! the integral `I += h (Ki e + (u - v)/Tt)` with `v` the unclamped
-//! command (back-calculation anti-windup, Astrom and Hagglund, *Advanced
-//! PID control*, 2006, Sect. 3.5, tracking time `Tt = sqrt(Ti Td)`). A
-//! continuous map of the measurements, unlike conditional integration:
-//! two runs that differ by 1e-9 rad cannot flip a branch and part by a
-//! whole integration step `Ki e h`, so the loop's sensitivity measures the
-//! plant's integration, not the controller's switches. The
-//! derivative of the error through a first-order filter of time constant
-//! `Tf`, discretized by backward Euler:
-//! `D = (Tf D + Kd (e - e_prev)) / (Tf + h)`, zero on the first step.
+//! The controller is the library's ([`trms::controller`], the law of
+//! TRMS_PID.fmu): one [`Axis`] per loop with the [`Gains`] of Table 2.
 
 #![allow(dead_code)]
 
+use trms::controller::{Axis, Gains, LIMIT};
 use trms::plant::{Inputs, Plant, State, STATES};
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
-
-/// The amplifiers' command range, V.
-pub const LIMIT: f64 = 2.5;
-/// Derivative filter time constant, s.
-pub const FILTER: f64 = 0.05;
-/// Feed-forward on Um, V: puts the pitch loop near its operating point.
-pub const FEED_FORWARD: f64 = 0.9;
-
-/// One PID axis.
-#[derive(Clone, Copy, Debug)]
-pub struct Pid {
-    kp: f64,
-    ki: f64,
-    kd: f64,
-    offset: f64,
-    tracking: f64,
-    integral: f64,
-    derivative: f64,
-    previous: Option<f64>,
-}
-
-impl Pid {
-    /// The pitch loop of Table 2 (Kp 5, Ki 8, Kd 10) with the feed-forward.
-    pub fn pitch() -> Self {
-        Self::new(5.0, 8.0, 10.0, FEED_FORWARD)
-    }
-
-    /// The yaw loop of Table 2 (Kp 4, Ki 3, Kd 5).
-    pub fn yaw() -> Self {
-        Self::new(4.0, 3.0, 5.0, 0.0)
-    }
-
-    fn new(kp: f64, ki: f64, kd: f64, offset: f64) -> Self {
-        Pid {
-            kp,
-            ki,
-            kd,
-            offset,
-            tracking: ((kp / ki) * (kd / kp)).sqrt(),
-            integral: 0.0,
-            derivative: 0.0,
-            previous: None,
-        }
-    }
-
-    /// The command for error `e` over the coming step `h`.
-    pub fn command(&mut self, e: f64, h: f64) -> f64 {
-        if let Some(p) = self.previous {
-            self.derivative = (FILTER * self.derivative + self.kd * (e - p)) / (FILTER + h);
-        }
-        self.previous = Some(e);
-        let unclamped = self.offset + self.kp * e + self.integral + self.derivative;
-        let u = unclamped.clamp(-LIMIT, LIMIT);
-        self.integral += h * (self.ki * e + (u - unclamped) / self.tracking);
-        u
-    }
-}
 
 /// The pitch reference: a square wave between -0.25 and -0.40 rad, 15 s
 /// halves, starting high.
@@ -101,15 +36,15 @@ pub fn yaw_reference(t: f64) -> f64 {
 /// Both loops.
 #[derive(Clone, Copy, Debug)]
 pub struct Controller {
-    pitch: Pid,
-    yaw: Pid,
+    gains: [Gains; 2],
+    axes: [Axis; 2],
 }
 
 impl Default for Controller {
     fn default() -> Self {
         Controller {
-            pitch: Pid::pitch(),
-            yaw: Pid::yaw(),
+            gains: [Gains::pitch(), Gains::yaw()],
+            axes: [Axis::default(); 2],
         }
     }
 }
@@ -117,10 +52,8 @@ impl Default for Controller {
 impl Controller {
     /// (Um, Ut) at time `t` from the measured (pitch, yaw), for a step `h`.
     pub fn commands(&mut self, t: f64, pitch: f64, yaw: f64, h: f64) -> [f64; 2] {
-        [
-            self.pitch.command(pitch_reference(t) - pitch, h),
-            self.yaw.command(yaw_reference(t) - yaw, h),
-        ]
+        let e = [pitch_reference(t) - pitch, yaw_reference(t) - yaw];
+        [0, 1].map(|k| self.axes[k].advance(&self.gains[k], LIMIT, e[k], h).u)
     }
 }
 

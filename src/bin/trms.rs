@@ -70,9 +70,18 @@ struct PackageArgs {
     /// parameters' start values and the binary's defaults.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Where to write the FMU.
-    #[arg(long, value_name = "PATH", default_value = trms::package::DEFAULT_OUT)]
-    out: PathBuf,
+    /// Where to write the FMU [default: target/fmu/TRMS.fmu, with --pid
+    /// target/fmu/TRMS_PID.fmu, with --ssp target/fmu/TRMS_closed_loop.ssp].
+    #[arg(long, value_name = "PATH")]
+    out: Option<PathBuf>,
+    /// Package the PID controller, TRMS_PID.fmu (the same binary, its own
+    /// model description; the seed paper's Table 2 gains as start values).
+    #[arg(long, conflicts_with_all = ["config", "ssp"])]
+    pid: bool,
+    /// Package the closed loop, TRMS_closed_loop.ssp (SSP 1.0): TRMS.fmu and
+    /// TRMS_PID.fmu, both also written beside it, and SystemStructure.ssd.
+    #[arg(long)]
+    ssp: bool,
     /// Build the binary for this Rust target triple (default: this
     /// machine's); its FMI platform directory follows (linux64, win64, darwin64).
     #[arg(long, value_name = "TRIPLE")]
@@ -303,11 +312,29 @@ fn graph(args: &GraphArgs) -> Result<(), String> {
 }
 
 fn package(args: &PackageArgs) -> Result<(), String> {
+    use trms::package::{package_for, package_pid_for, DEFAULT_OUT, DEFAULT_PID_OUT};
+    let (target, added) = (args.target.as_deref(), &args.add_binary[..]);
+    let e = |e: trms::package::PackageError| e.to_string();
+    let default = |p: &str| args.out.clone().unwrap_or_else(|| PathBuf::from(p));
+    if args.pid {
+        let path = package_pid_for(target, added, &default(DEFAULT_PID_OUT)).map_err(e)?;
+        eprintln!("wrote {}", path.display());
+        return Ok(());
+    }
     let config = load_config(args.config.as_deref())?;
-    let path =
-        trms::package::package_for(&config, args.target.as_deref(), &args.add_binary, &args.out)
-            .map_err(|e| e.to_string())?;
-    eprintln!("wrote {}", path.display());
+    if !args.ssp {
+        let path = package_for(&config, target, added, &default(DEFAULT_OUT)).map_err(e)?;
+        eprintln!("wrote {}", path.display());
+        return Ok(());
+    }
+    let out = default(trms::ssp::DEFAULT_SSP_OUT);
+    let dir = out.parent().unwrap_or(Path::new("."));
+    let trms_fmu = package_for(&config, target, added, &dir.join("TRMS.fmu")).map_err(e)?;
+    let pid_fmu = package_pid_for(target, added, &dir.join("TRMS_PID.fmu")).map_err(e)?;
+    let path = trms::ssp::write_ssp(&trms_fmu, &pid_fmu, &out).map_err(e)?;
+    for p in [&trms_fmu, &pid_fmu, &path] {
+        eprintln!("wrote {}", p.display());
+    }
     Ok(())
 }
 

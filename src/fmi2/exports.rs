@@ -1,8 +1,11 @@
 //! The exported C functions of FMI 2.0 (section 2.1 common, 3.2 Model
 //! Exchange, 4.2 Co-Simulation), unprefixed, as `binaries/linux64/TRMS.so`
-//! must export them. One binary serves both interfaces: fmi2Instantiate's
-//! fmuType chooses the instance's state machine, and every function's mask
-//! names the interfaces it belongs to (see [`super::instance`]).
+//! must export them. One binary serves both interfaces and two models:
+//! fmi2Instantiate's fmuGUID chooses the model (the TRMS plant, or its PID
+//! controller when the binary is packaged as `TRMS_PID.so`; see
+//! [`super::model`]), its fmuType the instance's state machine, and every
+//! function's mask names the interfaces it belongs to (see
+//! [`super::instance`]).
 //!
 //! Every function: catches panics (none crosses the boundary); refuses a
 //! NULL or foreign component pointer (fmi2Error; a magic number in the
@@ -25,18 +28,20 @@ use crate::variables::model_description::guid;
 use crate::variables::{Type, Value};
 
 use super::error::FmuError;
-use super::fmu_state::{FmuStateError, Saved};
+use super::fmu_state::FmuStateError;
 use super::instance::{mask, Instance, Interface, Mask};
 use super::logging::{Category, Logger};
+use super::model::Model;
+use super::pid::PidInstance;
 use super::types::*;
 
 const COMPONENT_MAGIC: u64 = 0x5452_4d53_464d_4932; // "TRMSFMI2"
 
-/// What an fmi2Component points to.
+/// What an fmi2Component points to: one of the models ([`Model`]).
 #[repr(C)]
 struct Component {
     magic: u64,
-    instance: Instance,
+    model: Box<dyn Model>,
 }
 
 /// The component behind `c`, if it is one of ours.
@@ -72,13 +77,13 @@ unsafe fn guard(
     c: Fmi2Component,
     function: &'static str,
     allowed: Mask,
-    body: impl FnOnce(&mut Instance) -> Result<Fmi2Status, FmuError>,
+    body: impl FnOnce(&mut dyn Model) -> Result<Fmi2Status, FmuError>,
 ) -> Fmi2Status {
     // SAFETY: per the function's contract.
     let Some(comp) = (unsafe { component(c) }) else {
         return Fmi2Status::Error;
     };
-    let instance = &mut comp.instance;
+    let instance = &mut *comp.model;
     let result = catch_unwind(AssertUnwindSafe(|| {
         instance.check_state(function, allowed)?;
         body(instance)
@@ -186,7 +191,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                 names.push(text(p).ok_or(FmuError::NullArgument("categories[i]"))?);
             }
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            inst.logger
+            inst.logger()
                 .set_debug_logging(logging_on != FMI2_FALSE, &names)?;
             Ok(Fmi2Status::Ok)
         })
@@ -325,20 +330,37 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 ))
             }
         };
-        let ours = guid();
-        match given_guid {
-            Some(g) if g == ours => {}
-            Some(g) => return refuse(format!("fmuGUID '{g}' is not this FMU's GUID '{ours}'")),
+        // The GUID chooses the model: this binary is TRMS.so and, renamed,
+        // TRMS_PID.so (one library, two model descriptions).
+        let (trms, pid) = (guid(), super::pid::variables::guid());
+        let model: Box<dyn Model> = match given_guid {
             None => return refuse("fmuGUID is NULL".into()),
-        }
-        let config = match resource_config(location.as_deref(), &logger) {
-            Ok(c) => c,
-            Err(e) => return refuse(e.to_string()),
+            Some(g) if g == trms => {
+                let config = match resource_config(location.as_deref(), &logger) {
+                    Ok(c) => c,
+                    Err(e) => return refuse(e.to_string()),
+                };
+                logger.info(Category::Events, "fmi2Instantiate: instantiated (TRMS)");
+                Box::new(Instance::new(logger, config, interface))
+            }
+            Some(g) if g == pid => {
+                if interface != Interface::CoSimulation {
+                    return refuse(format!(
+                        "fmuType {fmu_type}: the TRMS_PID model has no Model-Exchange interface (Co-Simulation only)"
+                    ));
+                }
+                logger.info(Category::Events, "fmi2Instantiate: instantiated (TRMS_PID)");
+                Box::new(PidInstance::new(logger))
+            }
+            Some(g) => {
+                return refuse(format!(
+                    "fmuGUID '{g}' is neither the GUID of TRMS ('{trms}') nor of TRMS_PID ('{pid}')"
+                ))
+            }
         };
-        logger.info(Category::Events, "fmi2Instantiate: instantiated");
         let component = Box::new(Component {
             magic: COMPONENT_MAGIC,
-            instance: Instance::new(logger, config, interface),
+            model,
         });
         Box::into_raw(component).cast::<c_void>()
     });
@@ -400,12 +422,9 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
-            c,
-            "fmi2EnterInitializationMode",
-            mask::INSTANTIATED,
-            Instance::enter_initialization_mode,
-        )
+        guard(c, "fmi2EnterInitializationMode", mask::INSTANTIATED, |m| {
+            m.enter_initialization_mode()
+        })
     }
 }
 
@@ -417,12 +436,9 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2St
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
-            c,
-            "fmi2ExitInitializationMode",
-            mask::INITIALIZATION,
-            Instance::exit_initialization_mode,
-        )
+        guard(c, "fmi2ExitInitializationMode", mask::INITIALIZATION, |m| {
+            m.exit_initialization_mode()
+        })
     }
 }
 
@@ -433,7 +449,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Sta
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard(c, "fmi2Terminate", mask::TERMINATE, Instance::terminate) }
+    unsafe { guard(c, "fmi2Terminate", mask::TERMINATE, |m| m.terminate()) }
 }
 
 /// fmi2Reset: back to instantiated with the instance's defaults.
@@ -443,7 +459,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard(c, "fmi2Reset", mask::ANY, Instance::reset) }
+    unsafe { guard(c, "fmi2Reset", mask::ANY, |m| m.reset()) }
 }
 
 // ---------------------------------------------------------------------
@@ -464,7 +480,7 @@ unsafe fn get<T>(
         guard(c, function, mask::GET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
-            inst.get(vrs, ty, |k, v| out[k] = convert(v))?;
+            inst.get(vrs, ty, &mut |k, v| out[k] = convert(v))?;
             Ok(Fmi2Status::Ok)
         })
     }
@@ -484,7 +500,7 @@ unsafe fn set<T: Copy>(
         guard(c, function, mask::SET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let values = slice(value, nvr, "value")?;
-            inst.set(vrs, ty, values.iter().map(|&v| convert(v)))
+            inst.set(vrs, ty, &mut values.iter().map(|&v| convert(v)))
         })
     }
 }
@@ -667,14 +683,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi2GetFMUstate", mask::ANY, |inst| {
-            let slot = out(state, "FMUstate")?;
-            let saved = inst.save();
-            let p = slot.cast::<Saved>();
-            if p.is_null() {
-                *slot = inst.keep(saved).cast::<c_void>();
-            } else {
-                *inst.kept(p).ok_or(FmuStateError::Foreign(p as usize))? = saved;
-            }
+            inst.get_fmu_state(out(state, "FMUstate")?)?;
             Ok(Fmi2Status::Ok)
         })
     }
@@ -693,9 +702,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) 
             if state.is_null() {
                 return Err(FmuError::NullArgument("FMUstate"));
             }
-            let p = state.cast::<Saved>();
-            let saved = *inst.kept(p).ok_or(FmuStateError::Foreign(p as usize))?;
-            inst.restore(&saved)
+            inst.set_fmu_state(state)
         })
     }
 }
@@ -716,8 +723,8 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
             if state.is_null() || (*state).is_null() {
                 return Ok(Fmi2Status::Ok);
             }
-            let p = (*state).cast::<Saved>();
-            if !inst.release(p) {
+            let p = *state;
+            if !inst.free_fmu_state(p) {
                 return Err(FmuStateError::Foreign(p as usize).into());
             }
             *state = std::ptr::null_mut();
@@ -740,10 +747,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     unsafe {
         guard(c, "fmi2SerializedFMUstateSize", mask::ANY, |inst| {
             let size = out(size, "size")?;
-            let p = state.cast::<Saved>();
-            let guid = inst.guid().to_string();
-            let saved = inst.kept(p).ok_or(FmuStateError::Foreign(p as usize))?;
-            *size = saved.serialize(&guid).len();
+            *size = inst.serialize_fmu_state(state)?.len();
             Ok(Fmi2Status::Ok)
         })
     }
@@ -764,12 +768,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi2SerializeFMUstate", mask::ANY, |inst| {
-            let p = state.cast::<Saved>();
-            let guid = inst.guid().to_string();
-            let data = inst
-                .kept(p)
-                .ok_or(FmuStateError::Foreign(p as usize))?
-                .serialize(&guid);
+            let data = inst.serialize_fmu_state(state)?;
             if bytes.is_null() {
                 return Err(FmuError::NullArgument("serializedState"));
             }
@@ -805,8 +804,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 return Err(FmuError::NullArgument("serializedState"));
             }
             let data = slice(bytes.cast::<u8>(), size, "serializedState")?;
-            let saved = Saved::deserialize(data, inst.guid())?;
-            *slot = inst.keep(saved).cast::<c_void>();
+            *slot = inst.deserialize_fmu_state(data)?;
             Ok(Fmi2Status::Ok)
         })
     }
@@ -1072,12 +1070,9 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
-            c,
-            "fmi2EnterEventMode",
-            mask::EVENT_OR_CONTINUOUS,
-            Instance::enter_event_mode,
-        )
+        guard(c, "fmi2EnterEventMode", mask::EVENT_OR_CONTINUOUS, |m| {
+            m.enter_event_mode()
+        })
     }
 }
 
@@ -1118,12 +1113,9 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
 pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
-            c,
-            "fmi2EnterContinuousTimeMode",
-            mask::EVENT,
-            Instance::enter_continuous_time_mode,
-        )
+        guard(c, "fmi2EnterContinuousTimeMode", mask::EVENT, |m| {
+            m.enter_continuous_time_mode()
+        })
     }
 }
 

@@ -7,23 +7,9 @@
 //! with `Simulation::restore`, which reproduces the trajectory to the last
 //! bit, or the ME plant from the settings.
 //!
-//! Byte format, version 4, every number little-endian:
-//!
-//! | field | bytes |
-//! | --- | --- |
-//! | magic `TRMSFMU\0` | 8 |
-//! | format version (u32) | 4 |
-//! | GUID length (u32), GUID (ASCII) | 4 + n |
-//! | payload length (u64) | 8 |
-//! | payload | see [`Saved::write`] |
-//! | FNV-1a 64 of every byte before it (u64) | 8 |
-//!
-//! FNV-1a is written by hand (ten lines, no dependency): each step
-//! `h = (h ^ byte) * prime` is a bijection of `h` for a fixed byte (the
-//! prime is odd), so changing any single byte always changes the hash;
-//! with the exact-length checks, a corrupted or truncated string is
-//! refused. (It detects accidents, not forgery: FMU states are not a
-//! security boundary.)
+//! Byte format, version 4: the envelope of [`super::bytes`] (magic
+//! `TRMSFMU\0`, version, GUID, length, FNV-1a checksum) around the payload
+//! of [`Saved::write`], every number little-endian.
 
 use thiserror::Error;
 
@@ -31,6 +17,7 @@ use crate::plant::{Effects, Inputs, Plant, State, PARAMETERS, STATES};
 use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot, SplitStage};
 use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
+use super::bytes::{seal, unseal, Reader, Writer};
 use super::instance::{Interface, MachineState, Settings};
 use super::model_exchange::Continuous;
 
@@ -52,7 +39,7 @@ pub enum FmuStateError {
     #[error("serialized FMU state: bad magic (not a TRMS FMU state)")]
     Magic,
     /// Another format version.
-    #[error("serialized FMU state: format version {0} (this FMU reads version {FORMAT_VERSION})")]
+    #[error("serialized FMU state: format version {0} is not the one this FMU reads")]
     Version(u32),
     /// From another model (interface).
     #[error("serialized FMU state: it belongs to the model with GUID {0}")]
@@ -81,90 +68,6 @@ pub struct Saved {
     pub snapshot: Option<Snapshot>,
     /// ME: the time and the continuous state, once initialized.
     pub continuous: Option<(f64, State)>,
-}
-
-/// FNV-1a, 64 bit.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
-struct Writer(Vec<u8>);
-
-impl Writer {
-    fn u8(&mut self, x: u8) {
-        self.0.push(x);
-    }
-    fn u16(&mut self, x: u16) {
-        self.0.extend_from_slice(&x.to_le_bytes());
-    }
-    fn u32(&mut self, x: u32) {
-        self.0.extend_from_slice(&x.to_le_bytes());
-    }
-    fn u64(&mut self, x: u64) {
-        self.0.extend_from_slice(&x.to_le_bytes());
-    }
-    fn f64(&mut self, x: f64) {
-        self.0.extend_from_slice(&x.to_le_bytes());
-    }
-    fn bool(&mut self, b: bool) {
-        self.u8(u8::from(b));
-    }
-}
-
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], FmuStateError> {
-        let end = self
-            .at
-            .checked_add(n)
-            .filter(|&e| e <= self.bytes.len())
-            .ok_or_else(|| {
-                FmuStateError::Length(format!(
-                    "truncated: {} bytes, more needed at offset {}",
-                    self.bytes.len(),
-                    self.at
-                ))
-            })?;
-        let s = &self.bytes[self.at..end];
-        self.at = end;
-        Ok(s)
-    }
-    fn array<const N: usize>(&mut self) -> Result<[u8; N], FmuStateError> {
-        let mut a = [0; N];
-        a.copy_from_slice(self.take(N)?);
-        Ok(a)
-    }
-    fn u8(&mut self) -> Result<u8, FmuStateError> {
-        Ok(self.array::<1>()?[0])
-    }
-    fn u16(&mut self) -> Result<u16, FmuStateError> {
-        Ok(u16::from_le_bytes(self.array()?))
-    }
-    fn u32(&mut self) -> Result<u32, FmuStateError> {
-        Ok(u32::from_le_bytes(self.array()?))
-    }
-    fn u64(&mut self) -> Result<u64, FmuStateError> {
-        Ok(u64::from_le_bytes(self.array()?))
-    }
-    fn f64(&mut self) -> Result<f64, FmuStateError> {
-        Ok(f64::from_le_bytes(self.array()?))
-    }
-    fn bool(&mut self) -> Result<bool, FmuStateError> {
-        match self.u8()? {
-            0 => Ok(false),
-            1 => Ok(true),
-            b => Err(FmuStateError::Invalid(format!(
-                "boolean byte {b} at offset {}",
-                self.at - 1
-            ))),
-        }
-    }
 }
 
 fn effects(bits: u16) -> Result<Effects, FmuStateError> {
@@ -432,69 +335,16 @@ impl Saved {
     pub fn serialize(&self, guid: &str) -> Vec<u8> {
         let mut payload = Writer(Vec::new());
         self.write(&mut payload);
-        let mut w = Writer(Vec::with_capacity(payload.0.len() + 64));
-        w.0.extend_from_slice(&MAGIC);
-        w.u32(FORMAT_VERSION);
-        // GUIDs are 38 characters and payloads under a kilobyte: the casts
-        // cannot truncate.
-        w.u32(guid.len() as u32);
-        w.0.extend_from_slice(guid.as_bytes());
-        w.u64(payload.0.len() as u64);
-        w.0.extend_from_slice(&payload.0);
-        let sum = fnv1a64(&w.0);
-        w.u64(sum);
-        w.0
+        seal(&MAGIC, FORMAT_VERSION, guid, &payload.0)
     }
 
     /// Reads and checks serialized bytes: magic, version, GUID, lengths,
     /// checksum, then every value (see [`Saved::check`]).
     pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
-        if bytes.len() < 8 {
-            return Err(FmuStateError::Length(format!(
-                "{} bytes is too short",
-                bytes.len()
-            )));
-        }
-        let (body, sum) = bytes.split_at(bytes.len() - 8);
-        let mut r = Reader { bytes: body, at: 0 };
-        if r.array::<8>()? != MAGIC {
-            return Err(FmuStateError::Magic);
-        }
-        let sum_ok = fnv1a64(body).to_le_bytes() == sum;
-        let version = r.u32()?;
-        if version != FORMAT_VERSION {
-            return Err(if sum_ok {
-                FmuStateError::Version(version)
-            } else {
-                FmuStateError::Checksum
-            });
-        }
-        let n = r.u32()? as usize;
-        let theirs = r.take(n)?;
-        if theirs != guid.as_bytes() {
-            return Err(if sum_ok {
-                FmuStateError::Guid(String::from_utf8_lossy(theirs).into_owned())
-            } else {
-                FmuStateError::Checksum
-            });
-        }
-        let len = r.u64()?;
-        let rest = body.len() - r.at;
-        if len != rest as u64 {
-            return Err(FmuStateError::Length(format!(
-                "the payload should have {len} bytes, {rest} are there"
-            )));
-        }
-        if !sum_ok {
-            return Err(FmuStateError::Checksum);
-        }
+        let payload = unseal(bytes, &MAGIC, FORMAT_VERSION, guid)?;
+        let mut r = Reader::new(payload);
         let saved = Saved::read(&mut r)?;
-        if r.at != body.len() {
-            return Err(FmuStateError::Length(format!(
-                "{} bytes left over",
-                body.len() - r.at
-            )));
-        }
+        r.finish()?;
         saved.check()?;
         Ok(saved)
     }

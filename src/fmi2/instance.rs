@@ -414,31 +414,9 @@ impl Instance {
         self.interface
     }
 
-    /// Refuses a call outside its allowed states, or of the other
-    /// interface.
-    pub fn check_state(&self, function: &'static str, allowed: Mask) -> Result<(), FmuError> {
-        if allowed & self.interface.bit() == 0 {
-            return Err(FmuError::WrongInterface {
-                function,
-                interface: self.interface.name(),
-            });
-        }
-        if allowed & self.machine.bit() == 0 {
-            return Err(FmuError::IllegalCall {
-                function,
-                state: self.machine.name(),
-            });
-        }
-        Ok(())
-    }
-
-    /// Logs the reason of a failed call and enters the error state.
-    pub fn fail(&mut self, function: &'static str, error: &FmuError) {
-        let message = match error {
-            FmuError::IllegalCall { .. } | FmuError::WrongInterface { .. } => error.to_string(),
-            _ => format!("{function}: {error}"),
-        };
-        self.logger.error(&message);
+    /// Enters the error state (after a failed call: see
+    /// [`super::model::Model::fail`]).
+    pub fn enter_error(&mut self) {
         self.machine = MachineState::Error;
     }
 

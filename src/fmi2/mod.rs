@@ -7,13 +7,20 @@
 //!   variables' Get/Set, the directional derivatives.
 //! - [`model_exchange`]: the continuous state of an ME instance.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
+//! - [`model`]: the [`model::Model`] trait the exports are generic over
+//!   (the TRMS plant and the PID controller are two models of one binary).
+//! - [`pid`]: the PID controller as a model (`TRMS_PID.fmu`).
+//! - [`bytes`]: the byte form of serialized FMU states.
 //! - [`exports`]: the exported C functions, guarding every call.
 //! - [`error`]: the layer's errors, each an fmi2Error with a logged reason.
 
+pub mod bytes;
 pub mod error;
 pub mod exports;
 pub mod fmu_state;
 pub mod instance;
 pub mod logging;
+pub mod model;
 pub mod model_exchange;
+pub mod pid;
 pub mod types;

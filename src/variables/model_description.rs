@@ -58,6 +58,12 @@ pub fn guid() -> String {
             v.unit.unwrap_or("-"),
         );
     }
+    guid_of(&text)
+}
+
+/// A GUID from a text describing an interface: two FNV-1a 64 hashes
+/// (different offset bases) formatted as `{8-4-4-4-12}` hex digits.
+pub fn guid_of(text: &str) -> String {
     let a = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
     let b = fnv1a(0x6c62_272e_07bb_0142, text.as_bytes());
     format!(
@@ -77,13 +83,23 @@ pub fn real(x: f64) -> String {
     format!("{x:?}")
 }
 
-/// A tiny indenting writer of elements with escaped attributes.
-struct Xml {
-    out: String,
+/// A tiny indenting writer of elements with escaped attributes (also
+/// used by the PID model's description, [`crate::fmi2::pid::variables`]).
+pub struct Xml {
+    /// The text so far.
+    pub out: String,
     depth: usize,
 }
 
 impl Xml {
+    /// A document with the XML declaration.
+    pub fn document() -> Xml {
+        Xml {
+            out: String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"),
+            depth: 0,
+        }
+    }
+
     fn tag(&mut self, name: &str, attributes: &[(&str, String)], close: bool) {
         let _ = write!(self.out, "{:width$}<{name}", "", width = 2 * self.depth);
         for (key, value) in attributes {
@@ -95,21 +111,25 @@ impl Xml {
         }
     }
 
-    fn open(&mut self, name: &str, attributes: &[(&str, String)]) {
+    /// An opening tag.
+    pub fn open(&mut self, name: &str, attributes: &[(&str, String)]) {
         self.tag(name, attributes, false);
     }
 
-    fn empty(&mut self, name: &str, attributes: &[(&str, String)]) {
+    /// An empty element.
+    pub fn empty(&mut self, name: &str, attributes: &[(&str, String)]) {
         self.tag(name, attributes, true);
     }
 
-    fn close(&mut self, name: &str) {
+    /// The closing tag of the innermost open element.
+    pub fn close(&mut self, name: &str) {
         self.depth -= 1;
         let _ = writeln!(self.out, "{:width$}</{name}>", "", width = 2 * self.depth);
     }
 }
 
-fn yes(b: bool) -> String {
+/// An XML boolean.
+pub fn yes(b: bool) -> String {
     b.to_string()
 }
 
@@ -120,10 +140,7 @@ fn yes(b: bool) -> String {
 pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError> {
     let defaults = Defaults::new(*config);
     let rows = table();
-    let mut x = Xml {
-        out: String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"),
-        depth: 0,
-    };
+    let mut x = Xml::document();
     x.open(
         "fmiModelDescription",
         &[
