@@ -4,12 +4,17 @@
 //!
 //! The system: component `trms` (TRMS.fmu) and component `pid`
 //! (TRMS_PID.fmu); `pid.Um -> trms.Um`, `pid.Ut -> trms.Ut`,
-//! `trms.pitch -> pid.pitch`, `trms.yaw -> pid.yaw`. The references enter
-//! through the system's input connectors `pitch_ref`, `yaw_ref` (connected
-//! to the PID's inputs of the same names), and the angles and commands
-//! leave through its output connectors, so a master drives and reads the
-//! loop at the system level (fmpy's `simulate_ssp(input=...)`) or sets the
-//! PID's inputs directly (libcosim's manipulators).
+//! `trms.pitch -> pid.pitch`, `trms.yaw -> pid.yaw`. The references are
+//! the PID's inputs `pitch_ref`, `yaw_ref`, left unconnected and undeclared
+//! in the SSD: the master sets them (libcosim's override manipulator,
+//! fmpy's parameter set, OMSimulator's `setReal`). Two choices made for
+//! the importers there are: no system-level connectors (libcosim 0.10's
+//! SSP parser requires `startElement` on every connection, so a connection
+//! from the system's own connector is refused: "No such node
+//! (<xmlattr>.startElement)"), and no declared but unconnected input
+//! connector (fmpy's `simulate_ssp` sets every declared input connector to
+//! its connection's value, 0 when unconnected, at every step, which would
+//! overwrite the reference).
 //!
 //! The text is deterministic (no date), so it can be checked byte for byte.
 
@@ -41,8 +46,6 @@ const COMPONENTS: [(&str, &str, &[Connector]); 2] = [
         "pid",
         "resources/TRMS_PID.fmu",
         &[
-            ("pitch_ref", "input", "rad"),
-            ("yaw_ref", "input", "rad"),
             ("pitch", "input", "rad"),
             ("yaw", "input", "rad"),
             ("Um", "output", "V"),
@@ -51,29 +54,13 @@ const COMPONENTS: [(&str, &str, &[Connector]); 2] = [
     ),
 ];
 
-/// The system's own connectors.
-const SYSTEM: [Connector; 6] = [
-    ("pitch_ref", "input", "rad"),
-    ("yaw_ref", "input", "rad"),
-    ("pitch", "output", "rad"),
-    ("yaw", "output", "rad"),
-    ("Um", "output", "V"),
-    ("Ut", "output", "V"),
-];
-
 /// The connections: (start element, start connector, end element, end
-/// connector); an empty element is the system itself.
-const CONNECTIONS: [(&str, &str, &str, &str); 10] = [
+/// connector).
+const CONNECTIONS: [(&str, &str, &str, &str); 4] = [
     ("pid", "Um", "trms", "Um"),
     ("pid", "Ut", "trms", "Ut"),
     ("trms", "pitch", "pid", "pitch"),
     ("trms", "yaw", "pid", "yaw"),
-    ("", "pitch_ref", "pid", "pitch_ref"),
-    ("", "yaw_ref", "pid", "yaw_ref"),
-    ("trms", "pitch", "", "pitch"),
-    ("trms", "yaw", "", "yaw"),
-    ("pid", "Um", "", "Um"),
-    ("pid", "Ut", "", "Ut"),
 ];
 
 fn connectors(x: &mut Xml, list: &[Connector]) {
@@ -122,7 +109,6 @@ pub fn system_structure() -> Result<String, PackageError> {
             ),
         ],
     );
-    connectors(&mut x, &SYSTEM);
     x.open("ssd:Elements", &[]);
     for (name, source, list) in COMPONENTS {
         x.open(
@@ -139,16 +125,15 @@ pub fn system_structure() -> Result<String, PackageError> {
     x.close("ssd:Elements");
     x.open("ssd:Connections", &[]);
     for (from, a, to, b) in CONNECTIONS {
-        let mut attributes = Vec::new();
-        if !from.is_empty() {
-            attributes.push(("startElement", from.to_string()));
-        }
-        attributes.push(("startConnector", a.to_string()));
-        if !to.is_empty() {
-            attributes.push(("endElement", to.to_string()));
-        }
-        attributes.push(("endConnector", b.to_string()));
-        x.empty("ssd:Connection", &attributes);
+        x.empty(
+            "ssd:Connection",
+            &[
+                ("startElement", from.into()),
+                ("startConnector", a.into()),
+                ("endElement", to.into()),
+                ("endConnector", b.into()),
+            ],
+        );
     }
     x.close("ssd:Connections");
     x.close("ssd:System");

@@ -3,13 +3,21 @@
 //! tests (`#[path]`-included), so both run the same controller.
 //!
 //! The controller is the library's ([`trms::controller`], the law of
-//! TRMS_PID.fmu): one [`Axis`] per loop with the [`Gains`] of Table 2.
+//! TRMS_PID.fmu): one [`Axis`] per loop with the [`Gains`] of Table 2,
+//! applied at the sample it is computed (no delay), and with the
+//! benchmark's derivative filter [`BENCH_FILTER`] = 50 ms, kept from
+//! before the PID FMU so that the benchmark's figures stay comparable
+//! (with it the loop limit-cycles: a hard case for the integrator, which is
+//! what the benchmark wants; TRMS_PID.fmu's default is 1 ms).
 
 #![allow(dead_code)]
 
 use trms::controller::{Axis, Gains, LIMIT};
 use trms::plant::{Inputs, Plant, State, STATES};
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
+
+/// The benchmark's derivative filter time constant, s.
+pub const BENCH_FILTER: f64 = 0.05;
 
 /// The pitch reference: a square wave between -0.25 and -0.40 rad, 15 s
 /// halves, starting high.
@@ -43,7 +51,10 @@ pub struct Controller {
 impl Default for Controller {
     fn default() -> Self {
         Controller {
-            gains: [Gains::pitch(), Gains::yaw()],
+            gains: [Gains::pitch(), Gains::yaw()].map(|g| Gains {
+                tf: BENCH_FILTER,
+                ..g
+            }),
             axes: [Axis::default(); 2],
         }
     }

@@ -26,10 +26,14 @@
 
 /// The amplifiers' command range, V (MODEL.md: +-2.5 V).
 pub const LIMIT: f64 = 2.5;
-/// The derivative filter time constant of the benchmark and the FMU's
-/// default, s (the seed's `C`, not given in the paper: 50 ms, a tenth of
-/// the pitch loop's derivative time Kd/Kp = 2 s divided by 40).
-pub const FILTER: f64 = 0.05;
+/// The derivative filter time constant, s: the seed's `C`, which the
+/// paper does not give. 1 ms, from the closed loop's poles (MODEL.md's
+/// plant linearized at pitch -0.2 rad, `trms linearize`, with Fig. 29's
+/// continuous PID and Table 2's gains): the largest real part is -0.28 /s
+/// at Tf = 1 ms, -0.19 /s at 10 ms, and +0.20 /s at 50 ms (unstable: a
+/// pitch oscillation at 0.66 Hz grows); sampled at 10 ms with a step's
+/// delay the margin shrinks further (see the README's closed-loop section).
+pub const FILTER: f64 = 0.001;
 /// The default feed-forward on Um, V: puts the pitch loop near its
 /// operating point (the rest state needs 0 V, pitch -0.2 rad about 1.4 V).
 pub const FEED_FORWARD: f64 = 0.9;

@@ -5,13 +5,20 @@
 //! second time under the model identifier `TRMS_PID`; fmi2Instantiate
 //! chooses this model by its GUID ([`variables::guid`]).
 //!
-//! Sampling: the controller samples at every communication point. The
-//! outputs Um, Ut are functions of the inputs set at that point and of the
-//! memory left by the earlier samples (direct feedthrough: a master reads
-//! them after setting the inputs); fmi2DoStep(t, h) moves the memory over
-//! the step (the integral over h, the derivative's previous sample) and
-//! the time to t + h. Changing a tuning parameter in stepComplete takes
-//! effect from the next output read on (no bumpless transfer).
+//! Sampling: fmi2DoStep(t, h) samples the inputs as set at t, computes the
+//! commands of that sample and holds them as the outputs Um, Ut until the
+//! next step (a sampled controller with one step of computation delay),
+//! and moves the memory over the step (the integral over h, the
+//! derivative's previous sample). So the outputs change only in fmi2DoStep
+//! and never depend directly on the inputs once running: every master,
+//! Jacobi (libcosim, fmpy's SSP runner) or Gauss-Seidel, sees the same
+//! controller. (A direct feedthrough read after the step would mix the new
+//! memory with the old inputs: the derivative of an unchanged error, near
+//! zero, which destabilizes the loop in a Jacobi master.) In
+//! initializationMode the outputs are the first sample's commands for the
+//! inputs as set (an importer iterating the initial values sees them
+//! follow), and fmi2ExitInitializationMode holds them. Changing a tuning
+//! parameter in stepComplete takes effect at the next sample.
 //!
 //! - [`variables`]: its variable table and model description.
 //! - [`saved`]: its FMU states and their byte form.
@@ -76,6 +83,7 @@ impl PidInstance {
 
     /// The command of axis `k` for the inputs as set now.
     fn command(&self, k: usize) -> Command {
+        // Before running: the fresh memory (the first sample).
         let t = &self.settings.tuning;
         self.axis(k).command(&t.gains[k], t.limit, self.error(k))
     }
@@ -207,10 +215,19 @@ impl Model for PidInstance {
 
     /// Starts the controller at the start time with empty memory.
     fn exit_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.running = Some(Running {
+        let outputs = [self.command(0).u, self.command(1).u];
+        let running = Running {
             time: self.settings.start_time,
             axes: [Axis::default(); 2],
-        });
+            outputs,
+        };
+        running.validate().map_err(|why| {
+            FmuError::InvalidArgument(format!(
+                "the initial commands overflow ({why}): inputs {:?}",
+                self.settings.inputs
+            ))
+        })?;
+        self.running = Some(running);
         self.machine = MachineState::StepComplete;
         self.logger.info(
             Category::Events,
@@ -242,6 +259,9 @@ impl Model for PidInstance {
         for (position, &vr) in vrs.iter().enumerate() {
             let x = match self.variables[vr as usize].access {
                 Access::Input(k) => self.settings.inputs[k],
+                Access::Command(k) if self.running.is_some() => {
+                    self.running.map_or(0.0, |r| r.outputs[k])
+                }
                 Access::Command(k) => {
                     let u = self.command(k).u;
                     if u.is_nan() {
@@ -361,7 +381,9 @@ impl Model for PidInstance {
         }
         let mut next = *r;
         for k in 0..2 {
-            next.axes[k].advance(&tuning.gains[k], tuning.limit, e[k], h);
+            next.outputs[k] = next.axes[k]
+                .advance(&tuning.gains[k], tuning.limit, e[k], h)
+                .u;
         }
         next.time = t + h;
         // The inputs are finite and the gains valid, but a huge error times

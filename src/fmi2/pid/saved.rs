@@ -6,7 +6,7 @@
 //! Tt, u0 (f64); u_max; the four inputs; start time; stop time defined
 //! (u8) and value; running (u8), and then the time and per axis the
 //! integral, the derivative, previous sample present (u8), its error and
-//! the time since it.
+//! the time since it, and the two held commands.
 
 use crate::controller::{Axis, Gains};
 use crate::fmi2::bytes::{seal, unseal, Reader, Writer};
@@ -68,13 +68,15 @@ impl Settings {
     }
 }
 
-/// The running controller: its time and both axes.
+/// The running controller: its time, both axes, the held commands.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Running {
     /// The time reached, s.
     pub time: f64,
     /// Pitch and yaw memory.
     pub axes: [Axis; 2],
+    /// The commands computed at the last sample, held until the next, V.
+    pub outputs: [f64; 2],
 }
 
 impl Running {
@@ -82,6 +84,9 @@ impl Running {
     pub fn validate(&self) -> Result<(), String> {
         if !self.time.is_finite() {
             return Err(format!("time {} is not finite", self.time));
+        }
+        if !self.outputs.iter().all(|u| u.is_finite()) {
+            return Err(format!("commands {:?} are not finite", self.outputs));
         }
         for a in &self.axes {
             let (e, h) = a.previous.unwrap_or((0.0, 1.0));
@@ -167,6 +172,9 @@ impl Saved {
                 w.f64(e);
                 w.f64(h);
             }
+            for u in r.outputs {
+                w.f64(u);
+            }
         }
         seal(&MAGIC, FORMAT_VERSION, guid, &w.0)
     }
@@ -199,7 +207,12 @@ impl Saved {
                 let (e, h) = (r.f64()?, r.f64()?);
                 a.previous = present.then_some((e, h));
             }
-            Some(Running { time, axes })
+            let outputs = [r.f64()?, r.f64()?];
+            Some(Running {
+                time,
+                axes,
+                outputs,
+            })
         } else {
             None
         };

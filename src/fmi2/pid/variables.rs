@@ -254,7 +254,7 @@ pub fn table() -> Vec<Variable> {
             "V",
             Access::Command(k),
             format!(
-                "Command of the {} loop, clamped to [-u_max, u_max] (connect to TRMS.{name})",
+                "Command of the {} loop, clamped to [-u_max, u_max], computed at each fmi2DoStep from the inputs at its start and held until the next (connect to TRMS.{name})",
                 AXES[k]
             ),
         ));
@@ -430,8 +430,9 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
         x.close("ScalarVariable");
     }
     x.close("ModelVariables");
-    // Each command depends on its own axis' reference and measurement
-    // (and, in initialization, on every known: no dependencies listed).
+    // Once running, the commands are held between samples: they depend on
+    // no input directly (an empty list). In initialization they are the
+    // first sample's, of every known (no list).
     let index = |a: Access| {
         rows.iter()
             .find(|v| v.access == a)
@@ -445,14 +446,7 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
             "Unknown",
             &[
                 ("index", index(Access::Command(k))),
-                (
-                    "dependencies",
-                    format!(
-                        "{} {}",
-                        index(Access::Input(k)),
-                        index(Access::Input(k + 2))
-                    ),
-                ),
+                ("dependencies", String::new()),
             ],
         );
     }
