@@ -30,8 +30,9 @@ if [[ ${#missing[@]} -gt 0 ]]; then
     fi
 fi
 
-echo "== building the FMU: cargo run --release -- package"
+echo "== building the FMUs: cargo run --release -- package (--ssp: TRMS_PID.fmu, TRMS_closed_loop.ssp)"
 cargo run --release -- package
+cargo run --release -- package --ssp
 
 failed=()
 echo "== Rust tests: ${CARGO_TEST[*]}"
