@@ -1689,3 +1689,655 @@ fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
         "{t:?}"
     );
 }
+
+/// The same hostile caller against the PID model (TRMS_PID.fmu: the same
+/// binary, chosen by its GUID): random call sequences over its C API with
+/// random arguments, each answer checked against a model of the standard's
+/// state machine ([`allowed`]) and of the PID's own rules, written here
+/// from its model description's declarations: every variable a Real;
+/// inputs settable with any finite value; the tunable parameters with
+/// Kp, Ki, Kd >= 0, Tf, Tt, u_max > 0 and u0 finite; outputs and locals
+/// never settable; no input derivatives, no directional derivatives, no
+/// Model Exchange (every such call fmi2Error with a reason); fmi2DoStep
+/// refused for a non-finite or non-positive step, one that does not move
+/// the time, a wrong communication point or one past the stop time. A
+/// value set above 1e150 in magnitude "taints" the instance (the terms may
+/// overflow: DoStep, ExitInitializationMode and Get may then answer OK or
+/// Error, with a logged reason) until fmi2Reset; so does one below 1e-150
+/// (a tracking time of 1e-309 s makes the anti-windup term infinite).
+mod pid_campaign {
+    use super::*;
+    use trms::fmi2::pid::variables::{guid as pid_guid, table as pid_table, Access, Field};
+
+    struct Pid {
+        c: Fmi2Component,
+        log: Box<Log>,
+        model: Model,
+        states: Vec<(Fmi2FmuState, Model)>,
+        bytes: Vec<(Vec<u8>, Model)>,
+        recovering: bool,
+    }
+
+    pub struct PidCampaign {
+        rng: ChaCha8Rng,
+        seed: u64,
+        fmus: Vec<Pid>,
+        vars: Vec<trms::fmi2::pid::variables::Variable>,
+        guid: CString,
+        history: VecDeque<String>,
+        pub tally: Tally,
+        decoy: Box<[u64; 64]>,
+    }
+
+    impl PidCampaign {
+        pub fn new(seed: u64) -> PidCampaign {
+            PidCampaign {
+                rng: ChaCha8Rng::seed_from_u64(seed),
+                seed,
+                fmus: Vec::new(),
+                vars: pid_table(),
+                guid: CString::new(pid_guid()).unwrap(),
+                history: VecDeque::new(),
+                tally: Tally::default(),
+                decoy: Box::new([0; 64]),
+            }
+        }
+
+        fn fail(&self, what: &str) -> ! {
+            let last: Vec<&str> = self.history.iter().map(String::as_str).collect();
+            panic!(
+                "PID hostile-caller property failed at call {} with TRMS_HOSTILE_SEED={}: {what}\nlast calls (oldest first):\n  {}",
+                self.tally.calls,
+                self.seed,
+                last.join("\n  ")
+            );
+        }
+
+        fn note(&mut self, what: String) {
+            if self.history.len() == 24 {
+                self.history.pop_front();
+            }
+            self.history.push_back(what);
+            self.tally.calls += 1;
+        }
+
+        fn instantiate(&mut self) {
+            let log = Box::<Log>::default();
+            let functions = Fmi2CallbackFunctions {
+                logger: Some(c_logger()),
+                allocate_memory: None,
+                free_memory: None,
+                step_finished: None,
+                component_environment: &*log as *const Log as *mut c_void,
+            };
+            let name = CString::new("pid").unwrap();
+            let me = self.rng.random_range(0..20) == 0;
+            let kind = if me {
+                fmi2_type::MODEL_EXCHANGE
+            } else {
+                fmi2_type::CO_SIMULATION
+            };
+            self.note(format!("fmi2Instantiate(TRMS_PID, kind {kind})"));
+            self.tally.instantiations += 1;
+            // SAFETY: every pointer valid during the call.
+            let c = unsafe {
+                fmi2Instantiate(
+                    name.as_ptr(),
+                    kind,
+                    self.guid.as_ptr(),
+                    null(),
+                    &functions,
+                    FMI2_FALSE,
+                    FMI2_FALSE,
+                )
+            };
+            if me {
+                self.tally.refused_instantiations += 1;
+                check!(self, c.is_null(), "a Model-Exchange TRMS_PID instance");
+                check!(
+                    self,
+                    log.errors.load(Ordering::Relaxed) == 1,
+                    "the refusal was not logged"
+                );
+                return;
+            }
+            check!(
+                self,
+                !c.is_null(),
+                "fmi2Instantiate(TRMS_PID) returned NULL"
+            );
+            self.fmus.push(Pid {
+                c,
+                log,
+                model: Model::new(),
+                states: Vec::new(),
+                bytes: Vec::new(),
+                recovering: false,
+            });
+        }
+
+        fn free(&mut self, k: usize) {
+            let f = self.fmus.swap_remove(k);
+            self.note(format!("fmi2FreeInstance (in {:?})", f.model.state));
+            if f.model.state == StepComplete {
+                self.tally.frees_while_stepping += 1;
+            }
+            // SAFETY: the instance's own component, not used afterwards.
+            unsafe { fmi2FreeInstance(f.c) };
+        }
+
+        /// A random value: mostly ordinary, sometimes non-finite, huge,
+        /// negative or zero.
+        fn value(&mut self) -> f64 {
+            match self.rng.random_range(0..40) {
+                0 => f64::NAN,
+                1 => f64::INFINITY,
+                2 => -f64::INFINITY,
+                3 => 1e308 * if self.rng.random() { 1.0 } else { -1.0 },
+                4 => 0.0,
+                5 => -self.rng.random_range(0.0..10.0),
+                6 => f64::MIN_POSITIVE / 4.0,
+                _ => self.rng.random_range(-3.0..10.0),
+            }
+        }
+
+        /// What setting `vr` to `x` gives (None: unknown reference).
+        fn expect_set(&self, vr: u32, x: f64) -> (Expect, bool) {
+            let Some(v) = self.vars.get(vr as usize) else {
+                return (Expect::Error, false);
+            };
+            if !x.is_finite() {
+                return (Expect::Error, false);
+            }
+            let ok = match v.access {
+                Access::Input(_) | Access::Gain(_, Field::U0) => true,
+                Access::Gain(_, Field::Kp | Field::Ki | Field::Kd) => x >= 0.0,
+                Access::Gain(_, Field::Tf | Field::Tt) | Access::Limit => x > 0.0,
+                Access::Command(_) | Access::Integral(_) | Access::Derivative(_) => false,
+            };
+            if ok {
+                // Huge values, and tiny ones (a tracking time of 1e-309 s
+                // divides), may overflow the terms later.
+                (
+                    Expect::Ok,
+                    x.abs() > 1e150 || (x != 0.0 && x.abs() < 1e-150),
+                )
+            } else {
+                (Expect::Error, false)
+            }
+        }
+
+        fn judge(&mut self, k: usize, errors_before: usize, status: Fmi2Status, expect: Expect) {
+            let f = &self.fmus[k];
+            check!(
+                self,
+                expect.admits(status),
+                "{} returned {}, expected {expect:?} (instance in {:?}; last message: {})",
+                self.history.back().unwrap(),
+                status.name(),
+                f.model.state,
+                f.log.last.lock().map(|m| m.clone()).unwrap_or_default()
+            );
+            check!(
+                self,
+                !f.log.bad.load(Ordering::Relaxed) && !f.log.panicked.load(Ordering::Relaxed),
+                "a log message broke the rules or reported a caught panic"
+            );
+            if status == Fmi2Status::Error {
+                check!(
+                    self,
+                    f.log.errors.load(Ordering::Relaxed) > errors_before,
+                    "an fmi2Error without a logged reason"
+                );
+                self.tally.errors += 1;
+                let f = &mut self.fmus[k];
+                f.model.state = Error;
+                f.recovering = false;
+            }
+        }
+
+        fn call(&mut self, k: usize) {
+            let c = self.fmus[k].c;
+            let m = self.fmus[k].model;
+            let before = self.fmus[k].log.errors.load(Ordering::Relaxed);
+            let any = |e: Expect| if m.tainted { Expect::Any } else { e };
+            let gate = |f: &str, e: Expect| {
+                if allowed(f, m.state) {
+                    e
+                } else {
+                    Expect::Error
+                }
+            };
+            let (status, expect) = match self.rng.random_range(0..16) {
+                0 => {
+                    let stop = self.rng.random_range(0..3) == 0;
+                    let (start, stop_t) = (0.0, if stop { 0.5 } else { 0.0 });
+                    self.note(format!("fmi2SetupExperiment(0, stop {stop})"));
+                    // SAFETY: the instance's component.
+                    let s = unsafe {
+                        fmi2SetupExperiment(c, FMI2_FALSE, 0.0, start, stop as i32, stop_t)
+                    };
+                    let e = gate("fmi2SetupExperiment", Expect::Ok);
+                    if s == Fmi2Status::Ok {
+                        let f = &mut self.fmus[k].model;
+                        f.time = start;
+                        f.stop = stop.then_some(stop_t);
+                    }
+                    (s, e)
+                }
+                1 => {
+                    self.note("fmi2EnterInitializationMode".into());
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2EnterInitializationMode(c) };
+                    if s == Fmi2Status::Ok {
+                        self.fmus[k].model.state = Init;
+                    }
+                    (s, gate("fmi2EnterInitializationMode", Expect::Ok))
+                }
+                2 => {
+                    self.note("fmi2ExitInitializationMode".into());
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2ExitInitializationMode(c) };
+                    if s == Fmi2Status::Ok {
+                        self.fmus[k].model.state = StepComplete;
+                    }
+                    (s, gate("fmi2ExitInitializationMode", any(Expect::Ok)))
+                }
+                3..=5 => {
+                    let h = match self.rng.random_range(0..12) {
+                        0 => f64::NAN,
+                        1 => 0.0,
+                        2 => -0.01,
+                        3 => f64::INFINITY,
+                        4 => 1e-300,
+                        5 => self.rng.random_range(1e-6..1.0),
+                        _ => 0.01,
+                    };
+                    let t = match self.rng.random_range(0..15) {
+                        0 => m.time + 1.0,
+                        1 => f64::NAN,
+                        _ => m.time,
+                    };
+                    self.note(format!("fmi2DoStep({t}, {h:e})"));
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2DoStep(c, t, h, FMI2_TRUE) };
+                    let tol = 1e-9 * m.time.abs().max(1.0);
+                    let legal = h.is_finite()
+                        && h > 0.0
+                        && m.time + h > m.time
+                        && (t - m.time).abs() <= tol
+                        && m.stop
+                            .is_none_or(|stop| m.time + h <= stop + 1e-9 * stop.abs().max(1.0));
+                    let e = gate(
+                        "fmi2DoStep",
+                        if legal {
+                            any(Expect::Ok)
+                        } else {
+                            Expect::Error
+                        },
+                    );
+                    if s == Fmi2Status::Ok {
+                        self.tally.steps += 1;
+                        let f = &mut self.fmus[k];
+                        f.model.time = m.time + h;
+                        if f.recovering {
+                            self.tally.recoveries += 1;
+                            f.recovering = false;
+                        }
+                    }
+                    (s, e)
+                }
+                6 => {
+                    self.note("fmi2Terminate".into());
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2Terminate(c) };
+                    if s == Fmi2Status::Ok {
+                        self.fmus[k].model.state = Terminated;
+                    }
+                    (s, gate("fmi2Terminate", Expect::Ok))
+                }
+                7 => {
+                    self.note("fmi2Reset".into());
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2Reset(c) };
+                    if s == Fmi2Status::Ok {
+                        let f = &mut self.fmus[k];
+                        f.recovering = f.model.state == Error;
+                        f.model = Model::new();
+                    }
+                    (s, Expect::Ok)
+                }
+                8 | 9 => {
+                    let n = self.rng.random_range(0..4);
+                    let vrs: Vec<u32> = (0..n)
+                        .map(|_| self.rng.random_range(0..self.vars.len() as u32 + 2))
+                        .collect();
+                    let xs: Vec<f64> = (0..n).map(|_| self.value()).collect();
+                    let mut e = Expect::Ok;
+                    let mut taint = false;
+                    for (&vr, &x) in vrs.iter().zip(&xs) {
+                        let (one, t) = self.expect_set(vr, x);
+                        e = e.then(one);
+                        taint |= t && e == Expect::Ok;
+                        if e == Expect::Error {
+                            break;
+                        }
+                    }
+                    self.note(format!("fmi2SetReal({vrs:?}, {xs:?})"));
+                    // SAFETY: arrays of n elements.
+                    let s = unsafe { fmi2SetReal(c, vrs.as_ptr(), n, xs.as_ptr()) };
+                    if s == Fmi2Status::Ok && taint {
+                        self.fmus[k].model.tainted = true;
+                    }
+                    (s, gate("fmi2SetReal", e))
+                }
+                10 => {
+                    let n = self.rng.random_range(0..4);
+                    let vrs: Vec<u32> = (0..n)
+                        .map(|_| self.rng.random_range(0..self.vars.len() as u32 + 2))
+                        .collect();
+                    let mut out = vec![f64::NAN; n];
+                    self.note(format!("fmi2GetReal({vrs:?})"));
+                    // SAFETY: arrays of n elements.
+                    let s = unsafe { fmi2GetReal(c, vrs.as_ptr(), n, out.as_mut_ptr()) };
+                    let known = vrs.iter().all(|&v| (v as usize) < self.vars.len());
+                    if s == Fmi2Status::Ok && !m.tainted {
+                        check!(
+                            self,
+                            out.iter().all(|x| x.is_finite()),
+                            "fmi2GetReal read {out:?}"
+                        );
+                    }
+                    let e = if known {
+                        any(Expect::Ok)
+                    } else {
+                        Expect::Error
+                    };
+                    (s, gate("fmi2GetReal", e))
+                }
+                11 => {
+                    let vr = [0u32];
+                    let (order, x) = ([1], [1.0]);
+                    self.note(
+                        "fmi2SetRealInputDerivatives / GetDirectionalDerivative / ME / Boolean"
+                            .into(),
+                    );
+                    let which = self.rng.random_range(0..4);
+                    // SAFETY: valid arrays of one element.
+                    let s = unsafe {
+                        match which {
+                            0 => fmi2SetRealInputDerivatives(
+                                c,
+                                vr.as_ptr(),
+                                1,
+                                order.as_ptr(),
+                                x.as_ptr(),
+                            ),
+                            1 => {
+                                let mut d = [0.0];
+                                fmi2GetDirectionalDerivative(
+                                    c,
+                                    vr.as_ptr(),
+                                    1,
+                                    vr.as_ptr(),
+                                    1,
+                                    x.as_ptr(),
+                                    d.as_mut_ptr(),
+                                )
+                            }
+                            2 => fmi2EnterEventMode(c),
+                            _ => {
+                                let b = [FMI2_TRUE];
+                                fmi2SetBoolean(c, vr.as_ptr(), 1, b.as_ptr())
+                            }
+                        }
+                    };
+                    (s, Expect::Error)
+                }
+                12 => {
+                    let mut t = f64::NAN;
+                    self.note("fmi2GetRealStatus(fmi2LastSuccessfulTime)".into());
+                    // SAFETY: a valid output.
+                    let s = unsafe {
+                        fmi2GetRealStatus(c, fmi2_status_kind::LAST_SUCCESSFUL_TIME, &mut t)
+                    };
+                    if s == Fmi2Status::Ok {
+                        check!(
+                            self,
+                            t.to_bits() == m.time.to_bits(),
+                            "fmi2LastSuccessfulTime {t} is not the model's {}",
+                            m.time
+                        );
+                    }
+                    (s, gate("fmi2GetRealStatus", Expect::Ok))
+                }
+                13 => {
+                    let mut state: Fmi2FmuState = null_mut();
+                    self.note("fmi2GetFMUstate".into());
+                    // SAFETY: a valid slot.
+                    let s = unsafe { fmi2GetFMUstate(c, &mut state) };
+                    if s == Fmi2Status::Ok {
+                        self.fmus[k].states.push((state, m));
+                    }
+                    (s, Expect::Ok)
+                }
+                14 => self.restore(k, c, m),
+                _ => self.bytes(k, c, m),
+            };
+            self.judge(k, before, status, expect);
+        }
+
+        /// fmi2SetFMUstate to a state of this instance (or the decoy).
+        fn restore(&mut self, k: usize, c: Fmi2Component, m: Model) -> (Fmi2Status, Expect) {
+            let f = &self.fmus[k];
+            if f.states.is_empty() || self.rng.random_range(0..10) == 0 {
+                self.note("fmi2SetFMUstate(decoy)".into());
+                let _ = m;
+                // SAFETY: the decoy is never dereferenced (not one of ours).
+                let s = unsafe { fmi2SetFMUstate(c, self.decoy.as_mut_ptr().cast()) };
+                return (s, Expect::Error);
+            }
+            let j = self.rng.random_range(0..f.states.len());
+            let (p, saved) = f.states[j];
+            if self.rng.random_range(0..4) == 0 {
+                self.note("fmi2FreeFMUstate".into());
+                let mut q = p;
+                // SAFETY: one of this instance's states, freed once.
+                let s = unsafe { fmi2FreeFMUstate(c, &mut q) };
+                self.fmus[k].states.swap_remove(j);
+                return (s, Expect::Ok);
+            }
+            self.note(format!("fmi2SetFMUstate (saved in {:?})", saved.state));
+            // SAFETY: one of this instance's states.
+            let s = unsafe { fmi2SetFMUstate(c, p) };
+            if s == Fmi2Status::Ok {
+                let f = &mut self.fmus[k];
+                f.recovering = m.state == Error && saved.state != Error;
+                f.model = saved;
+            }
+            (s, Expect::Ok)
+        }
+
+        /// Serializes a state, or deserializes bytes (whole, truncated,
+        /// extended, or with one bit flipped) and restores them.
+        fn bytes(&mut self, k: usize, c: Fmi2Component, m: Model) -> (Fmi2Status, Expect) {
+            let f = &self.fmus[k];
+            if !f.states.is_empty() && (f.bytes.is_empty() || self.rng.random()) {
+                let (p, saved) = f.states[self.rng.random_range(0..f.states.len())];
+                self.note("fmi2SerializedFMUstateSize + fmi2SerializeFMUstate".into());
+                let mut size = 0usize;
+                // SAFETY: a state of this instance, a valid size slot.
+                let s = unsafe { fmi2SerializedFMUstateSize(c, p, &mut size) };
+                if s != Fmi2Status::Ok {
+                    return (s, Expect::Ok);
+                }
+                let mut buf = vec![0u8; size];
+                // SAFETY: `size` writable bytes.
+                let s = unsafe { fmi2SerializeFMUstate(c, p, buf.as_mut_ptr().cast(), size) };
+                if s == Fmi2Status::Ok {
+                    self.fmus[k].bytes.push((buf, saved));
+                }
+                return (s, Expect::Ok);
+            }
+            let Some((data, saved)) = f.bytes.last().cloned() else {
+                self.note("fmi2DeSerializeFMUstate(empty)".into());
+                let mut state: Fmi2FmuState = null_mut();
+                // SAFETY: a NULL buffer of size 0 is refused by name.
+                let s = unsafe { fmi2DeSerializeFMUstate(c, null(), 0, &mut state) };
+                return (s, Expect::Error);
+            };
+            let mut bad = data.clone();
+            let how = self.rng.random_range(0..4);
+            match how {
+                0 => bad.truncate(self.rng.random_range(0..data.len())),
+                1 => bad.push(0),
+                2 => {
+                    let bit = self.rng.random_range(0..8 * data.len());
+                    bad[bit / 8] ^= 1 << (bit % 8);
+                }
+                _ => {}
+            }
+            let whole = how == 3;
+            self.note(format!("fmi2DeSerializeFMUstate (whole: {whole})"));
+            let mut state: Fmi2FmuState = null_mut();
+            // SAFETY: `bad.len()` readable bytes, a valid slot.
+            let s =
+                unsafe { fmi2DeSerializeFMUstate(c, bad.as_ptr().cast(), bad.len(), &mut state) };
+            if !whole {
+                if s == Fmi2Status::Error {
+                    self.tally.corrupted_states_refused += 1;
+                }
+                return (s, Expect::Error);
+            }
+            if s == Fmi2Status::Ok {
+                self.fmus[k].states.push((state, saved));
+            }
+            let _ = m;
+            (s, Expect::Ok)
+        }
+
+        pub fn run(&mut self, calls: usize) {
+            while self.tally.calls < calls {
+                if self.fmus.is_empty()
+                    || (self.fmus.len() < 3 && self.rng.random_range(0..300) == 0)
+                {
+                    self.instantiate();
+                    continue;
+                }
+                let k = self.rng.random_range(0..self.fmus.len());
+                match self.rng.random_range(0..500) {
+                    0 => self.free(k),
+                    1 => {
+                        self.note("fmi2DoStep(NULL)".into());
+                        // SAFETY: NULL is refused.
+                        let s = unsafe { fmi2DoStep(null_mut(), 0.0, 0.01, FMI2_TRUE) };
+                        check!(self, s == Fmi2Status::Error, "NULL component");
+                    }
+                    2..=200 => self.guided(k),
+                    _ => self.call(k),
+                }
+            }
+            while !self.fmus.is_empty() {
+                self.free(0);
+            }
+        }
+
+        /// Moves an instance along the life cycle (so that steps happen):
+        /// out of the error state by a reset, into stepComplete, a step.
+        fn guided(&mut self, k: usize) {
+            let c = self.fmus[k].c;
+            let m = self.fmus[k].model;
+            let before = self.fmus[k].log.errors.load(Ordering::Relaxed);
+            let (s, e) = match m.state {
+                Error | Terminated => {
+                    self.note("guided fmi2Reset".into());
+                    // SAFETY: the instance's component.
+                    let s = unsafe { fmi2Reset(c) };
+                    if s == Fmi2Status::Ok {
+                        let f = &mut self.fmus[k];
+                        f.recovering = m.state == Error;
+                        f.model = Model::new();
+                    }
+                    (s, Expect::Ok)
+                }
+                Instantiated => {
+                    self.note("guided fmi2EnterInitializationMode".into());
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2EnterInitializationMode(c) };
+                    if s == Fmi2Status::Ok {
+                        self.fmus[k].model.state = Init;
+                    }
+                    (s, Expect::Ok)
+                }
+                Init => {
+                    self.note("guided fmi2ExitInitializationMode".into());
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2ExitInitializationMode(c) };
+                    if s == Fmi2Status::Ok {
+                        self.fmus[k].model.state = StepComplete;
+                    }
+                    (s, if m.tainted { Expect::Any } else { Expect::Ok })
+                }
+                StepComplete => {
+                    let h = 0.01;
+                    let legal = m.stop.is_none_or(|stop| m.time + h <= stop + 1e-9);
+                    self.note(format!("guided fmi2DoStep({}, {h})", m.time));
+                    // SAFETY: as above.
+                    let s = unsafe { fmi2DoStep(c, m.time, h, FMI2_TRUE) };
+                    if s == Fmi2Status::Ok {
+                        self.tally.steps += 1;
+                        let f = &mut self.fmus[k];
+                        f.model.time = m.time + h;
+                        if f.recovering {
+                            self.tally.recoveries += 1;
+                            f.recovering = false;
+                        }
+                    }
+                    let e = match (legal, m.tainted) {
+                        (false, _) => Expect::Error,
+                        (true, true) => Expect::Any,
+                        (true, false) => Expect::Ok,
+                    };
+                    (s, e)
+                }
+            };
+            self.judge(k, before, s, e);
+        }
+    }
+}
+
+#[test]
+fn random_call_sequences_on_the_pid_model_answer_as_the_standard_says() {
+    let seed = std::env::var("TRMS_HOSTILE_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0x5049_4400);
+    let calls = std::env::var("TRMS_HOSTILE_PID_CALLS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100_000);
+    let started = std::time::Instant::now();
+    let mut campaign = pid_campaign::PidCampaign::new(seed);
+    campaign.run(calls);
+    let t = &campaign.tally;
+    println!(
+        "hostile callers on TRMS_PID, seed {seed}: {} calls in {:.1} s: {} fmi2Error, {} steps, {} instances ({} refused), {} freed while stepping, {} corrupted states refused, {} recoveries",
+        t.calls,
+        started.elapsed().as_secs_f64(),
+        t.errors,
+        t.steps,
+        t.instantiations,
+        t.refused_instantiations,
+        t.frees_while_stepping,
+        t.corrupted_states_refused,
+        t.recoveries
+    );
+    let scale = calls / 10_000;
+    assert!(t.steps >= 100 * scale, "{t:?}");
+    assert!(t.recoveries >= scale, "{t:?}");
+    assert!(t.corrupted_states_refused >= scale, "{t:?}");
+    assert!(
+        t.refused_instantiations >= 1 && t.frees_while_stepping >= 1,
+        "{t:?}"
+    );
+}
