@@ -69,7 +69,10 @@ fn archive_holds_the_library_as_trms_pid() {
     let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
     let mut names: Vec<String> = zip.file_names().map(String::from).collect();
     names.sort();
-    let binary = format!("binaries/{}/{MODEL_IDENTIFIER}.{}", platform.name, platform.ext);
+    let binary = format!(
+        "binaries/{}/{MODEL_IDENTIFIER}.{}",
+        platform.name, platform.ext
+    );
     assert_eq!(
         names,
         vec![

@@ -380,10 +380,8 @@ impl Model for PidInstance {
             }
         }
         let mut next = *r;
-        for k in 0..2 {
-            next.outputs[k] = next.axes[k]
-                .advance(&tuning.gains[k], tuning.limit, e[k], h)
-                .u;
+        for (k, e) in e.into_iter().enumerate() {
+            next.outputs[k] = next.axes[k].advance(&tuning.gains[k], tuning.limit, e, h).u;
         }
         next.time = t + h;
         // The inputs are finite and the gains valid, but a huge error times

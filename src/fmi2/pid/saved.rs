@@ -90,9 +90,10 @@ impl Running {
         }
         for a in &self.axes {
             let (e, h) = a.previous.unwrap_or((0.0, 1.0));
-            if ![a.integral, a.derivative, e].iter().all(|x| x.is_finite())
-                || !(h.is_finite() && h > 0.0)
-            {
+            let finite = [a.integral, a.derivative, e, h]
+                .iter()
+                .all(|x| x.is_finite());
+            if !(finite && h > 0.0) {
                 return Err(format!("controller memory {a:?} is not finite"));
             }
         }
