@@ -394,7 +394,7 @@ fn refused_instantiations() {
     assert!(c.is_null());
     assert!(log.lock().unwrap()[0]
         .text
-        .contains("is not this FMU's GUID"));
+        .contains("is neither the GUID of TRMS"));
     let (c, _) = instantiate_with("", cs, &ok, None);
     assert!(c.is_null());
     let (c, _) = instantiate_with("x", 7, &ok, None);
