@@ -12,7 +12,7 @@ use std::fmt::Write;
 
 use quick_xml::escape::escape;
 
-use super::units::{exponents, UnknownUnit, BASE_NAMES};
+use super::units::{base_unit, UnknownUnit};
 use super::{state_name, table, Access, Causality, Defaults, Initial, Type, Value, Variable};
 use crate::config::Config;
 use crate::fmi2::logging::Category;
@@ -189,17 +189,7 @@ pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError
         ],
     );
     unit_definitions(&mut x, &rows)?;
-    x.open("LogCategories", &[]);
-    for c in Category::ALL {
-        x.empty(
-            "Category",
-            &[
-                ("name", c.name().into()),
-                ("description", c.description().into()),
-            ],
-        );
-    }
-    x.close("LogCategories");
+    log_categories(&mut x);
     let (start, stop, step) = DEFAULT_EXPERIMENT;
     x.empty(
         "DefaultExperiment",
@@ -220,17 +210,27 @@ pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError
     Ok(x.out)
 }
 
+/// The LogCategories element: the categories the logger uses (both
+/// models log the same ones).
+pub fn log_categories(x: &mut Xml) {
+    x.open("LogCategories", &[]);
+    for c in Category::ALL {
+        x.empty(
+            "Category",
+            &[
+                ("name", c.name().into()),
+                ("description", c.description().into()),
+            ],
+        );
+    }
+    x.close("LogCategories");
+}
+
 fn unit_definitions(x: &mut Xml, rows: &[Variable]) -> Result<(), UnknownUnit> {
     let units: BTreeSet<&str> = rows.iter().filter_map(|v| v.unit).collect();
     x.open("UnitDefinitions", &[]);
     for unit in units {
-        let e = exponents(unit)?;
-        let base: Vec<(&str, String)> = BASE_NAMES
-            .iter()
-            .zip(e)
-            .filter(|(_, p)| *p != 0)
-            .map(|(n, p)| (*n, p.to_string()))
-            .collect();
+        let base = base_unit(unit)?;
         let displays: BTreeSet<&str> = rows
             .iter()
             .filter(|v| v.unit == Some(unit))

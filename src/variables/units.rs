@@ -89,3 +89,14 @@ mod tests {
         assert!(exponents("furlong").is_err());
     }
 }
+
+/// The attributes of a unit's `BaseUnit` element (FMI 2.0 and SSP 1.0
+/// alike): each nonzero exponent by its base unit's name.
+pub fn base_unit(unit: &str) -> Result<Vec<(&'static str, String)>, UnknownUnit> {
+    Ok(BASE_NAMES
+        .iter()
+        .zip(exponents(unit)?)
+        .filter(|(_, p)| *p != 0)
+        .map(|(n, p)| (*n, p.to_string()))
+        .collect())
+}
