@@ -405,16 +405,24 @@ pub fn package_with_binaries(
     let xml = model_description_xml(config)?;
     let toml = config.to_toml();
     let html = documentation(config);
-    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
-    for (p, bytes) in &binaries {
-        entries.push((
-            format!("binaries/{}/{MODEL_IDENTIFIER}.{}", p.name, p.ext),
-            bytes,
-        ));
-    }
+    let mut entries = fmu_entries(MODEL_IDENTIFIER, &xml, &binaries);
     entries.push(("resources/config.toml".into(), toml.as_bytes()));
     entries.push(("documentation/index.html".into(), html.as_bytes()));
     write_archive(out, &entries)
+}
+
+/// The model description and the binaries of an FMU, each binary as
+/// `binaries/<platform>/<identifier>.<ext>`.
+fn fmu_entries<'a>(
+    identifier: &str,
+    xml: &'a str,
+    binaries: &'a [(Platform, Vec<u8>)],
+) -> Vec<(String, &'a [u8])> {
+    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
+    for (p, bytes) in binaries {
+        entries.push((format!("binaries/{}/{identifier}.{}", p.name, p.ext), bytes));
+    }
+    entries
 }
 
 /// The binaries of an FMU: `library` for `platform` and each of `added`
@@ -480,13 +488,7 @@ pub fn package_pid_with_binaries(
     let binaries = binaries(platform, library, added)?;
     let xml = crate::fmi2::pid::variables::model_description_xml()?;
     let html = pid_documentation();
-    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
-    for (p, bytes) in &binaries {
-        entries.push((
-            format!("binaries/{}/{PID_IDENTIFIER}.{}", p.name, p.ext),
-            bytes,
-        ));
-    }
+    let mut entries = fmu_entries(PID_IDENTIFIER, &xml, &binaries);
     entries.push(("documentation/index.html".into(), html.as_bytes()));
     write_archive(out, &entries)
 }

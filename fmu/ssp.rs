@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 
 use crate::package::{write_archive, PackageError};
 use crate::variables::model_description::{real, Xml, DEFAULT_EXPERIMENT};
-use crate::variables::units::{exponents, BASE_NAMES};
+use crate::variables::units::base_unit;
 
 /// The default output path, relative to the crate.
 pub const DEFAULT_SSP_OUT: &str = "target/fmu/TRMS_closed_loop.ssp";
@@ -139,13 +139,7 @@ pub fn system_structure() -> Result<String, PackageError> {
     x.close("ssd:System");
     x.open("ssd:Units", &[]);
     for unit in ["V", "rad"] {
-        let e = exponents(unit).map_err(|e| PackageError::Library(e.to_string()))?;
-        let base: Vec<(&str, String)> = BASE_NAMES
-            .iter()
-            .zip(e)
-            .filter(|(_, p)| *p != 0)
-            .map(|(n, p)| (*n, p.to_string()))
-            .collect();
+        let base = base_unit(unit).map_err(|e| PackageError::Library(e.to_string()))?;
         x.open("ssc:Unit", &[("name", unit.into())]);
         x.empty("ssc:BaseUnit", &base);
         x.close("ssc:Unit");

@@ -347,6 +347,26 @@ pub fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
+/// Refuses an fmi2DoStep(current, h) from the FMU's time `t` whose
+/// communication point is not `t` (within [`time_tolerance`]) or that ends
+/// past the stop time (both models' rule).
+pub fn check_step_point(t: f64, current: f64, h: f64, stop: Option<f64>) -> Result<(), FmuError> {
+    if !(current.is_finite() && (current - t).abs() <= time_tolerance(t)) {
+        return Err(FmuError::InvalidArgument(format!(
+            "currentCommunicationPoint {current} is not the FMU's time {t} (tolerance {:e})",
+            time_tolerance(t)
+        )));
+    }
+    if let Some(stop) = stop {
+        if t + h > stop + time_tolerance(stop) {
+            return Err(FmuError::InvalidArgument(format!(
+                "a step of {h} s from {t} s ends past the stopTime {stop} s of fmi2SetupExperiment"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The longest communication step: with held inputs the integrator's
 /// steps are capped at [`crate::simulation::MAX_LOOKAHEAD_STEP`] (0.1 s)
 /// and one call may take 10^6 of them, so a longer step would run for
@@ -554,19 +574,7 @@ impl Instance {
                 "communicationStepSize {h:e} is below the resolution of time at t = {t} ({resolution:e} s)"
             )));
         }
-        if !(current.is_finite() && (current - t).abs() <= time_tolerance(t)) {
-            return Err(FmuError::InvalidArgument(format!(
-                "currentCommunicationPoint {current} is not the FMU's time {t} (tolerance {:e})",
-                time_tolerance(t)
-            )));
-        }
-        if let Some(stop) = stop {
-            if t + h > stop + time_tolerance(stop) {
-                return Err(FmuError::InvalidArgument(format!(
-                    "a step of {h} s from {t} s ends past the stopTime {stop} s of fmi2SetupExperiment"
-                )));
-            }
-        }
+        check_step_point(t, current, h, stop)?;
         sim.step(h)?;
         Ok(Fmi2Status::Ok)
     }

@@ -75,6 +75,17 @@ pub fn exponents(unit: &str) -> Result<Exponents, UnknownUnit> {
     Ok(total)
 }
 
+/// The attributes of a unit's `BaseUnit` element (FMI 2.0 and SSP 1.0
+/// alike): each nonzero exponent by its base unit's name.
+pub fn base_unit(unit: &str) -> Result<Vec<(&'static str, String)>, UnknownUnit> {
+    Ok(BASE_NAMES
+        .iter()
+        .zip(exponents(unit)?)
+        .filter(|(_, p)| *p != 0)
+        .map(|(n, p)| (*n, p.to_string()))
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,15 +99,4 @@ mod tests {
         assert_eq!(exponents("1").unwrap(), [0; 8]);
         assert!(exponents("furlong").is_err());
     }
-}
-
-/// The attributes of a unit's `BaseUnit` element (FMI 2.0 and SSP 1.0
-/// alike): each nonzero exponent by its base unit's name.
-pub fn base_unit(unit: &str) -> Result<Vec<(&'static str, String)>, UnknownUnit> {
-    Ok(BASE_NAMES
-        .iter()
-        .zip(exponents(unit)?)
-        .filter(|(_, p)| *p != 0)
-        .map(|(n, p)| (*n, p.to_string()))
-        .collect())
 }

@@ -30,7 +30,7 @@ use crate::controller::{Axis, Command};
 use crate::variables::{Causality, Initial, Type, Value, Variability};
 
 use super::error::FmuError;
-use super::instance::{time_tolerance, Interface, MachineState};
+use super::instance::{check_step_point, Interface, MachineState};
 use super::logging::{Category, Logger};
 use super::model::{Kept, Model};
 use super::types::{Fmi2FmuState, Fmi2Status};
@@ -366,19 +366,7 @@ impl Model for PidInstance {
                 "communicationStepSize {h:e} is refused: it must be finite, > 0 and move the time {t}"
             )));
         }
-        if !(current.is_finite() && (current - t).abs() <= time_tolerance(t)) {
-            return Err(FmuError::InvalidArgument(format!(
-                "currentCommunicationPoint {current} is not the FMU's time {t} (tolerance {:e})",
-                time_tolerance(t)
-            )));
-        }
-        if let Some(stop) = stop {
-            if t + h > stop + time_tolerance(stop) {
-                return Err(FmuError::InvalidArgument(format!(
-                    "a step of {h} s from {t} s ends past the stopTime {stop} s of fmi2SetupExperiment"
-                )));
-            }
-        }
+        check_step_point(t, current, h, stop)?;
         let mut next = *r;
         for (k, e) in e.into_iter().enumerate() {
             next.outputs[k] = next.axes[k].advance(&tuning.gains[k], tuning.limit, e, h).u;

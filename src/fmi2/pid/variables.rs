@@ -13,9 +13,10 @@ use std::collections::BTreeSet;
 use std::fmt::Write;
 
 use crate::controller::{Gains, LIMIT};
-use crate::fmi2::logging::Category;
-use crate::variables::model_description::{guid_of, real, yes, DescriptionError, Xml, DEG_PER_RAD};
-use crate::variables::units::{exponents, BASE_NAMES};
+use crate::variables::model_description::{
+    guid_of, log_categories, real, yes, DescriptionError, Xml, DEG_PER_RAD,
+};
+use crate::variables::units::base_unit;
 use crate::variables::{Causality, Initial, Variability};
 
 /// The model identifier: `binaries/linux64/TRMS_PID.so`.
@@ -365,13 +366,7 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
     x.open("UnitDefinitions", &[]);
     let units: BTreeSet<&str> = rows.iter().map(|v| v.unit).collect();
     for unit in units {
-        let e = exponents(unit)?;
-        let base: Vec<(&str, String)> = BASE_NAMES
-            .iter()
-            .zip(e)
-            .filter(|(_, p)| *p != 0)
-            .map(|(n, p)| (*n, p.to_string()))
-            .collect();
+        let base = base_unit(unit)?;
         x.open("Unit", &[("name", unit.into())]);
         x.empty("BaseUnit", &base);
         if unit == "rad" {
@@ -383,17 +378,7 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
         x.close("Unit");
     }
     x.close("UnitDefinitions");
-    x.open("LogCategories", &[]);
-    for c in Category::ALL {
-        x.empty(
-            "Category",
-            &[
-                ("name", c.name().into()),
-                ("description", c.description().into()),
-            ],
-        );
-    }
-    x.close("LogCategories");
+    log_categories(&mut x);
     let (start, stop, step) = DEFAULT_EXPERIMENT;
     x.empty(
         "DefaultExperiment",
