@@ -6,6 +6,8 @@
 //!   and 3.2.3 (ME) on one mask table, the settings, the simulation, the
 //!   variables' Get/Set, the directional derivatives.
 //! - [`model_exchange`]: the continuous state of an ME instance.
+//! - [`full_model`]: the full 61-state model of a CS instance with
+//!   `model = full`.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
 //! - [`model`]: the [`model::Model`] trait the exports are generic over
 //!   (the TRMS plant and the PID controller are two models of one binary).
@@ -18,6 +20,7 @@ pub mod bytes;
 pub mod error;
 pub mod exports;
 pub mod fmu_state;
+pub mod full_model;
 pub mod instance;
 pub mod logging;
 pub mod model;
