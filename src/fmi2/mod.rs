@@ -9,14 +9,21 @@
 //! - [`full_model`]: the full 61-state model of a CS instance with
 //!   `model = full`.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
+//! - [`model`]: the [`model::Model`] trait the exports are generic over
+//!   (the TRMS plant and the PID controller are two models of one binary).
+//! - [`pid`]: the PID controller as a model (`TRMS_PID.fmu`).
+//! - [`bytes`]: the byte form of serialized FMU states.
 //! - [`exports`]: the exported C functions, guarding every call.
 //! - [`error`]: the layer's errors, each an fmi2Error with a logged reason.
 
+pub mod bytes;
 pub mod error;
 pub mod exports;
 pub mod fmu_state;
 pub mod full_model;
 pub mod instance;
 pub mod logging;
+pub mod model;
 pub mod model_exchange;
+pub mod pid;
 pub mod types;
