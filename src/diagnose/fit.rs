@@ -19,7 +19,7 @@ use crate::config::Config;
 use crate::plant::parameters::Bound;
 use crate::plant::Parameters;
 
-use super::record::{simulate, Record, Trajectory};
+use super::record::{simulate, simulate_within, Record, Trajectory};
 use super::stats;
 use super::DiagnoseError;
 
@@ -28,11 +28,26 @@ use super::DiagnoseError;
 /// near its absence at 1/100 of its MODEL.md size, fit well inside).
 pub const POSITIVE_RANGE: f64 = 1000.0;
 /// Forward-difference step in the mapped coordinates (1e-3: a relative
-/// change of 0.1 % for positive parameters).
+/// change of 0.1 % for positive parameters). A step of 1e-2 was tried: it
+/// changed which of two nearly collinear parameters the informedness
+/// ranking took (Cttn and Cdm instead of Rat and Cmtn on the mis-set
+/// Cmtp scenario), and with it the answer; with the Broyden updates it
+/// was also slower on the benchmark (3874 simulations against 2953).
 const FD_STEP: f64 = 1e-3;
 /// Weighted residual that stands in for a row where a trial's simulation
 /// failed: far above any real residual, so the trial step is rejected.
 const FAILED_RESIDUAL: f64 = 1e3;
+
+/// Simulations run for forward-difference Jacobian columns in this
+/// process (every thread): the profile's share of the Jacobians.
+static JACOBIAN_SIMULATIONS: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
+
+/// The number of simulations run for Jacobian columns in this process
+/// (part of [`super::record::simulation_count`]).
+pub fn jacobian_simulation_count() -> usize {
+    JACOBIAN_SIMULATIONS.load(std::sync::atomic::Ordering::Relaxed)
+}
 
 /// How a fitted quantity is mapped to the unconstrained coordinate z
 /// (z = 0 at the start value).
@@ -197,12 +212,62 @@ struct Problem<'a> {
     /// The screening limit: no Jacobian beyond this many (the optimizer
     /// then stops at its best point).
     max_jacobians: Option<usize>,
+    /// The bound on the integrator's step attempts of every trial and
+    /// Jacobian column (see [`TRIAL_COST_FACTOR`]).
+    max_steps: u64,
+    /// The Jacobian the optimizer was last handed, with the point and
+    /// residuals it belongs to, and how many Broyden updates it has had
+    /// since its forward differences (see [`BROYDEN_UPDATES`]).
+    last_jacobian: std::sync::Mutex<Option<LastJacobian>>,
     /// The last few points the optimizer set, by the bits of z, with
     /// their weighted residuals and trajectories: the optimizer returns
     /// to its best point after a rejected last step, and the fit reads
     /// the trajectory at the optimum, without simulating either again.
     cache: std::sync::Mutex<Vec<CachedPoint>>,
 }
+
+/// A Jacobian handed to the optimizer: the point z, the residuals there,
+/// the matrix, and the Broyden updates since its forward differences.
+struct LastJacobian {
+    z: DVector<f64>,
+    residuals: DVector<f64>,
+    jacobian: DMatrix<f64>,
+    updates: usize,
+}
+
+/// Levenberg-Marquardt iterations between two forward-difference
+/// Jacobians: after each accepted step the Jacobian is updated by
+/// Broyden's rank-one formula (J += (dr - J dz) dz^T / dz^T dz, the
+/// "good" Broyden update: exact along the step just taken, unchanged
+/// across it) instead of p new simulations, this many times in a row;
+/// then forward differences again. 91 % of the benchmark's simulations
+/// were forward-difference columns, one iteration each: with two updates
+/// between them an iteration costs a third as many on average. A fit
+/// whose optimizer stops on an updated Jacobian is restarted from its end
+/// with forward differences (see [`fit`]), so convergence is always
+/// judged on a true Jacobian.
+const BROYDEN_UPDATES: usize = 2;
+
+/// A trial or Jacobian column of a fit may take at most this many times
+/// the integrator steps of the fit's start (plus one per row), else it is
+/// refused like a failed simulation (see
+/// [`super::record::simulate_within`]): a normal change of parameters
+/// changes the cost by a few percent; a trial 10 times as costly has
+/// left the physical range (on the cable-stiffness scenario, 334 trials
+/// of dry frictions in stick-slip chatter took 4 s each, 300 times a
+/// normal simulation, and the diagnosis 473 s instead of 20).
+const TRIAL_COST_FACTOR: u64 = 10;
+
+/// The step bound of a fit's trials from its start's step attempts.
+fn trial_bound(start_steps: u64, rows: usize) -> u64 {
+    TRIAL_COST_FACTOR
+        .saturating_mul(start_steps)
+        .saturating_add(rows as u64)
+}
+
+/// Restarts of the optimizer with a forward-difference Jacobian after it
+/// stopped on a Broyden-updated one, at most.
+const RESTARTS: usize = 4;
 
 /// The termination of a fit [`screen`] stopped at its iteration limit.
 const SCREENING_LIMIT: &str = "screening limit";
@@ -234,11 +299,7 @@ impl Problem<'_> {
         self.simulations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (config, initial) = self.at(z)?;
-        simulate(&config, self.record, initial, self.rtol)
-    }
-
-    fn weighted(&self, z: &DVector<f64>) -> DVector<f64> {
-        self.weighted_of(z, self.trajectory(z).ok().as_ref())
+        simulate_within(&config, self.record, initial, self.rtol, self.max_steps).map(|(tr, _)| tr)
     }
 
     /// The weighted data residuals (rows held out: 0), then one prior
@@ -301,14 +362,26 @@ impl Problem<'_> {
     }
 
     fn jacobian_at(&self, z: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
+        JACOBIAN_SIMULATIONS.fetch_add(z.len(), std::sync::atomic::Ordering::Relaxed);
         let columns: Vec<DVector<f64>> = (0..z.len())
             .into_par_iter()
             .map(|j| {
-                let mut zj = z.clone();
-                zj[j] += FD_STEP;
                 // r = (measured - simulated) w, so dr/dz is the negated
-                // change of the simulated angles.
-                (self.weighted(&zj) - r0) / FD_STEP
+                // change of the simulated angles. Where the forward point
+                // does not simulate (or costs too much), the backward
+                // one; where neither does, the column is left zero (the
+                // optimizer then does not move that quantity this
+                // iteration) rather than filled with the failure's
+                // stand-in.
+                let difference = |h: f64| {
+                    let mut zj = z.clone();
+                    zj[j] += h;
+                    let tr = self.trajectory(&zj).ok()?;
+                    Some((self.weighted_of(&zj, Some(&tr)) - r0) / h)
+                };
+                difference(FD_STEP)
+                    .or_else(|| difference(-FD_STEP))
+                    .unwrap_or_else(|| DVector::zeros(r0.len()))
             })
             .collect();
         DMatrix::from_columns(&columns)
@@ -346,8 +419,41 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         if self.max_jacobians.is_some_and(|m| done >= m) {
             return None;
         }
-        Some(self.jacobian_at(&self.z, &self.residuals))
+        let mut last = self.last_jacobian.lock().unwrap();
+        let jacobian = match last.take() {
+            Some(l) if l.updates < BROYDEN_UPDATES && l.z != self.z => {
+                let mut j = l.jacobian;
+                broyden_update(&mut j, &(&self.z - &l.z), &(&self.residuals - &l.residuals));
+                *last = Some(LastJacobian {
+                    z: self.z.clone(),
+                    residuals: self.residuals.clone(),
+                    jacobian: j.clone(),
+                    updates: l.updates + 1,
+                });
+                j
+            }
+            _ => {
+                let j = self.jacobian_at(&self.z, &self.residuals);
+                *last = Some(LastJacobian {
+                    z: self.z.clone(),
+                    residuals: self.residuals.clone(),
+                    jacobian: j.clone(),
+                    updates: 0,
+                });
+                j
+            }
+        };
+        Some(jacobian)
     }
+}
+
+/// Broyden's ("good") rank-one update of the Jacobian `j` after a step
+/// `dz` that changed the residuals by `dr`: J += (dr - J dz) dz^T /
+/// (dz^T dz), the smallest change (Frobenius norm) that makes J dz = dr
+/// (Dennis and Schnabel 1983, section 8.1).
+fn broyden_update(j: &mut DMatrix<f64>, dz: &DVector<f64>, dr: &DVector<f64>) {
+    let miss = dr - &*j * dz;
+    j.ger(1.0 / dz.norm_squared(), &miss, dz, 1.0);
 }
 
 /// The maps of a fit's quantities: its parameters', then the initial
@@ -420,7 +526,7 @@ fn fit_limited(
     let maps = maps_for(spec)?;
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
-    let start = simulate(&spec.config, record, spec.initial, rtol)?;
+    let (start, start_steps) = simulate_within(&spec.config, record, spec.initial, rtol, u64::MAX)?;
     let mut problem = Problem {
         record,
         base: spec.config,
@@ -435,17 +541,44 @@ fn fit_limited(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians,
+        max_steps: trial_bound(start_steps, record.len()),
+        last_jacobian: Default::default(),
         cache: Default::default(),
     };
     let z0 = DVector::zeros(p);
     let r_start = problem.weighted_of(&z0, Some(&start));
     problem.remember(&z0, &r_start, Some(start));
     problem.set_params(&z0);
-    let (problem, report) = LevenbergMarquardt::new()
+    let lm = LevenbergMarquardt::new()
         .with_ftol(1e-6)
         .with_xtol(1e-5)
-        .with_patience(budget.max(1))
-        .minimize(problem);
+        .with_patience(budget.max(1));
+    let (mut problem, mut report) = lm.minimize(problem);
+    // Converged on a Broyden-updated Jacobian: judged again with forward
+    // differences from where it stopped (the optimizer's first step then
+    // uses them), until it stops on a true Jacobian (a fit out of budget
+    // or at the screening limit stops there).
+    for _ in 0..RESTARTS {
+        let updated = problem
+            .last_jacobian
+            .lock()
+            .unwrap()
+            .as_ref()
+            .is_some_and(|l| l.updates > 0);
+        let stopped_converged = matches!(
+            report.termination,
+            TerminationReason::Converged { .. }
+                | TerminationReason::Orthogonal
+                | TerminationReason::NoImprovementPossible(_)
+        );
+        if !updated || !stopped_converged {
+            break;
+        }
+        *problem.last_jacobian.lock().unwrap() = None;
+        let z = problem.z.clone();
+        problem.set_params(&z);
+        (problem, report) = lm.minimize(problem);
+    }
     let z = problem.z.clone();
     let r0 = problem.residuals.clone();
     let limited = report.termination == TerminationReason::User("jacobian");
@@ -465,7 +598,15 @@ fn fit_limited(
     let cov = if limited {
         DMatrix::from_element(p, p, f64::NAN)
     } else {
-        covariance(&information(&problem.jacobian_at(&z, &r0), data_rows, s2))
+        let fresh = problem
+            .last_jacobian
+            .lock()
+            .unwrap()
+            .take()
+            .filter(|l| l.updates == 0 && l.z == z)
+            .map(|l| l.jacobian);
+        let jac = fresh.unwrap_or_else(|| problem.jacobian_at(&z, &r0));
+        covariance(&information(&jac, data_rows, s2))
     };
     let sse = [0, 1].map(|c| {
         let (m, s) = (record.channel(c), trajectory.channel(c));
@@ -542,7 +683,7 @@ pub fn jacobian(
 ) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
     let maps = maps_for(spec)?;
     let p = maps.len();
-    let start = simulate(&spec.config, record, spec.initial, rtol)?;
+    let (start, start_steps) = simulate_within(&spec.config, record, spec.initial, rtol, u64::MAX)?;
     let problem = Problem {
         record,
         base: spec.config,
@@ -558,6 +699,8 @@ pub fn jacobian(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians: None,
+        max_steps: trial_bound(start_steps, record.len()),
+        last_jacobian: Default::default(),
         cache: Default::default(),
     };
     let z0 = DVector::zeros(p);
@@ -612,6 +755,20 @@ mod tests {
         assert_eq!(l.value(2.0), 0.5);
         assert!(matches!(map_for("Cmtp", 0.0), Map::Positive { x0 } if x0 == 1.2e-5));
         assert!(matches!(map_for("a4", 0.0), Map::Linear { scale, .. } if scale == 0.01));
+    }
+
+    #[test]
+    fn broyden_update_meets_the_secant_condition_and_keeps_the_rest() {
+        let mut j = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 0.0, 1.0, -1.0, 3.0]);
+        let j0 = j.clone();
+        let dz = DVector::from_column_slice(&[0.5, -0.25]);
+        let dr = DVector::from_column_slice(&[0.1, 0.7, -2.0]);
+        broyden_update(&mut j, &dz, &dr);
+        // The step's change is reproduced exactly ...
+        assert!((&j * &dz - &dr).amax() < 1e-14);
+        // ... and a direction orthogonal to the step is not touched.
+        let across = DVector::from_column_slice(&[0.25, 0.5]);
+        assert!((&j * &across - &j0 * &across).amax() < 1e-14);
     }
 
     #[test]
