@@ -98,13 +98,20 @@ impl InputSignal {
     }
 
     /// The commands at time `t` as the master set them (before clamping):
-    /// value + slope (t - t_ref), V.
+    /// value + slope (t - t_ref), V, saturated at ±f64::MAX. A finite slope
+    /// can be huge (fmi2SetRealInputDerivatives accepts any finite value):
+    /// 1e308 V/s overflows to infinity after 1.8 s, and an infinite command
+    /// would then be refused when the master sets the other input. Far
+    /// outside the amplifiers' ±2.5 V the magnitude does not matter (the
+    /// clamp holds the limit), so saturating keeps the signal finite
+    /// without changing what the plant sees.
     pub fn commanded_at(&self, t: f64) -> [f64; 2] {
         let dt = t - self.t_ref;
         [
             self.value.um + self.slope[0] * dt,
             self.value.ut + self.slope[1] * dt,
         ]
+        .map(|u| u.clamp(-f64::MAX, f64::MAX))
     }
 }
 

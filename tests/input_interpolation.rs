@@ -177,3 +177,37 @@ fn slopes_make_the_sine_error_far_smaller_and_second_order() {
     assert!((0.7..1.4).contains(&held_order), "held order {held_order}");
     assert!((1.7..2.4).contains(&ramp_order), "ramp order {ramp_order}");
 }
+
+/// A finite but huge slope (1e308 V/s on Ut): the ramp leaves the
+/// amplifier's range at once, and value + slope (t - t_ref) exceeds the
+/// largest f64 after 1.8 s. The command must stay at the +2.5 V limit and
+/// setting the other input afterwards must work (found by the hostile-caller
+/// campaign: fmi2SetReal of a finite Um answered "Ut = inf is not a finite
+/// number").
+#[test]
+fn a_huge_slope_holds_the_limit_and_never_overflows_the_command() {
+    let (inputs, orders) = (INPUTS, [1i32]);
+    // SAFETY: the FMI 2.0 calling sequence with valid pointers.
+    unsafe {
+        let c = running_instance("huge slope");
+        let slope = [1e308];
+        assert_eq!(
+            fmi2SetRealInputDerivatives(c, &inputs[1], 1, orders.as_ptr(), slope.as_ptr()),
+            Fmi2Status::Ok
+        );
+        let h = 0.01;
+        for k in 0..300 {
+            assert_eq!(fmi2DoStep(c, k as f64 * h, h, FMI2_TRUE), Fmi2Status::Ok);
+        }
+        let um = [1.0];
+        assert_eq!(fmi2SetReal(c, &inputs[0], 1, um.as_ptr()), Fmi2Status::Ok);
+        let mut u = [0.0; 2];
+        assert_eq!(
+            fmi2GetReal(c, inputs.as_ptr(), 2, u.as_mut_ptr()),
+            Fmi2Status::Ok
+        );
+        assert_eq!(u, [1.0, 2.5], "Um as set, Ut at the amplifier's limit");
+        assert_eq!(fmi2DoStep(c, 3.0, h, FMI2_TRUE), Fmi2Status::Ok);
+        fmi2FreeInstance(c);
+    }
+}
