@@ -353,6 +353,24 @@ pub fn time_tolerance(t: f64) -> f64 {
     1e-9 * t.abs().max(1.0)
 }
 
+/// Refuses an fmi2SetupExperiment whose startTime is not finite or whose
+/// stopTime is not finite or lies before startTime (both models' rule).
+pub fn check_experiment_times(start_time: f64, stop_time: Option<f64>) -> Result<(), FmuError> {
+    if !start_time.is_finite() {
+        return Err(FmuError::InvalidArgument(format!(
+            "startTime {start_time} is not finite"
+        )));
+    }
+    if let Some(stop) = stop_time {
+        if !(stop.is_finite() && stop >= start_time) {
+            return Err(FmuError::InvalidArgument(format!(
+                "stopTime {stop} is refused: it must be finite and >= startTime {start_time}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Refuses an fmi2DoStep(current, h) from the FMU's time `t` whose
 /// communication point is not `t` (within [`time_tolerance`]) or that ends
 /// past the stop time (both models' rule).
@@ -479,18 +497,7 @@ impl Instance {
                 )));
             }
         }
-        if !start_time.is_finite() {
-            return Err(FmuError::InvalidArgument(format!(
-                "startTime {start_time} is not finite"
-            )));
-        }
-        if let Some(stop) = stop_time {
-            if !(stop.is_finite() && stop >= start_time) {
-                return Err(FmuError::InvalidArgument(format!(
-                    "stopTime {stop} is refused: it must be finite and >= startTime {start_time}"
-                )));
-            }
-        }
+        check_experiment_times(start_time, stop_time)?;
         if let Some(t) = tolerance {
             self.settings.tolerance = t;
         }

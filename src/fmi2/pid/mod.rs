@@ -30,7 +30,7 @@ use crate::controller::{Axis, Command};
 use crate::variables::{Causality, Initial, Type, Value, Variability};
 
 use super::error::FmuError;
-use super::instance::{check_step_point, Interface, MachineState};
+use super::instance::{check_experiment_times, check_step_point, Interface, MachineState};
 use super::logging::{Category, Logger};
 use super::model::{Kept, Model};
 use super::types::{Fmi2FmuState, Fmi2Status};
@@ -191,18 +191,7 @@ impl Model for PidInstance {
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Result<Fmi2Status, FmuError> {
-        if !start_time.is_finite() {
-            return Err(FmuError::InvalidArgument(format!(
-                "startTime {start_time} is not finite"
-            )));
-        }
-        if let Some(stop) = stop_time {
-            if !(stop.is_finite() && stop >= start_time) {
-                return Err(FmuError::InvalidArgument(format!(
-                    "stopTime {stop} is refused: it must be finite and >= startTime {start_time}"
-                )));
-            }
-        }
+        check_experiment_times(start_time, stop_time)?;
         self.settings.start_time = start_time;
         self.settings.stop_time = stop_time;
         Ok(Fmi2Status::Ok)
