@@ -17,7 +17,7 @@ if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c 'import fmpy, scipy' 2>/
 fi
 echo "== machine: $(nproc) cores, $(lscpu | sed -n 's/^Model name: *//p')"
 echo "== building target/fmu/TRMS.fmu"
-cargo run --release --quiet -- package
+cargo fmu
 echo "== FMU through the C API"
 cargo bench --quiet --bench fmu
 echo "== scipy and fmpy"

@@ -6,6 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/venv.sh
 ensure_venv
-echo "== building the FMU: cargo run --release -- package"
-cargo run --release -- package
+echo "== building the FMU: cargo fmu"
+cargo fmu
 exec .venv/bin/python scripts/main_job.py "$@"

@@ -6,8 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")"
 source scripts/venv.sh
 
-# The Rust test command, in this one place.
-CARGO_TEST=(cargo test --release)
+# The Rust test command, in this one place: every crate of the workspace,
+# with the two test features that need system packages (installed below).
+CARGO_TEST=(cargo test --release --workspace --features trms-tests/importer,trms-tests/memcheck)
 
 ensure_venv
 
@@ -30,9 +31,9 @@ if [[ ${#missing[@]} -gt 0 ]]; then
     fi
 fi
 
-echo "== building the FMUs: cargo run --release -- package (--ssp: TRMS_PID.fmu, TRMS_closed_loop.ssp)"
-cargo run --release -- package
-cargo run --release -- package --ssp
+echo "== building the FMUs: cargo fmu (--ssp: TRMS_PID.fmu, TRMS_closed_loop.ssp)"
+cargo fmu
+cargo fmu --ssp
 
 failed=()
 echo "== Rust tests: ${CARGO_TEST[*]}"

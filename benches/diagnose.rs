@@ -1,7 +1,7 @@
 //! The speed of `trms diagnose` (issue 5): a 100 s, 100 Hz record of the
 //! worked example's rig (the reaction torque and the pitch damping hidden
 //! from the given configuration; the generator of the scenario tests,
-//! `trms::diagnose::synthetic`), diagnosed against the full library.
+//! `trms_tools::diagnose::synthetic`), diagnosed against the full library.
 //!
 //! `cargo bench --bench diagnose` prints the wall time, the simulations
 //! per round and per candidate, and the result (effects added, RMSE).
@@ -20,14 +20,14 @@
 
 use std::time::Instant;
 
-use trms::diagnose::fit::jacobian_simulation_count;
-use trms::diagnose::record::{simulate, simulation_count};
-use trms::diagnose::synthetic::{
+use trms::plant::Effect;
+use trms_tools::diagnose::fit::jacobian_simulation_count;
+use trms_tools::diagnose::record::{simulate, simulation_count};
+use trms_tools::diagnose::synthetic::{
     given_without, measure, measure_with, true_rig, worked_example, Measurement,
     WORKED_EXAMPLE_SEED,
 };
-use trms::diagnose::{diagnose, Options};
-use trms::plant::Effect;
+use trms_tools::diagnose::{diagnose, Options};
 
 fn main() {
     let duration: f64 = std::env::var("TRMS_BENCH_DURATION")

@@ -1,6 +1,6 @@
 //! The FMU's speed and accuracy through the FMI 2.0 C API.
 //!
-//! `cargo bench --bench fmu` (after `cargo run --release -- package`):
+//! `cargo bench --bench fmu` (after `cargo fmu`):
 //! loads `target/fmu/TRMS.fmu`'s binary with dlopen, as an importer does,
 //! and times 100 s of simulated time per case. Prints the tables and
 //! writes `target/bench/fmu.json` plus the reference trajectories
@@ -157,7 +157,9 @@ fn main() {
         .unwrap_or(5usize);
     let out_dir = std::env::var_os("TRMS_BENCH_OUT")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench"));
+        .unwrap_or_else(|| {
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("target/bench")
+        });
     std::fs::create_dir_all(&out_dir).unwrap();
     let path = fmu_path();
     println!("FMU: {}", path.display());

@@ -2,7 +2,7 @@
 `trms linearize` beside the frequency response measured by simulating the
 FMU (Co-Simulation through fmpy) with small sines around the same point.
 
-Usage (from the project root, after `cargo run --release -- package`):
+Usage (from the project root, after `cargo fmu`):
     .venv/bin/python scripts/bode.py [--um 1.2] [--amplitude 0.05] [--out docs/controller-design]
 
 Writes bode_pitch_Um.png and bode_pitch_Um.csv (frequency, linear and

@@ -7,7 +7,7 @@ linear prediction of them from `trms linearize`.
 
 As a command it writes the README's figure:
 
-    cargo run --release -- package --ssp
+    cargo fmu --ssp
     .venv/bin/python scripts/closed_loop.py --out docs/figures/closed_loop.png
 
 libcosim's fixed-step algorithm (libcosim 0.10, libcosimpy 0.0.6), as the

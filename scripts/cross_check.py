@@ -53,7 +53,7 @@ input at the start of the step it holds over, and its pitch and yaw
 agree with the reference to 1e-6 rad (fmpy 0.3.32 does, to 1.1e-8 rad).
 
 Regenerate with `.venv/bin/python scripts/cross_check.py` after
-`cargo run --release -- package`; `tests/python/test_cross_check.py`
+`cargo fmu`; `tests/python/test_cross_check.py`
 checks that this folder is what the command writes, that the files keep
 the cross-check rules (quoted CSV headers, monotonic time, under 1 MB),
 and that fmpy reproduces the reference.

@@ -106,7 +106,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     fmu = Path(args.fmu)
     if not fmu.is_file():
-        print(f"error: {fmu} not found; build it with `cargo run --release -- package`",
+        print(f"error: {fmu} not found; build it with `cargo fmu`",
               file=sys.stderr)
         return 1
     out = Path(args.out)

@@ -10,16 +10,8 @@
 pub mod bond_graph;
 pub mod config;
 pub mod controller;
-pub mod diagnose;
-pub mod experiment;
 pub mod fmi2;
-pub mod linearize;
-#[path = "../fmu/package.rs"]
-pub mod package;
 pub mod plant;
-pub mod plot;
 pub mod simulation;
 pub mod solver;
-#[path = "../fmu/ssp.rs"]
-pub mod ssp;
 pub mod variables;

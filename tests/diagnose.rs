@@ -20,13 +20,13 @@
 //! with `cargo test --release --test diagnose -- --include-ignored`.
 
 use trms::config::Config;
-use trms::diagnose::synthetic::WORKED_EXAMPLE_SEED;
-use trms::diagnose::synthetic::{
+use trms::plant::Effect;
+use trms_tools::diagnose::synthetic::WORKED_EXAMPLE_SEED;
+use trms_tools::diagnose::synthetic::{
     given_without, measure, measure_with, noise_rms, offset, true_rig, worked_example, Measurement,
     Outside,
 };
-use trms::diagnose::{diagnose, Diagnosis, Options, Record};
-use trms::plant::Effect;
+use trms_tools::diagnose::{diagnose, Diagnosis, Options, Record};
 
 /// Record length, s, at 100 Hz.
 const DURATION: f64 = 40.0;
@@ -431,7 +431,8 @@ fn names_no_effect_for_a_dynamic_outside_the_library() {
 #[ignore]
 fn write_worked_example() {
     let (_, truth, hidden) = worked_example();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/diagnose");
+    let dir =
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("examples/diagnose");
     std::fs::create_dir_all(&dir).unwrap();
     let mut toml = String::from("# The model as it stands: MODEL.md defaults without the reaction torque and the pitch damping.\n[effects]\n");
     for e in hidden {

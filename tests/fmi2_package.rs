@@ -8,9 +8,9 @@
 use std::io::Read;
 
 use trms::config::Config;
-use trms::package::{documentation, package, package_with_library, DEFAULT_OUT};
 use trms::variables::model_description::{guid, model_description_xml};
 use trms::variables::table;
+use trms_package::{documentation, package, package_with_library, DEFAULT_OUT};
 
 fn entry(archive: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Vec<u8> {
     let mut f = archive
@@ -64,7 +64,7 @@ fn archive_holds_description_binary_config_and_documentation() {
 #[test]
 #[ignore = "builds the release library"]
 fn real_fmu_exports_every_function() {
-    let out = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_OUT);
+    let out = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join(DEFAULT_OUT);
     let fmu = package(&Config::default(), &out).unwrap();
     let mut archive = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
     let binary = entry(&mut archive, "binaries/linux64/TRMS.so");
@@ -151,7 +151,7 @@ fn fake_pe(machine: u16) -> Vec<u8> {
 
 #[test]
 fn binary_directories_follow_the_build_target() {
-    use trms::package::{host_platform, platform_of_target};
+    use trms_package::{host_platform, platform_of_target};
     let cases = [
         ("x86_64-unknown-linux-gnu", "linux64", "so", "libtrms.so"),
         ("aarch64-unknown-linux-gnu", "linux64", "so", "libtrms.so"),
@@ -175,7 +175,7 @@ fn binary_directories_follow_the_build_target() {
 
 #[test]
 fn foreign_binaries_are_merged_into_one_fmu_with_the_same_description() {
-    use trms::package::{host_platform, package_with_binaries, AddedBinary};
+    use trms_package::{host_platform, package_with_binaries, AddedBinary};
     let dir = tempfile::tempdir().unwrap();
     let so = dir.path().join("libtrms.so");
     std::fs::write(&so, b"\x7fELF\x02\x01\x01 a linux64 build").unwrap();
@@ -224,7 +224,7 @@ fn foreign_binaries_are_merged_into_one_fmu_with_the_same_description() {
 
 #[test]
 fn a_binary_for_the_wrong_platform_or_twice_is_refused() {
-    use trms::package::{host_platform, package_with_binaries, AddedBinary, PackageError};
+    use trms_package::{host_platform, package_with_binaries, AddedBinary, PackageError};
     let dir = tempfile::tempdir().unwrap();
     let so = dir.path().join("libtrms.so");
     std::fs::write(&so, b"\x7fELF\x02\x01\x01 linux64").unwrap();

@@ -50,7 +50,7 @@ static CAPTURE: Capture = Capture;
 
 fn fmu() -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("trms-fmi-crate-{}", std::process::id()));
-    trms::package::package(&Config::default(), &dir.join("TRMS.fmu")).expect("packaging")
+    trms_package::package(&Config::default(), &dir.join("TRMS.fmu")).expect("packaging")
 }
 
 #[test]

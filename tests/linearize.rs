@@ -7,10 +7,10 @@
 mod reference;
 
 use nalgebra::{DMatrix, DVector};
-use trms::linearize::modes::modes;
-use trms::linearize::{export, linearize, trim, LinearizeError, OperatingPoint, TrimTarget};
 use trms::plant::{index::*, Effect, Effects, Inputs, Parameters, Plant, State, STATES};
 use trms::simulation::Simulation;
+use trms_tools::linearize::modes::modes;
+use trms_tools::linearize::{export, linearize, trim, LinearizeError, OperatingPoint, TrimTarget};
 
 fn plant(effects: Effects) -> Plant {
     Plant::new(Parameters::default(), effects).unwrap()

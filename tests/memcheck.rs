@@ -20,7 +20,8 @@ use trms::variables::model_description::guid;
 
 fn driver(dir: &Path) -> PathBuf {
     let exe = dir.join("driver");
-    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/memcheck/driver.c");
+    let source =
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("tests/memcheck/driver.c");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let status = Command::new(cc)
         .args(["-Wall", "-Wextra", "-Werror", "-O1", "-g", "-o"])
@@ -41,8 +42,8 @@ fn memcheck(
     iterations: u32,
     control: Option<&str>,
 ) -> (i32, String) {
-    let suppressions =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/memcheck/speculated_sincos.supp");
+    let suppressions = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .join("tests/memcheck/speculated_sincos.supp");
     let mut cmd = Command::new("valgrind");
     cmd.args([
         // Invalid reads/writes, uses of uninitialised values and leaks are
@@ -76,7 +77,7 @@ fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_or_unin
         eprintln!("skipped: valgrind missing and TRMS_SKIP_VALGRIND set");
         return;
     }
-    let library = trms::package::library().expect("the release FMU binary");
+    let library = trms_package::library().expect("the release FMU binary");
     let dir = tempfile::tempdir().unwrap();
     let exe = driver(dir.path());
 

@@ -17,7 +17,7 @@ use trms::variables::model_description::{guid, model_description_xml};
 use trms::variables::table;
 
 const COMMITTED: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/.."),
     "/modelDescription/modelDescription.xml"
 );
 

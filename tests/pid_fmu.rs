@@ -11,10 +11,10 @@ use std::io::Read;
 use std::path::Path;
 
 use trms::fmi2::pid::variables::{guid, model_description_xml, table, MODEL_IDENTIFIER};
-use trms::package::{host_platform, package_pid_with_binaries};
+use trms_package::{host_platform, package_pid_with_binaries};
 
 fn committed(name: &str, text: &str) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
         .join("modelDescription")
         .join(name);
     if std::env::var_os("TRMS_BLESS").is_some() {
@@ -33,7 +33,7 @@ fn generated_files_equal_committed() {
     committed("TRMS_PID.xml", &model_description_xml().unwrap());
     committed(
         "SystemStructure.ssd",
-        &trms::ssp::system_structure().unwrap(),
+        &trms_package::ssp::system_structure().unwrap(),
     );
 }
 

@@ -188,12 +188,8 @@ impl Fmu {
     /// Unpacks `fmu` and loads `binaries/linux64/<modelIdentifier>.so`.
     pub fn load(fmu: &Path) -> Fmu {
         let dir = tempfile::tempdir().expect("temp dir");
-        let file = std::fs::File::open(fmu).unwrap_or_else(|e| {
-            panic!(
-                "{}: {e} (build it: cargo run --release -- package)",
-                fmu.display()
-            )
-        });
+        let file = std::fs::File::open(fmu)
+            .unwrap_or_else(|e| panic!("{}: {e} (build it: cargo fmu)", fmu.display()));
         zip::ZipArchive::new(file)
             .expect("FMU is a zip")
             .extract(dir.path())
@@ -585,7 +581,9 @@ pub fn max_error(traj: &[[f64; 2]], h: f64, reference: &[[f64; 2]]) -> f64 {
 pub fn fmu_path() -> PathBuf {
     std::env::var_os("TRMS_FMU")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fmu/TRMS.fmu"))
+        .unwrap_or_else(|| {
+            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("target/fmu/TRMS.fmu")
+        })
 }
 
 /// The reference of a case: the full plant by Rodas4 at rtol 1e-12 between
@@ -632,7 +630,7 @@ pub fn max_error_until(traj: &[[f64; 2]], reference: &[[f64; 2]], h: f64, until:
 /// packages it like TRMS.fmu (modelDescription.xml and
 /// binaries/linux64/TRMS_RK4.so in a zip) at `dir`/TRMS_RK4.fmu.
 pub fn build_peer(dir: &Path) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/peer");
+    let src = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("benches/peer");
     let build = tempfile::tempdir().expect("temp dir");
     let so = build.path().join("TRMS_RK4.so");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());

@@ -1,5 +1,5 @@
 """Fixtures of the Python tests. Nothing is built here: test.sh builds the
-FMU (`cargo run --release -- package`) before pytest runs; a missing FMU
+FMU (`cargo fmu`) before pytest runs; a missing FMU
 or reference binary is a failure, not a skip."""
 
 import shutil
@@ -18,7 +18,7 @@ from helpers import FMU_PATH, TRMS_BIN  # noqa: E402
 def fmu_path():
     if not FMU_PATH.is_file():
         pytest.fail(f"{FMU_PATH} does not exist: build it with "
-                    "`cargo run --release -- package` (./test.sh does this first)",
+                    "`cargo fmu` (./test.sh does this first)",
                     pytrace=False)
     return FMU_PATH
 

@@ -54,7 +54,7 @@ MARGIN = 0.10
 def built():
     for p in (cl.SSP_PATH, cl.TRMS_FMU, cl.PID_FMU):
         if not p.is_file():
-            pytest.fail(f"{p} is missing: `cargo run --release -- package --ssp` "
+            pytest.fail(f"{p} is missing: `cargo fmu --ssp` "
                         "(./test.sh does it)", pytrace=False)
     return cl.SSP_PATH
 

@@ -24,7 +24,7 @@ H = 0.01
 @pytest.fixture(scope="module")
 def pid_md():
     if not cl.PID_FMU.is_file():
-        pytest.fail(f"{cl.PID_FMU} is missing: `cargo run --release -- package --pid`",
+        pytest.fail(f"{cl.PID_FMU} is missing: `cargo fmu --pid`",
                     pytrace=False)
     return read_model_description(str(cl.PID_FMU))
 

@@ -5,7 +5,7 @@
 //! and XML start values agree) and `documentation/index.html`.
 //! `TRMS_PID.fmu` ([`package_pid_for`]): the same cdylib as
 //! `binaries/<platform>/TRMS_PID.<ext>` with the PID model's description
-//! ([`crate::fmi2::pid`]; the binary chooses the model by the GUID).
+//! ([`trms::fmi2::pid`]; the binary chooses the model by the GUID).
 //!
 //! The binary's directory is named from the build target (linux64,
 //! win64, darwin64; `.so`, `.dll`, `.dylib`), and binaries built on other
@@ -16,25 +16,26 @@
 //! for `--target`), where `<target>` is
 //! `$CARGO_TARGET_DIR` if set, else the cargo target directory that holds
 //! the running executable (the ancestor with cargo's `CACHEDIR.TAG`), else
-//! `target/` of this crate. If it is missing or older than the sources
-//! (`src/`, `fmu/`, `Cargo.toml`, `Cargo.lock`), it is built with
-//! `cargo build --release --lib` first.
+//! `target/` of the workspace. This library never builds it: the
+//! `trms-package` binary (`cargo fmu`) runs `cargo build --release -p trms`
+//! first, and the functions here take the library that build left.
+
+pub mod ssp;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
 
 use quick_xml::escape::escape;
 use thiserror::Error;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 
-use crate::config::Config;
-use crate::fmi2::pid::variables::MODEL_IDENTIFIER as PID_IDENTIFIER;
-use crate::plant::Effect;
-use crate::variables::model_description::DescriptionError;
-use crate::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
-use crate::variables::{table, Defaults, Value};
+use trms::config::Config;
+use trms::fmi2::pid::variables::MODEL_IDENTIFIER as PID_IDENTIFIER;
+use trms::plant::Effect;
+use trms::variables::model_description::DescriptionError;
+use trms::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
+use trms::variables::{table, Defaults, Value};
 
 /// The default output path, relative to the crate.
 pub const DEFAULT_OUT: &str = "target/fmu/TRMS.fmu";
@@ -275,43 +276,18 @@ pub fn target_dir() -> PathBuf {
             return dir.to_path_buf();
         }
     }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("target")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../target")
 }
 
-fn modified(path: &Path) -> Option<SystemTime> {
-    std::fs::metadata(path).and_then(|m| m.modified()).ok()
-}
-
-/// The newest modification time of the crate's sources, if they exist.
-fn sources_modified() -> Option<SystemTime> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut newest = None;
-    let mut pending: Vec<PathBuf> = vec![
-        root.join("src"),
-        root.join("fmu"),
-        root.join("Cargo.toml"),
-        root.join("Cargo.lock"),
-    ];
-    while let Some(p) = pending.pop() {
-        if p.is_dir() {
-            if let Ok(entries) = std::fs::read_dir(&p) {
-                pending.extend(entries.filter_map(|e| e.ok().map(|e| e.path())));
-            }
-        } else if let Some(t) = modified(&p) {
-            newest = newest.max(Some(t));
-        }
-    }
-    newest
-}
-
-/// The release cdylib of the running build's target, built first if
-/// missing or stale.
+/// The release cdylib of the running build's target (built by
+/// `cargo build --release -p trms`).
 pub fn library() -> Result<PathBuf, PackageError> {
     library_for(None).map(|(_, lib)| lib)
 }
 
 /// The release cdylib for `target` (a Rust target triple; None: the
-/// default target), built first if missing or stale, with its platform.
+/// default target), with its platform; an error that says how to build
+/// it if it is missing.
 /// A cross build needs that target's standard library and linker
 /// (`rustup target add`); the README says how to build on the machine.
 pub fn library_for(target: Option<&str>) -> Result<(Platform, PathBuf), PackageError> {
@@ -325,43 +301,18 @@ pub fn library_for(target: Option<&str>) -> Result<(Platform, PathBuf), PackageE
         None => root.join("release"),
     };
     let lib = dir.join(platform.cargo_file);
-    let stale = match (modified(&lib), sources_modified()) {
-        (None, _) => true,
-        (Some(built), Some(sources)) => built < sources,
-        (Some(_), None) => false,
-    };
-    if stale {
-        let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let mut command = std::process::Command::new(cargo);
-        command
-            .args(["build", "--release", "--lib", "--manifest-path"])
-            .arg(&manifest)
-            .env("CARGO_TARGET_DIR", &root);
-        if let Some(t) = target {
-            command.args(["--target", t]);
-        }
-        let status = command
-            .status()
-            .map_err(|e| PackageError::Library(format!("running cargo: {e}")))?;
-        if !status.success() {
-            return Err(PackageError::Library(format!(
-                "cargo build --release --lib{} failed ({status})",
-                target.map(|t| format!(" --target {t}")).unwrap_or_default()
-            )));
-        }
-    }
     if !lib.is_file() {
         return Err(PackageError::Library(format!(
-            "{} not found",
-            lib.display()
+            "{} not found (build it: cargo build --release -p trms{})",
+            lib.display(),
+            target.map(|t| format!(" --target {t}")).unwrap_or_default()
         )));
     }
     Ok((platform, lib))
 }
 
-/// Packages the FMU for `config` at `out` (the release library located,
-/// or built, as the module documentation says).
+/// Packages the FMU for `config` at `out` (the release library located
+/// as the module documentation says).
 pub fn package(config: &Config, out: &Path) -> Result<PathBuf, PackageError> {
     package_for(config, None, &[], out)
 }
@@ -486,7 +437,7 @@ pub fn package_pid_with_binaries(
     out: &Path,
 ) -> Result<PathBuf, PackageError> {
     let binaries = binaries(platform, library, added)?;
-    let xml = crate::fmi2::pid::variables::model_description_xml()?;
+    let xml = trms::fmi2::pid::variables::model_description_xml()?;
     let html = pid_documentation();
     let mut entries = fmu_entries(PID_IDENTIFIER, &xml, &binaries);
     entries.push(("documentation/index.html".into(), html.as_bytes()));
@@ -495,7 +446,7 @@ pub fn package_pid_with_binaries(
 
 /// The PID FMU's documentation page: the law and the variable table.
 pub fn pid_documentation() -> String {
-    use crate::fmi2::pid::variables::{table, Tuning};
+    use trms::fmi2::pid::variables::{table, Tuning};
     let tuning = Tuning::default();
     let mut vars = String::from(
         "<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n",
@@ -526,7 +477,7 @@ Connect <code>Um</code>, <code>Ut</code> to TRMS.fmu's inputs and TRMS's <code>p
 to the inputs of the same names; <code>TRMS_closed_loop.ssp</code> does that.</p>\n\
 <h2>Variables</h2>\n{vars}\n</body></html>\n",
         version = env!("CARGO_PKG_VERSION"),
-        guid = crate::fmi2::pid::variables::guid(),
+        guid = trms::fmi2::pid::variables::guid(),
     )
 }
 
@@ -567,7 +518,7 @@ pub fn documentation(config: &Config) -> String {
         ));
     }
     vars.push_str("</table>");
-    include_str!("index.html")
+    include_str!("../index.html")
         .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
         .replace("{{GUID}}", &guid())
         .replace("{{EFFECTS}}", &effects)

@@ -21,8 +21,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::config::{Config, Uncertainty};
-use crate::plant::Effect;
+use trms::config::{Config, Uncertainty};
+use trms::plant::Effect;
 
 use super::fit::{covariance, jacobian, Fit, FitSpec, Prior};
 use super::record::Record;

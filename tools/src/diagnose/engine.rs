@@ -7,8 +7,8 @@
 
 use rayon::prelude::*;
 
-use crate::config::{Config, Uncertainty};
-use crate::plant::Effect;
+use trms::config::{Config, Uncertainty};
+use trms::plant::Effect;
 
 use super::accept::{self, CrossValidation};
 use super::clues::{self, Clues};
@@ -445,7 +445,7 @@ fn start_near_absence(config: &mut Config, effect: Effect) {
         | Effect::PitchCoulombFriction
         | Effect::YawCoulombFriction => {
             for name in effect.parameters() {
-                if let Some(spec) = crate::plant::Parameters::spec(name) {
+                if let Some(spec) = trms::plant::Parameters::spec(name) {
                     (spec.set)(p, spec.default / 100.0);
                 }
             }

@@ -1,7 +1,7 @@
 //! The diagnosis written out: `report.json` (machine-readable), `report.md`
 //! (for people), `calibrated.toml` (the configuration with the effects
 //! added and the parameters fitted, for `trms simulate --config` and
-//! `trms package`), and PNG figures.
+//! `cargo fmu`), and PNG figures.
 
 use std::path::{Path, PathBuf};
 
@@ -539,7 +539,7 @@ pub fn write_report(
     text("report.md", report_markdown(d, record, source))?;
     // The calibrated file carries the posterior uncertainties (relative),
     // a prior for the next record of the same rig.
-    let mut posterior = crate::config::Uncertainty::default();
+    let mut posterior = trms::config::Uncertainty::default();
     for p in &d.parameters {
         let relative = (p.std / p.value.abs()).min(p.prior_sigma);
         if relative.is_finite() && relative > 0.0 {

@@ -9,10 +9,10 @@
 //! ([`Outside`]). Not part of the tool: kept here so the test and the
 //! benchmark share one generator.
 
-use crate::config::Config;
-use crate::plant::interface::COMMAND_LIMIT;
-use crate::plant::Effect;
-use crate::simulation::Simulation;
+use trms::config::Config;
+use trms::plant::interface::COMMAND_LIMIT;
+use trms::plant::Effect;
+use trms::simulation::Simulation;
 
 use super::record::{simulate, Record};
 

@@ -9,9 +9,9 @@ use std::path::Path;
 
 use thiserror::Error;
 
-use crate::bond_graph::trms::FullSimulation;
-use crate::plant::Outputs;
-use crate::simulation::{Simulation, SimulationError};
+use trms::bond_graph::trms::FullSimulation;
+use trms::plant::Outputs;
+use trms::simulation::{Simulation, SimulationError};
 
 /// Errors of experiments: bad input files, failed runs, failed writes.
 #[derive(Error, Debug)]
@@ -227,7 +227,7 @@ pub const CSV_HEADER: &str = "time,Um,Ut,pitch,yaw,pitch_rate,yaw_rate,omega_mai
 pub const MAX_SAMPLES: usize = 10_000_000;
 
 /// What [`run`] drives: the reduced model's [`Simulation`] or the full
-/// bond-graph TRMS ([`crate::bond_graph::trms::FullSimulation`]).
+/// bond-graph TRMS ([`trms::bond_graph::trms::FullSimulation`]).
 pub trait Simulator {
     /// Time, s.
     fn time(&self) -> f64;

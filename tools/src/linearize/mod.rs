@@ -16,12 +16,12 @@ pub mod modes;
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
-use crate::plant::interface::COMMAND_LIMIT;
-use crate::plant::{
+use trms::plant::interface::COMMAND_LIMIT;
+use trms::plant::{
     check_state, index::*, Effect, Inputs, Parameters, Plant, PlantError, State, OUTPUTS,
     OUTPUT_NAMES, STATES,
 };
-use crate::variables::{state_name, INPUT_NAMES};
+use trms::variables::{state_name, INPUT_NAMES};
 
 /// The largest state rate a trimmed point may leave (every component of
 /// dx/dt, in SI units per second).

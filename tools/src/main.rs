@@ -9,12 +9,14 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use trms::bond_graph::trms::{FullSimulation, FullTrms, PadValues};
 use trms::config::Config;
-use trms::experiment::{self, InputSignal, Motor, Sample};
-use trms::plot::{Figure, Panel, Series};
 use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
+use trms_tools::experiment::{self, InputSignal, Motor, Sample};
+use trms_tools::plot::{Figure, Panel, Series};
 
 /// The twin-rotor MIMO system (Feedback Instruments 33-220) plant model:
-/// simulate it, package it as an FMI 2.0 Co-Simulation FMU.
+/// simulate it, compare it with measured records and calibrate it, trim
+/// and linearize it, draw its bond graph. (The FMUs are built by the
+/// packaging binary, `cargo fmu`.)
 #[derive(Parser)]
 #[command(name = "trms", version, about, long_about = None)]
 struct Cli {
@@ -26,8 +28,6 @@ struct Cli {
 enum Command {
     /// Simulate a step, a sine or a CSV input table; write CSV and a PNG plot.
     Simulate(SimulateArgs),
-    /// Build the FMI 2.0 Co-Simulation FMU (builds the binary first if needed).
-    Package(PackageArgs),
     /// Compare the model with a measured record, name and add the missing effects.
     Diagnose(DiagnoseArgs),
     /// The steady state and commands that hold a pitch and yaw (or where given commands settle).
@@ -62,34 +62,6 @@ enum ModelChoice {
     Reduced,
     /// The seed's full bond graph: rigid bodies joined by stiff pads (61 states).
     Full,
-}
-
-#[derive(Args)]
-struct PackageArgs {
-    /// Model configuration baked into the FMU: its values become the
-    /// parameters' start values and the binary's defaults.
-    #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
-    /// Where to write the FMU [default: target/fmu/TRMS.fmu, with --pid
-    /// target/fmu/TRMS_PID.fmu, with --ssp target/fmu/TRMS_closed_loop.ssp].
-    #[arg(long, value_name = "PATH")]
-    out: Option<PathBuf>,
-    /// Package the PID controller, TRMS_PID.fmu (the same binary, its own
-    /// model description; the seed paper's Table 2 gains as start values).
-    #[arg(long, conflicts_with_all = ["config", "ssp"])]
-    pid: bool,
-    /// Package the closed loop, TRMS_closed_loop.ssp (SSP 1.0): TRMS.fmu and
-    /// TRMS_PID.fmu, both also written beside it, and SystemStructure.ssd.
-    #[arg(long)]
-    ssp: bool,
-    /// Build the binary for this Rust target triple (default: this
-    /// machine's); its FMI platform directory follows (linux64, win64, darwin64).
-    #[arg(long, value_name = "TRIPLE")]
-    target: Option<String>,
-    /// Also ship a binary built on another machine, e.g. win64=trms.dll
-    /// (checked to be a library of that platform). Repeatable.
-    #[arg(long, value_name = "PLATFORM=PATH")]
-    add_binary: Vec<trms::package::AddedBinary>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -154,7 +126,6 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate(&args),
-        Command::Package(args) => package(&args),
         Command::Diagnose(args) => diagnose(&args),
         Command::Trim(args) => trim(&args),
         Command::Linearize(args) => linearize(&args),
@@ -311,33 +282,6 @@ fn graph(args: &GraphArgs) -> Result<(), String> {
     }
 }
 
-fn package(args: &PackageArgs) -> Result<(), String> {
-    use trms::package::{package_for, package_pid_for, DEFAULT_OUT, DEFAULT_PID_OUT};
-    let (target, added) = (args.target.as_deref(), &args.add_binary[..]);
-    let e = |e: trms::package::PackageError| e.to_string();
-    let default = |p: &str| args.out.clone().unwrap_or_else(|| PathBuf::from(p));
-    if args.pid {
-        let path = package_pid_for(target, added, &default(DEFAULT_PID_OUT)).map_err(e)?;
-        eprintln!("wrote {}", path.display());
-        return Ok(());
-    }
-    let config = load_config(args.config.as_deref())?;
-    if !args.ssp {
-        let path = package_for(&config, target, added, &default(DEFAULT_OUT)).map_err(e)?;
-        eprintln!("wrote {}", path.display());
-        return Ok(());
-    }
-    let out = default(trms::ssp::DEFAULT_SSP_OUT);
-    let dir = out.parent().unwrap_or(Path::new("."));
-    let trms_fmu = package_for(&config, target, added, &dir.join("TRMS.fmu")).map_err(e)?;
-    let pid_fmu = package_pid_for(target, added, &dir.join("TRMS_PID.fmu")).map_err(e)?;
-    let path = trms::ssp::write_ssp(&trms_fmu, &pid_fmu, &out).map_err(e)?;
-    for p in [&trms_fmu, &pid_fmu, &path] {
-        eprintln!("wrote {}", p.display());
-    }
-    Ok(())
-}
-
 fn describe(signal: &InputSignal) -> String {
     let motor = |m: &Motor| match m {
         Motor::Main => "Um",
@@ -408,7 +352,7 @@ struct DiagnoseArgs {
 }
 
 fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
-    use trms::diagnose::{self, report, Options, Record};
+    use trms_tools::diagnose::{self, report, Options, Record};
     // The configuration's [uncertainty] table is the diagnosis' prior.
     let (config, uncertainty) = match args.config.as_deref() {
         Some(p) => Config::load_with_uncertainty(p).map_err(|e| e.to_string())?,
@@ -429,7 +373,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
         report::write_report(&args.out, &d, &record, &source).map_err(|e| e.to_string())?;
     let mut written = written;
     if args.fmu {
-        let fmu = trms::package::package(&d.last.config, &args.out.join("TRMS.fmu"))
+        let fmu = trms_package::package(&d.last.config, &args.out.join("TRMS.fmu"))
             .map_err(|e| format!("--fmu: {e}"))?;
         written.push(fmu);
     }
@@ -498,9 +442,9 @@ struct LinearizeArgs {
 /// angles, a trim by commands, or the rest state.
 fn operating_point(
     args: &PointArgs,
-) -> Result<(trms::plant::Plant, trms::linearize::OperatingPoint), String> {
-    use trms::linearize::{trim, OperatingPoint, TrimTarget};
+) -> Result<(trms::plant::Plant, trms_tools::linearize::OperatingPoint), String> {
     use trms::plant::{Inputs, State, STATES};
+    use trms_tools::linearize::{trim, OperatingPoint, TrimTarget};
     let config = load_config(args.config.as_deref())?;
     let plant = config.plant().map_err(|e| e.to_string())?;
     let commands = Inputs {
@@ -584,7 +528,7 @@ fn emit(text: &str) -> Result<(), String> {
 }
 
 fn linearize(args: &LinearizeArgs) -> Result<(), String> {
-    use trms::linearize::{export, linearize, modes::modes};
+    use trms_tools::linearize::{export, linearize, modes::modes};
     let (plant, point) = operating_point(&args.point)?;
     let model = linearize(&plant, &point).map_err(|e| e.to_string())?;
     let modes = modes(&model);

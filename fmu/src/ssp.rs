@@ -20,9 +20,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::package::{write_archive, PackageError};
-use crate::variables::model_description::{real, Xml, DEFAULT_EXPERIMENT};
-use crate::variables::units::base_unit;
+use crate::{write_archive, PackageError};
+use trms::variables::model_description::{real, Xml, DEFAULT_EXPERIMENT};
+use trms::variables::units::base_unit;
 
 /// The default output path, relative to the crate.
 pub const DEFAULT_SSP_OUT: &str = "target/fmu/TRMS_closed_loop.ssp";
@@ -155,8 +155,8 @@ pub fn system_structure() -> Result<String, PackageError> {
 }
 
 /// Writes the SSP at `out` with the FMUs at `trms` and `pid` (as packaged
-/// by [`crate::package::package_for`] and
-/// [`crate::package::package_pid_for`]).
+/// by [`crate::package_for`] and
+/// [`crate::package_pid_for`]).
 pub fn write_ssp(trms: &Path, pid: &Path, out: &Path) -> Result<PathBuf, PackageError> {
     let read = |p: &Path| {
         std::fs::read(p).map_err(|source| PackageError::Io {

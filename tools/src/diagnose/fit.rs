@@ -15,9 +15,9 @@ use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationRe
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 
-use crate::config::Config;
-use crate::plant::parameters::Bound;
-use crate::plant::Parameters;
+use trms::config::Config;
+use trms::plant::parameters::Bound;
+use trms::plant::Parameters;
 
 use super::record::{simulate, simulate_within, Record, Trajectory};
 use super::stats;

@@ -17,7 +17,7 @@
 
 use super::record::Record;
 use super::stats;
-use crate::plant::Outputs;
+use trms::plant::Outputs;
 
 /// A hint is written for an input correlation beyond this many 95 %
 /// bands (4: the family-wise band of 200 lags is about 1.9 bands; 4 bands
@@ -364,9 +364,9 @@ mod tests {
     }
 
     fn outputs(n: usize) -> Vec<Outputs> {
-        let p = crate::config::Config::default().plant().unwrap();
+        let p = trms::config::Config::default().plant().unwrap();
         let x = p.rest_state();
-        let o = p.outputs(&x, &crate::plant::Inputs::default());
+        let o = p.outputs(&x, &trms::plant::Inputs::default());
         vec![o; n]
     }
 

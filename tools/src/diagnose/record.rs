@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use crate::config::Config;
 use crate::experiment::read_columns;
-use crate::plant::Outputs;
-use crate::simulation::Simulation;
+use trms::config::Config;
+use trms::plant::Outputs;
+use trms::simulation::Simulation;
 
 use super::DiagnoseError;
 

@@ -234,7 +234,10 @@ fn graph_prints_dot_with_strokes_and_file_errors_name_the_line() {
         "graph",
         "--dot",
         "--file",
-        "examples/bond_graphs/dc_motor.toml",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../examples/bond_graphs/dc_motor.toml"
+        ),
     ]);
     assert!(
         out.status.success(),

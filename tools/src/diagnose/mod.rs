@@ -15,10 +15,10 @@ pub mod synthetic;
 
 use thiserror::Error;
 
-use crate::config::ConfigError;
 use crate::experiment::ExperimentError;
-use crate::plant::PlantError;
-use crate::simulation::SimulationError;
+use trms::config::ConfigError;
+use trms::plant::PlantError;
+use trms::simulation::SimulationError;
 
 pub use engine::{diagnose, Diagnosis, Options};
 pub use record::{simulate, Record, Trajectory};
