@@ -4,10 +4,20 @@
 # equations, fmpy's simulate_fmu), prints every table and writes
 # target/bench/{fmu.json,summary.md}. See docs/benchmarks.md.
 #
+# `./bench.sh budget` runs only the instruction budgets instead
+# (benches/budget/run.sh: callgrind counts per communication step, exit 1
+# when a count exceeds its budget in benches/budget/budgets.txt).
+#
 # Environment: TRMS_BENCH_REPS (repetitions per timing, the minimum is
 # reported), PYTHON (interpreter for .venv, default python3).
 set -euo pipefail
 cd "$(dirname "$0")"
+if [[ ${1:-} == budget ]]; then
+    echo "== building target/fmu/TRMS.fmu"
+    cargo fmu
+    echo "== instruction budgets (callgrind)"
+    exec benches/budget/run.sh
+fi
 venv=.venv
 req=scripts/bench/requirements.txt
 if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c 'import fmpy, scipy' 2>/dev/null; then
