@@ -591,12 +591,8 @@ impl Simulation {
 /// The exponential split's settings: the integrator's, with steps of at
 /// most [`MAX_SPLIT_STEP`].
 fn split_settings(settings: SolverSettings<STATES>) -> SolverSettings<STATES> {
-    let cap = std::env::var("TRMS_CAP")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(MAX_SPLIT_STEP);
     SolverSettings {
-        max_step: cap,
+        max_step: MAX_SPLIT_STEP,
         ..settings
     }
 }

@@ -14,6 +14,7 @@
 
 use trms::controller::{Axis, Gains, LIMIT};
 use trms::plant::{Inputs, Plant, State, STATES};
+use trms::simulation::InputSignal;
 use trms::solver::{OdeSystem, Rosenbrock, SolverSettings};
 
 /// The benchmark's derivative filter time constant, s.
@@ -68,27 +69,19 @@ impl Controller {
     }
 }
 
-/// The plant with inputs `u0 + slope (t - t0)` over one step.
+/// The plant with inputs `u0 + slope (t - t0)` over one step, clamped
+/// (the library's [`InputSignal`]).
 struct Ramp<'a> {
     plant: &'a Plant,
-    u0: [f64; 2],
-    slope: [f64; 2],
-    t0: f64,
-}
-
-impl Ramp<'_> {
-    fn u(&self, t: f64) -> Inputs {
-        let c = |k: usize| (self.u0[k] + self.slope[k] * (t - self.t0)).clamp(-2.5, 2.5);
-        Inputs { um: c(0), ut: c(1) }
-    }
+    input: InputSignal,
 }
 
 impl OdeSystem<STATES> for Ramp<'_> {
     fn rhs(&self, t: f64, x: &State) -> State {
-        self.plant.derivatives(x, &self.u(t))
+        self.plant.derivatives(x, &self.input.at(t))
     }
     fn jacobian(&self, t: f64, x: &State, _: &State) -> nalgebra::SMatrix<f64, STATES, STATES> {
-        self.plant.jacobian(x, &self.u(t))
+        self.plant.jacobian(x, &self.input.at(t))
     }
 }
 
@@ -127,9 +120,11 @@ impl Reference {
     pub fn step(&mut self, t: f64, h: f64, u: [f64; 2], slope: [f64; 2]) {
         let ode = Ramp {
             plant: &self.plant,
-            u0: u,
-            slope,
-            t0: t,
+            input: InputSignal {
+                value: Inputs { um: u[0], ut: u[1] },
+                slope,
+                t_ref: t,
+            },
         };
         self.solver.restart();
         self.solver.integrate(&ode, t, &mut self.x, t + h).unwrap();

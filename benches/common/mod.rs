@@ -455,12 +455,8 @@ impl Drop for Fmu {
 /// The unclamped commands at the simulation's time and their slopes (what
 /// the FMI layer reads before changing one input).
 fn current_signal(sim: &Simulation) -> ([f64; 2], [f64; 2]) {
-    let s = *sim.input_signal();
-    let dt = sim.time() - s.t_ref;
-    (
-        [s.value.um + s.slope[0] * dt, s.value.ut + s.slope[1] * dt],
-        s.slope,
-    )
+    let s = sim.input_signal();
+    (s.commanded_at(sim.time()), s.slope)
 }
 
 /// The same case run in-process through `Simulation`, making exactly the

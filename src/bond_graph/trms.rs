@@ -32,7 +32,10 @@ use super::ode::GraphOde;
 use super::BondGraphError;
 use crate::plant::interface::{clamp_command, InterfaceGain};
 use crate::plant::{Effect, Effects, Parameters};
-use crate::solver::{IntegratorMemory, Rosenbrock, SolverError, SolverSettings, Statistics};
+use crate::simulation::MAX_LOOKAHEAD_STEP;
+use crate::solver::{
+    DenseStep, IntegratorMemory, Rosenbrock, SolverError, SolverSettings, Statistics,
+};
 
 /// Number of states of the full TRMS: four rigid bodies of nine (three
 /// momenta, three angular momenta, three Euler angles), 13 translational
@@ -477,6 +480,13 @@ impl FullTrms {
         self.state_at_rest((-g1).atan2(g2), 0.0)
     }
 
+    /// Pitch and yaw at state `x`, rad: read off the beam's Euler angles
+    /// (no evaluation of the graph), the same values as
+    /// [`FullTrms::outputs`]' `pitch` and `yaw`.
+    pub fn angles(&self, x: &FullState) -> [f64; 2] {
+        [-x[self.pitch], x[self.yaw]]
+    }
+
     /// The outputs at state `x` and clamped commands `u`.
     pub fn outputs(&self, x: &FullState, u: [f64; 2], ws: &mut Workspace) -> FullOutputs {
         self.eq.evaluate(x.as_slice(), &u, ws);
@@ -551,6 +561,16 @@ pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 
 /// The full model advanced by Rodas4 with inputs held between calls (the
 /// co-simulation contract of the FMU).
+///
+/// As the reduced model's [`crate::simulation::Simulation`]: while the
+/// inputs change from one call to the next, every call lands exactly on
+/// its end; once they have been held over a whole call, the integrator
+/// steps past the communication points (steps of at most
+/// [`MAX_LOOKAHEAD_STEP`]) and the state in between is Rodas4's
+/// continuous extension of order 3 ([`DenseStep`]), so a held input costs
+/// an internal step per 0.1 s at most instead of one per communication
+/// step. An input change inside such a step re-lands exactly from the
+/// step's start with the old inputs (see [`FullSimulation::set_inputs`]).
 pub struct FullSimulation {
     model: FullTrms,
     solver: Rosenbrock<FULL_STATES>,
@@ -558,6 +578,22 @@ pub struct FullSimulation {
     t: f64,
     u: [f64; 2],
     ws: Workspace,
+    /// The last internal step, when it reaches past `t` (inputs held).
+    ahead: Option<DenseStep<FULL_STATES>>,
+    /// The inputs changed since the last step: the next one lands exactly.
+    input_changed: bool,
+}
+
+/// What a [`FullSimulation`] holds beyond its time, state and inputs: the
+/// internal step past the current time and whether the inputs changed
+/// since the last step (saved in FMU states, so that a restored run
+/// continues bit for bit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookahead {
+    /// The internal step reaching past the current time, if any.
+    pub ahead: Option<DenseStep<FULL_STATES>>,
+    /// Whether the inputs changed since the last step.
+    pub input_changed: bool,
 }
 
 impl FullSimulation {
@@ -583,6 +619,8 @@ impl FullSimulation {
             t: t0,
             u: [0.0; 2],
             ws,
+            ahead: None,
+            input_changed: true,
         })
     }
 
@@ -610,23 +648,97 @@ impl FullSimulation {
     /// (2.01 steps per step instead of 1.02 on the benchmark's sines) for
     /// no accuracy: both stay within 1e-8 rad of an rtol 1e-10 reference
     /// (`cargo bench --bench bond_graph`).
+    ///
+    /// A change while an internal step reaches past now (inputs held
+    /// before) drops that step and recomputes the state now by an exact
+    /// landing from the step's start with the old inputs, so that the new
+    /// inputs start from an error-controlled step end, not from the
+    /// interpolant (should that landing fail, the interpolant is kept: it
+    /// is within the tolerance too).
     pub fn set_inputs(&mut self, um: f64, ut: f64) -> bool {
         let (a, ca) = clamp_command(um);
         let (b, cb) = clamp_command(ut);
+        if [a, b] != self.u {
+            if let Some(ahead) = self.ahead.take() {
+                if ahead.t0 < self.t && self.t < ahead.t1 {
+                    let mut x = ahead.x0;
+                    if self.integrate_exact(ahead.t0, &mut x, self.t).is_ok() {
+                        self.x = x;
+                    }
+                }
+            }
+            self.input_changed = true;
+        }
         self.u = [a, b];
         ca || cb
     }
 
-    /// Advances by `h` with the inputs held.
-    pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
+    /// Rodas4 with the inputs held from `(t0, x)` exactly to `t_end`.
+    fn integrate_exact(
+        &mut self,
+        t0: f64,
+        x: &mut FullState,
+        t_end: f64,
+    ) -> Result<Statistics, SolverError> {
         let u = self.u;
         let ode = GraphOde::<FULL_STATES>::new(&self.model.eq, &u, std::mem::take(&mut self.ws));
-        let t_end = self.t + h;
-        let r = self.solver.integrate(&ode, self.t, &mut self.x, t_end);
+        let r = self.solver.integrate(&ode, t0, x, t_end);
         self.ws = ode.into_workspace();
-        r?;
+        r
+    }
+
+    /// Advances by `h` with the inputs held (see [`FullSimulation`] for
+    /// when the integrator steps past `t + h`); on error nothing changed.
+    pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
+        let t_end = self.t + h;
+        if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
+            self.x = ahead.at(t_end);
+        } else if !self.input_changed {
+            let (t_from, x_from) = self
+                .ahead
+                .as_ref()
+                .map_or((self.t, self.x), |a| (a.t1, a.x1));
+            let u = self.u;
+            let ode =
+                GraphOde::<FULL_STATES>::new(&self.model.eq, &u, std::mem::take(&mut self.ws));
+            let r = self
+                .solver
+                .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP);
+            self.ws = ode.into_workspace();
+            let (ahead, _) = r?;
+            self.x = ahead.at(t_end);
+            self.ahead = Some(ahead);
+        } else {
+            let mut x = self.x;
+            self.integrate_exact(self.t, &mut x, t_end)?;
+            self.x = x;
+            self.ahead = None;
+        }
         self.t = t_end;
+        self.input_changed = false;
         Ok(self.solver.statistics())
+    }
+
+    /// The internal step past now and the input-change flag (FMU states).
+    pub fn lookahead(&self) -> Lookahead {
+        Lookahead {
+            ahead: self.ahead,
+            input_changed: self.input_changed,
+        }
+    }
+
+    /// Restores [`FullSimulation::lookahead`] (after the state, time,
+    /// inputs and memory); refused unless its step is finite and contains
+    /// the current time.
+    pub fn set_lookahead(&mut self, lookahead: Lookahead) -> Result<(), &'static str> {
+        if let Some(a) = &lookahead.ahead {
+            if !(a.is_valid() && a.t0 <= self.t && self.t <= a.t1) {
+                return Err("its internal step past the current time is not finite or does not contain that time");
+            }
+        }
+        self.ahead = lookahead.ahead;
+        self.input_changed = lookahead.input_changed;
+        Ok(())
     }
 
     /// Advances to `t_end` (no-op if already there) with the inputs held.

@@ -9,7 +9,7 @@
 //! `FullRun::restore`, which reproduce the trajectory to the last bit, or
 //! the ME plant from the settings.
 //!
-//! Byte format, version 5: the envelope of [`super::bytes`] (magic
+//! Byte format, version 6: the envelope of [`super::bytes`] (magic
 //! `TRMSFMU\0`, version, GUID, length, FNV-1a checksum) around the payload
 //! of [`Saved::write`], every number little-endian.
 
@@ -23,13 +23,13 @@ use super::bytes::{seal, unseal, Reader, Writer};
 use super::full_model::{FullRun, FullSnapshot};
 use super::instance::{Interface, MachineState, Settings};
 use super::model_exchange::Continuous;
-use crate::bond_graph::trms::{FullState, FULL_STATES};
+use crate::bond_graph::trms::{FullState, Lookahead, FULL_STATES};
 use crate::variables::ModelKind;
 
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -178,7 +178,10 @@ impl Saved {
     /// version 4 the exponential split's memory and last stage; then
     /// (version 5) the model (u8, 0 reduced, 1 full), full snapshot
     /// present u8, and then its time, 61 states, the two commands as set
-    /// and Rodas4's memory (next step, previous step, previous error).
+    /// and Rodas4's memory (next step, previous step, previous error);
+    /// version 6 added after them the full model's input-changed u8 and
+    /// internal step past the time present u8, then its t0, t1 and 4 x 61
+    /// values x0, x1, d2, d3.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -270,6 +273,17 @@ impl Saved {
                 m.previous_error,
             ] {
                 w.f64(x);
+            }
+            w.bool(f.lookahead.input_changed);
+            w.bool(f.lookahead.ahead.is_some());
+            if let Some(a) = &f.lookahead.ahead {
+                w.f64(a.t0);
+                w.f64(a.t1);
+                for v in [&a.x0, &a.x1, &a.d2, &a.d3] {
+                    for x in v.iter() {
+                        w.f64(*x);
+                    }
+                }
             }
         }
     }
@@ -390,18 +404,41 @@ impl Saved {
             .ok_or_else(|| FmuStateError::Invalid(format!("model code {code}")))?;
         let full = if r.bool()? {
             let time = r.f64()?;
-            let mut state = FullState::zeros();
-            for k in 0..FULL_STATES {
-                state[k] = r.f64()?;
-            }
+            let read_full = |r: &mut Reader| -> Result<FullState, FmuStateError> {
+                let mut state = FullState::zeros();
+                for k in 0..FULL_STATES {
+                    state[k] = r.f64()?;
+                }
+                Ok(state)
+            };
+            let state = read_full(r)?;
+            let commanded = [r.f64()?, r.f64()?];
+            let memory = IntegratorMemory {
+                next_step: r.f64()?,
+                previous_step: r.f64()?,
+                previous_error: r.f64()?,
+            };
+            let input_changed = r.bool()?;
+            let ahead = if r.bool()? {
+                Some(DenseStep {
+                    t0: r.f64()?,
+                    t1: r.f64()?,
+                    x0: read_full(r)?,
+                    x1: read_full(r)?,
+                    d2: read_full(r)?,
+                    d3: read_full(r)?,
+                })
+            } else {
+                None
+            };
             Some(FullSnapshot {
                 time,
                 state,
-                commanded: [r.f64()?, r.f64()?],
-                memory: IntegratorMemory {
-                    next_step: r.f64()?,
-                    previous_step: r.f64()?,
-                    previous_error: r.f64()?,
+                commanded,
+                memory,
+                lookahead: Lookahead {
+                    ahead,
+                    input_changed,
                 },
             })
         } else {

@@ -21,7 +21,9 @@ use std::cell::{Cell, RefCell};
 use std::fmt;
 
 use crate::bond_graph::equations::Workspace;
-use crate::bond_graph::trms::{FullOutputs, FullSimulation, FullState, FullTrms, PadValues};
+use crate::bond_graph::trms::{
+    FullOutputs, FullSimulation, FullState, FullTrms, Lookahead, PadValues,
+};
 use crate::bond_graph::BondGraphError;
 use crate::config::Config;
 use crate::plant::index::{H_M, H_T, I_M, I_T, PSI, P_PSI, P_THETA, THETA};
@@ -66,6 +68,8 @@ pub struct FullSnapshot {
     pub commanded: [f64; 2],
     /// Rodas4's step-size memory.
     pub memory: IntegratorMemory,
+    /// The internal step past `time` and the input-change flag.
+    pub lookahead: Lookahead,
 }
 
 /// A running full model.
@@ -162,6 +166,9 @@ impl FullRun {
         run.set_commands(snapshot.commanded);
         // After set_commands, which restarts the integrator on a change.
         run.sim.set_memory(snapshot.memory);
+        run.sim
+            .set_lookahead(snapshot.lookahead)
+            .map_err(|e| FullModelError::Invalid(e.into()))?;
         Ok(run)
     }
 
@@ -172,6 +179,7 @@ impl FullRun {
             state: *self.sim.state(),
             commanded: self.commanded,
             memory: self.sim.memory(),
+            lookahead: self.sim.lookahead(),
         }
     }
 
@@ -218,6 +226,18 @@ impl FullRun {
         );
         self.outputs.set(Some(o));
         o
+    }
+
+    /// Component `k` of [`FullRun::equivalent_state`] when it is pitch or
+    /// yaw, read off the state without evaluating the graph (what a master
+    /// asks for at every communication step); `None` for the others.
+    pub fn angle(&self, k: usize) -> Option<f64> {
+        let [pitch, yaw] = self.sim.model().angles(self.sim.state());
+        match k {
+            THETA => Some(pitch),
+            PSI => Some(yaw),
+            _ => None,
+        }
     }
 
     /// The outputs in the reduced model's form, with the same meaning:

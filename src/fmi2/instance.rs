@@ -695,7 +695,10 @@ impl Instance {
                     Access::State(k) => Value::Real(match (&self.simulation, &self.continuous) {
                         (Some(sim), _) => sim.state()[k],
                         (None, Some(c)) => c.state[k],
-                        (None, None) => self.at_point(|_, x, _| x[k])?,
+                        (None, None) => match self.full.as_ref().and_then(|f| f.angle(k)) {
+                            Some(angle) => angle,
+                            None => self.at_point(|_, x, _| x[k])?,
+                        },
                     }),
                     Access::Output(k) => {
                         let o = match (outputs, &self.full) {
