@@ -565,3 +565,127 @@ mod second_assembly {
         );
     }
 }
+
+/// The reference of the full model's stepping tests: Rodas4 at rtol and
+/// every atol 1e-10 with the dense partial-pivoting LU (no sparsity given),
+/// landing exactly on every communication point, inputs held over each.
+fn full_reference(model: &FullTrms, u: &[[f64; 2]], h: f64) -> Vec<[f64; 2]> {
+    let eq = model.equations();
+    let mut solver = Rosenbrock::<FULL_STATES>::new(SolverSettings {
+        rtol: 1e-10,
+        atol: SVector::repeat(1e-10),
+        max_step: f64::INFINITY,
+        max_steps_per_call: 1_000_000,
+    })
+    .unwrap();
+    let mut x = model.rest_state();
+    let mut out = Vec::new();
+    let mut ws = eq.workspace();
+    for (k, uk) in u.iter().enumerate() {
+        let ode = trms::bond_graph::GraphOde::<FULL_STATES>::new(eq, uk, ws);
+        let t = k as f64 * h;
+        solver.integrate(&ode, t, &mut x, t + h).unwrap();
+        ws = ode.into_workspace();
+        out.push(model.angles(&x));
+    }
+    out
+}
+
+/// Held inputs (a 1.2 V step on the main motor, then 0.6 V from 2 s and
+/// the tail at 1 V from 3 s, 10 ms communication steps for 5 s): the full
+/// simulation steps past the communication points (fewer internal steps
+/// than communication steps) and re-lands at each input change, and its
+/// pitch and yaw stay within 1e-5 rad of the tight reference, the bound
+/// the closed-loop tests hold the reduced model to (measured: 4.4e-6 rad
+/// with 301 internal steps; landing on every point instead, 1.1e-7 rad
+/// with 622: the steps past the points grow to about 30 ms, where the
+/// pads' force tolerance of 1e-4 N lets the error grow).
+#[test]
+fn held_inputs_step_past_communication_points_within_the_tolerance() {
+    let model = full(PadValues::default());
+    let h = 0.01;
+    let u: Vec<[f64; 2]> = (0..500)
+        .map(|k| {
+            let t = k as f64 * h;
+            [
+                if t < 2.0 { 1.2 } else { 0.6 },
+                if t < 3.0 { 0.0 } else { 1.0 },
+            ]
+        })
+        .collect();
+    let reference = full_reference(&model, &u, h);
+    let mut sim = FullSimulation::at_rest(model, 1e-6).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, uk) in u.iter().enumerate() {
+        sim.set_inputs(uk[0], uk[1]);
+        sim.step(h).unwrap();
+        let [pitch, yaw] = sim.model().angles(sim.state());
+        worst = worst
+            .max((pitch - reference[k][0]).abs())
+            .max((yaw - reference[k][1]).abs());
+    }
+    let steps = sim.statistics().steps;
+    assert!(
+        steps < 400,
+        "{steps} internal steps for 500 communication steps"
+    );
+    assert!(worst < 1e-5, "pitch/yaw off the reference by {worst:e} rad");
+}
+
+/// Inputs that change at every communication point (a 1 Hz 2.5 V sine held
+/// per 10 ms step, 2 s): every step lands exactly, and pitch and yaw stay
+/// within 1e-6 rad of the tight reference.
+#[test]
+fn changing_inputs_land_exactly_within_the_tolerance() {
+    let model = full(PadValues::default());
+    let h = 0.01;
+    let u: Vec<[f64; 2]> = (0..200)
+        .map(|k| [2.5 * (2.0 * std::f64::consts::PI * k as f64 * h).sin(); 2])
+        .collect();
+    let reference = full_reference(&model, &u, h);
+    let mut sim = FullSimulation::at_rest(model, 1e-6).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, uk) in u.iter().enumerate() {
+        sim.set_inputs(uk[0], uk[1]);
+        sim.step(h).unwrap();
+        let [pitch, yaw] = sim.model().angles(sim.state());
+        worst = worst
+            .max((pitch - reference[k][0]).abs())
+            .max((yaw - reference[k][1]).abs());
+    }
+    assert!(worst < 1e-6, "pitch/yaw off the reference by {worst:e} rad");
+}
+
+/// The lookahead (the internal step past now and the input-change flag)
+/// restored into a second simulation at the same state, time and inputs
+/// continues bit for bit; a lookahead whose step does not contain the
+/// current time is refused.
+#[test]
+fn restored_lookahead_continues_bit_for_bit() {
+    let h = 0.01;
+    let mut a = FullSimulation::at_rest(full(PadValues::default()), 1e-6).unwrap();
+    a.set_inputs(1.2, 0.0);
+    for _ in 0..37 {
+        a.step(h).unwrap();
+    }
+    assert!(
+        a.lookahead().ahead.is_some(),
+        "held inputs keep a step ahead"
+    );
+    let mut b =
+        FullSimulation::new(full(PadValues::default()), *a.state(), a.time(), 1e-6).unwrap();
+    b.set_inputs(1.2, 0.0);
+    b.set_memory(a.memory());
+    b.set_lookahead(a.lookahead()).unwrap();
+    for _ in 0..50 {
+        a.step(h).unwrap();
+        b.step(h).unwrap();
+        assert_eq!(a.state(), b.state());
+    }
+    let mut stale = a.lookahead();
+    if let Some(s) = stale.ahead.as_mut() {
+        s.t0 += 1.0;
+        s.t1 += 1.0;
+    }
+    assert!(b.set_lookahead(stale).is_err());
+}

@@ -611,9 +611,21 @@ impl FullSimulation {
             atol: model.tolerances(1e-6, PAD_FORCE_TOLERANCE),
             ..SolverSettings::default()
         };
-        let ws = model.eq.workspace();
+        let mut ws = model.eq.workspace();
+        let mut solver = Rosenbrock::new(settings)?;
+        // The Jacobian's structural nonzeros (the tape's supports, the same
+        // at every state): 61 x 61 with about 6 % nonzero.
+        let mut pattern = Vec::new();
+        model
+            .eq
+            .jacobian_entries(x0.as_slice(), &[0.0; 2], &mut ws, |i, j, _| {
+                if j < FULL_STATES {
+                    pattern.push((i, j));
+                }
+            });
+        solver.set_sparsity(pattern);
         Ok(Self {
-            solver: Rosenbrock::new(settings)?,
+            solver,
             model,
             x: x0,
             t: t0,

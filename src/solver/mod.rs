@@ -13,6 +13,7 @@ use nalgebra::{SMatrix, SVector};
 
 mod lu;
 mod rosenbrock;
+mod sparse_lu;
 mod split;
 mod tableau;
 

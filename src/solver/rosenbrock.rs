@@ -2,7 +2,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use std::cell::RefCell;
+
 use super::lu::Lu;
+use super::sparse_lu::SparseLu;
 use super::tableau::{RODAS4, STAGES};
 use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
@@ -33,6 +36,27 @@ pub struct Rosenbrock<const N: usize> {
     settings: SolverSettings<N>,
     memory: IntegratorMemory,
     statistics: Statistics,
+    /// The sparse factorization over the Jacobian's pattern, when one was
+    /// given ([`Rosenbrock::set_sparsity`]); its numeric factors are
+    /// rewritten by every step attempt.
+    sparse: Option<RefCell<SparseLu<N>>>,
+}
+
+/// The factorization of `I/(h gamma) - J` a step attempt solves with.
+enum Factors<'a, const N: usize> {
+    /// Partial pivoting, dense ([`Lu`]).
+    Dense(&'a Lu<N>),
+    /// Static pivots over the Jacobian's pattern ([`SparseLu`]).
+    Sparse(&'a SparseLu<N>),
+}
+
+impl<const N: usize> Factors<'_, N> {
+    fn solve_array(&self, b: &mut [f64; N]) {
+        match self {
+            Factors::Dense(lu) => lu.solve_array(b),
+            Factors::Sparse(lu) => lu.solve_array(b),
+        }
+    }
 }
 
 /// `x^(1/(q+1))`, the controller's root. For Rodas4 (`q + 1 = 4`) it is
@@ -211,7 +235,7 @@ fn error_norm<const N: usize>(
 /// driven by a smooth input).
 fn filtered_error<const N: usize>(
     settings: &SolverSettings<N>,
-    lu: &Lu<N>,
+    lu: &Factors<N>,
     h: f64,
     x: &[f64; N],
     x_new: &[f64; N],
@@ -283,7 +307,19 @@ impl<const N: usize> Rosenbrock<N> {
             settings,
             memory: IntegratorMemory::default(),
             statistics: Statistics::default(),
+            sparse: None,
         })
+    }
+
+    /// Factors the iteration matrix over the Jacobian's structural
+    /// nonzeros `pattern` (row, column) from now on: a fill-reducing order
+    /// and static pivots ([`super::sparse_lu`]), with the dense partial
+    /// pivoting LU for any step whose static pivots are too small. Every
+    /// Jacobian the system returns must be zero outside `pattern`. Worth it
+    /// for large sparse systems (the full bond-graph TRMS: 61 states);
+    /// for the 8-state plant the dense LU is cheaper.
+    pub fn set_sparsity(&mut self, pattern: impl IntoIterator<Item = (usize, usize)>) {
+        self.sparse = Some(RefCell::new(SparseLu::new(pattern)));
     }
 
     /// Advances `x` from `t0` to exactly `t_end` with error control.
@@ -499,10 +535,23 @@ impl<const N: usize> Rosenbrock<N> {
         stats: &mut Statistics,
     ) -> Attempt<N> {
         stats.lu_decompositions += 1;
-        let mut lu = Lu::new();
-        if !lu.refactor_shifted(&start.jacobian, 1.0 / (h * RODAS4.gamma)) {
-            return Attempt::Singular;
-        }
+        let shift = 1.0 / (h * RODAS4.gamma);
+        let mut sparse = self.sparse.as_ref().map(|s| s.borrow_mut());
+        let dense;
+        let factored = sparse
+            .as_deref_mut()
+            .is_some_and(|s| s.refactor_shifted(&start.jacobian, shift));
+        let lu = match sparse.as_deref() {
+            Some(s) if factored => Factors::Sparse(s),
+            _ => {
+                let mut d = Lu::new();
+                if !d.refactor_shifted(&start.jacobian, shift) {
+                    return Attempt::Singular;
+                }
+                dense = d;
+                Factors::Dense(&dense)
+            }
+        };
         // Stage values u_i as plain arrays; each stage is its own
         // instantiation of `stage::<I>`, so the tableau's entries are
         // compile-time constants there (zero terms vanish, the loops over
@@ -564,7 +613,7 @@ impl<const N: usize> Rosenbrock<N> {
         start: &StepStart<N>,
         h: f64,
         t_next: f64,
-        lu: &Lu<N>,
+        lu: &Factors<N>,
         u: &mut [[f64; N]; STAGES],
         stats: &mut Statistics,
     ) -> bool {
@@ -738,7 +787,7 @@ mod tests {
         assert!(lu.refactor_shifted(&j, 1.0 / (h * RODAS4.gamma)));
         let zero = [0.0; 2];
         let raw = [1.0, 2.0];
-        let filtered = filtered_error(&s, &lu, h, &zero, &zero, raw);
+        let filtered = filtered_error(&s, &Factors::Dense(&lu), h, &zero, &zero, raw);
         let expected = error_norm(
             &s,
             &SVector::zeros(),
