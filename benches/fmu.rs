@@ -168,6 +168,27 @@ fn main() {
         // One run of one case, for valgrind --tool=callgrind: e.g.
         // TRMS_BENCH_PROFILE=step,held,0.01 (the loop runs 100 s / h times).
         let f: Vec<&str> = case.split(',').collect();
+        if f[0] == "pid-errors" {
+            // TRMS_BENCH_PROFILE=pid-errors: the PID loop's growth of
+            // differences against the Rodas4 rtol 1e-12 closed loop.
+            println!(
+                "{:>6} {:>12} {:>12} {:>12}",
+                "h", "err 10 s", "err 30 s", "err 100 s"
+            );
+            for h in [1e-2, 1e-3] {
+                let reference = input_reference(&fmu.config, Signal::Sine, None, h);
+                let (traj, _) = fmu.pid(h, None);
+                let e = [10.0, 30.0, HORIZON].map(|t| max_error_until(&traj, &reference, h, t));
+                println!(
+                    "{:>4}ms {:>12.1e} {:>12.1e} {:>12.1e}",
+                    h * 1e3,
+                    e[0],
+                    e[1],
+                    e[2]
+                );
+            }
+            return;
+        }
         if f[0] == "pid" || f[0] == "peer-pid" || f[0] == "peer-held" {
             // TRMS_BENCH_PROFILE=pid,0.01 | peer-pid,0.01 | peer-held,0.01
             let h = f[1].parse().unwrap();
@@ -292,8 +313,16 @@ fn main() {
     let peer = Fmu::load(&build_peer(&out_dir));
     println!("\n== inputs changing at every communication point: TRMS.fmu vs the RK4 peer (C, 0.25 ms substeps), 100 s, min of {reps} runs");
     println!(
-        "{:<5} {:<8} {:>6} {:>12} {:>11} {:>12} {:>12} {:>14}",
-        "case", "FMU", "h", "real-time x", "us/doStep", "err 30 s", "err 100 s", "TRMS/peer speed"
+        "{:<5} {:<8} {:>6} {:>12} {:>11} {:>12} {:>12} {:>12} {:>14}",
+        "case",
+        "FMU",
+        "h",
+        "real-time x",
+        "us/doStep",
+        "err 10 s",
+        "err 30 s",
+        "err 100 s",
+        "TRMS/peer speed"
     );
     let mut changing = Vec::new();
     for h in [1e-2, 1e-3] {
@@ -319,6 +348,7 @@ fn main() {
                     traj = tr;
                 }
                 times[j] = best;
+                let e10 = max_error_until(&traj, &reference, h, 10.0);
                 let e30 = max_error_until(&traj, &reference, h, 30.0);
                 let e100 = max_error_until(&traj, &reference, h, HORIZON);
                 let name = ["TRMS", "RK4 peer"][j];
@@ -329,18 +359,19 @@ fn main() {
                     String::new()
                 };
                 println!(
-                    "{:<5} {:<8} {:>4}ms {:>12.0} {:>11.3} {:>12.1e} {:>12.1e} {:>14}",
+                    "{:<5} {:<8} {:>4}ms {:>12.0} {:>11.3} {:>12.1e} {:>12.1e} {:>12.1e} {:>14}",
                     case,
                     name,
                     h * 1e3,
                     HORIZON / best,
                     best / (HORIZON / h) * 1e6,
+                    e10,
                     e30,
                     e100,
                     ratio
                 );
                 changing.push(format!(
-                    "{{\"case\":\"{case}\",\"fmu\":\"{name}\",\"h\":{h:e},\"seconds\":{best:e},\"rtf\":{:e},\"error_30s\":{e30:e},\"error_100s\":{e100:e}}}",
+                    "{{\"case\":\"{case}\",\"fmu\":\"{name}\",\"h\":{h:e},\"seconds\":{best:e},\"rtf\":{:e},\"error_10s\":{e10:e},\"error_30s\":{e30:e},\"error_100s\":{e100:e}}}",
                     HORIZON / best
                 ));
             }
