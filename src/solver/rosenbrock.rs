@@ -42,20 +42,27 @@ pub struct Rosenbrock<const N: usize> {
     sparse: Option<RefCell<SparseLu<N>>>,
 }
 
-/// The factorization of `I/(h gamma) - J` a step attempt solves with.
-enum Factors<'a, const N: usize> {
-    /// Partial pivoting, dense ([`Lu`]).
-    Dense(&'a Lu<N>),
-    /// Static pivots over the Jacobian's pattern ([`SparseLu`]).
-    Sparse(&'a SparseLu<N>),
+/// A factorization of `I/(h gamma) - J` a step attempt solves with: the
+/// dense one with partial pivoting ([`Lu`]) or the sparse one with static
+/// pivots ([`SparseLu`]). A trait, so that each gets its own
+/// monomorphized stages (an enum dispatch cost the 8-state plant's
+/// inlined solves: +500 instructions per step).
+trait Factors<const N: usize> {
+    /// Solves `A x = b` in place.
+    fn solve_array(&self, b: &mut [f64; N]);
 }
 
-impl<const N: usize> Factors<'_, N> {
+impl<const N: usize> Factors<N> for Lu<N> {
+    #[inline(always)]
     fn solve_array(&self, b: &mut [f64; N]) {
-        match self {
-            Factors::Dense(lu) => lu.solve_array(b),
-            Factors::Sparse(lu) => lu.solve_array(b),
-        }
+        Lu::solve_array(self, b)
+    }
+}
+
+impl<const N: usize> Factors<N> for SparseLu<N> {
+    #[inline(always)]
+    fn solve_array(&self, b: &mut [f64; N]) {
+        SparseLu::solve_array(self, b)
     }
 }
 
@@ -235,7 +242,7 @@ fn error_norm<const N: usize>(
 /// driven by a smooth input).
 fn filtered_error<const N: usize>(
     settings: &SolverSettings<N>,
-    lu: &Factors<N>,
+    lu: &impl Factors<N>,
     h: f64,
     x: &[f64; N],
     x_new: &[f64; N],
@@ -536,32 +543,45 @@ impl<const N: usize> Rosenbrock<N> {
     ) -> Attempt<N> {
         stats.lu_decompositions += 1;
         let shift = 1.0 / (h * RODAS4.gamma);
-        let mut sparse = self.sparse.as_ref().map(|s| s.borrow_mut());
-        let dense;
-        let factored = sparse
-            .as_deref_mut()
-            .is_some_and(|s| s.refactor_shifted(&start.jacobian, shift));
-        let lu = match sparse.as_deref() {
-            Some(s) if factored => Factors::Sparse(s),
-            _ => {
-                let mut d = Lu::new();
-                if !d.refactor_shifted(&start.jacobian, shift) {
-                    return Attempt::Singular;
-                }
-                dense = d;
-                Factors::Dense(&dense)
+        if let Some(cell) = &self.sparse {
+            let mut sparse = cell.borrow_mut();
+            if sparse.refactor_shifted(&start.jacobian, shift) {
+                return self.stages(system, start, h, t_next, &*sparse, u, stats);
             }
-        };
+        }
+        // Factored in place: a dense factorization moved after it is made
+        // costs a copy of the whole matrix.
+        let mut dense = Lu::new();
+        if !dense.refactor_shifted(&start.jacobian, shift) {
+            return Attempt::Singular;
+        }
+        self.stages(system, start, h, t_next, &dense, u, stats)
+    }
+
+    /// The stages, the new state and the filtered error estimate of
+    /// [`Rosenbrock::attempt`] with the factorization `lu`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn stages<S: OdeSystem<N>>(
+        &self,
+        system: &S,
+        start: &StepStart<N>,
+        h: f64,
+        t_next: f64,
+        lu: &impl Factors<N>,
+        u: &mut [[f64; N]; STAGES],
+        stats: &mut Statistics,
+    ) -> Attempt<N> {
         // Stage values u_i as plain arrays; each stage is its own
         // instantiation of `stage::<I>`, so the tableau's entries are
         // compile-time constants there (zero terms vanish, the loops over
         // earlier stages unroll).
-        let ok = self.stage::<0, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<1, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<2, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<3, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<4, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<5, S>(system, start, h, t_next, &lu, u, stats);
+        let ok = self.stage::<0, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<1, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<2, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<3, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<4, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<5, S>(system, start, h, t_next, lu, u, stats);
         if !ok {
             return Attempt::NonFinite;
         }
@@ -587,7 +607,7 @@ impl<const N: usize> Rosenbrock<N> {
         }
         // Shampine's stiff filter (see `filtered_error`): the norm of
         // (I - h gamma J)^-1 estimate instead of the raw estimate.
-        let err = filtered_error(&self.settings, &lu, h, x, &x_new, estimate);
+        let err = filtered_error(&self.settings, lu, h, x, &x_new, estimate);
         if err.is_finite() {
             Attempt::Done {
                 x_new: SVector::from(x_new),
@@ -613,7 +633,7 @@ impl<const N: usize> Rosenbrock<N> {
         start: &StepStart<N>,
         h: f64,
         t_next: f64,
-        lu: &Factors<N>,
+        lu: &impl Factors<N>,
         u: &mut [[f64; N]; STAGES],
         stats: &mut Statistics,
     ) -> bool {
@@ -787,7 +807,7 @@ mod tests {
         assert!(lu.refactor_shifted(&j, 1.0 / (h * RODAS4.gamma)));
         let zero = [0.0; 2];
         let raw = [1.0, 2.0];
-        let filtered = filtered_error(&s, &Factors::Dense(&lu), h, &zero, &zero, raw);
+        let filtered = filtered_error(&s, &lu, h, &zero, &zero, raw);
         let expected = error_norm(
             &s,
             &SVector::zeros(),
