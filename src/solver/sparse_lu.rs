@@ -268,7 +268,7 @@ mod tests {
             for r in 0..N {
                 for c in 0..N {
                     if r != c && lcg(&mut seed).abs() < 0.15 {
-                        j[(r, c)] = lcg(&mut seed) * 10f64.powi((trial % 5) as i32);
+                        j[(r, c)] = lcg(&mut seed) * 10f64.powi(trial % 5);
                         pattern.push((r, c));
                     }
                 }
