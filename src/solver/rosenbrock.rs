@@ -2,7 +2,10 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use std::cell::RefCell;
+
 use super::lu::Lu;
+use super::sparse_lu::SparseLu;
 use super::tableau::{RODAS4, STAGES};
 use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
@@ -33,6 +36,34 @@ pub struct Rosenbrock<const N: usize> {
     settings: SolverSettings<N>,
     memory: IntegratorMemory,
     statistics: Statistics,
+    /// The sparse factorization over the Jacobian's pattern, when one was
+    /// given ([`Rosenbrock::set_sparsity`]); its numeric factors are
+    /// rewritten by every step attempt.
+    sparse: Option<RefCell<SparseLu<N>>>,
+}
+
+/// A factorization of `I/(h gamma) - J` a step attempt solves with: the
+/// dense one with partial pivoting ([`Lu`]) or the sparse one with static
+/// pivots ([`SparseLu`]). A trait, so that each gets its own
+/// monomorphized stages (an enum dispatch cost the 8-state plant's
+/// inlined solves: +500 instructions per step).
+trait Factors<const N: usize> {
+    /// Solves `A x = b` in place.
+    fn solve_array(&self, b: &mut [f64; N]);
+}
+
+impl<const N: usize> Factors<N> for Lu<N> {
+    #[inline(always)]
+    fn solve_array(&self, b: &mut [f64; N]) {
+        Lu::solve_array(self, b)
+    }
+}
+
+impl<const N: usize> Factors<N> for SparseLu<N> {
+    #[inline(always)]
+    fn solve_array(&self, b: &mut [f64; N]) {
+        SparseLu::solve_array(self, b)
+    }
 }
 
 /// `x^(1/(q+1))`, the controller's root. For Rodas4 (`q + 1 = 4`) it is
@@ -211,7 +242,7 @@ fn error_norm<const N: usize>(
 /// driven by a smooth input).
 fn filtered_error<const N: usize>(
     settings: &SolverSettings<N>,
-    lu: &Lu<N>,
+    lu: &impl Factors<N>,
     h: f64,
     x: &[f64; N],
     x_new: &[f64; N],
@@ -283,7 +314,19 @@ impl<const N: usize> Rosenbrock<N> {
             settings,
             memory: IntegratorMemory::default(),
             statistics: Statistics::default(),
+            sparse: None,
         })
+    }
+
+    /// Factors the iteration matrix over the Jacobian's structural
+    /// nonzeros `pattern` (row, column) from now on: a fill-reducing order
+    /// and static pivots ([`super::sparse_lu`]), with the dense partial
+    /// pivoting LU for any step whose static pivots are too small. Every
+    /// Jacobian the system returns must be zero outside `pattern`. Worth it
+    /// for large sparse systems (the full bond-graph TRMS: 61 states);
+    /// for the 8-state plant the dense LU is cheaper.
+    pub fn set_sparsity(&mut self, pattern: impl IntoIterator<Item = (usize, usize)>) {
+        self.sparse = Some(RefCell::new(SparseLu::new(pattern)));
     }
 
     /// Advances `x` from `t0` to exactly `t_end` with error control.
@@ -499,20 +542,46 @@ impl<const N: usize> Rosenbrock<N> {
         stats: &mut Statistics,
     ) -> Attempt<N> {
         stats.lu_decompositions += 1;
-        let mut lu = Lu::new();
-        if !lu.refactor_shifted(&start.jacobian, 1.0 / (h * RODAS4.gamma)) {
+        let shift = 1.0 / (h * RODAS4.gamma);
+        if let Some(cell) = &self.sparse {
+            let mut sparse = cell.borrow_mut();
+            if sparse.refactor_shifted(&start.jacobian, shift) {
+                return self.stages(system, start, h, t_next, &*sparse, u, stats);
+            }
+        }
+        // Factored in place: a dense factorization moved after it is made
+        // costs a copy of the whole matrix.
+        let mut dense = Lu::new();
+        if !dense.refactor_shifted(&start.jacobian, shift) {
             return Attempt::Singular;
         }
+        self.stages(system, start, h, t_next, &dense, u, stats)
+    }
+
+    /// The stages, the new state and the filtered error estimate of
+    /// [`Rosenbrock::attempt`] with the factorization `lu`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn stages<S: OdeSystem<N>>(
+        &self,
+        system: &S,
+        start: &StepStart<N>,
+        h: f64,
+        t_next: f64,
+        lu: &impl Factors<N>,
+        u: &mut [[f64; N]; STAGES],
+        stats: &mut Statistics,
+    ) -> Attempt<N> {
         // Stage values u_i as plain arrays; each stage is its own
         // instantiation of `stage::<I>`, so the tableau's entries are
         // compile-time constants there (zero terms vanish, the loops over
         // earlier stages unroll).
-        let ok = self.stage::<0, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<1, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<2, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<3, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<4, S>(system, start, h, t_next, &lu, u, stats)
-            && self.stage::<5, S>(system, start, h, t_next, &lu, u, stats);
+        let ok = self.stage::<0, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<1, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<2, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<3, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<4, S>(system, start, h, t_next, lu, u, stats)
+            && self.stage::<5, S>(system, start, h, t_next, lu, u, stats);
         if !ok {
             return Attempt::NonFinite;
         }
@@ -538,7 +607,7 @@ impl<const N: usize> Rosenbrock<N> {
         }
         // Shampine's stiff filter (see `filtered_error`): the norm of
         // (I - h gamma J)^-1 estimate instead of the raw estimate.
-        let err = filtered_error(&self.settings, &lu, h, x, &x_new, estimate);
+        let err = filtered_error(&self.settings, lu, h, x, &x_new, estimate);
         if err.is_finite() {
             Attempt::Done {
                 x_new: SVector::from(x_new),
@@ -564,7 +633,7 @@ impl<const N: usize> Rosenbrock<N> {
         start: &StepStart<N>,
         h: f64,
         t_next: f64,
-        lu: &Lu<N>,
+        lu: &impl Factors<N>,
         u: &mut [[f64; N]; STAGES],
         stats: &mut Statistics,
     ) -> bool {
