@@ -458,7 +458,7 @@ pub fn pid_documentation() -> String {
             v.value_reference,
             v.causality.name(),
             v.variability.name(),
-            escape(v.unit),
+            escape(v.unit.unwrap_or_default()),
             v.start(&tuning).map(real).unwrap_or_default(),
             escape(v.description.as_str())
         ));

@@ -11,20 +11,17 @@
 //! | payload | the model's |
 //! | FNV-1a 64 of every byte before it (u64) | 8 |
 //!
-//! FNV-1a is written by hand (ten lines, no dependency): each step
-//! `h = (h ^ byte) * prime` is a bijection of `h` for a fixed byte (the
-//! prime is odd), so changing any single byte always changes the hash;
-//! with the exact-length checks, a corrupted or truncated string is
-//! refused. (It detects accidents, not forgery: FMU states are not a
-//! security boundary.)
+//! The checksum is FNV-1a ([`crate::variables::fnv`]): changing any
+//! single byte always changes it, so with the exact-length checks a
+//! corrupted or truncated string is refused. (It detects accidents, not
+//! forgery: FMU states are not a security boundary.)
 
 use super::fmu_state::FmuStateError;
+use crate::variables::fnv;
 
-/// FNV-1a, 64 bit.
+/// The checksum of a serialized state: FNV-1a 64 with the standard basis.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
+    fnv::fnv1a64(fnv::OFFSET_BASIS, bytes)
 }
 
 /// Little-endian writer of a payload.

@@ -21,7 +21,7 @@ use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
 use super::bytes::{seal, unseal, Reader, Writer};
 use super::full_model::{FullRun, FullSnapshot};
-use super::instance::{Interface, MachineState, Settings};
+use super::instance::{Interface, MachineState, Running, Settings};
 use super::model_exchange::Continuous;
 use crate::bond_graph::trms::{FullState, FULL_STATES};
 use crate::variables::ModelKind;
@@ -80,17 +80,6 @@ pub struct Saved {
     pub full: Option<FullSnapshot>,
 }
 
-/// What a checked [`Saved`] rebuilds: at most one of the three.
-#[derive(Debug)]
-pub struct Restored {
-    /// CS, `model = reduced`.
-    pub simulation: Option<Simulation>,
-    /// ME.
-    pub continuous: Option<Continuous>,
-    /// CS, `model = full`.
-    pub full: Option<FullRun>,
-}
-
 fn effects(bits: u16) -> Result<Effects, FmuStateError> {
     Effects::from_bits(bits).map_err(|e| FmuStateError::Invalid(e.to_string()))
 }
@@ -99,7 +88,7 @@ impl Saved {
     /// Checks the state and rebuilds its simulation (CS), full model (CS)
     /// or continuous state (ME), if any: every value is validated, since a
     /// state may come from bytes.
-    pub fn check(&self) -> Result<Restored, FmuStateError> {
+    pub fn check(&self) -> Result<Running, FmuStateError> {
         self.settings.validate().map_err(FmuStateError::Invalid)?;
         let invalid = |why: &str| {
             Err(FmuStateError::Invalid(format!(
@@ -132,31 +121,26 @@ impl Saved {
             return invalid("with the other model's simulation");
         }
         match (self.interface, &self.snapshot, &self.continuous) {
-            (Interface::CoSimulation, s, None) => Ok(Restored {
-                simulation: s.as_ref().map(Simulation::restore).transpose()?,
-                continuous: None,
-                full: self
-                    .full
-                    .as_ref()
-                    .map(|f| FullRun::restore(&self.settings.config, self.settings.tolerance, f))
-                    .transpose()?,
-            }),
-            (Interface::ModelExchange, None, c) => {
-                let c = match c {
-                    Some((t, x)) => {
-                        let config = &self.settings.config;
-                        let plant = Plant::new(config.parameters, config.effects)
-                            .map_err(SimulationError::from)?;
-                        Some(Continuous::restore(plant, *t, *x).map_err(SimulationError::from)?)
-                    }
-                    None => None,
-                };
-                Ok(Restored {
-                    simulation: None,
-                    continuous: c,
-                    full: None,
-                })
+            (Interface::CoSimulation, Some(s), None) => {
+                Ok(Running::Reduced(Simulation::restore(s)?))
             }
+            (Interface::CoSimulation, None, None) => Ok(match &self.full {
+                Some(f) => Running::Full(Box::new(FullRun::restore(
+                    &self.settings.config,
+                    self.settings.tolerance,
+                    f,
+                )?)),
+                None => Running::Nothing,
+            }),
+            (Interface::ModelExchange, None, Some((t, x))) => {
+                let config = &self.settings.config;
+                let plant =
+                    Plant::new(config.parameters, config.effects).map_err(SimulationError::from)?;
+                Ok(Running::Continuous(
+                    Continuous::restore(plant, *t, *x).map_err(SimulationError::from)?,
+                ))
+            }
+            (Interface::ModelExchange, None, None) => Ok(Running::Nothing),
             _ => invalid("with the other interface's model"),
         }
     }
@@ -473,4 +457,13 @@ fn read_parameters(r: &mut Reader) -> Result<crate::plant::Parameters, FmuStateE
         (spec.set)(&mut p, r.f64()?);
     }
     Ok(p)
+}
+
+impl super::model::SavedState for Saved {
+    fn serialize(&self, guid: &str) -> Vec<u8> {
+        Saved::serialize(self, guid)
+    }
+    fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
+        Saved::deserialize(bytes, guid)
+    }
 }

@@ -1,8 +1,9 @@
 //! One FMU instance: the state machines of FMI 2.0 Co-Simulation (section
 //! 4.2.4) and Model Exchange (section 3.2.3) on one set of states and one
 //! mask table, the model's settings before initialization, the running
-//! [`Simulation`] (CS, `model = reduced`), [`FullRun`] (CS, `model =
-//! full`) or [`Continuous`] state (ME) after it, and the Get/Set dispatch
+//! [`Running`] model after it (the [`Simulation`] of CS with `model =
+//! reduced`, the [`FullRun`] of CS with `model = full`, or the
+//! [`Continuous`] state of ME), and the Get/Set dispatch
 //! of the variables table. No C here: the exported
 //! functions in [`super::exports`] check pointers and call these methods.
 //!
@@ -39,9 +40,10 @@ use crate::variables::{
 };
 
 use super::error::FmuError;
-use super::fmu_state::{Restored, Saved};
+use super::fmu_state::Saved;
 use super::full_model::FullRun;
 use super::logging::{Category, Logger};
+use super::model::Kept;
 use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
 use super::types::Fmi2Status;
 
@@ -397,6 +399,27 @@ pub fn check_step_point(t: f64, current: f64, h: f64, stop: Option<f64>) -> Resu
 /// seconds and then fail; it is refused at once instead.
 pub const MAX_COMMUNICATION_STEP: f64 = 1e5;
 
+/// What an instance is running: nothing before fmi2ExitInitializationMode
+/// (and after fmi2Reset), then exactly one model, chosen by the interface
+/// and the structural parameter `model`.
+///
+/// The reduced simulation, the hot path of every fmi2DoStep, is held
+/// inline (one instance has one `Running`, inside the heap-allocated
+/// component, so the size difference costs nothing); the full model,
+/// many times larger, is boxed.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum Running {
+    /// Not initialized: the settings are all there is.
+    Nothing,
+    /// CS, `model = reduced`: the simulation of the 8-state plant.
+    Reduced(Simulation),
+    /// CS, `model = full`: the 61-state model.
+    Full(Box<FullRun>),
+    /// ME: the continuous state the importer integrates.
+    Continuous(Continuous),
+}
+
 /// One FMU instance.
 #[derive(Debug)]
 pub struct Instance {
@@ -407,17 +430,11 @@ pub struct Instance {
     interface: Interface,
     machine: MachineState,
     settings: Settings,
-    /// CS: the running simulation (`model = reduced`).
-    simulation: Option<Simulation>,
-    /// CS: the running full model (`model = full`).
-    full: Option<FullRun>,
-    /// ME: the continuous state the importer integrates.
-    continuous: Option<Continuous>,
-    // Boxed: the importer holds the addresses, which must not move when
-    // the vector grows.
-    #[allow(clippy::vec_box)]
-    saved: Vec<Box<Saved>>,
-    guid: String,
+    running: Running,
+    /// The FMU states handed out (fmi2GetFMUstate, fmi2DeSerializeFMUstate).
+    pub(super) saved: Kept<Saved>,
+    /// The model's GUID.
+    pub(super) guid: String,
 }
 
 /// Which variables each state lets fmi2Set* change (section 4.2.4).
@@ -431,17 +448,16 @@ impl Instance {
     /// its defaults.
     pub fn new(logger: Logger, config: Config, interface: Interface) -> Instance {
         let defaults = Defaults::new(config);
+        let variables = table();
         Instance {
             logger,
             settings: Settings::new(&defaults),
             defaults,
-            variables: table(),
+            variables,
             interface,
             machine: MachineState::Instantiated,
-            simulation: None,
-            full: None,
-            continuous: None,
-            saved: Vec::new(),
+            running: Running::Nothing,
+            saved: Kept::default(),
             guid: guid(),
         }
     }
@@ -471,9 +487,7 @@ impl Instance {
     /// debug-logging settings are kept, saved FMU states stay valid).
     pub fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
         self.settings = Settings::new(&self.defaults);
-        self.simulation = None;
-        self.full = None;
-        self.continuous = None;
+        self.running = Running::Nothing;
         self.machine = MachineState::Instantiated;
         self.logger.info(
             Category::Events,
@@ -527,7 +541,7 @@ impl Instance {
                     s.start_time, x0[0], x0[1]
                 ),
             );
-            self.continuous = Some(Continuous {
+            self.running = Running::Continuous(Continuous {
                 plant,
                 time: s.start_time,
                 state: x0,
@@ -547,7 +561,7 @@ impl Instance {
                     s.start_time, o.pitch, o.yaw, s.tolerance
                 ),
             );
-            self.full = Some(full);
+            self.running = Running::Full(Box::new(full));
             self.machine = MachineState::StepComplete;
             return Ok(Fmi2Status::Ok);
         }
@@ -563,7 +577,7 @@ impl Instance {
                 s.start_time, x0[0], x0[1], s.tolerance
             ),
         );
-        self.simulation = Some(sim);
+        self.running = Running::Reduced(sim);
         self.machine = MachineState::StepComplete;
         Ok(Fmi2Status::Ok)
     }
@@ -575,21 +589,23 @@ impl Instance {
         Ok(Fmi2Status::Ok)
     }
 
-    fn running(&mut self) -> Result<&mut Simulation, FmuError> {
+    /// The running simulation's time (CS).
+    fn simulated_time(&self) -> Result<f64, FmuError> {
         // In stepComplete the simulation exists (built on leaving
         // initialization, kept by every path into stepComplete).
-        self.simulation.as_mut().ok_or_else(|| {
-            FmuError::InvalidArgument("the instance has no simulation (not initialized)".into())
-        })
+        match &self.running {
+            Running::Reduced(sim) => Ok(sim.time()),
+            Running::Full(full) => Ok(full.time()),
+            Running::Nothing | Running::Continuous(_) => Err(FmuError::InvalidArgument(
+                "the instance has no simulation (not initialized)".into(),
+            )),
+        }
     }
 
     /// fmi2DoStep (section 4.2.2).
     pub fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
         let stop = self.settings.stop_time;
-        let t = match &self.full {
-            Some(full) => full.time(),
-            None => self.running()?.time(),
-        };
+        let t = self.simulated_time()?;
         if !(h.is_finite() && h > 0.0) {
             return Err(FmuError::InvalidArgument(format!(
                 "communicationStepSize {h} is refused: it must be finite and > 0"
@@ -610,22 +626,24 @@ impl Instance {
             )));
         }
         check_step_point(t, current, h, stop)?;
-        match &mut self.full {
-            Some(full) => full.step(h)?,
-            None => {
-                self.running()?.step(h)?;
+        match &mut self.running {
+            Running::Full(full) => full.step(h)?,
+            Running::Reduced(sim) => {
+                sim.step(h)?;
             }
+            // simulated_time has refused these.
+            Running::Nothing | Running::Continuous(_) => {}
         }
         Ok(Fmi2Status::Ok)
     }
 
     /// The simulated time (the start time before initialization).
     pub fn time(&self) -> f64 {
-        match (&self.simulation, &self.continuous, &self.full) {
-            (Some(sim), _, _) => sim.time(),
-            (None, Some(c), _) => c.time,
-            (None, None, Some(full)) => full.time(),
-            (None, None, None) => self.settings.start_time,
+        match &self.running {
+            Running::Reduced(sim) => sim.time(),
+            Running::Continuous(c) => c.time,
+            Running::Full(full) => full.time(),
+            Running::Nothing => self.settings.start_time,
         }
     }
 
@@ -634,16 +652,15 @@ impl Instance {
     /// the full model's equivalent state (CS, `model = full`), or before
     /// initialization the initial state the settings ask for.
     fn at_point<R>(&self, f: impl FnOnce(&Plant, &State, &Inputs) -> R) -> Result<R, FmuError> {
-        if let Some(sim) = &self.simulation {
-            return Ok(f(sim.plant(), sim.state(), &sim.inputs()));
-        }
-        if let Some(full) = &self.full {
-            return Ok(f(full.plant(), &full.equivalent_state(), &full.inputs()));
+        match &self.running {
+            Running::Reduced(sim) => return Ok(f(sim.plant(), sim.state(), &sim.inputs())),
+            Running::Full(full) => {
+                return Ok(f(full.plant(), &full.equivalent_state(), &full.inputs()))
+            }
+            Running::Continuous(c) => return Ok(f(&c.plant, &c.state, &self.commands())),
+            Running::Nothing => {}
         }
         let u = self.commands();
-        if let Some(c) = &self.continuous {
-            return Ok(f(&c.plant, &c.state, &u));
-        }
         let s = &self.settings;
         let plant = Plant::new(s.config.parameters, s.config.effects)?;
         Ok(f(&plant, &s.initial_state(&plant), &u))
@@ -651,10 +668,10 @@ impl Instance {
 
     /// The commands as set (before clamping) now.
     fn commanded(&self) -> [f64; 2] {
-        match (&self.simulation, &self.full) {
-            (Some(sim), _) => current_signal(sim).0,
-            (None, Some(full)) => full.commanded(),
-            (None, None) => self.settings.inputs,
+        match &self.running {
+            Running::Reduced(sim) => current_signal(sim).0,
+            Running::Full(full) => full.commanded(),
+            Running::Nothing | Running::Continuous(_) => self.settings.inputs,
         }
     }
 
@@ -688,27 +705,30 @@ impl Instance {
             write(
                 position,
                 match v.access {
-                    Access::Input(k) => Value::Real(match &self.simulation {
-                        Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
-                        None => clamp_command(self.commanded()[k]).0,
+                    Access::Input(k) => Value::Real(match &self.running {
+                        Running::Reduced(sim) => [sim.inputs().um, sim.inputs().ut][k],
+                        _ => clamp_command(self.commanded()[k]).0,
                     }),
-                    Access::State(k) => Value::Real(match (&self.simulation, &self.continuous) {
-                        (Some(sim), _) => sim.state()[k],
-                        (None, Some(c)) => c.state[k],
-                        (None, None) => self.at_point(|_, x, _| x[k])?,
+                    Access::State(k) => Value::Real(match &self.running {
+                        Running::Reduced(sim) => sim.state()[k],
+                        Running::Continuous(c) => c.state[k],
+                        Running::Nothing | Running::Full(_) => self.at_point(|_, x, _| x[k])?,
                     }),
                     Access::Output(k) => {
-                        let o = match (outputs, &self.full) {
+                        let o = match (outputs, &self.running) {
                             (Some(o), _) => o,
-                            (None, Some(full)) => *outputs.insert(full.plant_outputs().to_array()),
-                            (None, None) => *outputs
+                            (None, Running::Full(full)) => {
+                                *outputs.insert(full.plant_outputs().to_array())
+                            }
+                            (None, _) => *outputs
                                 .insert(self.at_point(|p, x, u| p.outputs(x, u).to_array())?),
                         };
                         Value::Real(o[k])
                     }
-                    Access::FullOutput(k) => {
-                        Value::Real(self.full.as_ref().map_or(0.0, |f| f.extra_outputs()[k]))
-                    }
+                    Access::FullOutput(k) => Value::Real(match &self.running {
+                        Running::Full(full) => full.extra_outputs()[k],
+                        _ => 0.0,
+                    }),
                     Access::Model => Value::String(s.model.c_name().into()),
                     Access::Derivative(k) => {
                         let d = match derivatives {
@@ -871,20 +891,19 @@ impl Instance {
 
     /// Sets command `k` (already checked finite); its slope returns to 0.
     fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
-        if let Some(full) = &mut self.full {
-            let mut u = full.commanded();
-            if u[k] != x {
-                u[k] = x;
-                full.set_commands(u);
+        match &mut self.running {
+            Running::Full(full) => {
+                let mut u = full.commanded();
+                if u[k] != x {
+                    u[k] = x;
+                    full.set_commands(u);
+                }
             }
-            return Ok(());
-        }
-        match &mut self.simulation {
-            None => {
+            Running::Nothing | Running::Continuous(_) => {
                 self.settings.inputs[k] = x;
                 self.settings.slopes[k] = 0.0;
             }
-            Some(sim) => {
+            Running::Reduced(sim) => {
                 let (mut u, mut slope) = current_signal(sim);
                 if u[k] == x && slope[k] == 0.0 {
                     // The same held value again (what a master does at
@@ -937,13 +956,13 @@ impl Instance {
                 }
                 continue;
             }
-            match &mut self.simulation {
-                None => self.settings.slopes[k] = x,
-                Some(sim) => {
+            match &mut self.running {
+                Running::Reduced(sim) => {
                     let (_, mut slope) = current_signal(sim);
                     slope[k] = x;
                     sim.set_input_slopes(slope[0], slope[1])?;
                 }
+                _ => self.settings.slopes[k] = x,
             }
         }
         Ok(Fmi2Status::Ok)
@@ -953,38 +972,35 @@ impl Instance {
         let mut effects = self.settings.config.effects;
         effects.set(effect, on);
         let u = self.commands();
-        if let Some(c) = &mut self.continuous {
-            // ME (eventMode): the plant is rebuilt as parts; a current that
-            // becomes a state starts at the quasi-static value it had.
-            let plant = Plant::new(self.settings.config.parameters, effects)?;
-            c.state = plant.carry_state(&c.plant, &c.state, &u);
-            c.plant = plant;
-        }
-        if let Some(full) = &mut self.full {
-            full.set_effects(&self.settings.config, effects)?;
-        }
-        let time = self.full.as_ref().map(FullRun::time);
-        if let Some(t) = time {
-            self.logger.info(
-                Category::Events,
-                &format!(
-                    "effect {} switched {} at t = {t} (full model)",
-                    effect.id(),
-                    if on { "on" } else { "off" }
-                ),
-            );
-        }
-        if let Some(sim) = &mut self.simulation {
-            sim.set_effects(effects)?;
-            let t = sim.time();
-            self.logger.info(
-                Category::Events,
-                &format!(
-                    "effect {} switched {} at t = {t}",
-                    effect.id(),
-                    if on { "on" } else { "off" }
-                ),
-            );
+        let switched = if on { "on" } else { "off" };
+        match &mut self.running {
+            Running::Continuous(c) => {
+                // ME (eventMode): the plant is rebuilt as parts; a current
+                // that becomes a state starts at the quasi-static value it had.
+                let plant = Plant::new(self.settings.config.parameters, effects)?;
+                c.state = plant.carry_state(&c.plant, &c.state, &u);
+                c.plant = plant;
+            }
+            Running::Full(full) => {
+                full.set_effects(&self.settings.config, effects)?;
+                let t = full.time();
+                self.logger.info(
+                    Category::Events,
+                    &format!(
+                        "effect {} switched {switched} at t = {t} (full model)",
+                        effect.id()
+                    ),
+                );
+            }
+            Running::Reduced(sim) => {
+                sim.set_effects(effects)?;
+                let t = sim.time();
+                self.logger.info(
+                    Category::Events,
+                    &format!("effect {} switched {switched} at t = {t}", effect.id()),
+                );
+            }
+            Running::Nothing => {}
         }
         self.settings.config.effects = effects;
         Ok(())
@@ -996,9 +1012,18 @@ impl Instance {
             interface: self.interface,
             machine: self.machine,
             settings: self.settings,
-            snapshot: self.simulation.as_ref().map(Simulation::snapshot),
-            continuous: self.continuous.as_ref().map(|c| (c.time, c.state)),
-            full: self.full.as_ref().map(FullRun::snapshot),
+            snapshot: match &self.running {
+                Running::Reduced(sim) => Some(sim.snapshot()),
+                _ => None,
+            },
+            continuous: match &self.running {
+                Running::Continuous(c) => Some((c.time, c.state)),
+                _ => None,
+            },
+            full: match &self.running {
+                Running::Full(full) => Some(full.snapshot()),
+                _ => None,
+            },
         }
     }
 
@@ -1018,16 +1043,10 @@ impl Instance {
                 self.settings.model.name()
             )));
         }
-        let Restored {
-            simulation,
-            continuous,
-            full,
-        } = saved.check()?;
+        let running = saved.check()?;
         self.machine = saved.machine;
         self.settings = saved.settings;
-        self.simulation = simulation;
-        self.continuous = continuous;
-        self.full = full;
+        self.running = running;
         self.logger.info(
             Category::Events,
             &format!(
@@ -1039,44 +1058,15 @@ impl Instance {
         Ok(Fmi2Status::Ok)
     }
 
-    /// Keeps a saved state and returns its address (what the importer
-    /// holds as fmi2FMUstate). The instance owns every state it hands out,
-    /// so it can recognise them, and frees them with itself.
-    pub fn keep(&mut self, saved: Saved) -> *mut Saved {
-        let mut b = Box::new(saved);
-        let p: *mut Saved = &mut *b;
-        self.saved.push(b);
-        p
-    }
-
-    /// The saved state at address `p`, if this instance handed it out.
-    /// Only addresses are compared: `p` is never dereferenced.
-    pub fn kept(&mut self, p: *const Saved) -> Option<&mut Saved> {
-        self.saved
-            .iter_mut()
-            .map(|b| &mut **b)
-            .find(|s| std::ptr::eq(*s, p))
-    }
-
-    /// Frees the saved state at `p`; false if it is not one of ours.
-    pub fn release(&mut self, p: *const Saved) -> bool {
-        match self.saved.iter().position(|b| std::ptr::eq(&**b, p)) {
-            Some(k) => {
-                self.saved.swap_remove(k);
-                true
-            }
-            None => false,
-        }
-    }
-
     fn continuous(&mut self) -> Result<&mut Continuous, FmuError> {
         // In eventMode and continuousTimeMode the continuous state exists
         // (built on leaving initialization, kept by every path there).
-        self.continuous.as_mut().ok_or_else(|| {
-            FmuError::InvalidArgument(
+        match &mut self.running {
+            Running::Continuous(c) => Ok(c),
+            _ => Err(FmuError::InvalidArgument(
                 "the instance has no continuous state (not initialized)".into(),
-            )
-        })
+            )),
+        }
     }
 
     /// fmi2EnterEventMode.
@@ -1176,7 +1166,7 @@ impl Instance {
         seed: &[f64],
         out: &mut [f64],
     ) -> Result<Fmi2Status, FmuError> {
-        if self.full.is_some() {
+        if matches!(self.running, Running::Full(_)) {
             return Err(FmuError::InvalidArgument(
                 "fmi2GetDirectionalDerivative is refused with model = full: its unknowns and knowns are the reduced model's states, which the 61-state model does not have".into(),
             ));

@@ -1,7 +1,9 @@
 //! The FMI 2.0 Model-Exchange and Co-Simulation interfaces of the TRMS model.
 //!
 //! - [`types`]: the C types of the standard's headers.
-//! - [`logging`]: messages through the importer's logger callback.
+//! - [`logging`]: messages through the importer's logger callback (its
+//!   categories are the model description's,
+//!   [`crate::variables::log_category`]).
 //! - [`instance`]: one instance: the state machines of sections 4.2.4 (CS)
 //!   and 3.2.3 (ME) on one mask table, the settings, the simulation, the
 //!   variables' Get/Set, the directional derivatives.
@@ -10,7 +12,8 @@
 //!   `model = full`.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
 //! - [`model`]: the [`model::Model`] trait the exports are generic over
-//!   (the TRMS plant and the PID controller are two models of one binary).
+//!   (the TRMS plant and the PID controller are two models of one binary),
+//!   and the FMU-state bookkeeping both share ([`model::Kept`]).
 //! - [`pid`]: the PID controller as a model (`TRMS_PID.fmu`).
 //! - [`bytes`]: the byte form of serialized FMU states.
 //! - [`exports`]: the exported C functions, guarding every call.

@@ -17,7 +17,7 @@ use std::os::raw::c_void;
 use crate::variables::{Type, Value};
 
 use super::error::FmuError;
-use super::fmu_state::{FmuStateError, Saved};
+use super::fmu_state::FmuStateError;
 use super::instance::{Instance, Interface, MachineState, Mask};
 use super::logging::Logger;
 use super::model_exchange::EventInfo;
@@ -175,6 +175,15 @@ pub trait Model: Send {
     }
 }
 
+/// A model's saved FMU state: plain data with a byte form in the envelope
+/// of [`super::bytes`] (magic, version, GUID, length, checksum).
+pub trait SavedState: Sized {
+    /// The serialized bytes, for the model of this GUID.
+    fn serialize(&self, guid: &str) -> Vec<u8>;
+    /// The state from serialized bytes, checked whole (envelope and GUID).
+    fn deserialize(bytes: &[u8], guid: &str) -> Result<Self, FmuStateError>;
+}
+
 /// The saved states an instance handed out, owned by it (so it can
 /// recognise them by address and frees them with itself). Boxed: the
 /// importer holds the addresses, which must not move when the vector grows.
@@ -206,6 +215,17 @@ impl<S> Kept<S> {
             .ok_or(FmuStateError::Foreign(p as usize))
     }
 
+    /// fmi2GetFMUstate: `saved` into a new state if `*slot` is NULL, else
+    /// over the state there, which must be one of these.
+    pub fn save_into(&mut self, slot: &mut Fmi2FmuState, saved: S) -> Result<(), FmuError> {
+        if slot.is_null() {
+            *slot = self.keep(saved);
+        } else {
+            *self.get(*slot)? = saved;
+        }
+        Ok(())
+    }
+
     /// Frees the state at `p`; false if it is not one of these.
     pub fn release(&mut self, p: Fmi2FmuState) -> bool {
         match self
@@ -219,6 +239,19 @@ impl<S> Kept<S> {
             }
             None => false,
         }
+    }
+}
+
+impl<S: SavedState> Kept<S> {
+    /// fmi2SerializeFMUstate's bytes of the state at `p` (one of these).
+    pub fn serialize(&mut self, p: Fmi2FmuState, guid: &str) -> Result<Vec<u8>, FmuError> {
+        Ok(self.get(p)?.serialize(guid))
+    }
+
+    /// fmi2DeSerializeFMUstate: a new state from `bytes`, checked whole.
+    pub fn deserialize(&mut self, bytes: &[u8], guid: &str) -> Result<Fmi2FmuState, FmuError> {
+        let saved = S::deserialize(bytes, guid)?;
+        Ok(self.keep(saved))
     }
 }
 
@@ -274,33 +307,20 @@ impl Model for Instance {
     }
     fn get_fmu_state(&mut self, slot: &mut Fmi2FmuState) -> Result<(), FmuError> {
         let saved = self.save();
-        let p = slot.cast::<Saved>();
-        if p.is_null() {
-            *slot = self.keep(saved).cast::<c_void>();
-        } else {
-            *self.kept(p).ok_or(FmuStateError::Foreign(p as usize))? = saved;
-        }
-        Ok(())
+        self.saved.save_into(slot, saved)
     }
     fn set_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Fmi2Status, FmuError> {
-        let p = state.cast::<Saved>();
-        let saved = *self.kept(p).ok_or(FmuStateError::Foreign(p as usize))?;
+        let saved = *self.saved.get(state)?;
         self.restore(&saved)
     }
     fn free_fmu_state(&mut self, state: Fmi2FmuState) -> bool {
-        self.release(state.cast::<Saved>())
+        self.saved.release(state)
     }
     fn serialize_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Vec<u8>, FmuError> {
-        let p = state.cast::<Saved>();
-        let guid = self.guid().to_string();
-        Ok(self
-            .kept(p)
-            .ok_or(FmuStateError::Foreign(p as usize))?
-            .serialize(&guid))
+        self.saved.serialize(state, &self.guid)
     }
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<Fmi2FmuState, FmuError> {
-        let saved = Saved::deserialize(bytes, self.guid())?;
-        Ok(self.keep(saved).cast::<c_void>())
+        self.saved.deserialize(bytes, &self.guid)
     }
     fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
         Instance::do_step(self, current, h)

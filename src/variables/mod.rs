@@ -8,7 +8,10 @@
 //! Reordering or adding a row changes the interface, hence the GUID
 //! ([`model_description::guid`]).
 
+pub mod fnv;
+pub mod log_category;
 pub mod model_description;
+pub mod pid;
 pub mod units;
 
 use std::borrow::Cow;
@@ -243,9 +246,13 @@ impl Defaults {
     }
 }
 
-/// One row of the table: a ScalarVariable of FMI 2.0 section 2.2.7.
+/// One row of a model's table: a ScalarVariable of FMI 2.0 section
+/// 2.2.7. Both models of the binary use this type, each with its own
+/// `A`, what a row reads or writes in an instance ([`Access`] for the
+/// TRMS plant, [`pid::Access`] for its controller), so one writer
+/// ([`model_description`]) declares both.
 #[derive(Clone, Debug)]
-pub struct Variable {
+pub struct Variable<A = Access> {
     /// The name (structured naming: effect switches are `<id>.enabled`).
     pub name: String,
     /// The value reference (= the row's index).
@@ -272,17 +279,19 @@ pub struct Variable {
     /// fmi2GetNominalsOfContinuousStates reports.
     pub nominal: Option<f64>,
     /// What the row reads or writes.
-    pub access: Access,
+    pub access: A,
 }
 
-impl Variable {
+impl<A> Variable<A> {
     /// Whether the standard requires a start value (initial exact or
     /// approx, and every input).
     pub fn has_start(&self) -> bool {
         self.causality == Causality::Input
             || matches!(self.initial, Some(Initial::Exact | Initial::Approx))
     }
+}
 
+impl Variable {
     /// The start value from `defaults`, for rows that have one.
     pub fn start(&self, defaults: &Defaults) -> Option<Value> {
         if !self.has_start() {

@@ -12,10 +12,11 @@ use std::fmt::Write;
 
 use quick_xml::escape::escape;
 
+use super::fnv::{fnv1a64, OFFSET_BASIS};
+use super::log_category::Category;
 use super::units::{base_unit, UnknownUnit};
 use super::{state_name, table, Access, Causality, Defaults, Initial, Type, Value, Variable};
 use crate::config::Config;
-use crate::fmi2::logging::Category;
 use crate::plant::jacobian::sparsity;
 use crate::plant::{Parameters, PlantError, OUTPUT_NAMES, STATES};
 
@@ -29,13 +30,6 @@ pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 60.0, 0.01);
 /// One degree in radians' display factor: deg = factor * rad.
 pub const DEG_PER_RAD: f64 = 57.29577951308232;
 
-/// FNV-1a, 64 bit, from a given offset basis.
-fn fnv1a(basis: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(basis, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 /// The model's GUID: a 128-bit hash of the interface (every row's name,
 /// value reference, type, causality, variability, initial and unit, and
 /// the model identifier), formatted as `{8-4-4-4-12}` hex digits. It is
@@ -44,8 +38,16 @@ fn fnv1a(basis: u64, bytes: &[u8]) -> u64 {
 /// calibrated configuration has the same GUID (its start values differ,
 /// its interface does not).
 pub fn guid() -> String {
-    let mut text = format!("{MODEL_IDENTIFIER} FMI 2.0 ME CS\n");
-    for v in table() {
+    interface_guid(&format!("{MODEL_IDENTIFIER} FMI 2.0 ME CS\n"), &table())
+}
+
+/// The GUID of a model's interface: `header` (model identifier,
+/// version, interfaces) and one line per row with what the interface
+/// is (name, value reference, type, causality, variability, initial,
+/// unit), hashed by [`guid_of`]. Both models of the binary use it.
+pub fn interface_guid<A>(header: &str, rows: &[Variable<A>]) -> String {
+    let mut text = header.to_string();
+    for v in rows {
         let _ = writeln!(
             text,
             "{} {} {} {} {} {} {}",
@@ -64,8 +66,8 @@ pub fn guid() -> String {
 /// A GUID from a text describing an interface: two FNV-1a 64 hashes
 /// (different offset bases) formatted as `{8-4-4-4-12}` hex digits.
 pub fn guid_of(text: &str) -> String {
-    let a = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
-    let b = fnv1a(0x6c62_272e_07bb_0142, text.as_bytes());
+    let a = fnv1a64(OFFSET_BASIS, text.as_bytes());
+    let b = fnv1a64(0x6c62_272e_07bb_0142, text.as_bytes());
     format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
         a >> 32,
@@ -84,7 +86,7 @@ pub fn real(x: f64) -> String {
 }
 
 /// A tiny indenting writer of elements with escaped attributes (also
-/// used by the PID model's description, [`crate::fmi2::pid::variables`]).
+/// used by the PID model's description, [`super::pid`]).
 pub struct Xml {
     /// The text so far.
     pub out: String,
@@ -202,7 +204,11 @@ pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError
     );
     x.open("ModelVariables", &[]);
     for v in &rows {
-        scalar_variable(&mut x, v, &rows, &defaults);
+        let derivative_of = match v.access {
+            Access::Derivative(k) => Some(index(state_row(&rows, k))),
+            _ => None,
+        };
+        scalar_variable(&mut x, v, v.start(&defaults), derivative_of);
     }
     x.close("ModelVariables");
     model_structure(&mut x, &rows, &config.parameters)?;
@@ -226,7 +232,9 @@ pub fn log_categories(x: &mut Xml) {
     x.close("LogCategories");
 }
 
-fn unit_definitions(x: &mut Xml, rows: &[Variable]) -> Result<(), UnknownUnit> {
+/// The UnitDefinitions element: every unit of `rows`, with its SI base
+/// units and the display units rows declare for it (deg for rad).
+pub fn unit_definitions<A>(x: &mut Xml, rows: &[Variable<A>]) -> Result<(), UnknownUnit> {
     let units: BTreeSet<&str> = rows.iter().filter_map(|v| v.unit).collect();
     x.open("UnitDefinitions", &[]);
     for unit in units {
@@ -257,7 +265,15 @@ fn unit_definitions(x: &mut Xml, rows: &[Variable]) -> Result<(), UnknownUnit> {
     Ok(())
 }
 
-fn scalar_variable(x: &mut Xml, v: &Variable, rows: &[Variable], defaults: &Defaults) {
+/// One ScalarVariable element: the row's attributes, its type element
+/// with unit, display unit, bounds and nominal (Real), `start`, and for a
+/// state derivative the ModelVariables index of its state.
+pub fn scalar_variable<A>(
+    x: &mut Xml,
+    v: &Variable<A>,
+    start: Option<Value>,
+    derivative_of: Option<String>,
+) {
     let mut attributes = vec![
         ("name", v.name.clone()),
         ("valueReference", v.value_reference.to_string()),
@@ -287,14 +303,14 @@ fn scalar_variable(x: &mut Xml, v: &Variable, rows: &[Variable], defaults: &Defa
             inner.push(("nominal", real(n)));
         }
     }
-    match v.start(defaults) {
+    match start {
         Some(Value::Real(s)) => inner.push(("start", real(s))),
         Some(Value::Boolean(b)) => inner.push(("start", yes(b))),
         Some(Value::String(t)) => inner.push(("start", t.to_string_lossy().into_owned())),
         None => {}
     }
-    if let Access::Derivative(k) = v.access {
-        inner.push(("derivative", index(state_row(rows, k))));
+    if let Some(state) = derivative_of {
+        inner.push(("derivative", state));
     }
     x.empty(v.ty.name(), &inner);
     x.close("ScalarVariable");

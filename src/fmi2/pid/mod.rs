@@ -20,11 +20,12 @@
 //! follow), and fmi2ExitInitializationMode holds them. Changing a tuning
 //! parameter in stepComplete takes effect at the next sample.
 //!
-//! - [`variables`]: its variable table and model description.
+//! - [`variables`]: its variable table and model description (in
+//!   [`crate::variables::pid`], beside the plant's, of the same type).
 //! - [`saved`]: its FMU states and their byte form.
 
 pub mod saved;
-pub mod variables;
+pub use crate::variables::pid as variables;
 
 use crate::controller::{Axis, Command};
 use crate::variables::{Causality, Initial, Type, Value, Variability};
@@ -298,12 +299,7 @@ impl Model for PidInstance {
             settings: self.settings,
             running: self.running,
         };
-        if slot.is_null() {
-            *slot = self.saved.keep(saved);
-        } else {
-            *self.saved.get(*slot)? = saved;
-        }
-        Ok(())
+        self.saved.save_into(slot, saved)
     }
 
     fn set_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Fmi2Status, FmuError> {
@@ -328,13 +324,11 @@ impl Model for PidInstance {
     }
 
     fn serialize_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Vec<u8>, FmuError> {
-        let guid = self.guid.clone();
-        Ok(self.saved.get(state)?.serialize(&guid))
+        self.saved.serialize(state, &self.guid)
     }
 
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<Fmi2FmuState, FmuError> {
-        let saved = Saved::deserialize(bytes, &self.guid)?;
-        Ok(self.saved.keep(saved))
+        self.saved.deserialize(bytes, &self.guid)
     }
 
     /// One sample: the memory moves over `h` from the inputs as set now.

@@ -232,3 +232,12 @@ impl Saved {
         Ok(saved)
     }
 }
+
+impl crate::fmi2::model::SavedState for Saved {
+    fn serialize(&self, guid: &str) -> Vec<u8> {
+        Saved::serialize(self, guid)
+    }
+    fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
+        Saved::deserialize(bytes, guid)
+    }
+}

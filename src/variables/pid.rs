@@ -1,7 +1,9 @@
-//! The PID model's variables: one table that drives its fmi2Get*/Set*
-//! and generates its `modelDescription.xml` ([`model_description_xml`]),
-//! as the TRMS table does ([`crate::variables`]). Value references are the
-//! rows' indices; the ModelVariables index is the value reference + 1.
+//! The PID model's variables (`TRMS_PID.fmu`): one table of the same
+//! [`Variable`] type as the plant's that drives its fmi2Get*/Set* and
+//! generates its `modelDescription.xml` ([`model_description_xml`], with
+//! the plant's writer of units, log categories and ScalarVariables, see
+//! [`super::model_description`]). Value references are the rows'
+//! indices; the ModelVariables index is the value reference + 1.
 //!
 //! Rows: the references and the measured angles (inputs), the commands
 //! (outputs), per axis the gains, the derivative filter and anti-windup
@@ -9,15 +11,12 @@
 //! limit (tunable parameter), and per axis the integral and derivative
 //! terms (locals, for reading).
 
-use std::collections::BTreeSet;
-use std::fmt::Write;
-
 use crate::controller::{Gains, LIMIT};
 use crate::variables::model_description::{
-    guid_of, log_categories, real, yes, DescriptionError, Xml, DEG_PER_RAD,
+    interface_guid, log_categories, real, scalar_variable, unit_definitions, yes, DescriptionError,
+    Xml,
 };
-use crate::variables::units::base_unit;
-use crate::variables::{Causality, Initial, Variability};
+use crate::variables::{Causality, Initial, Type, Value, Variability};
 
 /// The model identifier: `binaries/linux64/TRMS_PID.so`.
 pub const MODEL_IDENTIFIER: &str = "TRMS_PID";
@@ -140,30 +139,9 @@ pub enum Access {
 /// The input names, by index of [`Access::Input`].
 pub const INPUT_NAMES: [&str; 4] = ["pitch_ref", "yaw_ref", "pitch", "yaw"];
 
-/// One row (a ScalarVariable; every variable of this model is a Real).
-#[derive(Clone, Debug)]
-pub struct Variable {
-    /// The name (structured: `pitch.Kp`).
-    pub name: String,
-    /// The value reference (= the row's index).
-    pub value_reference: u32,
-    /// `causality`.
-    pub causality: Causality,
-    /// `variability`.
-    pub variability: Variability,
-    /// `initial`, when written.
-    pub initial: Option<Initial>,
-    /// The SI unit.
-    pub unit: &'static str,
-    /// The display unit (deg for angles).
-    pub display_unit: Option<&'static str>,
-    /// What the variable is.
-    pub description: String,
-    /// The declared minimum.
-    pub min: Option<f64>,
-    /// What the row reads or writes.
-    pub access: Access,
-}
+/// One row (a ScalarVariable; every variable of this model is a Real
+/// with a unit).
+pub type Variable = crate::variables::Variable<Access>;
 
 /// The tuning of both axes and the limit: what the parameters set.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -216,13 +194,16 @@ pub fn table() -> Vec<Variable> {
         Variable {
             name,
             value_reference: 0,
+            ty: Type::Real,
             causality,
             variability,
             initial,
-            unit,
+            unit: Some(unit),
             display_unit: None,
             description,
             min: None,
+            max: None,
+            nominal: None,
             access,
         }
     };
@@ -310,20 +291,7 @@ pub fn table() -> Vec<Variable> {
 /// The PID model's GUID: a hash of its interface (as
 /// [`crate::variables::model_description::guid`] for TRMS).
 pub fn guid() -> String {
-    let mut text = format!("{MODEL_IDENTIFIER} FMI 2.0 CS\n");
-    for v in table() {
-        let _ = writeln!(
-            text,
-            "{} {} Real {} {} {} {}",
-            v.name,
-            v.value_reference,
-            v.causality.name(),
-            v.variability.name(),
-            v.initial.map_or("-", Initial::name),
-            v.unit,
-        );
-    }
-    guid_of(&text)
+    interface_guid(&format!("{MODEL_IDENTIFIER} FMI 2.0 CS\n"), &table())
 }
 
 /// The model description with the default tuning.
@@ -363,21 +331,7 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
             ("providesDirectionalDerivative", yes(false)),
         ],
     );
-    x.open("UnitDefinitions", &[]);
-    let units: BTreeSet<&str> = rows.iter().map(|v| v.unit).collect();
-    for unit in units {
-        let base = base_unit(unit)?;
-        x.open("Unit", &[("name", unit.into())]);
-        x.empty("BaseUnit", &base);
-        if unit == "rad" {
-            x.empty(
-                "DisplayUnit",
-                &[("name", "deg".into()), ("factor", real(DEG_PER_RAD))],
-            );
-        }
-        x.close("Unit");
-    }
-    x.close("UnitDefinitions");
+    unit_definitions(&mut x, &rows)?;
     log_categories(&mut x);
     let (start, stop, step) = DEFAULT_EXPERIMENT;
     x.empty(
@@ -390,29 +344,7 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
     );
     x.open("ModelVariables", &[]);
     for v in &rows {
-        let mut attributes = vec![
-            ("name", v.name.clone()),
-            ("valueReference", v.value_reference.to_string()),
-            ("description", v.description.clone()),
-            ("causality", v.causality.name().into()),
-            ("variability", v.variability.name().into()),
-        ];
-        if let Some(i) = v.initial {
-            attributes.push(("initial", i.name().into()));
-        }
-        x.open("ScalarVariable", &attributes);
-        let mut inner = vec![("unit", v.unit.to_string())];
-        if let Some(d) = v.display_unit {
-            inner.push(("displayUnit", d.into()));
-        }
-        if let Some(m) = v.min {
-            inner.push(("min", real(m)));
-        }
-        if let Some(s) = v.start(&tuning) {
-            inner.push(("start", real(s)));
-        }
-        x.empty("Real", &inner);
-        x.close("ScalarVariable");
+        scalar_variable(&mut x, v, v.start(&tuning).map(Value::Real), None);
     }
     x.close("ModelVariables");
     // Once running, the commands are held between samples: they depend on
