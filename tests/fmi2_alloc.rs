@@ -103,29 +103,48 @@ fn simulation_step_allocates_nothing() {
     assert_eq!(allocs, 0, "Simulation::step allocated {allocs} times");
 }
 
-/// Allocations of one fmi2SetReal of both inputs and one fmi2GetReal of
-/// pitch and yaw, after initialization.
-fn set_and_get_counts() -> (usize, usize) {
+/// Allocations of one fmi2SetReal of both inputs (changed, then the same
+/// values again: the unchanged-input path), one fmi2GetReal of pitch and
+/// yaw (read from the state), and one of every output (the outputs
+/// evaluated), after initialization.
+fn set_and_get_counts() -> [usize; 4] {
     let c = running_instance("alloc");
     let mut y = [0.0; 2];
-    // SAFETY: valid instance and arrays of 2.
+    let all_outputs: Vec<u32> = (2..14).collect();
+    let mut outputs = vec![0.0; all_outputs.len()];
+    // SAFETY: valid instance and arrays of the lengths passed.
     let counts = unsafe {
         // Warm up (first-use paths), then count one call of each.
         fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.0, 0.5].as_ptr());
         fmi2GetReal(c, OUTPUTS.as_ptr(), 2, y.as_mut_ptr());
-        let set = allocations_of(|| {
-            assert_eq!(
-                fmi2SetReal(c, INPUTS.as_ptr(), 2, [1.2, 0.0].as_ptr()),
-                Fmi2Status::Ok
-            )
-        });
+        let set = |u: [f64; 2]| {
+            allocations_of(|| {
+                assert_eq!(
+                    fmi2SetReal(c, INPUTS.as_ptr(), 2, u.as_ptr()),
+                    Fmi2Status::Ok
+                )
+            })
+        };
+        let changed = set([1.2, 0.0]);
+        let unchanged = set([1.2, 0.0]);
         let get = allocations_of(|| {
             assert_eq!(
                 fmi2GetReal(c, OUTPUTS.as_ptr(), 2, y.as_mut_ptr()),
                 Fmi2Status::Ok
             )
         });
-        (set, get)
+        let get_all = allocations_of(|| {
+            assert_eq!(
+                fmi2GetReal(
+                    c,
+                    all_outputs.as_ptr(),
+                    all_outputs.len(),
+                    outputs.as_mut_ptr()
+                ),
+                Fmi2Status::Ok
+            )
+        });
+        [changed, unchanged, get, get_all]
     };
     // SAFETY: valid instance.
     unsafe { fmi2FreeInstance(c) };
@@ -134,5 +153,5 @@ fn set_and_get_counts() -> (usize, usize) {
 
 #[test]
 fn set_and_get_real_allocate_nothing() {
-    assert_eq!(set_and_get_counts(), (0, 0));
+    assert_eq!(set_and_get_counts(), [0; 4]);
 }

@@ -496,6 +496,97 @@ fn do_step_checks() {
     }
 }
 
+/// Pitch and yaw after 400 steps of `h` from `t0`, Um jumping between 0
+/// and 2 V every 100 steps (the input jumps that need the integrator's
+/// smallest steps), or the failing status and message.
+fn jumps_from(t0: f64, h: f64) -> Result<[f64; 2], (Fmi2Status, String)> {
+    let f = Fmu::new();
+    unsafe {
+        let st = fmi2SetupExperiment(f.c, FMI2_TRUE, 1e-6, t0, FMI2_FALSE, 0.0);
+        if st != OK {
+            return Err((st, f.last().text));
+        }
+        assert_eq!(fmi2EnterInitializationMode(f.c), OK);
+        assert_eq!(fmi2ExitInitializationMode(f.c), OK);
+    }
+    for k in 0..400 {
+        assert_eq!(f.set("Um", if (k / 100) % 2 == 1 { 2.0 } else { 0.0 }), OK);
+        let st = f.step(t0 + k as f64 * h, h);
+        if st != OK {
+            return Err((st, f.last().text));
+        }
+    }
+    Ok([f.get("pitch"), f.get("yaw")])
+}
+
+/// The model is time-invariant, so an experiment run just below 1e8 s
+/// (the largest time the FMU integrates to) follows the trajectory of one
+/// started at 0 (to the integrator's tolerance: the resolution of time
+/// there is 1.5e-8 s); beyond 1e8 s (where input jumps once failed inside
+/// the solver, "step size too small") the start time and any step ending
+/// there are refused up front with the reason.
+#[test]
+fn far_times_integrate_up_to_1e8_s_and_are_refused_beyond() {
+    for h in [1e-2, 1e-3] {
+        let near = jumps_from(0.0, h).expect("from t = 0");
+        // 4 s of steps ending just below the bound.
+        let far = jumps_from(1e8 - 5.0, h).expect("from t = 1e8 - 5 s");
+        for (a, b) in near.iter().zip(far) {
+            assert!(
+                (a - b).abs() < 1e-5,
+                "h = {h}: {near:?} from 0, {far:?} from 1e8 - 5 s"
+            );
+        }
+    }
+    for t0 in [1e9, -5e8, 1e300] {
+        let (st, text) = jumps_from(t0, 1e-2).expect_err("refused");
+        assert_eq!(st, ERR);
+        assert!(
+            text.contains("startTime") && text.contains("resolution of time"),
+            "{text}"
+        );
+    }
+    let (st, text) = jumps_from(1e8 - 1.0, 1e-2).expect_err("a step past 1e8 s");
+    assert_eq!(st, ERR);
+    assert!(text.contains("the step's end"), "{text}");
+}
+
+/// Setting the held inputs again at every step (what a master does) is
+/// recognised as no change: the trajectory is bit-identical to setting
+/// them once. A held value outside the amplifiers' range warns again
+/// each time it is set, and NaN after a held value is still refused.
+#[test]
+fn an_unchanged_input_set_again_changes_nothing() {
+    let once = Fmu::running(None);
+    assert_eq!(once.set("Um", 1.2), OK);
+    let every = Fmu::running(None);
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for k in 0..200 {
+        let t = k as f64 * 1e-3;
+        assert_eq!(
+            unsafe { fmi2SetReal(every.c, [0, 1].as_ptr(), 2, [1.2, 0.0].as_ptr()) },
+            OK
+        );
+        assert_eq!(once.step(t, 1e-3), OK);
+        assert_eq!(every.step(t, 1e-3), OK);
+        a.push(once.outputs());
+        b.push(every.outputs());
+    }
+    assert_eq!(a, b);
+    assert!(
+        f64::from_bits(a[199][0]) != f64::from_bits(a[0][0]),
+        "the pitch moves"
+    );
+    for _ in 0..2 {
+        every.clear();
+        assert_eq!(every.set("Ut", 3.0), Fmi2Status::Warning);
+        assert!(every.last().text.contains("clamped"), "{:?}", every.last());
+    }
+    assert_eq!(every.set("Ut", 0.0), OK);
+    assert_eq!(every.set("Ut", f64::NAN), ERR);
+}
+
 #[test]
 fn setup_experiment_tolerance() {
     let f = Fmu::new();

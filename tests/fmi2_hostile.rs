@@ -149,10 +149,11 @@ fn allowed(f: &str, s: St) -> bool {
     }
 }
 
-/// Far from t = 0 (the experiments started at 1e9 s) the solver's smallest
-/// step, relative to t, can exceed what an input jump needs (the armature
-/// currents' time constants): fmi2DoStep may then refuse the step with a
-/// logged reason ("step size too small"), which is allowed, not a crash.
+/// Far from t = 0 (the experiments started at 1e7 s; beyond 1e8 s they are
+/// refused) the solver's smallest step, relative to t, can approach what
+/// an input jump needs (the armature currents' time constants): fmi2DoStep
+/// may then refuse the step with a logged reason ("step size too small"),
+/// which is allowed, not a crash.
 fn far(t: f64) -> bool {
     t.abs() > 1e6
 }
@@ -183,15 +184,21 @@ struct Fmu {
     log: Box<Log>,
     logged: bool,
     model: Model,
-    /// FMU states handed out, with the model they restore.
-    states: Vec<(Fmi2FmuState, Model)>,
-    /// Addresses of FMU states already freed (stale pointers to try).
-    freed: Vec<Fmi2FmuState>,
+    /// FMU states handed out, with the model they restore and their
+    /// number (what the call log names them by: addresses differ between
+    /// runs).
+    states: Vec<(Fmi2FmuState, Model, usize)>,
+    /// Addresses of FMU states already freed (stale pointers to try), with
+    /// their numbers; the last [`STALE_KEPT`].
+    freed: Vec<(Fmi2FmuState, usize)>,
     /// Serialized states, with the model they restore.
     bytes: Vec<(Vec<u8>, Model)>,
     /// Left the error state by a documented recovery, no step done since.
     recovering: bool,
 }
+
+/// How many freed FMU-state addresses an instance keeps as stale pointers.
+const STALE_KEPT: usize = 16;
 
 /// The allowed outcomes of one call.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -282,6 +289,10 @@ struct Campaign {
     capabilities: Capabilities,
     last_at: std::time::Instant,
     slowest: (f64, String),
+    /// FMU states numbered so far.
+    state_ids: usize,
+    /// Every call and its status, when recorded (the reproducibility test).
+    trace: Option<Vec<String>>,
 }
 
 macro_rules! check {
@@ -315,6 +326,8 @@ impl Campaign {
             capabilities: Capabilities::of_this_fmu(),
             last_at: std::time::Instant::now(),
             slowest: (0.0, String::new()),
+            state_ids: 0,
+            trace: None,
         }
     }
 
@@ -340,6 +353,9 @@ impl Campaign {
         if self.history.len() == 24 {
             self.history.pop_front();
         }
+        if let Some(trace) = &mut self.trace {
+            trace.push(what.clone());
+        }
         self.history.push_back(what);
         self.tally.calls += 1;
     }
@@ -347,6 +363,10 @@ impl Campaign {
     /// Checks a status against the model, the logger's explanation, and
     /// moves the model to the error state on fmi2Error.
     fn judge(&mut self, k: usize, before: (usize, usize), status: Fmi2Status, expect: Expect) {
+        if let Some(last) = self.trace.as_mut().and_then(|t| t.last_mut()) {
+            last.push_str(" -> ");
+            last.push_str(status.name());
+        }
         let f = &self.fmus[k];
         check!(
             self,
@@ -716,14 +736,17 @@ impl Campaign {
                 let tol = *[1e-6, 1e-4, 0.0, -1.0, f64::NAN, 1.0, 1e-13]
                     .choose(r)
                     .unwrap();
-                let start = *[0.0, 0.0, 1.5, -3.0, 1e9, f64::NAN, f64::INFINITY]
+                let start = *[0.0, 0.0, 1.5, -3.0, 1e7, 1e9, f64::NAN, f64::INFINITY]
                     .choose(r)
                     .unwrap();
                 let stop_defined = r.random_range(0..2);
                 let stop = start + *[10.0, 0.5, -1.0, f64::NAN].choose(r).unwrap();
+                // Times beyond 1e8 s are refused: the resolution of time
+                // there is too coarse for the integrator's steps.
                 let valid = (tol_defined == 0 || (1e-12..=1e-2).contains(&tol))
                     && start.is_finite()
-                    && (stop_defined == 0 || (stop.is_finite() && stop >= start));
+                    && start.abs() <= 1e8
+                    && (stop_defined == 0 || (stop.is_finite() && stop >= start && stop <= 1e8));
                 self.note(format!(
                     "fmi2SetupExperiment(tol {tol_defined}:{tol}, start {start}, stop {stop_defined}:{stop})"
                 ));
@@ -1258,35 +1281,49 @@ impl Campaign {
     /// A pointer to pass as an fmi2FMUstate: one of ours (mostly), one of
     /// another instance, a stale (freed) one, the decoy, or NULL; and the
     /// model it restores if it is one of ours now.
-    fn state_arg(&mut self, k: usize) -> (Fmi2FmuState, Option<Model>) {
-        let p = match self.rng.random_range(0..12) {
-            0 => null_mut(),
-            1 => self.decoy.as_mut_ptr().cast(),
+    ///
+    /// The choice depends on the random stream only, never on addresses:
+    /// a freed address the allocator has since reused for a live state of
+    /// this instance is passed as the decoy instead (both are refused as
+    /// not this instance's), so the same seed makes the same calls with the
+    /// same answers whatever the allocator does. The label names the
+    /// pointer in the call log by number.
+    fn state_arg(&mut self, k: usize) -> (Fmi2FmuState, Option<Model>, String) {
+        let (p, label) = match self.rng.random_range(0..12) {
+            0 => (null_mut(), "NULL".to_string()),
+            1 => (self.decoy.as_mut_ptr().cast(), "the decoy".to_string()),
             2 => {
                 let j = self.rng.random_range(0..self.fmus.len());
                 match self.fmus[j].states.choose(&mut self.rng) {
-                    Some(&(p, _)) => p,
-                    None => null_mut(),
+                    Some(&(p, _, id)) => (p, format!("state #{id} of instance {j}")),
+                    None => (null_mut(), "NULL".to_string()),
                 }
             }
-            3 => self.fmus[k]
-                .freed
-                .choose(&mut self.rng)
-                .copied()
-                .unwrap_or(null_mut()),
+            3 => match self.fmus[k].freed.choose(&mut self.rng).copied() {
+                Some((p, id)) if self.fmus[k].states.iter().any(|s| s.0 == p) => {
+                    (self.decoy.as_mut_ptr().cast(), format!("stale state #{id}"))
+                }
+                Some((p, id)) => (p, format!("stale state #{id}")),
+                None => (null_mut(), "NULL".to_string()),
+            },
             _ => match self.fmus[k].states.choose(&mut self.rng) {
-                Some(&(p, _)) => p,
-                None => null_mut(),
+                Some(&(p, _, id)) => (p, format!("state #{id}")),
+                None => (null_mut(), "NULL".to_string()),
             },
         };
-        // Ours if it is among the live states of this instance now (a stale
-        // address may have been reused for a newer state).
+        // Ours if it is among the live states of this instance now.
         let model = self.fmus[k]
             .states
             .iter()
-            .find(|(q, _)| *q == p)
-            .map(|(_, m)| *m);
-        (p, model)
+            .find(|(q, _, _)| *q == p)
+            .map(|(_, m, _)| *m);
+        (p, model, label)
+    }
+
+    /// A number for a new FMU state.
+    fn next_state_id(&mut self) -> usize {
+        self.state_ids += 1;
+        self.state_ids
     }
 
     fn fmu_state(&mut self, c: Fmi2Component, k: usize, real_c: bool) -> (Fmi2Status, Expect) {
@@ -1296,8 +1333,8 @@ impl Campaign {
                 // Into a fresh slot (mostly), over one of ours, over a
                 // foreign one, or a NULL slot pointer.
                 let choice = self.rng.random_range(0..10);
-                let (mut slot, ours) = match choice {
-                    0..=5 => (null_mut(), None),
+                let (mut slot, ours, label) = match choice {
+                    0..=5 => (null_mut(), None, "NULL".to_string()),
                     _ => self.state_arg(k),
                 };
                 let null_slot = self.rng.random_range(0..20) == 0;
@@ -1307,7 +1344,7 @@ impl Campaign {
                     Expect::Ok
                 };
                 self.note(format!(
-                    "fmi2GetFMUstate(slot {slot:?}, NULL slot {null_slot}) in {:?}",
+                    "fmi2GetFMUstate(slot {label}, NULL slot {null_slot}) in {:?}",
                     m.state
                 ));
                 let p = if null_slot {
@@ -1319,21 +1356,19 @@ impl Campaign {
                 let st = unsafe { fmi2GetFMUstate(c, p) };
                 let expect = if real_c { legal } else { Expect::Error };
                 if st == Fmi2Status::Ok && expect == Expect::Ok {
+                    let id = self.next_state_id();
                     let f = &mut self.fmus[k];
-                    match f.states.iter_mut().find(|(q, _)| *q == slot) {
+                    match f.states.iter_mut().find(|(q, _, _)| *q == slot) {
                         Some(entry) => entry.1 = m,
-                        None => {
-                            f.freed.retain(|&q| q != slot);
-                            f.states.push((slot, m));
-                        }
+                        None => f.states.push((slot, m, id)),
                     }
                 }
                 (st, expect)
             }
             3..=5 => {
-                let (p, ours) = self.state_arg(k);
+                let (p, ours, label) = self.state_arg(k);
                 self.note(format!(
-                    "fmi2SetFMUstate({p:?}, ours {}) in {:?}",
+                    "fmi2SetFMUstate({label}, ours {}) in {:?}",
                     ours.is_some(),
                     m.state
                 ));
@@ -1352,11 +1387,11 @@ impl Campaign {
                 (st, expect)
             }
             _ => {
-                let (p, ours) = self.state_arg(k);
+                let (p, ours, label) = self.state_arg(k);
                 let mut slot = p;
                 let null_slot = self.rng.random_range(0..10) == 0;
                 self.note(format!(
-                    "fmi2FreeFMUstate({p:?}, ours {}, NULL slot {null_slot})",
+                    "fmi2FreeFMUstate({label}, ours {}, NULL slot {null_slot})",
                     ours.is_some()
                 ));
                 let arg = if null_slot {
@@ -1375,8 +1410,13 @@ impl Campaign {
                 if st == Fmi2Status::Ok && ours.is_some() && !null_slot && real_c {
                     check!(self, slot.is_null(), "fmi2FreeFMUstate left the slot set");
                     let f = &mut self.fmus[k];
-                    f.states.retain(|(q, _)| *q != p);
-                    f.freed.push(p);
+                    if let Some(i) = f.states.iter().position(|(q, _, _)| *q == p) {
+                        let (_, _, id) = f.states.remove(i);
+                        if f.freed.len() == STALE_KEPT {
+                            f.freed.remove(0);
+                        }
+                        f.freed.push((p, id));
+                    }
                 }
                 (st, expect)
             }
@@ -1386,11 +1426,11 @@ impl Campaign {
     fn serialized(&mut self, c: Fmi2Component, k: usize, real_c: bool) -> (Fmi2Status, Expect) {
         if self.rng.random_range(0..2) == 0 {
             // Size and serialize one of ours (or a foreign pointer).
-            let (p, ours) = self.state_arg(k);
+            let (p, ours, label) = self.state_arg(k);
             let mut size = 0usize;
             let null_size = self.rng.random_range(0..20) == 0;
             self.note(format!(
-                "fmi2SerializedFMUstateSize({p:?}, ours {})",
+                "fmi2SerializedFMUstateSize({label}, ours {})",
                 ours.is_some()
             ));
             let sp = if null_size {
@@ -1503,9 +1543,8 @@ impl Campaign {
             self.tally.corrupted_states_refused += 1;
         }
         if st == Fmi2Status::Ok && expect == Expect::Ok {
-            let f = &mut self.fmus[k];
-            f.freed.retain(|&q| q != slot);
-            f.states.push((slot, model));
+            let id = self.next_state_id();
+            self.fmus[k].states.push((slot, model, id));
         }
         (st, expect)
     }
@@ -1596,13 +1635,13 @@ impl Campaign {
                 let earlier = self.fmus[k]
                     .states
                     .iter()
-                    .filter(|(_, s)| s.state != Error)
-                    .map(|&(p, s)| (p, s))
+                    .filter(|(_, s, _)| s.state != Error)
+                    .copied()
                     .collect::<Vec<_>>();
                 match earlier.choose(&mut self.rng) {
-                    Some(&(p, saved)) if pick < 5 => {
+                    Some(&(p, saved, id)) if pick < 5 => {
                         self.note(format!(
-                            "guided fmi2SetFMUstate({p:?}) to leave the error state"
+                            "guided fmi2SetFMUstate(state #{id}) to leave the error state"
                         ));
                         // SAFETY: one of the instance's states.
                         let st = unsafe { fmi2SetFMUstate(c, p) };
@@ -1705,6 +1744,47 @@ fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
     assert!(
         t.frees_while_stepping >= 1 && t.refused_instantiations >= 1,
         "{t:?}"
+    );
+}
+
+/// The campaign is reproducible from its seed: two runs of one seed, on
+/// two threads at once (so the allocator hands out different addresses
+/// for instances and FMU states), make the same calls, naming the same
+/// FMU states, and get the same statuses.
+#[test]
+fn one_seed_makes_the_same_calls_with_the_same_statuses() {
+    let seed = std::env::var("TRMS_HOSTILE_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0x5452_4d53);
+    let calls = 40_000;
+    let run = move || {
+        let mut campaign = Campaign::new(seed);
+        campaign.trace = Some(Vec::new());
+        campaign.run(calls);
+        campaign.trace.unwrap_or_default()
+    };
+    let first = std::thread::spawn(run);
+    let second = std::thread::spawn(run);
+    let (a, b) = (first.join().unwrap(), second.join().unwrap());
+    if let Some(i) = (0..a.len().min(b.len())).find(|&i| a[i] != b[i]) {
+        panic!(
+            "seed {seed}: call {i} differs between two runs:\n  {}\n  {}",
+            a[i], b[i]
+        );
+    }
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "seed {seed}: the runs made different numbers of calls"
+    );
+    assert!(a.len() >= calls, "{} calls logged", a.len());
+    // The log records statuses, and FMU states by number (never an address).
+    assert!(a.iter().filter(|c| c.ends_with("-> fmi2Error")).count() > calls / 100);
+    assert!(a.iter().any(|c| c.contains("stale state #")));
+    assert!(
+        !a.iter().any(|c| c.contains("0x")),
+        "an address in the call log"
     );
 }
 

@@ -86,7 +86,9 @@ unsafe fn guard(
     };
     let instance = &mut *comp.model;
     let result = catch_unwind(AssertUnwindSafe(|| {
-        instance.check_state(function, allowed)?;
+        if !instance.allows(allowed) {
+            instance.check_state(function, allowed)?;
+        }
         body(instance)
     }));
     let error = match result {
@@ -506,15 +508,6 @@ unsafe fn set<T: Copy>(
     }
 }
 
-fn as_real(v: Value) -> Fmi2Real {
-    match v {
-        Value::Real(x) => x,
-        // The table lookup matched the type: a Real row gives a Real.
-        Value::Boolean(b) => f64::from(u8::from(b)),
-        Value::String(_) => f64::NAN,
-    }
-}
-
 fn as_boolean(v: Value) -> Fmi2Boolean {
     match v {
         Value::Boolean(b) => Fmi2Boolean::from(b),
@@ -536,7 +529,14 @@ pub unsafe extern "C" fn fmi2GetReal(
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { get(c, "fmi2GetReal", vr, nvr, value, Type::Real, as_real) }
+    unsafe {
+        guard(c, "fmi2GetReal", mask::GET, |inst| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let out = slice_mut(value, nvr, "value")?;
+            inst.get_reals(vrs, out)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
 }
 
 /// fmi2GetInteger (this FMU has no Integer variable).
@@ -622,7 +622,13 @@ pub unsafe extern "C" fn fmi2SetReal(
     value: *const Fmi2Real,
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { set(c, "fmi2SetReal", vr, nvr, value, Type::Real, Value::Real) }
+    unsafe {
+        guard(c, "fmi2SetReal", mask::SET, |inst| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let values = slice(value, nvr, "value")?;
+            inst.set_reals(vrs, values)
+        })
+    }
 }
 
 /// fmi2SetInteger (this FMU has no Integer variable).

@@ -24,6 +24,14 @@
 //!   where it is (`Simulation::step`), and `currentCommunicationPoint` is
 //!   only checked against it within [`time_tolerance`], so a master's
 //!   accumulated rounding is tolerated but never fed into the model.
+//! - A Co-Simulation instance integrates up to |t| = [`MAX_SIMULATED_TIME`]
+//!   (1e8 s): later start, stop or step-end times are refused with the
+//!   reason, since the resolution of time there is too coarse for the
+//!   integrator's steps after an input jump.
+//! - fmi2SetReal of inputs that are already held at the values set, and
+//!   fmi2GetReal of states and inputs, take a direct path (a table lookup
+//!   and a comparison or a copy per value); everything else takes the
+//!   checked one, with the same answers.
 //! - A new fmi2SetReal of an input resets that input's slope to 0: the
 //!   derivatives of fmi2SetRealInputDerivatives hold for the step that
 //!   follows them (section 4.2.1), and a master that interpolates sets
@@ -420,6 +428,53 @@ pub enum Running {
     Continuous(Continuous),
 }
 
+/// The largest |time| a Co-Simulation instance integrates to: 1e8 s
+/// (about three years). The integrator's smallest step is a few ulps of
+/// t, and after an input jump it needs steps of about 1e-6 s (the
+/// armature currents' time constants); the spacing of doubles grows with
+/// |t| (1.5e-8 s at 1e8 s, 6e-8 s at 5e8 s, 1.2e-7 s at 1e9 s), and from
+/// a few 1e8 s on a jump of Um fails the step ("step size too small").
+/// The model is time-invariant, so nothing is lost by starting an
+/// experiment near 0; fmi2SetupExperiment and fmi2DoStep refuse times
+/// beyond this bound with that reason instead of failing inside the solver.
+pub const MAX_SIMULATED_TIME: f64 = 1e8;
+
+/// Refuses a time beyond [`MAX_SIMULATED_TIME`] (`what` names it).
+fn check_simulated_time(what: &str, t: f64) -> Result<(), FmuError> {
+    if t.abs() > MAX_SIMULATED_TIME {
+        return Err(FmuError::InvalidArgument(format!(
+            "{what} {t:e} s is refused: beyond |t| = {MAX_SIMULATED_TIME:e} s the resolution of time ({:e} s there) is too coarse for the integrator's steps after an input change; the model is time-invariant, so start the experiment nearer t = 0",
+            f64::EPSILON * t.abs()
+        )));
+    }
+    Ok(())
+}
+
+/// What the fast paths of fmi2GetReal and fmi2SetReal need of a row,
+/// by value reference: a Real input or state (read or compared
+/// directly), or anything else (the checked path).
+#[derive(Clone, Copy, Debug)]
+enum RealSlot {
+    /// Command `k`.
+    Input(usize),
+    /// Continuous state `k`.
+    State(usize),
+    /// Another row, or not a Real.
+    Other,
+}
+
+/// The [`RealSlot`] of every row of `variables`, in value-reference order.
+fn real_slots(variables: &[Variable]) -> Vec<RealSlot> {
+    variables
+        .iter()
+        .map(|v| match (v.ty, v.access) {
+            (Type::Real, Access::Input(k)) => RealSlot::Input(k),
+            (Type::Real, Access::State(k)) => RealSlot::State(k),
+            _ => RealSlot::Other,
+        })
+        .collect()
+}
+
 /// One FMU instance.
 #[derive(Debug)]
 pub struct Instance {
@@ -427,6 +482,7 @@ pub struct Instance {
     pub logger: Logger,
     defaults: Defaults,
     variables: Vec<Variable>,
+    real_slots: Vec<RealSlot>,
     interface: Interface,
     machine: MachineState,
     settings: Settings,
@@ -453,6 +509,7 @@ impl Instance {
             logger,
             settings: Settings::new(&defaults),
             defaults,
+            real_slots: real_slots(&variables),
             variables,
             interface,
             machine: MachineState::Instantiated,
@@ -512,6 +569,12 @@ impl Instance {
             }
         }
         check_experiment_times(start_time, stop_time)?;
+        if self.interface == Interface::CoSimulation {
+            check_simulated_time("startTime", start_time)?;
+            if let Some(stop) = stop_time {
+                check_simulated_time("stopTime", stop)?;
+            }
+        }
         if let Some(t) = tolerance {
             self.settings.tolerance = t;
         }
@@ -626,6 +689,7 @@ impl Instance {
             )));
         }
         check_step_point(t, current, h, stop)?;
+        check_simulated_time("the step's end", t + h)?;
         match &mut self.running {
             Running::Full(full) => full.step(h)?,
             Running::Reduced(sim) => {
@@ -686,7 +750,7 @@ impl Instance {
         self.variables
             .get(vr as usize)
             .filter(|v| v.ty == ty)
-            .ok_or(FmuError::UnknownValueReference { vr, ty: ty.name() })
+            .ok_or_else(|| FmuError::UnknownValueReference { vr, ty: ty.name() })
     }
 
     /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...),
@@ -750,6 +814,93 @@ impl Instance {
             );
         }
         Ok(())
+    }
+
+    /// fmi2GetReal: the states and inputs of a running reduced simulation
+    /// (what a master reads at every step) are copied straight from it;
+    /// any other read, and every refusal, goes through [`Instance::get`],
+    /// which gives the same values. Allocates nothing.
+    pub fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        if self.get_reals_direct(vrs, out) {
+            return Ok(());
+        }
+        self.get_reals_checked(vrs, out)
+    }
+
+    /// The direct reads of [`Instance::get_reals`]: false if a value
+    /// needs the checked path (`out` may then hold some of the values).
+    fn get_reals_direct(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        if let Running::Reduced(sim) = &self.running {
+            let state = sim.state();
+            let direct = vrs.iter().zip(out.iter_mut()).all(|(&vr, slot)| {
+                match self.real_slots.get(vr as usize) {
+                    Some(&RealSlot::State(k)) => {
+                        *slot = state[k];
+                        true
+                    }
+                    Some(&RealSlot::Input(k)) => {
+                        let u = sim.inputs();
+                        *slot = [u.um, u.ut][k];
+                        true
+                    }
+                    _ => false,
+                }
+            });
+            return direct;
+        }
+        false
+    }
+
+    /// [`Instance::get`] of Reals, out of line (so the direct path stays
+    /// a small function).
+    #[inline(never)]
+    fn get_reals_checked(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        self.get(vrs, Type::Real, |k, v| {
+            if let Value::Real(x) = v {
+                out[k] = x;
+            }
+        })
+    }
+
+    /// fmi2SetReal: in stepComplete, values that are the held inputs
+    /// already (a master sets every input at every step, changed or not)
+    /// are recognised with one comparison each and change nothing; any
+    /// other value, and every refusal, goes through [`Instance::set`] with
+    /// its checks, statuses and messages. Allocates nothing.
+    pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
+        if self.inputs_unchanged(vrs, values) {
+            return Ok(Fmi2Status::Ok);
+        }
+        self.set_reals_checked(vrs, values)
+    }
+
+    /// Whether every value of an fmi2SetReal in stepComplete is a held
+    /// input equal to it already (see [`Instance::set_reals`]).
+    fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+        if let (MachineState::StepComplete, Running::Reduced(sim)) = (self.machine, &self.running) {
+            let signal = sim.input_signal();
+            let held = [signal.value.um, signal.value.ut];
+            let unchanged = vrs.iter().zip(values).all(|(&vr, &x)| {
+                match self.real_slots.get(vr as usize) {
+                    // A held (slope 0) command equal to x, inside the
+                    // amplifiers' range (else fmi2Warning): NaN is never
+                    // equal, so it takes the checked path.
+                    Some(&RealSlot::Input(k)) => {
+                        signal.slope[k] == 0.0 && held[k] == x && x.abs() <= COMMAND_LIMIT
+                    }
+                    _ => false,
+                }
+            });
+            return unchanged;
+        }
+        false
+    }
+
+    /// [`Instance::set`] of Reals, out of line (so the unchanged-input
+    /// path stays a small function).
+    #[inline(never)]
+    fn set_reals_checked(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
+        self.set(vrs, Type::Real, values.iter().map(|&x| Value::Real(x)))
     }
 
     /// Writes the variables `vrs` of type `ty`, in order, stopping at the

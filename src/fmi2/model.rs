@@ -38,6 +38,12 @@ pub trait Model: Send {
     /// Moves to the error state.
     fn enter_error(&mut self);
 
+    /// Whether a function of mask `allowed` may be called now (the
+    /// success path's test: a flag, no error value built).
+    fn allows(&self, allowed: Mask) -> bool {
+        allowed & self.interface().bit() != 0 && allowed & self.machine().bit() != 0
+    }
+
     /// Refuses a call outside its allowed states, or of the other
     /// interface.
     fn check_state(&self, function: &'static str, allowed: Mask) -> Result<(), FmuError> {
@@ -95,6 +101,21 @@ pub trait Model: Send {
         ty: Type,
         values: &mut dyn Iterator<Item = Value>,
     ) -> Result<Fmi2Status, FmuError>;
+
+    /// fmi2GetReal: as [`Model::get`] of Reals into `out`. A model may
+    /// answer its common reads without the per-value dispatch.
+    fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        self.get(vrs, Type::Real, &mut |k, v| {
+            if let Value::Real(x) = v {
+                out[k] = x;
+            }
+        })
+    }
+    /// fmi2SetReal: as [`Model::set`] of Reals. A model may recognise an
+    /// unchanged input without the per-value dispatch.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
+        self.set(vrs, Type::Real, &mut values.iter().map(|&x| Value::Real(x)))
+    }
 
     /// fmi2GetFMUstate: a new state in `*slot` if it is NULL, else the
     /// state there (one of this instance's) overwritten.
@@ -304,6 +325,12 @@ impl Model for Instance {
         values: &mut dyn Iterator<Item = Value>,
     ) -> Result<Fmi2Status, FmuError> {
         Instance::set(self, vrs, ty, values)
+    }
+    fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        Instance::get_reals(self, vrs, out)
+    }
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
+        Instance::set_reals(self, vrs, values)
     }
     fn get_fmu_state(&mut self, slot: &mut Fmi2FmuState) -> Result<(), FmuError> {
         let saved = self.save();
