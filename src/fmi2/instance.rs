@@ -1,8 +1,9 @@
 //! One FMU instance: the state machines of FMI 2.0 Co-Simulation (section
 //! 4.2.4) and Model Exchange (section 3.2.3) on one set of states and one
 //! mask table, the model's settings before initialization, the running
-//! [`Simulation`] (CS, `model = reduced`), [`FullRun`] (CS, `model =
-//! full`) or [`Continuous`] state (ME) after it, and the Get/Set dispatch
+//! [`Running`] model after it (the [`Simulation`] of CS with `model =
+//! reduced`, the [`FullRun`] of CS with `model = full`, or the
+//! [`Continuous`] state of ME), and the Get/Set dispatch
 //! of the variables table. No C here: the exported
 //! functions in [`super::exports`] check pointers and call these methods.
 //!
@@ -23,6 +24,14 @@
 //!   where it is (`Simulation::step`), and `currentCommunicationPoint` is
 //!   only checked against it within [`time_tolerance`], so a master's
 //!   accumulated rounding is tolerated but never fed into the model.
+//! - A Co-Simulation instance integrates up to |t| = [`MAX_SIMULATED_TIME`]
+//!   (1e8 s): later start, stop or step-end times are refused with the
+//!   reason, since the resolution of time there is too coarse for the
+//!   integrator's steps after an input jump.
+//! - fmi2SetReal of inputs that are already held at the values set, and
+//!   fmi2GetReal of states and inputs, take a direct path (a table lookup
+//!   and a comparison or a copy per value); everything else takes the
+//!   checked one, with the same answers.
 //! - A new fmi2SetReal of an input resets that input's slope to 0: the
 //!   derivatives of fmi2SetRealInputDerivatives hold for the step that
 //!   follows them (section 4.2.1), and a master that interpolates sets
@@ -39,9 +48,10 @@ use crate::variables::{
 };
 
 use super::error::FmuError;
-use super::fmu_state::{Restored, Saved};
+use super::fmu_state::Saved;
 use super::full_model::FullRun;
 use super::logging::{Category, Logger};
+use super::model::Kept;
 use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
 use super::types::Fmi2Status;
 
@@ -397,6 +407,74 @@ pub fn check_step_point(t: f64, current: f64, h: f64, stop: Option<f64>) -> Resu
 /// seconds and then fail; it is refused at once instead.
 pub const MAX_COMMUNICATION_STEP: f64 = 1e5;
 
+/// What an instance is running: nothing before fmi2ExitInitializationMode
+/// (and after fmi2Reset), then exactly one model, chosen by the interface
+/// and the structural parameter `model`.
+///
+/// The reduced simulation, the hot path of every fmi2DoStep, is held
+/// inline (one instance has one `Running`, inside the heap-allocated
+/// component, so the size difference costs nothing); the full model,
+/// many times larger, is boxed.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug)]
+pub enum Running {
+    /// Not initialized: the settings are all there is.
+    Nothing,
+    /// CS, `model = reduced`: the simulation of the 8-state plant.
+    Reduced(Simulation),
+    /// CS, `model = full`: the 61-state model.
+    Full(Box<FullRun>),
+    /// ME: the continuous state the importer integrates.
+    Continuous(Continuous),
+}
+
+/// The largest |time| a Co-Simulation instance integrates to: 1e8 s
+/// (about three years). The integrator's smallest step is a few ulps of
+/// t, and after an input jump it needs steps of about 1e-6 s (the
+/// armature currents' time constants); the spacing of doubles grows with
+/// |t| (1.5e-8 s at 1e8 s, 6e-8 s at 5e8 s, 1.2e-7 s at 1e9 s), and from
+/// a few 1e8 s on a jump of Um fails the step ("step size too small").
+/// The model is time-invariant, so nothing is lost by starting an
+/// experiment near 0; fmi2SetupExperiment and fmi2DoStep refuse times
+/// beyond this bound with that reason instead of failing inside the solver.
+pub const MAX_SIMULATED_TIME: f64 = 1e8;
+
+/// Refuses a time beyond [`MAX_SIMULATED_TIME`] (`what` names it).
+fn check_simulated_time(what: &str, t: f64) -> Result<(), FmuError> {
+    if t.abs() > MAX_SIMULATED_TIME {
+        return Err(FmuError::InvalidArgument(format!(
+            "{what} {t:e} s is refused: beyond |t| = {MAX_SIMULATED_TIME:e} s the resolution of time ({:e} s there) is too coarse for the integrator's steps after an input change; the model is time-invariant, so start the experiment nearer t = 0",
+            f64::EPSILON * t.abs()
+        )));
+    }
+    Ok(())
+}
+
+/// What the fast paths of fmi2GetReal and fmi2SetReal need of a row,
+/// by value reference: a Real input or state (read or compared
+/// directly), or anything else (the checked path).
+#[derive(Clone, Copy, Debug)]
+enum RealSlot {
+    /// Command `k`.
+    Input(usize),
+    /// Continuous state `k`.
+    State(usize),
+    /// Another row, or not a Real.
+    Other,
+}
+
+/// The [`RealSlot`] of every row of `variables`, in value-reference order.
+fn real_slots(variables: &[Variable]) -> Vec<RealSlot> {
+    variables
+        .iter()
+        .map(|v| match (v.ty, v.access) {
+            (Type::Real, Access::Input(k)) => RealSlot::Input(k),
+            (Type::Real, Access::State(k)) => RealSlot::State(k),
+            _ => RealSlot::Other,
+        })
+        .collect()
+}
+
 /// One FMU instance.
 #[derive(Debug)]
 pub struct Instance {
@@ -404,20 +482,15 @@ pub struct Instance {
     pub logger: Logger,
     defaults: Defaults,
     variables: Vec<Variable>,
+    real_slots: Vec<RealSlot>,
     interface: Interface,
     machine: MachineState,
     settings: Settings,
-    /// CS: the running simulation (`model = reduced`).
-    simulation: Option<Simulation>,
-    /// CS: the running full model (`model = full`).
-    full: Option<FullRun>,
-    /// ME: the continuous state the importer integrates.
-    continuous: Option<Continuous>,
-    // Boxed: the importer holds the addresses, which must not move when
-    // the vector grows.
-    #[allow(clippy::vec_box)]
-    saved: Vec<Box<Saved>>,
-    guid: String,
+    running: Running,
+    /// The FMU states handed out (fmi2GetFMUstate, fmi2DeSerializeFMUstate).
+    pub(super) saved: Kept<Saved>,
+    /// The model's GUID.
+    pub(super) guid: String,
 }
 
 /// Which variables each state lets fmi2Set* change (section 4.2.4).
@@ -431,17 +504,17 @@ impl Instance {
     /// its defaults.
     pub fn new(logger: Logger, config: Config, interface: Interface) -> Instance {
         let defaults = Defaults::new(config);
+        let variables = table();
         Instance {
             logger,
             settings: Settings::new(&defaults),
             defaults,
-            variables: table(),
+            real_slots: real_slots(&variables),
+            variables,
             interface,
             machine: MachineState::Instantiated,
-            simulation: None,
-            full: None,
-            continuous: None,
-            saved: Vec::new(),
+            running: Running::Nothing,
+            saved: Kept::default(),
             guid: guid(),
         }
     }
@@ -471,9 +544,7 @@ impl Instance {
     /// debug-logging settings are kept, saved FMU states stay valid).
     pub fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
         self.settings = Settings::new(&self.defaults);
-        self.simulation = None;
-        self.full = None;
-        self.continuous = None;
+        self.running = Running::Nothing;
         self.machine = MachineState::Instantiated;
         self.logger.info(
             Category::Events,
@@ -498,6 +569,12 @@ impl Instance {
             }
         }
         check_experiment_times(start_time, stop_time)?;
+        if self.interface == Interface::CoSimulation {
+            check_simulated_time("startTime", start_time)?;
+            if let Some(stop) = stop_time {
+                check_simulated_time("stopTime", stop)?;
+            }
+        }
         if let Some(t) = tolerance {
             self.settings.tolerance = t;
         }
@@ -527,7 +604,7 @@ impl Instance {
                     s.start_time, x0[0], x0[1]
                 ),
             );
-            self.continuous = Some(Continuous {
+            self.running = Running::Continuous(Continuous {
                 plant,
                 time: s.start_time,
                 state: x0,
@@ -547,7 +624,7 @@ impl Instance {
                     s.start_time, o.pitch, o.yaw, s.tolerance
                 ),
             );
-            self.full = Some(full);
+            self.running = Running::Full(Box::new(full));
             self.machine = MachineState::StepComplete;
             return Ok(Fmi2Status::Ok);
         }
@@ -563,7 +640,7 @@ impl Instance {
                 s.start_time, x0[0], x0[1], s.tolerance
             ),
         );
-        self.simulation = Some(sim);
+        self.running = Running::Reduced(sim);
         self.machine = MachineState::StepComplete;
         Ok(Fmi2Status::Ok)
     }
@@ -575,21 +652,23 @@ impl Instance {
         Ok(Fmi2Status::Ok)
     }
 
-    fn running(&mut self) -> Result<&mut Simulation, FmuError> {
+    /// The running simulation's time (CS).
+    fn simulated_time(&self) -> Result<f64, FmuError> {
         // In stepComplete the simulation exists (built on leaving
         // initialization, kept by every path into stepComplete).
-        self.simulation.as_mut().ok_or_else(|| {
-            FmuError::InvalidArgument("the instance has no simulation (not initialized)".into())
-        })
+        match &self.running {
+            Running::Reduced(sim) => Ok(sim.time()),
+            Running::Full(full) => Ok(full.time()),
+            Running::Nothing | Running::Continuous(_) => Err(FmuError::InvalidArgument(
+                "the instance has no simulation (not initialized)".into(),
+            )),
+        }
     }
 
     /// fmi2DoStep (section 4.2.2).
     pub fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
         let stop = self.settings.stop_time;
-        let t = match &self.full {
-            Some(full) => full.time(),
-            None => self.running()?.time(),
-        };
+        let t = self.simulated_time()?;
         if !(h.is_finite() && h > 0.0) {
             return Err(FmuError::InvalidArgument(format!(
                 "communicationStepSize {h} is refused: it must be finite and > 0"
@@ -610,22 +689,25 @@ impl Instance {
             )));
         }
         check_step_point(t, current, h, stop)?;
-        match &mut self.full {
-            Some(full) => full.step(h)?,
-            None => {
-                self.running()?.step(h)?;
+        check_simulated_time("the step's end", t + h)?;
+        match &mut self.running {
+            Running::Full(full) => full.step(h)?,
+            Running::Reduced(sim) => {
+                sim.step(h)?;
             }
+            // simulated_time has refused these.
+            Running::Nothing | Running::Continuous(_) => {}
         }
         Ok(Fmi2Status::Ok)
     }
 
     /// The simulated time (the start time before initialization).
     pub fn time(&self) -> f64 {
-        match (&self.simulation, &self.continuous, &self.full) {
-            (Some(sim), _, _) => sim.time(),
-            (None, Some(c), _) => c.time,
-            (None, None, Some(full)) => full.time(),
-            (None, None, None) => self.settings.start_time,
+        match &self.running {
+            Running::Reduced(sim) => sim.time(),
+            Running::Continuous(c) => c.time,
+            Running::Full(full) => full.time(),
+            Running::Nothing => self.settings.start_time,
         }
     }
 
@@ -634,16 +716,15 @@ impl Instance {
     /// the full model's equivalent state (CS, `model = full`), or before
     /// initialization the initial state the settings ask for.
     fn at_point<R>(&self, f: impl FnOnce(&Plant, &State, &Inputs) -> R) -> Result<R, FmuError> {
-        if let Some(sim) = &self.simulation {
-            return Ok(f(sim.plant(), sim.state(), &sim.inputs()));
-        }
-        if let Some(full) = &self.full {
-            return Ok(f(full.plant(), &full.equivalent_state(), &full.inputs()));
+        match &self.running {
+            Running::Reduced(sim) => return Ok(f(sim.plant(), sim.state(), &sim.inputs())),
+            Running::Full(full) => {
+                return Ok(f(full.plant(), &full.equivalent_state(), &full.inputs()))
+            }
+            Running::Continuous(c) => return Ok(f(&c.plant, &c.state, &self.commands())),
+            Running::Nothing => {}
         }
         let u = self.commands();
-        if let Some(c) = &self.continuous {
-            return Ok(f(&c.plant, &c.state, &u));
-        }
         let s = &self.settings;
         let plant = Plant::new(s.config.parameters, s.config.effects)?;
         Ok(f(&plant, &s.initial_state(&plant), &u))
@@ -651,10 +732,10 @@ impl Instance {
 
     /// The commands as set (before clamping) now.
     fn commanded(&self) -> [f64; 2] {
-        match (&self.simulation, &self.full) {
-            (Some(sim), _) => current_signal(sim).0,
-            (None, Some(full)) => full.commanded(),
-            (None, None) => self.settings.inputs,
+        match &self.running {
+            Running::Reduced(sim) => current_signal(sim).0,
+            Running::Full(full) => full.commanded(),
+            Running::Nothing | Running::Continuous(_) => self.settings.inputs,
         }
     }
 
@@ -669,7 +750,7 @@ impl Instance {
         self.variables
             .get(vr as usize)
             .filter(|v| v.ty == ty)
-            .ok_or(FmuError::UnknownValueReference { vr, ty: ty.name() })
+            .ok_or_else(|| FmuError::UnknownValueReference { vr, ty: ty.name() })
     }
 
     /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...),
@@ -688,30 +769,34 @@ impl Instance {
             write(
                 position,
                 match v.access {
-                    Access::Input(k) => Value::Real(match &self.simulation {
-                        Some(sim) => [sim.inputs().um, sim.inputs().ut][k],
-                        None => clamp_command(self.commanded()[k]).0,
+                    Access::Input(k) => Value::Real(match &self.running {
+                        Running::Reduced(sim) => [sim.inputs().um, sim.inputs().ut][k],
+                        _ => clamp_command(self.commanded()[k]).0,
                     }),
-                    Access::State(k) => Value::Real(match (&self.simulation, &self.continuous) {
-                        (Some(sim), _) => sim.state()[k],
-                        (None, Some(c)) => c.state[k],
-                        (None, None) => match self.full.as_ref().and_then(|f| f.angle(k)) {
+                    Access::State(k) => Value::Real(match &self.running {
+                        Running::Reduced(sim) => sim.state()[k],
+                        Running::Continuous(c) => c.state[k],
+                        Running::Full(full) => match full.angle(k) {
                             Some(angle) => angle,
                             None => self.at_point(|_, x, _| x[k])?,
                         },
+                        Running::Nothing => self.at_point(|_, x, _| x[k])?,
                     }),
                     Access::Output(k) => {
-                        let o = match (outputs, &self.full) {
+                        let o = match (outputs, &self.running) {
                             (Some(o), _) => o,
-                            (None, Some(full)) => *outputs.insert(full.plant_outputs().to_array()),
-                            (None, None) => *outputs
+                            (None, Running::Full(full)) => {
+                                *outputs.insert(full.plant_outputs().to_array())
+                            }
+                            (None, _) => *outputs
                                 .insert(self.at_point(|p, x, u| p.outputs(x, u).to_array())?),
                         };
                         Value::Real(o[k])
                     }
-                    Access::FullOutput(k) => {
-                        Value::Real(self.full.as_ref().map_or(0.0, |f| f.extra_outputs()[k]))
-                    }
+                    Access::FullOutput(k) => Value::Real(match &self.running {
+                        Running::Full(full) => full.extra_outputs()[k],
+                        _ => 0.0,
+                    }),
                     Access::Model => Value::String(s.model.c_name().into()),
                     Access::Derivative(k) => {
                         let d = match derivatives {
@@ -733,6 +818,93 @@ impl Instance {
             );
         }
         Ok(())
+    }
+
+    /// fmi2GetReal: the states and inputs of a running reduced simulation
+    /// (what a master reads at every step) are copied straight from it;
+    /// any other read, and every refusal, goes through [`Instance::get`],
+    /// which gives the same values. Allocates nothing.
+    pub fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        if self.get_reals_direct(vrs, out) {
+            return Ok(());
+        }
+        self.get_reals_checked(vrs, out)
+    }
+
+    /// The direct reads of [`Instance::get_reals`]: false if a value
+    /// needs the checked path (`out` may then hold some of the values).
+    fn get_reals_direct(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        if let Running::Reduced(sim) = &self.running {
+            let state = sim.state();
+            let direct = vrs.iter().zip(out.iter_mut()).all(|(&vr, slot)| {
+                match self.real_slots.get(vr as usize) {
+                    Some(&RealSlot::State(k)) => {
+                        *slot = state[k];
+                        true
+                    }
+                    Some(&RealSlot::Input(k)) => {
+                        let u = sim.inputs();
+                        *slot = [u.um, u.ut][k];
+                        true
+                    }
+                    _ => false,
+                }
+            });
+            return direct;
+        }
+        false
+    }
+
+    /// [`Instance::get`] of Reals, out of line (so the direct path stays
+    /// a small function).
+    #[inline(never)]
+    fn get_reals_checked(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
+        self.get(vrs, Type::Real, |k, v| {
+            if let Value::Real(x) = v {
+                out[k] = x;
+            }
+        })
+    }
+
+    /// fmi2SetReal: in stepComplete, values that are the held inputs
+    /// already (a master sets every input at every step, changed or not)
+    /// are recognised with one comparison each and change nothing; any
+    /// other value, and every refusal, goes through [`Instance::set`] with
+    /// its checks, statuses and messages. Allocates nothing.
+    pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
+        if self.inputs_unchanged(vrs, values) {
+            return Ok(Fmi2Status::Ok);
+        }
+        self.set_reals_checked(vrs, values)
+    }
+
+    /// Whether every value of an fmi2SetReal in stepComplete is a held
+    /// input equal to it already (see [`Instance::set_reals`]).
+    fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+        if let (MachineState::StepComplete, Running::Reduced(sim)) = (self.machine, &self.running) {
+            let signal = sim.input_signal();
+            let held = [signal.value.um, signal.value.ut];
+            let unchanged = vrs.iter().zip(values).all(|(&vr, &x)| {
+                match self.real_slots.get(vr as usize) {
+                    // A held (slope 0) command equal to x, inside the
+                    // amplifiers' range (else fmi2Warning): NaN is never
+                    // equal, so it takes the checked path.
+                    Some(&RealSlot::Input(k)) => {
+                        signal.slope[k] == 0.0 && held[k] == x && x.abs() <= COMMAND_LIMIT
+                    }
+                    _ => false,
+                }
+            });
+            return unchanged;
+        }
+        false
+    }
+
+    /// [`Instance::set`] of Reals, out of line (so the unchanged-input
+    /// path stays a small function).
+    #[inline(never)]
+    fn set_reals_checked(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
+        self.set(vrs, Type::Real, values.iter().map(|&x| Value::Real(x)))
     }
 
     /// Writes the variables `vrs` of type `ty`, in order, stopping at the
@@ -874,20 +1046,19 @@ impl Instance {
 
     /// Sets command `k` (already checked finite); its slope returns to 0.
     fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
-        if let Some(full) = &mut self.full {
-            let mut u = full.commanded();
-            if u[k] != x {
-                u[k] = x;
-                full.set_commands(u);
+        match &mut self.running {
+            Running::Full(full) => {
+                let mut u = full.commanded();
+                if u[k] != x {
+                    u[k] = x;
+                    full.set_commands(u);
+                }
             }
-            return Ok(());
-        }
-        match &mut self.simulation {
-            None => {
+            Running::Nothing | Running::Continuous(_) => {
                 self.settings.inputs[k] = x;
                 self.settings.slopes[k] = 0.0;
             }
-            Some(sim) => {
+            Running::Reduced(sim) => {
                 let (mut u, mut slope) = current_signal(sim);
                 if u[k] == x && slope[k] == 0.0 {
                     // The same held value again (what a master does at
@@ -940,13 +1111,13 @@ impl Instance {
                 }
                 continue;
             }
-            match &mut self.simulation {
-                None => self.settings.slopes[k] = x,
-                Some(sim) => {
+            match &mut self.running {
+                Running::Reduced(sim) => {
                     let (_, mut slope) = current_signal(sim);
                     slope[k] = x;
                     sim.set_input_slopes(slope[0], slope[1])?;
                 }
+                _ => self.settings.slopes[k] = x,
             }
         }
         Ok(Fmi2Status::Ok)
@@ -956,38 +1127,35 @@ impl Instance {
         let mut effects = self.settings.config.effects;
         effects.set(effect, on);
         let u = self.commands();
-        if let Some(c) = &mut self.continuous {
-            // ME (eventMode): the plant is rebuilt as parts; a current that
-            // becomes a state starts at the quasi-static value it had.
-            let plant = Plant::new(self.settings.config.parameters, effects)?;
-            c.state = plant.carry_state(&c.plant, &c.state, &u);
-            c.plant = plant;
-        }
-        if let Some(full) = &mut self.full {
-            full.set_effects(&self.settings.config, effects)?;
-        }
-        let time = self.full.as_ref().map(FullRun::time);
-        if let Some(t) = time {
-            self.logger.info(
-                Category::Events,
-                &format!(
-                    "effect {} switched {} at t = {t} (full model)",
-                    effect.id(),
-                    if on { "on" } else { "off" }
-                ),
-            );
-        }
-        if let Some(sim) = &mut self.simulation {
-            sim.set_effects(effects)?;
-            let t = sim.time();
-            self.logger.info(
-                Category::Events,
-                &format!(
-                    "effect {} switched {} at t = {t}",
-                    effect.id(),
-                    if on { "on" } else { "off" }
-                ),
-            );
+        let switched = if on { "on" } else { "off" };
+        match &mut self.running {
+            Running::Continuous(c) => {
+                // ME (eventMode): the plant is rebuilt as parts; a current
+                // that becomes a state starts at the quasi-static value it had.
+                let plant = Plant::new(self.settings.config.parameters, effects)?;
+                c.state = plant.carry_state(&c.plant, &c.state, &u);
+                c.plant = plant;
+            }
+            Running::Full(full) => {
+                full.set_effects(&self.settings.config, effects)?;
+                let t = full.time();
+                self.logger.info(
+                    Category::Events,
+                    &format!(
+                        "effect {} switched {switched} at t = {t} (full model)",
+                        effect.id()
+                    ),
+                );
+            }
+            Running::Reduced(sim) => {
+                sim.set_effects(effects)?;
+                let t = sim.time();
+                self.logger.info(
+                    Category::Events,
+                    &format!("effect {} switched {switched} at t = {t}", effect.id()),
+                );
+            }
+            Running::Nothing => {}
         }
         self.settings.config.effects = effects;
         Ok(())
@@ -999,9 +1167,18 @@ impl Instance {
             interface: self.interface,
             machine: self.machine,
             settings: self.settings,
-            snapshot: self.simulation.as_ref().map(Simulation::snapshot),
-            continuous: self.continuous.as_ref().map(|c| (c.time, c.state)),
-            full: self.full.as_ref().map(FullRun::snapshot),
+            snapshot: match &self.running {
+                Running::Reduced(sim) => Some(sim.snapshot()),
+                _ => None,
+            },
+            continuous: match &self.running {
+                Running::Continuous(c) => Some((c.time, c.state)),
+                _ => None,
+            },
+            full: match &self.running {
+                Running::Full(full) => Some(full.snapshot()),
+                _ => None,
+            },
         }
     }
 
@@ -1021,16 +1198,10 @@ impl Instance {
                 self.settings.model.name()
             )));
         }
-        let Restored {
-            simulation,
-            continuous,
-            full,
-        } = saved.check()?;
+        let running = saved.check()?;
         self.machine = saved.machine;
         self.settings = saved.settings;
-        self.simulation = simulation;
-        self.continuous = continuous;
-        self.full = full;
+        self.running = running;
         self.logger.info(
             Category::Events,
             &format!(
@@ -1042,44 +1213,15 @@ impl Instance {
         Ok(Fmi2Status::Ok)
     }
 
-    /// Keeps a saved state and returns its address (what the importer
-    /// holds as fmi2FMUstate). The instance owns every state it hands out,
-    /// so it can recognise them, and frees them with itself.
-    pub fn keep(&mut self, saved: Saved) -> *mut Saved {
-        let mut b = Box::new(saved);
-        let p: *mut Saved = &mut *b;
-        self.saved.push(b);
-        p
-    }
-
-    /// The saved state at address `p`, if this instance handed it out.
-    /// Only addresses are compared: `p` is never dereferenced.
-    pub fn kept(&mut self, p: *const Saved) -> Option<&mut Saved> {
-        self.saved
-            .iter_mut()
-            .map(|b| &mut **b)
-            .find(|s| std::ptr::eq(*s, p))
-    }
-
-    /// Frees the saved state at `p`; false if it is not one of ours.
-    pub fn release(&mut self, p: *const Saved) -> bool {
-        match self.saved.iter().position(|b| std::ptr::eq(&**b, p)) {
-            Some(k) => {
-                self.saved.swap_remove(k);
-                true
-            }
-            None => false,
-        }
-    }
-
     fn continuous(&mut self) -> Result<&mut Continuous, FmuError> {
         // In eventMode and continuousTimeMode the continuous state exists
         // (built on leaving initialization, kept by every path there).
-        self.continuous.as_mut().ok_or_else(|| {
-            FmuError::InvalidArgument(
+        match &mut self.running {
+            Running::Continuous(c) => Ok(c),
+            _ => Err(FmuError::InvalidArgument(
                 "the instance has no continuous state (not initialized)".into(),
-            )
-        })
+            )),
+        }
     }
 
     /// fmi2EnterEventMode.
@@ -1179,7 +1321,7 @@ impl Instance {
         seed: &[f64],
         out: &mut [f64],
     ) -> Result<Fmi2Status, FmuError> {
-        if self.full.is_some() {
+        if matches!(self.running, Running::Full(_)) {
             return Err(FmuError::InvalidArgument(
                 "fmi2GetDirectionalDerivative is refused with model = full: its unknowns and knowns are the reduced model's states, which the 61-state model does not have".into(),
             ));
