@@ -83,8 +83,14 @@ pub struct ChannelAnalysis {
     pub max_error: f64,
     /// The time of the largest error, s.
     pub max_error_time: f64,
-    /// The measurement noise estimated from the record alone, rad.
+    /// The measurement noise estimated from the record alone, at least
+    /// the rounding error of its encoder step ([`Record::noise_floor`]), rad.
     pub noise_floor: f64,
+    /// The encoder step of the channel, rad (0: not quantized).
+    pub resolution: f64,
+    /// Share of the rows whose residual lies within half an encoder step
+    /// ([`stats::share_within_resolution`]; 0 when not quantized).
+    pub within_resolution: f64,
     /// RMS error in ten equal time windows: (start, end, rms), s, s, rad.
     pub windows: Vec<(f64, f64, f64)>,
     /// The residual's Welch power spectral density: (Hz, rad^2/Hz).
@@ -121,7 +127,17 @@ impl ChannelAnalysis {
     /// Whether the residual is at the noise: RMSE within 1.5 times the
     /// noise floor, and white by the Ljung-Box test at the 0.1 % level.
     pub fn at_noise(&self) -> bool {
-        self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3
+        (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3) || self.at_resolution()
+    }
+
+    /// Whether the residual is the encoder's rounding: on a quantized
+    /// channel, at least [`AT_RESOLUTION_SHARE`] of the rows within half
+    /// a step of the model. Such a residual is not white (a beam at rest
+    /// keeps one rounding error for seconds), so the whiteness and
+    /// correlation tests would reject a model that is exact; this test
+    /// replaces them there.
+    pub fn at_resolution(&self) -> bool {
+        self.resolution > 0.0 && self.within_resolution >= AT_RESOLUTION_SHARE
     }
 }
 
@@ -144,14 +160,28 @@ impl ChannelAnalysis {
 /// record no structure for an effect to explain: a candidate that still
 /// lowers the BIC there does so by fitting the noise, or by taking up a
 /// remainder of the base's optimization, not by a missing element.
+///
+/// On a quantized channel the residual of a model that follows the true
+/// angle is the rounding error, which is neither white nor uncorrelated
+/// with the inputs (it follows the angle's slow motion): there the
+/// channel is at the floor when [`ChannelAnalysis::at_resolution`] holds.
 pub fn at_noise_floor(analysis: &[ChannelAnalysis; 2]) -> bool {
     analysis.iter().all(|a| {
         let n = a.residual.len().max(1) as f64;
-        a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
-            && a.ljung_box.1 > 0.01
-            && a.tests.iter().all(CorrelationTest::passes)
+        a.at_resolution()
+            || (a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
+                && a.ljung_box.1 > 0.01
+                && a.tests.iter().all(CorrelationTest::passes))
     })
 }
+
+/// The share of a quantized channel's rows that must lie within half an
+/// encoder step of the model for its residual to count as rounding
+/// ([`ChannelAnalysis::at_resolution`]): 99 %. A model that is exact up
+/// to the simulation's tolerance leaves all of them there; one that
+/// misses an element by a tenth of a step over a few per cent of the
+/// record does not.
+pub const AT_RESOLUTION_SHARE: f64 = 0.99;
 
 /// The disagreement of a simulated trajectory with the record, per channel.
 pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAnalysis; 2] {
@@ -192,7 +222,9 @@ pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAna
             rmse: stats::rms(&e),
             max_error: e[kmax].abs(),
             max_error_time: record.time[kmax],
-            noise_floor: stats::noise_floor(m),
+            noise_floor: record.noise_floor(c),
+            resolution: record.resolution[c],
+            within_resolution: stats::share_within_resolution(&e, record.resolution[c]),
             windows,
             dominant_frequency: dominant,
             low_frequency_share: if total > 0.0 { low / total } else { 0.0 },
@@ -402,7 +434,7 @@ fn reversals(record: &Record, c: usize) -> usize {
     let smooth: Vec<f64> = (0..n.saturating_sub(w))
         .map(|k| y[k..k + w].iter().sum::<f64>() / w as f64)
         .collect();
-    let threshold = 3.0 * stats::noise_floor(y).max(1e-6);
+    let threshold = 3.0 * record.noise_floor(c).max(1e-6);
     let (mut count, mut direction, mut anchor) = (0, 0i8, smooth.first().copied().unwrap_or(0.0));
     for &v in &smooth {
         let d = v - anchor;
@@ -919,6 +951,16 @@ pub fn diagnose(
             };
             if !c.fully_fitted {
                 c.rejected = Some("screened only: its full fit was not reached".into());
+                continue;
+            }
+            if c.explained <= 0.0 || c.excess_explained <= 0.0 {
+                c.rejected = Some(format!(
+                    "its own fit explains {:.1} % of the weighted residual and {:.1} % of the \
+                     excess over the noise floor: a BIC gain with no share explained comes \
+                     from trading one channel against the other, not from a missing element",
+                    100.0 * c.explained,
+                    100.0 * c.excess_explained
+                ));
                 continue;
             }
             if c.whitened_delta_bic >= -options.bic_margin {

@@ -19,7 +19,7 @@ use trms::config::Config;
 use trms::plant::parameters::Bound;
 use trms::plant::Parameters;
 
-use super::record::{simulate, simulate_within, Record, Trajectory};
+use super::record::{simulate, simulate_within, step_bound, Record, Trajectory};
 use super::stats;
 use super::DiagnoseError;
 
@@ -258,11 +258,13 @@ const BROYDEN_UPDATES: usize = 2;
 /// normal simulation, and the diagnosis 473 s instead of 20).
 const TRIAL_COST_FACTOR: u64 = 10;
 
-/// The step bound of a fit's trials from its start's step attempts.
-fn trial_bound(start_steps: u64, rows: usize) -> u64 {
+/// The step bound of a fit's trials from its start's step attempts,
+/// never beyond the record's own bound ([`step_bound`]).
+fn trial_bound(start_steps: u64, record: &Record) -> u64 {
     TRIAL_COST_FACTOR
         .saturating_mul(start_steps)
-        .saturating_add(rows as u64)
+        .saturating_add(record.len() as u64)
+        .min(step_bound(record))
 }
 
 /// Restarts of the optimizer with a forward-difference Jacobian after it
@@ -526,7 +528,8 @@ fn fit_limited(
     let maps = maps_for(spec)?;
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
-    let (start, start_steps) = simulate_within(&spec.config, record, spec.initial, rtol, u64::MAX)?;
+    let (start, start_steps) =
+        simulate_within(&spec.config, record, spec.initial, rtol, step_bound(record))?;
     let mut problem = Problem {
         record,
         base: spec.config,
@@ -541,7 +544,7 @@ fn fit_limited(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians,
-        max_steps: trial_bound(start_steps, record.len()),
+        max_steps: trial_bound(start_steps, record),
         last_jacobian: Default::default(),
         cache: Default::default(),
     };
@@ -683,7 +686,8 @@ pub fn jacobian(
 ) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
     let maps = maps_for(spec)?;
     let p = maps.len();
-    let (start, start_steps) = simulate_within(&spec.config, record, spec.initial, rtol, u64::MAX)?;
+    let (start, start_steps) =
+        simulate_within(&spec.config, record, spec.initial, rtol, step_bound(record))?;
     let problem = Problem {
         record,
         base: spec.config,
@@ -699,7 +703,7 @@ pub fn jacobian(
         simulations: 0.into(),
         jacobians: 0.into(),
         max_jacobians: None,
-        max_steps: trial_bound(start_steps, record.len()),
+        max_steps: trial_bound(start_steps, record),
         last_jacobian: Default::default(),
         cache: Default::default(),
     };

@@ -9,6 +9,7 @@ use trms::config::Config;
 use trms::plant::Outputs;
 use trms::simulation::Simulation;
 
+use super::stats;
 use super::DiagnoseError;
 
 /// A measured record, one entry per row, time strictly increasing.
@@ -24,6 +25,10 @@ pub struct Record {
     pub pitch: Vec<f64>,
     /// Measured yaw, rad.
     pub yaw: Vec<f64>,
+    /// The encoder step of pitch and yaw, rad: given, or detected from
+    /// the record ([`stats::quantization_step`]); 0 where the channel
+    /// shows no quantization.
+    pub resolution: [f64; 2],
 }
 
 /// The smallest record the diagnosis accepts: correlation tests over
@@ -48,6 +53,7 @@ impl Record {
             ut: Vec::new(),
             pitch: Vec::new(),
             yaw: Vec::new(),
+            resolution: [0.0; 2],
         };
         for (k, row) in rows.into_iter().enumerate() {
             if row.iter().any(|v| !v.is_finite()) {
@@ -73,7 +79,15 @@ impl Record {
                 r.len()
             )));
         }
+        r.resolution = [0, 1].map(|c| stats::quantization_step(r.channel(c)));
         Ok(r)
+    }
+
+    /// The noise floor of channel `c` (0 pitch, 1 yaw), rad: the
+    /// model-free estimate, at least the rounding error of its encoder
+    /// step ([`stats::quantized_noise_floor`]).
+    pub fn noise_floor(&self, c: usize) -> f64 {
+        stats::quantized_noise_floor(self.channel(c), self.resolution[c])
     }
 
     /// Number of rows.
@@ -126,14 +140,15 @@ impl Trajectory {
 /// the angles at every row. The outputs are needed at every row; where the
 /// inputs are held from row to row the integrator steps past the rows and
 /// interpolates (see [`Simulation::step`]); after an input jump the
-/// exponential split takes the steps to the next rows.
+/// exponential split takes the steps to the next rows. Refused with
+/// [`DiagnoseError::TooCostly`] beyond the record's [`step_bound`].
 pub fn simulate(
     config: &Config,
     record: &Record,
     initial: (f64, f64),
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
-    simulate_within(config, record, initial, rtol, u64::MAX).map(|(tr, _)| tr)
+    simulate_within(config, record, initial, rtol, step_bound(record)).map(|(tr, _)| tr)
 }
 
 /// The simulation of [`simulate`], refused with
@@ -174,7 +189,9 @@ pub fn simulate_outputs(
     rtol: f64,
 ) -> Result<Vec<Outputs>, DiagnoseError> {
     let mut out = Vec::with_capacity(record.len());
-    run(config, record, initial, rtol, u64::MAX, |o| out.push(o))?;
+    run(config, record, initial, rtol, step_bound(record), |o| {
+        out.push(o)
+    })?;
     Ok(out)
 }
 
@@ -215,6 +232,25 @@ fn run(
     Ok(attempts(&sim))
 }
 
+/// Integrator step attempts (accepted and rejected) that any one
+/// simulation of a record may take, per row: see [`step_bound`].
+pub const STEPS_PER_ROW: u64 = 10;
+
+/// The most integrator step attempts any simulation of `record` may take,
+/// fixed by the record before anything runs: [`STEPS_PER_ROW`] per row
+/// plus 2000. A normal simulation takes under one per row where the
+/// inputs are held for several rows (the integrator steps past rows and
+/// interpolates; 0.2 per row on the PRBS-and-steps inputs of the
+/// scenarios at 100 Hz, 0.04 at 500 Hz) and a few where a command changes
+/// at every row (each change restarts the step size control); a dry
+/// friction pushed into stick-slip chatter took 167 per row, and a
+/// fit of such trials ran for minutes. With this bound, and the fits'
+/// bound of ten times their start's cost on every trial, the cost of
+/// every fit is bounded before it starts.
+pub fn step_bound(record: &Record) -> u64 {
+    STEPS_PER_ROW * record.len() as u64 + 2000
+}
+
 /// Simulations run by [`simulate`] in this process (every thread).
 static SIMULATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
@@ -249,6 +285,54 @@ mod tests {
         assert!(simulate_within(&config, &record, (-0.6, 0.0), 1e-6, steps).is_ok());
         let e = simulate_within(&config, &record, (-0.6, 0.0), 1e-6, steps / 2).unwrap_err();
         assert!(matches!(e, DiagnoseError::TooCostly { .. }), "{e}");
+    }
+
+    #[test]
+    fn normal_simulations_are_far_within_the_bound_of_the_record() {
+        for (rate, rtol) in [(100.0, 1e-6), (500.0, 1e-6), (50.0, 1e-8)] {
+            let rows = super::super::synthetic::inputs_at(20.0, 7, rate);
+            let record =
+                Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, -0.6, 0.0])).unwrap();
+            let mut config = Config::default();
+            let (_, steps) =
+                simulate_within(&config, &record, (-0.6, 0.0), rtol, u64::MAX).unwrap();
+            eprintln!(
+                "{rate} Hz rtol {rtol}: {steps} attempts for {} rows",
+                record.len()
+            );
+            assert!(steps * 4 < step_bound(&record), "{steps} at {rate} Hz");
+            // Both dry frictions on: still within.
+            config
+                .effects
+                .set(trms::plant::Effect::PitchCoulombFriction, true);
+            config
+                .effects
+                .set(trms::plant::Effect::YawCoulombFriction, true);
+            let (_, steps) =
+                simulate_within(&config, &record, (-0.6, 0.0), rtol, u64::MAX).unwrap();
+            eprintln!("  with dry friction: {steps}");
+            assert!(steps < step_bound(&record), "{steps} at {rate} Hz");
+        }
+    }
+
+    #[test]
+    fn a_command_changing_at_every_row_is_within_the_bound() {
+        // A chirp sampled at 200 Hz: every row is a new input.
+        let record = Record::from_rows((0..3000).map(|k| {
+            let t = k as f64 / 200.0;
+            [
+                t,
+                1.0 + 0.8 * (t * (0.5 + 0.3 * t)).sin(),
+                0.5 * (2.0 * t).cos(),
+                -0.6,
+                0.0,
+            ]
+        }))
+        .unwrap();
+        let (_, steps) =
+            simulate_within(&Config::default(), &record, (-0.6, 0.0), 1e-6, u64::MAX).unwrap();
+        eprintln!("chirp: {steps} attempts for {} rows", record.len());
+        assert!(steps * 2 < step_bound(&record), "{steps}");
     }
 
     #[test]

@@ -56,6 +56,8 @@ fn analysis_json(a: &[ChannelAnalysis; 2]) -> Value {
                         "max_error": c.max_error,
                         "max_error_time": c.max_error_time,
                         "noise_floor": c.noise_floor,
+                        "resolution": c.resolution,
+                        "within_resolution": c.within_resolution,
                         "worst_window": {"start": t0, "end": t1, "rms": w},
                         "window_rms": c.windows.iter().map(|w| w.2).collect::<Vec<_>>(),
                         "dominant_frequency_hz": c.dominant_frequency,
@@ -186,17 +188,29 @@ fn fmt_estimate(e: &Estimate) -> String {
     }
 }
 
+/// An encoder step for the report: rad, or "none detected".
+fn step(q: f64) -> String {
+    if q > 0.0 {
+        format!("{q:.3e} rad")
+    } else {
+        "none detected".into()
+    }
+}
+
 /// The report for people, in Markdown.
 pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
     let mut s = String::new();
     let rm = |r: [f64; 2]| format!("{:.3e} | {:.3e}", r[0], r[1]);
     s.push_str(&format!(
         "# Diagnosis of `{source}`\n\n{} rows, {:.1} s. Noise floor (from the record alone, \
-         second differences): pitch {:.2e} rad, yaw {:.2e} rad.\n\n",
+         second differences, at least the encoder step over sqrt(12)): pitch {:.2e} rad, yaw \
+         {:.2e} rad; encoder step {}, {}.\n\n",
         record.len(),
         record.duration(),
         d.before[0].noise_floor,
-        d.before[1].noise_floor
+        d.before[1].noise_floor,
+        step(record.resolution[0]),
+        step(record.resolution[1]),
     ));
     s.push_str(
         "## RMSE per channel (rad)\n\n| model | pitch | yaw | BIC |\n| --- | --- | --- | --- |\n",

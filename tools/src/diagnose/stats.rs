@@ -67,6 +67,77 @@ pub fn noise_floor(y: &[f64]) -> f64 {
     (ms / 6.0).sqrt()
 }
 
+/// The quantization step of an encoder channel `y`, detected from the
+/// record alone, or 0 where `y` shows none. An encoder of q per count
+/// writes only multiples of q (plus an offset where the angle was zeroed
+/// elsewhere), so every increment between rows is a whole number of
+/// counts: the smallest non-zero increment is q, and at least
+/// [`QUANTIZED_SHARE`] of the non-zero increments lie within 0.02 q of a
+/// multiple of it. A channel with continuous noise fails the second
+/// test (its smallest increment is a tiny fraction of the others, which
+/// are then almost never near its multiples); a smooth simulated signal
+/// fails it the same way. Increments below 1e-9 of the channel's range
+/// count as zero (decimal rounding of a CSV written with a few digits).
+/// Fewer than 10 non-zero increments: no step is claimed.
+pub fn quantization_step(y: &[f64]) -> f64 {
+    let finite: Vec<f64> = y.iter().copied().filter(|v| v.is_finite()).collect();
+    let range = finite.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let zero = 1e-9 * range.max(f64::MIN_POSITIVE);
+    let steps: Vec<f64> = finite
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .filter(|d| *d > zero)
+        .collect();
+    if steps.len() < 10 {
+        return 0.0;
+    }
+    let q = steps.iter().copied().fold(f64::INFINITY, f64::min);
+    let on_grid = steps
+        .iter()
+        .filter(|d| {
+            let counts = *d / q;
+            (counts - counts.round()).abs() <= 0.02
+        })
+        .count();
+    if on_grid as f64 >= QUANTIZED_SHARE * steps.len() as f64 {
+        q
+    } else {
+        0.0
+    }
+}
+
+/// The share of a channel's non-zero increments that must be whole
+/// multiples of the smallest for [`quantization_step`] to call it
+/// quantized: 95 % (a few glitches or a rescaled segment aside).
+pub const QUANTIZED_SHARE: f64 = 0.95;
+
+/// The noise floor of a channel quantized by `step` (0: not quantized):
+/// the model-free estimate of [`noise_floor`], but never below the
+/// standard deviation step / sqrt(12) of the rounding error, the least
+/// any model of the continuous angle is left with (uniform on
+/// [-step/2, step/2]). On an encoder record whose angle sits on one count
+/// for many rows the second differences are mostly zero and the estimate
+/// alone falls to nothing (1e-17 rad on a PRBS record of a 4096-count
+/// rig); the bound keeps every ratio to the floor meaningful.
+pub fn quantized_noise_floor(y: &[f64], step: f64) -> f64 {
+    noise_floor(y).max(step / 12f64.sqrt())
+}
+
+/// The share of `residual`'s rows that the rounding of an encoder of
+/// `step` explains: |residual| <= 0.55 step (half a count, and 10 % for
+/// the model's own error and the simulation's tolerance). A model that
+/// follows the true angle leaves every row within half a count of the
+/// measurement; its residual is then no white noise (a beam at rest
+/// leaves the same rounding error for seconds), so the whiteness and
+/// correlation tests do not apply to it, and this share does instead.
+pub fn share_within_resolution(residual: &[f64], step: f64) -> f64 {
+    if step <= 0.0 || residual.is_empty() {
+        return 0.0;
+    }
+    let within = residual.iter().filter(|r| r.abs() <= 0.55 * step).count();
+    within as f64 / residual.len() as f64
+}
+
 /// The normalised cross-correlation of seed 001, section 5:
 /// phi_ab(tau) = sum_t (a_t - mean a)(b_{t+tau} - mean b)
 ///               / sqrt(sum (a - mean a)^2 sum (b - mean b)^2)
@@ -507,6 +578,45 @@ mod tests {
         let expected = (4e-6 + q * q / 12.0).sqrt();
         let s = noise_floor(&yq);
         assert!((s / expected - 1.0).abs() < 0.03, "{s} against {expected}");
+    }
+
+    #[test]
+    fn quantization_step_is_found_on_encoder_records_and_not_on_noise() {
+        let q = 2.0 * std::f64::consts::PI / 4096.0;
+        // A PRBS-like swing sampled at 100 Hz, rounded to counts and
+        // zeroed at an arbitrary angle: the offset is no multiple of q.
+        let y: Vec<f64> = (0..1500)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                let angle = 0.2 * (0.7 * t).sin() + 0.05 * (3.1 * t).sin();
+                (angle / q).round() * q - 0.3127
+            })
+            .collect();
+        let found = quantization_step(&y);
+        assert!((found / q - 1.0).abs() < 1e-6, "{found} against {q}");
+        // The floor: the second-difference estimate is far below the
+        // rounding error's deviation, the bound holds it there.
+        assert!(noise_floor(&y) < 0.5 * q / 12f64.sqrt());
+        let floor = quantized_noise_floor(&y, found);
+        assert!((floor - q / 12f64.sqrt()).abs() < 1e-12);
+        // Continuous noise on the same swing: no step.
+        let w = gaussian(1500, 9);
+        let noisy: Vec<f64> = (0..1500)
+            .map(|k| 0.2 * (0.7 * k as f64 * 0.01).sin() + 1e-3 * w[k])
+            .collect();
+        assert_eq!(quantization_step(&noisy), 0.0);
+        // A channel that never moves: no step claimed.
+        assert_eq!(quantization_step(&[0.5; 100]), 0.0);
+    }
+
+    #[test]
+    fn the_share_within_resolution_counts_rows_within_half_a_count() {
+        let q = 0.01;
+        let r = [
+            0.0, 0.004, -0.005, 0.0054, 0.006, -0.02, 0.001, 0.0, 0.0, 0.0,
+        ];
+        assert!((share_within_resolution(&r, q) - 0.8).abs() < 1e-12);
+        assert_eq!(share_within_resolution(&r, 0.0), 0.0);
     }
 
     #[test]
