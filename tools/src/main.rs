@@ -165,7 +165,14 @@ fn progress_bar(label: &str) -> impl FnMut(f64) + '_ {
 }
 
 fn simulate(args: &SimulateArgs) -> Result<(), String> {
-    let config = load_config(args.config.as_deref())?;
+    use trms_tools::diagnose::rig;
+    let (config, conventions) = match args.config.as_deref() {
+        Some(p) => rig::load_config(p)
+            .map(|(c, _, r)| (c, r))
+            .map_err(|e| e.to_string())?,
+        None => (Config::default(), rig::RecordConventions::default()),
+    };
+    let in_record_units = conventions != rig::RecordConventions::default();
     let motor = match args.motor {
         MotorChoice::Main => Motor::Main,
         MotorChoice::Tail => Motor::Tail,
@@ -173,7 +180,19 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
     };
     let (signal, default_duration) = match &args.inputs {
         Some(path) => {
-            let signal = InputSignal::from_csv(path).map_err(|e| e.to_string())?;
+            let mut signal = InputSignal::from_csv(path).map_err(|e| e.to_string())?;
+            if let InputSignal::Table(rows) = &mut signal {
+                // The table is in the rig's units: the [record] table's
+                // gains and delay take it to the model's.
+                let gains = conventions.given_command_gains()?;
+                let time: Vec<f64> = rows.iter().map(|r| r.0).collect();
+                let um: Vec<f64> = rows.iter().map(|r| r.1).collect();
+                let ut: Vec<f64> = rows.iter().map(|r| r.2).collect();
+                let [um, ut] = conventions.commands(&time, &um, &ut, gains);
+                for (k, r) in rows.iter_mut().enumerate() {
+                    (r.1, r.2) = (um[k], ut[k]);
+                }
+            }
             let last = match &signal {
                 InputSignal::Table(rows) => rows.last().map_or(0.0, |r| r.0),
                 _ => 0.0,
@@ -240,7 +259,23 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
         last.pitch, last.yaw, last.omega_main, last.omega_tail
     );
     eprintln!("wrote {} and {}", args.out.display(), png.display());
+    if in_record_units {
+        let rest_pitch = plant_rest_pitch(&config)?;
+        let path = args.out.with_extension("record.csv");
+        let text = conventions
+            .replay_csv(&samples, rest_pitch)
+            .map_err(|e| e.to_string())?;
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!(
+            "wrote {} (time,Um,Ut,pitch,yaw in the record's units of the [record] table)",
+            path.display()
+        );
+    }
     Ok(())
+}
+
+fn plant_rest_pitch(config: &Config) -> Result<f64, String> {
+    Ok(config.plant().map_err(|e| e.to_string())?.rest_state()[0])
 }
 
 fn graph(args: &GraphArgs) -> Result<(), String> {
@@ -309,6 +344,7 @@ fn response_figure(samples: &[Sample], caption: &str) -> Figure {
     let series = |name: &str, f: &dyn Fn(&Sample) -> f64| Series {
         name: name.to_string(),
         points: samples.iter().map(|s| (s.time, f(s))).collect(),
+        on_top: false,
     };
     Figure {
         caption: caption.to_string(),
@@ -338,9 +374,19 @@ fn response_figure(samples: &[Sample], caption: &str) -> Figure {
 
 #[derive(Args)]
 struct DiagnoseArgs {
-    /// Measured record: CSV with header `time,Um,Ut,pitch,yaw` (s, V, V, rad, rad).
-    measured: PathBuf,
-    /// The model as it stands (TOML, as for `simulate --config`); absent, the defaults.
+    /// Measured record(s): CSV with header `time,Um,Ut,pitch,yaw`, in the
+    /// model's units (s, V, V, rad, rad) or the rig's, as the [record]
+    /// table of --config says. The first is fitted; more are predicted as
+    /// held-out records, like --holdout.
+    #[arg(required = true)]
+    measured: Vec<PathBuf>,
+    /// Records never fitted: the report shows how the model before and
+    /// after calibration predicts them, and an effect is added only if it
+    /// also predicts them better.
+    #[arg(long, value_name = "CSV", num_args = 1..)]
+    holdout: Vec<PathBuf>,
+    /// The model as it stands (TOML, as for `simulate --config`, with
+    /// [uncertainty] and [record] tables); absent, the defaults.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Directory for report.md, report.json, calibrated.toml and the PNG plots.
@@ -352,26 +398,67 @@ struct DiagnoseArgs {
 }
 
 fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
-    use trms_tools::diagnose::{self, report, Options, Record};
-    // The configuration's [uncertainty] table is the diagnosis' prior.
-    let (config, uncertainty) = match args.config.as_deref() {
-        Some(p) => Config::load_with_uncertainty(p).map_err(|e| e.to_string())?,
-        None => (Config::default(), Default::default()),
+    use trms_tools::diagnose::{self, report, rig, Options};
+    // The configuration's [uncertainty] table is the diagnosis' prior,
+    // its [record] table the record's conventions.
+    let (config, uncertainty, conventions) = match args.config.as_deref() {
+        Some(p) => rig::load_config(p).map_err(|e| e.to_string())?,
+        None => (
+            Config::default(),
+            Default::default(),
+            rig::RecordConventions::default(),
+        ),
     };
-    let options = Options {
-        uncertainty,
-        ..Options::default()
-    };
-    let record = Record::load(&args.measured).map_err(|e| e.to_string())?;
     let started = std::time::Instant::now();
     let progress = |line: &str| {
         eprintln!("[{:6.1} s] {line}", started.elapsed().as_secs_f64());
     };
-    let d = diagnose::diagnose(&record, &config, &options, &progress).map_err(|e| e.to_string())?;
-    let source = args.measured.display().to_string();
-    let written =
-        report::write_report(&args.out, &d, &record, &source).map_err(|e| e.to_string())?;
-    let mut written = written;
+    let rtol = Options::default().rtol;
+    let (fitted, predicted) = args.measured.split_first().expect("clap requires one");
+    let rows = rig::read_rows(fitted).map_err(|e| e.to_string())?;
+    let prepared = rig::prepare(&conventions, &rows, &config, &uncertainty, rtol)
+        .map_err(|e| format!("{}: {e}", fitted.display()))?;
+    let holdouts: Vec<(String, diagnose::Record)> = predicted
+        .iter()
+        .chain(&args.holdout)
+        .map(|p| {
+            let rows = rig::read_rows(p).map_err(|e| e.to_string())?;
+            rig::prepare_like(&conventions, &prepared, &rows, &config)
+                .map(|r| (p.display().to_string(), r))
+                .map_err(|e| format!("{}: {e}", p.display()))
+        })
+        .collect::<Result<_, String>>()?;
+    if !predicted.is_empty() {
+        progress(&format!(
+            "fitting {} only; {} more record(s) are predicted as held out (this version fits \
+             one record)",
+            fitted.display(),
+            predicted.len()
+        ));
+    }
+    let options = Options {
+        uncertainty: prepared.uncertainty,
+        ..Options::default()
+    };
+    let record = &prepared.record;
+    let mut d = diagnose::diagnose_with_holdouts(record, &config, &options, &holdouts, &progress)
+        .map_err(|e| e.to_string())?;
+    let given = config;
+    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
+    let shift = d.last.trajectory.shift;
+    let estimated = rig::estimated(
+        &conventions,
+        &prepared,
+        &given,
+        &mut d.last.config,
+        &d.parameters,
+        [&residual[0], &residual[1]],
+        shift,
+    );
+    let source = fitted.display().to_string();
+    let mut written =
+        report::write_report(&args.out, &d, record, &source, (&conventions, &estimated))
+            .map_err(|e| e.to_string())?;
     if args.fmu {
         let fmu = trms_package::package(&d.last.config, &args.out.join("TRMS.fmu"))
             .map_err(|e| format!("--fmu: {e}"))?;
@@ -387,6 +474,12 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
         d.before[1].rmse,
         d.after[1].rmse
     );
+    for h in &d.holdout {
+        eprintln!(
+            "held out {}: RMSE pitch {:.2e} -> {:.2e} rad, yaw {:.2e} -> {:.2e} rad",
+            h.source, h.rmse_before[0], h.rmse_after[0], h.rmse_before[1], h.rmse_after[1]
+        );
+    }
     for u in &d.unexplained {
         eprintln!("unexplained: {u}");
     }

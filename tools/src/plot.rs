@@ -26,6 +26,9 @@ pub struct Series {
     pub name: String,
     /// (x, y) points, x increasing.
     pub points: Vec<(f64, f64)>,
+    /// Drawn as a thin dark line over the others (a measurement over the
+    /// models that follow it, so both stay visible where they agree).
+    pub on_top: bool,
 }
 
 /// One panel: a y axis and the curves drawn on it.
@@ -81,6 +84,30 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Width of the legend column right of each panel, px.
+const LEGEND_WIDTH: u32 = 170;
+
+/// A tick label: the number with up to 4 significant digits, never "-0"
+/// (a tick at zero reached from below prints as -0.0 otherwise).
+fn tick(v: f64) -> String {
+    let v = if v.abs() < 1e-12 * 10f64.max(v.abs()) {
+        0.0
+    } else {
+        v
+    };
+    let text = format!("{:.4}", v);
+    let text = if v.abs() >= 1e4 || (v != 0.0 && v.abs() < 1e-3) {
+        format!("{v:.2e}")
+    } else {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    if text == "-0" {
+        "0".into()
+    } else {
+        text
+    }
+}
+
 impl Figure {
     /// Draws the figure to a PNG file, 1000 px wide, 300 px per panel.
     pub fn save_png(&self, path: &Path) -> Result<(), PlotError> {
@@ -109,7 +136,9 @@ impl Figure {
                     .iter()
                     .flat_map(|s| s.points.iter().map(|p| p.1)),
             );
-            let mut chart = ChartBuilder::on(area)
+            // The legend sits in a column right of the data, never over it.
+            let (plot_area, legend_area) = area.split_horizontally(1000 - LEGEND_WIDTH);
+            let mut chart = ChartBuilder::on(&plot_area)
                 .caption(&panel.title, (FONT, 16))
                 .margin(8)
                 .x_label_area_size(35)
@@ -120,32 +149,66 @@ impl Figure {
                 .configure_mesh()
                 .x_desc(&self.x_label)
                 .label_style((FONT, 13))
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()
                 .map_err(|e| err(e.to_string()))?;
-            for (k, series) in panel.series.iter().enumerate() {
-                let color = PALETTE[k % PALETTE.len()];
+            // The curves marked on_top last, so they lie over the others.
+            let order = (0..panel.series.len())
+                .filter(|&k| !panel.series[k].on_top)
+                .chain((0..panel.series.len()).filter(|&k| panel.series[k].on_top));
+            for k in order {
+                let series = &panel.series[k];
+                let style = if series.on_top {
+                    BLACK.stroke_width(1)
+                } else {
+                    PALETTE[k % PALETTE.len()].stroke_width(2)
+                };
                 let finite = series
                     .points
                     .iter()
                     .copied()
                     .filter(|p| p.0.is_finite() && p.1.is_finite());
                 chart
-                    .draw_series(LineSeries::new(finite, color.stroke_width(2)))
-                    .map_err(|e| err(e.to_string()))?
-                    .label(series.name.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
+                    .draw_series(LineSeries::new(finite, style))
+                    .map_err(|e| err(e.to_string()))?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font((FONT, 13))
-                .draw()
-                .map_err(|e| err(e.to_string()))?;
+            for (k, series) in panel.series.iter().enumerate() {
+                let style = if series.on_top {
+                    BLACK.stroke_width(1)
+                } else {
+                    PALETTE[k % PALETTE.len()].stroke_width(2)
+                };
+                let y = 40 + 22 * k as i32;
+                legend_area
+                    .draw(&PathElement::new(vec![(8, y), (32, y)], style))
+                    .map_err(|e| err(e.to_string()))?;
+                legend_area
+                    .draw(&Text::new(
+                        series.name.clone(),
+                        (38, y - 7),
+                        (FONT, 13).into_font().color(&BLACK),
+                    ))
+                    .map_err(|e| err(e.to_string()))?;
+            }
         }
         root.present().map_err(|e| err(e.to_string()))?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn tick_labels_never_read_minus_zero() {
+        assert_eq!(tick(-0.0), "0");
+        assert_eq!(tick(-1e-17), "0");
+        assert_eq!(tick(-0.00004), "-4.00e-5");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(-0.7), "-0.7");
+        assert_eq!(tick(12.0), "12");
+        assert_eq!(tick(-0.00001), "-1.00e-5");
     }
 }

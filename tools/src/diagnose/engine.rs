@@ -347,6 +347,8 @@ pub struct Diagnosis {
     /// What the unexplained residual looks like, per channel not at the
     /// noise (empty when both are).
     pub clues: Vec<Clues>,
+    /// The held-out records' predictions, before and after calibration.
+    pub holdout: Vec<HoldOut>,
 }
 
 /// The parameters re-estimated for a model to which the diagnosis added
@@ -552,12 +554,84 @@ fn weighted_sse(f: &Fit, w: [f64; 2]) -> f64 {
     f.sse[0] * w[0] * w[0] + f.sse[1] * w[1] * w[1]
 }
 
+/// How a model predicts a held-out record of the same rig: never fitted
+/// to it, simulated from the record's first angles (the beam at rest, as
+/// a record starts), its estimated offsets (if any) the only quantities
+/// taken from it.
+#[derive(Clone, Debug)]
+pub struct HoldOut {
+    /// Where the record came from (its file).
+    pub source: String,
+    /// The record, in model units.
+    pub record: Record,
+    /// The given model's prediction.
+    pub before: Trajectory,
+    /// The calibrated model's prediction.
+    pub after: Trajectory,
+    /// RMSE of the given model, pitch and yaw, rad.
+    pub rmse_before: [f64; 2],
+    /// RMSE of the calibrated model, pitch and yaw, rad.
+    pub rmse_after: [f64; 2],
+    /// The record's noise floors, pitch and yaw, rad.
+    pub noise_floor: [f64; 2],
+}
+
+/// A model's prediction of a held-out record and its RMSE per channel.
+fn predict(
+    config: &Config,
+    record: &Record,
+    rtol: f64,
+) -> Result<(Trajectory, [f64; 2]), DiagnoseError> {
+    let tr = simulate(config, record, (record.pitch[0], record.yaw[0]), rtol)?;
+    let rmse = [0, 1].map(|c| {
+        let e: Vec<f64> = record
+            .channel(c)
+            .iter()
+            .zip(tr.channel(c))
+            .map(|(a, b)| a - b)
+            .collect();
+        stats::rms(&e)
+    });
+    Ok((tr, rmse))
+}
+
+/// The sum over held-out records of their squared RMSE per channel, each
+/// over its noise floor squared: the prediction error a candidate must
+/// lower to be added when held-out records are given. A prediction that
+/// fails to simulate scores infinity.
+fn holdout_score(config: &Config, holdouts: &[(String, Record)], rtol: f64) -> f64 {
+    holdouts
+        .iter()
+        .map(|(_, r)| match predict(config, r, rtol) {
+            Ok((_, rmse)) => (0..2)
+                .map(|c| (rmse[c] / r.noise_floor(c).max(1e-6)).powi(2))
+                .sum::<f64>(),
+            Err(_) => f64::INFINITY,
+        })
+        .sum()
+}
+
 /// Runs the diagnosis of issue 5 on `record` against `given`, reporting
 /// progress lines through `progress`.
 pub fn diagnose(
     record: &Record,
     given: &Config,
     options: &Options,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<Diagnosis, DiagnoseError> {
+    diagnose_with_holdouts(record, given, options, &[], progress)
+}
+
+/// The diagnosis of [`diagnose`], with `holdouts` (source, record) never
+/// fitted: a candidate that passes every other rule is added only if it
+/// also predicts them better than the round's base
+/// ([`holdout_score`]), and the outcome carries how the given and the
+/// calibrated model predict each ([`Diagnosis::holdout`]).
+pub fn diagnose_with_holdouts(
+    record: &Record,
+    given: &Config,
+    options: &Options,
+    holdouts: &[(String, Record)],
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Diagnosis, DiagnoseError> {
     let first = (record.pitch[0], record.yaw[0]);
@@ -612,10 +686,41 @@ pub fn diagnose(
         .take(options.screening_parameters)
         .collect();
     let mut start = (current, first);
+    // Staged identification: the informed parameters with a wide prior
+    // (a gain to be estimated, the parameters of a twin rig) are fitted
+    // alone first, every other parameter at its given value. Fitted
+    // together from the start, a gain far from its start and the motor
+    // and thrust constants that trade off against it (the static curve
+    // from command to angle depends on their product) end the fit in the
+    // valley between them wherever the optimizer's budget ran out; fitted
+    // alone, the gain is set by the record against the given physics, and
+    // the joint fit then starts near the prior's optimum.
+    let wide: Vec<&'static str> = informed
+        .iter()
+        .copied()
+        .filter(|n| priors.of(n).is_some_and(|p| p.sigma >= prior::WIDE))
+        .collect();
+    if !wide.is_empty() && wide.len() < informed.len() {
+        let near = fit(
+            record,
+            &priors.spec(current, &wide, first),
+            weights,
+            options.rtol,
+            options.refit_budget,
+        )?;
+        progress(&format!(
+            "wide-prior stage ({}): RMSE {:.3e}/{:.3e} rad, {} simulations",
+            wide.join(", "),
+            near.rmse()[0],
+            near.rmse()[1],
+            near.simulations
+        ));
+        start = (near.config, near.initial);
+    }
     if core.len() < informed.len() {
         let near = fit(
             record,
-            &priors.spec(current, &core, first),
+            &priors.spec(start.0, &core, start.1),
             weights,
             options.rtol,
             options.refit_budget,
@@ -1017,6 +1122,24 @@ pub fn diagnose(
             let passes = cv.passes();
             c.simulations += cv.simulations;
             c.cross_validation = Some(cv);
+            if passes && !holdouts.is_empty() {
+                let (b, a) = (
+                    holdout_score(&base.config, holdouts, options.rtol),
+                    holdout_score(&f.config, holdouts, options.rtol),
+                );
+                progress(&format!(
+                    "  {:<24} held-out records: sum of (RMSE / noise floor)^2 {b:.1} -> {a:.1}",
+                    c.effect.id()
+                ));
+                if a >= b {
+                    c.rejected = Some(format!(
+                        "it predicts the held-out records worse than the base (sum of \
+                         (RMSE / noise floor)^2 {b:.1} -> {a:.1}): not confirmed on data it \
+                         was not fitted to"
+                    ));
+                    continue;
+                }
+            }
             if passes {
                 winner_index = Some(k);
                 break;
@@ -1147,7 +1270,28 @@ pub fn diagnose(
         .zip(&clues)
         .map(|(&c, cl)| describe_unexplained(&after[c], cl))
         .collect();
+    let holdout = holdouts
+        .iter()
+        .map(|(source, r)| {
+            let (before, rmse_before) = predict(given, r, options.rtol)?;
+            let (after, rmse_after) = predict(&base.config, r, options.rtol)?;
+            progress(&format!(
+                "held out {source}: RMSE pitch {:.3e} -> {:.3e} rad, yaw {:.3e} -> {:.3e} rad",
+                rmse_before[0], rmse_after[0], rmse_before[1], rmse_after[1]
+            ));
+            Ok(HoldOut {
+                source: source.clone(),
+                record: r.clone(),
+                before,
+                after,
+                rmse_before,
+                rmse_after,
+                noise_floor: [r.noise_floor(0), r.noise_floor(1)],
+            })
+        })
+        .collect::<Result<Vec<_>, DiagnoseError>>()?;
     Ok(Diagnosis {
+        holdout,
         given: *given,
         given_trajectory,
         before,

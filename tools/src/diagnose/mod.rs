@@ -9,6 +9,7 @@ pub mod fit;
 pub mod prior;
 pub mod record;
 pub mod report;
+pub mod rig;
 pub mod stats;
 #[doc(hidden)]
 pub mod synthetic;
@@ -20,7 +21,7 @@ use trms::config::ConfigError;
 use trms::plant::PlantError;
 use trms::simulation::SimulationError;
 
-pub use engine::{diagnose, Diagnosis, Options};
+pub use engine::{diagnose, diagnose_with_holdouts, Diagnosis, HoldOut, Options};
 pub use record::{simulate, Record, Trajectory};
 
 /// Errors of the diagnosis.

@@ -28,6 +28,14 @@ use super::fit::{covariance, jacobian, Fit, FitSpec, Prior};
 use super::record::Record;
 use super::DiagnoseError;
 
+/// A prior at least this wide (relative standard uncertainty, ln units
+/// for positive parameters) is "wide": the parameter is not known from
+/// the reference unit, and the diagnosis fits it first on its own (see
+/// the staged identification in [`super::engine::diagnose`]). 0.5: a
+/// factor of 1.65 at one deviation; the twin-rig prior gives 0.7-1.1,
+/// an estimated command gain 1.0; the default 0.05.
+pub const WIDE: f64 = 0.5;
+
 /// The informedness threshold: the orthogonalised information about a
 /// parameter must be at least 10 times its prior precision, i.e. the
 /// record alone would cut the prior's standard uncertainty by a factor

@@ -29,6 +29,12 @@ pub struct Record {
     /// the record ([`stats::quantization_step`]); 0 where the channel
     /// shows no quantization.
     pub resolution: [f64; 2],
+    /// Whether the offset of pitch and yaw is estimated: then every
+    /// simulation of the record is shifted by the mean residual of the
+    /// channel (the least-squares offset for that trajectory, so a fit
+    /// optimizes the offset with the parameters at no cost; see
+    /// [`Trajectory::shift`]).
+    pub free_offset: [bool; 2],
 }
 
 /// The smallest record the diagnosis accepts: correlation tests over
@@ -54,6 +60,7 @@ impl Record {
             pitch: Vec::new(),
             yaw: Vec::new(),
             resolution: [0.0; 2],
+            free_offset: [false; 2],
         };
         for (k, row) in rows.into_iter().enumerate() {
             if row.iter().any(|v| !v.is_finite()) {
@@ -122,6 +129,10 @@ pub struct Trajectory {
     pub pitch: Vec<f64>,
     /// Yaw, rad, one per row.
     pub yaw: Vec<f64>,
+    /// The constant added to pitch and yaw where the record's offset is
+    /// estimated ([`Record::free_offset`]; 0 elsewhere), rad: the record's
+    /// offset is the one its conversion applied minus this.
+    pub shift: [f64; 2],
 }
 
 impl Trajectory {
@@ -171,11 +182,19 @@ pub fn simulate_within(
     let mut out = Trajectory {
         pitch: Vec::with_capacity(n),
         yaw: Vec::with_capacity(n),
+        shift: [0.0; 2],
     };
     let steps = run(config, record, initial, rtol, max_steps, |o| {
         out.pitch.push(o.pitch);
         out.yaw.push(o.yaw);
     })?;
+    for c in (0..2).filter(|&c| record.free_offset[c]) {
+        let m = record.channel(c);
+        let s = if c == 0 { &mut out.pitch } else { &mut out.yaw };
+        let d = m.iter().zip(s.iter()).map(|(a, b)| a - b).sum::<f64>() / n as f64;
+        s.iter_mut().for_each(|v| *v += d);
+        out.shift[c] = d;
+    }
     Ok((out, steps))
 }
 

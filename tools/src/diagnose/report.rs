@@ -12,6 +12,7 @@ use crate::plot::{Figure, Panel, Series};
 use super::engine::{ChannelAnalysis, Diagnosis};
 use super::fit::{Estimate, Fit};
 use super::record::{Record, Trajectory};
+use super::rig::{Estimated, Gain, Offset, RecordConventions};
 use super::DiagnoseError;
 
 const CHANNELS: [&str; 2] = ["pitch", "yaw"];
@@ -163,6 +164,13 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
             "state_correlations": c.states.iter().map(|(n, r)| json!({"state": n, "r": r})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "effects_added": added,
+        "holdout": d.holdout.iter().map(|h| json!({
+            "record": h.source,
+            "rmse_before": pair(h.rmse_before),
+            "rmse_after": pair(h.rmse_after),
+            "noise_floor": pair(h.noise_floor),
+        })).collect::<Vec<_>>(),
+        "verdict": verdict(d),
         "rmse_before": pair(before),
         "rmse_after": pair(after),
         "gap_shrink": pair([before[0] / after[0], before[1] / after[1]]),
@@ -188,6 +196,69 @@ fn fmt_estimate(e: &Estimate) -> String {
     }
 }
 
+/// The record's conventions as given and as estimated: per gain and
+/// offset, "given" with its value, or "estimate" with the value and its
+/// standard uncertainty.
+fn conventions_json(c: &RecordConventions, e: &Estimated) -> Value {
+    let gain = |k: usize| match (c.command_gain[k], e.command_gain[k]) {
+        (Gain::Given(x), _) => json!({"given": x}),
+        (Gain::Estimate, Some((x, s))) => json!({"estimate": x, "std": s}),
+        (Gain::Estimate, None) => json!({"estimate": null}),
+    };
+    let offset = |k: usize| match (c.offset[k], e.offset[k]) {
+        (Offset::Given(x), _) => json!({"given": x}),
+        (Offset::Start, _) => json!({"given": "start"}),
+        (Offset::Estimate, Some((x, s))) => json!({"estimate": x, "std": s}),
+        (Offset::Estimate, None) => json!({"estimate": null}),
+    };
+    json!({
+        "Um_gain": gain(0),
+        "Ut_gain": gain(1),
+        "pitch_gain": c.angle_gain[0],
+        "yaw_gain": c.angle_gain[1],
+        "pitch_offset": offset(0),
+        "yaw_offset": offset(1),
+        "delay": c.delay,
+        "pitch_resolution": c.resolution[0],
+        "yaw_resolution": c.resolution[1],
+    })
+}
+
+/// The record's conventions for people: what was given, what estimated.
+fn conventions_markdown(c: &RecordConventions, e: &Estimated) -> String {
+    let v = conventions_json(c, e);
+    let mut s = String::from("\n## Record conventions ([record] table)\n\n");
+    for key in KEY_ORDER {
+        let entry = &v[key];
+        let text = match (entry.get("given"), entry.get("estimate")) {
+            (Some(g), _) => format!("{g} (given)"),
+            (_, Some(x)) if x.is_number() => format!(
+                "{:.5} +- {:.1e} (estimated)",
+                x.as_f64().unwrap_or(f64::NAN),
+                entry["std"].as_f64().unwrap_or(f64::NAN)
+            ),
+            (_, Some(_)) => "estimate (not reached)".into(),
+            _ if entry.is_null() => "detected from the record".into(),
+            _ => format!("{entry}"),
+        };
+        s.push_str(&format!("- `{key}`: {text}\n"));
+    }
+    s
+}
+
+/// The keys of the `[record]` table in the order of the report.
+const KEY_ORDER: [&str; 9] = [
+    "Um_gain",
+    "Ut_gain",
+    "pitch_gain",
+    "yaw_gain",
+    "pitch_offset",
+    "yaw_offset",
+    "delay",
+    "pitch_resolution",
+    "yaw_resolution",
+];
+
 /// An encoder step for the report: rad, or "none detected".
 fn step(q: f64) -> String {
     if q > 0.0 {
@@ -197,12 +268,69 @@ fn step(q: f64) -> String {
     }
 }
 
+/// The first statement of the report: whether the calibrated model
+/// explains the record (and the held-out records) to the noise floor, or
+/// by how much it still misses them, per channel.
+pub fn verdict(d: &Diagnosis) -> String {
+    let mut misses = Vec::new();
+    for a in &d.after {
+        if !a.at_noise() {
+            misses.push(format!(
+                "{} of the fitted record by {:.1}x its noise floor (RMSE {:.2e} rad)",
+                a.channel,
+                a.rmse / a.noise_floor,
+                a.rmse
+            ));
+        }
+    }
+    for h in &d.holdout {
+        for (c, channel) in CHANNELS.iter().enumerate() {
+            // The held-out prediction runs from the first angles with no
+            // parameter fitted to it: 1.5 floors, the rule of
+            // [`ChannelAnalysis::at_noise`] for its RMSE.
+            if h.rmse_after[c] > 1.5 * h.noise_floor[c] {
+                misses.push(format!(
+                    "{} of held-out {} by {:.1}x its noise floor (RMSE {:.2e} rad)",
+                    channel,
+                    h.source,
+                    h.rmse_after[c] / h.noise_floor[c],
+                    h.rmse_after[c]
+                ));
+            }
+        }
+    }
+    if misses.is_empty() {
+        "The calibrated model explains the record to its noise floor on both channels".to_string()
+            + if d.holdout.is_empty() {
+                "."
+            } else {
+                ", and predicts every held-out record within 1.5 noise floors."
+            }
+    } else {
+        format!(
+            "NOT EXPLAINED: the calibrated model still misses {}. No effect of the library \
+             explains the rest; see \"Unexplained\" for the clues.",
+            misses.join("; ")
+        )
+    }
+}
+
 /// The report for people, in Markdown.
 pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
     let mut s = String::new();
     let rm = |r: [f64; 2]| format!("{:.3e} | {:.3e}", r[0], r[1]);
     s.push_str(&format!(
-        "# Diagnosis of `{source}`\n\n{} rows, {:.1} s. Noise floor (from the record alone, \
+        "# Diagnosis of `{source}`\n\n**{}**\n\n",
+        verdict(d)
+    ));
+    for u in &d.unexplained {
+        s.push_str(&format!("- {u}\n"));
+    }
+    if !d.unexplained.is_empty() {
+        s.push('\n');
+    }
+    s.push_str(&format!(
+        "{} rows, {:.1} s. Noise floor (from the record alone, \
          second differences, at least the encoder step over sqrt(12)): pitch {:.2e} rad, yaw \
          {:.2e} rad; encoder step {}, {}.\n\n",
         record.len(),
@@ -242,6 +370,28 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         d.before[0].rmse / d.after[0].rmse,
         d.before[1].rmse / d.after[1].rmse
     ));
+    if !d.holdout.is_empty() {
+        s.push_str(
+            "## Held-out records (never fitted)\n\nSimulated from each record's first angles; \
+             RMSE in rad, and over the record's noise floor.\n\n| record | pitch before | \
+             pitch after | yaw before | yaw after | after / floor (pitch, yaw) |\n\
+             | --- | --- | --- | --- | --- | --- |\n",
+        );
+        for (k, h) in d.holdout.iter().enumerate() {
+            s.push_str(&format!(
+                "| `{}` ([plot](holdout_{}.png)) | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.1}, {:.1} |\n",
+                h.source,
+                k + 1,
+                h.rmse_before[0],
+                h.rmse_after[0],
+                h.rmse_before[1],
+                h.rmse_after[1],
+                h.rmse_after[0] / h.noise_floor[0],
+                h.rmse_after[1] / h.noise_floor[1],
+            ));
+        }
+        s.push('\n');
+    }
     s.push_str("## Effects added\n\n");
     if d.added.is_empty() {
         s.push_str("None: no effect of the library lowers the BIC by more than 10.\n");
@@ -454,20 +604,29 @@ fn series(name: &str, t: &[f64], y: &[f64]) -> Series {
     Series {
         name: name.to_string(),
         points: t.iter().copied().zip(y.iter().copied()).collect(),
+        on_top: false,
     }
 }
 
-fn fit_figure(record: &Record, given: &Trajectory, last: &Trajectory) -> Figure {
+/// A measured channel: a thin line over the models ([`Series::on_top`]).
+fn measured(t: &[f64], y: &[f64]) -> Series {
+    Series {
+        on_top: true,
+        ..series("measured", t, y)
+    }
+}
+
+fn fit_figure(record: &Record, given: &Trajectory, last: &Trajectory, caption: &str) -> Figure {
     Figure {
-        caption: "measured and simulated angles".into(),
+        caption: caption.into(),
         x_label: "time (s)".into(),
         panels: (0..2)
             .map(|c| Panel {
                 title: format!("{} (rad)", CHANNELS[c]),
                 series: vec![
-                    series("measured", &record.time, record.channel(c)),
                     series("given model", &record.time, given.channel(c)),
                     series("calibrated model", &record.time, last.channel(c)),
+                    measured(&record.time, record.channel(c)),
                 ],
             })
             .collect(),
@@ -531,6 +690,7 @@ pub fn write_report(
     d: &Diagnosis,
     record: &Record,
     source: &str,
+    rig: (&RecordConventions, &Estimated),
 ) -> Result<Vec<PathBuf>, DiagnoseError> {
     let out = |path: &Path, message: String| DiagnoseError::Output {
         path: path.display().to_string(),
@@ -544,13 +704,17 @@ pub fn write_report(
         written.push(path);
         Ok(())
     };
-    let json = report_json(d, record, source);
+    let mut json = report_json(d, record, source);
+    json["record_conventions"] = conventions_json(rig.0, rig.1);
     text(
         "report.json",
         serde_json::to_string_pretty(&json)
             .map_err(|e| out(&dir.join("report.json"), e.to_string()))?,
     )?;
-    text("report.md", report_markdown(d, record, source))?;
+    text(
+        "report.md",
+        report_markdown(d, record, source) + &conventions_markdown(rig.0, rig.1),
+    )?;
     // The calibrated file carries the posterior uncertainties (relative),
     // a prior for the next record of the same rig.
     let mut posterior = trms::config::Uncertainty::default();
@@ -562,11 +726,23 @@ pub fn write_report(
                 .map_err(|e| out(&dir.join("calibrated.toml"), e.to_string()))?;
         }
     }
-    text("calibrated.toml", d.last.config.to_toml_with(&posterior))?;
+    text(
+        "calibrated.toml",
+        format!(
+            "{}\n{}",
+            d.last.config.to_toml_with(&posterior),
+            rig.0.to_toml(rig.1)
+        ),
+    )?;
     for (name, figure) in [
         (
             "fit.png",
-            fit_figure(record, &d.given_trajectory, &d.last.trajectory),
+            fit_figure(
+                record,
+                &d.given_trajectory,
+                &d.last.trajectory,
+                "measured and simulated angles",
+            ),
         ),
         ("residuals.png", residual_figure(record, d)),
         (
@@ -582,6 +758,18 @@ pub fn write_report(
         figure
             .save_png(&path)
             .map_err(|e| out(&path, e.to_string()))?;
+        written.push(path);
+    }
+    for (k, h) in d.holdout.iter().enumerate() {
+        let path = dir.join(format!("holdout_{}.png", k + 1));
+        fit_figure(
+            &h.record,
+            &h.before,
+            &h.after,
+            &format!("held out (never fitted): {}", h.source),
+        )
+        .save_png(&path)
+        .map_err(|e| out(&path, e.to_string()))?;
         written.push(path);
     }
     Ok(written)

@@ -1,0 +1,303 @@
+//! `trms diagnose` on records in a rig's own units: normalized PWM
+//! commands, angles from 4096-count encoders zeroed where the run
+//! started, a sample of input delay, one motor per record, 15 s at
+//! 100 Hz, several records of one rig with some held out. The records are
+//! made here by simulating a known rig and converting its inputs and
+//! angles into the rig's units by hand (the inverse of the `[record]`
+//! table's conventions, written out independently of the tool's
+//! conversion), then rounding the angles to encoder counts, with no
+//! other noise. Run with `cargo test --release -p trms-tests --test
+//! diagnose_rig`.
+
+use trms::config::Config;
+use trms::plant::Effect;
+use trms_tools::diagnose::record::simulate;
+use trms_tools::diagnose::rig::{self, Gain, Offset, RecordConventions};
+use trms_tools::diagnose::synthetic::Rng;
+use trms_tools::diagnose::{diagnose_with_holdouts, Diagnosis, Options, Record};
+
+/// One count of a 4096-count encoder, rad.
+const COUNT: f64 = 2.0 * std::f64::consts::PI / 4096.0;
+
+/// The rig's units: Um and Ut are PWM duty in [-1, 1], 2.5 V per unit;
+/// the main rotor turns the other way (Ut_gain < 0 and the yaw encoder
+/// counts the other way: yaw_gain = -1); the loop delays the command by
+/// one 10 ms sample.
+const TABLE: &str = "\
+[parameters]
+Ram = 8.0
+
+[record]
+Um_gain = 2.5
+Ut_gain = -2.5
+pitch_gain = 1.0
+yaw_gain = -1.0
+pitch_offset = \"start\"
+yaw_offset = \"start\"
+delay = 0.01
+";
+
+/// A record of `truth` in the rig's units of [`TABLE`]: 15 s at 100 Hz,
+/// 1 s at rest, then a pseudo-random binary sequence of duty levels on
+/// one motor (`motor` 0 main, 1 tail; the other at 0), 0.3 s clock. Each
+/// angle is read by its encoder: the rig's zero is where the run started
+/// (the beam at rest), the count is the angle's nearest multiple of
+/// [`COUNT`], yaw counted the other way. The commands reach the motors
+/// one sample late.
+fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Vec<[f64; 5]> {
+    let mut rng = Rng(seed);
+    let n = 1501;
+    let mut duty = vec![0.0; n];
+    let mut level = levels.0;
+    for (k, d) in duty.iter_mut().enumerate() {
+        if k % 30 == 0 && rng.uniform() < 0.5 {
+            level = if level == levels.0 {
+                levels.1
+            } else {
+                levels.0
+            };
+        }
+        if k >= 100 {
+            *d = level;
+        }
+    }
+    // Model volts at the motors: 2.5 V per unit, the tail's sign turned,
+    // one row late.
+    let volts = |k: usize| if k == 0 { 0.0 } else { 2.5 * duty[k - 1] };
+    let rest = truth.plant().unwrap().rest_state();
+    let model = Record::from_rows((0..n).map(|k| {
+        let (um, ut) = if motor == 0 {
+            (volts(k), 0.0)
+        } else {
+            (0.0, -volts(k))
+        };
+        [k as f64 * 0.01, um, ut, rest[0], 0.0]
+    }))
+    .unwrap();
+    let angles = simulate(truth, &model, (rest[0], rest[1]), 1e-9).unwrap();
+    (0..n)
+        .map(|k| {
+            let pitch = ((angles.pitch[k] - rest[0]) / COUNT).round() * COUNT;
+            let yaw = (-(angles.yaw[k] - rest[1]) / COUNT).round() * COUNT;
+            let (um, ut) = if motor == 0 {
+                (duty[k], 0.0)
+            } else {
+                (0.0, duty[k])
+            };
+            [k as f64 * 0.01, um, ut, pitch, yaw]
+        })
+        .collect()
+}
+
+/// Diagnoses the first of `records` with the others held out, as
+/// `trms diagnose A.csv --holdout B.csv C.csv --config` does.
+fn run(
+    text: &str,
+    records: &[Vec<[f64; 5]>],
+) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
+    let (config, uncertainty, conventions) = rig::parse_config(text, "rig.toml").unwrap();
+    let prepared = rig::prepare(&conventions, &records[0], &config, &uncertainty, 1e-6).unwrap();
+    let holdouts: Vec<(String, Record)> = records[1..]
+        .iter()
+        .enumerate()
+        .map(|(k, rows)| {
+            (
+                format!("holdout{k}"),
+                rig::prepare_like(&conventions, &prepared, rows, &config).unwrap(),
+            )
+        })
+        .collect();
+    let options = Options {
+        uncertainty: prepared.uncertainty,
+        ..Options::default()
+    };
+    let started = std::time::Instant::now();
+    let d = diagnose_with_holdouts(&prepared.record, &config, &options, &holdouts, &|l| {
+        eprintln!("{l}")
+    })
+    .unwrap();
+    eprintln!(
+        "diagnosis in {:.1} s: added {:?}; RMSE {:.2e}/{:.2e} -> {:.2e}/{:.2e}",
+        started.elapsed().as_secs_f64(),
+        d.added.iter().map(|e| e.id()).collect::<Vec<_>>(),
+        d.before[0].rmse,
+        d.before[1].rmse,
+        d.after[0].rmse,
+        d.after[1].rmse
+    );
+    (d, prepared, conventions, config)
+}
+
+/// The truth of the quantization tests: the configuration of [`TABLE`].
+fn table_truth() -> Config {
+    rig::parse_config(TABLE, "rig.toml").unwrap().0
+}
+
+#[test]
+fn the_record_table_parses_with_its_errors_naming_the_key_and_line() {
+    let (config, _, c) = rig::parse_config(TABLE, "rig.toml").unwrap();
+    assert_eq!(config.parameters.Ram, 8.0);
+    assert_eq!(c.command_gain, [Gain::Given(2.5), Gain::Given(-2.5)]);
+    assert_eq!(c.angle_gain, [1.0, -1.0]);
+    assert_eq!(c.offset, [Offset::Start, Offset::Start]);
+    assert_eq!(c.delay, 0.01);
+    let (_, _, c) = rig::parse_config(
+        "[record]\nUm_gain = \"estimate\"\nyaw_offset = \"estimate\"\npitch_offset = -0.5\n\
+         pitch_resolution = 0.0015\n",
+        "x",
+    )
+    .unwrap();
+    assert_eq!(c.command_gain[0], Gain::Estimate);
+    assert_eq!(c.offset, [Offset::Given(-0.5), Offset::Estimate]);
+    assert_eq!(c.resolution, [Some(0.0015), None]);
+    let err = |text: &str| rig::parse_config(text, "rig.toml").unwrap_err().to_string();
+    assert!(err("[record]\nUm_gain = 0\n").contains("Um_gain = 0"));
+    assert!(err("[record]\nUm_gain = nan\n").contains("Um_gain = nan"));
+    assert!(err("[record]\ndelay = -1\n").contains("delay = -1"));
+    assert!(err("[record]\npitch_offset = \"rest\"\n").contains("\"start\""));
+    assert!(err("[record]\nUm_gian = 2\n").contains("no key 'Um_gian'"));
+    assert!(err("[record]\nyaw_resolution = 0\n").contains("yaw_resolution"));
+    // Errors in the rest of the file still reach the user: the unknown
+    // parameter, and a syntax error with its line.
+    let e = err("[record]\nUm_gain = 2.5\n\n[parameters]\nRamm = 1\n");
+    assert!(e.contains("unknown parameter 'Ramm'"), "{e}");
+    let e = err("[record]\nUm_gain = 2.5\n\n[parameters]\nRam = \n");
+    assert!(e.contains("line 5"), "{e}");
+}
+
+#[test]
+fn the_conversion_inverts_the_rigs_units_and_detects_the_encoder_step() {
+    let truth = table_truth();
+    let rows = rig_record(&truth, 0, 3, (0.3, 0.6));
+    let (_, _, conventions) = rig::parse_config(TABLE, "rig.toml").unwrap();
+    let rest = truth.plant().unwrap().rest_state();
+    let record = conventions.to_model(&rows, rest[0], [1.0; 2]).unwrap();
+    // The model's commands are the duty times 2.5, one row late.
+    for k in 1..rows.len() {
+        assert_eq!(record.um[k], 2.5 * rows[k - 1][1]);
+        assert_eq!(record.ut[k], 0.0);
+    }
+    // The first sample is the rest pitch and yaw 0; later ones follow the
+    // counts with yaw's sign turned.
+    assert!((record.pitch[0] - rest[0]).abs() < 1e-15);
+    assert_eq!(record.yaw[0], 0.0);
+    assert!((record.yaw[700] + rows[700][4]).abs() < 1e-15);
+    // One count, detected.
+    assert!((record.resolution[0] / COUNT - 1.0).abs() < 1e-9);
+    assert!(record.noise_floor(0) >= (1.0 - 1e-9) * COUNT / 12f64.sqrt());
+}
+
+/// A record of the model itself in the rig's units, quantized and nothing
+/// else: the noise floor is the rounding error's, not 1e-17 rad; the
+/// model explains the record and its held-out twins to the floor and
+/// nothing is added.
+#[test]
+fn quantized_records_of_the_model_itself_are_at_the_floor_and_add_nothing() {
+    let truth = table_truth();
+    let records = vec![
+        rig_record(&truth, 0, 1, (0.3, 0.6)),
+        rig_record(&truth, 0, 2, (0.2, 0.5)),
+        rig_record(&truth, 1, 3, (-0.4, 0.4)),
+    ];
+    let (d, _, _, _) = run(TABLE, &records);
+    let floor = COUNT / 12f64.sqrt();
+    for c in 0..2 {
+        assert!(
+            d.before[c].noise_floor >= (1.0 - 1e-9) * floor
+                && d.before[c].noise_floor < 1.5 * floor,
+            "{}",
+            d.before[c].noise_floor
+        );
+    }
+    assert!(d.added.is_empty(), "{:?}", d.added);
+    assert!(d.after.iter().all(|a| a.at_noise()));
+    assert!(d.unexplained.is_empty(), "{:?}", d.unexplained);
+    assert_eq!(d.holdout.len(), 2);
+    for h in &d.holdout {
+        for c in 0..2 {
+            assert!(
+                h.rmse_after[c] <= 1.5 * floor,
+                "{} channel {c}: {:.2e} against {:.2e}",
+                h.source,
+                h.rmse_after[c],
+                floor
+            );
+        }
+    }
+    assert!(trms_tools::diagnose::report::verdict(&d).starts_with("The calibrated model explains"));
+}
+
+/// The rig of [`TABLE`] with a pitch Coulomb friction (0.004 N m, twice
+/// the library value) that the given configuration lacks, main motor
+/// records only: the tool names the hidden friction and nothing else,
+/// and predicts the held-out records' pitch to 1.5 quantization floors.
+#[test]
+fn a_hidden_friction_is_found_on_quantized_records_and_confirmed_on_held_out_ones() {
+    let mut truth = table_truth();
+    truth.effects.set(Effect::PitchCoulombFriction, true);
+    truth.parameters.Fc_pitch = 0.004;
+    let records = vec![
+        rig_record(&truth, 0, 11, (0.25, 0.65)),
+        rig_record(&truth, 0, 12, (0.3, 0.55)),
+        rig_record(&truth, 0, 13, (0.2, 0.6)),
+    ];
+    let (d, _, _, _) = run(TABLE, &records);
+    assert_eq!(d.added, vec![Effect::PitchCoulombFriction]);
+    let floor = COUNT / 12f64.sqrt();
+    for h in &d.holdout {
+        assert!(
+            h.rmse_after[0] <= 1.5 * floor,
+            "{}: pitch {:.2e} against {:.2e}",
+            h.source,
+            h.rmse_after[0],
+            floor
+        );
+        assert!(h.rmse_after[0] < h.rmse_before[0]);
+    }
+}
+
+/// Normalized commands whose gain the table leaves to estimate, and a yaw
+/// zeroed at an arbitrary angle with its offset to estimate: the gain
+/// (2.5 V per unit; the conversion starts from 2.5 / 0.65) and the offset
+/// come back within three of their reported uncertainties.
+#[test]
+fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
+    let truth = table_truth();
+    let mut records = vec![rig_record(&truth, 0, 21, (0.25, 0.65))];
+    // The yaw encoder was zeroed 0.4 rad away from the cable's neutral.
+    for r in records[0].iter_mut() {
+        r[4] -= 0.4;
+    }
+    let text = TABLE
+        .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
+        .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
+    let (mut d, prepared, conventions, given) = run(&text, &records);
+    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
+    let shift = d.last.trajectory.shift;
+    let e = rig::estimated(
+        &conventions,
+        &prepared,
+        &given,
+        &mut d.last.config,
+        &d.parameters,
+        [&residual[0], &residual[1]],
+        shift,
+    );
+    let (gain, std) = e.command_gain[0].unwrap();
+    eprintln!("Um_gain {gain} +- {std}");
+    assert!(
+        (gain - 2.5).abs() <= 3.0 * std && std < 0.05,
+        "{gain} +- {std}"
+    );
+    // Model yaw = -measured + offset: the truth's offset is -0.4 (the
+    // measured yaw is -(model yaw) - 0.4).
+    let (offset, std) = e.offset[1].unwrap();
+    eprintln!("yaw_offset {offset} +- {std}");
+    assert!((offset + 0.4).abs() <= 3.0 * std, "{offset} +- {std}");
+    // The calibrated table carries the numbers.
+    let table = conventions.to_toml(&e);
+    assert!(
+        table.contains("Um_gain = 2.") && !table.contains("estimate"),
+        "{table}"
+    );
+}

@@ -1,0 +1,688 @@
+//! The rig's record conventions: the `[record]` table of a configuration
+//! file, which says how the columns of a measured record map to the
+//! model's inputs and angles (gains and signs, offsets, an input delay,
+//! encoder steps), and the one place where they are applied between a
+//! record and the model. `trms simulate --config`, `trms diagnose` and
+//! the calibrated configuration all go through it, so they agree.
+//!
+//! The table is a tool's concern, not the FMU's: the configuration parser
+//! of the FMU crate does not know it, so [`load_config`] takes it out of
+//! the text (keeping every other line where it was, so the parser's
+//! errors still name the right line) before handing the rest on.
+
+use std::path::Path;
+
+use trms::config::{Config, Uncertainty};
+
+use super::record::Record;
+use super::DiagnoseError;
+
+/// A gain: given, or to be estimated from the records.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Gain {
+    /// Model units per record unit (may be negative: the sign maps a
+    /// rotor or encoder turning the other way).
+    Given(f64),
+    /// Fitted, magnitude and sign, with the physical parameters.
+    Estimate,
+}
+
+/// An angle's offset: model angle = gain x measured + offset.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Offset {
+    /// A number, rad.
+    Given(f64),
+    /// Fitted per record (a constant shift of the channel).
+    Estimate,
+    /// The record starts at rest: its first sample is the model's rest
+    /// pitch (for pitch) or yaw 0, the cable's neutral (for yaw).
+    Start,
+}
+
+/// The `[record]` table (every key optional; MODEL.md section 2 for the
+/// model's units: V for the commands, rad for the angles).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecordConventions {
+    /// Model volts per record unit of the Um and Ut columns.
+    pub command_gain: [Gain; 2],
+    /// Model rad per record unit of the pitch and yaw columns.
+    pub angle_gain: [f64; 2],
+    /// Offsets of pitch and yaw.
+    pub offset: [Offset; 2],
+    /// Input delay between the command columns and the motors, s (>= 0).
+    pub delay: f64,
+    /// The encoder steps of pitch and yaw in record units, if known (else
+    /// detected from the record).
+    pub resolution: [Option<f64>; 2],
+}
+
+impl Default for RecordConventions {
+    /// Records in the model's units: gains 1, offsets 0, no delay.
+    fn default() -> Self {
+        RecordConventions {
+            command_gain: [Gain::Given(1.0); 2],
+            angle_gain: [1.0; 2],
+            offset: [Offset::Given(0.0); 2],
+            delay: 0.0,
+            resolution: [None; 2],
+        }
+    }
+}
+
+/// The keys of the `[record]` table.
+const KEYS: [&str; 9] = [
+    "Um_gain",
+    "Ut_gain",
+    "pitch_gain",
+    "yaw_gain",
+    "pitch_offset",
+    "yaw_offset",
+    "delay",
+    "pitch_resolution",
+    "yaw_resolution",
+];
+
+fn bad(key: &str, value: &toml::Value, requirement: &str) -> String {
+    format!("[record] {key} = {value}: {requirement}")
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+impl RecordConventions {
+    /// The conventions of a parsed `[record]` table; every error names the
+    /// key and what it must be.
+    pub fn from_table(table: &toml::Table) -> Result<RecordConventions, String> {
+        let mut c = RecordConventions::default();
+        for (key, v) in table {
+            let estimate = v.as_str() == Some("estimate");
+            let finite = number(v).filter(|x| x.is_finite());
+            match key.as_str() {
+                "Um_gain" | "Ut_gain" => {
+                    let k = usize::from(key == "Ut_gain");
+                    c.command_gain[k] = match finite {
+                        _ if estimate => Gain::Estimate,
+                        Some(x) if x != 0.0 => Gain::Given(x),
+                        _ => return Err(bad(key, v, "a finite non-zero number or \"estimate\"")),
+                    };
+                }
+                "pitch_gain" | "yaw_gain" => {
+                    let k = usize::from(key == "yaw_gain");
+                    c.angle_gain[k] = match finite {
+                        Some(x) if x != 0.0 => x,
+                        _ => {
+                            return Err(bad(
+                                key,
+                                v,
+                                "a finite non-zero number (model rad per record unit; the \
+                                 encoder's scale is known, so it is not estimated)",
+                            ))
+                        }
+                    };
+                }
+                "pitch_offset" | "yaw_offset" => {
+                    let k = usize::from(key == "yaw_offset");
+                    c.offset[k] = match (finite, v.as_str()) {
+                        (Some(x), _) => Offset::Given(x),
+                        (_, Some("estimate")) => Offset::Estimate,
+                        (_, Some("start")) => Offset::Start,
+                        _ => {
+                            return Err(bad(
+                                key,
+                                v,
+                                "a finite number (rad), \"estimate\" or \"start\"",
+                            ))
+                        }
+                    };
+                }
+                "delay" => {
+                    c.delay = match finite {
+                        Some(x) if x >= 0.0 => x,
+                        _ if estimate => {
+                            return Err(bad(
+                                key,
+                                v,
+                                "estimating the delay is not supported: give it in s (a \
+                                 number >= 0; one sample of a 100 Hz loop is 0.01)",
+                            ))
+                        }
+                        _ => return Err(bad(key, v, "a finite number of seconds >= 0")),
+                    };
+                }
+                "pitch_resolution" | "yaw_resolution" => {
+                    let k = usize::from(key == "yaw_resolution");
+                    c.resolution[k] = match finite {
+                        Some(x) if x > 0.0 => Some(x),
+                        _ => return Err(bad(key, v, "a finite number > 0 (record units)")),
+                    };
+                }
+                _ => {
+                    return Err(format!(
+                        "[record] has no key '{key}' (known: {})",
+                        KEYS.join(", ")
+                    ))
+                }
+            }
+        }
+        Ok(c)
+    }
+
+    /// The table as TOML text (a `[record]` header and a line per key),
+    /// with `estimated` (Um, Ut gains and pitch, yaw offsets where they
+    /// were estimated) filled in as numbers.
+    pub fn to_toml(&self, estimated: &Estimated) -> String {
+        let mut s = String::from("[record]\n");
+        for (k, key) in ["Um_gain", "Ut_gain"].iter().enumerate() {
+            let value = match (self.command_gain[k], estimated.calibrated_gain[k]) {
+                (Gain::Given(x), _) | (Gain::Estimate, Some(x)) => x,
+                (Gain::Estimate, None) => continue,
+            };
+            s.push_str(&format!("{key} = {value:?}\n"));
+        }
+        for (k, key) in ["pitch_gain", "yaw_gain"].iter().enumerate() {
+            s.push_str(&format!("{key} = {:?}\n", self.angle_gain[k]));
+        }
+        for (k, key) in ["pitch_offset", "yaw_offset"].iter().enumerate() {
+            match (self.offset[k], estimated.offset[k]) {
+                // Offsets are per record: a calibrated file replays the
+                // record it was calibrated on with them.
+                (Offset::Estimate, Some((x, _))) | (Offset::Given(x), _) => {
+                    s.push_str(&format!("{key} = {x:?}\n"))
+                }
+                (Offset::Start, _) => s.push_str(&format!("{key} = \"start\"\n")),
+                (Offset::Estimate, None) => s.push_str(&format!("{key} = \"estimate\"\n")),
+            }
+        }
+        s.push_str(&format!("delay = {:?}\n", self.delay));
+        for (k, key) in ["pitch_resolution", "yaw_resolution"].iter().enumerate() {
+            if let Some(q) = self.resolution[k] {
+                s.push_str(&format!("{key} = {q:?}\n"));
+            }
+        }
+        s
+    }
+
+    /// The record's command rows converted to model volts: each command
+    /// times its gain (a gain to be estimated counts as `estimate_as`),
+    /// delayed by [`Self::delay`] (rounded to whole rows of the record's
+    /// mean interval; the rows before the delay has passed hold the first
+    /// command, as a rig that rested before the record started).
+    pub fn commands(
+        &self,
+        time: &[f64],
+        um: &[f64],
+        ut: &[f64],
+        estimate_as: [f64; 2],
+    ) -> [Vec<f64>; 2] {
+        let n = time.len();
+        let dt = if n > 1 {
+            (time[n - 1] - time[0]) / (n - 1) as f64
+        } else {
+            1.0
+        };
+        let shift = (self.delay / dt).round() as usize;
+        let convert = |k: usize, u: &[f64]| {
+            let g = match self.command_gain[k] {
+                Gain::Given(g) => g,
+                Gain::Estimate => estimate_as[k],
+            };
+            (0..n).map(|r| g * u[r.saturating_sub(shift)]).collect()
+        };
+        [convert(0, um), convert(1, ut)]
+    }
+
+    /// A record in the rig's units converted to the model's: commands by
+    /// [`Self::commands`], angles by model = gain x measured + offset
+    /// (an offset "start" puts the first sample at `rest_pitch` and yaw 0;
+    /// "estimate" starts there too and is fitted, see
+    /// [`Record::free_offset`]), the encoder steps given in record units
+    /// scaled to rad. Rows `[time, Um, Ut, pitch, yaw]` as read.
+    pub fn to_model(
+        &self,
+        rows: &[[f64; 5]],
+        rest_pitch: f64,
+        estimate_as: [f64; 2],
+    ) -> Result<Record, DiagnoseError> {
+        let column = |j: usize| rows.iter().map(|r| r[j]).collect::<Vec<f64>>();
+        let time = column(0);
+        let [um, ut] = self.commands(&time, &column(1), &column(2), estimate_as);
+        let mut angles = [column(3), column(4)];
+        for (c, a) in angles.iter_mut().enumerate() {
+            let first = a.first().copied().unwrap_or(0.0);
+            let g = self.angle_gain[c];
+            let offset = match self.offset[c] {
+                Offset::Given(o) => o,
+                Offset::Start | Offset::Estimate => [rest_pitch, 0.0][c] - g * first,
+            };
+            for v in a.iter_mut() {
+                *v = g * *v + offset;
+            }
+        }
+        let mut record = Record::from_rows(
+            (0..rows.len()).map(|k| [time[k], um[k], ut[k], angles[0][k], angles[1][k]]),
+        )?;
+        for c in 0..2 {
+            if let Some(q) = self.resolution[c] {
+                record.resolution[c] = q * self.angle_gain[c].abs();
+            }
+            record.free_offset[c] = self.offset[c] == Offset::Estimate;
+        }
+        Ok(record)
+    }
+
+    /// The offset the conversion of [`Self::to_model`] applied to channel
+    /// `c` of `rows` (rad).
+    pub fn applied_offset(&self, rows: &[[f64; 5]], rest_pitch: f64, c: usize) -> f64 {
+        let first = rows.first().map_or(0.0, |r| r[3 + c]);
+        match self.offset[c] {
+            Offset::Given(o) => o,
+            Offset::Start | Offset::Estimate => [rest_pitch, 0.0][c] - self.angle_gain[c] * first,
+        }
+    }
+}
+
+/// What the diagnosis estimated of the conventions: (value, standard
+/// uncertainty) per command gain and per angle offset, where estimated.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Estimated {
+    /// Um, Ut gains, model V per record unit.
+    pub command_gain: [Option<(f64, f64)>; 2],
+    /// Pitch, yaw offsets, rad.
+    pub offset: [Option<(f64, f64)>; 2],
+    /// The Um, Ut gains the calibrated configuration converts with (the
+    /// estimate, or the conversion's where the interface's polynomial
+    /// keeps the factor; see [`estimated`]).
+    pub calibrated_gain: [Option<f64>; 2],
+}
+
+/// Splits configuration text into its `[record]` table and the rest. The
+/// table's lines are blanked, not removed, so the FMU crate's parser
+/// reports errors in the rest at their lines of the file.
+fn split(text: &str, origin: &str) -> Result<(String, RecordConventions), DiagnoseError> {
+    let parsed: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| DiagnoseError::Record(format!("{origin}: {e}")))?;
+    let Some(table) = parsed.get("record") else {
+        return Ok((text.to_string(), RecordConventions::default()));
+    };
+    let table = table.as_table().ok_or_else(|| {
+        DiagnoseError::Record(format!("{origin}: 'record' must be a [record] table"))
+    })?;
+    let conventions = RecordConventions::from_table(table)
+        .map_err(|e| DiagnoseError::Record(format!("{origin}: {e}")))?;
+    let mut rest = String::with_capacity(text.len());
+    let mut inside = false;
+    let mut found = false;
+    for line in text.lines() {
+        let head = line.trim_start();
+        if head.starts_with('[') {
+            inside = head.trim_end().starts_with("[record]");
+            found |= inside;
+        }
+        if !inside {
+            rest.push_str(line);
+        }
+        rest.push('\n');
+    }
+    if !found {
+        return Err(DiagnoseError::Record(format!(
+            "{origin}: write the record conventions as a [record] table (one key per line)"
+        )));
+    }
+    Ok((rest, conventions))
+}
+
+/// Reads a configuration file with its `[uncertainty]` and `[record]`
+/// tables.
+pub fn load_config(path: &Path) -> Result<(Config, Uncertainty, RecordConventions), DiagnoseError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| DiagnoseError::Record(format!("{origin}: {e}")))?;
+    parse_config(&text, &origin)
+}
+
+/// Parses configuration text with its `[uncertainty]` and `[record]`
+/// tables.
+pub fn parse_config(
+    text: &str,
+    origin: &str,
+) -> Result<(Config, Uncertainty, RecordConventions), DiagnoseError> {
+    let (rest, conventions) = split(text, origin)?;
+    let (config, uncertainty) = Config::parse_with_uncertainty(&rest, origin)?;
+    Ok((config, uncertainty, conventions))
+}
+
+/// Reads a record in the rig's units (header naming
+/// `time,Um,Ut,pitch,yaw`) as rows. Every error names the file and line.
+pub fn read_rows(path: &Path) -> Result<Vec<[f64; 5]>, DiagnoseError> {
+    let rows = crate::experiment::read_columns(path, &["time", "Um", "Ut", "pitch", "yaw"])?;
+    Ok(rows
+        .iter()
+        .map(|r| [r[0], r[1], r[2], r[3], r[4]])
+        .collect())
+}
+
+/// The interface's input range: commands are clamped to +-2.5 V
+/// (MODEL.md section 2, interface gain).
+const INPUT_RANGE: f64 = 2.5;
+
+/// The relative prior uncertainty given to a linear interface coefficient
+/// (a1, b1) that carries a command gain to be estimated: 100 % (a normal
+/// prior of deviation |a1|), so that the record, not the prior, sets it.
+const GAIN_PRIOR: f64 = 1.0;
+
+/// A record ready for the diagnosis: converted to the model's units, the
+/// priors widened for the gains to be estimated, and the magnitude and
+/// sign each estimated gain was converted with.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The record in model units.
+    pub record: Record,
+    /// The priors, with a1 / b1 freed where a gain is estimated.
+    pub uncertainty: Uncertainty,
+    /// The gain each command was converted with (the given one, or the
+    /// search's for an estimated one).
+    pub gain: [f64; 2],
+    /// The offset the conversion applied to pitch and yaw, rad.
+    pub offset: [f64; 2],
+}
+
+/// The linear interface coefficients of the main and tail motor.
+const LINEAR_TERM: [&str; 2] = ["a1", "b1"];
+
+/// Converts `rows` (the rig's units) for a diagnosis of `config`.
+///
+/// A gain to be estimated is found in two stages. Here, before the
+/// diagnosis: its sign and magnitude that make the given model's
+/// simulation closest to the record (noise-weighted sum of squares),
+/// each sign searched by golden section on ln |gain| over a factor of 10
+/// either way of the gain that maps the record's largest command to the
+/// interface's limit of 2.5 V (a duty of [-1, 1] to [-2.5, 2.5] V, the
+/// range the interface polynomial is defined on); a wrong sign turns the
+/// beam the other way, which no parameter undoes. Then, in the
+/// diagnosis, the interface's linear coefficient (a1 for Um, b1 for Ut)
+/// is fitted with the physical parameters under a wide prior
+/// ([`GAIN_PRIOR`]), so the gain's final value and its uncertainty come
+/// from the joint fit (see [`estimated`]).
+pub fn prepare(
+    conventions: &RecordConventions,
+    rows: &[[f64; 5]],
+    config: &Config,
+    uncertainty: &Uncertainty,
+    rtol: f64,
+) -> Result<Prepared, DiagnoseError> {
+    let rest_pitch = config.plant()?.rest_state()[0];
+    let mut gain = [1.0; 2];
+    let mut estimated = Vec::new();
+    for (k, g) in gain.iter_mut().enumerate() {
+        match conventions.command_gain[k] {
+            Gain::Given(x) => *g = x,
+            Gain::Estimate => {
+                let largest = rows.iter().fold(0.0f64, |m, r| m.max(r[1 + k].abs()));
+                if largest == 0.0 {
+                    return Err(DiagnoseError::Record(format!(
+                        "{0}_gain = \"estimate\", but the {0} column is 0 throughout: the \
+                         record cannot tell its gain; give it as a number",
+                        ["Um", "Ut"][k]
+                    )));
+                }
+                *g = INPUT_RANGE / largest;
+                estimated.push(k);
+            }
+        }
+    }
+    // The given model's misfit with the commands converted by `gain`.
+    let misfit = |gain: [f64; 2]| -> Result<f64, DiagnoseError> {
+        let record = conventions.to_model(rows, rest_pitch, gain)?;
+        let first = (record.pitch[0], record.yaw[0]);
+        let tr = match super::record::simulate(config, &record, first, rtol) {
+            Ok(tr) => tr,
+            Err(DiagnoseError::TooCostly { .. }) => return Ok(f64::INFINITY),
+            Err(e) => return Err(e),
+        };
+        Ok((0..2)
+            .map(|c| {
+                let w = 1.0 / record.noise_floor(c).max(1e-6);
+                let (m, s) = (record.channel(c), tr.channel(c));
+                m.iter()
+                    .zip(s)
+                    .map(|(a, b)| ((a - b) * w).powi(2))
+                    .sum::<f64>()
+            })
+            .sum())
+    };
+    for &k in &estimated {
+        let start = gain[k];
+        let mut best = (f64::INFINITY, start);
+        for sign in [1.0, -1.0] {
+            let at = |ln: f64| {
+                let mut g = gain;
+                g[k] = sign * start * ln.exp();
+                misfit(g)
+            };
+            let (ln, value) = golden_section(&at, -GAIN_SEARCH.ln(), GAIN_SEARCH.ln())?;
+            if value < best.0 {
+                best = (value, sign * start * ln.exp());
+            }
+        }
+        gain[k] = best.1;
+    }
+    let record = conventions.to_model(rows, rest_pitch, gain)?;
+    let mut uncertainty = *uncertainty;
+    for &k in &estimated {
+        let name = LINEAR_TERM[k];
+        let sigma = uncertainty.get(name)?.max(GAIN_PRIOR);
+        uncertainty.set(name, sigma)?;
+    }
+    let offset = [0, 1].map(|c| conventions.applied_offset(rows, rest_pitch, c));
+    Ok(Prepared {
+        record,
+        uncertainty,
+        gain,
+        offset,
+    })
+}
+
+/// How far the search of an estimated gain reaches either way of its
+/// start: a factor of 10.
+const GAIN_SEARCH: f64 = 10.0;
+
+/// Golden-section iterations of the gain search: the interval of
+/// ln 100 shrinks by 0.618 per step, to 1e-4 (relative) in 30.
+const GOLDEN_STEPS: usize = 30;
+
+/// The minimum of `f` on [a, b] by golden section (`f` unimodal there;
+/// otherwise a local minimum): (argument, value).
+fn golden_section(
+    f: &dyn Fn(f64) -> Result<f64, DiagnoseError>,
+    mut a: f64,
+    mut b: f64,
+) -> Result<(f64, f64), DiagnoseError> {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (f(c)?, f(d)?);
+    for _ in 0..GOLDEN_STEPS {
+        if fc < fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - r * (b - a);
+            fc = f(c)?;
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + r * (b - a);
+            fd = f(d)?;
+        }
+    }
+    Ok(if fc < fd { (c, fc) } else { (d, fd) })
+}
+
+/// What a diagnosis of a [`Prepared`] record estimated of the
+/// conventions, and the calibrated configuration with the estimated gains
+/// folded in.
+///
+/// An estimated gain is the search's gain times a1_fitted / a1_given
+/// (b1 for Ut; see [`prepare`]): exact where the interface is linear (its nonlinearity off,
+/// or a2..a4 zero), where the calibrated configuration then takes a1 back
+/// to its given value and the gain carries the whole factor. With a
+/// nonlinear interface the factor cannot move out of the polynomial
+/// without changing it: the calibrated configuration keeps the fitted a1
+/// and the conversion's gain, and the reported gain is the small-signal one.
+///
+/// An estimated offset is the conversion's minus the trajectory's shift
+/// ([`super::record::Trajectory::shift`]); its uncertainty is that of a
+/// mean of the residual, RMSE / sqrt(n), inflated for the residual's
+/// lag-1 autocorrelation r by sqrt((1 + r) / (1 - r)), and at least the
+/// encoder step over sqrt(12).
+pub fn estimated(
+    conventions: &RecordConventions,
+    prepared: &Prepared,
+    given: &Config,
+    calibrated: &mut Config,
+    posterior: &[super::prior::Posterior],
+    residual: [&[f64]; 2],
+    shift: [f64; 2],
+) -> Estimated {
+    let mut out = Estimated::default();
+    for (k, name) in LINEAR_TERM.into_iter().enumerate() {
+        if conventions.command_gain[k] != Gain::Estimate {
+            continue;
+        }
+        let (Ok(a_given), Ok(a_fit)) =
+            (given.parameters.get(name), calibrated.parameters.get(name))
+        else {
+            continue;
+        };
+        let std = posterior
+            .iter()
+            .find(|p| p.name == name)
+            .map_or(f64::NAN, |p| p.std);
+        let factor = prepared.gain[k] / a_given;
+        out.command_gain[k] = Some((a_fit * factor, (std * factor).abs()));
+        out.calibrated_gain[k] = Some(prepared.gain[k]);
+        let higher: [&str; 3] = if k == 0 {
+            ["a2", "a3", "a4"]
+        } else {
+            ["b2", "b3", "b4"]
+        };
+        let linear = !calibrated
+            .effects
+            .is_on(trms::plant::Effect::InterfaceNonlinearity)
+            || higher
+                .iter()
+                .all(|n| calibrated.parameters.get(n).is_ok_and(|v| v == 0.0));
+        if linear {
+            // The whole factor moves into the gain.
+            let _ = calibrated.parameters.set(name, a_given);
+            out.calibrated_gain[k] = Some(a_fit * factor);
+        }
+    }
+    for c in 0..2 {
+        if conventions.offset[c] != Offset::Estimate {
+            continue;
+        }
+        let e = residual[c];
+        let n = e.len().max(2) as f64;
+        let rms = super::stats::rms(e);
+        let r1 = super::stats::cross_correlation(e, e, 1)
+            .get(2)
+            .copied()
+            .unwrap_or(0.0)
+            .clamp(-0.99, 0.99);
+        // Never below the rounding of one encoder step: a beam at rest
+        // sits on one count, and where within it the angle lies no
+        // record of that encoder tells.
+        let std = (rms / n.sqrt() * ((1.0 + r1) / (1.0 - r1)).sqrt())
+            .max(prepared.record.resolution[c] / 12f64.sqrt());
+        out.offset[c] = Some((prepared.offset[c] - shift[c], std));
+    }
+    out
+}
+
+/// Another record of the same rig converted like `prepared`'s: the same
+/// command gains (an estimated one with the sign and magnitude chosen
+/// there), its own offsets (a "start" or estimated offset from its own
+/// first sample), the same encoder steps.
+pub fn prepare_like(
+    conventions: &RecordConventions,
+    prepared: &Prepared,
+    rows: &[[f64; 5]],
+    config: &Config,
+) -> Result<Record, DiagnoseError> {
+    let rest_pitch = config.plant()?.rest_state()[0];
+    conventions.to_model(rows, rest_pitch, prepared.gain)
+}
+
+impl RecordConventions {
+    /// The command gains for a simulation: an estimated gain is refused
+    /// (a simulation needs its number: the calibrated configuration of a
+    /// diagnosis carries it).
+    pub fn given_command_gains(&self) -> Result<[f64; 2], String> {
+        let mut g = [1.0; 2];
+        for (k, gain) in self.command_gain.iter().enumerate() {
+            g[k] = match gain {
+                Gain::Given(x) => *x,
+                Gain::Estimate => {
+                    return Err(format!(
+                        "[record] {}_gain = \"estimate\": a simulation needs a number (the \
+                         calibrated.toml of `trms diagnose` carries the estimate)",
+                        ["Um", "Ut"][k]
+                    ))
+                }
+            };
+        }
+        Ok(g)
+    }
+
+    /// A simulated response as a record in the rig's units: CSV text with
+    /// header `time,Um,Ut,pitch,yaw`, each command divided by its gain
+    /// (and taken back by the delay), each angle converted by
+    /// measured = (model - offset) / gain, an offset "start" meaning the
+    /// rig's zero at rest (the model's rest pitch `rest_pitch`, yaw 0).
+    /// An estimated offset is refused like an estimated gain.
+    pub fn replay_csv(
+        &self,
+        samples: &[crate::experiment::Sample],
+        rest_pitch: f64,
+    ) -> Result<String, String> {
+        let gains = self.given_command_gains()?;
+        let mut offset = [0.0; 2];
+        for c in 0..2 {
+            offset[c] = match self.offset[c] {
+                Offset::Given(o) => o,
+                Offset::Start => [rest_pitch, 0.0][c],
+                Offset::Estimate => {
+                    return Err(format!(
+                        "[record] {}_offset = \"estimate\": a simulation needs a number or \
+                         \"start\"",
+                        ["pitch", "yaw"][c]
+                    ))
+                }
+            };
+        }
+        let n = samples.len();
+        let dt = if n > 1 {
+            (samples[n - 1].time - samples[0].time) / (n - 1) as f64
+        } else {
+            1.0
+        };
+        let shift = (self.delay / dt).round() as usize;
+        let mut s = String::from("time,Um,Ut,pitch,yaw\n");
+        for (k, x) in samples.iter().enumerate() {
+            // The command applied at row k + shift left the rig at row k.
+            let later = &samples[(k + shift).min(n - 1)];
+            s.push_str(&format!(
+                "{},{},{},{},{}\n",
+                x.time,
+                later.um / gains[0],
+                later.ut / gains[1],
+                (x.outputs.pitch - offset[0]) / self.angle_gain[0],
+                (x.outputs.yaw - offset[1]) / self.angle_gain[1],
+            ));
+        }
+        Ok(s)
+    }
+}
