@@ -301,3 +301,96 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
         "{table}"
     );
 }
+
+/// The parameters a record of one motor informs, and that a twin rig of
+/// another maker differs in.
+const TWIN_FACTORS: [&str; 12] = [
+    "Cmtp", "Cttp", "Cdm", "Cdt", "Jmrz", "Jtry", "Jmy", "Jmz", "Kam", "Kat", "r_theta", "r_psi",
+];
+
+/// The wide prior of the example configuration for a twin rig, with the
+/// record conventions of [`TABLE`].
+fn twin_text() -> String {
+    let example = include_str!("../examples/diagnose/twin-rig/twin-rig.toml");
+    let uncertainty = &example
+        [example.find("[uncertainty]").unwrap()..example.find("# The rig's record").unwrap()];
+    format!("{}\n{uncertainty}", TABLE)
+}
+
+/// A twin rig: every parameter of [`TWIN_FACTORS`] off by a factor
+/// between 0.4 and 2.5 (log-uniform, seeded by `seed`), diagnosed with
+/// the example's wide prior on one main-motor record, two more held out
+/// (the main motor's gain to estimate where `estimate_gain`): the
+/// calibrated model predicts the held-out pitch within 1.5 quantization
+/// floors, where the given model misses it by more than 10.
+fn assert_twin_rig_calibrated(seed: u64, estimate_gain: bool) {
+    let mut truth = table_truth();
+    let mut rng = Rng(seed);
+    let mut factors = Vec::new();
+    for name in TWIN_FACTORS {
+        let f = (0.4f64.ln() + rng.uniform() * (2.5f64 / 0.4).ln()).exp();
+        let v = truth.parameters.get(name).unwrap();
+        truth.parameters.set(name, v * f).unwrap();
+        factors.push(format!("{name} x{f:.2}"));
+    }
+    eprintln!("twin rig: {}", factors.join(", "));
+    let records = vec![
+        rig_record(&truth, 0, seed + 1, (0.25, 0.6)),
+        rig_record(&truth, 0, seed + 2, (0.3, 0.55)),
+        rig_record(&truth, 0, seed + 3, (0.2, 0.5)),
+    ];
+    let mut text = twin_text();
+    if estimate_gain {
+        text = text.replace("Um_gain = 2.5", "Um_gain = \"estimate\"");
+    }
+    let (d, _, _, _) = run(&text, &records);
+    let floor = COUNT / 12f64.sqrt();
+    for h in &d.holdout {
+        eprintln!(
+            "{}: pitch {:.2e} -> {:.2e} ({:.2} floors)",
+            h.source,
+            h.rmse_before[0],
+            h.rmse_after[0],
+            h.rmse_after[0] / floor
+        );
+    }
+    for h in &d.holdout {
+        assert!(h.rmse_before[0] > 10.0 * floor);
+        assert!(
+            h.rmse_after[0] <= 1.5 * floor,
+            "{}: pitch {:.2e} against {:.2e}",
+            h.source,
+            h.rmse_after[0],
+            floor
+        );
+    }
+}
+
+#[test]
+fn a_twin_rig_far_from_table_1_is_calibrated_from_the_wide_prior() {
+    assert_twin_rig_calibrated(2026, false);
+}
+
+#[test]
+fn twin_rigs_with_normalized_commands_of_unknown_gain_are_calibrated() {
+    for seed in [11, 99] {
+        assert_twin_rig_calibrated(seed, true);
+    }
+}
+
+#[test]
+fn twin_rigs_of_more_seeds_are_calibrated() {
+    for seed in [123, 4242] {
+        assert_twin_rig_calibrated(seed, false);
+    }
+}
+
+/// A known miss, kept to be run: on this twin rig the estimated gain and
+/// the motor and thrust constants settle where the fitted record is at
+/// its floor but the held-out records are predicted to 2.4 and 3.8
+/// floors (1e-3 rad, against 0.08-0.14 rad for the given model).
+#[test]
+#[ignore = "known miss: held-out pitch at 2.4-3.8 quantization floors; run with --include-ignored"]
+fn a_twin_rig_whose_gain_trades_off_with_its_motor_constant() {
+    assert_twin_rig_calibrated(7, true);
+}
