@@ -273,21 +273,29 @@ fn step(q: f64) -> String {
 /// by how much it still misses them, per channel.
 pub fn verdict(d: &Diagnosis) -> String {
     let mut misses = Vec::new();
+    let mut structured = Vec::new();
     for a in &d.after {
-        if !a.at_noise() {
+        // The size rule of [`ChannelAnalysis::at_noise`]: 1.5 floors.
+        if a.rmse > 1.5 * a.noise_floor && !a.at_resolution() {
             misses.push(format!(
                 "{} of the fitted record by {:.1}x its noise floor (RMSE {:.2e} rad)",
                 a.channel,
                 a.rmse / a.noise_floor,
                 a.rmse
             ));
+        } else if !a.at_noise() {
+            structured.push(format!(
+                "{} (RMSE {:.2}x the floor, Ljung-Box p = {:.1e})",
+                a.channel,
+                a.rmse / a.noise_floor,
+                a.ljung_box.1
+            ));
         }
     }
     for h in &d.holdout {
         for (c, channel) in CHANNELS.iter().enumerate() {
             // The held-out prediction runs from the first angles with no
-            // parameter fitted to it: 1.5 floors, the rule of
-            // [`ChannelAnalysis::at_noise`] for its RMSE.
+            // parameter fitted to it: the same 1.5 floors.
             if h.rmse_after[c] > 1.5 * h.noise_floor[c] {
                 misses.push(format!(
                     "{} of held-out {} by {:.1}x its noise floor (RMSE {:.2e} rad)",
@@ -299,18 +307,28 @@ pub fn verdict(d: &Diagnosis) -> String {
             }
         }
     }
-    if misses.is_empty() {
-        "The calibrated model explains the record to its noise floor on both channels".to_string()
-            + if d.holdout.is_empty() {
-                "."
-            } else {
-                ", and predicts every held-out record within 1.5 noise floors."
-            }
+    let held_out = if d.holdout.is_empty() {
+        ""
     } else {
+        ", and predicts every held-out record within 1.5 noise floors"
+    };
+    if !misses.is_empty() {
         format!(
             "NOT EXPLAINED: the calibrated model still misses {}. No effect of the library \
              explains the rest; see \"Unexplained\" for the clues.",
             misses.join("; ")
+        )
+    } else if !structured.is_empty() {
+        format!(
+            "The calibrated model explains the record to within 1.5 noise floors on both \
+             channels{held_out}; a small structure remains in the residual of {}: see \
+             \"Unexplained\".",
+            structured.join(", ")
+        )
+    } else {
+        format!(
+            "The calibrated model explains the record to its noise floor on both \
+             channels{held_out}."
         )
     }
 }

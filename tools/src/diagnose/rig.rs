@@ -674,13 +674,14 @@ impl RecordConventions {
         for (k, x) in samples.iter().enumerate() {
             // The command applied at row k + shift left the rig at row k.
             let later = &samples[(k + shift).min(n - 1)];
+            // (+ 0.0 writes a negative zero as 0.)
             s.push_str(&format!(
                 "{},{},{},{},{}\n",
                 x.time,
-                later.um / gains[0],
-                later.ut / gains[1],
-                (x.outputs.pitch - offset[0]) / self.angle_gain[0],
-                (x.outputs.yaw - offset[1]) / self.angle_gain[1],
+                later.um / gains[0] + 0.0,
+                later.ut / gains[1] + 0.0,
+                (x.outputs.pitch - offset[0]) / self.angle_gain[0] + 0.0,
+                (x.outputs.yaw - offset[1]) / self.angle_gain[1] + 0.0,
             ));
         }
         Ok(s)
