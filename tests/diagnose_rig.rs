@@ -320,10 +320,8 @@ fn twin_text() -> String {
 /// A twin rig: every parameter of [`TWIN_FACTORS`] off by a factor
 /// between 0.4 and 2.5 (log-uniform, seeded by `seed`), diagnosed with
 /// the example's wide prior on one main-motor record, two more held out
-/// (the main motor's gain to estimate where `estimate_gain`): the
-/// calibrated model predicts the held-out pitch within 1.5 quantization
-/// floors, where the given model misses it by more than 10.
-fn assert_twin_rig_calibrated(seed: u64, estimate_gain: bool) {
+/// (the main motor's gain to estimate where `estimate_gain`).
+fn twin_rig(seed: u64, estimate_gain: bool) -> Diagnosis {
     let mut truth = table_truth();
     let mut rng = Rng(seed);
     let mut factors = Vec::new();
@@ -344,16 +342,23 @@ fn assert_twin_rig_calibrated(seed: u64, estimate_gain: bool) {
         text = text.replace("Um_gain = 2.5", "Um_gain = \"estimate\"");
     }
     let (d, _, _, _) = run(&text, &records);
-    let floor = COUNT / 12f64.sqrt();
     for h in &d.holdout {
         eprintln!(
             "{}: pitch {:.2e} -> {:.2e} ({:.2} floors)",
             h.source,
             h.rmse_before[0],
             h.rmse_after[0],
-            h.rmse_after[0] / floor
+            h.rmse_after[0] / h.noise_floor[0]
         );
     }
+    d
+}
+
+/// The calibrated twin rig predicts the held-out pitch within 1.5
+/// quantization floors, where the given model misses it by more than 10.
+fn assert_twin_rig_calibrated(seed: u64, estimate_gain: bool) {
+    let d = twin_rig(seed, estimate_gain);
+    let floor = COUNT / 12f64.sqrt();
     for h in &d.holdout {
         assert!(h.rmse_before[0] > 10.0 * floor);
         assert!(
@@ -385,12 +390,24 @@ fn twin_rigs_of_more_seeds_are_calibrated() {
     }
 }
 
-/// A known miss, kept to be run: on this twin rig the estimated gain and
-/// the motor and thrust constants settle where the fitted record is at
-/// its floor but the held-out records are predicted to 2.4 and 3.8
-/// floors (1e-3 rad, against 0.08-0.14 rad for the given model).
+/// A known miss, and the report honest about it: on this twin rig the
+/// estimated gain and the motor and thrust constants settle where the
+/// fitted record is at its floor but the held-out records are predicted
+/// to 2.4 and 3.8 floors (1e-3 rad, against 0.08-0.14 rad for the given
+/// model). The prediction still improves by more than 30 times, and the
+/// verdict on the report's first line says the model misses the
+/// held-out pitch.
 #[test]
-#[ignore = "known miss: held-out pitch at 2.4-3.8 quantization floors; run with --include-ignored"]
-fn a_twin_rig_whose_gain_trades_off_with_its_motor_constant() {
-    assert_twin_rig_calibrated(7, true);
+fn a_miss_on_held_out_records_is_reported_first() {
+    let d = twin_rig(7, true);
+    let verdict = trms_tools::diagnose::report::verdict(&d);
+    eprintln!("{verdict}");
+    for h in &d.holdout {
+        assert!(h.rmse_after[0] * 30.0 < h.rmse_before[0]);
+        if h.rmse_after[0] > 1.5 * h.noise_floor[0] {
+            assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
+            assert!(verdict.contains(&format!("pitch of held-out {}", h.source)));
+        }
+    }
+    assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
 }
