@@ -83,8 +83,14 @@ pub struct ChannelAnalysis {
     pub max_error: f64,
     /// The time of the largest error, s.
     pub max_error_time: f64,
-    /// The measurement noise estimated from the record alone, rad.
+    /// The measurement noise estimated from the record alone, at least
+    /// the rounding error of its encoder step ([`Record::noise_floor`]), rad.
     pub noise_floor: f64,
+    /// The encoder step of the channel, rad (0: not quantized).
+    pub resolution: f64,
+    /// Share of the rows whose residual lies within half an encoder step
+    /// ([`stats::share_within_resolution`]; 0 when not quantized).
+    pub within_resolution: f64,
     /// RMS error in ten equal time windows: (start, end, rms), s, s, rad.
     pub windows: Vec<(f64, f64, f64)>,
     /// The residual's Welch power spectral density: (Hz, rad^2/Hz).
@@ -121,7 +127,17 @@ impl ChannelAnalysis {
     /// Whether the residual is at the noise: RMSE within 1.5 times the
     /// noise floor, and white by the Ljung-Box test at the 0.1 % level.
     pub fn at_noise(&self) -> bool {
-        self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3
+        (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3) || self.at_resolution()
+    }
+
+    /// Whether the residual is the encoder's rounding: on a quantized
+    /// channel, at least [`AT_RESOLUTION_SHARE`] of the rows within half
+    /// a step of the model. Such a residual is not white (a beam at rest
+    /// keeps one rounding error for seconds), so the whiteness and
+    /// correlation tests would reject a model that is exact; this test
+    /// replaces them there.
+    pub fn at_resolution(&self) -> bool {
+        self.resolution > 0.0 && self.within_resolution >= AT_RESOLUTION_SHARE
     }
 }
 
@@ -144,14 +160,28 @@ impl ChannelAnalysis {
 /// record no structure for an effect to explain: a candidate that still
 /// lowers the BIC there does so by fitting the noise, or by taking up a
 /// remainder of the base's optimization, not by a missing element.
+///
+/// On a quantized channel the residual of a model that follows the true
+/// angle is the rounding error, which is neither white nor uncorrelated
+/// with the inputs (it follows the angle's slow motion): there the
+/// channel is at the floor when [`ChannelAnalysis::at_resolution`] holds.
 pub fn at_noise_floor(analysis: &[ChannelAnalysis; 2]) -> bool {
     analysis.iter().all(|a| {
         let n = a.residual.len().max(1) as f64;
-        a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
-            && a.ljung_box.1 > 0.01
-            && a.tests.iter().all(CorrelationTest::passes)
+        a.at_resolution()
+            || (a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
+                && a.ljung_box.1 > 0.01
+                && a.tests.iter().all(CorrelationTest::passes))
     })
 }
+
+/// The share of a quantized channel's rows that must lie within half an
+/// encoder step of the model for its residual to count as rounding
+/// ([`ChannelAnalysis::at_resolution`]): 99 %. A model that is exact up
+/// to the simulation's tolerance leaves all of them there; one that
+/// misses an element by a tenth of a step over a few per cent of the
+/// record does not.
+pub const AT_RESOLUTION_SHARE: f64 = 0.99;
 
 /// The disagreement of a simulated trajectory with the record, per channel.
 pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAnalysis; 2] {
@@ -192,7 +222,9 @@ pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAna
             rmse: stats::rms(&e),
             max_error: e[kmax].abs(),
             max_error_time: record.time[kmax],
-            noise_floor: stats::noise_floor(m),
+            noise_floor: record.noise_floor(c),
+            resolution: record.resolution[c],
+            within_resolution: stats::share_within_resolution(&e, record.resolution[c]),
             windows,
             dominant_frequency: dominant,
             low_frequency_share: if total > 0.0 { low / total } else { 0.0 },
@@ -315,6 +347,8 @@ pub struct Diagnosis {
     /// What the unexplained residual looks like, per channel not at the
     /// noise (empty when both are).
     pub clues: Vec<Clues>,
+    /// The held-out records' predictions, before and after calibration.
+    pub holdout: Vec<HoldOut>,
 }
 
 /// The parameters re-estimated for a model to which the diagnosis added
@@ -402,7 +436,7 @@ fn reversals(record: &Record, c: usize) -> usize {
     let smooth: Vec<f64> = (0..n.saturating_sub(w))
         .map(|k| y[k..k + w].iter().sum::<f64>() / w as f64)
         .collect();
-    let threshold = 3.0 * stats::noise_floor(y).max(1e-6);
+    let threshold = 3.0 * record.noise_floor(c).max(1e-6);
     let (mut count, mut direction, mut anchor) = (0, 0i8, smooth.first().copied().unwrap_or(0.0));
     for &v in &smooth {
         let d = v - anchor;
@@ -520,12 +554,84 @@ fn weighted_sse(f: &Fit, w: [f64; 2]) -> f64 {
     f.sse[0] * w[0] * w[0] + f.sse[1] * w[1] * w[1]
 }
 
+/// How a model predicts a held-out record of the same rig: never fitted
+/// to it, simulated from the record's first angles (the beam at rest, as
+/// a record starts), its estimated offsets (if any) the only quantities
+/// taken from it.
+#[derive(Clone, Debug)]
+pub struct HoldOut {
+    /// Where the record came from (its file).
+    pub source: String,
+    /// The record, in model units.
+    pub record: Record,
+    /// The given model's prediction.
+    pub before: Trajectory,
+    /// The calibrated model's prediction.
+    pub after: Trajectory,
+    /// RMSE of the given model, pitch and yaw, rad.
+    pub rmse_before: [f64; 2],
+    /// RMSE of the calibrated model, pitch and yaw, rad.
+    pub rmse_after: [f64; 2],
+    /// The record's noise floors, pitch and yaw, rad.
+    pub noise_floor: [f64; 2],
+}
+
+/// A model's prediction of a held-out record and its RMSE per channel.
+fn predict(
+    config: &Config,
+    record: &Record,
+    rtol: f64,
+) -> Result<(Trajectory, [f64; 2]), DiagnoseError> {
+    let tr = simulate(config, record, (record.pitch[0], record.yaw[0]), rtol)?;
+    let rmse = [0, 1].map(|c| {
+        let e: Vec<f64> = record
+            .channel(c)
+            .iter()
+            .zip(tr.channel(c))
+            .map(|(a, b)| a - b)
+            .collect();
+        stats::rms(&e)
+    });
+    Ok((tr, rmse))
+}
+
+/// The sum over held-out records of their squared RMSE per channel, each
+/// over its noise floor squared: the prediction error a candidate must
+/// lower to be added when held-out records are given. A prediction that
+/// fails to simulate scores infinity.
+fn holdout_score(config: &Config, holdouts: &[(String, Record)], rtol: f64) -> f64 {
+    holdouts
+        .iter()
+        .map(|(_, r)| match predict(config, r, rtol) {
+            Ok((_, rmse)) => (0..2)
+                .map(|c| (rmse[c] / r.noise_floor(c).max(1e-6)).powi(2))
+                .sum::<f64>(),
+            Err(_) => f64::INFINITY,
+        })
+        .sum()
+}
+
 /// Runs the diagnosis of issue 5 on `record` against `given`, reporting
 /// progress lines through `progress`.
 pub fn diagnose(
     record: &Record,
     given: &Config,
     options: &Options,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<Diagnosis, DiagnoseError> {
+    diagnose_with_holdouts(record, given, options, &[], progress)
+}
+
+/// The diagnosis of [`diagnose`], with `holdouts` (source, record) never
+/// fitted: a candidate that passes every other rule is added only if it
+/// also predicts them better than the round's base
+/// ([`holdout_score`]), and the outcome carries how the given and the
+/// calibrated model predict each ([`Diagnosis::holdout`]).
+pub fn diagnose_with_holdouts(
+    record: &Record,
+    given: &Config,
+    options: &Options,
+    holdouts: &[(String, Record)],
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Diagnosis, DiagnoseError> {
     let first = (record.pitch[0], record.yaw[0]);
@@ -580,10 +686,41 @@ pub fn diagnose(
         .take(options.screening_parameters)
         .collect();
     let mut start = (current, first);
+    // Staged identification: the informed parameters with a wide prior
+    // (a gain to be estimated, the parameters of a twin rig) are fitted
+    // alone first, every other parameter at its given value. Fitted
+    // together from the start, a gain far from its start and the motor
+    // and thrust constants that trade off against it (the static curve
+    // from command to angle depends on their product) end the fit in the
+    // valley between them wherever the optimizer's budget ran out; fitted
+    // alone, the gain is set by the record against the given physics, and
+    // the joint fit then starts near the prior's optimum.
+    let wide: Vec<&'static str> = informed
+        .iter()
+        .copied()
+        .filter(|n| priors.of(n).is_some_and(|p| p.sigma >= prior::WIDE))
+        .collect();
+    if !wide.is_empty() && wide.len() < informed.len() {
+        let near = fit(
+            record,
+            &priors.spec(current, &wide, first),
+            weights,
+            options.rtol,
+            options.refit_budget,
+        )?;
+        progress(&format!(
+            "wide-prior stage ({}): RMSE {:.3e}/{:.3e} rad, {} simulations",
+            wide.join(", "),
+            near.rmse()[0],
+            near.rmse()[1],
+            near.simulations
+        ));
+        start = (near.config, near.initial);
+    }
     if core.len() < informed.len() {
         let near = fit(
             record,
-            &priors.spec(current, &core, first),
+            &priors.spec(start.0, &core, start.1),
             weights,
             options.rtol,
             options.refit_budget,
@@ -921,6 +1058,16 @@ pub fn diagnose(
                 c.rejected = Some("screened only: its full fit was not reached".into());
                 continue;
             }
+            if c.explained <= 0.0 || c.excess_explained <= 0.0 {
+                c.rejected = Some(format!(
+                    "its own fit explains {:.1} % of the weighted residual and {:.1} % of the \
+                     excess over the noise floor: a BIC gain with no share explained comes \
+                     from trading one channel against the other, not from a missing element",
+                    100.0 * c.explained,
+                    100.0 * c.excess_explained
+                ));
+                continue;
+            }
             if c.whitened_delta_bic >= -options.bic_margin {
                 c.rejected = Some(format!(
                     "with an AR({}) noise model its BIC gain is {:.1}, not beyond the margin \
@@ -975,6 +1122,24 @@ pub fn diagnose(
             let passes = cv.passes();
             c.simulations += cv.simulations;
             c.cross_validation = Some(cv);
+            if passes && !holdouts.is_empty() {
+                let (b, a) = (
+                    holdout_score(&base.config, holdouts, options.rtol),
+                    holdout_score(&f.config, holdouts, options.rtol),
+                );
+                progress(&format!(
+                    "  {:<24} held-out records: sum of (RMSE / noise floor)^2 {b:.1} -> {a:.1}",
+                    c.effect.id()
+                ));
+                if a >= b {
+                    c.rejected = Some(format!(
+                        "it predicts the held-out records worse than the base (sum of \
+                         (RMSE / noise floor)^2 {b:.1} -> {a:.1}): not confirmed on data it \
+                         was not fitted to"
+                    ));
+                    continue;
+                }
+            }
             if passes {
                 winner_index = Some(k);
                 break;
@@ -1105,7 +1270,28 @@ pub fn diagnose(
         .zip(&clues)
         .map(|(&c, cl)| describe_unexplained(&after[c], cl))
         .collect();
+    let holdout = holdouts
+        .iter()
+        .map(|(source, r)| {
+            let (before, rmse_before) = predict(given, r, options.rtol)?;
+            let (after, rmse_after) = predict(&base.config, r, options.rtol)?;
+            progress(&format!(
+                "held out {source}: RMSE pitch {:.3e} -> {:.3e} rad, yaw {:.3e} -> {:.3e} rad",
+                rmse_before[0], rmse_after[0], rmse_before[1], rmse_after[1]
+            ));
+            Ok(HoldOut {
+                source: source.clone(),
+                record: r.clone(),
+                before,
+                after,
+                rmse_before,
+                rmse_after,
+                noise_floor: [r.noise_floor(0), r.noise_floor(1)],
+            })
+        })
+        .collect::<Result<Vec<_>, DiagnoseError>>()?;
     Ok(Diagnosis {
+        holdout,
         given: *given,
         given_trajectory,
         before,
