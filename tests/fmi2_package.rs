@@ -207,6 +207,8 @@ fn foreign_binaries_are_merged_into_one_fmu_with_the_same_description() {
             "binaries/linux64/TRMS.so",
             "binaries/win64/TRMS.dll",
             "documentation/index.html",
+            "documentation/licenses/LICENSE-APACHE.txt",
+            "documentation/licenses/LICENSE-MIT.txt",
             "modelDescription.xml",
             "resources/config.toml",
         ]

@@ -2,7 +2,8 @@
 //! `modelDescription.xml`, `binaries/<platform>/TRMS.<ext>` (the crate's
 //! cdylib, renamed to the model identifier), `resources/config.toml` (the
 //! configuration, read back by the binary at instantiation so that binary
-//! and XML start values agree) and `documentation/index.html`.
+//! and XML start values agree), `documentation/index.html` and the
+//! licence texts in `documentation/licenses/` (FMI 2.0 section 2.3).
 //! `TRMS_PID.fmu` ([`package_pid_for`]): the same cdylib as
 //! `binaries/<platform>/TRMS_PID.<ext>` with the PID model's description
 //! ([`trms::fmi2::pid`]; the binary chooses the model by the GUID).
@@ -41,6 +42,20 @@ use trms::variables::{table, Defaults, Value};
 pub const DEFAULT_OUT: &str = "target/fmu/TRMS.fmu";
 /// The default output path of the PID FMU, relative to the crate.
 pub const DEFAULT_PID_OUT: &str = "target/fmu/TRMS_PID.fmu";
+
+/// The licence texts every FMU carries, as FMI 2.0 section 2.3 recommends
+/// (`documentation/licenses/`): the project is MIT OR Apache-2.0, and the
+/// texts are the repository's `LICENSE-MIT` and `LICENSE-APACHE`.
+pub const LICENSES: [(&str, &str); 2] = [
+    (
+        "documentation/licenses/LICENSE-MIT.txt",
+        include_str!("../../LICENSE-MIT"),
+    ),
+    (
+        "documentation/licenses/LICENSE-APACHE.txt",
+        include_str!("../../LICENSE-APACHE"),
+    ),
+];
 
 /// Errors of packaging.
 #[derive(Error, Debug)]
@@ -362,8 +377,8 @@ pub fn package_with_binaries(
     write_archive(out, &entries)
 }
 
-/// The model description and the binaries of an FMU, each binary as
-/// `binaries/<platform>/<identifier>.<ext>`.
+/// The model description, the binaries of an FMU, each binary as
+/// `binaries/<platform>/<identifier>.<ext>`, and the [`LICENSES`].
 fn fmu_entries<'a>(
     identifier: &str,
     xml: &'a str,
@@ -372,6 +387,9 @@ fn fmu_entries<'a>(
     let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
     for (p, bytes) in binaries {
         entries.push((format!("binaries/{}/{identifier}.{}", p.name, p.ext), bytes));
+    }
+    for (name, text) in LICENSES {
+        entries.push((name.into(), text.as_bytes()));
     }
     entries
 }

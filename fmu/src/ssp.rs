@@ -16,6 +16,14 @@
 //! its connection's value, 0 when unconnected, at every step, which would
 //! overwrite the reference).
 //!
+//! The system carries, as its last child, OpenModelica's vendor
+//! annotation naming its master (`oms:FixedStepMaster`, stepped at the
+//! default experiment's step): OMSimulator (v3.0.0) takes a system's type
+//! (weakly coupled co-simulation) only from that annotation and fails the
+//! import without it ("[NewSystem] internal error"). A vendor annotation
+//! is legal SSP 1.0 (`ssc:Annotation` holds any content) and the other
+//! tools ignore it.
+//!
 //! The text is deterministic (no date), so it can be checked byte for byte.
 
 use std::path::{Path, PathBuf};
@@ -54,6 +62,11 @@ const COMPONENTS: [(&str, &str, &[Connector]); 2] = [
     ),
 ];
 
+/// The namespace of OpenModelica's SSD annotations, as OMSimulator
+/// writes and reads it.
+pub const OMS_NAMESPACE: &str =
+    "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+
 /// The connections: (start element, start connector, end element, end
 /// connector).
 const CONNECTIONS: [(&str, &str, &str, &str); 4] = [
@@ -76,6 +89,24 @@ fn connectors(x: &mut Xml, list: &[Connector]) {
     x.close("ssd:Connectors");
 }
 
+/// OpenModelica's annotation of the system (see the module
+/// documentation): a fixed-step master at the default experiment's step.
+fn openmodelica_annotation(x: &mut Xml) {
+    let (_, _, step) = DEFAULT_EXPERIMENT;
+    x.open("ssd:Annotations", &[]);
+    x.open("ssc:Annotation", &[("type", "org.openmodelica".into())]);
+    x.open("oms:Annotations", &[]);
+    x.open("oms:SimulationInformation", &[]);
+    x.empty(
+        "oms:FixedStepMaster",
+        &[("description", "oms-ma".into()), ("stepSize", real(step))],
+    );
+    x.close("oms:SimulationInformation");
+    x.close("oms:Annotations");
+    x.close("ssc:Annotation");
+    x.close("ssd:Annotations");
+}
+
 /// `SystemStructure.ssd`.
 pub fn system_structure() -> Result<String, PackageError> {
     let mut x = Xml::document();
@@ -90,6 +121,7 @@ pub fn system_structure() -> Result<String, PackageError> {
                 "xmlns:ssd",
                 "http://ssp-standard.org/SSP1/SystemStructureDescription".into(),
             ),
+            ("xmlns:oms", OMS_NAMESPACE.into()),
             ("version", "1.0".into()),
             ("name", "TRMS_closed_loop".into()),
             (
@@ -104,7 +136,7 @@ pub fn system_structure() -> Result<String, PackageError> {
             ("name", "closed_loop".into()),
             (
                 "description",
-                "The TRMS plant under the seed paper's PID control (section 4, Fig. 29, Table 2)"
+                "The TRMS plant under the PID control of Srinivasarao, Samantaray and Ghoshal (section 4, Fig. 29, Table 2)"
                     .into(),
             ),
         ],
@@ -136,6 +168,7 @@ pub fn system_structure() -> Result<String, PackageError> {
         );
     }
     x.close("ssd:Connections");
+    openmodelica_annotation(&mut x);
     x.close("ssd:System");
     x.open("ssd:Units", &[]);
     for unit in ["V", "rad"] {

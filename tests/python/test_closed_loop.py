@@ -154,6 +154,19 @@ def test_ssp_is_valid_ssp_1_0(built):
     with zipfile.ZipFile(built) as z:
         names = set(z.namelist())
     assert {"SystemStructure.ssd", "resources/TRMS.fmu", "resources/TRMS_PID.fmu"} <= names
+    # OMSimulator reads the system's type from OpenModelica's annotation,
+    # the system's last child; the schema check above accepted it.
+    import xml.etree.ElementTree as ET
+    with zipfile.ZipFile(built) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+          "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"}
+    system = root.find("ssd:System", ns)
+    assert system[-1].tag == "{%s}Annotations" % ns["ssd"]
+    master = system.find("ssd:Annotations/ssc:Annotation[@type='org.openmodelica']/"
+                         "oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", ns)
+    assert master is not None and float(master.get("stepSize")) == H
     assert validate_fmu(str(cl.PID_FMU)) == []
     # The value references the masters use are the model descriptions'.
     assert {k: cl.value_references(cl.TRMS_FMU)[k] for k in cl.TRMS_VR} == cl.TRMS_VR

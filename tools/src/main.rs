@@ -41,9 +41,14 @@ enum Command {
 
 #[derive(Args)]
 struct GraphArgs {
-    /// Write Graphviz DOT (render with `dot -Tpng`).
-    #[arg(long)]
+    /// Write Graphviz DOT (render with `dot -Tpng`): every element, one
+    /// cluster per sub-model, with the causal strokes.
+    #[arg(long, conflicts_with = "words")]
     dot: bool,
+    /// Write the word-level Graphviz DOT: the sub-models as nodes and the
+    /// bonds between them (render with `dot -Tpng`).
+    #[arg(long)]
+    words: bool,
     /// A bond graph in the TOML format of `bond_graph::text`; absent,
     /// the full TRMS with the parameters and effects of --config.
     #[arg(long, value_name = "FILE")]
@@ -262,11 +267,13 @@ fn graph(args: &GraphArgs) -> Result<(), String> {
     };
     let text = if args.dot {
         trms::bond_graph::dot::to_dot(eq.graph(), Some(eq.causality()))
+    } else if args.words {
+        trms::bond_graph::dot::to_word_dot(eq.graph())
     } else {
         let g = eq.graph();
         let names: Vec<&str> = eq.states().iter().map(|s| s.name.as_str()).collect();
         format!(
-            "{} elements, {} bonds, {} states (integral causality): {}\n(--dot prints the graph)\n",
+            "{} elements, {} bonds, {} states (integral causality): {}\n(--dot prints the graph, --words its sub-models)\n",
             g.elements().len(),
             g.bonds().len(),
             names.len(),
