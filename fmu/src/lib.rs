@@ -485,7 +485,9 @@ pub fn pid_documentation() -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>TRMS_PID {version}</title></head><body>\n\
 <h1>TRMS_PID {version}: PID control of the twin-rotor MIMO system</h1>\n\
-<p>GUID <code>{guid}</code>. The seed paper's controller (section 4, Fig. 29, Table 2) per axis: \
+<p>GUID <code>{guid}</code>. The controller of Srinivasarao, Samantaray and Ghoshal, \
+&quot;Multi-body dynamics and control of a twin rotor system based on an integrated multi-energy domain bond graph model&quot; \
+(section 4, Fig. 29, Table 2), per axis: \
 <code>u = clamp(u0 + Kp e + I + D, -u_max, u_max)</code> with <code>e = reference - measured</code>, \
 the derivative of the error through a first-order filter of time constant <code>Tf</code> (backward Euler), \
 the integral by forward Euler over each communication step with back-calculation anti-windup \
@@ -499,8 +501,67 @@ to the inputs of the same names; <code>TRMS_closed_loop.ssp</code> does that.</p
     )
 }
 
-/// The documentation page: the template `fmu/index.html` with the
-/// effects and the variable table filled in from the model.
+/// The model reference as it ships in the FMU: sections 1 to 6 of
+/// `docs/model.md` (frames and signs, parameters, composite inertias,
+/// state equations, sanity figures, effects), the same text the
+/// repository's documentation shows.
+pub const MODEL_REFERENCE: &str = include_str!("../../docs/model.md");
+
+/// Sections 1 to 6 of [`MODEL_REFERENCE`] as HTML, the headings one level
+/// down (they sit under the page's own section) and links and images
+/// reduced to their text: they point into the repository, which the FMU
+/// does not carry.
+pub fn model_reference_html() -> String {
+    use pulldown_cmark::{html, Event, HeadingLevel, Options, Parser, Tag, TagEnd};
+    let start = MODEL_REFERENCE.find("\n## 1.").map_or(0, |i| i + 1);
+    let end = MODEL_REFERENCE
+        .find("\n## 7.")
+        .unwrap_or(MODEL_REFERENCE.len());
+    let down = |level: HeadingLevel| match level {
+        HeadingLevel::H1 | HeadingLevel::H2 => HeadingLevel::H3,
+        HeadingLevel::H3 => HeadingLevel::H4,
+        HeadingLevel::H4 => HeadingLevel::H5,
+        _ => HeadingLevel::H6,
+    };
+    let mut in_image = false;
+    let events =
+        Parser::new_ext(&MODEL_REFERENCE[start..end], Options::ENABLE_TABLES).filter_map(|event| {
+            match event {
+                Event::Start(Tag::Image { .. }) => {
+                    in_image = true;
+                    None
+                }
+                Event::End(TagEnd::Image) => {
+                    in_image = false;
+                    None
+                }
+                _ if in_image => None,
+                Event::Start(Tag::Link { .. }) | Event::End(TagEnd::Link) => None,
+                Event::Start(Tag::Heading {
+                    level,
+                    id,
+                    classes,
+                    attrs,
+                }) => Some(Event::Start(Tag::Heading {
+                    level: down(level),
+                    id,
+                    classes,
+                    attrs,
+                })),
+                Event::End(TagEnd::Heading(level)) => {
+                    Some(Event::End(TagEnd::Heading(down(level))))
+                }
+                other => Some(other),
+            }
+        });
+    let mut out = String::new();
+    html::push_html(&mut out, events);
+    out
+}
+
+/// The documentation page: the template `fmu/index.html` with the model
+/// reference ([`model_reference_html`]), the effects as packaged and the
+/// variable table (the one table of [`trms::variables`]) filled in.
 pub fn documentation(config: &Config) -> String {
     let defaults = Defaults::new(*config);
     let mut effects =
@@ -539,6 +600,7 @@ pub fn documentation(config: &Config) -> String {
     include_str!("../index.html")
         .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
         .replace("{{GUID}}", &guid())
+        .replace("{{MODEL}}", &model_reference_html())
         .replace("{{EFFECTS}}", &effects)
         .replace("{{VARIABLES}}", &vars)
 }
