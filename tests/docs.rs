@@ -448,3 +448,76 @@ fn no_word_that_means_something_only_inside_the_team() {
         assert!(!pid_text.contains(word), "the PID FMU's page says {word:?}");
     }
 }
+
+/// The `<title>` texts of a Graphviz SVG (one per graph, cluster, node
+/// and edge), unescaped, sorted.
+fn svg_titles(svg: &str) -> Vec<String> {
+    let mut titles: Vec<String> = svg
+        .split("<title>")
+        .skip(1)
+        .map(|rest| {
+            rest[..rest.find("</title>").unwrap()]
+                .replace("&#45;", "-")
+                .replace("&gt;", ">")
+                .replace("&lt;", "<")
+                .replace("&amp;", "&")
+        })
+        .collect();
+    titles.sort();
+    titles
+}
+
+/// The committed renders of the full TRMS are those of today's graph:
+/// Graphviz titles every cluster, node and edge, so the SVGs must hold
+/// exactly the sub-models, elements and bonds of `FullTrms` (derived
+/// here from the graph itself, not from the DOT text). Rendering is not
+/// tested (no Graphviz needed); a changed graph needs a new render
+/// (commands in docs/model.md section 8).
+#[test]
+fn the_committed_bond_graph_pictures_show_the_full_trms_as_it_is() {
+    use trms::bond_graph::trms::{FullTrms, PadValues};
+    let plant = Config::default().plant().unwrap();
+    let full = FullTrms::new(plant.parameters(), plant.effects(), PadValues::default()).unwrap();
+    let g = full.equations().graph();
+    let name = |e: usize| g.elements()[e].name.clone();
+    let group = |e: usize| {
+        let n = name(e);
+        n.split_once('.').map_or(n.clone(), |(p, _)| p.to_string())
+    };
+
+    let mut expected = vec!["bond_graph".to_string()];
+    let sub_models: BTreeSet<String> = (0..g.elements().len()).map(group).collect();
+    expected.extend(sub_models.iter().map(|s| format!("cluster_{s}")));
+    expected.extend((0..g.elements().len()).map(name));
+    expected.extend(
+        g.bonds()
+            .iter()
+            .map(|b| format!("{}->{}", name(b.from), name(b.to))),
+    );
+    expected.sort();
+    let svg =
+        std::fs::read_to_string(root().join("docs/figures/bond_graph_full_trms.svg")).unwrap();
+    assert_eq!(
+        svg_titles(&svg),
+        expected,
+        "bond_graph_full_trms.svg is stale: render it anew"
+    );
+    assert_eq!(sub_models.len(), 9, "{sub_models:?}");
+
+    let mut expected = vec!["word_bond_graph".to_string()];
+    expected.extend(sub_models.iter().cloned());
+    let links: BTreeSet<String> = g
+        .bonds()
+        .iter()
+        .filter(|b| group(b.from) != group(b.to))
+        .map(|b| format!("{}->{}", group(b.from), group(b.to)))
+        .collect();
+    expected.extend(links);
+    expected.sort();
+    let svg = std::fs::read_to_string(root().join("docs/figures/bond_graph_words.svg")).unwrap();
+    assert_eq!(
+        svg_titles(&svg),
+        expected,
+        "bond_graph_words.svg is stale: render it anew"
+    );
+}
