@@ -491,8 +491,10 @@ pub fn pid_documentation() -> String {
 <code>u = clamp(u0 + Kp e + I + D, -u_max, u_max)</code> with <code>e = reference - measured</code>, \
 the derivative of the error through a first-order filter of time constant <code>Tf</code> (backward Euler), \
 the integral by forward Euler over each communication step with back-calculation anti-windup \
-(<code>I += h (Ki e + (u - v)/Tt)</code>). It samples at every communication point: Um and Ut \
-follow the inputs set at that point (direct feedthrough), fmi2DoStep moves the memory over the step. \
+(<code>I += h (Ki e + (u - v)/Tt)</code>). It samples at every fmi2DoStep(t, h): the commands \
+computed from the inputs as set at t become the outputs Um, Ut and are held until the next step \
+(one step of computation delay, so Jacobi and Gauss-Seidel masters see the same controller), and the \
+memory moves over the step. In initializationMode the outputs follow the inputs as set (the first sample). \
 Connect <code>Um</code>, <code>Ut</code> to TRMS.fmu's inputs and TRMS's <code>pitch</code>, <code>yaw</code> \
 to the inputs of the same names; <code>TRMS_closed_loop.ssp</code> does that.</p>\n\
 <h2>Variables</h2>\n{vars}\n</body></html>\n",
