@@ -2,7 +2,8 @@
 //! `modelDescription.xml`, `binaries/<platform>/TRMS.<ext>` (the crate's
 //! cdylib, renamed to the model identifier), `resources/config.toml` (the
 //! configuration, read back by the binary at instantiation so that binary
-//! and XML start values agree) and `documentation/index.html`.
+//! and XML start values agree), `documentation/index.html` and the
+//! licence texts in `documentation/licenses/` (FMI 2.0 section 2.3).
 //! `TRMS_PID.fmu` ([`package_pid_for`]): the same cdylib as
 //! `binaries/<platform>/TRMS_PID.<ext>` with the PID model's description
 //! ([`trms::fmi2::pid`]; the binary chooses the model by the GUID).
@@ -41,6 +42,20 @@ use trms::variables::{table, Defaults, Value};
 pub const DEFAULT_OUT: &str = "target/fmu/TRMS.fmu";
 /// The default output path of the PID FMU, relative to the crate.
 pub const DEFAULT_PID_OUT: &str = "target/fmu/TRMS_PID.fmu";
+
+/// The licence texts every FMU carries, as FMI 2.0 section 2.3 recommends
+/// (`documentation/licenses/`): the project is MIT OR Apache-2.0, and the
+/// texts are the repository's `LICENSE-MIT` and `LICENSE-APACHE`.
+pub const LICENSES: [(&str, &str); 2] = [
+    (
+        "documentation/licenses/LICENSE-MIT.txt",
+        include_str!("../../LICENSE-MIT"),
+    ),
+    (
+        "documentation/licenses/LICENSE-APACHE.txt",
+        include_str!("../../LICENSE-APACHE"),
+    ),
+];
 
 /// Errors of packaging.
 #[derive(Error, Debug)]
@@ -362,8 +377,8 @@ pub fn package_with_binaries(
     write_archive(out, &entries)
 }
 
-/// The model description and the binaries of an FMU, each binary as
-/// `binaries/<platform>/<identifier>.<ext>`.
+/// The model description, the binaries of an FMU, each binary as
+/// `binaries/<platform>/<identifier>.<ext>`, and the [`LICENSES`].
 fn fmu_entries<'a>(
     identifier: &str,
     xml: &'a str,
@@ -372,6 +387,9 @@ fn fmu_entries<'a>(
     let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
     for (p, bytes) in binaries {
         entries.push((format!("binaries/{}/{identifier}.{}", p.name, p.ext), bytes));
+    }
+    for (name, text) in LICENSES {
+        entries.push((name.into(), text.as_bytes()));
     }
     entries
 }
@@ -467,12 +485,16 @@ pub fn pid_documentation() -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>TRMS_PID {version}</title></head><body>\n\
 <h1>TRMS_PID {version}: PID control of the twin-rotor MIMO system</h1>\n\
-<p>GUID <code>{guid}</code>. The seed paper's controller (section 4, Fig. 29, Table 2) per axis: \
+<p>GUID <code>{guid}</code>. The controller of Srinivasarao, Samantaray and Ghoshal, \
+&quot;Multi-body dynamics and control of a twin rotor system based on an integrated multi-energy domain bond graph model&quot; \
+(section 4, Fig. 29, Table 2), per axis: \
 <code>u = clamp(u0 + Kp e + I + D, -u_max, u_max)</code> with <code>e = reference - measured</code>, \
 the derivative of the error through a first-order filter of time constant <code>Tf</code> (backward Euler), \
 the integral by forward Euler over each communication step with back-calculation anti-windup \
-(<code>I += h (Ki e + (u - v)/Tt)</code>). It samples at every communication point: Um and Ut \
-follow the inputs set at that point (direct feedthrough), fmi2DoStep moves the memory over the step. \
+(<code>I += h (Ki e + (u - v)/Tt)</code>). It samples at every fmi2DoStep(t, h): the commands \
+computed from the inputs as set at t become the outputs Um, Ut and are held until the next step \
+(one step of computation delay, so Jacobi and Gauss-Seidel masters see the same controller), and the \
+memory moves over the step. In initializationMode the outputs follow the inputs as set (the first sample). \
 Connect <code>Um</code>, <code>Ut</code> to TRMS.fmu's inputs and TRMS's <code>pitch</code>, <code>yaw</code> \
 to the inputs of the same names; <code>TRMS_closed_loop.ssp</code> does that.</p>\n\
 <h2>Variables</h2>\n{vars}\n</body></html>\n",
@@ -481,8 +503,67 @@ to the inputs of the same names; <code>TRMS_closed_loop.ssp</code> does that.</p
     )
 }
 
-/// The documentation page: the template `fmu/index.html` with the
-/// effects and the variable table filled in from the model.
+/// The model reference as it ships in the FMU: sections 1 to 6 of
+/// `docs/model.md` (frames and signs, parameters, composite inertias,
+/// state equations, sanity figures, effects), the same text the
+/// repository's documentation shows.
+pub const MODEL_REFERENCE: &str = include_str!("../../docs/model.md");
+
+/// Sections 1 to 6 of [`MODEL_REFERENCE`] as HTML, the headings one level
+/// down (they sit under the page's own section) and links and images
+/// reduced to their text: they point into the repository, which the FMU
+/// does not carry.
+pub fn model_reference_html() -> String {
+    use pulldown_cmark::{html, Event, HeadingLevel, Options, Parser, Tag, TagEnd};
+    let start = MODEL_REFERENCE.find("\n## 1.").map_or(0, |i| i + 1);
+    let end = MODEL_REFERENCE
+        .find("\n## 7.")
+        .unwrap_or(MODEL_REFERENCE.len());
+    let down = |level: HeadingLevel| match level {
+        HeadingLevel::H1 | HeadingLevel::H2 => HeadingLevel::H3,
+        HeadingLevel::H3 => HeadingLevel::H4,
+        HeadingLevel::H4 => HeadingLevel::H5,
+        _ => HeadingLevel::H6,
+    };
+    let mut in_image = false;
+    let events =
+        Parser::new_ext(&MODEL_REFERENCE[start..end], Options::ENABLE_TABLES).filter_map(|event| {
+            match event {
+                Event::Start(Tag::Image { .. }) => {
+                    in_image = true;
+                    None
+                }
+                Event::End(TagEnd::Image) => {
+                    in_image = false;
+                    None
+                }
+                _ if in_image => None,
+                Event::Start(Tag::Link { .. }) | Event::End(TagEnd::Link) => None,
+                Event::Start(Tag::Heading {
+                    level,
+                    id,
+                    classes,
+                    attrs,
+                }) => Some(Event::Start(Tag::Heading {
+                    level: down(level),
+                    id,
+                    classes,
+                    attrs,
+                })),
+                Event::End(TagEnd::Heading(level)) => {
+                    Some(Event::End(TagEnd::Heading(down(level))))
+                }
+                other => Some(other),
+            }
+        });
+    let mut out = String::new();
+    html::push_html(&mut out, events);
+    out
+}
+
+/// The documentation page: the template `fmu/index.html` with the model
+/// reference ([`model_reference_html`]), the effects as packaged and the
+/// variable table (the one table of [`trms::variables`]) filled in.
 pub fn documentation(config: &Config) -> String {
     let defaults = Defaults::new(*config);
     let mut effects =
@@ -521,6 +602,7 @@ pub fn documentation(config: &Config) -> String {
     include_str!("../index.html")
         .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
         .replace("{{GUID}}", &guid())
+        .replace("{{MODEL}}", &model_reference_html())
         .replace("{{EFFECTS}}", &effects)
         .replace("{{VARIABLES}}", &vars)
 }
