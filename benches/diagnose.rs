@@ -1,4 +1,4 @@
-//! The speed of `trms diagnose` (issue 5): a 100 s, 100 Hz record of the
+//! The speed of `trms diagnose`: a 100 s, 100 Hz record of the
 //! worked example's rig (the reaction torque and the pitch damping hidden
 //! from the given configuration; the generator of the scenario tests,
 //! `trms_tools::diagnose::synthetic`), diagnosed against the full library.
@@ -40,7 +40,9 @@ fn main() {
         Ok(ids) => {
             let hidden: Vec<Effect> = ids
                 .split(',')
-                .map(|id| Effect::from_id(id.trim()).expect("an effect id of MODEL.md section 6"))
+                .map(|id| {
+                    Effect::from_id(id.trim()).expect("an effect id of docs/model.md section 6")
+                })
                 .collect();
             let given = given_without(&hidden);
             (given, true_rig(&given, &hidden, true), hidden)

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TRMS_PID" guid="{d7798acc-e550-0bfa-9e93-16972d4710c9}" description="PID control of the TRMS pitch and yaw (seed paper section 4, Fig. 29, Table 2): filtered derivative, +-2.5 V clamp with back-calculation anti-windup, pitch feed-forward; sampled at the communication step" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TRMS_PID" guid="{d7798acc-e550-0bfa-9e93-16972d4710c9}" description="PID control of the TRMS pitch and yaw (bond-graph paper section 4, Fig. 29, Table 2): filtered derivative, +-2.5 V clamp with back-calculation anti-windup, pitch feed-forward; sampled at the communication step" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TRMS_PID" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="V">
@@ -48,16 +48,16 @@
     <ScalarVariable name="Ut" valueReference="5" description="Command of the yaw loop, clamped to [-u_max, u_max], computed at each fmi2DoStep from the inputs at its start and held until the next (connect to TRMS.Ut)" causality="output" variability="discrete" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch.Kp" valueReference="6" description="Proportional gain (seed paper Table 2) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pitch.Kp" valueReference="6" description="Proportional gain (bond-graph paper Table 2) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/rad" min="0.0" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch.Ki" valueReference="7" description="Integral gain (seed paper Table 2) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pitch.Ki" valueReference="7" description="Integral gain (bond-graph paper Table 2) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/rad.s" min="0.0" start="8.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch.Kd" valueReference="8" description="Derivative gain (seed paper Table 2) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pitch.Kd" valueReference="8" description="Derivative gain (bond-graph paper Table 2) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V.s/rad" min="0.0" start="10.0"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch.Tf" valueReference="9" description="Time constant of the derivative&apos;s first-order filter (the seed&apos;s C, Fig. 29), &gt; 0 of the pitch loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pitch.Tf" valueReference="9" description="Time constant of the derivative&apos;s first-order filter (the bond-graph paper&apos;s C, Fig. 29), &gt; 0 of the pitch loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="pitch.Tt" valueReference="10" description="Anti-windup tracking time of the back-calculation, &gt; 0 (default sqrt(Kd/Ki)) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
@@ -66,16 +66,16 @@
     <ScalarVariable name="pitch.u0" valueReference="11" description="Feed-forward added to the command before the clamp (the operating point&apos;s command) of the pitch loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V" start="0.9"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw.Kp" valueReference="12" description="Proportional gain (seed paper Table 2) of the yaw loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="yaw.Kp" valueReference="12" description="Proportional gain (bond-graph paper Table 2) of the yaw loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/rad" min="0.0" start="4.0"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw.Ki" valueReference="13" description="Integral gain (seed paper Table 2) of the yaw loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="yaw.Ki" valueReference="13" description="Integral gain (bond-graph paper Table 2) of the yaw loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V/rad.s" min="0.0" start="3.0"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw.Kd" valueReference="14" description="Derivative gain (seed paper Table 2) of the yaw loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="yaw.Kd" valueReference="14" description="Derivative gain (bond-graph paper Table 2) of the yaw loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="V.s/rad" min="0.0" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw.Tf" valueReference="15" description="Time constant of the derivative&apos;s first-order filter (the seed&apos;s C, Fig. 29), &gt; 0 of the yaw loop" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="yaw.Tf" valueReference="15" description="Time constant of the derivative&apos;s first-order filter (the bond-graph paper&apos;s C, Fig. 29), &gt; 0 of the yaw loop" causality="parameter" variability="tunable" initial="exact">
       <Real unit="s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="yaw.Tt" valueReference="16" description="Anti-windup tracking time of the back-calculation, &gt; 0 (default sqrt(Kd/Ki)) of the yaw loop" causality="parameter" variability="tunable" initial="exact">

@@ -269,16 +269,16 @@
     <ScalarVariable name="r_psi" valueReference="57" description="Viscous damping of the beam in yaw" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.022"/>
     </ScalarVariable>
-    <ScalarVariable name="K3" valueReference="58" description="Flat-cable stiffness coefficient of |psi|^3 (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K3" valueReference="58" description="Flat-cable stiffness coefficient of |psi|^3 (bond-graph paper eq. 10)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/rad4" start="0.0046"/>
     </ScalarVariable>
-    <ScalarVariable name="K2" valueReference="59" description="Flat-cable stiffness coefficient of |psi|^2 (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K2" valueReference="59" description="Flat-cable stiffness coefficient of |psi|^2 (bond-graph paper eq. 10)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/rad3" start="-0.0016"/>
     </ScalarVariable>
-    <ScalarVariable name="K1" valueReference="60" description="Flat-cable stiffness coefficient of |psi| (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K1" valueReference="60" description="Flat-cable stiffness coefficient of |psi| (bond-graph paper eq. 10)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/rad2" start="-0.021"/>
     </ScalarVariable>
-    <ScalarVariable name="K0" valueReference="61" description="Flat-cable stiffness at psi = 0 (seed eq. 10)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K0" valueReference="61" description="Flat-cable stiffness at psi = 0 (bond-graph paper eq. 10)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/rad" start="0.032"/>
     </ScalarVariable>
     <ScalarVariable name="a1" valueReference="62" description="Main interface gain, coefficient of U" causality="parameter" variability="fixed" initial="exact">
@@ -317,34 +317,34 @@
     <ScalarVariable name="g" valueReference="73" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" min="0.0" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="reaction_torque.enabled" valueReference="74" description="Switch of the effect &apos;DC-motor reaction torque and rotor gyroscopics (rotor-beam 0-junctions)&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="reaction_torque.enabled" valueReference="74" description="Switch of the effect &apos;DC-motor reaction torque and rotor gyroscopics (rotor-beam 0-junctions)&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="cable_stiffness.enabled" valueReference="75" description="Switch of the effect &apos;flat-cable restoring torque on yaw&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="cable_stiffness.enabled" valueReference="75" description="Switch of the effect &apos;flat-cable restoring torque on yaw&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch_damping.enabled" valueReference="76" description="Switch of the effect &apos;viscous damping of the beam in pitch&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pitch_damping.enabled" valueReference="76" description="Switch of the effect &apos;viscous damping of the beam in pitch&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw_damping.enabled" valueReference="77" description="Switch of the effect &apos;viscous damping of the beam in yaw&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="yaw_damping.enabled" valueReference="77" description="Switch of the effect &apos;viscous damping of the beam in yaw&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="rotor_drag.enabled" valueReference="78" description="Switch of the effect &apos;aerodynamic drag torque of the rotors&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="rotor_drag.enabled" valueReference="78" description="Switch of the effect &apos;aerodynamic drag torque of the rotors&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="thrust_asymmetry.enabled" valueReference="79" description="Switch of the effect &apos;weaker thrust in reverse rotation&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="thrust_asymmetry.enabled" valueReference="79" description="Switch of the effect &apos;weaker thrust in reverse rotation&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="interface_nonlinearity.enabled" valueReference="80" description="Switch of the effect &apos;nonlinear amplifier gain&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="interface_nonlinearity.enabled" valueReference="80" description="Switch of the effect &apos;nonlinear amplifier gain&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="armature_inductance.enabled" valueReference="81" description="Switch of the effect &apos;motor armature inductance&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="armature_inductance.enabled" valueReference="81" description="Switch of the effect &apos;motor armature inductance&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="yaw_coulomb_friction.enabled" valueReference="82" description="Switch of the effect &apos;dry friction at the yaw bearing&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="yaw_coulomb_friction.enabled" valueReference="82" description="Switch of the effect &apos;dry friction at the yaw bearing&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="pitch_coulomb_friction.enabled" valueReference="83" description="Switch of the effect &apos;dry friction at the pitch bearing&apos; (MODEL.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="pitch_coulomb_friction.enabled" valueReference="83" description="Switch of the effect &apos;dry friction at the pitch bearing&apos; (docs/model.md section 6); tunable" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="tolerance" valueReference="84" description="Relative tolerance of the stiff integrator (a tolerance given to fmi2SetupExperiment replaces it)" causality="parameter" variability="fixed" initial="exact">
@@ -362,7 +362,7 @@
     <ScalarVariable name="rest_pitch" valueReference="88" description="Computed rest pitch at zero input, atan2(-G1, G2)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="p_theta" valueReference="89" description="Pitch momentum p_theta (the beam&apos;s I-field, MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="p_theta" valueReference="89" description="Pitch momentum p_theta (the beam&apos;s I-field, docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m.s" nominal="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="p_psi" valueReference="90" description="Yaw momentum p_psi" causality="local" variability="continuous" initial="calculated">
@@ -380,34 +380,34 @@
     <ScalarVariable name="i_t" valueReference="94" description="Tail armature current state (frozen, with derivative 0, when armature_inductance is off: i_tail is then quasi-static)" causality="local" variability="continuous" initial="calculated">
       <Real unit="A" nominal="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="der(pitch)" valueReference="95" description="Time derivative of pitch (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(pitch)" valueReference="95" description="Time derivative of pitch (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="3"/>
     </ScalarVariable>
-    <ScalarVariable name="der(yaw)" valueReference="96" description="Time derivative of yaw (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(yaw)" valueReference="96" description="Time derivative of yaw (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="4"/>
     </ScalarVariable>
-    <ScalarVariable name="der(p_theta)" valueReference="97" description="Time derivative of p_theta (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(p_theta)" valueReference="97" description="Time derivative of p_theta (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m" derivative="90"/>
     </ScalarVariable>
-    <ScalarVariable name="der(p_psi)" valueReference="98" description="Time derivative of p_psi (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(p_psi)" valueReference="98" description="Time derivative of p_psi (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m" derivative="91"/>
     </ScalarVariable>
-    <ScalarVariable name="der(h_m)" valueReference="99" description="Time derivative of h_m (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(h_m)" valueReference="99" description="Time derivative of h_m (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m" derivative="92"/>
     </ScalarVariable>
-    <ScalarVariable name="der(h_t)" valueReference="100" description="Time derivative of h_t (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(h_t)" valueReference="100" description="Time derivative of h_t (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="N.m" derivative="93"/>
     </ScalarVariable>
-    <ScalarVariable name="der(i_m)" valueReference="101" description="Time derivative of i_m (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(i_m)" valueReference="101" description="Time derivative of i_m (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="A/s" derivative="94"/>
     </ScalarVariable>
-    <ScalarVariable name="der(i_t)" valueReference="102" description="Time derivative of i_t (MODEL.md section 4)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(i_t)" valueReference="102" description="Time derivative of i_t (docs/model.md section 4)" causality="local" variability="continuous" initial="calculated">
       <Real unit="A/s" derivative="95"/>
     </ScalarVariable>
-    <ScalarVariable name="roll" valueReference="103" description="Roll of the beam about its long axis (the roll-lock pad&apos;s deflection, seed Fig. 12); model = full only, 0 in the reduced model (its pivot forbids roll exactly)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="roll" valueReference="103" description="Roll of the beam about its long axis (the roll-lock pad&apos;s deflection, bond-graph paper Fig. 12); model = full only, 0 in the reduced model (its pivot forbids roll exactly)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="pivot_deflection_x" valueReference="104" description="Deflection of the pivot pad along the inertial x axis (seed Fig. 13, Cp of MODEL.md section 7); model = full only, 0 in the reduced model (rigid pivot)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="pivot_deflection_x" valueReference="104" description="Deflection of the pivot pad along the inertial x axis (bond-graph paper Fig. 13, Cp of docs/model.md section 7); model = full only, 0 in the reduced model (rigid pivot)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="pivot_deflection_y" valueReference="105" description="Deflection of the pivot pad along the inertial y axis; model = full only, 0 in the reduced model" causality="output" variability="continuous" initial="calculated">
@@ -416,7 +416,7 @@
     <ScalarVariable name="pivot_deflection_z" valueReference="106" description="Deflection of the pivot pad along the inertial z axis (negative: the column carries the TRMS&apos;s weight); model = full only, 0 in the reduced model" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="model" valueReference="107" description="Which plant runs: &apos;reduced&apos; (the 8-state model of MODEL.md, default) or &apos;full&apos; (the seed paper&apos;s 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model" valueReference="107" description="Which plant runs: &apos;reduced&apos; (the 8-state model of docs/model.md, default) or &apos;full&apos; (the bond-graph paper&apos;s 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)" causality="parameter" variability="fixed" initial="exact">
       <String start="reduced"/>
     </ScalarVariable>
   </ModelVariables>

@@ -63,7 +63,7 @@ def pitch_step(t0, before, after):
 
 
 def pitch_sine(t0, offset, amplitude=0.3, omega=0.2):
-    """The seed's pitch reference offset + 0.3 sin(0.2 (t - t0)) from t0
+    """The bond-graph paper's pitch reference offset + 0.3 sin(0.2 (t - t0)) from t0
     (offset before), yaw held at 0."""
     return lambda t: (offset + (amplitude * math.sin(omega * (t - t0)) if t >= t0 else 0.0), 0.0)
 
@@ -171,7 +171,7 @@ def overshoot(y, before, after):
 
 def linear_model(trms_bin, pitch):
     """A, B of the plant at the trim point holding `pitch` (yaw 0), and the
-    commands there, from `trms linearize --json` (MODEL.md's plant, its
+    commands there, from `trms linearize --json` (docs/model.md's plant, its
     analytic Jacobians)."""
     import json
     with tempfile.TemporaryDirectory() as d:

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The main job: simulates target/fmu/TRMS.fmu through fmpy's simulate_fmu
-in Co-Simulation, as users do, for a step and the seed paper's sine cases;
+in Co-Simulation, as users do, for a step and the bond-graph paper's sine cases;
 writes CSV results and PNG plots into results/ and prints a table of the
 responses. Run by ./run.sh (which builds the FMU first)."""
 

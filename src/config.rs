@@ -1,6 +1,6 @@
 //! The model configuration file: TOML with a `[parameters]` table of
-//! MODEL.md names = values, an `[effects]` table of effect ids =
-//! true/false, and an `[uncertainty]` table of MODEL.md names = relative
+//! docs/model.md names = values, an `[effects]` table of effect ids =
+//! true/false, and an `[uncertainty]` table of docs/model.md names = relative
 //! standard uncertainties of the configured values (read by `trms
 //! diagnose` as its prior knowledge; see [`Uncertainty`]). Anything absent
 //! keeps its default. The same file configures `trms simulate`, `trms
@@ -61,7 +61,7 @@ const N_PARAMETERS: usize = PARAMETERS.len();
 
 /// The default relative standard uncertainty of the Table 1 parameters
 /// that `trms diagnose` may re-estimate (5 %: "a few percent", the spread
-/// of the identified values between the seed's rigs).
+/// of the identified values between the bond-graph paper's rigs).
 pub const DEFAULT_RELATIVE_UNCERTAINTY: f64 = 0.05;
 
 /// The parameters with [`DEFAULT_RELATIVE_UNCERTAINTY`] by default: the

@@ -22,7 +22,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 pub const TOLERANCE_RANGE: (f64, f64) = (1e-12, 1e-2);
 /// The longest internal step when the integrator steps past communication
 /// points (held inputs), s. About 1/34 of the pitch pendulum's period
-/// (3.43 s, MODEL.md section 5): over such a step the pendulum turns by at
+/// (3.43 s, docs/model.md section 5): over such a step the pendulum turns by at
 /// most about 11 degrees of phase, so the order-3 interpolant between the
 /// step's ends stays as accurate as the ends (measured: the 100 s step
 /// response's error against rtol 1e-12 is 6e-7 rad at the default rtol;
@@ -34,7 +34,7 @@ pub const MAX_LOOKAHEAD_STEP: f64 = 0.1;
 /// The longest step of the exponential split (the steps after an input
 /// change), s: 1/343 of the pitch pendulum's period. The split's error
 /// control (an order-2 estimate per step) lets the global error grow with
-/// the step where nothing else cuts it; measured on the seed paper's
+/// the step where nothing else cuts it; measured on the bond-graph paper's
 /// 1.5 V 0.16 Hz sine held at 50 ms against Rodas4 at 1e-12 (default
 /// rtol): no cap 2.7e-5 rad (1.46 steps per communication step), 25 ms
 /// 5.5e-6, 16.7 ms 2.4e-6, 12.5 ms 8.5e-7 (4.7); 12.5 ms still let a

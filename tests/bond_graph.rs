@@ -172,7 +172,7 @@ fn dc_motor_driving_an_inertia() {
     check_jacobian(&eq, &x, &[v]);
 }
 
-/// The spring pendulum of seed 002, sect. 5.3, example 1, in the
+/// The spring pendulum of Mukherjee, Karmakar and Samantaray's bond-graph book (ch. 5), sect. 5.3, example 1, in the
 /// Cartesian form of Fig. 5.4(b): the mass's inertias on the inertial
 /// velocities, the spring and damper on the length rate L' reached
 /// through TFs of moduli x/L and y/L (modulated by the observer states),
@@ -284,8 +284,8 @@ fn spring_pendulum_in_noninertial_coordinates() {
 
 #[test]
 fn polar_pendulum_junction_structure_is_a_causal_loop() {
-    // Fig. 5.4(a) of seed 002: inertias on x', y', reached from the
-    // noninertial r', theta' junctions through TFs; the seed notes that
+    // Fig. 5.4(a) of Mukherjee, Karmakar and Samantaray's bond-graph book (ch. 5): inertias on x', y', reached from the
+    // noninertial r', theta' junctions through TFs; the book notes that
     // this junction structure is a causal loop.
     let mut g = BondGraph::new();
     for (n, kind) in [

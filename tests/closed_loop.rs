@@ -2,7 +2,7 @@
 //! `trms::solver::ExponentialSplit`) against an independent reference: the
 //! full 8-state plant integrated by Rodas4 at rtol 1e-12 between the same
 //! held (or ramped) inputs, landing on every communication point. Cases:
-//! the seed paper's sine inputs sampled at every communication point and
+//! the bond-graph paper's sine inputs sampled at every communication point and
 //! the PID closed loop of the benchmark, at 1, 10 and 50 ms, with and
 //! without armature inductance, with and without input derivatives.
 
@@ -118,7 +118,7 @@ fn effects(inductance: bool) -> Effects {
     Effects::default().with(Effect::ArmatureInductance, inductance)
 }
 
-/// The seed paper's sine cases (tests/python/test_sine_cases.py):
+/// The bond-graph paper's sine cases (tests/python/test_sine_cases.py):
 /// (Um amplitude V, frequency Hz), (Ut likewise).
 const SEED_CASES: [((f64, f64), (f64, f64)); 5] = [
     ((1.5, 0.16), (0.0, 0.16)),
@@ -146,7 +146,7 @@ fn assert_within_bounds(what: &str, d: &Deviation) {
     );
 }
 
-/// Every seed case at communication step `h` over `duration` s, with and
+/// Every case of the bond-graph paper at communication step `h` over `duration` s, with and
 /// without armature inductance, with and without input derivatives.
 fn seed_cases(h: f64, duration: f64) {
     for (um, ut) in SEED_CASES {
@@ -225,7 +225,7 @@ fn slow_armature_agrees_with_the_reference() {
 }
 
 /// Internal steps (and right-hand sides) per communication step for the
-/// held 1 Hz 2.5 V sine, the case of issue 9: with Rodas4 resolving each
+/// held 1 Hz 2.5 V sine, the benchmark's case: with Rodas4 resolving each
 /// jump's transient it was 15.8 steps (94.6 rhs) at 10 ms and 7.3 (43.7)
 /// at 1 ms. The split takes about one step of 3 evaluations (first same
 /// as last across calls).

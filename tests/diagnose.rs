@@ -1,10 +1,10 @@
-//! Scenario tests of `trms diagnose` (issue 5): measured records made by
+//! Scenario tests of `trms diagnose`: measured records made by
 //! simulating a "true rig" with an effect switched on that the handed
 //! configuration lacks, its parameters a few percent off, with sensor
 //! noise (2e-3 rad) and encoder quantization (4096 counts per turn), under
 //! steps and a pseudo-random sequence on both motors. The hidden effect is
 //! never passed to the tool. Run with `cargo test --release --test diagnose`.
-//! Every "perturbed" rig also has the parameters of issue 12 off (rotor
+//! Every "perturbed" rig also has the four re-estimated parameters off (rotor
 //! spin inertias, Ram, Cdm: see `synthetic::PERTURBATION`). Each test
 //! prints its time per record.
 //!
@@ -294,7 +294,7 @@ fn assert_recovered(d: &Diagnosis, truth: &Config) {
 }
 
 /// Nothing hidden; the four parameters the tool did not fit before
-/// issue 12 are 3-4 % off: nothing added, every parameter's posterior
+/// the four re-estimated parameters are 3-4 % off: nothing added, every parameter's posterior
 /// covers the truth, the residual at the noise floor.
 #[test]
 #[cfg_attr(
@@ -434,7 +434,7 @@ fn write_worked_example() {
     let dir =
         std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("examples/diagnose");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut toml = String::from("# The model as it stands: MODEL.md defaults without the reaction torque and the pitch damping.\n[effects]\n");
+    let mut toml = String::from("# The model as it stands: docs/model.md defaults without the reaction torque and the pitch damping.\n[effects]\n");
     for e in hidden {
         toml.push_str(&format!("{} = false\n", e.id()));
     }

@@ -967,7 +967,7 @@ mod full_model {
     fn full_model_outputs_follow_physics_and_the_reduced_model() {
         let p = Parameters::default();
         // Independently of the bond graph: the pivot pad carries the
-        // whole TRMS's weight, deflecting by M g / Cp (MODEL.md section 7,
+        // whole TRMS's weight, deflecting by M g / Cp (docs/model.md section 7,
         // Cp = 1e5 N/m), downwards.
         let mass =
             trms::plant::beam::support_beam_mass(&p) + p.mcb + p.mb + p.mm + p.mmr + p.mt + p.mtr;
@@ -993,7 +993,7 @@ mod full_model {
         assert!(f.get("pivot_deflection_x").abs() < 1e-3 * dz.abs());
         // A main-motor step: both models lift the beam; over 3 s they
         // agree within the pads' compliance (gap table of
-        // docs/benchmarks.md: 1.7e-3 rad over 60 s with the seed's pads).
+        // docs/benchmarks.md: 1.7e-3 rad over 60 s with the bond-graph paper's pads).
         for g in [&f, &r] {
             assert_eq!(g.set("Um", 1.2), OK);
         }

@@ -464,7 +464,7 @@ fn time_states_derivatives_and_nominals_round_trip() {
     assert_eq!(f.reals(&states()), X.to_vec());
     let d = f.get_derivatives();
     assert_eq!(f.reals(&derivatives()), d);
-    // der(pitch) = theta' = (p_theta + h_t)/I_y (MODEL.md section 4), and
+    // der(pitch) = theta' = (p_theta + h_t)/I_y (docs/model.md section 4), and
     // the output pitch_rate is the same flow.
     let iy = 0.063093;
     assert!((d[0] - (X[2] + X[5]) / iy).abs() < 1e-4 * d[0].abs());

@@ -1,4 +1,4 @@
-//! The full TRMS of the seed paper (rigid bodies, CTFs, EATFs, pads,
+//! The full TRMS of the bond-graph paper (rigid bodies, CTFs, EATFs, pads,
 //! motors, rotors: `bond_graph::trms`) against the reduced model
 //! (`plant`), its energy balance, and its exact Jacobian; and a second
 //! assembly of the same fragments (module `second_assembly`).
@@ -369,7 +369,7 @@ fn full_and_reduced_agree_better_as_the_pads_stiffen() {
         let mut gaps = Vec::new();
         for factor in [1.0, 10.0, 100.0] {
             let g = gap(PadValues::default().scaled(factor), duration, u);
-            println!("| {name} | seed x {factor} | {:.2e} | {:.2e} |", g.0, g.1);
+            println!("| {name} | paper x {factor} | {:.2e} | {:.2e} |", g.0, g.1);
             gaps.push(g);
         }
         // The gap is the pads' compliance: it falls like 1/stiffness.
@@ -377,7 +377,7 @@ fn full_and_reduced_agree_better_as_the_pads_stiffen() {
             let (a, b) = (w[0], w[1]);
             assert!(b.0 < a.0 / 5.0 && b.1 < a.1 / 5.0, "{name}: {a:?} -> {b:?}");
         }
-        // With pads 100 times the seed's, the models agree to 1e-4 rad.
+        // With pads 100 times the bond-graph paper's, the models agree to 1e-4 rad.
         assert!(
             gaps[2].0 < 1e-4 && gaps[2].1 < 1e-4,
             "{name}: {:?}",

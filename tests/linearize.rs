@@ -1,6 +1,6 @@
 //! Trim and linearization against expectations derived independently:
 //! the algebraic steady state and the Jacobian of the test suite's own
-//! transcription of MODEL.md (tests/reference), MODEL.md's sanity figures,
+//! transcription of docs/model.md (tests/reference), docs/model.md's sanity figures,
 //! central differences of the nonlinear plant, and a small-signal run of
 //! the nonlinear simulation.
 
@@ -36,7 +36,7 @@ fn trimmed_points_are_fixed_points_with_model_md_figures() {
         assert!((o.omega_main - wm).abs() < 1e-6 && (o.omega_tail - wt).abs() < 1e-6);
         assert!((o.i_main - im).abs() < 1e-9 && (o.i_tail - it).abs() < 1e-9);
     }
-    // MODEL.md section 5 (as the issue states them).
+    // docs/model.md section 5 (as the issue states them).
     let main = commands(1.2, 0.0);
     assert!((main.state[THETA] - -0.2975).abs() < 1e-4);
     assert!((main.state[PSI] - -0.203).abs() < 1e-3);

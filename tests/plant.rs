@@ -1,5 +1,5 @@
-//! The plant's equations against an independent transcription of MODEL.md
-//! (tests/reference), and each effect switch against the term MODEL.md
+//! The plant's equations against an independent transcription of docs/model.md
+//! (tests/reference), and each effect switch against the term docs/model.md
 //! section 6 says it adds or removes.
 
 mod reference;

@@ -63,7 +63,7 @@ fn rest_is_kept_and_small_pitch_oscillation_has_the_linearized_frequency() {
         (period / expected_period - 1.0).abs() < 1e-3,
         "period {period} vs linearization {expected_period}"
     );
-    // MODEL.md section 5: about 1.83 rad/s, damping ratio about 0.02.
+    // docs/model.md section 5: about 1.83 rad/s, damping ratio about 0.02.
     assert!((pendulum.im - 1.83).abs() < 0.02);
     assert!((-pendulum.re / pendulum.norm() - 0.02).abs() < 0.01);
 }
@@ -96,7 +96,7 @@ fn assert_steady(um: f64, ut: f64) {
 #[test]
 fn steady_state_main_step() {
     assert_steady(1.2, 0.0);
-    // MODEL.md section 5 rough figures: rotor near 160 rad/s, yaw negative.
+    // docs/model.md section 5 rough figures: rotor near 160 rad/s, yaw negative.
     let [theta, psi, wm, ..] = reference::steady_state(1.2, 0.0);
     assert!((wm - 160.0).abs() < 15.0 && psi < -0.05 && theta > -0.6737);
 }
@@ -216,7 +216,7 @@ fn cable_off_tail_step_drifts_without_bound() {
         "{} vs {rate}",
         o.yaw_rate
     );
-    // With the cable, the same input holds yaw near MODEL.md's +1.6 rad.
+    // With the cable, the same input holds yaw near docs/model.md's +1.6 rad.
     let mut held = at_rest(Effects::default(), 1e-8);
     held.set_inputs(0.0, 1.0).unwrap();
     held.advance_to(120.0).unwrap();
@@ -250,7 +250,7 @@ fn damping_switches_off_slow_the_decay() {
     );
 }
 
-/// The seed paper's sine cases: (Um amplitude, Ut amplitude, frequency Hz).
+/// The bond-graph paper's sine cases: (Um amplitude, Ut amplitude, frequency Hz).
 const SINE_CASES: [(f64, f64, f64); 5] = [
     (1.5, 0.0, 0.16),
     (0.0, 0.6, 0.08),

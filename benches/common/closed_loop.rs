@@ -1,5 +1,5 @@
-//! The closed-loop case of the benchmark (issue 9): a discrete PID on pitch
-//! and yaw with the seed paper's Table 2 gains, shared by the bench and the
+//! The closed-loop case of the benchmark: a discrete PID on pitch
+//! and yaw with the bond-graph paper's Table 2 gains, shared by the bench and the
 //! tests (`#[path]`-included), so both run the same controller.
 //!
 //! The controller is the library's ([`trms::controller`], the law of

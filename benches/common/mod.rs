@@ -138,7 +138,7 @@ pub struct Fmu {
     do_step: DoStep,
     set_string: SetString,
     /// The value reference of the structural parameter `model`, if the
-    /// FMU has one (TRMS.fmu since issue 13; not the peer).
+    /// FMU has one (TRMS.fmu; not the peer).
     model_vr: Option<u32>,
     /// The configuration the FMU's resources carry (for the mirror).
     pub config: Config,
@@ -621,7 +621,7 @@ pub fn max_error_until(traj: &[[f64; 2]], reference: &[[f64; 2]], h: f64, until:
         .fold(0.0, f64::max)
 }
 
-/// Builds the peer FMU (benches/peer: MODEL.md in C, fixed-step RK4 with
+/// Builds the peer FMU (benches/peer: docs/model.md in C, fixed-step RK4 with
 /// 0.25 ms substeps) with the system C compiler (`CC`, default `cc`) and
 /// packages it like TRMS.fmu (modelDescription.xml and
 /// binaries/linux64/TRMS_RK4.so in a zip) at `dir`/TRMS_RK4.fmu.

@@ -1,8 +1,8 @@
-/* The benchmark's peer (issue 9): the TRMS plant of MODEL.md (sections 2-4,
+/* The benchmark's peer: the TRMS plant of docs/model.md (sections 2-4,
  * every default effect on) as a plain FMI 2.0 Co-Simulation FMU, integrated
  * by the classical fixed-step RK4 with substeps of at most 0.25 ms (the
  * largest stable step for the 0.11 ms armature mode). Written from
- * MODEL.md, not from the Rust plant: a naive but honest C implementation
+ * docs/model.md, not from the Rust plant: a naive but honest C implementation
  * of the kind a user would write by hand. Only what the benchmark calls is
  * implemented; argument checks are minimal. Built by benches/fmu.rs with
  * the system C compiler (cc -O2 -shared -fPIC). */
@@ -18,7 +18,7 @@ typedef unsigned int fmi2ValueReference;
 #define N 8
 #define SUBSTEP 0.25e-3
 
-/* Parameters, MODEL.md section 2. */
+/* Parameters, docs/model.md section 2. */
 static const double g = 9.81, lm = 0.246, lt = 0.282, lcb = 0.2182, lb = 0.018;
 static const double mm = 0.4199, mmr = 0.0385, mt = 0.3358, mtr = 0.01426, mcb = 0.0686,
                     mb = 0.01782;
@@ -36,7 +36,7 @@ typedef struct {
     double u[2], du[2], t_ref; /* inputs: u + du (t - t_ref) */
 } Model;
 
-/* Composite inertias and gravity moments, MODEL.md section 3. */
+/* Composite inertias and gravity moments, docs/model.md section 3. */
 static void derive(Model *m) {
     double m_beam = 12.0 * 7.066e-4 / ((lm + lt) * (lm + lt));
     double jmr_perp = (2.02e-6 + 2.52e-4) / 2, jtr_perp = (3.9e-7 + 3.37e-5) / 2;
@@ -52,7 +52,7 @@ static void derive(Model *m) {
 
 static double clamp(double u) { return u > 2.5 ? 2.5 : (u < -2.5 ? -2.5 : u); }
 
-/* State rates, MODEL.md section 4. */
+/* State rates, docs/model.md section 4. */
 static void rates(const Model *m, double t, const double *x, double *dx) {
     double um = clamp(m->u[0] + m->du[0] * (t - m->t_ref));
     double ut = clamp(m->u[1] + m->du[1] * (t - m->t_ref));
@@ -104,7 +104,7 @@ fmi2Component fmi2Instantiate(const char *name, int type, const char *guid,
     Model *m = calloc(1, sizeof(Model));
     if (!m) return NULL;
     derive(m);
-    m->x[0] = atan2(-m->G1, m->G2); /* rest, MODEL.md section 3 */
+    m->x[0] = atan2(-m->G1, m->G2); /* rest, docs/model.md section 3 */
     return m;
 }
 

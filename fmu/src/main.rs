@@ -29,7 +29,7 @@ struct Cli {
     #[arg(long, value_name = "PATH")]
     out: Option<PathBuf>,
     /// Package the PID controller, TRMS_PID.fmu (the same binary, its own
-    /// model description; the seed paper's Table 2 gains as start values).
+    /// model description; the bond-graph paper's Table 2 gains as start values).
     #[arg(long, conflicts_with_all = ["config", "ssp"])]
     pid: bool,
     /// Package the closed loop, TRMS_closed_loop.ssp (SSP 1.0): TRMS.fmu and

@@ -1,6 +1,6 @@
-"""The TRMS equations of /work/shared/MODEL.md (sections 2-4), written again
+"""The TRMS equations of /work/shared/docs/model.md (sections 2-4), written again
 in Python for scipy's solve_ivp: the baseline a user would write instead of
-loading the FMU. Independent of the Rust code (only MODEL.md was read), so
+loading the FMU. Independent of the Rust code (only docs/model.md was read), so
 its agreement with the FMU's reference run is also a check of both.
 
 Default effects only (reaction torque, cable, damping, drag, thrust

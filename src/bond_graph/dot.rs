@@ -4,7 +4,7 @@
 //!
 //! A sub-model is the part of an element's name before its first `.`
 //! (the full TRMS names its elements `beam.theta`, `main_motor.La`, ...:
-//! one prefix per fragment instance, MODEL.md section 7). Elements whose
+//! one prefix per fragment instance, docs/model.md section 7). Elements whose
 //! names have no `.` belong to no sub-model.
 //!
 //! Element level ([`to_dot`]): each element is a node labelled

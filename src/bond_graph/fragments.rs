@@ -1,4 +1,4 @@
-//! Reusable multibody sub-models of the seed paper (sections 3.1-3.5,
+//! Reusable multibody sub-models of the bond-graph paper (sections 3.1-3.5,
 //! Figs. 10-18), each a function that adds its elements to a
 //! [`BondGraph`] under a name prefix and returns the junctions to connect
 //! to. The same fragments assemble into the TRMS ([`super::trms`]) and into
@@ -30,7 +30,7 @@ fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
     c
 }
 
-/// `R = Rz(psi) Ry(theta) Rx(phi)` (seed eq. 13) and its partials
+/// `R = Rz(psi) Ry(theta) Rx(phi)` (bond-graph paper eq. 13) and its partials
 /// `[dR/dpsi, dR/dtheta, dR/dphi]`.
 pub fn rotation(psi: f64, theta: f64, phi: f64) -> (Mat3, [Mat3; 3]) {
     let (sp, cp) = psi.sin_cos();
@@ -89,7 +89,7 @@ fn rotation_law() -> Arc<dyn VectorLaw> {
 }
 
 /// The (row, column) of the entries of the Euler-angle transform
-/// `E(theta, phi)` (angle rates `= E w`, seed sect. 3.3, Fig. 12) that are neither
+/// `E(theta, phi)` (angle rates `= E w`, bond-graph paper sect. 3.3, Fig. 12) that are neither
 /// 0 nor 1, in the output order of [`Eatf`].
 const EATF_ENTRIES: [(usize, usize); 6] = [(0, 1), (0, 2), (1, 1), (1, 2), (2, 1), (2, 2)];
 
@@ -137,7 +137,7 @@ fn eatf_law() -> Arc<dyn VectorLaw> {
 }
 
 /// An energy-free displacement observer: a C element with zero effort
-/// whose state integrates its flow (seed 002, sect. 5.3: "flow activated
+/// whose state integrates its flow (Mukherjee, Karmakar and Samantaray's bond-graph book (ch. 5), sect. 5.3: "flow activated
 /// C elements ... are observers").
 pub fn observer() -> Expr {
     Expr::linear(0.0)
@@ -191,8 +191,8 @@ fn invert3(m: &Mat3) -> Option<Mat3> {
     Some(inv)
 }
 
-/// A six-degree-of-freedom rigid body (seed sect. 3.3, eqs. 15-20; seed
-/// 002 sect. 5.5): Newton-Euler in body axes, the momenta `p = m v` and
+/// A six-degree-of-freedom rigid body (bond-graph paper sect. 3.3, eqs. 15-20;
+/// Mukherjee, Karmakar and Samantaray's bond-graph book, sect. 5.5): Newton-Euler in body axes, the momenta `p = m v` and
 /// `L = J w` in two 3-port I fields, and the Euler junction structure,
 /// i.e. the gyrators of `p' = F - w x p` (moduli `m w_i` between the
 /// velocity junctions) and `L' = T - w x L` (moduli `L_i` between the
@@ -308,7 +308,7 @@ pub fn rigid_body(
 }
 
 /// The velocity of a point at `r` (body axes, from the centre of mass)
-/// of `body`, `v_P = v_G + w x r` (seed eqs. 21-23), as three 1-junctions
+/// of `body`, `v_P = v_G + w x r` (bond-graph paper eqs. 21-23), as three 1-junctions
 /// in body axes; forces applied there reach the body as the force and
 /// the moment `r x F`.
 pub fn point(g: &mut BondGraph, body: &RigidBody, name: &str, r: [f64; 3]) -> Result<[String; 3]> {
@@ -337,7 +337,7 @@ pub fn point(g: &mut BondGraph, body: &RigidBody, name: &str, r: [f64; 3]) -> Re
     Ok(out)
 }
 
-/// The coordinate transformation sub-model (seed Figs. 10-11): from the
+/// The coordinate transformation sub-model (bond-graph paper Figs. 10-11): from the
 /// three 1-junctions `from`, through nine TFs with the moduli of eq. 13
 /// (`inverse = false`: body to inertial, `v_I = R v_B`) or eq. 14
 /// (`inverse = true`: inertial to body, `v_B = R^T v_I`), to three new
@@ -385,7 +385,7 @@ pub fn ctf_rows(
     Ok(out)
 }
 
-/// A pad (seed Fig. 13 and sect. 3.5): the R-1-C joint flexibility on the
+/// A pad (bond-graph paper Fig. 13 and sect. 3.5): the R-1-C joint flexibility on the
 /// relative flow `f_a - f_b` of two 1-junctions (`b = None`: against the
 /// ground, an `Sf: 0`). Stiffness `k` (effort per unit deflection) and
 /// damping `r`; returns the C element, whose state is the deflection.
@@ -421,7 +421,7 @@ pub fn pad(
 }
 
 /// Gravity on a body: an effort source `-weight` on the inertial vertical
-/// velocity junction of its centre of mass (seed Fig. 12, "m g").
+/// velocity junction of its centre of mass (bond-graph paper Fig. 12, "m g").
 pub fn gravity(g: &mut BondGraph, name: &str, vertical: &str, weight: f64) -> Result<()> {
     g.add(name, Kind::Se(Expr::constant(-weight)))?;
     g.connect(name, vertical)?;
@@ -439,7 +439,7 @@ pub struct DcMotor {
     pub storage: String,
 }
 
-/// A DC motor (seed Figs. 17-18): the voltage source `voltage` (an
+/// A DC motor (bond-graph paper Figs. 17-18): the voltage source `voltage` (an
 /// [`Expr`] of the inputs: the interface gain), the armature resistance
 /// `ra` and inductance `la` on the current's 1-junction, and the GY of
 /// torque constant `ka` to the shaft junction `shaft`. `la = None` is the
@@ -501,7 +501,7 @@ pub struct RotorSpec {
     /// Bearing viscous friction on the speed relative to the carrier.
     pub bearing: f64,
     /// Whether the rotor is coupled to its carrier's rotation (the
-    /// rotor-beam 0-junction and the gyroscopic GY; MODEL.md's
+    /// rotor-beam 0-junction and the gyroscopic GY; docs/model.md's
     /// `reaction_torque`).
     pub coupled: bool,
 }
@@ -518,7 +518,7 @@ pub struct Rotor {
     pub spin: String,
 }
 
-/// A rotor on a revolute joint of `carrier` (seed Figs. 17-18): its spin
+/// A rotor on a revolute joint of `carrier` (bond-graph paper Figs. 17-18): its spin
 /// inertia on the absolute spin junction `w = W + w_axis` (a 0-junction
 /// summing the shaft speed and the carrier's rate), aerodynamic drag on
 /// `w`, bearing friction on `W`, the thrust as an effort source modulated
@@ -589,7 +589,7 @@ pub fn rotor(
     })
 }
 
-/// The flat cable's law (seed eq. 10, MODEL.md section 2) for the C on
+/// The flat cable's law (bond-graph paper eq. 10, docs/model.md section 2) for the C on
 /// the yaw angle: `M(psi) = sign(psi) integral_0^|psi| K(s) ds` with
 /// `K = K3|psi|^3 + K2|psi|^2 + K1|psi| + K0`, energy `integral M`.
 pub fn flat_cable(k: [f64; 4]) -> Expr {
@@ -607,7 +607,7 @@ pub fn flat_cable(k: [f64; 4]) -> Expr {
 }
 
 /// Dry friction as a resistance `e = Fc tanh(f / wc)` (the smooth
-/// Coulomb law of MODEL.md section 6).
+/// Coulomb law of docs/model.md section 6).
 pub fn coulomb(fc: f64, wc: f64) -> Resistance {
     let law = FnLaw::new("Coulomb", move |a: &[f64], d: &mut [f64]| {
         let t = (a[0] / wc).tanh();

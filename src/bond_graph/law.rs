@@ -206,7 +206,7 @@ impl Law for FnLaw {
 }
 
 /// `y = c a_0 |a_0|`: the quadratic law of rotor thrust and aerodynamic
-/// drag (seed eqs. 4-5), with a separate coefficient for `a_0 < 0` (thrust
+/// drag (bond-graph paper eqs. 4-5), with a separate coefficient for `a_0 < 0` (thrust
 /// asymmetry).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SignedSquare {

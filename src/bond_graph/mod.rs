@@ -3,7 +3,7 @@
 //! ([`causality`]), state equations with an exact Jacobian and the power on
 //! every bond ([`equations`]), a TOML text format ([`text`]), Graphviz DOT
 //! export ([`dot`]), reusable multibody sub-models ([`fragments`]) and the
-//! TRMS of the seed paper assembled from them ([`trms`]).
+//! TRMS of the bond-graph paper assembled from them ([`trms`]).
 //!
 //! The reduced plant ([`crate::plant`]) does not depend on this module;
 //! the full model built here checks it (see `tests/full_trms.rs`).

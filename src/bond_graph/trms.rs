@@ -1,4 +1,4 @@
-//! The full TRMS of the seed paper, assembled from the fragments as the
+//! The full TRMS of the bond-graph paper, assembled from the fragments as the
 //! word bond graph of its Fig. 9 shows: the support beam (a free rigid
 //! body held at the pivot by three translational pads to the support
 //! column, Fig. 13, and by a roll-lock pad on its third Euler angle,
@@ -8,8 +8,8 @@
 //! three rotational pads (body axes), and the main and tail rotors on
 //! revolute joints of their shields with DC motors (Figs. 17-18).
 //!
-//! Parameters are those of MODEL.md section 2 ([`Parameters`]), the pads
-//! those of MODEL.md section 7 ([`PadValues`]). Modelling choices, each
+//! Parameters are those of docs/model.md section 2 ([`Parameters`]), the pads
+//! those of docs/model.md section 7 ([`PadValues`]). Modelling choices, each
 //! also made by the reduced model so the two can be compared:
 //! - each rotor's mass and transverse inertia (axisymmetric,
 //!   `(Jx+Jy)/2`) ride with its shield's body; its spin inertia is the
@@ -19,7 +19,7 @@
 //!   velocities (exact to first order in the pad's deflection; the
 //!   translational pads are exact, in inertial axes).
 //!
-//! Pitch, as in MODEL.md, is minus the beam's second Euler angle; yaw is
+//! Pitch, as in docs/model.md, is minus the beam's second Euler angle; yaw is
 //! its first; roll its third (the roll pad's deflection).
 
 use nalgebra::SVector;
@@ -46,7 +46,7 @@ pub const FULL_STATES: usize = 61;
 /// The state vector of the full model.
 pub type FullState = SVector<f64, FULL_STATES>;
 
-/// Pad stiffness and damping (MODEL.md section 7, the seed's values).
+/// Pad stiffness and damping (docs/model.md section 7, the bond-graph paper's values).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PadValues {
     /// N/m (seed: Cp = 1e5).
@@ -72,7 +72,7 @@ impl Default for PadValues {
 
 impl PadValues {
     /// All four values multiplied by `factor`: stiffer pads with the
-    /// seed's ratio of damping to stiffness (the pad's time constant
+    /// bond-graph paper's ratio of damping to stiffness (the pad's time constant
     /// `R/k` kept).
     pub fn scaled(self, factor: f64) -> Self {
         Self {
@@ -172,7 +172,7 @@ fn voltage(gain: InterfaceGain, input: usize) -> Expr {
 
 impl FullTrms {
     /// Assembles the full TRMS with parameters `p`, the effects of
-    /// MODEL.md section 6 (`armature_inductance` off makes the armature
+    /// docs/model.md section 6 (`armature_inductance` off makes the armature
     /// quasi-static; an observer of the charge keeps the state count) and
     /// pads `pads`.
     pub fn new(p: &Parameters, effects: Effects, pads: PadValues) -> Result<Self, BondGraphError> {
@@ -247,7 +247,7 @@ impl FullTrms {
         let beam_cg =
             fragments::ctf_rows(&mut g, "beam.ctf_G", &beam.v, &beam_angles, false, &[2])?;
         fragments::gravity(&mut g, "beam.mg", &beam_cg[0], m_beam * grav)?;
-        // The pivot (seed Fig. 13): three pads to the column.
+        // The pivot (bond-graph paper Fig. 13): three pads to the column.
         let pivot = fragments::point(&mut g, &beam, "p", [p.lb, 0.0, 0.0])?;
         let pivot_i = fragments::ctf(&mut g, "beam.ctf_p", &pivot, &beam_angles, false)?;
         let mut pivot_pads = Vec::new();
@@ -471,7 +471,7 @@ impl FullTrms {
         x
     }
 
-    /// Rest with no input: pitch at `atan2(-G1, G2)` (MODEL.md section 3).
+    /// Rest with no input: pitch at `atan2(-G1, G2)` (docs/model.md section 3).
     pub fn rest_state(&self) -> FullState {
         let p = &self.parameters;
         let m_beam = crate::plant::beam::support_beam_mass(p);

@@ -1,4 +1,4 @@
-//! The seed paper's PID controller (section 4, Fig. 29; Table 2 gains),
+//! The bond-graph paper's PID controller (section 4, Fig. 29; Table 2 gains),
 //! discretized at the communication step: the law of `TRMS_PID.fmu` (see
 //! [`crate::fmi2::pid`]) and of the closed-loop benchmark, written once.
 //!
@@ -7,7 +7,7 @@
 //! holds the operating point), clamped to `+-u_max` (the amplifiers'
 //! 2.5 V):
 //! - the derivative of the error through the first-order filter of time
-//!   constant `Tf` (the seed's `C`), by backward Euler over the time `h`
+//!   constant `Tf` (the bond-graph paper's `C`), by backward Euler over the time `h`
 //!   since the previous sample: `D = (Tf D_prev + Kd (e - e_prev)) / (Tf + h)`
 //!   (stable for every `h`), zero at the first sample;
 //! - `v = u0 + Kp e + I + D`, `u = clamp(v, -u_max, u_max)`;
@@ -24,10 +24,10 @@
 //! feedthrough through Kp and the derivative) and of the state left by the
 //! previous samples; [`Axis::advance`] then moves the state over the step.
 
-/// The amplifiers' command range, V (MODEL.md: +-2.5 V).
+/// The amplifiers' command range, V (docs/model.md: +-2.5 V).
 pub const LIMIT: f64 = 2.5;
-/// The derivative filter time constant, s: the seed's `C`, which the
-/// paper does not give. 1 ms, from the closed loop's poles (MODEL.md's
+/// The derivative filter time constant, s: the bond-graph paper's `C`, which the
+/// paper does not give. 1 ms, from the closed loop's poles (docs/model.md's
 /// plant linearized at pitch -0.2 rad, `trms linearize`, with Fig. 29's
 /// continuous PID and Table 2's gains): the largest real part is -0.28 /s
 /// at Tf = 1 ms, -0.19 /s at 10 ms, and +0.20 /s at 50 ms (unstable: a

@@ -1,5 +1,5 @@
 //! The Co-Simulation side of an instance that runs the full model
-//! (`model = full`): the seed paper's 61-state bond graph
+//! (`model = full`): the bond-graph paper's 61-state bond graph
 //! ([`FullSimulation`]) behind the same inputs and outputs as the reduced
 //! model, the outputs cached between changes, and the plain-data
 //! [`FullSnapshot`] of FMU states.
@@ -93,7 +93,7 @@ impl fmt::Debug for FullRun {
     }
 }
 
-/// The pads of the FMU's full model: the seed's (MODEL.md section 7).
+/// The pads of the FMU's full model: the bond-graph paper's (docs/model.md section 7).
 pub fn pads() -> PadValues {
     PadValues::default()
 }
@@ -242,7 +242,7 @@ impl FullRun {
 
     /// The outputs in the reduced model's form, with the same meaning:
     /// `stored_energy` adds the gravitational potential at the full
-    /// model's pitch (`Beam::potential_energy`, MODEL.md section 3) to the
+    /// model's pitch (`Beam::potential_energy`, docs/model.md section 3) to the
     /// graph's stored energy, since the bond graph has gravity as a
     /// source, not a potential (its stored energy is kinetic, pads, cable
     /// and magnetic).

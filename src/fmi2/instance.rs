@@ -620,7 +620,7 @@ impl Instance {
             self.logger.info(
                 Category::Events,
                 &format!(
-                    "fmi2ExitInitializationMode: running the full model (61 states, seed pads) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
+                    "fmi2ExitInitializationMode: running the full model (61 states, the paper's pads) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
                     s.start_time, o.pitch, o.yaw, s.tolerance
                 ),
             );

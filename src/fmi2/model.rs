@@ -1,5 +1,5 @@
 //! What the exported functions ask of a model: the [`Model`] trait the
-//! fmi2 layer is generic over (DESIGN.md: "the layer is generic over the
+//! fmi2 layer is generic over (docs/design.md: "the layer is generic over the
 //! model it exports", as Reference-FMUs' `fmi2Functions.c` is over its
 //! `model.c`). One binary serves two models: the TRMS plant
 //! ([`Instance`], Model Exchange and Co-Simulation) and its PID controller

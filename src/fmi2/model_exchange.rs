@@ -6,7 +6,7 @@
 //!
 //! The model has no events: no event indicators, no time events, no
 //! discrete states; a Coulomb friction that is switched on keeps its
-//! smooth tanh law (MODEL.md section 6), so fmi2NewDiscreteStates always
+//! smooth tanh law (docs/model.md section 6), so fmi2NewDiscreteStates always
 //! reports that nothing needs an update.
 
 use crate::plant::{check_state, Inputs, Plant, PlantError, State, STATES};
@@ -21,7 +21,7 @@ pub struct Continuous {
     pub plant: Plant,
     /// The time the importer set, s.
     pub time: f64,
-    /// The continuous state x (MODEL.md section 4 order).
+    /// The continuous state x (docs/model.md section 4 order).
     pub state: State,
 }
 

@@ -2,12 +2,12 @@
 //! (pitch theta about y_b, yaw psi about Z), its gravity, and the
 //! rotor-beam 0-junctions that couple the rotors' spin momenta into it.
 //!
-//! The seed paper builds the beam from 6-DOF Euler junction structures
-//! (seed 002 section 5.5; seed 000 Figure 12, the support beam, with the
+//! The bond-graph paper builds the beam from 6-DOF Euler junction structures
+//! (Mukherjee, Karmakar and Samantaray's bond-graph book (ch. 5) section 5.5; the bond-graph paper Figure 12, the support beam, with the
 //! coordinate transforms of Figures 10-11, eqs. 13-14, and the support
 //! column of Figure 13) joined by stiff pads; with roll locked and the
-//! pads made rigid (MODEL.md section 7) the junction structure reduces to
-//! the I-field below, whose kinetic energy (MODEL.md section 4) is
+//! pads made rigid (docs/model.md section 7) the junction structure reduces to
+//! the I-field below, whose kinetic energy (docs/model.md section 4) is
 //!
 //! ```text
 //! T = (p_theta + h_t)^2 / (2 I_y) + (p_psi - h_m cos theta)^2 / (2 J_psi(theta))
@@ -20,7 +20,7 @@
 use super::parameters::Parameters;
 
 /// Inertias and gravity moments of the beam assembly, derived from the
-/// parameters by MODEL.md section 3 (never stored as parameters).
+/// parameters by docs/model.md section 3 (never stored as parameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Beam {
     /// Inertia about x_b at the pivot, kg m^2.
@@ -53,7 +53,7 @@ pub struct BeamFlows {
 }
 
 impl Beam {
-    /// The composite inertias and gravity moments of MODEL.md section 3.
+    /// The composite inertias and gravity moments of docs/model.md section 3.
     /// The support beam's mass follows from Jby for a uniform rod of length
     /// lm + lt: m_beam = 12 Jby / (lm + lt)^2.
     pub fn new(p: &Parameters, rotor_coupling: bool) -> Self {
@@ -104,7 +104,7 @@ impl Beam {
     }
 
     /// theta' = (p_theta + h_t)/I_y and psi' = (p_psi - h_m cos theta)/J_psi
-    /// (the rotor-beam 0-junctions, seed Fig. 17/18); without the coupling
+    /// (the rotor-beam 0-junctions, bond-graph paper Fig. 17/18); without the coupling
     /// the rotor momenta do not enter.
     pub fn flows(&self, theta: f64, p_theta: f64, p_psi: f64, h_m: f64, h_t: f64) -> BeamFlows {
         self.flows_at(theta.sin_cos(), p_theta, p_psi, h_m, h_t)
@@ -134,7 +134,7 @@ impl Beam {
 
     /// -dT/dtheta at fixed momenta: the centrifugal moment
     /// (I_x - I_z) psi'^2 sin cos and the main rotor's gyroscopic moment
-    /// -h_m psi' sin theta (the Euler junction structure's GY, seed 002
+    /// -h_m psi' sin theta (the Euler junction structure's GY, Mukherjee, Karmakar and Samantaray's bond-graph book (ch. 5)
     /// section 5.5).
     pub fn inertial_pitch_moment(&self, theta: f64, yaw_rate: f64, h_m: f64) -> f64 {
         self.inertial_pitch_moment_at(theta.sin_cos(), yaw_rate, h_m)
@@ -173,13 +173,13 @@ impl Beam {
     }
 
     /// The rest pitch angle at zero input: the minimum of V,
-    /// theta0 = atan2(-G1, G2) (MODEL.md section 3).
+    /// theta0 = atan2(-G1, G2) (docs/model.md section 3).
     pub fn rest_pitch(&self) -> f64 {
         (-self.g1).atan2(self.g2)
     }
 }
 
-/// The support beam's mass, 12 Jby / (lm + lt)^2 (MODEL.md section 2).
+/// The support beam's mass, 12 Jby / (lm + lt)^2 (docs/model.md section 2).
 pub fn support_beam_mass(p: &Parameters) -> f64 {
     12.0 * p.Jby / (p.lm + p.lt).powi(2)
 }

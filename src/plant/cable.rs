@@ -1,6 +1,6 @@
 //! The flat cable: a nonlinear C element on the yaw 1-junction, with
-//! stiffness K(psi) = K3|psi|^3 + K2|psi|^2 + K1|psi| + K0 (seed section
-//! 2.4, eq. 10, signs restored in MODEL.md section 2: the seed says the
+//! stiffness K(psi) = K3|psi|^3 + K2|psi|^2 + K1|psi| + K0 (bond-graph paper section
+//! 2.4, eq. 10, signs restored in docs/model.md section 2: the paper says the
 //! stiffness falls up to about 1.4 rad and rises after, which these signs
 //! give, with the minimum at 1.36 rad).
 
@@ -71,7 +71,7 @@ mod tests {
             assert!((cable.energy(psi) - e).abs() < 1e-12);
             assert!((cable.energy(-psi) - e).abs() < 1e-12);
         }
-        // MODEL.md: K falls until |psi| = 1.36 rad and rises after.
+        // docs/model.md: K falls until |psi| = 1.36 rad and rises after.
         assert!(cable.stiffness(1.2) > cable.stiffness(1.36));
         assert!(cable.stiffness(1.5) > cable.stiffness(1.36));
     }

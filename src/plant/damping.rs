@@ -1,5 +1,5 @@
-//! Bearing losses of the beam: viscous R elements (r_theta, r_psi; seed
-//! section 2.5, eqs. 11-12, whose garbled text shows a sign(); MODEL.md
+//! Bearing losses of the beam: viscous R elements (r_theta, r_psi; bond-graph paper
+//! section 2.5, eqs. 11-12, whose garbled text shows a sign(); docs/model.md
 //! reads them as linear viscous torques, which this follows) and the
 //! optional dry (Coulomb) friction, smoothed as Fc tanh(rate / w_c) so the
 //! right-hand side stays differentiable for the stiff solver.

@@ -1,15 +1,15 @@
-//! The switchable effects of MODEL.md section 6: each is one element or
+//! The switchable effects of docs/model.md section 6: each is one element or
 //! junction of the bond graph, switched as a part.
 
 use super::PlantError;
 
-/// One switchable effect, by its MODEL.md section 6 id.
+/// One switchable effect, by its docs/model.md section 6 id.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Effect {
     /// DC-motor reaction torque and rotor gyroscopics: the rotor-beam
-    /// 0-junctions of the seed's Fig. 17/18.
+    /// 0-junctions of the bond-graph paper's Fig. 17/18.
     ReactionTorque,
-    /// The flat cable's nonlinear C element on the yaw 1-junction (seed eq. 10).
+    /// The flat cable's nonlinear C element on the yaw 1-junction (bond-graph paper eq. 10).
     CableStiffness,
     /// The beam's R element in pitch.
     PitchDamping,
@@ -19,7 +19,7 @@ pub enum Effect {
     RotorDrag,
     /// Weaker thrust in reverse rotation (Cmtn, Cttn).
     ThrustAsymmetry,
-    /// The amplifiers' nonlinear gain (seed section 2.2).
+    /// The amplifiers' nonlinear gain (bond-graph paper section 2.2).
     InterfaceNonlinearity,
     /// The motors' armature inductance (I elements); off: quasi-static current.
     ArmatureInductance,
@@ -30,7 +30,7 @@ pub enum Effect {
 }
 
 impl Effect {
-    /// Every effect, in MODEL.md order.
+    /// Every effect, in docs/model.md order.
     pub const ALL: [Effect; 10] = [
         Effect::ReactionTorque,
         Effect::CableStiffness,
@@ -44,7 +44,7 @@ impl Effect {
         Effect::PitchCoulombFriction,
     ];
 
-    /// The id of MODEL.md section 6 (the FMI switch is `<id>.enabled`).
+    /// The id of docs/model.md section 6 (the FMI switch is `<id>.enabled`).
     pub fn id(self) -> &'static str {
         match self {
             Effect::ReactionTorque => "reaction_torque",
@@ -60,7 +60,7 @@ impl Effect {
         }
     }
 
-    /// The physical name of MODEL.md section 6.
+    /// The physical name of docs/model.md section 6.
     pub fn name(self) -> &'static str {
         match self {
             Effect::ReactionTorque => {

@@ -1,9 +1,9 @@
 //! The interface (power amplifier) between the controller's command U and
 //! the motor voltage: a modulated effort source after a static gain,
-//! seed paper section 2.2 and Figures 3-5 (a 4th-order polynomial per motor; MODEL.md
-//! section 2 gives the coefficients that meet the seed's surviving ranges).
+//! bond-graph paper section 2.2 and Figures 3-5 (a 4th-order polynomial per motor; docs/model.md
+//! section 2 gives the coefficients that meet the bond-graph paper's surviving ranges).
 
-/// The command range of the rig's amplifiers, V (MODEL.md section 2).
+/// The command range of the rig's amplifiers, V (docs/model.md section 2).
 pub const COMMAND_LIMIT: f64 = 2.5;
 
 /// Clamps a command to [-2.5, 2.5] V, as the rig's amplifier saturates.
@@ -13,7 +13,7 @@ pub fn clamp_command(u: f64) -> (f64, bool) {
     (clamped, clamped != u)
 }
 
-/// V = c1 U + c2 U^2 + c3 U^3 + c4 U^4 (seed section 2.2), or its linear
+/// V = c1 U + c2 U^2 + c3 U^3 + c4 U^4 (bond-graph paper section 2.2), or its linear
 /// term alone when the `interface_nonlinearity` effect is off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InterfaceGain {
@@ -52,7 +52,7 @@ mod tests {
 
     #[test]
     fn default_polynomials_meet_the_seed_ranges() {
-        // Seed section 2.2: U in [-2.5, 2.5] maps to about [-12.67, 17.58] V
+        // Bond-graph paper section 2.2: U in [-2.5, 2.5] maps to about [-12.67, 17.58] V
         // (main) and [-12.28, 12.71] V (tail).
         let main = InterfaceGain {
             coefficients: [6.5, 0.3928, -0.072, 0.0],

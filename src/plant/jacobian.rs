@@ -240,7 +240,7 @@ impl Plant {
         row(o::I_TAIL, &g.current[1]);
         row(o::THRUST_MAIN, &g.thrust[0]);
         row(o::THRUST_TAIL, &g.thrust[1]);
-        // dH/dx (MODEL.md section 4's H).
+        // dH/dx (docs/model.md section 4's H).
         let mut h = Gradient::zeros();
         h[P_THETA] = v.pitch_rate;
         h[P_PSI] = v.yaw_rate;

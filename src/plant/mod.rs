@@ -1,5 +1,5 @@
-//! The TRMS plant: the reduced-order bond-graph model of MODEL.md section 4
-//! (the seed paper's multibody bond graph with the pads made rigid and
+//! The TRMS plant: the reduced-order bond-graph model of docs/model.md section 4
+//! (the bond-graph paper's multibody bond graph with the pads made rigid and
 //! roll locked), assembled from sub-models that each own their parameters
 //! and expose their port variables:
 //!
@@ -9,10 +9,10 @@
 //! | DC motor | electrical 1-junction (Se, R, I) + GY Ka | [`motor`] |
 //! | rotor | spin I, thrust, drag R, bearing R | [`rotor`] |
 //! | beam | I-field with GY/centrifugal terms, gravity, rotor-beam 0-junctions | [`beam`] |
-//! | flat cable | nonlinear C on yaw (seed eq. 10) | [`cable`] |
+//! | flat cable | nonlinear C on yaw (bond-graph paper eq. 10) | [`cable`] |
 //! | beam damping, Coulomb friction | R elements on pitch and yaw | [`damping`] |
 //!
-//! An effect of MODEL.md section 6 that is off is a part that is absent
+//! An effect of docs/model.md section 6 that is off is a part that is absent
 //! (`None`), not a coefficient set to zero somewhere inside an equation.
 
 pub mod beam;
@@ -42,7 +42,7 @@ use rotor::Rotor;
 pub const STATES: usize = 8;
 
 /// The state vector x = [theta, psi, p_theta, p_psi, h_m, h_t, i_m, i_t]
-/// (MODEL.md section 4): the energy variables of the storage elements.
+/// (docs/model.md section 4): the energy variables of the storage elements.
 pub type State = SVector<f64, STATES>;
 
 /// Index of each state in [`State`].
@@ -74,10 +74,10 @@ pub const STATE_NAMES: [&str; STATES] = [
 /// Errors of the plant layer.
 #[derive(Error, Debug, Clone, PartialEq)]
 pub enum PlantError {
-    /// A name that is no parameter of MODEL.md.
+    /// A name that is no parameter of docs/model.md.
     #[error("unknown parameter '{0}'")]
     UnknownParameter(String),
-    /// A name that is no effect id of MODEL.md section 6.
+    /// A name that is no effect id of docs/model.md section 6.
     #[error("unknown effect '{0}'")]
     UnknownEffect(String),
     /// A parameter value outside its physical bound.
@@ -143,7 +143,7 @@ pub struct PortVariables {
     pub cable: f64,
 }
 
-/// The power audit of MODEL.md section 4: every flow of energy into (+)
+/// The power audit of docs/model.md section 4: every flow of energy into (+)
 /// or out of (-) the stored energy H, W. Their sum is dH/dt.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PowerFlows {
@@ -478,7 +478,7 @@ impl Plant {
         [self.gain[MAIN].voltage(u.um), self.gain[TAIL].voltage(u.ut)]
     }
 
-    /// The state rates dx/dt of MODEL.md section 4.
+    /// The state rates dx/dt of docs/model.md section 4.
     pub fn derivatives(&self, x: &State, u: &Inputs) -> State {
         let trig = x[THETA].sin_cos();
         let v = self.port_variables_at(x, u, trig);
@@ -521,7 +521,7 @@ impl Plant {
         dx
     }
 
-    /// The stored energy H(x) by element (MODEL.md section 4).
+    /// The stored energy H(x) by element (docs/model.md section 4).
     pub fn stored_energy(&self, x: &State) -> StoredEnergy {
         let flows = self
             .beam
@@ -539,7 +539,7 @@ impl Plant {
         }
     }
 
-    /// Every power flow into or out of H at (x, u) (MODEL.md section 4).
+    /// Every power flow into or out of H at (x, u) (docs/model.md section 4).
     pub fn power_flows(&self, x: &State, v: &PortVariables) -> PowerFlows {
         let both = |f: &dyn Fn(usize) -> f64| f(MAIN) + f(TAIL);
         PowerFlows {

@@ -1,13 +1,13 @@
 //! The DC motor: an electrical 1-junction (effort source V, resistance Ra,
 //! inductance La) joined to the rotor's mechanical port by a gyrator of
-//! modulus Ka (seed Figures 15/16, the motor-and-shield sub-models, and
+//! modulus Ka (bond-graph paper Figures 15/16, the motor-and-shield sub-models, and
 //! the motor part of the rotor sub-models of Figures 17/18).
 //!
 //! Ports: electrical (V, i), mechanical (Ka i, W) with W the shaft speed
 //! relative to the beam. The gyrator is power-conserving: Ka i W flows
 //! from one port to the other.
 
-/// One DC motor's parameters (MODEL.md section 2).
+/// One DC motor's parameters (docs/model.md section 2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DcMotor {
     /// Armature resistance Ra, ohm.
@@ -21,7 +21,7 @@ pub struct DcMotor {
 
 impl DcMotor {
     /// di/dt of the inductance's constitutive law, La di/dt = V - Ra i - Ka W
-    /// (MODEL.md section 4); zero when the current is quasi-static (the
+    /// (docs/model.md section 4); zero when the current is quasi-static (the
     /// state then carries no information).
     pub fn current_rate(&self, voltage: f64, current: f64, relative_speed: f64) -> f64 {
         match self.inductance {

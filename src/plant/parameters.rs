@@ -1,5 +1,5 @@
-//! The plant's parameters, by the names of MODEL.md section 2 (Table 1 of
-//! the seed paper, `seeds/000_...`, plus the values MODEL.md fills in),
+//! The plant's parameters, by the names of docs/model.md section 2 (Table 1 of
+//! the bond-graph paper (Srinivasarao, Samantaray and Ghoshal), plus the values docs/model.md fills in),
 //! and one table describing them.
 //!
 //! The table [`PARAMETERS`] is the single source for every place that
@@ -45,13 +45,13 @@ impl Bound {
 /// One row of the parameter table.
 #[derive(Clone, Copy, Debug)]
 pub struct ParameterSpec {
-    /// The MODEL.md name (also the FMI variable name and the config key).
+    /// The docs/model.md name (also the FMI variable name and the config key).
     pub name: &'static str,
     /// SI unit, as written in the FMI model description.
     pub unit: &'static str,
     /// What the parameter is, physically.
     pub description: &'static str,
-    /// The default value of MODEL.md section 2.
+    /// The default value of docs/model.md section 2.
     pub default: f64,
     /// The physical bound.
     pub bound: Bound,
@@ -63,7 +63,7 @@ pub struct ParameterSpec {
 
 macro_rules! parameter_table {
     ($( $name:ident : $default:expr, $unit:expr, $bound:ident, $desc:expr; )*) => {
-        /// Every parameter of the plant, SI units, by its MODEL.md name.
+        /// Every parameter of the plant, SI units, by its docs/model.md name.
         ///
         /// Derived quantities (composite inertias, gravity moments, the
         /// support beam's mass) are not here: they are computed from these
@@ -80,7 +80,7 @@ macro_rules! parameter_table {
             }
         }
 
-        /// The parameter table, in MODEL.md order.
+        /// The parameter table, in docs/model.md order.
         pub const PARAMETERS: &[ParameterSpec] = &[
             $( ParameterSpec {
                 name: stringify!($name),
@@ -140,10 +140,10 @@ parameter_table! {
     Kat: 0.0202, "N.m/A", Positive, "Tail motor torque (and back-EMF) constant";
     r_theta: 0.0048, "N.m.s/rad", NonNegative, "Viscous damping of the beam in pitch";
     r_psi: 0.022, "N.m.s/rad", NonNegative, "Viscous damping of the beam in yaw";
-    K3: 0.0046, "N.m/rad4", Free, "Flat-cable stiffness coefficient of |psi|^3 (seed eq. 10)";
-    K2: -0.0016, "N.m/rad3", Free, "Flat-cable stiffness coefficient of |psi|^2 (seed eq. 10)";
-    K1: -0.021, "N.m/rad2", Free, "Flat-cable stiffness coefficient of |psi| (seed eq. 10)";
-    K0: 0.032, "N.m/rad", Free, "Flat-cable stiffness at psi = 0 (seed eq. 10)";
+    K3: 0.0046, "N.m/rad4", Free, "Flat-cable stiffness coefficient of |psi|^3 (bond-graph paper eq. 10)";
+    K2: -0.0016, "N.m/rad3", Free, "Flat-cable stiffness coefficient of |psi|^2 (bond-graph paper eq. 10)";
+    K1: -0.021, "N.m/rad2", Free, "Flat-cable stiffness coefficient of |psi| (bond-graph paper eq. 10)";
+    K0: 0.032, "N.m/rad", Free, "Flat-cable stiffness at psi = 0 (bond-graph paper eq. 10)";
     a1: 6.5, "1", Free, "Main interface gain, coefficient of U";
     a2: 0.3928, "1/V", Free, "Main interface gain, coefficient of U^2";
     a3: -0.072, "1/V2", Free, "Main interface gain, coefficient of U^3";

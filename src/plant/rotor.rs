@@ -1,8 +1,8 @@
 //! A rotor: its spin inertia (an I element whose momentum h is a state),
-//! the thrust it produces (seed eqs. 6-9, F = C w|w| with a coefficient per
+//! the thrust it produces (bond-graph paper eqs. 6-9, F = C w|w| with a coefficient per
 //! direction of rotation), the aerodynamic drag on it (an R element,
-//! D = Cd w|w|, seed section 2.3 and eqs. 4-5) and the bearing's viscous friction
-//! (an R element on the relative speed); seed Figures 17 (main) and 18
+//! D = Cd w|w|, bond-graph paper section 2.3 and eqs. 4-5) and the bearing's viscous friction
+//! (an R element on the relative speed); bond-graph paper Figures 17 (main) and 18
 //! (tail) are the rotor bond graphs these reduce. The rotor-beam 0-junction that
 //! joins it to the beam lives in [`super::beam`], where the relative speed
 //! is formed.

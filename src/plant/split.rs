@@ -1,7 +1,7 @@
 //! The plant split into its stiff linear part and the rest, for the
 //! exponential split integrator ([`crate::solver::ExponentialSplit`]).
 //!
-//! Each armature obeys `La di/dt = V - Ra i - Ka W` (MODEL.md section 4):
+//! Each armature obeys `La di/dt = V - Ra i - Ka W` (docs/model.md section 4):
 //! linear in `i` with the time constant `tau = La/Ra` (0.11 ms), driven by
 //! the quasi-static current `F = (V - Ka W)/Ra`. The current enters the
 //! rest of the plant only as the torque `Ka i` on its rotor

@@ -1,7 +1,7 @@
 //! The FMU's variables: one table that drives fmi2Get*/fmi2Set* (through
 //! the [`Access`] of each row, dispatched by the fmi2 layer) and generates
 //! `modelDescription.xml` ([`model_description`]), so the two cannot
-//! disagree (DESIGN.md, "variables table").
+//! disagree (docs/design.md, "variables table").
 //!
 //! Value references are the rows' indices (0-based); the model
 //! description's ModelVariables index of a row is its value reference + 1.
@@ -141,10 +141,10 @@ pub enum Value {
 /// Which plant an instance runs: the structural parameter `model`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ModelKind {
-    /// The reduced 8-state model of MODEL.md (`src/plant/`), the default.
+    /// The reduced 8-state model of docs/model.md (`src/plant/`), the default.
     #[default]
     Reduced,
-    /// The seed paper's full bond graph, 61 states
+    /// The bond-graph paper's full bond graph, 61 states
     /// ([`crate::bond_graph::trms::FullSimulation`]); Co-Simulation only.
     Full,
 }
@@ -351,19 +351,19 @@ const OUTPUTS: [OutputRow; crate::plant::OUTPUTS] = [
 /// in the reduced model they are 0), so their ModelStructure
 /// `dependencies` are empty.
 pub const FULL_OUTPUTS: [(&str, &str, Option<&str>, &str); 4] = [
-    ("roll", "rad", Some("deg"), "Roll of the beam about its long axis (the roll-lock pad's deflection, seed Fig. 12); model = full only, 0 in the reduced model (its pivot forbids roll exactly)"),
-    ("pivot_deflection_x", "m", None, "Deflection of the pivot pad along the inertial x axis (seed Fig. 13, Cp of MODEL.md section 7); model = full only, 0 in the reduced model (rigid pivot)"),
+    ("roll", "rad", Some("deg"), "Roll of the beam about its long axis (the roll-lock pad's deflection, bond-graph paper Fig. 12); model = full only, 0 in the reduced model (its pivot forbids roll exactly)"),
+    ("pivot_deflection_x", "m", None, "Deflection of the pivot pad along the inertial x axis (bond-graph paper Fig. 13, Cp of docs/model.md section 7); model = full only, 0 in the reduced model (rigid pivot)"),
     ("pivot_deflection_y", "m", None, "Deflection of the pivot pad along the inertial y axis; model = full only, 0 in the reduced model"),
     ("pivot_deflection_z", "m", None, "Deflection of the pivot pad along the inertial z axis (negative: the column carries the TRMS's weight); model = full only, 0 in the reduced model"),
 ];
 
 /// The continuous states that are no outputs (pitch and yaw are): name
-/// (MODEL.md section 4), unit, nominal magnitude, description. The
-/// nominals are the sizes in a typical manoeuvre (MODEL.md section 5):
+/// (docs/model.md section 4), unit, nominal magnitude, description. The
+/// nominals are the sizes in a typical manoeuvre (docs/model.md section 5):
 /// I_y times 0.2 rad/s for the beam momenta, J_m 160 rad/s and J_t
 /// 180 rad/s for the rotors, 1 A for the currents.
 const LOCAL_STATES: [(&str, usize, &str, f64, &str); 6] = [
-    ("p_theta", index::P_THETA, "N.m.s", 0.01, "Pitch momentum p_theta (the beam's I-field, MODEL.md section 4)"),
+    ("p_theta", index::P_THETA, "N.m.s", 0.01, "Pitch momentum p_theta (the beam's I-field, docs/model.md section 4)"),
     ("p_psi", index::P_PSI, "N.m.s", 0.01, "Yaw momentum p_psi"),
     ("h_m", index::H_M, "N.m.s", 0.04, "Main rotor spin momentum h_m = J_m w_m"),
     ("h_t", index::H_T, "N.m.s", 0.006, "Tail rotor spin momentum h_t = J_t w_t"),
@@ -379,7 +379,7 @@ const DERIVATIVE_UNITS: [&str; crate::plant::STATES] =
 const ANGLE_NOMINAL: f64 = 1.0;
 
 /// The variable table, in value-reference order: inputs, outputs, plant
-/// parameters (MODEL.md order), effect switches (MODEL.md section 6
+/// parameters (docs/model.md order), effect switches (docs/model.md section 6
 /// order), the simulation parameters, the calculated rest pitch.
 ///
 /// Choices (FMI 2.0 section 2.2.7):
@@ -489,7 +489,7 @@ pub fn table() -> Vec<Variable> {
             ty: Type::Boolean,
             unit: None,
             description: format!(
-                "Switch of the effect '{}' (MODEL.md section 6); tunable",
+                "Switch of the effect '{}' (docs/model.md section 6); tunable",
                 effect.name()
             ),
             ..real(
@@ -582,7 +582,7 @@ pub fn table() -> Vec<Variable> {
             Some(Initial::Calculated),
             unit,
             Access::Derivative(k),
-            &format!("Time derivative of {state} (MODEL.md section 4)"),
+            &format!("Time derivative of {state} (docs/model.md section 4)"),
         ));
     }
     // Rows added with the full model go last, so that the value
@@ -606,14 +606,14 @@ pub fn table() -> Vec<Variable> {
             Some(Initial::Exact),
             "",
             Access::Model,
-            "Which plant runs: 'reduced' (the 8-state model of MODEL.md, default) or 'full' (the seed paper's 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)",
+            "Which plant runs: 'reduced' (the 8-state model of docs/model.md, default) or 'full' (the bond-graph paper's 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)",
         )
     });
     rows
 }
 
 /// The FMU's name of continuous state `k`: pitch and yaw are the outputs,
-/// the others the MODEL.md symbols.
+/// the others the docs/model.md symbols.
 pub fn state_name(k: usize) -> &'static str {
     match k {
         index::THETA => "pitch",

@@ -103,11 +103,11 @@ impl Field {
 
     fn describe(self) -> &'static str {
         match self {
-            Field::Kp => "Proportional gain (seed paper Table 2)",
-            Field::Ki => "Integral gain (seed paper Table 2)",
-            Field::Kd => "Derivative gain (seed paper Table 2)",
+            Field::Kp => "Proportional gain (bond-graph paper Table 2)",
+            Field::Ki => "Integral gain (bond-graph paper Table 2)",
+            Field::Kd => "Derivative gain (bond-graph paper Table 2)",
             Field::Tf => {
-                "Time constant of the derivative's first-order filter (the seed's C, Fig. 29), > 0"
+                "Time constant of the derivative's first-order filter (the bond-graph paper's C, Fig. 29), > 0"
             }
             Field::Tt => {
                 "Anti-windup tracking time of the back-calculation, > 0 (default sqrt(Kd/Ki))"
@@ -307,7 +307,7 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
             ("guid", guid()),
             (
                 "description",
-                "PID control of the TRMS pitch and yaw (seed paper section 4, Fig. 29, Table 2): filtered derivative, +-2.5 V clamp with back-calculation anti-windup, pitch feed-forward; sampled at the communication step".into(),
+                "PID control of the TRMS pitch and yaw (bond-graph paper section 4, Fig. 29, Table 2): filtered derivative, +-2.5 V clamp with back-calculation anti-windup, pitch feed-forward; sampled at the communication step".into(),
             ),
             ("version", env!("CARGO_PKG_VERSION").into()),
             ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),

@@ -2,7 +2,7 @@
 the state machine (illegal calls return fmi2Error and never crash), input
 checks, doStep's rules, FMU states, serialization, several instances,
 logging and input derivatives. Expected behaviour is that of the FMI 2.0
-standard (Co-Simulation) and of issue 3."""
+standard (Co-Simulation) and of the FMU's interface."""
 
 import math
 import subprocess
@@ -692,7 +692,7 @@ def test_fixed_parameters_cannot_change_after_initialization(new):
 def test_tunable_effect_switch_acts_mid_run(new):
     """armature_inductance switched off at t = 1 s (a tunable parameter, set
     in stepComplete): from then on the current is quasi-static,
-    i = (Vm(Um) - Kam W_m) / Ram (MODEL.md section 6), exactly."""
+    i = (Vm(Um) - Kam W_m) / Ram (docs/model.md section 6), exactly."""
     s = started(new)
     s.set_real({"Um": 1.0})
     run(s, 100, 0.01)

@@ -7,7 +7,7 @@ The bounds on settling time, overshoot and tracking error come from the
 physics, not from a run of the FMUs: the plant linearized by `trms
 linearize` (A, B at the trim point), discretized exactly over the
 communication step (zero-order hold, the matrix exponential), closed by
-a PID written here from the seed paper's Fig. 29 (the FMU's discretization,
+a PID written here from the bond-graph paper's Fig. 29 (the FMU's discretization,
 documented in src/controller/mod.rs) with the same one-step delay a
 Jacobi master gives. The linear prediction is made at the operating point
 and at the far end of the excursion; the nonlinear loop must fall within

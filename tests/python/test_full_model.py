@@ -1,6 +1,6 @@
-"""The full 61-state model (`model = full`, issue 13) through fmpy: the step
+"""The full 61-state model (`model = full`) through fmpy: the step
 and sine cases against the reduced model (an independent derivation of the
-same physics, MODEL.md section 4) within the gap that the pads' compliance
+same physics, docs/model.md section 4) within the gap that the pads' compliance
 explains, the rotor's steady state against this suite's own algebra
 (trms_model.py), fmpy's validation on every run, start values, FMU states,
 and the refusals (Model Exchange, input derivatives, cross-model states)."""
@@ -75,7 +75,7 @@ def test_full_model_follows_the_reduced_model_within_the_pad_gap(
 
 def test_main_rotor_reaches_the_algebraic_steady_state(pairs):
     """The rotor's torque balance does not involve the pads: its speed at
-    60 s is MODEL.md section 4's algebraic steady state (this suite's own
+    60 s is docs/model.md section 4's algebraic steady state (this suite's own
     solution of it)."""
     full, _ = pairs["step-main-1.2V"]
     ss = MODEL.steady_state(1.2, 0.0)

@@ -1,5 +1,5 @@
 """The model description as importers read it (fmpy.read_model_description
-and fmpy.validation), checked against MODEL.md and the FMI 2.0 standard."""
+and fmpy.validation), checked against docs/model.md and the FMI 2.0 standard."""
 
 import zipfile
 
@@ -8,7 +8,7 @@ from fmpy.validation import validate_fmu
 
 from trms_model import EFFECTS, PARAMETERS
 
-# Base-unit exponents (kg, m, s, A, rad) of each quantity, from MODEL.md's
+# Base-unit exponents (kg, m, s, A, rad) of each quantity, from docs/model.md's
 # units (section 2) and FMI's BaseUnit convention (rad counted separately).
 V = (1, 2, -3, -1, 0)
 DIMENSIONS = {
@@ -56,7 +56,7 @@ PARAMETER_DIMENSION.update({
     "w_c": DIMENSIONS["rad/s"], "g": DIMENSIONS["m/s2"],
 })
 
-# The FMU's interface (issue 3): name -> (causality, dimension).
+# The FMU's interface: name -> (causality, dimension).
 INPUTS = {"Um": V, "Ut": V}
 OUTPUTS = {
     "pitch": (0, 0, 0, 0, 1), "yaw": (0, 0, 0, 0, 1),
@@ -152,10 +152,10 @@ def test_outputs_are_exactly_the_model_structure_outputs(model_description):
 
 @pytest.mark.parametrize("name", sorted(PARAMETERS))
 def test_parameter_of_model_md(model_description, name):
-    """Every parameter of MODEL.md section 2 (and the Coulomb frictions of
-    section 6) is a parameter with MODEL.md's default and SI unit."""
+    """Every parameter of docs/model.md section 2 (and the Coulomb frictions of
+    section 6) is a parameter with docs/model.md's default and SI unit."""
     v = variables(model_description).get(name)
-    assert v is not None, f"parameter {name} of MODEL.md is missing"
+    assert v is not None, f"parameter {name} of docs/model.md is missing"
     assert v.causality == "parameter"
     assert v.type == "Real"
     assert v.initial in (None, "exact")
@@ -163,7 +163,7 @@ def test_parameter_of_model_md(model_description, name):
     got = dimension(model_description, v.unit) if v.unit else (0, 0, 0, 0, 0)
     want = PARAMETER_DIMENSION[name]
     if name in ("Kam", "Kat"):
-        # MODEL.md gives N m/A "= V s/rad": either way of counting rad is right
+        # docs/model.md gives N m/A "= V s/rad": either way of counting rad is right
         assert got in (want, want[:4] + (-1,))
     else:
         assert got == want, f"{name}: unit {v.unit!r}"
@@ -176,11 +176,11 @@ def test_parameter_of_model_md(model_description, name):
 @pytest.mark.parametrize("effect", sorted(EFFECTS))
 def test_effect_switch(model_description, effect):
     v = variables(model_description).get(f"{effect}.enabled")
-    assert v is not None, f"switch {effect}.enabled of MODEL.md section 6 is missing"
+    assert v is not None, f"switch {effect}.enabled of docs/model.md section 6 is missing"
     assert v.causality == "parameter"
     assert v.type == "Boolean"
     assert v.start in ("true", "false", True, False)
-    assert (v.start in ("true", True)) == EFFECTS[effect], "MODEL.md section 6 default"
+    assert (v.start in ("true", True)) == EFFECTS[effect], "docs/model.md section 6 default"
 
 
 def test_solver_and_initial_state_parameters(model_description):
@@ -215,7 +215,7 @@ def test_log_categories(model_description):
 
 
 def test_structural_parameter_model(model_description):
-    """`model` (issue 13): a String parameter, fixed, start "reduced" (FMI
+    """`model`: a String parameter, fixed, start "reduced" (FMI
     2.0 has no structuralParameter causality; fixed parameters are settable
     exactly before fmi2ExitInitializationMode)."""
     v = variables(model_description)["model"]

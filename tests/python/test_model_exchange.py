@@ -1,7 +1,7 @@
 """Model Exchange through fmpy: its CVode solver (relative tolerance 1e-8,
 absolute tolerances from the FMU's nominals) against Co-Simulation at the
 same tolerance and against this suite's scipy reference (trms_model.py,
-Radau at 1e-10) on the seed paper's step and sine cases, and fmpy's
+Radau at 1e-10) on the bond-graph paper's step and sine cases, and fmpy's
 forward Euler at small steps converging to the reference at first order."""
 
 import numpy as np

@@ -1,7 +1,7 @@
 """TRMS_PID.fmu's C API through fmpy's FMU2Slave (tests/python/fmu_api.py):
 the same library as TRMS.fmu, chosen by the GUID. Instantiation by GUID
 (its own, TRMS's from the same binary, unknown ones), Co-Simulation only,
-the state machine, the law against the seed paper's Fig. 29 written out
+the state machine, the law against the bond-graph paper's Fig. 29 written out
 here, tunable gains, refused values, FMU states and their bytes."""
 
 import math
@@ -59,7 +59,7 @@ def test_model_description(pid_md):
     v = {x.name: x for x in pid_md.modelVariables}
     assert [n for n in v if v[n].causality == "input"] == ["pitch_ref", "yaw_ref", "pitch", "yaw"]
     assert [n for n in v if v[n].causality == "output"] == ["Um", "Ut"]
-    # Table 2 (seed paper): pitch Kp 5, Ki 8, Kd 10; yaw Kp 4, Ki 3, Kd 5.
+    # Table 2 (bond-graph paper): pitch Kp 5, Ki 8, Kd 10; yaw Kp 4, Ki 3, Kd 5.
     table2 = {"pitch.Kp": 5, "pitch.Ki": 8, "pitch.Kd": 10, "yaw.Kp": 4, "yaw.Ki": 3, "yaw.Kd": 5}
     for name, value in table2.items():
         assert float(v[name].start) == value and v[name].variability == "tunable", name

@@ -1,8 +1,8 @@
-"""The seed paper's sine cases through fmpy (Co-Simulation, 10 ms steps,
+"""The bond-graph paper's sine cases through fmpy (Co-Simulation, 10 ms steps,
 default tolerance) against a reference run of the library (`trms simulate`
 at tolerance 1e-10, the same held-input sampling at 10 ms): the amplitude
 and phase of pitch and yaw at the input frequency, and the presence of the
-cross-couplings that MODEL.md section 4 predicts."""
+cross-couplings that docs/model.md section 4 predicts."""
 
 import math
 
@@ -82,7 +82,7 @@ def test_inputs_seen_by_the_fmu_are_the_reference_inputs(runs, cid, Um, Ut, dura
 
 def test_main_only_input_moves_yaw(runs):
     """Um alone drives yaw through the drag reaction -D_m cos(theta) and
-    the rotor gyroscopics (MODEL.md section 4): a sizeable yaw response at f."""
+    the rotor gyroscopics (docs/model.md section 4): a sizeable yaw response at f."""
     fmu, _ = runs["main-1.5V-0.16Hz"]
     amp, _, _ = harmonic(fmu["time"], fmu["yaw"], 0.16, TRANSIENT)
     assert amp > 0.05
@@ -102,7 +102,7 @@ def test_main_only_yaw_vanishes_without_reaction_torque(tmp_path):
 
 def test_tail_only_input_moves_pitch_less_but_nonzero(runs, tmp_path):
     """Ut alone acts on pitch only through the tail motor's reaction torque
-    (h_t in theta' and +D_t, MODEL.md section 4) and the centrifugal term
+    (h_t in theta' and +D_t, docs/model.md section 4) and the centrifugal term
     (I_x - I_z) psi'^2 sin cos, which is even in psi' (2f and DC, not f).
     So pitch responds at f, much less than yaw does (the direct yaw moment
     lt F_t is ~100 times the drag reaction D_t), and switching the

@@ -1,5 +1,5 @@
 """Step responses through fmpy's simulate_fmu (Co-Simulation), checked
-against MODEL.md section 4 solved in this test suite (trms_model.py):
+against docs/model.md section 4 solved in this test suite (trms_model.py):
 the algebraic steady state and, over whole trajectories, the state
 equations integrated by scipy's Radau."""
 
@@ -37,7 +37,7 @@ def whole_period_mean(res, name, t_from):
 
 
 def test_independent_steady_state_matches_model_md_sanity_figures():
-    """The test's own algebra reproduces MODEL.md section 5's rough figures
+    """The test's own algebra reproduces docs/model.md section 5's rough figures
     (guards the transcription itself)."""
     assert SS_MAIN["omega_main"] == pytest.approx(160, rel=0.05)
     assert SS_MAIN["thrust_main"] == pytest.approx(0.3, rel=0.1)
@@ -79,7 +79,7 @@ def test_main_step_60s():
     # through cos(theta) in D_m cos(theta): same bound, scaled by the
     # sensitivity |d yaw_ss / d theta| = |tan(theta) yaw_ss| < 1 rad/rad.
     assert whole_period_mean(res, "yaw", 30.0) == pytest.approx(SS_MAIN["yaw"], abs=bound)
-    # the sign conventions (MODEL.md section 1): main rotor up, yaw negative
+    # the sign conventions (docs/model.md section 1): main rotor up, yaw negative
     # (drag reaction -D_m cos(theta) with cos(theta) > 0)
     assert res["pitch"][-1] > MODEL.theta0 + 0.2
     assert np.all(res["yaw"][res["time"] > 5] < 0)
@@ -89,7 +89,7 @@ def test_main_step_60s():
 def test_step_settles_at_algebraic_steady_state(Um, Ut):
     """400 s (15 pitch decay times): the pendulum has died out to
     ~A0 e^{-400 sigma} < 1e-6 rad; all outputs equal the steady state of
-    MODEL.md section 4 (rotor balance, pitch balance, yaw balance)."""
+    docs/model.md section 4 (rotor balance, pitch balance, yaw balance)."""
     ss = MODEL.steady_state(Um, Ut)
     res = simulate(400.0, 0.05, Um=const(Um), Ut=const(Ut))
     for name in ("pitch", "yaw"):
@@ -103,7 +103,7 @@ def test_step_settles_at_algebraic_steady_state(Um, Ut):
 
 
 def test_step_energy_audit_at_steady_state():
-    """electrical_power = Vm i_m + Vt i_t and stored_energy = H of MODEL.md
+    """electrical_power = Vm i_m + Vt i_t and stored_energy = H of docs/model.md
     section 4 (kinetic + V(theta) + cable + magnetic) at the steady state."""
     from fmpy import simulate_fmu
     from helpers import FMU_PATH, input_table
@@ -134,13 +134,13 @@ def test_tail_step_60s():
     # and its pitch bound (0.1 lift below) scaled by 2.
     lift = SS_TAIL["pitch"] - MODEL.theta0
     assert whole_period_mean(res, "yaw", 30.0) == pytest.approx(SS_TAIL["yaw"], abs=0.2 * lift)
-    assert res["yaw"][-1] > 1.0, "positive tail thrust gives positive yaw (MODEL.md section 1)"
+    assert res["yaw"][-1] > 1.0, "positive tail thrust gives positive yaw (docs/model.md section 1)"
     assert lift > 1e-3
     assert whole_period_mean(res, "pitch", 30.0) == pytest.approx(SS_TAIL["pitch"], abs=0.1 * lift)
 
 
 def test_reaction_torque_off_decouples_main_rotor_from_yaw():
-    """MODEL.md section 6: with reaction_torque off, the -D_m cos(theta)
+    """docs/model.md section 6: with reaction_torque off, the -D_m cos(theta)
     and gyroscopic terms vanish; with Ut = 0 nothing else drives yaw, so it
     stays exactly at 0, while with the effect on it reaches yaw_ss < 0."""
     res = simulate(60.0, 0.05, Um=const(1.2), start_values={"reaction_torque.enabled": False})
@@ -164,7 +164,7 @@ def test_reaction_torque_off_removes_tail_drag_from_pitch():
 ])
 def test_parameters_are_honoured(overrides):
     """Parameters set through simulate_fmu's start_values change the steady
-    state exactly as MODEL.md's algebra with those values predicts (derived
+    state exactly as docs/model.md's algebra with those values predicts (derived
     quantities - m_beam, inertias, G1, G2 - recomputed)."""
     model = Model(**overrides)
     ss = model.steady_state(1.0, 0.8)
@@ -182,7 +182,7 @@ def test_parameters_are_honoured(overrides):
 
 def test_step_trajectory_matches_state_equations():
     """Both motors stepped (Um = 1.2 V, Ut = 1 V) for 30 s: the whole
-    trajectory equals MODEL.md section 4's state equations integrated by
+    trajectory equals docs/model.md section 4's state equations integrated by
     scipy's Radau (rtol 1e-10) - an integrator independent of the FMU's.
     The FMU runs at tolerance 1e-9: the bounds leave ~100x margin for the
     FMU's error at that tolerance."""

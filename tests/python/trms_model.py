@@ -1,7 +1,7 @@
-"""An independent numpy/scipy transcription of MODEL.md (sections 2-4, 6).
+"""An independent numpy/scipy transcription of docs/model.md (sections 2-4, 6).
 
 Nothing here is read from the FMU: the parameter values are those of
-MODEL.md section 2 and the equations those of section 4, so the tests can
+docs/model.md section 2 and the equations those of section 4, so the tests can
 compare the FMU against physics rather than against itself.
 """
 
@@ -10,7 +10,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-# MODEL.md section 2, SI units, by the names used there (and by the FMU).
+# docs/model.md section 2, SI units, by the names used there (and by the FMU).
 PARAMETERS = {
     # lengths, m
     "lm": 0.246, "lt": 0.282, "lcb": 0.2182, "lb": 0.018,
@@ -43,7 +43,7 @@ PARAMETERS = {
     "g": 9.81,
 }
 
-# Units of each parameter as MODEL.md states them (section 2).
+# Units of each parameter as docs/model.md states them (section 2).
 def parameter_unit(name):
     if name in ("lm", "lt", "lcb", "lb"):
         return "m"
@@ -53,7 +53,7 @@ def parameter_unit(name):
         return "kg.m2"
     return None  # checked only for the names above (unit spelling varies)
 
-# MODEL.md section 6: the effect switches and their defaults.
+# docs/model.md section 6: the effect switches and their defaults.
 EFFECTS = {
     "reaction_torque": True,
     "cable_stiffness": True,
@@ -71,7 +71,7 @@ U_MAX = 2.5  # V, the amplifier's range (section 2)
 
 
 class Model:
-    """MODEL.md section 3 (derived constants) and section 4 (equations)."""
+    """docs/model.md section 3 (derived constants) and section 4 (equations)."""
 
     def __init__(self, **overrides):
         p = dict(PARAMETERS)
@@ -135,7 +135,7 @@ class Model:
 
     def steady_state(self, Um, Ut, reaction_torque=True):
         """Outputs at rest under constant inputs. reaction_torque=False drops
-        the +D_t (pitch) and -D_m cos(theta) (yaw) terms (MODEL.md sec. 6)."""
+        the +D_t (pitch) and -D_m cos(theta) (yaw) terms (docs/model.md sec. 6)."""
         p = self.p
         Vm, Vt = self.Vm(Um), self.Vt(Ut)
         w_m = self.rotor_speed(Vm, p["Ram"], p["Kam"], p["Cmv"], p["Cdm"])
@@ -163,7 +163,7 @@ class Model:
         stiffness d/dtheta (G1 cos + G2 sin) at theta0 = R, inertia I_y."""
         return math.sqrt(math.hypot(self.G1, self.G2) / self.I_y)
 
-    # --- energy (MODEL.md section 4, power balance) --------------------------
+    # --- energy (docs/model.md section 4, power balance) --------------------------
     def potential(self, theta):
         return self.G1 * math.sin(theta) - self.G2 * math.cos(theta)
 
@@ -181,7 +181,7 @@ class Model:
     # --- the state equations (section 4), for scipy's stiff integrators ----
     def rhs(self, t, x, Um, Ut, reaction_torque=True):
         """dx/dt for x = [theta, psi, p_theta, p_psi, h_m, h_t, i_m, i_t] with
-        constant inputs; effects on (MODEL.md section 6 defaults), except
+        constant inputs; effects on (docs/model.md section 6 defaults), except
         reaction_torque if switched off."""
         p = self.p
         theta, psi, p_th, p_ps, h_m, h_t, i_m, i_t = x

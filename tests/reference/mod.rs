@@ -1,4 +1,4 @@
-//! An independent transcription of MODEL.md sections 2-4 for the tests:
+//! An independent transcription of docs/model.md sections 2-4 for the tests:
 //! one flat function with the default parameters and every default effect
 //! on, written from the page, not from the library's sub-models. The tests
 //! derive their expectations (linearization, steady states) from it.
@@ -26,7 +26,7 @@ pub const R_THETA: f64 = 0.0048;
 pub const R_PSI: f64 = 0.022;
 
 /// Composite inertias (I_x, I_y, I_z) and gravity moments (G1, G2),
-/// MODEL.md section 3, from the table values.
+/// docs/model.md section 3, from the table values.
 pub fn composite() -> (f64, f64, f64, f64, f64) {
     let (mm, mmr, mt, mtr, mcb, mb) = (0.4199, 0.0385, 0.3358, 0.01426, 0.0686, 0.01782);
     let m_beam = 12.0 * 7.066e-4 / (LM + LT) * 1.0 / (LM + LT);
@@ -78,7 +78,7 @@ pub fn cable(psi: f64) -> f64 {
         * (0.0046 * a.powi(4) / 4.0 - 0.0016 * a.powi(3) / 3.0 - 0.021 * a * a / 2.0 + 0.032 * a)
 }
 
-/// MODEL.md section 4, every default effect on, commands um, ut in V.
+/// docs/model.md section 4, every default effect on, commands um, ut in V.
 pub fn rhs(x: &X, um: f64, ut: f64) -> X {
     let (ix, iy, iz, g1, g2) = composite();
     let [th, _psi, pth, pps, hm, ht, im, it] = [x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7]];
@@ -159,7 +159,7 @@ pub fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// The algebraic steady state of MODEL.md section 4 under constant
+/// The algebraic steady state of docs/model.md section 4 under constant
 /// commands, every rate zero, on the branch nearest the hanging rest:
 /// (theta, psi, W_m, W_t, i_m, i_t).
 pub fn steady_state(um: f64, ut: f64) -> [f64; 6] {

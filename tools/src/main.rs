@@ -63,9 +63,9 @@ struct GraphArgs {
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ModelChoice {
-    /// MODEL.md's reduced model (constraints imposed exactly; 8 states).
+    /// docs/model.md's reduced model (constraints imposed exactly; 8 states).
     Reduced,
-    /// The seed's full bond graph: rigid bodies joined by stiff pads (61 states).
+    /// The bond-graph paper's full bond graph: rigid bodies joined by stiff pads (61 states).
     Full,
 }
 
@@ -113,7 +113,7 @@ struct SimulateArgs {
     /// Output interval and communication step, s.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     interval: f64,
-    /// Model configuration (TOML: [parameters] by MODEL.md names, [effects] by id).
+    /// Model configuration (TOML: [parameters] by docs/model.md names, [effects] by id).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Relative tolerance of the stiff integrator, in [1e-12, 1e-2].

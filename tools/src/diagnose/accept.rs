@@ -1,4 +1,4 @@
-//! The rules an effect must pass to be added (issue 12), beside the BIC
+//! The rules an effect must pass to be added, beside the BIC
 //! margin of [`super::Options::bic_margin`]: a margin that still holds
 //! when the residual's correlation is modelled, a stated share of the
 //! excess over the noise floor, and a confirmation out of sample.

@@ -1,4 +1,4 @@
-//! What an unexplained residual looks like (issue 12): when no effect of
+//! What an unexplained residual looks like: when no effect of
 //! the library brings a channel's residual to the noise floor, these
 //! measurements point at the kind of dynamic that is missing.
 //!

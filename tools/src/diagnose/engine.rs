@@ -29,7 +29,7 @@ pub struct Options {
     /// Two significant candidates whose BICs differ by less than this
     /// are reported as scoring alike.
     pub alike_margin: f64,
-    /// Lags of the correlation tests (seed 001 uses +-20).
+    /// Lags of the correlation tests (Rahideh et al. (2008) uses +-20).
     pub max_lag: usize,
     /// Evaluation budget of one candidate fit (Levenberg-Marquardt
     /// patience: at most budget x (parameters + 1) residual evaluations,
@@ -102,7 +102,7 @@ pub struct ChannelAnalysis {
     pub low_frequency_share: f64,
     /// Ljung-Box Q over `max_lag` lags and its p-value.
     pub ljung_box: (f64, f64),
-    /// The correlation tests of seed 001 against Um and Ut.
+    /// The correlation tests of Rahideh et al. (2008) against Um and Ut.
     pub tests: Vec<CorrelationTest>,
     /// The residual, measured minus simulated, rad, one per row.
     pub residual: Vec<f64>,
@@ -155,7 +155,7 @@ impl ChannelAnalysis {
 /// for noise while the ratio stays within 3 of those above 1 (the 0.13 %
 /// one-sided point: 5.8 % at 4000 rows, 3.7 % at 10000). Such a residual
 /// also passes the Ljung-Box test over the lags of the correlation tests
-/// at the 1 % level and every correlation test of seed 001 as a family
+/// at the 1 % level and every correlation test of Rahideh et al. (2008) as a family
 /// ([`CorrelationTest::passes`]). A model that meets all this leaves the
 /// record no structure for an effect to explain: a candidate that still
 /// lowers the BIC there does so by fitting the noise, or by taking up a
@@ -455,8 +455,8 @@ fn reversals(record: &Record, c: usize) -> usize {
 /// Sets the candidate's parameters where its element (nearly) vanishes,
 /// for the second start of its fit, at the base model (the candidate is
 /// nested in the base): damping, friction and drag at
-/// 1/100 of the MODEL.md value (a positive map cannot start at zero; the
-/// map reaches from there to 10 times the MODEL.md value), the cable and
+/// 1/100 of the docs/model.md value (a positive map cannot start at zero; the
+/// map reaches from there to 10 times the docs/model.md value), the cable and
 /// the interface's higher terms at zero, the reverse thrust equal to the
 /// forward one. The armature inductance keeps the configuration's value:
 /// its quasi-static limit L = 0 is not a valid parameter.
@@ -611,7 +611,7 @@ fn holdout_score(config: &Config, holdouts: &[(String, Record)], rtol: f64) -> f
         .sum()
 }
 
-/// Runs the diagnosis of issue 5 on `record` against `given`, reporting
+/// Runs the diagnosis on `record` against `given`, reporting
 /// progress lines through `progress`.
 pub fn diagnose(
     record: &Record,

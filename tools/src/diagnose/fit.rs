@@ -25,7 +25,7 @@ use super::DiagnoseError;
 
 /// How far a positive parameter may move from its start: a factor of 1000
 /// either way (a "few percent" mis-set parameter, and an effect started
-/// near its absence at 1/100 of its MODEL.md size, fit well inside).
+/// near its absence at 1/100 of its docs/model.md size, fit well inside).
 pub const POSITIVE_RANGE: f64 = 1000.0;
 /// Forward-difference step in the mapped coordinates (1e-3: a relative
 /// change of 0.1 % for positive parameters). A step of 1e-2 was tried: it
@@ -110,7 +110,7 @@ impl Prior {
 /// One fitted quantity: its value, its standard uncertainty, its start.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
-    /// The MODEL.md parameter name, or `initial_pitch` / `initial_yaw`.
+    /// The docs/model.md parameter name, or `initial_pitch` / `initial_yaw`.
     pub name: String,
     /// Fitted value (SI).
     pub value: f64,
@@ -184,7 +184,7 @@ impl Fit {
 pub struct FitSpec {
     /// Effects and start values.
     pub config: Config,
-    /// The parameters to fit, by MODEL.md name.
+    /// The parameters to fit, by docs/model.md name.
     pub names: Vec<&'static str>,
     /// Start of the initial angles (pitch, yaw), rad.
     pub initial: (f64, f64),
@@ -476,7 +476,7 @@ fn maps_for(spec: &FitSpec) -> Result<Vec<Map>, DiagnoseError> {
 fn map_for(name: &str, start: f64) -> Map {
     match Parameters::spec(name) {
         Some(spec) if spec.bound != Bound::Free => Map::Positive {
-            // A positive map cannot start at 0: start from the MODEL.md
+            // A positive map cannot start at 0: start from the docs/model.md
             // default then (an effect that was off with a zero value).
             x0: if start > 0.0 { start } else { spec.default },
         },

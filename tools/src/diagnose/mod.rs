@@ -1,5 +1,5 @@
 //! `trms diagnose`: where the model and a measured record disagree, which
-//! missing effect of the library (MODEL.md section 6) explains it, fitted
+//! missing effect of the library (docs/model.md section 6) explains it, fitted
 //! and added, until no candidate is significant.
 
 pub mod accept;

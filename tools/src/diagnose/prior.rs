@@ -1,4 +1,4 @@
-//! The configuration's values as prior knowledge (issue 12): which
+//! The configuration's values as prior knowledge: which
 //! uncertain parameters a record informs, decided from the record's own
 //! sensitivities, and the posterior of every uncertain parameter after a
 //! fit.
@@ -112,7 +112,7 @@ impl Priors {
 /// One uncertain parameter's standing in the record.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Informedness {
-    /// The MODEL.md name.
+    /// The docs/model.md name.
     pub name: &'static str,
     /// The relative prior uncertainty (ln units; infinite: flat).
     pub sigma: f64,
@@ -220,7 +220,7 @@ pub fn informedness(
 /// estimate, the posterior deviation and whether the record informed it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Posterior {
-    /// The MODEL.md name.
+    /// The docs/model.md name.
     pub name: &'static str,
     /// The configured value (the prior's median).
     pub given: f64,

@@ -532,7 +532,7 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         s.push('\n');
     }
     s.push_str(
-        "\n## Residual tests after calibration (seed 001, lags +-20)\n\n\
+        "\n## Residual tests after calibration (Rahideh et al. (2008), lags +-20)\n\n\
                 | channel | test | outside 95 % band | peak (lag) | passes (family 95 %) |\n\
                 | --- | --- | --- | --- | --- |\n",
     );
@@ -695,7 +695,7 @@ fn correlation_figure(a: &[ChannelAnalysis; 2], stage: &str) -> Figure {
         }
     }
     Figure {
-        caption: format!("residual correlation tests (seed 001), {stage}"),
+        caption: format!("residual correlation tests (Rahideh et al. (2008)), {stage}"),
         x_label: "lag (samples)".into(),
         panels,
     }

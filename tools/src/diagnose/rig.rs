@@ -39,7 +39,7 @@ pub enum Offset {
     Start,
 }
 
-/// The `[record]` table (every key optional; MODEL.md section 2 for the
+/// The `[record]` table (every key optional; docs/model.md section 2 for the
 /// model's units: V for the commands, rad for the angles).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RecordConventions {
@@ -368,7 +368,7 @@ pub fn read_rows(path: &Path) -> Result<Vec<[f64; 5]>, DiagnoseError> {
 }
 
 /// The interface's input range: commands are clamped to +-2.5 V
-/// (MODEL.md section 2, interface gain).
+/// (docs/model.md section 2, interface gain).
 const INPUT_RANGE: f64 = 2.5;
 
 /// The relative prior uncertainty given to a linear interface coefficient

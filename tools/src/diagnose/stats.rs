@@ -1,5 +1,5 @@
 //! The statistics of the diagnosis: error measures, a model-free noise
-//! floor, the residual correlation tests of seed 001 (Rahideh et al. 2008,
+//! floor, the residual correlation tests of Rahideh et al. (2008,
 //! section 5, after Billings and Voon 1986), a whiteness test, the
 //! Bayesian information criterion, and a residual spectrum.
 
@@ -138,7 +138,7 @@ pub fn share_within_resolution(residual: &[f64], step: f64) -> f64 {
     within as f64 / residual.len() as f64
 }
 
-/// The normalised cross-correlation of seed 001, section 5:
+/// The normalised cross-correlation of Rahideh et al. (2008), section 5:
 /// phi_ab(tau) = sum_t (a_t - mean a)(b_{t+tau} - mean b)
 ///               / sqrt(sum (a - mean a)^2 sum (b - mean b)^2)
 /// for tau = -max_lag..=max_lag (index tau + max_lag). Zero where either
@@ -168,13 +168,13 @@ pub fn cross_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Vec<f64> {
 }
 
 /// The asymptotic 95 % confidence band of a correlation estimated from
-/// `n` samples of white, independent series: +-1.96/sqrt(n) (seed 001,
+/// `n` samples of white, independent series: +-1.96/sqrt(n) (Rahideh et al. (2008),
 /// section 5).
 pub fn band95(n: usize) -> f64 {
     1.96 / (n.max(1) as f64).sqrt()
 }
 
-/// One correlation test of seed 001 over lags -L..=L.
+/// One correlation test of Rahideh et al. (2008) over lags -L..=L.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CorrelationTest {
     /// What is correlated with what, e.g. "phi(e, e)" or "phi(Um^2', e)".
@@ -222,7 +222,7 @@ impl CorrelationTest {
     /// Whether the test passes as a family at the 95 % level: every
     /// tested lag within the Bonferroni-corrected band
     /// z(1 - 0.025/L)/sqrt(N) (about 3.0/sqrt(N) for L = 40 lags), so that
-    /// white residuals pass with probability at least 0.95. The seed's
+    /// white residuals pass with probability at least 0.95. The bond-graph paper's
     /// per-lag band (1.96/sqrt(N)) is `band`; about 5 % of lags of white
     /// residuals fall outside it by chance, so it cannot be a pass rule on
     /// its own.
@@ -232,7 +232,7 @@ impl CorrelationTest {
     }
 }
 
-/// The five correlation tests of seed 001 (after Billings and Voon) for a
+/// The five correlation tests of Rahideh et al. (2008) (after Billings and Voon) for a
 /// residual `e` and one input `u`, each over tau = -L..=L:
 /// phi(e, e) = delta(tau); phi(u, e) = 0; phi(u^2', e) = 0;
 /// phi(u^2', e^2) = 0; phi(e, e u) = delta(tau) for tau >= 0,

@@ -40,7 +40,7 @@ impl Rng {
     }
 }
 
-/// Inputs like the seed's experiments: 1 s at rest, then steps of several
+/// Inputs like the bond-graph paper's experiments: 1 s at rest, then steps of several
 /// amplitudes and both signs on each motor (5 s and 4.3 s apart), with a
 /// pseudo-random binary sequence of +-0.15 V (0.3 s clock) on top of both.
 /// Rows (time, Um, Ut) at 100 Hz.
@@ -101,8 +101,8 @@ pub fn true_rig(given: &Config, hidden: &[Effect], perturbed: bool) -> Config {
 }
 
 /// The relative offsets of the "perturbed" true rig: the thrust
-/// coefficients, the beam inertias and dampings of issue 5, and the four
-/// parameters of issue 12 that the tool did not fit before (the rotor
+/// coefficients, the beam inertias and dampings, and the four
+/// parameters the diagnosis re-estimates (the rotor
 /// spin inertias, the main armature resistance, the main drag
 /// coefficient), each 3-5 % off.
 pub const PERTURBATION: [(&str, f64); 10] = [
@@ -122,7 +122,10 @@ pub const PERTURBATION: [(&str, f64); 10] = [
 /// parameter of Table 1).
 pub fn offset(config: &mut Config, offsets: &[(&str, f64)]) {
     for &(name, rel) in offsets {
-        let v = config.parameters.get(name).expect("a MODEL.md parameter");
+        let v = config
+            .parameters
+            .get(name)
+            .expect("a docs/model.md parameter");
         config
             .parameters
             .set(name, v * (1.0 + rel))
@@ -325,7 +328,7 @@ pub fn measure_with(truth: &Config, m: &Measurement) -> Record {
 }
 
 /// A measured record of `truth`: simulated from its rest, plus noise,
-/// quantized (open loop, 100 Hz; as the records of issue 5).
+/// quantized (open loop, 100 Hz; as the scenario records).
 pub fn measure(truth: &Config, duration: f64, seed: u64) -> Record {
     let rows = inputs(duration, seed);
     let clean = Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, 0.0, 0.0])).unwrap();

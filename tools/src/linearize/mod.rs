@@ -49,7 +49,7 @@ pub enum TrimTarget {
 /// A state with the commands that go with it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OperatingPoint {
-    /// The state x (MODEL.md section 4 order).
+    /// The state x (docs/model.md section 4 order).
     pub state: State,
     /// The commands, V, within [-2.5, 2.5].
     pub inputs: Inputs,
@@ -247,7 +247,7 @@ pub fn trim(plant: &Plant, target: TrimTarget) -> Result<OperatingPoint, Lineari
                 high: hi,
             });
         }
-        // The gain is monotone on the range (MODEL.md section 2): bisection.
+        // The gain is monotone on the range (docs/model.md section 2): bisection.
         let (mut a, mut b) = (-COMMAND_LIMIT, COMMAND_LIMIT);
         for _ in 0..200 {
             let m = 0.5 * (a + b);
