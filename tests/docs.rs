@@ -413,8 +413,8 @@ const NARRATING_HISTORY: &[&str] = &["docs/benchmarks.md"];
 #[test]
 fn no_word_that_means_something_only_inside_the_team() {
     let banned = [
-        "bond-graph paper",
-        "the bond-graph paper's",
+        "seed paper",
+        "the seed's",
         "of the seed",
         "seed 00",
         "seeds/",
