@@ -405,11 +405,6 @@ fn every_crate_declares_the_licence_and_a_description() {
     }
 }
 
-/// Pages still to be rewritten to what holds now: `docs/benchmarks.md`
-/// narrates the history of its figures, numbered as they were worked on.
-/// Remove a page from this list once it is rewritten.
-const NARRATING_HISTORY: &[&str] = &["docs/benchmarks.md"];
-
 #[test]
 fn no_word_that_means_something_only_inside_the_team() {
     let banned = [
@@ -420,9 +415,6 @@ fn no_word_that_means_something_only_inside_the_team() {
         "seeds/",
     ];
     for page in pages() {
-        if NARRATING_HISTORY.iter().any(|p| page.ends_with(p)) {
-            continue;
-        }
         let text = std::fs::read_to_string(&page).unwrap().to_lowercase();
         for word in banned {
             assert!(!text.contains(word), "{}: says {word:?}", page.display());
