@@ -148,7 +148,7 @@ fn assert_within_bounds(what: &str, d: &Deviation) {
 
 /// Every case of the bond-graph paper at communication step `h` over `duration` s, with and
 /// without armature inductance, with and without input derivatives.
-fn seed_cases(h: f64, duration: f64) {
+fn paper_cases(h: f64, duration: f64) {
     for (um, ut) in SEED_CASES {
         for inductance in [true, false] {
             for slopes in [false, true] {
@@ -167,18 +167,18 @@ fn seed_cases(h: f64, duration: f64) {
 }
 
 #[test]
-fn seed_sine_cases_at_1_ms() {
-    seed_cases(1e-3, 2.0);
+fn paper_sine_cases_at_1_ms() {
+    paper_cases(1e-3, 2.0);
 }
 
 #[test]
-fn seed_sine_cases_at_10_ms() {
-    seed_cases(1e-2, 20.0);
+fn paper_sine_cases_at_10_ms() {
+    paper_cases(1e-2, 20.0);
 }
 
 #[test]
-fn seed_sine_cases_at_50_ms() {
-    seed_cases(5e-2, 40.0);
+fn paper_sine_cases_at_50_ms() {
+    paper_cases(5e-2, 40.0);
 }
 
 /// The PID loop: both loops (the simulation's and the reference's) read

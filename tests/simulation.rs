@@ -275,7 +275,7 @@ fn run_sine(rtol: f64, case: (f64, f64, f64), duration: f64, dt: f64) -> Vec<(f6
 }
 
 #[test]
-fn solver_converges_on_the_seed_sine_cases() {
+fn solver_converges_on_the_papers_sine_cases() {
     for case in SINE_CASES {
         let coarse = run_sine(1e-4, case, 30.0, 0.01);
         let fine = run_sine(1e-10, case, 30.0, 0.01);

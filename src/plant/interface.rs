@@ -51,7 +51,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_polynomials_meet_the_seed_ranges() {
+    fn default_polynomials_meet_the_papers_ranges() {
         // Bond-graph paper section 2.2: U in [-2.5, 2.5] maps to about [-12.67, 17.58] V
         // (main) and [-12.28, 12.71] V (tail).
         let main = InterfaceGain {
