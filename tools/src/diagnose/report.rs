@@ -12,7 +12,7 @@ use crate::plot::{Figure, Panel, Series};
 use super::engine::{ChannelAnalysis, Diagnosis};
 use super::fit::{Estimate, Fit};
 use super::record::{Record, Trajectory};
-use super::rig::{Estimated, Gain, Offset, RecordConventions};
+use super::rig::{Estimated, Gain, Offset, RecordConventions, RECORD_KEYS};
 use super::DiagnoseError;
 
 const CHANNELS: [&str; 2] = ["pitch", "yaw"];
@@ -228,7 +228,7 @@ fn conventions_json(c: &RecordConventions, e: &Estimated) -> Value {
 fn conventions_markdown(c: &RecordConventions, e: &Estimated) -> String {
     let v = conventions_json(c, e);
     let mut s = String::from("\n## Record conventions ([record] table)\n\n");
-    for key in KEY_ORDER {
+    for key in RECORD_KEYS {
         let entry = &v[key];
         let text = match (entry.get("given"), entry.get("estimate")) {
             (Some(g), _) => format!("{g} (given)"),
@@ -245,19 +245,6 @@ fn conventions_markdown(c: &RecordConventions, e: &Estimated) -> String {
     }
     s
 }
-
-/// The keys of the `[record]` table in the order of the report.
-const KEY_ORDER: [&str; 9] = [
-    "Um_gain",
-    "Ut_gain",
-    "pitch_gain",
-    "yaw_gain",
-    "pitch_offset",
-    "yaw_offset",
-    "delay",
-    "pitch_resolution",
-    "yaw_resolution",
-];
 
 /// An encoder step for the report: rad, or "none detected".
 fn step(q: f64) -> String {

@@ -69,8 +69,8 @@ impl Default for RecordConventions {
     }
 }
 
-/// The keys of the `[record]` table.
-const KEYS: [&str; 9] = [
+/// The keys of the `[record]` table, in the order the report lists them.
+pub(crate) const RECORD_KEYS: [&str; 9] = [
     "Um_gain",
     "Ut_gain",
     "pitch_gain",
@@ -164,7 +164,7 @@ impl RecordConventions {
                 _ => {
                     return Err(format!(
                         "[record] has no key '{key}' (known: {})",
-                        KEYS.join(", ")
+                        RECORD_KEYS.join(", ")
                     ))
                 }
             }
