@@ -8,7 +8,7 @@ source scripts/venv.sh
 
 # The Rust test command, in this one place: every crate of the workspace,
 # with the two test features that need system packages (installed below).
-CARGO_TEST=(cargo test --release --workspace --features trms-tests/importer,trms-tests/memcheck)
+CARGO_TEST=(cargo test --profile test-release --workspace --features trms-tests/importer,trms-tests/memcheck)
 
 ensure_venv
 
@@ -34,6 +34,8 @@ fi
 echo "== building the FMUs: cargo fmu (--ssp: TRMS_PID.fmu, TRMS_closed_loop.ssp)"
 cargo fmu
 cargo fmu --ssp
+echo "== building the trms command line (target/release/trms, run by the Python tests)"
+cargo build --release --quiet -p trms-tools --bin trms
 
 failed=()
 echo "== Rust tests: ${CARGO_TEST[*]}"
