@@ -329,6 +329,37 @@ impl Simulation {
         Ok(())
     }
 
+    /// Sets the commands now (V, as set, before clamping) and their slopes
+    /// (V/s) over the coming step(s) in one call: [`Simulation::set_inputs`]
+    /// and [`Simulation::set_input_slopes`] together, for a caller that
+    /// changes both (an FMU's fmi2SetReal of the two inputs). Non-finite
+    /// values are refused and nothing changes.
+    pub fn set_input_signal(
+        &mut self,
+        commands: [f64; 2],
+        slopes: [f64; 2],
+    ) -> Result<(), SimulationError> {
+        for (name, value) in [
+            ("Um", commands[0]),
+            ("Ut", commands[1]),
+            ("der(Um)", slopes[0]),
+            ("der(Ut)", slopes[1]),
+        ] {
+            if !value.is_finite() {
+                return Err(PlantError::NonFinite { name, value }.into());
+            }
+        }
+        self.replace_input(InputSignal {
+            value: Inputs {
+                um: commands[0],
+                ut: commands[1],
+            },
+            slope: slopes,
+            t_ref: self.time,
+        });
+        Ok(())
+    }
+
     /// Installs `new` as the input signal. If it differs from the current
     /// one from now on, the step reaching past now (made with the old
     /// inputs) is dropped, and the state now is recomputed by integrating
@@ -340,7 +371,9 @@ impl Simulation {
         let same = new.slope == self.input.slope
             && new.commanded_at(self.time) == self.input.commanded_at(self.time);
         if !same {
-            if let Some(ahead) = self.ahead.take() {
+            // Read in place, then dropped: `take` would copy the whole
+            // step out first.
+            if let Some(ahead) = &self.ahead {
                 if ahead.t0 < self.time && self.time < ahead.t1 {
                     let ode = PlantOde {
                         plant: &self.plant,
@@ -353,6 +386,7 @@ impl Simulation {
                         self.statistics += stats;
                     }
                 }
+                self.ahead = None;
             }
             self.input_changed = true;
         }
@@ -384,15 +418,24 @@ impl Simulation {
             return Err(SimulationError::InvalidStep(h));
         }
         let t_end = self.time + h;
+        // Inside the step past now (inputs held): its continuous extension,
+        // no integration; the cheapest and commonest case first.
+        if let Some(ahead) = &self.ahead {
+            if t_end <= ahead.t1 {
+                self.state = ahead.at(t_end);
+                self.split_stage = None;
+                self.time = t_end;
+                self.input_changed = false;
+                return Ok(Statistics::default());
+            }
+        }
         let ode = PlantOde {
             plant: &self.plant,
             input: self.input,
         };
-        let mut stats = Statistics::default();
+        let stats;
         let stage = self.split_stage.take();
-        if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
-            self.state = ahead.at(t_end);
-        } else if self.input.slope == [0.0, 0.0] && !self.input_changed {
+        if self.input.slope == [0.0, 0.0] && !self.input_changed {
             let (t_from, x_from) = self
                 .ahead
                 .as_ref()

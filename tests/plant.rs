@@ -19,9 +19,14 @@ fn inputs() -> Inputs {
     Inputs { um: 1.3, ut: -0.8 }
 }
 
+/// Within `tol` relative, or `tol` times 1e-4 absolute for rates that
+/// vanish: at the rest state the pitch rate of momentum is -G1 cos(theta0)
+/// - G2 sin(theta0), two terms of about 0.1 N m that cancel, so its
+/// rounding is about 1e-17 N m whichever (correctly rounded to an ulp or
+/// two) sin and cos are used.
 fn assert_close(a: &State, b: &State, tol: f64, what: &str) {
     for k in 0..8 {
-        let scale = a[k].abs().max(b[k].abs()).max(1e-12);
+        let scale = a[k].abs().max(b[k].abs()).max(1e-4);
         assert!(
             (a[k] - b[k]).abs() <= tol * scale,
             "{what}: state {k}: {} vs {}",

@@ -51,16 +51,28 @@ impl<const N: usize> OdeSystem<N> for GraphOde<'_, N> {
 
     /// The exact Jacobian, its structural nonzeros
     /// ([`Equations::jacobian_entries`]) written into a zero matrix.
-    fn jacobian(&self, _t: f64, x: &SVector<f64, N>, _fx: &SVector<f64, N>) -> SMatrix<f64, N, N> {
-        let mut ws = self.ws.borrow_mut();
+    fn jacobian(&self, t: f64, x: &SVector<f64, N>, fx: &SVector<f64, N>) -> SMatrix<f64, N, N> {
         let mut jac = SMatrix::<f64, N, N>::zeros();
+        self.jacobian_into(t, x, fx, &mut jac);
+        jac
+    }
+
+    /// The structural nonzeros alone: they are the tape's supports, the
+    /// same at every state, so the other entries of `jac` stay zero.
+    fn jacobian_into(
+        &self,
+        _t: f64,
+        x: &SVector<f64, N>,
+        _fx: &SVector<f64, N>,
+        jac: &mut SMatrix<f64, N, N>,
+    ) {
+        let mut ws = self.ws.borrow_mut();
         self.eq
             .jacobian_entries(x.as_slice(), self.u, &mut ws, |i, j, g| {
                 if j < N {
                     jac[(i, j)] = g;
                 }
             });
-        jac
     }
 
     /// Held inputs: the system is autonomous.

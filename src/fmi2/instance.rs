@@ -872,10 +872,36 @@ impl Instance {
     /// other value, and every refusal, goes through [`Instance::set`] with
     /// its checks, statuses and messages. Allocates nothing.
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
-        if self.inputs_unchanged(vrs, values) {
+        if self.inputs_unchanged(vrs, values) || self.set_inputs_direct(vrs, values) {
             return Ok(Fmi2Status::Ok);
         }
         self.set_reals_checked(vrs, values)
+    }
+
+    /// The changed-input path of [`Instance::set_reals`]: in stepComplete
+    /// with the reduced model, when every value is an input's, finite and
+    /// inside the amplifiers' range (nothing to refuse or warn about), the
+    /// new commands are held from now on (each one's slope zero, the other
+    /// input's signal kept, as [`Instance::set`] would leave them) in one
+    /// change of the simulation's input signal. False, with nothing
+    /// changed, when any value needs the checked path.
+    fn set_inputs_direct(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+        let (MachineState::StepComplete, Running::Reduced(sim)) = (self.machine, &mut self.running)
+        else {
+            return false;
+        };
+        let (mut commands, mut slopes) = current_signal(sim);
+        for (&vr, &x) in vrs.iter().zip(values) {
+            match self.real_slots.get(vr as usize) {
+                // NaN fails the comparison.
+                Some(&RealSlot::Input(k)) if x.abs() <= COMMAND_LIMIT => {
+                    commands[k] = x;
+                    slopes[k] = 0.0;
+                }
+                _ => return false,
+            }
+        }
+        sim.set_input_signal(commands, slopes).is_ok()
     }
 
     /// Whether every value of an fmi2SetReal in stepComplete is a held

@@ -18,6 +18,7 @@
 //! terms are the derivative of T in theta.
 
 use super::parameters::Parameters;
+use super::trig::sin_cos;
 
 /// Inertias and gravity moments of the beam assembly, derived from the
 /// parameters by docs/model.md section 3 (never stored as parameters).
@@ -95,7 +96,7 @@ impl Beam {
 
     /// J_psi(theta) = I_x sin^2 theta + I_z cos^2 theta.
     pub fn yaw_inertia(&self, theta: f64) -> f64 {
-        self.yaw_inertia_at(theta.sin_cos())
+        self.yaw_inertia_at(sin_cos(theta))
     }
 
     /// [`Beam::yaw_inertia`] from `(sin theta, cos theta)`.
@@ -107,7 +108,7 @@ impl Beam {
     /// (the rotor-beam 0-junctions, bond-graph paper Fig. 17/18); without the coupling
     /// the rotor momenta do not enter.
     pub fn flows(&self, theta: f64, p_theta: f64, p_psi: f64, h_m: f64, h_t: f64) -> BeamFlows {
-        self.flows_at(theta.sin_cos(), p_theta, p_psi, h_m, h_t)
+        self.flows_at(sin_cos(theta), p_theta, p_psi, h_m, h_t)
     }
 
     /// [`Beam::flows`] from `(sin theta, cos theta)`.
@@ -137,7 +138,7 @@ impl Beam {
     /// -h_m psi' sin theta (the Euler junction structure's GY, Mukherjee, Karmakar and Samantaray's bond-graph book (ch. 5)
     /// section 5.5).
     pub fn inertial_pitch_moment(&self, theta: f64, yaw_rate: f64, h_m: f64) -> f64 {
-        self.inertial_pitch_moment_at(theta.sin_cos(), yaw_rate, h_m)
+        self.inertial_pitch_moment_at(sin_cos(theta), yaw_rate, h_m)
     }
 
     /// [`Beam::inertial_pitch_moment`] from `(sin theta, cos theta)`.
@@ -153,7 +154,7 @@ impl Beam {
 
     /// The gravity moment on pitch, -dV/dtheta = -G1 cos theta - G2 sin theta.
     pub fn gravity_moment(&self, theta: f64) -> f64 {
-        self.gravity_moment_at(theta.sin_cos())
+        self.gravity_moment_at(sin_cos(theta))
     }
 
     /// [`Beam::gravity_moment`] from `(sin theta, cos theta)`.
@@ -163,7 +164,7 @@ impl Beam {
 
     /// Gravitational potential V(theta) = G1 sin theta - G2 cos theta.
     pub fn potential_energy(&self, theta: f64) -> f64 {
-        let (s, c) = theta.sin_cos();
+        let (s, c) = sin_cos(theta);
         self.g1 * s - self.g2 * c
     }
 

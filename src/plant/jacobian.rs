@@ -7,6 +7,8 @@
 
 use nalgebra::SMatrix;
 
+use super::trig::sin_cos;
+
 use super::{
     index::*, output_index, Effect, Effects, Inputs, Parameters, Plant, PlantError, PortVariables,
     State, OUTPUTS, STATES,
@@ -48,7 +50,7 @@ impl Plant {
     /// The port variables at (x, u) and their state gradients.
     fn port_gradients(&self, x: &State, u: &Inputs) -> (PortVariables, PortGradients) {
         let b = &self.beam;
-        let (s, c) = x[THETA].sin_cos();
+        let (s, c) = sin_cos(x[THETA]);
         let v = self.port_variables_at(x, u, (s, c));
         let yaw_inertia = b.yaw_inertia_at((s, c));
         let d_yaw_inertia = 2.0 * (b.ix - b.iz) * s * c;
@@ -127,7 +129,7 @@ impl Plant {
     /// The analytic Jacobian of [`Plant::derivatives`] at (x, u).
     pub fn jacobian(&self, x: &State, u: &Inputs) -> Jacobian {
         let b = &self.beam;
-        let (s, c) = x[THETA].sin_cos();
+        let (s, c) = sin_cos(x[THETA]);
         let coupled = b.rotor_coupling;
         let (v, pg) = self.port_gradients(x, u);
         let PortGradients {
@@ -226,7 +228,7 @@ impl Plant {
     ) -> (SMatrix<f64, OUTPUTS, STATES>, SMatrix<f64, OUTPUTS, 2>) {
         use output_index as o;
         let b = &self.beam;
-        let (s, c) = x[THETA].sin_cos();
+        let (s, c) = sin_cos(x[THETA]);
         let (v, g) = self.port_gradients(x, u);
         let mut cm = SMatrix::<f64, OUTPUTS, STATES>::zeros();
         let mut row = |k: usize, grad: &Gradient| cm.set_row(k, &grad.transpose());

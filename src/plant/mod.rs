@@ -25,6 +25,7 @@ pub mod motor;
 pub mod parameters;
 pub mod rotor;
 mod split;
+pub mod trig;
 
 use nalgebra::SVector;
 use thiserror::Error;
@@ -37,6 +38,7 @@ use interface::InterfaceGain;
 use motor::DcMotor;
 pub use parameters::{Parameters, PARAMETERS};
 use rotor::Rotor;
+use trig::sin_cos;
 
 /// Number of states.
 pub const STATES: usize = 8;
@@ -427,12 +429,13 @@ impl Plant {
 
     /// Every port variable at (x, u): the junction structure solved once.
     pub fn port_variables(&self, x: &State, u: &Inputs) -> PortVariables {
-        self.port_variables_at(x, u, x[THETA].sin_cos())
+        self.port_variables_at(x, u, sin_cos(x[THETA]))
     }
 
     /// [`Plant::port_variables`] with `trig = (sin theta, cos theta)`
     /// already computed: one `sin_cos` per evaluation of the rates, shared
     /// by the beam's flows, its moments and the rates.
+    #[inline(always)]
     fn port_variables_at(&self, x: &State, u: &Inputs, trig: (f64, f64)) -> PortVariables {
         let (h_m, h_t) = (x[H_M], x[H_T]);
         let flows = self.beam.flows_at(trig, x[P_THETA], x[P_PSI], h_m, h_t);
@@ -480,17 +483,18 @@ impl Plant {
 
     /// The state rates dx/dt of docs/model.md section 4.
     pub fn derivatives(&self, x: &State, u: &Inputs) -> State {
-        let trig = x[THETA].sin_cos();
+        let trig = sin_cos(x[THETA]);
         let v = self.port_variables_at(x, u, trig);
         self.rates_at(x, &v, trig)
     }
 
     /// The state rates from already solved port variables.
     pub fn rates(&self, x: &State, v: &PortVariables) -> State {
-        self.rates_at(x, v, x[THETA].sin_cos())
+        self.rates_at(x, v, sin_cos(x[THETA]))
     }
 
     /// [`Plant::rates`] with `trig = (sin theta, cos theta)`.
+    #[inline]
     fn rates_at(&self, x: &State, v: &PortVariables, trig: (f64, f64)) -> State {
         let cos = trig.1;
         let coupled = self.beam.rotor_coupling;
@@ -545,7 +549,7 @@ impl Plant {
         PowerFlows {
             electrical: both(&|k| v.voltage[k] * v.current[k]),
             thrust: self.beam.lm * v.thrust[MAIN] * v.pitch_rate
-                + self.beam.lt * v.thrust[TAIL] * x[THETA].cos() * v.yaw_rate,
+                + self.beam.lt * v.thrust[TAIL] * sin_cos(x[THETA]).1 * v.yaw_rate,
             armature_loss: -both(&|k| self.motor[k].resistive_loss(v.current[k])),
             bearing_loss: -both(&|k| v.bearing[k] * v.relative_speed[k]),
             drag_loss: -both(&|k| v.drag[k] * v.spin[k]),

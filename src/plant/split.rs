@@ -10,6 +10,7 @@
 //! the quasi-static plant, with no current in them. That is what this
 //! module gives the integrator.
 
+use super::trig::sin_cos;
 use super::{index::*, Inputs, Plant, State};
 use crate::solver::FastMode;
 
@@ -36,7 +37,7 @@ impl Plant {
     /// quasi-static currents `F` of both motors, A. One evaluation of the
     /// junction structure, as [`Plant::derivatives`].
     pub fn quasi_static_rates(&self, x: &State, u: &Inputs) -> (State, [f64; 2]) {
-        let trig = x[THETA].sin_cos();
+        let trig = sin_cos(x[THETA]);
         let mut v = self.port_variables_at(x, u, trig);
         let quasi_static = [0, 1].map(|k| {
             let m = &self.motor[k];

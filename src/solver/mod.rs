@@ -69,6 +69,24 @@ pub trait OdeSystem<const N: usize> {
         jac
     }
 
+    /// [`OdeSystem::jacobian`] written into `jac`, which holds what this
+    /// method wrote at the integrator's previous step start (zeros before
+    /// the first). Default: `*jac = self.jacobian(t, x, fx)`. A system
+    /// whose Jacobian has a fixed sparsity pattern (the same structural
+    /// nonzeros at every state) may write only those entries: the others
+    /// stay zero. That saves zeroing and copying the whole matrix at every
+    /// step (for the 61-state bond-graph TRMS, 30 KB each: about 60,000
+    /// instructions per step).
+    fn jacobian_into(
+        &self,
+        t: f64,
+        x: &SVector<f64, N>,
+        fx: &SVector<f64, N>,
+        jac: &mut SMatrix<f64, N, N>,
+    ) {
+        *jac = self.jacobian(t, x, fx);
+    }
+
     /// `df/dt` at `(t, x)` for non-autonomous systems (e.g. inputs ramped
     /// within a step); `fx = f(t, x)` is already computed. It enters the
     /// stages as `h gamma_i f_t` (Hairer-Wanner II, Sect. IV.7, the

@@ -40,6 +40,9 @@ pub struct Rosenbrock<const N: usize> {
     /// given ([`Rosenbrock::set_sparsity`]); its numeric factors are
     /// rewritten by every step attempt.
     sparse: Option<RefCell<SparseLu<N>>>,
+    /// With a sparsity pattern: the Jacobian at the current step start,
+    /// written in place by [`OdeSystem::jacobian_into`] (zeros at first).
+    jacobian: RefCell<SMatrix<f64, N, N>>,
 }
 
 /// A factorization of `I/(h gamma) - J` a step attempt solves with: the
@@ -91,12 +94,14 @@ enum Attempt<const N: usize> {
 }
 
 /// Data at the start of a step, shared by all its attempts.
-struct StepStart<const N: usize> {
+struct StepStart<'a, const N: usize> {
     t: f64,
     x: SVector<f64, N>,
     fx: SVector<f64, N>,
-    jacobian: SMatrix<f64, N, N>,
+    jacobian: &'a SMatrix<f64, N, N>,
     dfdt: SVector<f64, N>,
+    /// `dfdt` is zero (held inputs): the stages skip its terms.
+    autonomous: bool,
 }
 
 /// Where a call of the step loop stops.
@@ -315,6 +320,7 @@ impl<const N: usize> Rosenbrock<N> {
             memory: IntegratorMemory::default(),
             statistics: Statistics::default(),
             sparse: None,
+            jacobian: RefCell::new(SMatrix::zeros()),
         })
     }
 
@@ -447,6 +453,8 @@ impl<const N: usize> Rosenbrock<N> {
         // place (returned inside `Attempt::Done` they were a 384-byte
         // `memcpy` per step).
         let mut u = [[0.0; N]; STAGES];
+        let mut buffer = self.jacobian.borrow_mut();
+        let mut dense_jacobian;
         loop {
             // Step start: f, J and f_t at the accepted point (t, x).
             if !all_finite(&x) {
@@ -461,16 +469,35 @@ impl<const N: usize> Rosenbrock<N> {
                 h = self.initial_step(system, t, &x, &fx, t_end - t, stats);
             }
             stats.jacobian_evaluations += 1;
-            // Built in place: a Jacobian moved into `start` after its
-            // check was a 512-byte `memcpy` per step.
+            // With a sparsity pattern, written in place into the
+            // integrator's buffer (only the pattern's entries: a Jacobian
+            // zeroed, returned by value and moved into `start` was a
+            // memset and two copies of 30 KB per step for the 61-state
+            // model); else built in place on the stack (for the 8-state
+            // plant that is cheaper than through the buffer: 500
+            // instructions per step).
+            let jacobian: &SMatrix<f64, N, N> = if self.sparse.is_some() {
+                system.jacobian_into(t, &x, &fx, &mut buffer);
+                &buffer
+            } else {
+                dense_jacobian = system.jacobian(t, &x, &fx);
+                &dense_jacobian
+            };
+            let dfdt = system.time_derivative(t, &x, &fx);
             let start = StepStart {
                 t,
                 x,
                 fx,
-                jacobian: system.jacobian(t, &x, &fx),
-                dfdt: system.time_derivative(t, &x, &fx),
+                jacobian,
+                autonomous: dfdt.iter().all(|d| *d == 0.0),
+                dfdt,
             };
-            if !(finite_slice(start.jacobian.as_slice()) && all_finite(&start.dfdt)) {
+            // With a sparsity pattern only its entries can be non-zero.
+            let jacobian_finite = match &self.sparse {
+                Some(cell) => cell.borrow().finite_on_pattern(start.jacobian),
+                None => finite_slice(start.jacobian.as_slice()),
+            };
+            if !(jacobian_finite && all_finite(&start.dfdt)) {
                 return Err(SolverError::NonFiniteState { t });
             }
 
@@ -535,7 +562,7 @@ impl<const N: usize> Rosenbrock<N> {
     fn attempt<S: OdeSystem<N>>(
         &self,
         system: &S,
-        start: &StepStart<N>,
+        start: &StepStart<'_, N>,
         h: f64,
         t_next: f64,
         u: &mut [[f64; N]; STAGES],
@@ -545,14 +572,14 @@ impl<const N: usize> Rosenbrock<N> {
         let shift = 1.0 / (h * RODAS4.gamma);
         if let Some(cell) = &self.sparse {
             let mut sparse = cell.borrow_mut();
-            if sparse.refactor_shifted(&start.jacobian, shift) {
+            if sparse.refactor_shifted(start.jacobian, shift) {
                 return self.stages(system, start, h, t_next, &*sparse, u, stats);
             }
         }
         // Factored in place: a dense factorization moved after it is made
         // costs a copy of the whole matrix.
         let mut dense = Lu::new();
-        if !dense.refactor_shifted(&start.jacobian, shift) {
+        if !dense.refactor_shifted(start.jacobian, shift) {
             return Attempt::Singular;
         }
         self.stages(system, start, h, t_next, &dense, u, stats)
@@ -565,7 +592,7 @@ impl<const N: usize> Rosenbrock<N> {
     fn stages<S: OdeSystem<N>>(
         &self,
         system: &S,
-        start: &StepStart<N>,
+        start: &StepStart<'_, N>,
         h: f64,
         t_next: f64,
         lu: &impl Factors<N>,
@@ -630,7 +657,7 @@ impl<const N: usize> Rosenbrock<N> {
     fn stage<const I: usize, S: OdeSystem<N>>(
         &self,
         system: &S,
-        start: &StepStart<N>,
+        start: &StepStart<'_, N>,
         h: f64,
         t_next: f64,
         lu: &impl Factors<N>,
@@ -674,7 +701,7 @@ impl<const N: usize> Rosenbrock<N> {
             for (j, uj) in u.iter().enumerate().take(I) {
                 *r += hc[j] * uj[k];
             }
-            if tab.gamma_sums[I] != 0.0 {
+            if tab.gamma_sums[I] != 0.0 && !start.autonomous {
                 *r += hd * dfdt[k];
             }
         }

@@ -211,6 +211,16 @@ impl<const N: usize> SparseLu<N> {
         true
     }
 
+    /// Whether every entry of `jacobian` at a structural position of the
+    /// factors is finite (the others must be zero, see
+    /// [`SparseLu::refactor_shifted`]): the check of a step's Jacobian
+    /// over its pattern instead of all `N^2` entries.
+    pub(crate) fn finite_on_pattern(&self, jacobian: &SMatrix<f64, N, N>) -> bool {
+        self.load.iter().fold(true, |ok, &(_, _, oi, oj)| {
+            ok & jacobian[(oi as usize, oj as usize)].is_finite()
+        })
+    }
+
     /// Solves `A x = b` in place with the last successful factorization.
     pub(crate) fn solve_array(&self, b: &mut [f64; N]) {
         let mut y = [0.0; N];

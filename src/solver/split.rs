@@ -104,8 +104,9 @@ pub struct ExponentialSplit<const N: usize, const M: usize> {
     statistics: Statistics,
     /// The modes' step scalars for the last step size (a pure function of
     /// `h` and the modes: caching it changes no result; a co-simulation
-    /// repeats the same step size).
-    cache: Option<(f64, [Option<ModeStep>; M])>,
+    /// repeats the same step size). The step size is NaN until the first
+    /// step (no step equals it).
+    cache: (f64, [Option<ModeStep>; M]),
 }
 
 /// The quasi-static rates and values at a state ([`SplitSystem::quasi_static`]).
@@ -178,7 +179,7 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
             settings,
             memory: IntegratorMemory::default(),
             statistics: Statistics::default(),
-            cache: None,
+            cache: (f64::NAN, [None; M]),
         })
     }
 
@@ -210,21 +211,19 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         Ok((stats, last))
     }
 
-    /// The modes' step scalars for a step `h`, from the cache when `h` is
-    /// the last one seen.
-    fn mode_steps(&mut self, modes: &[Option<FastMode>; M], h: f64) -> [Option<ModeStep>; M] {
-        if let Some((hc, steps)) = &self.cache {
-            let same = steps
-                .iter()
-                .zip(modes)
-                .all(|(s, m)| s.map(|s| s.mode) == *m);
-            if *hc == h && same {
-                return *steps;
-            }
+    /// Makes the cache hold the modes' step scalars for a step `h`
+    /// (recomputed only when `h` or the modes differ from the last ones);
+    /// read in place, as `self.cache.1` (returned by value they were a
+    /// 300-byte copy per step).
+    fn refresh_mode_steps(&mut self, modes: &[Option<FastMode>; M], h: f64) {
+        let (hc, steps) = &self.cache;
+        let same = steps
+            .iter()
+            .zip(modes)
+            .all(|(s, m)| s.map(|s| s.mode) == *m);
+        if !(*hc == h && same) {
+            self.cache = (h, modes.map(|m| m.map(|m| ModeStep::new(m, h))));
         }
-        let steps = modes.map(|m| m.map(|m| ModeStep::new(m, h)));
-        self.cache = Some((h, steps));
-        steps
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -281,8 +280,9 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
                     return Err(SolverError::StepSizeTooSmall { t, h: h_try });
                 }
                 let t_next = if last { t_end } else { t + h_try };
-                let steps = self.mode_steps(&modes, h_try);
-                match self.attempt(system, t, &x, &g, &f, h_try, t_next, &steps, &fast, stats) {
+                self.refresh_mode_steps(&modes, h_try);
+                let steps = &self.cache.1;
+                match self.attempt(system, t, &x, &g, &f, h_try, t_next, steps, &fast, stats) {
                     Some((x_new, g_new, f_new, err)) if err <= 1.0 => {
                         stats.steps += 1;
                         memory.previous_step = h_try;
@@ -317,7 +317,10 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
     }
 
     /// One step of size `h` from `(t, x)` with `g, f = quasi_static(t, x)`,
-    /// its last stage at `t_next`.
+    /// its last stage at `t_next`. On plain arrays, each stage its own
+    /// instantiation of [`ExponentialSplit::stage`] with the pair's
+    /// coefficients as constants (nalgebra's vector temporaries and the
+    /// loop over a variable stage cost about a third of the step).
     #[allow(clippy::too_many_arguments)]
     fn attempt<S: SplitSystem<N, M>>(
         &self,
@@ -332,6 +335,7 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         fast: &[bool; N],
         stats: &mut Statistics,
     ) -> Attempt<N, M> {
+        let x = &x.data.0[0];
         // p = x + coupling tau i on the driven slow states.
         let mut p = *x;
         let mut transient = [0.0; M];
@@ -341,49 +345,28 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
                 transient[k] = x[s.mode.index] - f[k];
             }
         }
-        let mut gs = [*g; 4];
+        let mut gs = [[0.0; N]; 4];
+        gs[0] = g.data.0[0];
         let mut fs = [*f; 4];
         let mut point = p;
-        for stage in 1..4 {
-            // Slow states: p + h sum_j a_sj G_j (the last stage: the weights).
-            point = p;
-            let a: &[f64] = match stage {
-                1 => &[0.5],
-                2 => &[0.0, 0.75],
-                _ => &WEIGHTS,
-            };
-            for (j, &aj) in a.iter().enumerate() {
-                if aj != 0.0 {
-                    point += (h * aj) * gs[j];
-                }
-            }
-            // Fast states: the exponential solution, F extrapolated
-            // linearly from the step start through the last stage.
-            for (k, s) in steps.iter().enumerate() {
-                if let Some(s) = s {
-                    let reach = if stage == 1 {
-                        0.0
-                    } else {
-                        (fs[stage - 1][k] - f[k]) * (NODES[stage] / NODES[stage - 1])
-                    };
-                    let i = f[k] + reach * s.follow[stage] + s.weight[stage] * transient[k];
-                    point[s.mode.slow] -= s.mode.coupling * s.mode.tau * i;
-                    point[s.mode.index] = i;
-                }
-            }
-            let t_stage = if stage == 3 {
-                t_next
-            } else {
-                t + NODES[stage] * h
-            };
-            stats.rhs_evaluations += 1;
-            // No check here: every stage's rates enter the error estimate
-            // with a non-zero weight and every F the next stage's point or
-            // the end's currents, so a non-finite value makes the
-            // estimate or the end state non-finite (checked below), and the
-            // last stage's values are checked before they are returned.
-            (gs[stage], fs[stage]) = system.quasi_static(t_stage, &point);
-        }
+        let stage = Stage {
+            p: &p,
+            f,
+            transient: &transient,
+            steps,
+            h,
+        };
+        stage.point::<1>(&gs, &fs, &mut point);
+        (gs[1], fs[1]) = evaluate(system, t + NODES[1] * h, &point, stats);
+        stage.point::<2>(&gs, &fs, &mut point);
+        (gs[2], fs[2]) = evaluate(system, t + NODES[2] * h, &point, stats);
+        stage.point::<3>(&gs, &fs, &mut point);
+        // No check of the stages: every stage's rates enter the error
+        // estimate with a non-zero weight and every F the next stage's
+        // point or the end's currents, so a non-finite value makes the
+        // estimate or the end state non-finite (checked below), and the
+        // last stage's values are checked before they are returned.
+        (gs[3], fs[3]) = evaluate(system, t_next, &point, stats);
         // The end: the last stage's point (FSAL), with the currents from
         // the exact F there.
         let mut x_new = point;
@@ -393,15 +376,18 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
                     f[k] + (fs[3][k] - f[k]) * s.follow[3] + s.decay[3] * transient[k];
             }
         }
-        if !finite(x_new.as_slice()) {
+        if !finite(&x_new) {
             return None;
         }
         let st = &self.settings;
         let (mut sum, mut count) = (0.0, 0usize);
-        for i in (0..N).filter(|&i| !fast[i]) {
+        for i in 0..N {
+            if fast[i] {
+                continue;
+            }
             let mut e = 0.0;
-            for (k, w) in ERROR_WEIGHTS.iter().enumerate() {
-                e += w * gs[k][i];
+            for (gk, w) in gs.iter().zip(&ERROR_WEIGHTS) {
+                e += w * gk[i];
             }
             let sc = st.atol[i] + st.rtol * x[i].abs().max(x_new[i].abs());
             let r = h * e / sc;
@@ -409,7 +395,8 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
             count += 1;
         }
         let err = (sum / count.max(1) as f64).sqrt();
-        (err.is_finite() && finite(&fs[3])).then_some((x_new, gs[3], fs[3], err))
+        (err.is_finite() && finite(&fs[3]))
+            .then(|| (SVector::from(x_new), SVector::from(gs[3]), fs[3], err))
     }
 
     /// Starting step ([`super::starting_step`]) on the slow states, with
@@ -460,6 +447,71 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
     pub fn statistics(&self) -> Statistics {
         self.statistics
     }
+}
+
+/// What every stage of one attempt shares ([`ExponentialSplit::attempt`]).
+struct Stage<'a, const N: usize, const M: usize> {
+    /// `p` at the step start.
+    p: &'a [f64; N],
+    /// The quasi-static values `F` at the step start.
+    f: &'a [f64; M],
+    /// The currents' distance from `F` at the step start.
+    transient: &'a [f64; M],
+    steps: &'a [Option<ModeStep>; M],
+    h: f64,
+}
+
+impl<const N: usize, const M: usize> Stage<'_, N, M> {
+    /// The point of stage `S` (1, 2 or 3) into `point`: the slow states
+    /// `p + h sum_j a_Sj G_j` (stage 3: the weights), then the fast states
+    /// by the exponential solution with `F` extrapolated linearly from the
+    /// step start through the last stage, and the slow states they drive
+    /// shifted back from `p` to the momentum.
+    #[inline(always)]
+    fn point<const S: usize>(&self, gs: &[[f64; N]; 4], fs: &[[f64; M]; 4], point: &mut [f64; N]) {
+        let a: [f64; 3] = match S {
+            1 => [0.5, 0.0, 0.0],
+            2 => [0.0, 0.75, 0.0],
+            _ => WEIGHTS,
+        };
+        let h = self.h;
+        for (i, v) in point.iter_mut().enumerate() {
+            let mut acc = self.p[i];
+            for j in 0..S {
+                if a[j] != 0.0 {
+                    acc += (h * a[j]) * gs[j][i];
+                }
+            }
+            *v = acc;
+        }
+        for (k, s) in self.steps.iter().enumerate() {
+            if let Some(s) = s {
+                let f = self.f[k];
+                let reach = if S == 1 {
+                    0.0
+                } else {
+                    (fs[S - 1][k] - f) * (NODES[S] / NODES[S - 1])
+                };
+                let i = f + reach * s.follow[S] + s.weight[S] * self.transient[k];
+                point[s.mode.slow] -= s.mode.coupling * s.mode.tau * i;
+                point[s.mode.index] = i;
+            }
+        }
+    }
+}
+
+/// One evaluation of [`SplitSystem::quasi_static`] at a stage point, as
+/// plain arrays.
+#[inline(always)]
+fn evaluate<S: SplitSystem<N, M>, const N: usize, const M: usize>(
+    system: &S,
+    t: f64,
+    point: &[f64; N],
+    stats: &mut Statistics,
+) -> ([f64; N], [f64; M]) {
+    stats.rhs_evaluations += 1;
+    let (g, f) = system.quasi_static(t, &SVector::from(*point));
+    (g.data.0[0], f)
 }
 
 /// `h_new / h` of the standard controller, `SAFETY err^(-1/(q+1))`, within
