@@ -20,10 +20,10 @@ fn inputs() -> Inputs {
 }
 
 /// Within `tol` relative, or `tol` times 1e-4 absolute for rates that
-/// vanish: at the rest state the pitch rate of momentum is -G1 cos(theta0)
-/// - G2 sin(theta0), two terms of about 0.1 N m that cancel, so its
-/// rounding is about 1e-17 N m whichever (correctly rounded to an ulp or
-/// two) sin and cos are used.
+/// vanish: at the rest state the pitch rate of momentum,
+/// `-G1 cos(theta0) - G2 sin(theta0)`, is two terms of about 0.1 N m that
+/// cancel, so its rounding is about 1e-17 N m whichever sin and cos
+/// (correct to an ulp or two) are used.
 fn assert_close(a: &State, b: &State, tol: f64, what: &str) {
     for k in 0..8 {
         let scale = a[k].abs().max(b[k].abs()).max(1e-4);
