@@ -115,7 +115,7 @@ fn main() {
         simulate(
             &d.last.config,
             &record,
-            d.last.initial,
+            &d.last.initial,
             Options::default().rtol,
         )
         .expect("the final model simulates");

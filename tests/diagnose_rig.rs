@@ -74,7 +74,7 @@ fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Ve
         [k as f64 * 0.01, um, ut, rest[0], 0.0]
     }))
     .unwrap();
-    let angles = simulate(truth, &model, (rest[0], rest[1]), 1e-9).unwrap();
+    let angles = simulate(truth, &model, &[(rest[0], rest[1])], 1e-9).unwrap();
     (0..n)
         .map(|k| {
             let pitch = ((angles.pitch[k] - rest[0]) / COUNT).round() * COUNT;
@@ -95,9 +95,24 @@ fn run(
     text: &str,
     records: &[Vec<[f64; 5]>],
 ) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
+    run_jointly(text, &records[..1], &records[1..])
+}
+
+/// Diagnoses `fitted` jointly with `held_out` never fitted, as
+/// `trms diagnose A.csv B.csv --holdout C.csv D.csv --config` does.
+fn run_jointly(
+    text: &str,
+    fitted: &[Vec<[f64; 5]>],
+    held_out: &[Vec<[f64; 5]>],
+) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
     let (config, uncertainty, conventions) = rig::parse_config(text, "rig.toml").unwrap();
-    let prepared = rig::prepare(&conventions, &records[0], &config, &uncertainty, 1e-6).unwrap();
-    let holdouts: Vec<(String, Record)> = records[1..]
+    let named: Vec<(String, Vec<[f64; 5]>)> = fitted
+        .iter()
+        .enumerate()
+        .map(|(k, rows)| (format!("fitted{k}"), rows.clone()))
+        .collect();
+    let prepared = rig::prepare(&conventions, &named, &config, &uncertainty, 1e-6).unwrap();
+    let holdouts: Vec<(String, Record)> = held_out
         .iter()
         .enumerate()
         .map(|(k, rows)| {
@@ -273,7 +288,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
         .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
     let (mut d, prepared, conventions, given) = run(&text, &records);
     let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
-    let shift = d.last.trajectory.shift;
+    let shift = d.last.trajectory.shift.clone();
     let e = rig::estimated(
         &conventions,
         &prepared,
@@ -281,7 +296,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
         &mut d.last.config,
         &d.parameters,
         [&residual[0], &residual[1]],
-        shift,
+        &shift,
     );
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
@@ -291,7 +306,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     );
     // Model yaw = -measured + offset: the truth's offset is -0.4 (the
     // measured yaw is -(model yaw) - 0.4).
-    let (offset, std) = e.offset[1].unwrap();
+    let (offset, std) = e.offset[0][1].unwrap();
     eprintln!("yaw_offset {offset} +- {std}");
     assert!((offset + 0.4).abs() <= 3.0 * std, "{offset} +- {std}");
     // The calibrated table carries the numbers.
@@ -410,4 +425,137 @@ fn a_miss_on_held_out_records_is_reported_first() {
         }
     }
     assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
+}
+
+/// The CPU time of this process so far (every thread), s, from
+/// `getrusage`: beside the wall time, the figure that does not depend on
+/// what else the machine runs.
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes the struct it is handed and nothing else.
+    let usage = unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_SELF, &mut u);
+        u
+    };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(usage.ru_utime) + t(usage.ru_stime)
+}
+
+/// A twin rig of `seed` (every parameter of [`TWIN_FACTORS`] off by a
+/// log-uniform factor in 0.4-2.5) and its factors for the log.
+fn twin_truth(seed: u64) -> Config {
+    let mut truth = table_truth();
+    let mut rng = Rng(seed);
+    let mut factors = Vec::new();
+    for name in TWIN_FACTORS {
+        let f = (0.4f64.ln() + rng.uniform() * (2.5f64 / 0.4).ln()).exp();
+        let v = truth.parameters.get(name).unwrap();
+        truth.parameters.set(name, v * f).unwrap();
+        factors.push(format!("{name} x{f:.2}"));
+    }
+    eprintln!("twin rig {seed}: {}", factors.join(", "));
+    truth
+}
+
+/// Several records of one twin rig fitted jointly, two held out, with
+/// what real records bring: normalized commands whose gain is to be
+/// estimated, one motor per record, a saturated command (a duty of 1.2,
+/// beyond the interface's 2.5 V), a pulse test that logged the pitch
+/// only (its yaw column empty throughout), a few missing angle cells, a
+/// gap of missing rows, and a yaw zeroed away from the cable's neutral
+/// with its offset to estimate per record. One parameter set explains
+/// every fitted record and predicts the held-out ones to the
+/// quantization floor; nothing is added (the rig has no effect the
+/// configuration lacks); the estimated gain and every record's yaw offset
+/// come back within three of their reported uncertainties.
+#[test]
+fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held_out_ones() {
+    let truth = twin_truth(2026);
+    let mut pulse = rig_record(&truth, 0, 31, (0.2, 0.6));
+    // The pulse test logged the pitch only.
+    for r in pulse.iter_mut() {
+        r[4] = f64::NAN;
+    }
+    let mut saturated = rig_record(&truth, 0, 32, (0.3, 1.2));
+    // A few cells the logger missed, and 20 rows (0.2 s) not logged at all.
+    for k in [200, 201, 650, 1100] {
+        saturated[k][3] = f64::NAN;
+    }
+    saturated.drain(900..920);
+    let tail = rig_record(&truth, 1, 33, (-0.5, 0.5));
+    // The yaw encoder of each record zeroed away from the neutral.
+    let yaw_zero = [0.0, 0.3, -0.25];
+    let mut fitted = vec![pulse, saturated, tail];
+    for (rows, zero) in fitted.iter_mut().zip(yaw_zero) {
+        for r in rows.iter_mut() {
+            r[4] -= zero;
+        }
+    }
+    let held_out = vec![
+        rig_record(&truth, 0, 34, (0.25, 0.55)),
+        rig_record(&truth, 1, 35, (-0.4, 0.3)),
+    ];
+    let text = twin_text()
+        .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
+        .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
+    let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let (mut d, prepared, conventions, given) = run_jointly(&text, &fitted, &held_out);
+    eprintln!(
+        "joint calibration of 3 records (2 held out): {:.1} s wall, {:.1} s CPU",
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu
+    );
+    assert_eq!(d.records.len(), 3);
+    assert!(d.added.is_empty(), "{:?}", d.added);
+    let floor = COUNT / 12f64.sqrt();
+    for r in &d.records {
+        eprintln!(
+            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e}",
+            r.source, r.rmse_before[0], r.rmse_after[0], r.rmse_before[1], r.rmse_after[1]
+        );
+        assert!(r.rmse_after[0] <= 1.5 * floor, "{}: pitch", r.source);
+        assert!(r.rmse_after[1] <= 1.5 * floor, "{}: yaw", r.source);
+    }
+    // The pulse test's yaw is not scored: no RMSE from a channel it lacks.
+    assert_eq!(d.records[0].rmse_after[1], 0.0);
+    for h in &d.holdout {
+        eprintln!(
+            "{}: pitch {:.2e} -> {:.2e} ({:.2} floors), yaw {:.2e} -> {:.2e}",
+            h.source,
+            h.rmse_before[0],
+            h.rmse_after[0],
+            h.rmse_after[0] / floor,
+            h.rmse_before[1],
+            h.rmse_after[1]
+        );
+        for c in 0..2 {
+            assert!(
+                h.rmse_after[c] <= 1.5 * floor,
+                "{} channel {c}: {:.2e}",
+                h.source,
+                h.rmse_after[c]
+            );
+        }
+    }
+    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
+    let shift = d.last.trajectory.shift.clone();
+    let e = rig::estimated(
+        &conventions,
+        &prepared,
+        &given,
+        &mut d.last.config,
+        &d.parameters,
+        [&residual[0], &residual[1]],
+        &shift,
+    );
+    let (gain, std) = e.command_gain[0].unwrap();
+    eprintln!("Um_gain {gain} +- {std}");
+    assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
+    // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
+    // truth's offset is -zero (the pulse test has no yaw to offset).
+    for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
+        let (offset, std) = e.offset[i][1].unwrap();
+        eprintln!("record {i}: yaw_offset {offset} +- {std}");
+        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
 }

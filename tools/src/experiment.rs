@@ -137,6 +137,18 @@ impl InputSignal {
 /// every value is a finite number and the first column strictly increases.
 /// Each error names the file, the line and the problem.
 pub fn read_columns(path: &Path, columns: &[&str]) -> Result<Vec<Vec<f64>>, ExperimentError> {
+    read_columns_with_missing(path, columns, &[])
+}
+
+/// The table of [`read_columns`], where a cell of the columns named in
+/// `optional` may be missing: empty or `nan` (any case) reads as NaN
+/// (a sample the logger did not take). Every other cell must be a finite
+/// number; an error names the file, the line and the column.
+pub fn read_columns_with_missing(
+    path: &Path,
+    columns: &[&str],
+    optional: &[&str],
+) -> Result<Vec<Vec<f64>>, ExperimentError> {
     let name = path.display().to_string();
     let format = |line: u64, message: String| ExperimentError::Format {
         path: name.clone(),
@@ -179,6 +191,10 @@ pub fn read_columns(path: &Path, columns: &[&str]) -> Result<Vec<Vec<f64>>, Expe
         let mut row = Vec::with_capacity(index.len());
         for (&i, c) in index.iter().zip(columns) {
             let text = record.get(i).unwrap_or("");
+            if optional.contains(c) && (text.is_empty() || text.eq_ignore_ascii_case("nan")) {
+                row.push(f64::NAN);
+                continue;
+            }
             let value: f64 = text
                 .parse()
                 .map_err(|_| format(line, format!("{c} = '{text}' is not a number")))?;

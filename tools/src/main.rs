@@ -381,10 +381,11 @@ fn response_figure(samples: &[Sample], caption: &str) -> Figure {
 
 #[derive(Args)]
 struct DiagnoseArgs {
-    /// Measured record(s): CSV with header `time,Um,Ut,pitch,yaw`, in the
-    /// model's units (s, V, V, rad, rad) or the rig's, as the [record]
-    /// table of --config says. The first is fitted; more are predicted as
-    /// held-out records, like --holdout.
+    /// Measured record(s) of one rig: CSV with header `time,Um,Ut,pitch,yaw`,
+    /// in the model's units (s, V, V, rad, rad) or the rig's, as the
+    /// [record] table of --config says (an empty or `nan` angle cell: not
+    /// measured there). All are fitted jointly: one parameter set and one
+    /// set of effects, each record with its own initial angles and offsets.
     #[arg(required = true)]
     measured: Vec<PathBuf>,
     /// Records never fitted: the report shows how the model before and
@@ -421,26 +422,34 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
         eprintln!("[{:6.1} s] {line}", started.elapsed().as_secs_f64());
     };
     let rtol = Options::default().rtol;
-    let (fitted, predicted) = args.measured.split_first().expect("clap requires one");
-    let rows = rig::read_rows(fitted).map_err(|e| e.to_string())?;
-    let prepared = rig::prepare(&conventions, &rows, &config, &uncertainty, rtol)
-        .map_err(|e| format!("{}: {e}", fitted.display()))?;
-    let holdouts: Vec<(String, diagnose::Record)> = predicted
+    let fitted: Vec<(String, Vec<[f64; 5]>)> = args
+        .measured
         .iter()
-        .chain(&args.holdout)
         .map(|p| {
-            let rows = rig::read_rows(p).map_err(|e| e.to_string())?;
-            rig::prepare_like(&conventions, &prepared, &rows, &config)
-                .map(|r| (p.display().to_string(), r))
-                .map_err(|e| format!("{}: {e}", p.display()))
+            rig::read_rows(p)
+                .map(|rows| (p.display().to_string(), rows))
+                .map_err(|e| e.to_string())
         })
         .collect::<Result<_, String>>()?;
-    if !predicted.is_empty() {
+    let prepared = rig::prepare(&conventions, &fitted, &config, &uncertainty, rtol)
+        .map_err(|e| e.to_string())?;
+    let holdouts: Vec<(String, diagnose::Record)> = args
+        .holdout
+        .iter()
+        .map(|p| {
+            let rows = rig::read_rows(p).map_err(|e| e.to_string())?;
+            let source = p.display().to_string();
+            rig::prepare_like(&conventions, &prepared, &rows, &config)
+                .map(|r| (source.clone(), r.named(&source)))
+                .map_err(|e| format!("{source}: {e}"))
+        })
+        .collect::<Result<_, String>>()?;
+    if fitted.len() > 1 {
         progress(&format!(
-            "fitting {} only; {} more record(s) are predicted as held out (this version fits \
-             one record)",
-            fitted.display(),
-            predicted.len()
+            "fitting {} records jointly ({} rows): one parameter set, each record with its own \
+             initial angles and offsets",
+            fitted.len(),
+            prepared.record.len()
         ));
     }
     let options = Options {
@@ -452,7 +461,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let given = config;
     let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
-    let shift = d.last.trajectory.shift;
+    let shift = d.last.trajectory.shift.clone();
     let estimated = rig::estimated(
         &conventions,
         &prepared,
@@ -460,9 +469,13 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
         &mut d.last.config,
         &d.parameters,
         [&residual[0], &residual[1]],
-        shift,
+        &shift,
     );
-    let source = fitted.display().to_string();
+    let source = fitted
+        .iter()
+        .map(|(s, _)| s.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
     let mut written =
         report::write_report(&args.out, &d, record, &source, (&conventions, &estimated))
             .map_err(|e| e.to_string())?;

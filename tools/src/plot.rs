@@ -164,14 +164,17 @@ impl Figure {
                 } else {
                     PALETTE[k % PALETTE.len()].stroke_width(2)
                 };
-                let finite = series
+                // A value that is not finite (a sample not measured)
+                // breaks the line: each finite run is drawn on its own.
+                for run in series
                     .points
-                    .iter()
-                    .copied()
-                    .filter(|p| p.0.is_finite() && p.1.is_finite());
-                chart
-                    .draw_series(LineSeries::new(finite, style))
-                    .map_err(|e| err(e.to_string()))?;
+                    .split(|p| !(p.0.is_finite() && p.1.is_finite()))
+                    .filter(|run| !run.is_empty())
+                {
+                    chart
+                        .draw_series(LineSeries::new(run.iter().copied(), style))
+                        .map_err(|e| err(e.to_string()))?;
+                }
             }
             for (k, series) in panel.series.iter().enumerate() {
                 let style = if series.on_top {

@@ -38,9 +38,11 @@ pub const EXCESS_SHARE: f64 = 0.1;
 /// record, few enough that the six fits cost about one candidate's).
 pub const FOLDS: usize = 3;
 
+/// The residual of channel `c`, 0 where the angle is not measured (a
+/// missing sample is neither fitted nor scored; as a gap in a time series
+/// it is closest to a residual of no information).
 fn residual(record: &Record, f: &Fit, c: usize) -> Vec<f64> {
-    let (m, s) = (record.channel(c), f.trajectory.channel(c));
-    m.iter().zip(s).map(|(a, b)| a - b).collect()
+    stats::zero_filled(&record.residual(c, f.trajectory.channel(c)))
 }
 
 /// The BIC difference of `candidate` over `base` with prewhitened
@@ -56,8 +58,9 @@ fn residual(record: &Record, f: &Fit, c: usize) -> Vec<f64> {
 /// filter for both: filters fitted to each residual would credit a base
 /// whose large smooth drift is AR-predictable with a small innovation.
 pub fn whitened_delta_bic(record: &Record, base: &Fit, candidate: &Fit) -> f64 {
-    let n = record.len() as f64;
+    let measured = [0, 1].map(|c| record.observed(c) as f64);
     let data: f64 = (0..2)
+        .filter(|&c| measured[c] > 0.0)
         .map(|c| {
             let (eb, ec) = (residual(record, base, c), residual(record, candidate, c));
             let a = stats::ar_fit(&ec, AR_ORDER);
@@ -65,10 +68,11 @@ pub fn whitened_delta_bic(record: &Record, base: &Fit, candidate: &Fit) -> f64 {
                 stats::prewhitened_mean_square(&eb, &a),
                 stats::prewhitened_mean_square(&ec, &a),
             );
-            n * (sc.max(f64::MIN_POSITIVE) / sb.max(f64::MIN_POSITIVE)).ln()
+            measured[c] * (sc.max(f64::MIN_POSITIVE) / sb.max(f64::MIN_POSITIVE)).ln()
         })
         .sum();
-    data + (candidate.k as f64 - base.k as f64) * (2.0 * n).ln() + candidate.prior_penalty
+    let rows = (measured[0] + measured[1]).max(1.0);
+    data + (candidate.k as f64 - base.k as f64) * rows.ln() + candidate.prior_penalty
         - base.prior_penalty
 }
 
@@ -111,12 +115,7 @@ fn block(n: usize, k: usize) -> std::ops::Range<usize> {
 /// Weighted sum of squares of `f` over `rows`.
 fn held_out_sse(record: &Record, f: &Fit, rows: std::ops::Range<usize>, w: [f64; 2]) -> f64 {
     (0..2)
-        .map(|c| {
-            let (m, s) = (record.channel(c), f.trajectory.channel(c));
-            rows.clone()
-                .map(|k| ((m[k] - s[k]) * w[c]).powi(2))
-                .sum::<f64>()
-        })
+        .map(|c| record.sse(c, f.trajectory.channel(c), rows.clone()) * w[c] * w[c])
         .sum()
 }
 

@@ -77,8 +77,11 @@ impl Default for Options {
 pub struct ChannelAnalysis {
     /// "pitch" or "yaw".
     pub channel: &'static str,
-    /// Root mean square error, rad.
+    /// Root mean square error over the measured rows, rad.
     pub rmse: f64,
+    /// Rows at which the angle is measured (0: the record does not log
+    /// it; then nothing is left to explain there).
+    pub measured: usize,
     /// Largest absolute error, rad.
     pub max_error: f64,
     /// The time of the largest error, s.
@@ -104,7 +107,8 @@ pub struct ChannelAnalysis {
     pub ljung_box: (f64, f64),
     /// The correlation tests of Rahideh et al. (2008) against Um and Ut.
     pub tests: Vec<CorrelationTest>,
-    /// The residual, measured minus simulated, rad, one per row.
+    /// The residual, measured minus simulated, rad, one per row (NaN
+    /// where the angle is not measured).
     pub residual: Vec<f64>,
 }
 
@@ -127,7 +131,8 @@ impl ChannelAnalysis {
     /// Whether the residual is at the noise: RMSE within 1.5 times the
     /// noise floor, and white by the Ljung-Box test at the 0.1 % level.
     pub fn at_noise(&self) -> bool {
-        (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3) || self.at_resolution()
+        self.measured == 0
+            || (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3) || self.at_resolution()
     }
 
     /// Whether the residual is the encoder's rounding: on a quantized
@@ -167,8 +172,9 @@ impl ChannelAnalysis {
 /// channel is at the floor when [`ChannelAnalysis::at_resolution`] holds.
 pub fn at_noise_floor(analysis: &[ChannelAnalysis; 2]) -> bool {
     analysis.iter().all(|a| {
-        let n = a.residual.len().max(1) as f64;
-        a.at_resolution()
+        let n = a.measured.max(1) as f64;
+        a.measured == 0
+            || a.at_resolution()
             || (a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
                 && a.ljung_box.1 > 0.01
                 && a.tests.iter().all(CorrelationTest::passes))
@@ -188,15 +194,30 @@ pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAna
     let n = record.len();
     let dt = record.duration() / (n - 1) as f64;
     [0, 1].map(|c| {
-        let (m, s) = (record.channel(c), sim.channel(c));
-        let e: Vec<f64> = (0..n).map(|k| m[k] - s[k]).collect();
-        let kmax = (0..n).fold(0, |a, k| if e[k].abs() > e[a].abs() { k } else { a });
+        // NaN where the angle is not measured: scored nowhere; the
+        // statistics of a time series see a zero there.
+        let e = record.residual(c, sim.channel(c));
+        let measured = stats::measured(&e);
+        let filled = stats::zero_filled(&e);
+        let kmax = (0..n).fold(0, |a, k| {
+            if filled[k].abs() > filled[a].abs() {
+                k
+            } else {
+                a
+            }
+        });
         let windows = (0..10)
             .map(|w| {
                 let (a, b) = (w * n / 10, ((w + 1) * n / 10).max(w * n / 10 + 1).min(n));
-                (record.time[a], record.time[b - 1], stats::rms(&e[a..b]))
+                (
+                    record.time[a],
+                    record.time[b - 1],
+                    stats::rms(&stats::measured(&e[a..b])),
+                )
             })
             .collect();
+        let e_all = e;
+        let e = filled;
         let spectrum = stats::welch_psd(&e, dt, 512);
         let total: f64 = spectrum.iter().skip(1).map(|p| p.1).sum();
         let low: f64 = spectrum
@@ -219,19 +240,20 @@ pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAna
         ));
         ChannelAnalysis {
             channel: ["pitch", "yaw"][c],
-            rmse: stats::rms(&e),
+            rmse: stats::rms(&measured),
+            measured: measured.len(),
             max_error: e[kmax].abs(),
             max_error_time: record.time[kmax],
             noise_floor: record.noise_floor(c),
             resolution: record.resolution[c],
-            within_resolution: stats::share_within_resolution(&e, record.resolution[c]),
+            within_resolution: stats::share_within_resolution(&measured, record.resolution[c]),
             windows,
             dominant_frequency: dominant,
             low_frequency_share: if total > 0.0 { low / total } else { 0.0 },
             spectrum,
             ljung_box: stats::ljung_box(&e, max_lag),
             tests,
-            residual: e,
+            residual: e_all,
         }
     })
 }
@@ -349,6 +371,41 @@ pub struct Diagnosis {
     pub clues: Vec<Clues>,
     /// The held-out records' predictions, before and after calibration.
     pub holdout: Vec<HoldOut>,
+    /// Every fitted record (segment) on its own: its RMSE before and
+    /// after calibration and its noise floor.
+    pub records: Vec<RecordFit>,
+}
+
+/// One fitted record of a joint diagnosis, scored on its own rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordFit {
+    /// Where the record came from (its file).
+    pub source: String,
+    /// Its rows.
+    pub rows: std::ops::Range<usize>,
+    /// RMSE of the given model, pitch and yaw, over its measured rows, rad.
+    pub rmse_before: [f64; 2],
+    /// RMSE of the calibrated model, pitch and yaw, rad.
+    pub rmse_after: [f64; 2],
+    /// Its noise floors, pitch and yaw, rad.
+    pub noise_floor: [f64; 2],
+}
+
+/// Each segment of `record` scored on its own rows: the given and the
+/// calibrated trajectory's RMSE and the segment's noise floor.
+fn record_fits(record: &Record, given: &Trajectory, last: &Trajectory) -> Vec<RecordFit> {
+    (0..record.segments.len())
+        .map(|i| {
+            let own = record.segment(i);
+            RecordFit {
+                source: record.segments[i].source.clone(),
+                rows: record.segment_rows(i),
+                rmse_before: [0, 1].map(|c| record.segment_rmse(c, given.channel(c), i)),
+                rmse_after: [0, 1].map(|c| record.segment_rmse(c, last.channel(c), i)),
+                noise_floor: [0, 1].map(|c| own.noise_floor(c)),
+            }
+        })
+        .collect()
 }
 
 /// The parameters re-estimated for a model to which the diagnosis added
@@ -429,7 +486,7 @@ pub fn identifiability(record: &Record, config: &Config, effect: Effect) -> Stri
 /// 0.2 s moving average, with a hysteresis of 3 noise floors so noise
 /// alone does not count.
 fn reversals(record: &Record, c: usize) -> usize {
-    let y = record.channel(c);
+    let y = &stats::measured(record.channel(c));
     let n = y.len();
     let dt = record.duration() / (n - 1) as f64;
     let w = ((0.2 / dt).round() as usize).max(1);
@@ -526,7 +583,7 @@ fn score(c: &mut Candidate, record: &Record, base: &Fit, weights: [f64; 2], nois
     let base_w = weighted_sse(base, weights);
     // The part of base_w that the noise alone would leave.
     let excess_floor = (0..2)
-        .map(|k| base.n as f64 * (noise[k] * weights[k]).powi(2))
+        .map(|k| base.n[k] as f64 * (noise[k] * weights[k]).powi(2))
         .sum::<f64>();
     match &c.fit {
         Ok(f) => {
@@ -534,7 +591,7 @@ fn score(c: &mut Candidate, record: &Record, base: &Fit, weights: [f64; 2], nois
             c.delta_bic = f.bic - base.bic;
             c.whitened_delta_bic = accept::whitened_delta_bic(record, base, f);
             c.likelihood_ratio =
-                (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((2 * f.n) as f64).ln();
+                (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((f.n[0] + f.n[1]) as f64).ln();
             c.extra_parameters = f.k.saturating_sub(base.k);
             c.explained = 1.0 - w / base_w;
             c.excess_explained = (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE);
@@ -582,16 +639,9 @@ fn predict(
     record: &Record,
     rtol: f64,
 ) -> Result<(Trajectory, [f64; 2]), DiagnoseError> {
-    let tr = simulate(config, record, (record.pitch[0], record.yaw[0]), rtol)?;
-    let rmse = [0, 1].map(|c| {
-        let e: Vec<f64> = record
-            .channel(c)
-            .iter()
-            .zip(tr.channel(c))
-            .map(|(a, b)| a - b)
-            .collect();
-        stats::rms(&e)
-    });
+    let rest_pitch = config.plant()?.rest_state()[0];
+    let tr = simulate(config, record, &record.first_angles(rest_pitch), rtol)?;
+    let rmse = [0, 1].map(|c| stats::rms(&stats::measured(&record.residual(c, tr.channel(c)))));
     Ok((tr, rmse))
 }
 
@@ -634,8 +684,8 @@ pub fn diagnose_with_holdouts(
     holdouts: &[(String, Record)],
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Diagnosis, DiagnoseError> {
-    let first = (record.pitch[0], record.yaw[0]);
-    let given_trajectory = simulate(given, record, first, options.rtol)?;
+    let first = record.first_angles(given.plant()?.rest_state()[0]);
+    let given_trajectory = simulate(given, record, &first, options.rtol)?;
     let before = analyse(record, &given_trajectory, options.max_lag);
     let noise = [before[0].noise_floor, before[1].noise_floor];
     // Weights 1/noise: a record without noise (synthetic) still gets a
@@ -652,7 +702,7 @@ pub fn diagnose_with_holdouts(
         uncertainty: options.uncertainty,
         added: Vec::new(),
     };
-    let informedness = prior::informedness(record, &priors, first, weights, options.rtol)?;
+    let informedness = prior::informedness(record, &priors, &first, weights, options.rtol)?;
     let informed: Vec<&'static str> = informedness
         .iter()
         .filter(|i| i.informed)
@@ -685,7 +735,7 @@ pub fn diagnose_with_holdouts(
         .copied()
         .take(options.screening_parameters)
         .collect();
-    let mut start = (current, first);
+    let mut start = (current, first.clone());
     // Staged identification: the informed parameters with a wide prior
     // (a gain to be estimated, the parameters of a twin rig) are fitted
     // alone first, every other parameter at its given value. Fitted
@@ -703,7 +753,7 @@ pub fn diagnose_with_holdouts(
     if !wide.is_empty() && wide.len() < informed.len() {
         let near = fit(
             record,
-            &priors.spec(current, &wide, first),
+            &priors.spec(current, &wide, &first),
             weights,
             options.rtol,
             options.refit_budget,
@@ -715,12 +765,12 @@ pub fn diagnose_with_holdouts(
             near.rmse()[1],
             near.simulations
         ));
-        start = (near.config, near.initial);
+        start = (near.config, near.initial.clone());
     }
     if core.len() < informed.len() {
         let near = fit(
             record,
-            &priors.spec(start.0, &core, start.1),
+            &priors.spec(start.0, &core, &start.1),
             weights,
             options.rtol,
             options.refit_budget,
@@ -732,11 +782,11 @@ pub fn diagnose_with_holdouts(
             near.rmse()[1],
             near.simulations
         ));
-        start = (near.config, near.initial);
+        start = (near.config, near.initial.clone());
     }
     let mut base = fit(
         record,
-        &priors.spec(start.0, &names, start.1),
+        &priors.spec(start.0, &names, &start.1),
         weights,
         options.rtol,
         options.refit_budget,
@@ -846,17 +896,17 @@ pub fn diagnose_with_holdouts(
                 // absent start; a start equal to another is fitted once.
                 let mut pristine = *given;
                 pristine.effects = library.effects;
-                let mut starts = vec![(library, base.initial)];
+                let mut starts = vec![(library, base.initial.clone())];
                 if !effect.parameters().is_empty() && absent != library {
-                    starts.push((absent, base.initial));
+                    starts.push((absent, base.initial.clone()));
                 }
                 if !starts.iter().any(|(c, _)| *c == pristine) {
-                    starts.push((pristine, first));
+                    starts.push((pristine, first.clone()));
                 }
                 let fits: Vec<Result<Fit, String>> = starts
                     .into_par_iter()
                     .map(|(config, initial)| {
-                        let spec = priors.spec(config, &screened_names, initial);
+                        let spec = priors.spec(config, &screened_names, &initial);
                         screen(
                             record,
                             &spec,
@@ -924,7 +974,7 @@ pub fn diagnose_with_holdouts(
                 .par_iter()
                 .map(|f| match f {
                     Ok(s) if s.stopped_by_screening() => {
-                        let spec = priors.spec(s.config, names, s.initial);
+                        let spec = priors.spec(s.config, names, &s.initial);
                         match fit(record, &spec, weights, options.rtol, options.budget) {
                             Ok(mut full) => {
                                 full.simulations += s.simulations;
@@ -1006,7 +1056,7 @@ pub fn diagnose_with_holdouts(
             // effort to learn so (measured: 68 iterations, 1174
             // simulations, for the reaction torque of the benchmark). A
             // refit that beats the base within them is completed.
-            let spec = priors.spec(off, &base_names_now, f.initial);
+            let spec = priors.spec(off, &base_names_now, &f.initial);
             let rebased = screen(
                 record,
                 &spec,
@@ -1017,7 +1067,7 @@ pub fn diagnose_with_holdouts(
             )
             .and_then(|r| {
                 if r.bic < base.bic && r.stopped_by_screening() {
-                    let spec = priors.spec(r.config, &base_names_now, r.initial);
+                    let spec = priors.spec(r.config, &base_names_now, &r.initial);
                     fit(record, &spec, weights, options.rtol, options.budget).map(|mut full| {
                         full.simulations += r.simulations;
                         full
@@ -1100,8 +1150,8 @@ pub fn diagnose_with_holdouts(
             }
             let cv = accept::cross_validate(
                 record,
-                &priors.spec(base.config, &base_names_now, base.initial),
-                &priors.spec(f.config, &names, f.initial),
+                &priors.spec(base.config, &base_names_now, &base.initial),
+                &priors.spec(f.config, &names, &f.initial),
                 weights,
                 options.rtol,
                 options.budget,
@@ -1201,7 +1251,7 @@ pub fn diagnose_with_holdouts(
                 // round's candidates to absorb.
                 let refit = fit(
                     record,
-                    &priors.spec(f.config, &base_names_now, f.initial),
+                    &priors.spec(f.config, &base_names_now, &f.initial),
                     weights,
                     options.rtol,
                     options.refit_budget,
@@ -1259,10 +1309,10 @@ pub fn diagnose_with_holdouts(
         Vec::new()
     } else {
         let outputs =
-            super::record::simulate_outputs(&base.config, record, base.initial, options.rtol)?;
+            super::record::simulate_outputs(&base.config, record, &base.initial, options.rtol)?;
         unexplained_channels
             .iter()
-            .map(|&c| clues::clues(record, &outputs, c, &after[c].residual))
+            .map(|&c| clues::clues(record, &outputs, c, &stats::zero_filled(&after[c].residual)))
             .collect()
     };
     let unexplained = unexplained_channels
@@ -1291,6 +1341,7 @@ pub fn diagnose_with_holdouts(
         })
         .collect::<Result<Vec<_>, DiagnoseError>>()?;
     Ok(Diagnosis {
+        records: record_fits(record, &given_trajectory, &base.trajectory),
         holdout,
         given: *given,
         given_trajectory,

@@ -19,7 +19,9 @@ use trms::config::Config;
 use trms::plant::parameters::Bound;
 use trms::plant::Parameters;
 
-use super::record::{simulate, simulate_within, step_bound, Record, Trajectory};
+use super::record::{
+    simulate, simulate_segment, simulate_within, step_bound, Initial, Record, Trajectory,
+};
 use super::stats;
 use super::DiagnoseError;
 
@@ -110,7 +112,8 @@ impl Prior {
 /// One fitted quantity: its value, its standard uncertainty, its start.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
-    /// The docs/model.md parameter name, or `initial_pitch` / `initial_yaw`.
+    /// The docs/model.md parameter name, or `initial_pitch` / `initial_yaw`
+    /// (with several segments `initial_pitch_1`, `initial_yaw_1`, ...).
     pub name: String,
     /// Fitted value (SI).
     pub value: f64,
@@ -127,16 +130,18 @@ pub struct Estimate {
 pub struct Fit {
     /// The configuration with the fitted values.
     pub config: Config,
-    /// Fitted initial angles (pitch, yaw), rad.
-    pub initial: (f64, f64),
-    /// Every fitted quantity, parameters first, then the initial angles.
+    /// Fitted initial angles (pitch, yaw) of every segment, rad.
+    pub initial: Initial,
+    /// Every fitted quantity, parameters first, then the initial angles
+    /// (pitch, yaw of each segment).
     pub estimates: Vec<Estimate>,
     /// Sum of squared residuals per channel (pitch, yaw), rad^2.
     pub sse: [f64; 2],
-    /// Rows per channel.
-    pub n: usize,
+    /// Measured rows per channel (pitch, yaw).
+    pub n: [usize; 2],
     /// Number of fitted quantities without a prior (the parameters of
-    /// effects the diagnosis adds, and the 2 initial angles): the BIC's k.
+    /// effects the diagnosis adds, and the 2 initial angles per segment):
+    /// the BIC's k.
     /// A parameter with a prior pays with its prior residual instead.
     pub k: usize,
     /// Sum of the squared prior residuals at the optimum (-2 ln of the
@@ -173,7 +178,7 @@ impl Fit {
 
     /// RMSE per channel (pitch, yaw), rad.
     pub fn rmse(&self) -> [f64; 2] {
-        self.sse.map(|s| (s / self.n as f64).sqrt())
+        [0, 1].map(|c| (self.sse[c] / self.n[c].max(1) as f64).sqrt())
     }
 }
 
@@ -186,8 +191,8 @@ pub struct FitSpec {
     pub config: Config,
     /// The parameters to fit, by docs/model.md name.
     pub names: Vec<&'static str>,
-    /// Start of the initial angles (pitch, yaw), rad.
-    pub initial: (f64, f64),
+    /// Start of the initial angles (pitch, yaw) of every segment, rad.
+    pub initial: Initial,
     /// The prior of each parameter of `names` (None: flat).
     pub priors: Vec<Option<Prior>>,
     /// Rows left out of the fit (blocked cross-validation): simulated,
@@ -287,13 +292,18 @@ fn bits(z: &DVector<f64>) -> Vec<u64> {
 
 impl Problem<'_> {
     /// The configuration and initial angles at z.
-    fn at(&self, z: &DVector<f64>) -> Result<(Config, (f64, f64)), DiagnoseError> {
+    fn at(&self, z: &DVector<f64>) -> Result<(Config, Initial), DiagnoseError> {
         let mut config = self.base;
         let p = self.names.len();
         for (k, name) in self.names.iter().enumerate() {
             config.parameters.set(name, self.maps[k].value(z[k]))?;
         }
-        let initial = (self.maps[p].value(z[p]), self.maps[p + 1].value(z[p + 1]));
+        let initial = (0..self.record.segments.len())
+            .map(|i| {
+                let j = p + 2 * i;
+                (self.maps[j].value(z[j]), self.maps[j + 1].value(z[j + 1]))
+            })
+            .collect();
         Ok((config, initial))
     }
 
@@ -301,34 +311,72 @@ impl Problem<'_> {
         self.simulations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (config, initial) = self.at(z)?;
-        simulate_within(&config, self.record, initial, self.rtol, self.max_steps).map(|(tr, _)| tr)
+        simulate_within(&config, self.record, &initial, self.rtol, self.max_steps)
+            .map(|(tr, _)| tr)
     }
 
-    /// The weighted data residuals (rows held out: 0), then one prior
-    /// residual per parameter with a prior, at z.
+    /// The weighted data residuals of `z` that differ from `r0`'s where
+    /// only the initial angle of column `j` (of segment `i`) changed: only
+    /// that segment is simulated, the others keep `r0`. None where the
+    /// segment does not simulate within the bound.
+    fn segment_difference(
+        &self,
+        z: &DVector<f64>,
+        r0: &DVector<f64>,
+        i: usize,
+    ) -> Option<DVector<f64>> {
+        self.simulations
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let (config, initial) = self.at(z).ok()?;
+        let spent = std::sync::atomic::AtomicU64::new(0);
+        let part = simulate_segment(
+            &config,
+            self.record,
+            i,
+            initial[i],
+            self.rtol,
+            self.max_steps,
+            &spent,
+        )
+        .ok()?;
+        let n = self.record.len();
+        let rows = self.record.segment_rows(i);
+        let mut r = r0.clone();
+        for c in 0..2 {
+            let (m, s) = (self.record.channel(c), if c == 0 { &part.pitch } else { &part.yaw });
+            for (j, k) in rows.clone().enumerate() {
+                r[c * n + k] = self.weighted_row(m[k], s[j], k, c);
+            }
+        }
+        Some(r)
+    }
+
+    /// The weighted residual of row `k` of channel `c`: 0 where the angle
+    /// is not measured or the row is held out.
+    fn weighted_row(&self, measured: f64, simulated: f64, k: usize, c: usize) -> f64 {
+        if measured.is_nan() || self.held_out.contains(&k) {
+            0.0
+        } else {
+            (measured - simulated) * self.weights[c]
+        }
+    }
+
+    /// The weighted data residuals (rows held out and angles not
+    /// measured: 0), then one prior residual per parameter with a prior,
+    /// at z.
     fn weighted_of(&self, z: &DVector<f64>, tr: Option<&Trajectory>) -> DVector<f64> {
         let n = self.record.len();
         let priors = self.priors.iter().flatten().count();
         match tr {
-            Some(tr) => {
-                let held = &self.held_out;
-                DVector::from_iterator(
-                    2 * n + priors,
-                    (0..2)
-                        .flat_map(|c| {
-                            let (m, s, w) =
-                                (self.record.channel(c), tr.channel(c), self.weights[c]);
-                            (0..n).map(move |k| {
-                                if held.contains(&k) {
-                                    0.0
-                                } else {
-                                    (m[k] - s[k]) * w
-                                }
-                            })
-                        })
-                        .chain(self.prior_residuals(z)),
-                )
-            }
+            Some(tr) => DVector::from_iterator(
+                2 * n + priors,
+                (0..2)
+                    .flat_map(|c| {
+                        let (m, s) = (self.record.channel(c), tr.channel(c));
+                        (0..n).map(move |k| self.weighted_row(m[k], s[k], k, c))
+                    })
+                    .chain(self.prior_residuals(z)),
+            ),
             None => DVector::from_element(2 * n + priors, FAILED_RESIDUAL),
         }
     }
@@ -375,11 +423,22 @@ impl Problem<'_> {
                 // optimizer then does not move that quantity this
                 // iteration) rather than filled with the failure's
                 // stand-in.
+                // A segment's initial angle moves only that segment
+                // (where there are several): only it is simulated.
+                let segment = (self.record.segments.len() > 1)
+                    .then(|| j.checked_sub(self.names.len()).map(|a| a / 2))
+                    .flatten();
                 let difference = |h: f64| {
                     let mut zj = z.clone();
                     zj[j] += h;
-                    let tr = self.trajectory(&zj).ok()?;
-                    Some((self.weighted_of(&zj, Some(&tr)) - r0) / h)
+                    let r = match segment {
+                        Some(i) => self.segment_difference(&zj, r0, i)?,
+                        None => {
+                            let tr = self.trajectory(&zj).ok()?;
+                            self.weighted_of(&zj, Some(&tr))
+                        }
+                    };
+                    Some((r - r0) / h)
                 };
                 difference(FD_STEP)
                     .or_else(|| difference(-FD_STEP))
@@ -459,15 +518,17 @@ fn broyden_update(j: &mut DMatrix<f64>, dz: &DVector<f64>, dr: &DVector<f64>) {
 }
 
 /// The maps of a fit's quantities: its parameters', then the initial
-/// angles' (0.01 rad per unit).
+/// angles' of every segment (0.01 rad per unit).
 fn maps_for(spec: &FitSpec) -> Result<Vec<Map>, DiagnoseError> {
     let mut maps: Vec<Map> = spec
         .names
         .iter()
         .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
         .collect::<Result<_, _>>()?;
-    for x0 in [spec.initial.0, spec.initial.1] {
-        maps.push(Map::Linear { x0, scale: 0.01 });
+    for &(pitch, yaw) in &spec.initial {
+        for x0 in [pitch, yaw] {
+            maps.push(Map::Linear { x0, scale: 0.01 });
+        }
     }
     Ok(maps)
 }
@@ -529,7 +590,7 @@ fn fit_limited(
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
     let (start, start_steps) =
-        simulate_within(&spec.config, record, spec.initial, rtol, step_bound(record))?;
+        simulate_within(&spec.config, record, &spec.initial, rtol, step_bound(record))?;
     let mut problem = Problem {
         record,
         base: spec.config,
@@ -588,11 +649,19 @@ fn fit_limited(
     let (config, initial) = problem.at(&z)?;
     let (trajectory, missed) = match problem.recall(&z) {
         Some((_, Some(tr))) => (tr, 0),
-        _ => (simulate(&config, record, initial, rtol)?, 1),
+        _ => (simulate(&config, record, &initial, rtol)?, 1),
     };
     let n = record.len();
     let data_rows = 2 * n;
-    let fitted_rows = 2 * (n - problem.held_out.len().min(n));
+    let observed = [0, 1].map(|c| record.observed(c));
+    let fitted_rows: usize = (0..2)
+        .map(|c| {
+            let m = record.channel(c);
+            (0..n)
+                .filter(|&k| !m[k].is_nan() && !problem.held_out.contains(&k))
+                .count()
+        })
+        .sum();
     let dof = fitted_rows.saturating_sub(p).max(1) as f64;
     let s2 = r0.rows(0, data_rows).norm_squared() / dof;
     let prior_penalty = r0.rows(data_rows, r0.len() - data_rows).norm_squared();
@@ -611,16 +680,20 @@ fn fit_limited(
         let jac = fresh.unwrap_or_else(|| problem.jacobian_at(&z, &r0));
         covariance(&information(&jac, data_rows, s2))
     };
-    let sse = [0, 1].map(|c| {
-        let (m, s) = (record.channel(c), trajectory.channel(c));
-        (0..n).map(|k| (m[k] - s[k]).powi(2)).sum::<f64>()
-    });
+    let sse = [0, 1].map(|c| record.sse(c, trajectory.channel(c), 0..n));
+    let segments = record.segments.len();
     let mut estimates = Vec::with_capacity(p);
     for (k, map) in problem.maps.iter().enumerate() {
         let name = match k.checked_sub(spec.names.len()) {
             None => spec.names[k].to_string(),
-            Some(0) => "initial_pitch".to_string(),
-            Some(_) => "initial_yaw".to_string(),
+            Some(a) => {
+                let angle = ["initial_pitch", "initial_yaw"][a % 2];
+                if segments == 1 {
+                    angle.to_string()
+                } else {
+                    format!("{angle}_{}", a / 2 + 1)
+                }
+            }
         };
         let start = match *map {
             Map::Positive { x0 } | Map::Linear { x0, .. } => x0,
@@ -645,10 +718,10 @@ fn fit_limited(
         initial,
         estimates,
         sse,
-        n,
+        n: observed,
         k: free,
         prior_penalty,
-        bic: stats::bic(sse, [n, n], free) + prior_penalty,
+        bic: stats::bic(sse, observed, free) + prior_penalty,
         trajectory,
         simulations,
         converged: report.termination.was_successful(),
@@ -687,7 +760,7 @@ pub fn jacobian(
     let maps = maps_for(spec)?;
     let p = maps.len();
     let (start, start_steps) =
-        simulate_within(&spec.config, record, spec.initial, rtol, step_bound(record))?;
+        simulate_within(&spec.config, record, &spec.initial, rtol, step_bound(record))?;
     let problem = Problem {
         record,
         base: spec.config,

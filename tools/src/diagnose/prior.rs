@@ -25,7 +25,7 @@ use trms::config::{Config, Uncertainty};
 use trms::plant::Effect;
 
 use super::fit::{covariance, jacobian, Fit, FitSpec, Prior};
-use super::record::Record;
+use super::record::{Initial, Record};
 use super::DiagnoseError;
 
 /// A prior at least this wide (relative standard uncertainty, ln units
@@ -83,11 +83,11 @@ impl Priors {
 
     /// A fit specification of `names` from `config` and `initial`, with
     /// these priors and every row fitted.
-    pub fn spec(&self, config: Config, names: &[&'static str], initial: (f64, f64)) -> FitSpec {
+    pub fn spec(&self, config: Config, names: &[&'static str], initial: &[(f64, f64)]) -> FitSpec {
         FitSpec {
             config,
             names: names.to_vec(),
-            initial,
+            initial: initial.to_vec(),
             priors: self.for_names(names),
             held_out: None,
         }
@@ -126,9 +126,10 @@ pub struct Informedness {
     pub informed: bool,
 }
 
-/// Ranks the sensitivity columns `columns` (of `jac`, in ln units, the
-/// last two the initial angles) scaled by `sigmas` (ln units), after the
-/// initial angles; see the module documentation.
+/// Ranks the sensitivity columns of `jac` (in ln units; the first
+/// `sigmas.len()` the parameters', the rest the initial angles') scaled by
+/// `sigmas` (ln units), after the initial angles; see the module
+/// documentation.
 pub fn rank(jac: &DMatrix<f64>, sigmas: &[f64]) -> Vec<(usize, f64)> {
     let p = sigmas.len();
     let mut basis: Vec<DVector<f64>> = Vec::new();
@@ -142,7 +143,7 @@ pub fn rank(jac: &DMatrix<f64>, sigmas: &[f64]) -> Vec<(usize, f64)> {
             }
         }
     };
-    for j in [p, p + 1] {
+    for j in p..jac.ncols() {
         let mut v = jac.column(j).into_owned();
         project(&mut v, &basis);
         let norm = v.norm();
@@ -188,7 +189,7 @@ pub fn rank(jac: &DMatrix<f64>, sigmas: &[f64]) -> Vec<(usize, f64)> {
 pub fn informedness(
     record: &Record,
     priors: &Priors,
-    initial: (f64, f64),
+    initial: &Initial,
     weights: [f64; 2],
     rtol: f64,
 ) -> Result<Vec<Informedness>, DiagnoseError> {
@@ -259,9 +260,10 @@ pub fn posterior(
             }
         }
     }
-    let spec = priors.spec(last.config, &names, last.initial);
+    let spec = priors.spec(last.config, &names, &last.initial);
     let (jac, r0) = jacobian(record, &spec, weights, rtol)?;
-    let dof = (r0.len().saturating_sub(names.len() + 2)).max(1) as f64;
+    let measured = record.observed(0) + record.observed(1);
+    let dof = (measured.saturating_sub(names.len() + 2 * last.initial.len())).max(1) as f64;
     let s2 = (r0.norm_squared() / dof).max(f64::MIN_POSITIVE);
     let mut info = jac.transpose() * &jac / s2;
     for (k, prior) in spec.priors.iter().enumerate() {

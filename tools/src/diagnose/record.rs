@@ -1,10 +1,19 @@
 //! The measured record: `time,Um,Ut,pitch,yaw` rows (s, V, V, rad, rad),
-//! and the simulation of a model against it (inputs held from each row's
-//! time to the next row's, as the rig's data logger applied them).
+//! one record or several of one rig joined into segments, and the
+//! simulation of a model against it (inputs held from each row's time to
+//! the next row's, as the rig's data logger applied them; each segment
+//! from its own initial state, the segments in parallel).
+//!
+//! A missing angle (NaN: an empty cell or `nan` in the file) is simulated
+//! through but neither fitted nor scored: [`Record::residual`] leaves it
+//! NaN, and every sum over residuals skips it.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-use crate::experiment::read_columns;
+use rayon::prelude::*;
+
+use crate::experiment::read_columns_with_missing;
 use trms::config::Config;
 use trms::plant::Outputs;
 use trms::simulation::Simulation;
@@ -12,29 +21,49 @@ use trms::simulation::Simulation;
 use super::stats;
 use super::DiagnoseError;
 
-/// A measured record, one entry per row, time strictly increasing.
+/// One record of a joined [`Record`]: its first row, where it came from,
+/// and the time added to its rows to keep the joined time increasing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// Its first row in the joined record.
+    pub start: usize,
+    /// Where the record came from (its file; empty if made in memory).
+    pub source: String,
+    /// Added to the record's own times, s (0 for the first segment).
+    pub time_shift: f64,
+}
+
+/// The initial angles (pitch, yaw) of every segment of a record, rad: the
+/// beam at rest there when the segment starts.
+pub type Initial = Vec<(f64, f64)>;
+
+/// A measured record, one entry per row, time strictly increasing: one
+/// record of a rig, or several joined ([`Record::join`]), each a
+/// [`Segment`] simulated from its own initial state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Record {
-    /// Sample times, s.
+    /// Sample times, s (a later segment's shifted past the earlier ones).
     pub time: Vec<f64>,
     /// Main motor command Um, V, held from this row to the next.
     pub um: Vec<f64>,
     /// Tail motor command Ut, V, held from this row to the next.
     pub ut: Vec<f64>,
-    /// Measured pitch, rad.
+    /// Measured pitch, rad (NaN: not measured at that row).
     pub pitch: Vec<f64>,
-    /// Measured yaw, rad.
+    /// Measured yaw, rad (NaN: not measured at that row).
     pub yaw: Vec<f64>,
     /// The encoder step of pitch and yaw, rad: given, or detected from
     /// the record ([`stats::quantization_step`]); 0 where the channel
     /// shows no quantization.
     pub resolution: [f64; 2],
     /// Whether the offset of pitch and yaw is estimated: then every
-    /// simulation of the record is shifted by the mean residual of the
-    /// channel (the least-squares offset for that trajectory, so a fit
-    /// optimizes the offset with the parameters at no cost; see
+    /// simulation of a segment is shifted by the mean residual of the
+    /// channel there (the least-squares offset for that trajectory, so a
+    /// fit optimizes the offset with the parameters at no cost; see
     /// [`Trajectory::shift`]).
     pub free_offset: [bool; 2],
+    /// The records joined here, in row order (one for a single record).
+    pub segments: Vec<Segment>,
 }
 
 /// The smallest record the diagnosis accepts: correlation tests over
@@ -42,16 +71,23 @@ pub struct Record {
 /// than this cannot even be fitted.
 pub const MIN_ROWS: usize = 50;
 
+/// The record columns, in the order of a row.
+pub const COLUMNS: [&str; 5] = ["time", "Um", "Ut", "pitch", "yaw"];
+
 impl Record {
     /// Reads a record from CSV (header row naming `time,Um,Ut,pitch,yaw`,
-    /// other columns ignored). Every error names the file, the line and
-    /// the problem (see [`read_columns`]).
+    /// other columns ignored; an empty or `nan` angle cell is a missing
+    /// angle). Every error names the file, the line and the problem (see
+    /// [`read_columns_with_missing`]).
     pub fn load(path: &Path) -> Result<Record, DiagnoseError> {
-        let rows = read_columns(path, &["time", "Um", "Ut", "pitch", "yaw"])?;
-        Record::from_rows(rows.iter().map(|r| [r[0], r[1], r[2], r[3], r[4]]))
+        let rows = read_columns_with_missing(path, &COLUMNS, &COLUMNS[3..])?;
+        let mut r = Record::from_rows(rows.iter().map(|r| [r[0], r[1], r[2], r[3], r[4]]))?;
+        r.segments[0].source = path.display().to_string();
+        Ok(r)
     }
 
-    /// A record from rows `[time, Um, Ut, pitch, yaw]`, checked like a file.
+    /// A record from rows `[time, Um, Ut, pitch, yaw]`, checked like a
+    /// file: time and commands finite, an angle finite or NaN (missing).
     pub fn from_rows(rows: impl IntoIterator<Item = [f64; 5]>) -> Result<Record, DiagnoseError> {
         let mut r = Record {
             time: Vec::new(),
@@ -61,12 +97,26 @@ impl Record {
             yaw: Vec::new(),
             resolution: [0.0; 2],
             free_offset: [false; 2],
+            segments: vec![Segment {
+                start: 0,
+                source: String::new(),
+                time_shift: 0.0,
+            }],
         };
         for (k, row) in rows.into_iter().enumerate() {
-            if row.iter().any(|v| !v.is_finite()) {
-                return Err(DiagnoseError::Record(format!(
-                    "row {k}: a value is not finite"
-                )));
+            for (j, v) in row.iter().enumerate() {
+                let missing_angle = j >= 3 && v.is_nan();
+                if !v.is_finite() && !missing_angle {
+                    return Err(DiagnoseError::Record(format!(
+                        "row {k}: {} = {v} is not finite{}",
+                        COLUMNS[j],
+                        if j < 3 {
+                            " (time and commands must be given at every row)"
+                        } else {
+                            ""
+                        }
+                    )));
+                }
             }
             if r.time.last().is_some_and(|&t| row[0] <= t) {
                 return Err(DiagnoseError::Record(format!(
@@ -86,15 +136,163 @@ impl Record {
                 r.len()
             )));
         }
+        if r.observed(0) + r.observed(1) == 0 {
+            return Err(DiagnoseError::Record(
+                "no angle is measured at any row: nothing to fit".into(),
+            ));
+        }
         r.resolution = [0, 1].map(|c| stats::quantization_step(r.channel(c)));
         Ok(r)
     }
 
+    /// The record with `source` as the name of its (only) segment.
+    pub fn named(mut self, source: &str) -> Record {
+        if let [segment] = self.segments.as_mut_slice() {
+            segment.source = source.to_string();
+        }
+        self
+    }
+
+    /// Several records of one rig as one, each a [`Segment`]: the rows in
+    /// order, each later record's times shifted to start one of its mean
+    /// intervals after the previous record's end (the dynamics do not
+    /// depend on the time itself, and every segment restarts its
+    /// simulation). The encoder step of a channel is the smallest any
+    /// record shows (a record that barely moves may not show it); the
+    /// offsets are free where any record's is.
+    pub fn join(records: Vec<Record>) -> Result<Record, DiagnoseError> {
+        let mut records = records.into_iter();
+        let mut joined = records
+            .next()
+            .ok_or_else(|| DiagnoseError::Record("no record to fit".into()))?;
+        for r in records {
+            let n = r.len();
+            let dt = r.duration() / (n - 1) as f64;
+            let last = joined.time[joined.len() - 1];
+            let shift = last + dt - r.time[0];
+            let start = joined.len();
+            for s in &r.segments {
+                joined.segments.push(Segment {
+                    start: start + s.start,
+                    source: s.source.clone(),
+                    time_shift: s.time_shift + shift,
+                });
+            }
+            joined.time.extend(r.time.iter().map(|t| t + shift));
+            joined.um.extend(&r.um);
+            joined.ut.extend(&r.ut);
+            joined.pitch.extend(&r.pitch);
+            joined.yaw.extend(&r.yaw);
+            for c in 0..2 {
+                let (a, b) = (joined.resolution[c], r.resolution[c]);
+                joined.resolution[c] = match (a > 0.0, b > 0.0) {
+                    (true, true) => a.min(b),
+                    (false, _) => b,
+                    (true, false) => a,
+                };
+                joined.free_offset[c] |= r.free_offset[c];
+            }
+        }
+        Ok(joined)
+    }
+
+    /// The rows of segment `i`.
+    pub fn segment_rows(&self, i: usize) -> std::ops::Range<usize> {
+        let end = self
+            .segments
+            .get(i + 1)
+            .map_or(self.len(), |s| s.start);
+        self.segments[i].start..end
+    }
+
+    /// Segment `i` as a record of its own (its own times, its source).
+    pub fn segment(&self, i: usize) -> Record {
+        let rows = self.segment_rows(i);
+        let shift = self.segments[i].time_shift;
+        Record {
+            time: self.time[rows.clone()].iter().map(|t| t - shift).collect(),
+            um: self.um[rows.clone()].to_vec(),
+            ut: self.ut[rows.clone()].to_vec(),
+            pitch: self.pitch[rows.clone()].to_vec(),
+            yaw: self.yaw[rows].to_vec(),
+            resolution: self.resolution,
+            free_offset: self.free_offset,
+            segments: vec![Segment {
+                start: 0,
+                source: self.segments[i].source.clone(),
+                time_shift: 0.0,
+            }],
+        }
+    }
+
+    /// The first measured angles of every segment, the beam at rest there
+    /// (the start of every fit's initial angles): a channel not measured
+    /// at the segment's first row takes its first measured value, one
+    /// never measured `rest_pitch` (pitch) or 0 (yaw).
+    pub fn first_angles(&self, rest_pitch: f64) -> Initial {
+        (0..self.segments.len())
+            .map(|i| {
+                let rows = self.segment_rows(i);
+                let first = |c: usize, default: f64| {
+                    self.channel(c)[rows.clone()]
+                        .iter()
+                        .copied()
+                        .find(|v| !v.is_nan())
+                        .unwrap_or(default)
+                };
+                (first(0, rest_pitch), first(1, 0.0))
+            })
+            .collect()
+    }
+
     /// The noise floor of channel `c` (0 pitch, 1 yaw), rad: the
-    /// model-free estimate, at least the rounding error of its encoder
+    /// model-free estimate pooled over the segments (mean square weighted
+    /// by their rows; second differences never across a segment's start
+    /// or a missing angle), at least the rounding error of its encoder
     /// step ([`stats::quantized_noise_floor`]).
     pub fn noise_floor(&self, c: usize) -> f64 {
-        stats::quantized_noise_floor(self.channel(c), self.resolution[c])
+        let (mut ms, mut rows) = (0.0, 0usize);
+        for i in 0..self.segments.len() {
+            let y = &self.channel(c)[self.segment_rows(i)];
+            let n = y.iter().filter(|v| !v.is_nan()).count();
+            ms += stats::noise_floor(y).powi(2) * n as f64;
+            rows += n;
+        }
+        let pooled = (ms / rows.max(1) as f64).sqrt();
+        pooled.max(self.resolution[c] / 12f64.sqrt())
+    }
+
+    /// Rows at which channel `c` is measured.
+    pub fn observed(&self, c: usize) -> usize {
+        self.channel(c).iter().filter(|v| !v.is_nan()).count()
+    }
+
+    /// Measured minus simulated angle of channel `c` at every row (NaN
+    /// where the angle is not measured).
+    pub fn residual(&self, c: usize, simulated: &[f64]) -> Vec<f64> {
+        self.channel(c)
+            .iter()
+            .zip(simulated)
+            .map(|(m, s)| m - s)
+            .collect()
+    }
+
+    /// The sum of squared residuals of channel `c` over `rows` (missing
+    /// angles skipped), rad^2.
+    pub fn sse(&self, c: usize, simulated: &[f64], rows: std::ops::Range<usize>) -> f64 {
+        let m = self.channel(c);
+        rows.filter(|&k| !m[k].is_nan())
+            .map(|k| (m[k] - simulated[k]).powi(2))
+            .sum()
+    }
+
+    /// Root mean square of channel `c`'s residual over the measured rows
+    /// of segment `i` (0 where none is measured), rad.
+    pub fn segment_rmse(&self, c: usize, simulated: &[f64], i: usize) -> f64 {
+        let rows = self.segment_rows(i);
+        let m = self.channel(c);
+        let n = rows.clone().filter(|&k| !m[k].is_nan()).count();
+        (self.sse(c, simulated, rows) / n.max(1) as f64).sqrt()
     }
 
     /// Number of rows.
@@ -107,7 +305,7 @@ impl Record {
         self.time.is_empty()
     }
 
-    /// Duration, s.
+    /// Duration, s (of the joined rows).
     pub fn duration(&self) -> f64 {
         self.time[self.len() - 1] - self.time[0]
     }
@@ -129,10 +327,11 @@ pub struct Trajectory {
     pub pitch: Vec<f64>,
     /// Yaw, rad, one per row.
     pub yaw: Vec<f64>,
-    /// The constant added to pitch and yaw where the record's offset is
-    /// estimated ([`Record::free_offset`]; 0 elsewhere), rad: the record's
-    /// offset is the one its conversion applied minus this.
-    pub shift: [f64; 2],
+    /// Per segment, the constant added to pitch and yaw where the
+    /// record's offset is estimated ([`Record::free_offset`]; 0
+    /// elsewhere), rad: the segment's offset is the one its conversion
+    /// applied minus this.
+    pub shift: Vec<[f64; 2]>,
 }
 
 impl Trajectory {
@@ -146,17 +345,18 @@ impl Trajectory {
     }
 }
 
-/// Simulates `config` with the record's inputs from the beam at rest at
-/// the angles `initial` (pitch, yaw) at the first row's time, and returns
-/// the angles at every row. The outputs are needed at every row; where the
-/// inputs are held from row to row the integrator steps past the rows and
-/// interpolates (see [`Simulation::step`]); after an input jump the
-/// exponential split takes the steps to the next rows. Refused with
-/// [`DiagnoseError::TooCostly`] beyond the record's [`step_bound`].
+/// Simulates `config` with the record's inputs, each segment from the
+/// beam at rest at its angles of `initial` (pitch, yaw) at the segment's
+/// first row, and returns the angles at every row. The outputs are needed
+/// at every row; where the inputs are held from row to row the integrator
+/// steps past the rows and interpolates (see [`Simulation::step`]); after
+/// an input jump the exponential split takes the steps to the next rows.
+/// Refused with [`DiagnoseError::TooCostly`] beyond the record's
+/// [`step_bound`].
 pub fn simulate(
     config: &Config,
     record: &Record,
-    initial: (f64, f64),
+    initial: &[(f64, f64)],
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
     simulate_within(config, record, initial, rtol, step_bound(record)).map(|(tr, _)| tr)
@@ -164,38 +364,95 @@ pub fn simulate(
 
 /// The simulation of [`simulate`], refused with
 /// [`DiagnoseError::TooCostly`] once its integrator has taken more than
-/// `max_steps` step attempts (accepted and rejected); returned with the
-/// attempts it took. The fits bound their trials so: a parameter set
-/// whose simulation costs many times the start's (a dry friction pushed
-/// into stick-slip chatter took 670 000 steps for a 40 s record, 300
-/// times a normal simulation) is refused as a failed trial instead of
-/// stalling the diagnosis.
+/// `max_steps` step attempts (accepted and rejected, summed over the
+/// segments); returned with the attempts it took. The segments run in
+/// parallel. The fits bound their trials so: a parameter set whose
+/// simulation costs many times the start's (a dry friction pushed into
+/// stick-slip chatter took 670 000 steps for a 40 s record, 300 times a
+/// normal simulation) is refused as a failed trial instead of stalling
+/// the diagnosis.
 pub fn simulate_within(
     config: &Config,
     record: &Record,
-    initial: (f64, f64),
+    initial: &[(f64, f64)],
     rtol: f64,
     max_steps: u64,
 ) -> Result<(Trajectory, u64), DiagnoseError> {
-    SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    SIMULATIONS.fetch_add(1, Ordering::Relaxed);
+    let spent = AtomicU64::new(0);
+    let segments = record.segments.len();
+    let run_one = |i: usize| simulate_segment(config, record, i, initial[i], rtol, max_steps, &spent);
+    let parts: Vec<SegmentTrajectory> = if segments == 1 {
+        vec![run_one(0)?]
+    } else {
+        (0..segments)
+            .into_par_iter()
+            .map(run_one)
+            .collect::<Result<_, _>>()?
+    };
     let n = record.len();
     let mut out = Trajectory {
         pitch: Vec::with_capacity(n),
         yaw: Vec::with_capacity(n),
+        shift: Vec::with_capacity(segments),
+    };
+    for p in parts {
+        out.pitch.extend(p.pitch);
+        out.yaw.extend(p.yaw);
+        out.shift.push(p.shift);
+    }
+    Ok((out, spent.load(Ordering::Relaxed)))
+}
+
+/// The simulated angles of one segment (its rows only) and its offset
+/// shift ([`Trajectory::shift`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentTrajectory {
+    /// Pitch, rad, one per row of the segment.
+    pub pitch: Vec<f64>,
+    /// Yaw, rad, one per row of the segment.
+    pub yaw: Vec<f64>,
+    /// The shift of an estimated offset, pitch and yaw, rad.
+    pub shift: [f64; 2],
+}
+
+/// Simulates segment `i` of `record` from `initial`, its step attempts
+/// added to `spent` (shared by the segments of one simulation), refused
+/// once `spent` exceeds `max_steps`. Counted as no simulation of its own
+/// (see [`simulation_count`]): a fit's Jacobian column of a segment's
+/// initial angle runs only that segment.
+pub fn simulate_segment(
+    config: &Config,
+    record: &Record,
+    i: usize,
+    initial: (f64, f64),
+    rtol: f64,
+    max_steps: u64,
+    spent: &AtomicU64,
+) -> Result<SegmentTrajectory, DiagnoseError> {
+    let rows = record.segment_rows(i);
+    let mut out = SegmentTrajectory {
+        pitch: Vec::with_capacity(rows.len()),
+        yaw: Vec::with_capacity(rows.len()),
         shift: [0.0; 2],
     };
-    let steps = run(config, record, initial, rtol, max_steps, |o| {
+    run(config, record, rows.clone(), initial, rtol, max_steps, spent, |o| {
         out.pitch.push(o.pitch);
         out.yaw.push(o.yaw);
     })?;
     for c in (0..2).filter(|&c| record.free_offset[c]) {
-        let m = record.channel(c);
+        let m = &record.channel(c)[rows.clone()];
         let s = if c == 0 { &mut out.pitch } else { &mut out.yaw };
-        let d = m.iter().zip(s.iter()).map(|(a, b)| a - b).sum::<f64>() / n as f64;
+        let (sum, count) = m
+            .iter()
+            .zip(s.iter())
+            .filter(|(a, _)| !a.is_nan())
+            .fold((0.0, 0usize), |(sum, n), (a, b)| (sum + a - b, n + 1));
+        let d = if count > 0 { sum / count as f64 } else { 0.0 };
         s.iter_mut().for_each(|v| *v += d);
         out.shift[c] = d;
     }
-    Ok((out, steps))
+    Ok(out)
 }
 
 /// The plant's outputs (angles, rates, rotor speeds, currents, thrusts)
@@ -204,41 +461,53 @@ pub fn simulate_within(
 pub fn simulate_outputs(
     config: &Config,
     record: &Record,
-    initial: (f64, f64),
+    initial: &[(f64, f64)],
     rtol: f64,
 ) -> Result<Vec<Outputs>, DiagnoseError> {
     let mut out = Vec::with_capacity(record.len());
-    run(config, record, initial, rtol, step_bound(record), |o| {
-        out.push(o)
-    })?;
+    let spent = AtomicU64::new(0);
+    for (i, &x0) in initial.iter().enumerate().take(record.segments.len()) {
+        let rows = record.segment_rows(i);
+        run(config, record, rows, x0, rtol, step_bound(record), &spent, |o| {
+            out.push(o)
+        })?;
+    }
     Ok(out)
 }
 
-/// The simulation of [`simulate`], handing the outputs at every row to
-/// `take`, refused beyond `max_steps` step attempts; returns the attempts.
+/// The simulation of `rows` of `record` from rest at `initial`, handing
+/// the outputs at every row to `take`; its step attempts are added to
+/// `spent`, and it is refused once `spent` exceeds `max_steps`.
+#[allow(clippy::too_many_arguments)]
 fn run(
     config: &Config,
     record: &Record,
+    rows: std::ops::Range<usize>,
     initial: (f64, f64),
     rtol: f64,
     max_steps: u64,
+    spent: &AtomicU64,
     mut take: impl FnMut(Outputs),
-) -> Result<u64, DiagnoseError> {
+) -> Result<(), DiagnoseError> {
     let plant = config.plant()?;
     let x0 = plant.state_at_rest(initial.0, initial.1);
-    let mut sim = Simulation::new(plant, x0, record.time[0], rtol)?;
+    let mut sim = Simulation::new(plant, x0, record.time[rows.start], rtol)?;
     let attempts = |sim: &Simulation| {
         let s = sim.statistics();
         s.steps + s.rejected
     };
-    for k in 0..record.len() {
-        if k > 0 {
+    let mut counted = 0;
+    for k in rows.clone() {
+        if k > rows.start {
             sim.advance_to(record.time[k])
                 .map_err(|source| DiagnoseError::Simulation {
                     time: record.time[k - 1],
                     source,
                 })?;
-            if attempts(&sim) > max_steps {
+            let now = attempts(&sim);
+            let total = spent.fetch_add(now - counted, Ordering::Relaxed) + now - counted;
+            counted = now;
+            if total > max_steps {
                 return Err(DiagnoseError::TooCostly {
                     time: record.time[k],
                     steps: max_steps,
@@ -248,7 +517,7 @@ fn run(
         sim.set_inputs(record.um[k], record.ut[k])?;
         take(sim.outputs());
     }
-    Ok(attempts(&sim))
+    Ok(())
 }
 
 /// Integrator step attempts (accepted and rejected) that any one
@@ -295,14 +564,14 @@ mod tests {
         let rows = super::super::synthetic::inputs(10.0, 3);
         let record = Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, -0.6, 0.0])).unwrap();
         let config = Config::default();
-        let free = simulate(&config, &record, (-0.6, 0.0), 1e-6).unwrap();
+        let free = simulate(&config, &record, &[(-0.6, 0.0)], 1e-6).unwrap();
         let (bounded, steps) =
-            simulate_within(&config, &record, (-0.6, 0.0), 1e-6, u64::MAX).unwrap();
+            simulate_within(&config, &record, &[(-0.6, 0.0)], 1e-6, u64::MAX).unwrap();
         assert_eq!(bounded, free);
         assert!(steps > 0);
         // Its own count is within the bound; half of it is not.
-        assert!(simulate_within(&config, &record, (-0.6, 0.0), 1e-6, steps).is_ok());
-        let e = simulate_within(&config, &record, (-0.6, 0.0), 1e-6, steps / 2).unwrap_err();
+        assert!(simulate_within(&config, &record, &[(-0.6, 0.0)], 1e-6, steps).is_ok());
+        let e = simulate_within(&config, &record, &[(-0.6, 0.0)], 1e-6, steps / 2).unwrap_err();
         assert!(matches!(e, DiagnoseError::TooCostly { .. }), "{e}");
     }
 
@@ -314,7 +583,7 @@ mod tests {
                 Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, -0.6, 0.0])).unwrap();
             let mut config = Config::default();
             let (_, steps) =
-                simulate_within(&config, &record, (-0.6, 0.0), rtol, u64::MAX).unwrap();
+                simulate_within(&config, &record, &[(-0.6, 0.0)], rtol, u64::MAX).unwrap();
             eprintln!(
                 "{rate} Hz rtol {rtol}: {steps} attempts for {} rows",
                 record.len()
@@ -328,7 +597,7 @@ mod tests {
                 .effects
                 .set(trms::plant::Effect::YawCoulombFriction, true);
             let (_, steps) =
-                simulate_within(&config, &record, (-0.6, 0.0), rtol, u64::MAX).unwrap();
+                simulate_within(&config, &record, &[(-0.6, 0.0)], rtol, u64::MAX).unwrap();
             eprintln!("  with dry friction: {steps}");
             assert!(steps < step_bound(&record), "{steps} at {rate} Hz");
         }
@@ -349,7 +618,7 @@ mod tests {
         }))
         .unwrap();
         let (_, steps) =
-            simulate_within(&Config::default(), &record, (-0.6, 0.0), 1e-6, u64::MAX).unwrap();
+            simulate_within(&Config::default(), &record, &[(-0.6, 0.0)], 1e-6, u64::MAX).unwrap();
         eprintln!("chirp: {steps} attempts for {} rows", record.len());
         assert!(steps * 2 < step_bound(&record), "{steps}");
     }

@@ -170,6 +170,13 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
             "rmse_after": pair(h.rmse_after),
             "noise_floor": pair(h.noise_floor),
         })).collect::<Vec<_>>(),
+        "records": d.records.iter().map(|r| json!({
+            "record": r.source,
+            "rows": r.rows.len(),
+            "rmse_before": pair(r.rmse_before),
+            "rmse_after": pair(r.rmse_after),
+            "noise_floor": pair(r.noise_floor),
+        })).collect::<Vec<_>>(),
         "verdict": verdict(d),
         "rmse_before": pair(before),
         "rmse_after": pair(after),
@@ -199,18 +206,21 @@ fn fmt_estimate(e: &Estimate) -> String {
 /// The record's conventions as given and as estimated: per gain and
 /// offset, "given" with its value, or "estimate" with the value and its
 /// standard uncertainty.
-fn conventions_json(c: &RecordConventions, e: &Estimated) -> Value {
+fn conventions_json(c: &RecordConventions, e: &Estimated, sources: &[String]) -> Value {
     let gain = |k: usize| match (c.command_gain[k], e.command_gain[k]) {
         (Gain::Given(x), _) => json!({"given": x}),
         (Gain::Estimate, Some((x, s))) => json!({"estimate": x, "std": s}),
         (Gain::Estimate, None) => json!({"estimate": null}),
     };
-    let offset = |k: usize| match (c.offset[k], e.offset[k]) {
+    // Offsets are one per record: the first record's here, every
+    // record's under "offsets".
+    let offset_of = |k: usize, o: Option<(f64, f64)>| match (c.offset[k], o) {
         (Offset::Given(x), _) => json!({"given": x}),
         (Offset::Start, _) => json!({"given": "start"}),
         (Offset::Estimate, Some((x, s))) => json!({"estimate": x, "std": s}),
         (Offset::Estimate, None) => json!({"estimate": null}),
     };
+    let offset = |k: usize| offset_of(k, e.offset.first().and_then(|o| o[k]));
     json!({
         "Um_gain": gain(0),
         "Ut_gain": gain(1),
@@ -221,12 +231,17 @@ fn conventions_json(c: &RecordConventions, e: &Estimated) -> Value {
         "delay": c.delay,
         "pitch_resolution": c.resolution[0],
         "yaw_resolution": c.resolution[1],
+        "offsets": e.offset.iter().enumerate().map(|(i, o)| json!({
+            "record": sources.get(i),
+            "pitch_offset": offset_of(0, o[0]),
+            "yaw_offset": offset_of(1, o[1]),
+        })).collect::<Vec<_>>(),
     })
 }
 
 /// The record's conventions for people: what was given, what estimated.
-fn conventions_markdown(c: &RecordConventions, e: &Estimated) -> String {
-    let v = conventions_json(c, e);
+fn conventions_markdown(c: &RecordConventions, e: &Estimated, sources: &[String]) -> String {
+    let v = conventions_json(c, e, sources);
     let mut s = String::from("\n## Record conventions ([record] table)\n\n");
     for key in RECORD_KEYS {
         let entry = &v[key];
@@ -242,6 +257,20 @@ fn conventions_markdown(c: &RecordConventions, e: &Estimated) -> String {
             _ => format!("{entry}"),
         };
         s.push_str(&format!("- `{key}`: {text}\n"));
+    }
+    if e.offset.len() > 1 && c.offset.contains(&Offset::Estimate) {
+        s.push_str("\nEstimated offsets per record (rad):\n\n");
+        for (i, o) in e.offset.iter().enumerate() {
+            let show = |x: Option<(f64, f64)>| {
+                x.map_or("given".to_string(), |(v, sd)| format!("{v:.5} +- {sd:.1e}"))
+            };
+            s.push_str(&format!(
+                "- `{}`: pitch {}, yaw {}\n",
+                sources.get(i).map_or("", String::as_str),
+                show(o[0]),
+                show(o[1])
+            ));
+        }
     }
     s
 }
@@ -375,6 +404,28 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         d.before[0].rmse / d.after[0].rmse,
         d.before[1].rmse / d.after[1].rmse
     ));
+    if d.records.len() > 1 {
+        s.push_str(
+            "## Fitted records (one parameter set for all)\n\nEach simulated from its own \
+             initial angles, with its own offsets; RMSE in rad, and over the record's noise \
+             floor.\n\n| record | pitch before | pitch after | yaw before | yaw after | after \
+             / floor (pitch, yaw) |\n| --- | --- | --- | --- | --- | --- |\n",
+        );
+        for (k, r) in d.records.iter().enumerate() {
+            s.push_str(&format!(
+                "| `{}` ([plot](fit_{}.png)) | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.1}, {:.1} |\n",
+                r.source,
+                k + 1,
+                r.rmse_before[0],
+                r.rmse_after[0],
+                r.rmse_before[1],
+                r.rmse_after[1],
+                r.rmse_after[0] / r.noise_floor[0],
+                r.rmse_after[1] / r.noise_floor[1],
+            ));
+        }
+        s.push('\n');
+    }
     if !d.holdout.is_empty() {
         s.push_str(
             "## Held-out records (never fitted)\n\nSimulated from each record's first angles; \
@@ -710,7 +761,8 @@ pub fn write_report(
         Ok(())
     };
     let mut json = report_json(d, record, source);
-    json["record_conventions"] = conventions_json(rig.0, rig.1);
+    let sources: Vec<String> = d.records.iter().map(|r| r.source.clone()).collect();
+    json["record_conventions"] = conventions_json(rig.0, rig.1, &sources);
     text(
         "report.json",
         serde_json::to_string_pretty(&json)
@@ -718,7 +770,7 @@ pub fn write_report(
     )?;
     text(
         "report.md",
-        report_markdown(d, record, source) + &conventions_markdown(rig.0, rig.1),
+        report_markdown(d, record, source) + &conventions_markdown(rig.0, rig.1, &sources),
     )?;
     // The calibrated file carries the posterior uncertainties (relative),
     // a prior for the next record of the same rig.
@@ -764,6 +816,26 @@ pub fn write_report(
             .save_png(&path)
             .map_err(|e| out(&path, e.to_string()))?;
         written.push(path);
+    }
+    if d.records.len() > 1 {
+        for (k, r) in d.records.iter().enumerate() {
+            let path = dir.join(format!("fit_{}.png", k + 1));
+            let own = record.segment(k);
+            let part = |tr: &Trajectory| Trajectory {
+                pitch: tr.pitch[r.rows.clone()].to_vec(),
+                yaw: tr.yaw[r.rows.clone()].to_vec(),
+                shift: Vec::new(),
+            };
+            fit_figure(
+                &own,
+                &part(&d.given_trajectory),
+                &part(&d.last.trajectory),
+                &format!("fitted record {}: {}", k + 1, r.source),
+            )
+            .save_png(&path)
+            .map_err(|e| out(&path, e.to_string()))?;
+            written.push(path);
+        }
     }
     for (k, h) in d.holdout.iter().enumerate() {
         let path = dir.join(format!("holdout_{}.png", k + 1));

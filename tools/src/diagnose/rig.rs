@@ -188,9 +188,9 @@ impl RecordConventions {
             s.push_str(&format!("{key} = {:?}\n", self.angle_gain[k]));
         }
         for (k, key) in ["pitch_offset", "yaw_offset"].iter().enumerate() {
-            match (self.offset[k], estimated.offset[k]) {
+            match (self.offset[k], estimated.offset.first().and_then(|o| o[k])) {
                 // Offsets are per record: a calibrated file replays the
-                // record it was calibrated on with them.
+                // (first) record it was calibrated on with them.
                 (Offset::Estimate, Some((x, _))) | (Offset::Given(x), _) => {
                     s.push_str(&format!("{key} = {x:?}\n"))
                 }
@@ -253,14 +253,10 @@ impl RecordConventions {
         let [um, ut] = self.commands(&time, &column(1), &column(2), estimate_as);
         let mut angles = [column(3), column(4)];
         for (c, a) in angles.iter_mut().enumerate() {
-            let first = a.first().copied().unwrap_or(0.0);
-            let g = self.angle_gain[c];
-            let offset = match self.offset[c] {
-                Offset::Given(o) => o,
-                Offset::Start | Offset::Estimate => [rest_pitch, 0.0][c] - g * first,
-            };
+            let offset = self.applied_offset(rows, rest_pitch, c);
+            // (A missing angle, NaN, stays missing.)
             for v in a.iter_mut() {
-                *v = g * *v + offset;
+                *v = self.angle_gain[c] * *v + offset;
             }
         }
         let mut record = Record::from_rows(
@@ -276,9 +272,15 @@ impl RecordConventions {
     }
 
     /// The offset the conversion of [`Self::to_model`] applied to channel
-    /// `c` of `rows` (rad).
+    /// `c` of `rows` (rad): for "start" and "estimate", the one that puts
+    /// the first measured sample of the channel (the first row's, unless
+    /// that angle is missing) at the rest pitch or yaw 0.
     pub fn applied_offset(&self, rows: &[[f64; 5]], rest_pitch: f64, c: usize) -> f64 {
-        let first = rows.first().map_or(0.0, |r| r[3 + c]);
+        let first = rows
+            .iter()
+            .map(|r| r[3 + c])
+            .find(|v| !v.is_nan())
+            .unwrap_or(0.0);
         match self.offset[c] {
             Offset::Given(o) => o,
             Offset::Start | Offset::Estimate => [rest_pitch, 0.0][c] - self.angle_gain[c] * first,
@@ -288,12 +290,12 @@ impl RecordConventions {
 
 /// What the diagnosis estimated of the conventions: (value, standard
 /// uncertainty) per command gain and per angle offset, where estimated.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Estimated {
     /// Um, Ut gains, model V per record unit.
     pub command_gain: [Option<(f64, f64)>; 2],
-    /// Pitch, yaw offsets, rad.
-    pub offset: [Option<(f64, f64)>; 2],
+    /// Per record, pitch and yaw offsets, rad.
+    pub offset: Vec<[Option<(f64, f64)>; 2]>,
     /// The Um, Ut gains the calibrated configuration converts with (the
     /// estimate, or the conversion's where the interface's polynomial
     /// keeps the factor; see [`estimated`]).
@@ -358,9 +360,11 @@ pub fn parse_config(
 }
 
 /// Reads a record in the rig's units (header naming
-/// `time,Um,Ut,pitch,yaw`) as rows. Every error names the file and line.
+/// `time,Um,Ut,pitch,yaw`) as rows; an empty or `nan` angle cell is a
+/// missing angle (NaN). Every error names the file and line.
 pub fn read_rows(path: &Path) -> Result<Vec<[f64; 5]>, DiagnoseError> {
-    let rows = crate::experiment::read_columns(path, &["time", "Um", "Ut", "pitch", "yaw"])?;
+    use super::record::COLUMNS;
+    let rows = crate::experiment::read_columns_with_missing(path, &COLUMNS, &COLUMNS[3..])?;
     Ok(rows
         .iter()
         .map(|r| [r[0], r[1], r[2], r[3], r[4]])
@@ -376,42 +380,44 @@ const INPUT_RANGE: f64 = 2.5;
 /// prior of deviation |a1|), so that the record, not the prior, sets it.
 const GAIN_PRIOR: f64 = 1.0;
 
-/// A record ready for the diagnosis: converted to the model's units, the
-/// priors widened for the gains to be estimated, and the magnitude and
-/// sign each estimated gain was converted with.
+/// The records ready for the diagnosis: converted to the model's units
+/// and joined into one record of segments (one per record, each with its
+/// own offsets), the priors widened for the gains to be estimated, and
+/// the magnitude and sign each estimated gain was converted with.
 #[derive(Clone, Debug)]
 pub struct Prepared {
-    /// The record in model units.
+    /// The records in model units, joined ([`Record::join`]).
     pub record: Record,
     /// The priors, with a1 / b1 freed where a gain is estimated.
     pub uncertainty: Uncertainty,
     /// The gain each command was converted with (the given one, or the
     /// search's for an estimated one).
     pub gain: [f64; 2],
-    /// The offset the conversion applied to pitch and yaw, rad.
-    pub offset: [f64; 2],
+    /// Per record, the offset the conversion applied to pitch and yaw, rad.
+    pub offset: Vec<[f64; 2]>,
 }
 
 /// The linear interface coefficients of the main and tail motor.
 const LINEAR_TERM: [&str; 2] = ["a1", "b1"];
 
-/// Converts `rows` (the rig's units) for a diagnosis of `config`.
+/// Converts `records` ((source, rows) in the rig's units) for one
+/// diagnosis of `config` that fits them all.
 ///
 /// A gain to be estimated is found in two stages. Here, before the
 /// diagnosis: its sign and magnitude that make the given model's
-/// simulation closest to the record (noise-weighted sum of squares),
-/// each sign searched by golden section on ln |gain| over a factor of 10
-/// either way of the gain that maps the record's largest command to the
-/// interface's limit of 2.5 V (a duty of [-1, 1] to [-2.5, 2.5] V, the
-/// range the interface polynomial is defined on); a wrong sign turns the
-/// beam the other way, which no parameter undoes. Then, in the
-/// diagnosis, the interface's linear coefficient (a1 for Um, b1 for Ut)
-/// is fitted with the physical parameters under a wide prior
-/// ([`GAIN_PRIOR`]), so the gain's final value and its uncertainty come
-/// from the joint fit (see [`estimated`]).
+/// simulation of every record closest to the records (noise-weighted sum
+/// of squares over all of them), each sign searched by golden section on
+/// ln |gain| over a factor of 10 either way of the gain that maps the
+/// records' largest command to the interface's limit of 2.5 V (a duty of
+/// [-1, 1] to [-2.5, 2.5] V, the range the interface polynomial is
+/// defined on); a wrong sign turns the beam the other way, which no
+/// parameter undoes. Then, in the diagnosis, the interface's linear
+/// coefficient (a1 for Um, b1 for Ut) is fitted with the physical
+/// parameters under a wide prior ([`GAIN_PRIOR`]), so the gain's final
+/// value and its uncertainty come from the joint fit (see [`estimated`]).
 pub fn prepare(
     conventions: &RecordConventions,
-    rows: &[[f64; 5]],
+    records: &[(String, Vec<[f64; 5]>)],
     config: &Config,
     uncertainty: &Uncertainty,
     rtol: f64,
@@ -423,11 +429,14 @@ pub fn prepare(
         match conventions.command_gain[k] {
             Gain::Given(x) => *g = x,
             Gain::Estimate => {
-                let largest = rows.iter().fold(0.0f64, |m, r| m.max(r[1 + k].abs()));
+                let largest = records
+                    .iter()
+                    .flat_map(|(_, rows)| rows)
+                    .fold(0.0f64, |m, r| m.max(r[1 + k].abs()));
                 if largest == 0.0 {
                     return Err(DiagnoseError::Record(format!(
                         "{0}_gain = \"estimate\", but the {0} column is 0 throughout: the \
-                         record cannot tell its gain; give it as a number",
+                         records cannot tell its gain; give it as a number",
                         ["Um", "Ut"][k]
                     )));
                 }
@@ -436,11 +445,23 @@ pub fn prepare(
             }
         }
     }
+    let convert = |gain: [f64; 2]| -> Result<Record, DiagnoseError> {
+        let parts = records
+            .iter()
+            .map(|(source, rows)| {
+                conventions
+                    .to_model(rows, rest_pitch, gain)
+                    .map(|r| r.named(source))
+                    .map_err(|e| DiagnoseError::Record(format!("{source}: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Record::join(parts)
+    };
     // The given model's misfit with the commands converted by `gain`.
     let misfit = |gain: [f64; 2]| -> Result<f64, DiagnoseError> {
-        let record = conventions.to_model(rows, rest_pitch, gain)?;
-        let first = (record.pitch[0], record.yaw[0]);
-        let tr = match super::record::simulate(config, &record, first, rtol) {
+        let record = convert(gain)?;
+        let first = record.first_angles(rest_pitch);
+        let tr = match super::record::simulate(config, &record, &first, rtol) {
             Ok(tr) => tr,
             Err(DiagnoseError::TooCostly { .. }) => return Ok(f64::INFINITY),
             Err(e) => return Err(e),
@@ -448,11 +469,7 @@ pub fn prepare(
         Ok((0..2)
             .map(|c| {
                 let w = 1.0 / record.noise_floor(c).max(1e-6);
-                let (m, s) = (record.channel(c), tr.channel(c));
-                m.iter()
-                    .zip(s)
-                    .map(|(a, b)| ((a - b) * w).powi(2))
-                    .sum::<f64>()
+                record.sse(c, tr.channel(c), 0..record.len()) * w * w
             })
             .sum())
     };
@@ -472,14 +489,17 @@ pub fn prepare(
         }
         gain[k] = best.1;
     }
-    let record = conventions.to_model(rows, rest_pitch, gain)?;
+    let record = convert(gain)?;
     let mut uncertainty = *uncertainty;
     for &k in &estimated {
         let name = LINEAR_TERM[k];
         let sigma = uncertainty.get(name)?.max(GAIN_PRIOR);
         uncertainty.set(name, sigma)?;
     }
-    let offset = [0, 1].map(|c| conventions.applied_offset(rows, rest_pitch, c));
+    let offset = records
+        .iter()
+        .map(|(_, rows)| [0, 1].map(|c| conventions.applied_offset(rows, rest_pitch, c)))
+        .collect();
     Ok(Prepared {
         record,
         uncertainty,
@@ -532,11 +552,12 @@ fn golden_section(
 /// without changing it: the calibrated configuration keeps the fitted a1
 /// and the conversion's gain, and the reported gain is the small-signal one.
 ///
-/// An estimated offset is the conversion's minus the trajectory's shift
+/// An estimated offset (one per record) is the conversion's minus the
+/// trajectory's shift of the record's segment
 /// ([`super::record::Trajectory::shift`]); its uncertainty is that of a
-/// mean of the residual, RMSE / sqrt(n), inflated for the residual's
-/// lag-1 autocorrelation r by sqrt((1 + r) / (1 - r)), and at least the
-/// encoder step over sqrt(12).
+/// mean of the segment's residual, RMSE / sqrt(n) over its measured rows,
+/// inflated for the residual's lag-1 autocorrelation r by
+/// sqrt((1 + r) / (1 - r)), and at least the encoder step over sqrt(12).
 pub fn estimated(
     conventions: &RecordConventions,
     prepared: &Prepared,
@@ -544,7 +565,7 @@ pub fn estimated(
     calibrated: &mut Config,
     posterior: &[super::prior::Posterior],
     residual: [&[f64]; 2],
-    shift: [f64; 2],
+    shift: &[[f64; 2]],
 ) -> Estimated {
     let mut out = Estimated::default();
     for (k, name) in LINEAR_TERM.into_iter().enumerate() {
@@ -580,24 +601,33 @@ pub fn estimated(
             out.calibrated_gain[k] = Some(a_fit * factor);
         }
     }
-    for c in 0..2 {
-        if conventions.offset[c] != Offset::Estimate {
-            continue;
+    out.offset = vec![[None; 2]; prepared.offset.len()];
+    for (i, offsets) in out.offset.iter_mut().enumerate() {
+        let rows = prepared.record.segment_rows(i);
+        for c in 0..2 {
+            if conventions.offset[c] != Offset::Estimate {
+                continue;
+            }
+            let e = super::stats::measured(&residual[c][rows.clone()]);
+            if e.is_empty() {
+                // The record does not measure the angle: no offset.
+                continue;
+            }
+            let n = e.len().max(2) as f64;
+            let rms = super::stats::rms(&e);
+            let r1 = super::stats::cross_correlation(&e, &e, 1)
+                .get(2)
+                .copied()
+                .unwrap_or(0.0)
+                .clamp(-0.99, 0.99);
+            // Never below the rounding of one encoder step: a beam at rest
+            // sits on one count, and where within it the angle lies no
+            // record of that encoder tells.
+            let std = (rms / n.sqrt() * ((1.0 + r1) / (1.0 - r1)).sqrt())
+                .max(prepared.record.resolution[c] / 12f64.sqrt());
+            let moved = shift.get(i).map_or(0.0, |s| s[c]);
+            offsets[c] = Some((prepared.offset[i][c] - moved, std));
         }
-        let e = residual[c];
-        let n = e.len().max(2) as f64;
-        let rms = super::stats::rms(e);
-        let r1 = super::stats::cross_correlation(e, e, 1)
-            .get(2)
-            .copied()
-            .unwrap_or(0.0)
-            .clamp(-0.99, 0.99);
-        // Never below the rounding of one encoder step: a beam at rest
-        // sits on one count, and where within it the angle lies no
-        // record of that encoder tells.
-        let std = (rms / n.sqrt() * ((1.0 + r1) / (1.0 - r1)).sqrt())
-            .max(prepared.record.resolution[c] / 12f64.sqrt());
-        out.offset[c] = Some((prepared.offset[c] - shift[c], std));
     }
     out
 }

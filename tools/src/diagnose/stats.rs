@@ -8,6 +8,18 @@ pub fn rms(r: &[f64]) -> f64 {
     (r.iter().map(|v| v * v).sum::<f64>() / r.len().max(1) as f64).sqrt()
 }
 
+/// `r` with every NaN (a sample not measured) replaced by 0: for the
+/// statistics of a residual that need a time series (correlations,
+/// whiteness, spectra), where a missing row then adds nothing.
+pub fn zero_filled(r: &[f64]) -> Vec<f64> {
+    r.iter().map(|v| if v.is_nan() { 0.0 } else { *v }).collect()
+}
+
+/// The values of `r` that are not NaN (the measured rows of a residual).
+pub fn measured(r: &[f64]) -> Vec<f64> {
+    r.iter().copied().filter(|v| !v.is_nan()).collect()
+}
+
 /// Largest absolute value of `r`.
 pub fn max_abs(r: &[f64]) -> f64 {
     r.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
@@ -47,12 +59,20 @@ pub fn median(v: &[f64]) -> f64 {
 /// square is not, as quantization adds its q^2/12 to the variance of every
 /// sample and so to the noise any model is left with. Trimming at 5
 /// deviations removes 6e-7 of a Gaussian's samples and a negligible share
-/// of its variance.
+/// of its variance. A second difference that touches a missing sample
+/// (NaN) is skipped.
 pub fn noise_floor(y: &[f64]) -> f64 {
     if y.len() < 3 {
         return 0.0;
     }
-    let d2: Vec<f64> = y.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
+    let d2: Vec<f64> = y
+        .windows(3)
+        .map(|w| w[2] - 2.0 * w[1] + w[0])
+        .filter(|d| !d.is_nan())
+        .collect();
+    if d2.is_empty() {
+        return 0.0;
+    }
     let m = median(&d2);
     let dev: Vec<f64> = d2.iter().map(|v| (v - m).abs()).collect();
     // A quantized record of a resting beam can have a zero MAD: then the
@@ -368,9 +388,11 @@ pub fn chi2_survival(x: f64, k: f64) -> f64 {
 /// concentrated out):
 /// BIC = sum_c n_c ln(SSE_c / n_c) + k ln(n_1 + n_2),
 /// with k the number of fitted parameters. Lower is better; a difference
-/// of 10 is "very strong" evidence (Kass and Raftery 1995).
+/// of 10 is "very strong" evidence (Kass and Raftery 1995). A channel of
+/// no rows (an angle the record does not measure) adds nothing.
 pub fn bic(sse: [f64; 2], n: [usize; 2], k: usize) -> f64 {
     let fit: f64 = (0..2)
+        .filter(|&c| n[c] > 0)
         .map(|c| n[c] as f64 * (sse[c].max(f64::MIN_POSITIVE) / n[c] as f64).ln())
         .sum();
     fit + k as f64 * ((n[0] + n[1]) as f64).ln()
