@@ -11,7 +11,7 @@
 
 use trms::config::Config;
 use trms::plant::Effect;
-use trms_tools::diagnose::record::simulate;
+use trms_tools::diagnose::record::{simulate, Initial};
 use trms_tools::diagnose::rig::{self, Gain, Offset, RecordConventions};
 use trms_tools::diagnose::synthetic::Rng;
 use trms_tools::diagnose::{diagnose_with_holdouts, Diagnosis, Options, Record};
@@ -45,6 +45,19 @@ delay = 0.01
 /// [`COUNT`], yaw counted the other way. The commands reach the motors
 /// one sample late.
 fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Vec<[f64; 5]> {
+    rig_record_with_pulse(truth, motor, seed, levels, None)
+}
+
+/// The record of [`rig_record`], with the duty set to `pulse.2` over the
+/// rows `pulse.0..pulse.1` (a command beyond the interface's range: a
+/// saturated command).
+fn rig_record_with_pulse(
+    truth: &Config,
+    motor: usize,
+    seed: u64,
+    levels: (f64, f64),
+    pulse: Option<(usize, usize, f64)>,
+) -> Vec<[f64; 5]> {
     let mut rng = Rng(seed);
     let n = 1501;
     let mut duty = vec![0.0; n];
@@ -60,6 +73,11 @@ fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Ve
         if k >= 100 {
             *d = level;
         }
+        if let Some((from, to, duty)) = pulse {
+            if (from..to).contains(&k) {
+                *d = duty;
+            }
+        }
     }
     // Model volts at the motors: 2.5 V per unit, the tail's sign turned,
     // one row late.
@@ -74,7 +92,7 @@ fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Ve
         [k as f64 * 0.01, um, ut, rest[0], 0.0]
     }))
     .unwrap();
-    let angles = simulate(truth, &model, &[(rest[0], rest[1])], 1e-9).unwrap();
+    let angles = simulate(truth, &model, &Initial::at(vec![(rest[0], rest[1])]), 1e-9).unwrap();
     (0..n)
         .map(|k| {
             let pitch = ((angles.pitch[k] - rest[0]) / COUNT).round() * COUNT;
@@ -112,6 +130,7 @@ fn run_jointly(
         .map(|(k, rows)| (format!("fitted{k}"), rows.clone()))
         .collect();
     let prepared = rig::prepare(&conventions, &named, &config, &uncertainty, 1e-6).unwrap();
+    eprintln!("commands converted with gains {:?}", prepared.gain);
     let holdouts: Vec<(String, Record)> = held_out
         .iter()
         .enumerate()
@@ -131,6 +150,14 @@ fn run_jointly(
         eprintln!("{l}")
     })
     .unwrap();
+    for e in d
+        .last
+        .estimates
+        .iter()
+        .filter(|e| e.name.contains("gain") || e.name == "delay")
+    {
+        eprintln!("fitted {} = {} +- {}", e.name, e.value, e.std);
+    }
     eprintln!(
         "diagnosis in {:.1} s: added {:?}; RMSE {:.2e}/{:.2e} -> {:.2e}/{:.2e}",
         started.elapsed().as_secs_f64(),
@@ -156,6 +183,9 @@ fn the_record_table_parses_with_its_errors_naming_the_key_and_line() {
     assert_eq!(c.angle_gain, [1.0, -1.0]);
     assert_eq!(c.offset, [Offset::Start, Offset::Start]);
     assert_eq!(c.delay, 0.01);
+    assert!(!c.estimate_delay);
+    let (_, _, c) = rig::parse_config("[record]\ndelay = \"estimate\"\n", "x").unwrap();
+    assert!(c.estimate_delay);
     let (_, _, c) = rig::parse_config(
         "[record]\nUm_gain = \"estimate\"\nyaw_offset = \"estimate\"\npitch_offset = -0.5\n\
          pitch_resolution = 0.0015\n",
@@ -286,15 +316,13 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     let text = TABLE
         .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
         .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
-    let (mut d, prepared, conventions, given) = run(&text, &records);
+    let (d, prepared, conventions, _) = run(&text, &records);
     let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
     let shift = d.last.trajectory.shift.clone();
     let e = rig::estimated(
         &conventions,
         &prepared,
-        &given,
-        &mut d.last.config,
-        &d.parameters,
+        &d.last.estimates,
         [&residual[0], &residual[1]],
         &shift,
     );
@@ -405,26 +433,23 @@ fn twin_rigs_of_more_seeds_are_calibrated() {
     }
 }
 
-/// A known miss, and the report honest about it: on this twin rig the
-/// estimated gain and the motor and thrust constants settle where the
-/// fitted record is at its floor but the held-out records are predicted
-/// to 2.4 and 3.8 floors (1e-3 rad, against 0.08-0.14 rad for the given
-/// model). The prediction still improves by more than 30 times, and the
-/// verdict on the report's first line says the model misses the
-/// held-out pitch.
+/// The twin rig whose estimated gain once traded off with its motor and
+/// thrust constants (the gain was then carried by the interface's linear
+/// coefficient, and the fit settled where the held-out records missed by
+/// 2.4-3.8 floors): with the gain fitted as a factor on the command
+/// itself, before the interface's clamp and polynomial, it is calibrated
+/// like the others, and the report's first line says so.
 #[test]
-fn a_miss_on_held_out_records_is_reported_first() {
+fn the_twin_rig_whose_gain_traded_off_with_its_thrust_is_calibrated() {
     let d = twin_rig(7, true);
     let verdict = trms_tools::diagnose::report::verdict(&d);
     eprintln!("{verdict}");
+    let floor = COUNT / 12f64.sqrt();
     for h in &d.holdout {
-        assert!(h.rmse_after[0] * 30.0 < h.rmse_before[0]);
-        if h.rmse_after[0] > 1.5 * h.noise_floor[0] {
-            assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
-            assert!(verdict.contains(&format!("pitch of held-out {}", h.source)));
-        }
+        assert!(h.rmse_before[0] > 10.0 * floor);
+        assert!(h.rmse_after[0] <= 1.5 * floor, "{}", h.source);
     }
-    assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
+    assert!(!verdict.starts_with("NOT EXPLAINED"), "{verdict}");
 }
 
 /// The CPU time of this process so far (every thread), s, from
@@ -459,15 +484,16 @@ fn twin_truth(seed: u64) -> Config {
 
 /// Several records of one twin rig fitted jointly, two held out, with
 /// what real records bring: normalized commands whose gain is to be
-/// estimated, one motor per record, a saturated command (a duty of 1.2,
-/// beyond the interface's 2.5 V), a pulse test that logged the pitch
+/// estimated, one motor per record, a saturated command (a 0.15 s pulse
+/// of duty 1.2, beyond the interface's 2.5 V), a pulse test that logged the pitch
 /// only (its yaw column empty throughout), a few missing angle cells, a
 /// gap of missing rows, and a yaw zeroed away from the cable's neutral
 /// with its offset to estimate per record. One parameter set explains
 /// every fitted record and predicts the held-out ones to the
 /// quantization floor; nothing is added (the rig has no effect the
-/// configuration lacks); the estimated gain and every record's yaw offset
-/// come back within three of their reported uncertainties.
+/// configuration lacks); the estimated gain, the delay and every
+/// record's yaw offset come back within three of their reported
+/// uncertainties.
 #[test]
 fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held_out_ones() {
     let truth = twin_truth(2026);
@@ -476,7 +502,7 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     for r in pulse.iter_mut() {
         r[4] = f64::NAN;
     }
-    let mut saturated = rig_record(&truth, 0, 32, (0.3, 1.2));
+    let mut saturated = rig_record_with_pulse(&truth, 0, 32, (0.25, 0.55), Some((800, 815, 1.2)));
     // A few cells the logger missed, and 20 rows (0.2 s) not logged at all.
     for k in [200, 201, 650, 1100] {
         saturated[k][3] = f64::NAN;
@@ -497,9 +523,10 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     ];
     let text = twin_text()
         .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
-        .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
+        .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"")
+        .replace("delay = 0.01", "delay = \"estimate\"");
     let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
-    let (mut d, prepared, conventions, given) = run_jointly(&text, &fitted, &held_out);
+    let (d, prepared, conventions, _) = run_jointly(&text, &fitted, &held_out);
     eprintln!(
         "joint calibration of 3 records (2 held out): {:.1} s wall, {:.1} s CPU",
         wall.elapsed().as_secs_f64(),
@@ -542,20 +569,72 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     let e = rig::estimated(
         &conventions,
         &prepared,
-        &given,
-        &mut d.last.config,
-        &d.parameters,
+        &d.last.estimates,
         [&residual[0], &residual[1]],
         &shift,
     );
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
     assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
+    // The loop's one-sample delay (10 ms), to a fraction of a row.
+    let (delay, std) = e.delay.unwrap();
+    eprintln!("delay {delay} +- {std}");
+    assert!(
+        (delay - 0.01).abs() <= 3.0 * std && std < 0.005,
+        "{delay} +- {std}"
+    );
     // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
     // truth's offset is -zero (the pulse test has no yaw to offset).
     for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
         let (offset, std) = e.offset[i][1].unwrap();
         eprintln!("record {i}: yaw_offset {offset} +- {std}");
         assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
+}
+
+/// Five 15 s records of one twin rig fitted jointly (main and tail motor
+/// records, the gains given), two more held out: every fitted and
+/// held-out record within 1.5 quantization floors, and the joint
+/// calibration's wall and CPU time printed (the target: within 120 s on a
+/// 2-core machine).
+#[test]
+fn five_records_of_a_twin_rig_are_calibrated_jointly() {
+    let truth = twin_truth(4242);
+    let fitted = vec![
+        rig_record(&truth, 0, 41, (0.2, 0.6)),
+        rig_record(&truth, 0, 42, (0.25, 0.55)),
+        rig_record(&truth, 0, 43, (0.3, 0.5)),
+        rig_record(&truth, 1, 44, (-0.5, 0.5)),
+        rig_record(&truth, 1, 45, (-0.3, 0.4)),
+    ];
+    let held_out = vec![
+        rig_record(&truth, 0, 46, (0.25, 0.6)),
+        rig_record(&truth, 1, 47, (-0.4, 0.3)),
+    ];
+    let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let (d, _, _, _) = run_jointly(&twin_text(), &fitted, &held_out);
+    eprintln!(
+        "joint calibration of 5 records of 15 s (2 held out): {:.1} s wall, {:.1} s CPU, {} \
+         simulations in the rounds",
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu,
+        d.iterations.iter().map(|i| i.simulations).sum::<usize>()
+    );
+    let floor = COUNT / 12f64.sqrt();
+    assert_eq!(d.records.len(), 5);
+    assert!(d.added.is_empty(), "{:?}", d.added);
+    for (source, after) in d
+        .records
+        .iter()
+        .map(|r| (&r.source, r.rmse_after))
+        .chain(d.holdout.iter().map(|h| (&h.source, h.rmse_after)))
+    {
+        for c in 0..2 {
+            assert!(
+                after[c] <= 1.5 * floor,
+                "{source} channel {c}: {:.2e}",
+                after[c]
+            );
+        }
     }
 }

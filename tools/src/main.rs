@@ -457,17 +457,14 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
         ..Options::default()
     };
     let record = &prepared.record;
-    let mut d = diagnose::diagnose_with_holdouts(record, &config, &options, &holdouts, &progress)
+    let d = diagnose::diagnose_with_holdouts(record, &config, &options, &holdouts, &progress)
         .map_err(|e| e.to_string())?;
-    let given = config;
     let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
     let shift = d.last.trajectory.shift.clone();
     let estimated = rig::estimated(
         &conventions,
         &prepared,
-        &given,
-        &mut d.last.config,
-        &d.parameters,
+        &d.last.estimates,
         [&residual[0], &residual[1]],
         &shift,
     );

@@ -14,7 +14,7 @@ use super::accept::{self, CrossValidation};
 use super::clues::{self, Clues};
 use super::fit::{fit, screen, Estimate, Fit};
 use super::prior::{self, Informedness, Posterior, Priors};
-use super::record::{simulate, Record, Trajectory};
+use super::record::{simulate, Drive, Initial, Record, Trajectory};
 use super::stats::{self, CorrelationTest};
 use super::DiagnoseError;
 
@@ -132,7 +132,8 @@ impl ChannelAnalysis {
     /// noise floor, and white by the Ljung-Box test at the 0.1 % level.
     pub fn at_noise(&self) -> bool {
         self.measured == 0
-            || (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3) || self.at_resolution()
+            || (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3)
+            || self.at_resolution()
     }
 
     /// Whether the residual is the encoder's rounding: on a quantized
@@ -424,6 +425,75 @@ fn base_names(informed: &[&'static str], added: &[Effect]) -> Vec<&'static str> 
     unique
 }
 
+/// Starts of the global stage of the first base fit ([`diagnose`]): at
+/// most this many, the given start among them.
+pub const MULTI_STARTS: usize = 6;
+
+/// The starts of the global stage, (configuration, input delay in s):
+/// `config` itself, and, where some of `core` have a wide prior
+/// ([`prior::WIDE`]), [`MULTI_STARTS`] - 1 more with each wide one moved
+/// in ln units by 1.5 prior deviations times a point of the Halton
+/// sequence mapped to [-1, 1] (one prime base per parameter: the starts
+/// cover the box evenly, and the same every run). Where `record` leaves
+/// the delay to estimate, the starts take 0, 1 and 2 rows in turn (a
+/// delay's misfit has a valley per row where a step of the command meets
+/// the wrong row; the fit refines it within its valley).
+fn global_starts(
+    priors: &Priors,
+    config: Config,
+    core: &[&'static str],
+    record: &Record,
+) -> Vec<(Config, f64)> {
+    let dt = record.duration() / (record.len() - 1) as f64;
+    let delays: Vec<f64> = if record.free_drive[2] {
+        vec![0.0, dt, 2.0 * dt]
+    } else {
+        vec![0.0]
+    };
+    let delay = |j: usize| delays[j % delays.len()];
+    const PRIMES: [u64; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+    let wide: Vec<(&'static str, f64)> = core
+        .iter()
+        .filter_map(|n| {
+            priors
+                .of(n)
+                .filter(|p| p.sigma >= prior::WIDE)
+                .map(|p| (*n, p.sigma))
+        })
+        .collect();
+    let mut starts = vec![(config, delay(0))];
+    if wide.is_empty() {
+        starts.extend((1..delays.len()).map(|j| (config, delay(j))));
+        return starts;
+    }
+    let halton = |mut j: u64, base: u64| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while j > 0 {
+            f /= base as f64;
+            r += f * (j % base) as f64;
+            j /= base;
+        }
+        r
+    };
+    for j in 1..MULTI_STARTS as u64 {
+        let mut c = config;
+        for (i, (name, sigma)) in wide.iter().enumerate() {
+            let u = 2.0 * halton(j, PRIMES[i % PRIMES.len()]) - 1.0;
+            if let Ok(v) = c.parameters.get(name) {
+                let moved = match trms::plant::Parameters::spec(name) {
+                    Some(spec) if spec.bound != trms::plant::parameters::Bound::Free => {
+                        v * (1.5 * sigma * u).exp()
+                    }
+                    _ => v * (1.0 + 1.5 * sigma * u),
+                };
+                let _ = c.parameters.set(name, moved);
+            }
+        }
+        starts.push((c, delay(j as usize)));
+    }
+    starts
+}
+
 /// What a record can reveal about `effect`: a sentence, starting with
 /// "not identifiable" where the record lacks the excitation.
 pub fn identifiability(record: &Record, config: &Config, effect: Effect) -> String {
@@ -633,14 +703,21 @@ pub struct HoldOut {
     pub noise_floor: [f64; 2],
 }
 
-/// A model's prediction of a held-out record and its RMSE per channel.
+/// A model's prediction of a held-out record and its RMSE per channel,
+/// its commands driven by `drive` (the fitted records' factors and delay:
+/// one value for the rig).
 fn predict(
     config: &Config,
+    drive: Drive,
     record: &Record,
     rtol: f64,
 ) -> Result<(Trajectory, [f64; 2]), DiagnoseError> {
     let rest_pitch = config.plant()?.rest_state()[0];
-    let tr = simulate(config, record, &record.first_angles(rest_pitch), rtol)?;
+    let initial = Initial {
+        drive,
+        ..record.first_angles(rest_pitch)
+    };
+    let tr = simulate(config, record, &initial, rtol)?;
     let rmse = [0, 1].map(|c| stats::rms(&stats::measured(&record.residual(c, tr.channel(c)))));
     Ok((tr, rmse))
 }
@@ -649,15 +726,17 @@ fn predict(
 /// over its noise floor squared: the prediction error a candidate must
 /// lower to be added when held-out records are given. A prediction that
 /// fails to simulate scores infinity.
-fn holdout_score(config: &Config, holdouts: &[(String, Record)], rtol: f64) -> f64 {
+fn holdout_score(fit: &Fit, holdouts: &[(String, Record)], rtol: f64) -> f64 {
     holdouts
         .iter()
-        .map(|(_, r)| match predict(config, r, rtol) {
-            Ok((_, rmse)) => (0..2)
-                .map(|c| (rmse[c] / r.noise_floor(c).max(1e-6)).powi(2))
-                .sum::<f64>(),
-            Err(_) => f64::INFINITY,
-        })
+        .map(
+            |(_, r)| match predict(&fit.config, fit.initial.drive, r, rtol) {
+                Ok((_, rmse)) => (0..2)
+                    .map(|c| (rmse[c] / r.noise_floor(c).max(1e-6)).powi(2))
+                    .sum::<f64>(),
+                Err(_) => f64::INFINITY,
+            },
+        )
         .sum()
 }
 
@@ -767,20 +846,58 @@ pub fn diagnose_with_holdouts(
         ));
         start = (near.config, near.initial.clone());
     }
-    if core.len() < informed.len() {
-        let near = fit(
-            record,
-            &priors.spec(start.0, &core, &start.1),
-            weights,
-            options.rtol,
-            options.refit_budget,
-        )?;
+    if core.len() < informed.len() || record.free_drive[2] {
+        // A global stage where the core has wide priors: the first stage
+        // from several starts in log space (the given values, and
+        // [`MULTI_STARTS`] - 1 points of a Halton sequence over +-1.5
+        // prior deviations of each wide core parameter), in parallel; the
+        // best by its posterior (the BIC with the prior penalty) goes on.
+        // A gain to be estimated and the thrust and motor constants it
+        // trades off with (the static curve depends on their product) end
+        // a single start in whichever end of their valley it reached;
+        // starts spread over it let the record choose.
+        let starts = global_starts(&priors, start.0, &core, record);
+        let fits: Vec<Result<Fit, DiagnoseError>> = starts
+            .par_iter()
+            .map(|(config, delay)| {
+                let mut initial = start.1.clone();
+                initial.drive.delay = *delay;
+                fit(
+                    record,
+                    &priors.spec(*config, &core, &initial),
+                    weights,
+                    options.rtol,
+                    options.refit_budget,
+                )
+            })
+            .collect();
+        let tried = fits.len();
+        let simulations: usize = fits
+            .iter()
+            .map(|f| f.as_ref().map_or(0, |f| f.simulations))
+            .sum();
+        let near = fits
+            .into_iter()
+            .filter_map(Result::ok)
+            .min_by(|a, b| a.bic.total_cmp(&b.bic))
+            .map_or_else(
+                || {
+                    fit(
+                        record,
+                        &priors.spec(start.0, &core, &start.1),
+                        weights,
+                        options.rtol,
+                        options.refit_budget,
+                    )
+                },
+                Ok,
+            )?;
         progress(&format!(
-            "first stage ({}): RMSE {:.3e}/{:.3e} rad, {} simulations",
+            "first stage ({}) from {tried} start(s): best RMSE {:.3e}/{:.3e} rad, {simulations} \
+             simulations",
             core.join(", "),
             near.rmse()[0],
             near.rmse()[1],
-            near.simulations
         ));
         start = (near.config, near.initial.clone());
     }
@@ -791,6 +908,15 @@ pub fn diagnose_with_holdouts(
         options.rtol,
         options.refit_budget,
     )?;
+    progress(&format!(
+        "base fit ({} parameters and {} initial angles): RMSE {:.3e}/{:.3e} rad, {} simulations, {}",
+        names.len(),
+        2 * first.angles.len(),
+        base.rmse()[0],
+        base.rmse()[1],
+        base.simulations,
+        base.termination
+    ));
     let mut base_names_now = names;
     let mut iterations = Vec::new();
     loop {
@@ -1174,8 +1300,8 @@ pub fn diagnose_with_holdouts(
             c.cross_validation = Some(cv);
             if passes && !holdouts.is_empty() {
                 let (b, a) = (
-                    holdout_score(&base.config, holdouts, options.rtol),
-                    holdout_score(&f.config, holdouts, options.rtol),
+                    holdout_score(&base, holdouts, options.rtol),
+                    holdout_score(&f, holdouts, options.rtol),
                 );
                 progress(&format!(
                     "  {:<24} held-out records: sum of (RMSE / noise floor)^2 {b:.1} -> {a:.1}",
@@ -1323,8 +1449,8 @@ pub fn diagnose_with_holdouts(
     let holdout = holdouts
         .iter()
         .map(|(source, r)| {
-            let (before, rmse_before) = predict(given, r, options.rtol)?;
-            let (after, rmse_after) = predict(&base.config, r, options.rtol)?;
+            let (before, rmse_before) = predict(given, first.drive, r, options.rtol)?;
+            let (after, rmse_after) = predict(&base.config, base.initial.drive, r, options.rtol)?;
             progress(&format!(
                 "held out {source}: RMSE pitch {:.3e} -> {:.3e} rad, yaw {:.3e} -> {:.3e} rad",
                 rmse_before[0], rmse_after[0], rmse_before[1], rmse_after[1]

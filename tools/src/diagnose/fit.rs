@@ -20,7 +20,8 @@ use trms::plant::parameters::Bound;
 use trms::plant::Parameters;
 
 use super::record::{
-    simulate, simulate_segment, simulate_within, step_bound, Initial, Record, Trajectory,
+    simulate, simulate_segment, simulate_within, step_bound, Drive, Initial, Record, Trajectory,
+    DRIVE_TERMS,
 };
 use super::stats;
 use super::DiagnoseError;
@@ -203,6 +204,8 @@ pub struct FitSpec {
 struct Problem<'a> {
     record: &'a Record,
     base: Config,
+    /// The drive of the start (its free terms replaced by the fit's).
+    drive: Drive,
     names: Vec<&'static str>,
     maps: Vec<Map>,
     priors: Vec<Option<Prior>>,
@@ -298,21 +301,30 @@ impl Problem<'_> {
         for (k, name) in self.names.iter().enumerate() {
             config.parameters.set(name, self.maps[k].value(z[k]))?;
         }
-        let initial = (0..self.record.segments.len())
+        let mut drive = self.drive;
+        let free = free_drive(self.record);
+        for (d, &term) in free.iter().enumerate() {
+            let v = self.maps[p + d].value(z[p + d]);
+            match term {
+                0 | 1 => drive.gain[term] = v,
+                _ => drive.delay = v,
+            }
+        }
+        let first = p + free.len();
+        let angles = (0..self.record.segments.len())
             .map(|i| {
-                let j = p + 2 * i;
+                let j = first + 2 * i;
                 (self.maps[j].value(z[j]), self.maps[j + 1].value(z[j + 1]))
             })
             .collect();
-        Ok((config, initial))
+        Ok((config, Initial { angles, drive }))
     }
 
     fn trajectory(&self, z: &DVector<f64>) -> Result<Trajectory, DiagnoseError> {
         self.simulations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (config, initial) = self.at(z)?;
-        simulate_within(&config, self.record, &initial, self.rtol, self.max_steps)
-            .map(|(tr, _)| tr)
+        simulate_within(&config, self.record, &initial, self.rtol, self.max_steps).map(|(tr, _)| tr)
     }
 
     /// The weighted data residuals of `z` that differ from `r0`'s where
@@ -333,7 +345,7 @@ impl Problem<'_> {
             &config,
             self.record,
             i,
-            initial[i],
+            (initial.angles[i], initial.drive),
             self.rtol,
             self.max_steps,
             &spent,
@@ -343,7 +355,10 @@ impl Problem<'_> {
         let rows = self.record.segment_rows(i);
         let mut r = r0.clone();
         for c in 0..2 {
-            let (m, s) = (self.record.channel(c), if c == 0 { &part.pitch } else { &part.yaw });
+            let (m, s) = (
+                self.record.channel(c),
+                if c == 0 { &part.pitch } else { &part.yaw },
+            );
             for (j, k) in rows.clone().enumerate() {
                 r[c * n + k] = self.weighted_row(m[k], s[j], k, c);
             }
@@ -425,8 +440,9 @@ impl Problem<'_> {
                 // stand-in.
                 // A segment's initial angle moves only that segment
                 // (where there are several): only it is simulated.
+                let angles_from = self.names.len() + free_drive(self.record).len();
                 let segment = (self.record.segments.len() > 1)
-                    .then(|| j.checked_sub(self.names.len()).map(|a| a / 2))
+                    .then(|| j.checked_sub(angles_from).map(|a| a / 2))
                     .flatten();
                 let difference = |h: f64| {
                     let mut zj = z.clone();
@@ -517,20 +533,38 @@ fn broyden_update(j: &mut DMatrix<f64>, dz: &DVector<f64>, dr: &DVector<f64>) {
     j.ger(1.0 / dz.norm_squared(), &miss, dz, 1.0);
 }
 
-/// The maps of a fit's quantities: its parameters', then the initial
-/// angles' of every segment (0.01 rad per unit).
-fn maps_for(spec: &FitSpec) -> Result<Vec<Map>, DiagnoseError> {
+/// The maps of a fit's quantities: its parameters', then the free
+/// [`Drive`] quantities' (a command factor positive, the delay in rows),
+/// then the initial angles' of every segment (0.01 rad per unit).
+fn maps_for(spec: &FitSpec, record: &Record) -> Result<Vec<Map>, DiagnoseError> {
     let mut maps: Vec<Map> = spec
         .names
         .iter()
         .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
         .collect::<Result<_, _>>()?;
-    for &(pitch, yaw) in &spec.initial {
+    for term in free_drive(record) {
+        maps.push(match term {
+            0 | 1 => Map::Positive {
+                x0: spec.initial.drive.gain[term],
+            },
+            _ => Map::Linear {
+                x0: spec.initial.drive.delay,
+                scale: record.duration() / (record.len() - 1) as f64,
+            },
+        });
+    }
+    for &(pitch, yaw) in &spec.initial.angles {
         for x0 in [pitch, yaw] {
             maps.push(Map::Linear { x0, scale: 0.01 });
         }
     }
     Ok(maps)
+}
+
+/// The [`Drive`] quantities `record` leaves to estimate, as indices of
+/// [`DRIVE_TERMS`]: fitted after the parameters, before the angles.
+fn free_drive(record: &Record) -> Vec<usize> {
+    (0..3).filter(|&j| record.free_drive[j]).collect()
 }
 
 /// The mapping of a parameter from its start value and its bound.
@@ -586,14 +620,20 @@ fn fit_limited(
     budget: usize,
     max_jacobians: Option<usize>,
 ) -> Result<Fit, DiagnoseError> {
-    let maps = maps_for(spec)?;
+    let maps = maps_for(spec, record)?;
     let p = maps.len();
     // The start must simulate: a failure here is the model's, reported.
-    let (start, start_steps) =
-        simulate_within(&spec.config, record, &spec.initial, rtol, step_bound(record))?;
+    let (start, start_steps) = simulate_within(
+        &spec.config,
+        record,
+        &spec.initial,
+        rtol,
+        step_bound(record),
+    )?;
     let mut problem = Problem {
         record,
         base: spec.config,
+        drive: spec.initial.drive,
         names: spec.names.clone(),
         maps,
         priors: spec.priors.clone(),
@@ -682,11 +722,14 @@ fn fit_limited(
     };
     let sse = [0, 1].map(|c| record.sse(c, trajectory.channel(c), 0..n));
     let segments = record.segments.len();
+    let drive_terms = free_drive(record);
     let mut estimates = Vec::with_capacity(p);
     for (k, map) in problem.maps.iter().enumerate() {
         let name = match k.checked_sub(spec.names.len()) {
             None => spec.names[k].to_string(),
+            Some(d) if d < drive_terms.len() => DRIVE_TERMS[drive_terms[d]].to_string(),
             Some(a) => {
+                let a = a - drive_terms.len();
                 let angle = ["initial_pitch", "initial_yaw"][a % 2];
                 if segments == 1 {
                     angle.to_string()
@@ -757,13 +800,19 @@ pub fn jacobian(
     weights: [f64; 2],
     rtol: f64,
 ) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
-    let maps = maps_for(spec)?;
+    let maps = maps_for(spec, record)?;
     let p = maps.len();
-    let (start, start_steps) =
-        simulate_within(&spec.config, record, &spec.initial, rtol, step_bound(record))?;
+    let (start, start_steps) = simulate_within(
+        &spec.config,
+        record,
+        &spec.initial,
+        rtol,
+        step_bound(record),
+    )?;
     let problem = Problem {
         record,
         base: spec.config,
+        drive: spec.initial.drive,
         names: spec.names.clone(),
         maps,
         // The data's rows only.

@@ -83,11 +83,11 @@ impl Priors {
 
     /// A fit specification of `names` from `config` and `initial`, with
     /// these priors and every row fitted.
-    pub fn spec(&self, config: Config, names: &[&'static str], initial: &[(f64, f64)]) -> FitSpec {
+    pub fn spec(&self, config: Config, names: &[&'static str], initial: &Initial) -> FitSpec {
         FitSpec {
             config,
             names: names.to_vec(),
-            initial: initial.to_vec(),
+            initial: initial.clone(),
             priors: self.for_names(names),
             held_out: None,
         }
@@ -263,7 +263,8 @@ pub fn posterior(
     let spec = priors.spec(last.config, &names, &last.initial);
     let (jac, r0) = jacobian(record, &spec, weights, rtol)?;
     let measured = record.observed(0) + record.observed(1);
-    let dof = (measured.saturating_sub(names.len() + 2 * last.initial.len())).max(1) as f64;
+    let fitted = names.len() + jac.ncols().saturating_sub(names.len());
+    let dof = (measured.saturating_sub(fitted)).max(1) as f64;
     let s2 = (r0.norm_squared() / dof).max(f64::MIN_POSITIVE);
     let mut info = jac.transpose() * &jac / s2;
     for (k, prior) in spec.priors.iter().enumerate() {

@@ -33,9 +33,53 @@ pub struct Segment {
     pub time_shift: f64,
 }
 
-/// The initial angles (pitch, yaw) of every segment of a record, rad: the
-/// beam at rest there when the segment starts.
-pub type Initial = Vec<(f64, f64)>;
+/// How the record's command columns drive the motors, where the record
+/// leaves it to estimate: a factor on each command (on top of the gain
+/// the conversion applied) and an input delay. One value for the rig,
+/// shared by every segment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// Factors on Um and Ut (1: the commands as converted).
+    pub gain: [f64; 2],
+    /// Time from a command's row to the motors, s (>= 0; a fraction of a
+    /// row moves the switching time between rows).
+    pub delay: f64,
+}
+
+impl Default for Drive {
+    /// The commands as converted, no delay.
+    fn default() -> Self {
+        Drive {
+            gain: [1.0; 2],
+            delay: 0.0,
+        }
+    }
+}
+
+/// The quantities a simulation of a record starts from: the initial
+/// angles (pitch, yaw) of every segment, rad (the beam at rest there when
+/// the segment starts), and the [`Drive`] of the commands.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Initial {
+    /// Pitch and yaw at each segment's first row, rad.
+    pub angles: Vec<(f64, f64)>,
+    /// The commands' factors and delay.
+    pub drive: Drive,
+}
+
+impl Initial {
+    /// `angles` with the commands as converted.
+    pub fn at(angles: Vec<(f64, f64)>) -> Initial {
+        Initial {
+            angles,
+            drive: Drive::default(),
+        }
+    }
+}
+
+/// The [`Drive`] quantities a record leaves to estimate: the Um factor,
+/// the Ut factor, the delay.
+pub const DRIVE_TERMS: [&str; 3] = ["Um_gain", "Ut_gain", "delay"];
 
 /// A measured record, one entry per row, time strictly increasing: one
 /// record of a rig, or several joined ([`Record::join`]), each a
@@ -64,6 +108,9 @@ pub struct Record {
     pub free_offset: [bool; 2],
     /// The records joined here, in row order (one for a single record).
     pub segments: Vec<Segment>,
+    /// Which of the [`Drive`] quantities ([`DRIVE_TERMS`]: the Um and Ut
+    /// factors, the delay) every fit estimates with the parameters.
+    pub free_drive: [bool; 3],
 }
 
 /// The smallest record the diagnosis accepts: correlation tests over
@@ -102,6 +149,7 @@ impl Record {
                 source: String::new(),
                 time_shift: 0.0,
             }],
+            free_drive: [false; 3],
         };
         for (k, row) in rows.into_iter().enumerate() {
             for (j, v) in row.iter().enumerate() {
@@ -192,16 +240,16 @@ impl Record {
                 };
                 joined.free_offset[c] |= r.free_offset[c];
             }
+            for j in 0..3 {
+                joined.free_drive[j] |= r.free_drive[j];
+            }
         }
         Ok(joined)
     }
 
     /// The rows of segment `i`.
     pub fn segment_rows(&self, i: usize) -> std::ops::Range<usize> {
-        let end = self
-            .segments
-            .get(i + 1)
-            .map_or(self.len(), |s| s.start);
+        let end = self.segments.get(i + 1).map_or(self.len(), |s| s.start);
         self.segments[i].start..end
     }
 
@@ -222,6 +270,7 @@ impl Record {
                 source: self.segments[i].source.clone(),
                 time_shift: 0.0,
             }],
+            free_drive: self.free_drive,
         }
     }
 
@@ -230,6 +279,11 @@ impl Record {
     /// at the segment's first row takes its first measured value, one
     /// never measured `rest_pitch` (pitch) or 0 (yaw).
     pub fn first_angles(&self, rest_pitch: f64) -> Initial {
+        Initial::at(self.first_angle_pairs(rest_pitch))
+    }
+
+    /// The angles of [`Record::first_angles`].
+    fn first_angle_pairs(&self, rest_pitch: f64) -> Vec<(f64, f64)> {
         (0..self.segments.len())
             .map(|i| {
                 let rows = self.segment_rows(i);
@@ -356,7 +410,7 @@ impl Trajectory {
 pub fn simulate(
     config: &Config,
     record: &Record,
-    initial: &[(f64, f64)],
+    initial: &Initial,
     rtol: f64,
 ) -> Result<Trajectory, DiagnoseError> {
     simulate_within(config, record, initial, rtol, step_bound(record)).map(|(tr, _)| tr)
@@ -374,14 +428,17 @@ pub fn simulate(
 pub fn simulate_within(
     config: &Config,
     record: &Record,
-    initial: &[(f64, f64)],
+    initial: &Initial,
     rtol: f64,
     max_steps: u64,
 ) -> Result<(Trajectory, u64), DiagnoseError> {
     SIMULATIONS.fetch_add(1, Ordering::Relaxed);
     let spent = AtomicU64::new(0);
     let segments = record.segments.len();
-    let run_one = |i: usize| simulate_segment(config, record, i, initial[i], rtol, max_steps, &spent);
+    let run_one = |i: usize| {
+        let start = (initial.angles[i], initial.drive);
+        simulate_segment(config, record, i, start, rtol, max_steps, &spent)
+    };
     let parts: Vec<SegmentTrajectory> = if segments == 1 {
         vec![run_one(0)?]
     } else {
@@ -416,7 +473,8 @@ pub struct SegmentTrajectory {
     pub shift: [f64; 2],
 }
 
-/// Simulates segment `i` of `record` from `initial`, its step attempts
+/// Simulates segment `i` of `record` from `initial` (its angles, and the
+/// drive of the commands), its step attempts
 /// added to `spent` (shared by the segments of one simulation), refused
 /// once `spent` exceeds `max_steps`. Counted as no simulation of its own
 /// (see [`simulation_count`]): a fit's Jacobian column of a segment's
@@ -425,7 +483,7 @@ pub fn simulate_segment(
     config: &Config,
     record: &Record,
     i: usize,
-    initial: (f64, f64),
+    initial: ((f64, f64), Drive),
     rtol: f64,
     max_steps: u64,
     spent: &AtomicU64,
@@ -436,10 +494,19 @@ pub fn simulate_segment(
         yaw: Vec::with_capacity(rows.len()),
         shift: [0.0; 2],
     };
-    run(config, record, rows.clone(), initial, rtol, max_steps, spent, |o| {
-        out.pitch.push(o.pitch);
-        out.yaw.push(o.yaw);
-    })?;
+    run(
+        config,
+        record,
+        rows.clone(),
+        initial,
+        rtol,
+        max_steps,
+        spent,
+        |o| {
+            out.pitch.push(o.pitch);
+            out.yaw.push(o.yaw);
+        },
+    )?;
     for c in (0..2).filter(|&c| record.free_offset[c]) {
         let m = &record.channel(c)[rows.clone()];
         let s = if c == 0 { &mut out.pitch } else { &mut out.yaw };
@@ -461,52 +528,92 @@ pub fn simulate_segment(
 pub fn simulate_outputs(
     config: &Config,
     record: &Record,
-    initial: &[(f64, f64)],
+    initial: &Initial,
     rtol: f64,
 ) -> Result<Vec<Outputs>, DiagnoseError> {
     let mut out = Vec::with_capacity(record.len());
     let spent = AtomicU64::new(0);
-    for (i, &x0) in initial.iter().enumerate().take(record.segments.len()) {
+    for (i, &x0) in initial
+        .angles
+        .iter()
+        .enumerate()
+        .take(record.segments.len())
+    {
         let rows = record.segment_rows(i);
-        run(config, record, rows, x0, rtol, step_bound(record), &spent, |o| {
-            out.push(o)
-        })?;
+        let start = (x0, initial.drive);
+        run(
+            config,
+            record,
+            rows,
+            start,
+            rtol,
+            step_bound(record),
+            &spent,
+            |o| out.push(o),
+        )?;
     }
     Ok(out)
 }
 
-/// The simulation of `rows` of `record` from rest at `initial`, handing
-/// the outputs at every row to `take`; its step attempts are added to
+/// The simulation of `rows` of `record` from rest at the angles of
+/// `initial`, the commands driven by its [`Drive`] (each times its
+/// factor, switched `delay` after its row: the first command holds until
+/// then, as a rig that rested before the record started), handing the
+/// outputs at every row to `take`; its step attempts are added to
 /// `spent`, and it is refused once `spent` exceeds `max_steps`.
 #[allow(clippy::too_many_arguments)]
 fn run(
     config: &Config,
     record: &Record,
     rows: std::ops::Range<usize>,
-    initial: (f64, f64),
+    initial: ((f64, f64), Drive),
     rtol: f64,
     max_steps: u64,
     spent: &AtomicU64,
     mut take: impl FnMut(Outputs),
 ) -> Result<(), DiagnoseError> {
+    let ((pitch, yaw), drive) = initial;
     let plant = config.plant()?;
-    let x0 = plant.state_at_rest(initial.0, initial.1);
-    let mut sim = Simulation::new(plant, x0, record.time[rows.start], rtol)?;
+    let x0 = plant.state_at_rest(pitch, yaw);
+    let t0 = record.time[rows.start];
+    let mut sim = Simulation::new(plant, x0, t0, rtol)?;
     let attempts = |sim: &Simulation| {
         let s = sim.statistics();
         s.steps + s.rejected
     };
-    let mut counted = 0;
+    let command = |j: usize| (drive.gain[0] * record.um[j], drive.gain[1] * record.ut[j]);
+    // |delay|: a fit that steps below 0 sees the mirror image, not a
+    // flat misfit it could not leave.
+    let delay = drive.delay.abs();
+    // Switching times within this of a row's time are taken at the row
+    // (a delay of a whole number of rows, up to rounding).
+    let slack = 1e-9 * (record.time[rows.end - 1] - t0).max(1e-9);
+    let (mut now, mut counted) = (t0, 0);
+    let advance = |sim: &mut Simulation, t: f64, now: &mut f64| -> Result<(), DiagnoseError> {
+        if t > *now {
+            sim.advance_to(t)
+                .map_err(|source| DiagnoseError::Simulation { time: *now, source })?;
+            *now = t;
+        }
+        Ok(())
+    };
+    let (um, ut) = command(rows.start);
+    sim.set_inputs(um, ut)?;
+    let mut next = rows.start + 1;
     for k in rows.clone() {
         if k > rows.start {
-            sim.advance_to(record.time[k])
-                .map_err(|source| DiagnoseError::Simulation {
-                    time: record.time[k - 1],
-                    source,
-                })?;
-            let now = attempts(&sim);
-            let total = spent.fetch_add(now - counted, Ordering::Relaxed) + now - counted;
-            counted = now;
+            // Every command whose switching time has come, in order.
+            while next < rows.end && record.time[next] + delay <= record.time[k] + slack {
+                let at = (record.time[next] + delay).min(record.time[k]);
+                advance(&mut sim, at, &mut now)?;
+                let (um, ut) = command(next);
+                sim.set_inputs(um, ut)?;
+                next += 1;
+            }
+            advance(&mut sim, record.time[k], &mut now)?;
+            let steps = attempts(&sim);
+            let total = spent.fetch_add(steps - counted, Ordering::Relaxed) + steps - counted;
+            counted = steps;
             if total > max_steps {
                 return Err(DiagnoseError::TooCostly {
                     time: record.time[k],
@@ -514,7 +621,6 @@ fn run(
                 });
             }
         }
-        sim.set_inputs(record.um[k], record.ut[k])?;
         take(sim.outputs());
     }
     Ok(())
@@ -564,14 +670,34 @@ mod tests {
         let rows = super::super::synthetic::inputs(10.0, 3);
         let record = Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, -0.6, 0.0])).unwrap();
         let config = Config::default();
-        let free = simulate(&config, &record, &[(-0.6, 0.0)], 1e-6).unwrap();
-        let (bounded, steps) =
-            simulate_within(&config, &record, &[(-0.6, 0.0)], 1e-6, u64::MAX).unwrap();
+        let free = simulate(&config, &record, &Initial::at(vec![(-0.6, 0.0)]), 1e-6).unwrap();
+        let (bounded, steps) = simulate_within(
+            &config,
+            &record,
+            &Initial::at(vec![(-0.6, 0.0)]),
+            1e-6,
+            u64::MAX,
+        )
+        .unwrap();
         assert_eq!(bounded, free);
         assert!(steps > 0);
         // Its own count is within the bound; half of it is not.
-        assert!(simulate_within(&config, &record, &[(-0.6, 0.0)], 1e-6, steps).is_ok());
-        let e = simulate_within(&config, &record, &[(-0.6, 0.0)], 1e-6, steps / 2).unwrap_err();
+        assert!(simulate_within(
+            &config,
+            &record,
+            &Initial::at(vec![(-0.6, 0.0)]),
+            1e-6,
+            steps
+        )
+        .is_ok());
+        let e = simulate_within(
+            &config,
+            &record,
+            &Initial::at(vec![(-0.6, 0.0)]),
+            1e-6,
+            steps / 2,
+        )
+        .unwrap_err();
         assert!(matches!(e, DiagnoseError::TooCostly { .. }), "{e}");
     }
 
@@ -582,8 +708,14 @@ mod tests {
             let record =
                 Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, -0.6, 0.0])).unwrap();
             let mut config = Config::default();
-            let (_, steps) =
-                simulate_within(&config, &record, &[(-0.6, 0.0)], rtol, u64::MAX).unwrap();
+            let (_, steps) = simulate_within(
+                &config,
+                &record,
+                &Initial::at(vec![(-0.6, 0.0)]),
+                rtol,
+                u64::MAX,
+            )
+            .unwrap();
             eprintln!(
                 "{rate} Hz rtol {rtol}: {steps} attempts for {} rows",
                 record.len()
@@ -596,8 +728,14 @@ mod tests {
             config
                 .effects
                 .set(trms::plant::Effect::YawCoulombFriction, true);
-            let (_, steps) =
-                simulate_within(&config, &record, &[(-0.6, 0.0)], rtol, u64::MAX).unwrap();
+            let (_, steps) = simulate_within(
+                &config,
+                &record,
+                &Initial::at(vec![(-0.6, 0.0)]),
+                rtol,
+                u64::MAX,
+            )
+            .unwrap();
             eprintln!("  with dry friction: {steps}");
             assert!(steps < step_bound(&record), "{steps} at {rate} Hz");
         }
@@ -617,8 +755,14 @@ mod tests {
             ]
         }))
         .unwrap();
-        let (_, steps) =
-            simulate_within(&Config::default(), &record, &[(-0.6, 0.0)], 1e-6, u64::MAX).unwrap();
+        let (_, steps) = simulate_within(
+            &Config::default(),
+            &record,
+            &Initial::at(vec![(-0.6, 0.0)]),
+            1e-6,
+            u64::MAX,
+        )
+        .unwrap();
         eprintln!("chirp: {steps} attempts for {} rows", record.len());
         assert!(steps * 2 < step_bound(&record), "{steps}");
     }

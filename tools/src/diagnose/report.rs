@@ -228,7 +228,11 @@ fn conventions_json(c: &RecordConventions, e: &Estimated, sources: &[String]) ->
         "yaw_gain": c.angle_gain[1],
         "pitch_offset": offset(0),
         "yaw_offset": offset(1),
-        "delay": c.delay,
+        "delay": match (c.estimate_delay, e.delay) {
+            (false, _) => json!({"given": c.delay}),
+            (true, Some((x, s))) => json!({"estimate": x, "std": s}),
+            (true, None) => json!({"estimate": null}),
+        },
         "pitch_resolution": c.resolution[0],
         "yaw_resolution": c.resolution[1],
         "offsets": e.offset.iter().enumerate().map(|(i, o)| json!({

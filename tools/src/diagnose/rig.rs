@@ -12,6 +12,8 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use trms::config::{Config, Uncertainty};
 
 use super::record::Record;
@@ -49,8 +51,12 @@ pub struct RecordConventions {
     pub angle_gain: [f64; 2],
     /// Offsets of pitch and yaw.
     pub offset: [Offset; 2],
-    /// Input delay between the command columns and the motors, s (>= 0).
+    /// Input delay between the command columns and the motors, s (>= 0;
+    /// 0 where it is estimated).
     pub delay: f64,
+    /// Whether the delay is estimated (one value for the rig, fitted
+    /// with the parameters; see [`super::record::Drive`]).
+    pub estimate_delay: bool,
     /// The encoder steps of pitch and yaw in record units, if known (else
     /// detected from the record).
     pub resolution: [Option<f64>; 2],
@@ -64,6 +70,7 @@ impl Default for RecordConventions {
             angle_gain: [1.0; 2],
             offset: [Offset::Given(0.0); 2],
             delay: 0.0,
+            estimate_delay: false,
             resolution: [None; 2],
         }
     }
@@ -141,17 +148,16 @@ impl RecordConventions {
                     };
                 }
                 "delay" => {
-                    c.delay = match finite {
-                        Some(x) if x >= 0.0 => x,
-                        _ if estimate => {
+                    match finite {
+                        Some(x) if x >= 0.0 => c.delay = x,
+                        _ if estimate => c.estimate_delay = true,
+                        _ => {
                             return Err(bad(
                                 key,
                                 v,
-                                "estimating the delay is not supported: give it in s (a \
-                                 number >= 0; one sample of a 100 Hz loop is 0.01)",
+                                "a finite number of seconds >= 0 or \"estimate\"",
                             ))
                         }
-                        _ => return Err(bad(key, v, "a finite number of seconds >= 0")),
                     };
                 }
                 "pitch_resolution" | "yaw_resolution" => {
@@ -198,7 +204,11 @@ impl RecordConventions {
                 (Offset::Estimate, None) => s.push_str(&format!("{key} = \"estimate\"\n")),
             }
         }
-        s.push_str(&format!("delay = {:?}\n", self.delay));
+        let delay = match (self.estimate_delay, estimated.delay) {
+            (true, Some((d, _))) => d,
+            _ => self.delay,
+        };
+        s.push_str(&format!("delay = {delay:?}\n"));
         for (k, key) in ["pitch_resolution", "yaw_resolution"].iter().enumerate() {
             if let Some(q) = self.resolution[k] {
                 s.push_str(&format!("{key} = {q:?}\n"));
@@ -296,10 +306,10 @@ pub struct Estimated {
     pub command_gain: [Option<(f64, f64)>; 2],
     /// Per record, pitch and yaw offsets, rad.
     pub offset: Vec<[Option<(f64, f64)>; 2]>,
-    /// The Um, Ut gains the calibrated configuration converts with (the
-    /// estimate, or the conversion's where the interface's polynomial
-    /// keeps the factor; see [`estimated`]).
+    /// The Um, Ut gains the calibrated configuration converts with.
     pub calibrated_gain: [Option<f64>; 2],
+    /// The input delay and its standard uncertainty, s, where estimated.
+    pub delay: Option<(f64, f64)>,
 }
 
 /// Splits configuration text into its `[record]` table and the rest. The
@@ -375,20 +385,15 @@ pub fn read_rows(path: &Path) -> Result<Vec<[f64; 5]>, DiagnoseError> {
 /// (docs/model.md section 2, interface gain).
 const INPUT_RANGE: f64 = 2.5;
 
-/// The relative prior uncertainty given to a linear interface coefficient
-/// (a1, b1) that carries a command gain to be estimated: 100 % (a normal
-/// prior of deviation |a1|), so that the record, not the prior, sets it.
-const GAIN_PRIOR: f64 = 1.0;
-
 /// The records ready for the diagnosis: converted to the model's units
 /// and joined into one record of segments (one per record, each with its
-/// own offsets), the priors widened for the gains to be estimated, and
-/// the magnitude and sign each estimated gain was converted with.
+/// own offsets), and the magnitude and sign each estimated gain was
+/// converted with.
 #[derive(Clone, Debug)]
 pub struct Prepared {
     /// The records in model units, joined ([`Record::join`]).
     pub record: Record,
-    /// The priors, with a1 / b1 freed where a gain is estimated.
+    /// The priors (as configured).
     pub uncertainty: Uncertainty,
     /// The gain each command was converted with (the given one, or the
     /// search's for an estimated one).
@@ -397,24 +402,27 @@ pub struct Prepared {
     pub offset: Vec<[f64; 2]>,
 }
 
-/// The linear interface coefficients of the main and tail motor.
-const LINEAR_TERM: [&str; 2] = ["a1", "b1"];
-
 /// Converts `records` ((source, rows) in the rig's units) for one
 /// diagnosis of `config` that fits them all.
 ///
 /// A gain to be estimated is found in two stages. Here, before the
 /// diagnosis: its sign and magnitude that make the given model's
 /// simulation of every record closest to the records (noise-weighted sum
-/// of squares over all of them), each sign searched by golden section on
-/// ln |gain| over a factor of 10 either way of the gain that maps the
-/// records' largest command to the interface's limit of 2.5 V (a duty of
-/// [-1, 1] to [-2.5, 2.5] V, the range the interface polynomial is
-/// defined on); a wrong sign turns the beam the other way, which no
-/// parameter undoes. Then, in the diagnosis, the interface's linear
-/// coefficient (a1 for Um, b1 for Ut) is fitted with the physical
-/// parameters under a wide prior ([`GAIN_PRIOR`]), so the gain's final
-/// value and its uncertainty come from the joint fit (see [`estimated`]).
+/// of squares over all of them), each sign searched on a grid of
+/// ln |gain| ([`GAIN_GRID`] points) over a factor of 10 either way of the
+/// gain that maps the records' largest command to the interface's limit
+/// of 2.5 V (a duty of [-1, 1] to [-2.5, 2.5] V, the range the interface
+/// polynomial is defined on), then by golden section around the best
+/// grid point; a wrong sign turns the beam the other way, which no
+/// parameter undoes. Then, in the diagnosis, a factor on the converted
+/// command ([`super::record::Drive`]) is fitted with the physical
+/// parameters, so the gain's final value and its uncertainty come from
+/// the joint fit (see [`estimated`]). The factor acts before the
+/// interface clamps the command to 2.5 V and before its polynomial: a
+/// saturated command saturates where the rig's did.
+///
+/// A delay to be estimated is fitted the same way (from 0, in
+/// fractions of a row).
 pub fn prepare(
     conventions: &RecordConventions,
     records: &[(String, Vec<[f64; 5]>)],
@@ -482,20 +490,37 @@ pub fn prepare(
                 g[k] = sign * start * ln.exp();
                 misfit(g)
             };
-            let (ln, value) = golden_section(&at, -GAIN_SEARCH.ln(), GAIN_SEARCH.ln())?;
+            // A grid first (the misfit of a model far from the rig is not
+            // unimodal in the gain: a gain that drives the beam over the
+            // top has a valley of its own), then golden section between
+            // the best grid point's neighbours.
+            let reach = GAIN_SEARCH.ln();
+            let spacing = 2.0 * reach / (GAIN_GRID - 1) as f64;
+            let grid: Vec<(f64, f64)> = (0..GAIN_GRID)
+                .into_par_iter()
+                .map(|j| {
+                    let ln = -reach + j as f64 * spacing;
+                    at(ln).map(|v| (ln, v))
+                })
+                .collect::<Result<_, _>>()?;
+            let centre = grid
+                .iter()
+                .copied()
+                .fold((0.0, f64::INFINITY), |b, p| if p.1 < b.1 { p } else { b })
+                .0;
+            let (ln, value) = golden_section(&at, centre - spacing, centre + spacing)?;
             if value < best.0 {
                 best = (value, sign * start * ln.exp());
             }
         }
         gain[k] = best.1;
     }
-    let record = convert(gain)?;
-    let mut uncertainty = *uncertainty;
+    let mut record = convert(gain)?;
     for &k in &estimated {
-        let name = LINEAR_TERM[k];
-        let sigma = uncertainty.get(name)?.max(GAIN_PRIOR);
-        uncertainty.set(name, sigma)?;
+        record.free_drive[k] = true;
     }
+    record.free_drive[2] = conventions.estimate_delay;
+    let uncertainty = *uncertainty;
     let offset = records
         .iter()
         .map(|(_, rows)| [0, 1].map(|c| conventions.applied_offset(rows, rest_pitch, c)))
@@ -512,9 +537,14 @@ pub fn prepare(
 /// start: a factor of 10.
 const GAIN_SEARCH: f64 = 10.0;
 
-/// Golden-section iterations of the gain search: the interval of
-/// ln 100 shrinks by 0.618 per step, to 1e-4 (relative) in 30.
-const GOLDEN_STEPS: usize = 30;
+/// Points of the grid over ln |gain| that starts the search of an
+/// estimated gain, per sign: 25 over a factor of 10 either way (a factor
+/// of 1.21 apart).
+const GAIN_GRID: usize = 25;
+
+/// Golden-section iterations of the gain search: the bracket of two grid
+/// spacings (ln 1.47) shrinks by 0.618 per step, to 1e-5 (relative) in 20.
+const GOLDEN_STEPS: usize = 20;
 
 /// The minimum of `f` on [a, b] by golden section (`f` unimodal there;
 /// otherwise a local minimum): (argument, value).
@@ -541,16 +571,14 @@ fn golden_section(
 }
 
 /// What a diagnosis of a [`Prepared`] record estimated of the
-/// conventions, and the calibrated configuration with the estimated gains
-/// folded in.
+/// conventions, from the estimates of its final fit (`estimates`, whose
+/// uncertainties come from the covariance of every quantity that fit
+/// estimated: marginal, not conditional on the others).
 ///
-/// An estimated gain is the search's gain times a1_fitted / a1_given
-/// (b1 for Ut; see [`prepare`]): exact where the interface is linear (its nonlinearity off,
-/// or a2..a4 zero), where the calibrated configuration then takes a1 back
-/// to its given value and the gain carries the whole factor. With a
-/// nonlinear interface the factor cannot move out of the polynomial
-/// without changing it: the calibrated configuration keeps the fitted a1
-/// and the conversion's gain, and the reported gain is the small-signal one.
+/// An estimated gain is the search's gain times the fitted factor
+/// ([`prepare`]), its uncertainty the factor's times the search's gain.
+/// An estimated delay is the fitted one, s. Both uncertainties are
+/// inflated for the residual's correlation from row to row (see below).
 ///
 /// An estimated offset (one per record) is the conversion's minus the
 /// trajectory's shift of the record's segment
@@ -561,45 +589,41 @@ fn golden_section(
 pub fn estimated(
     conventions: &RecordConventions,
     prepared: &Prepared,
-    given: &Config,
-    calibrated: &mut Config,
-    posterior: &[super::prior::Posterior],
+    estimates: &[super::fit::Estimate],
     residual: [&[f64]; 2],
     shift: &[[f64; 2]],
 ) -> Estimated {
     let mut out = Estimated::default();
-    for (k, name) in LINEAR_TERM.into_iter().enumerate() {
+    // The fit's deviations assume independent rows; an encoder record's
+    // residual is not (a beam at rest keeps one rounding error for
+    // seconds): they are inflated by sqrt((1 + r) / (1 - r)) for the
+    // larger lag-1 autocorrelation r of the two channels' residuals, the
+    // effective-sample-size correction of a mean of AR(1) rows.
+    let inflation = (0..2)
+        .map(|c| {
+            let e = super::stats::measured(residual[c]);
+            let r1 = super::stats::cross_correlation(&e, &e, 1)
+                .get(2)
+                .copied()
+                .unwrap_or(0.0)
+                .clamp(0.0, 0.99);
+            ((1.0 + r1) / (1.0 - r1)).sqrt()
+        })
+        .fold(1.0, f64::max);
+    let find = |name: &str| estimates.iter().find(|e| e.name == name);
+    for k in 0..2 {
         if conventions.command_gain[k] != Gain::Estimate {
             continue;
         }
-        let (Ok(a_given), Ok(a_fit)) =
-            (given.parameters.get(name), calibrated.parameters.get(name))
-        else {
+        let Some(e) = find(super::record::DRIVE_TERMS[k]) else {
             continue;
         };
-        let std = posterior
-            .iter()
-            .find(|p| p.name == name)
-            .map_or(f64::NAN, |p| p.std);
-        let factor = prepared.gain[k] / a_given;
-        out.command_gain[k] = Some((a_fit * factor, (std * factor).abs()));
-        out.calibrated_gain[k] = Some(prepared.gain[k]);
-        let higher: [&str; 3] = if k == 0 {
-            ["a2", "a3", "a4"]
-        } else {
-            ["b2", "b3", "b4"]
-        };
-        let linear = !calibrated
-            .effects
-            .is_on(trms::plant::Effect::InterfaceNonlinearity)
-            || higher
-                .iter()
-                .all(|n| calibrated.parameters.get(n).is_ok_and(|v| v == 0.0));
-        if linear {
-            // The whole factor moves into the gain.
-            let _ = calibrated.parameters.set(name, a_given);
-            out.calibrated_gain[k] = Some(a_fit * factor);
-        }
+        let g = prepared.gain[k];
+        out.command_gain[k] = Some((g * e.value, (g * e.std).abs() * inflation));
+        out.calibrated_gain[k] = Some(g * e.value);
+    }
+    if conventions.estimate_delay {
+        out.delay = find(super::record::DRIVE_TERMS[2]).map(|e| (e.value.abs(), e.std * inflation));
     }
     out.offset = vec![[None; 2]; prepared.offset.len()];
     for (i, offsets) in out.offset.iter_mut().enumerate() {
@@ -651,6 +675,13 @@ impl RecordConventions {
     /// (a simulation needs its number: the calibrated configuration of a
     /// diagnosis carries it).
     pub fn given_command_gains(&self) -> Result<[f64; 2], String> {
+        if self.estimate_delay {
+            return Err(
+                "[record] delay = \"estimate\": a simulation needs a number (the \
+                        calibrated.toml of `trms diagnose` carries the estimate)"
+                    .into(),
+            );
+        }
         let mut g = [1.0; 2];
         for (k, gain) in self.command_gain.iter().enumerate() {
             g[k] = match gain {

@@ -12,7 +12,9 @@ pub fn rms(r: &[f64]) -> f64 {
 /// statistics of a residual that need a time series (correlations,
 /// whiteness, spectra), where a missing row then adds nothing.
 pub fn zero_filled(r: &[f64]) -> Vec<f64> {
-    r.iter().map(|v| if v.is_nan() { 0.0 } else { *v }).collect()
+    r.iter()
+        .map(|v| if v.is_nan() { 0.0 } else { *v })
+        .collect()
 }
 
 /// The values of `r` that are not NaN (the measured rows of a residual).

@@ -14,7 +14,7 @@ use trms::plant::interface::COMMAND_LIMIT;
 use trms::plant::Effect;
 use trms::simulation::Simulation;
 
-use super::record::{simulate, Record};
+use super::record::{simulate, Initial, Record};
 
 /// Sensor noise standard deviation, rad.
 pub const NOISE: f64 = 2e-3;
@@ -333,7 +333,7 @@ pub fn measure(truth: &Config, duration: f64, seed: u64) -> Record {
     let rows = inputs(duration, seed);
     let clean = Record::from_rows(rows.iter().map(|r| [r.0, r.1, r.2, 0.0, 0.0])).unwrap();
     let rest = truth.plant().unwrap().rest_state();
-    let sim = simulate(truth, &clean, &[(rest[0], rest[1])], 1e-8).unwrap();
+    let sim = simulate(truth, &clean, &Initial::at(vec![(rest[0], rest[1])]), 1e-8).unwrap();
     let mut rng = Rng(seed ^ 0x9E37_79B9_7F4A_7C15);
     let mut noisy = |y: f64| ((y + NOISE * rng.gaussian()) / QUANTUM).round() * QUANTUM;
     Record::from_rows(
