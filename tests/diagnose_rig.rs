@@ -629,12 +629,8 @@ fn five_records_of_a_twin_rig_are_calibrated_jointly() {
         .map(|r| (&r.source, r.rmse_after))
         .chain(d.holdout.iter().map(|h| (&h.source, h.rmse_after)))
     {
-        for c in 0..2 {
-            assert!(
-                after[c] <= 1.5 * floor,
-                "{source} channel {c}: {:.2e}",
-                after[c]
-            );
+        for (c, rmse) in after.iter().enumerate() {
+            assert!(*rmse <= 1.5 * floor, "{source} channel {c}: {rmse:.2e}");
         }
     }
 }

@@ -767,6 +767,123 @@ mod tests {
         assert!(steps * 2 < step_bound(&record), "{steps}");
     }
 
+    /// A record of `n` rows at 100 Hz: Um steps from 0 to 1.5 V at row 20.
+    fn stepped(n: usize) -> Record {
+        Record::from_rows((0..n).map(|k| {
+            let um = if k >= 20 { 1.5 } else { 0.0 };
+            [k as f64 * 0.01, um, 0.0, -0.6, 0.0]
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn missing_angles_are_neither_fitted_nor_scored_and_a_missing_command_is_refused() {
+        let mut rows: Vec<[f64; 5]> = (0..60)
+            .map(|k| [k as f64 * 0.01, 0.0, 0.0, 0.1 * k as f64, 0.0])
+            .collect();
+        rows[3][3] = f64::NAN;
+        rows[7][4] = f64::NAN;
+        let r = Record::from_rows(rows.clone()).unwrap();
+        assert_eq!((r.observed(0), r.observed(1)), (59, 59));
+        // Against a simulated pitch of 0 the squared residuals are
+        // (0.1 k)^2 over every k but 3.
+        let sse: f64 = (0..60)
+            .filter(|&k| k != 3)
+            .map(|k| (0.1 * k as f64).powi(2))
+            .sum();
+        assert!((r.sse(0, &[0.0; 60], 0..60) - sse).abs() < 1e-9);
+        assert!((r.segment_rmse(0, &[0.0; 60], 0) - (sse / 59.0).sqrt()).abs() < 1e-12);
+        assert!(r.residual(0, &[0.0; 60])[3].is_nan());
+        let mut bad = rows;
+        bad[9][1] = f64::NAN;
+        let e = Record::from_rows(bad).unwrap_err().to_string();
+        assert!(e.contains("row 9: Um = NaN is not finite"), "{e}");
+        // A file's empty and `nan` angle cells read as missing; an empty
+        // command cell names its line.
+        let good: String = (2..60)
+            .map(|k| format!("{},0,0,-0.6,0\n", k as f64 * 0.01))
+            .collect();
+        let r = load(&format!(
+            "time,Um,Ut,pitch,yaw\n0,0,0,,0\n0.01,0,0,-0.6,NaN\n{good}"
+        ))
+        .unwrap();
+        assert!(r.pitch[0].is_nan() && r.yaw[1].is_nan() && r.pitch[1] == -0.6);
+        let e = load(&format!("time,Um,Ut,pitch,yaw\n0,,0,-0.6,0\n{good}"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(":2: Um = '' is not a number"), "{e}");
+    }
+
+    #[test]
+    fn joined_records_keep_their_rows_and_restart_from_their_own_state() {
+        let (a, b) = (stepped(80).named("a"), stepped(60).named("b"));
+        let joined = Record::join(vec![a.clone(), b.clone()]).unwrap();
+        assert_eq!(joined.len(), 140);
+        assert!(joined.time.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(joined.segment_rows(1), 80..140);
+        assert_eq!(joined.segment(0), a);
+        // The second comes back up to the rounding of its time shift.
+        let back = joined.segment(1);
+        assert!(back
+            .time
+            .iter()
+            .zip(&b.time)
+            .all(|(x, y)| (x - y).abs() < 1e-12));
+        assert_eq!(
+            (back.um, back.pitch, back.segments),
+            (b.um.clone(), b.pitch.clone(), b.segments.clone())
+        );
+        // Each segment simulates as its own record from its own angles.
+        let config = Config::default();
+        let start = Initial::at(vec![(-0.6, 0.0), (-0.5, 0.1)]);
+        let both = simulate(&config, &joined, &start, 1e-8).unwrap();
+        let alone = simulate(&config, &b, &Initial::at(vec![(-0.5, 0.1)]), 1e-8).unwrap();
+        for k in 0..60 {
+            assert!((both.pitch[80 + k] - alone.pitch[k]).abs() < 1e-9);
+            assert!((both.yaw[80 + k] - alone.yaw[k]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_delay_of_one_row_equals_the_commands_shifted_by_a_row() {
+        let record = stepped(200);
+        let shifted = Record::from_rows((0..200).map(|k| {
+            let um = if k >= 21 { 1.5 } else { 0.0 };
+            [k as f64 * 0.01, um, 0.0, -0.6, 0.0]
+        }))
+        .unwrap();
+        let config = Config::default();
+        let mut delayed = Initial::at(vec![(-0.6, 0.0)]);
+        delayed.drive.delay = 0.01;
+        let a = simulate(&config, &record, &delayed, 1e-9).unwrap();
+        let b = simulate(&config, &shifted, &Initial::at(vec![(-0.6, 0.0)]), 1e-9).unwrap();
+        let gap = (0..200).fold(0.0f64, |m, k| m.max((a.pitch[k] - b.pitch[k]).abs()));
+        assert!(gap < 1e-7, "{gap}");
+        // Half a row lies between no delay and one row.
+        delayed.drive.delay = 0.005;
+        let half = simulate(&config, &record, &delayed, 1e-9).unwrap();
+        let none = simulate(&config, &record, &Initial::at(vec![(-0.6, 0.0)]), 1e-9).unwrap();
+        for k in [40, 80, 150] {
+            let (lo, hi) = (b.pitch[k].min(none.pitch[k]), b.pitch[k].max(none.pitch[k]));
+            assert!(hi - lo > 1e-7, "{k}: {lo} {hi}");
+            assert!(
+                half.pitch[k] > lo && half.pitch[k] < hi,
+                "{k}: {}",
+                half.pitch[k]
+            );
+        }
+        // A factor on the command is the command scaled.
+        let mut scaled = Initial::at(vec![(-0.6, 0.0)]);
+        scaled.drive.gain[0] = 0.5;
+        let half_volts = Record::from_rows(
+            (0..200).map(|k| [k as f64 * 0.01, 0.5 * record.um[k], 0.0, -0.6, 0.0]),
+        )
+        .unwrap();
+        let c = simulate(&config, &record, &scaled, 1e-9).unwrap();
+        let d = simulate(&config, &half_volts, &Initial::at(vec![(-0.6, 0.0)]), 1e-9).unwrap();
+        assert_eq!(c.pitch, d.pitch);
+    }
+
     #[test]
     fn bad_files_give_one_error_naming_the_line() {
         let good: String = (0..60)
