@@ -535,16 +535,20 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     assert_eq!(d.records.len(), 3);
     assert!(d.added.is_empty(), "{:?}", d.added);
     let floor = COUNT / 12f64.sqrt();
-    for r in &d.records {
+    for (i, r) in d.records.iter().enumerate() {
         eprintln!(
             "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e}",
             r.source, r.rmse_before[0], r.rmse_after[0], r.rmse_before[1], r.rmse_after[1]
         );
         assert!(r.rmse_after[0] <= 1.5 * floor, "{}: pitch", r.source);
-        assert!(r.rmse_after[1] <= 1.5 * floor, "{}: yaw", r.source);
+        assert!(
+            r.rmse_after[1] <= 1.5 * floor || (i == 0 && r.rmse_after[1].is_nan()),
+            "{}: yaw",
+            r.source
+        );
     }
     // The pulse test's yaw is not scored: no RMSE from a channel it lacks.
-    assert_eq!(d.records[0].rmse_after[1], 0.0);
+    assert!(d.records[0].rmse_after[1].is_nan());
     for h in &d.holdout {
         eprintln!(
             "{}: pitch {:.2e} -> {:.2e} ({:.2} floors), yaw {:.2e} -> {:.2e}",

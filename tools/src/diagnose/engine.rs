@@ -384,7 +384,8 @@ pub struct RecordFit {
     pub source: String,
     /// Its rows.
     pub rows: std::ops::Range<usize>,
-    /// RMSE of the given model, pitch and yaw, over its measured rows, rad.
+    /// RMSE of the given model, pitch and yaw, over its measured rows,
+    /// rad (NaN: the record does not log that angle).
     pub rmse_before: [f64; 2],
     /// RMSE of the calibrated model, pitch and yaw, rad.
     pub rmse_after: [f64; 2],
@@ -718,7 +719,15 @@ fn predict(
         ..record.first_angles(rest_pitch)
     };
     let tr = simulate(config, record, &initial, rtol)?;
-    let rmse = [0, 1].map(|c| stats::rms(&stats::measured(&record.residual(c, tr.channel(c)))));
+    // NaN for an angle the record does not log.
+    let rmse = [0, 1].map(|c| {
+        let e = stats::measured(&record.residual(c, tr.channel(c)));
+        if e.is_empty() {
+            f64::NAN
+        } else {
+            stats::rms(&e)
+        }
+    });
     Ok((tr, rmse))
 }
 

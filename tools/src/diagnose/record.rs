@@ -341,12 +341,16 @@ impl Record {
     }
 
     /// Root mean square of channel `c`'s residual over the measured rows
-    /// of segment `i` (0 where none is measured), rad.
+    /// of segment `i`, rad (NaN where none is measured: there is no RMSE
+    /// of an angle the record does not log).
     pub fn segment_rmse(&self, c: usize, simulated: &[f64], i: usize) -> f64 {
         let rows = self.segment_rows(i);
         let m = self.channel(c);
         let n = rows.clone().filter(|&k| !m[k].is_nan()).count();
-        (self.sse(c, simulated, rows) / n.max(1) as f64).sqrt()
+        if n == 0 {
+            return f64::NAN;
+        }
+        (self.sse(c, simulated, rows) / n as f64).sqrt()
     }
 
     /// Number of rows.
@@ -793,6 +797,8 @@ mod tests {
             .sum();
         assert!((r.sse(0, &[0.0; 60], 0..60) - sse).abs() < 1e-9);
         assert!((r.segment_rmse(0, &[0.0; 60], 0) - (sse / 59.0).sqrt()).abs() < 1e-12);
+        let unlogged = Record::from_rows((0..60).map(|k| [k as f64, 0.0, 0.0, 0.0, f64::NAN]));
+        assert!(unlogged.unwrap().segment_rmse(1, &[0.0; 60], 0).is_nan());
         assert!(r.residual(0, &[0.0; 60])[3].is_nan());
         let mut bad = rows;
         bad[9][1] = f64::NAN;

@@ -279,6 +279,17 @@ fn conventions_markdown(c: &RecordConventions, e: &Estimated, sources: &[String]
     s
 }
 
+/// A figure of a channel for the report's tables: in exponent notation
+/// with `digits` (3) or fixed with one decimal (1); "not logged" for NaN,
+/// an angle the record does not measure.
+fn logged(v: f64, digits: usize) -> String {
+    match (v.is_nan(), digits) {
+        (true, _) => "not logged".into(),
+        (false, 1) => format!("{v:.1}"),
+        _ => format!("{v:.3e}"),
+    }
+}
+
 /// An encoder step for the report: rad, or "none detected".
 fn step(q: f64) -> String {
     if q > 0.0 {
@@ -417,15 +428,15 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         );
         for (k, r) in d.records.iter().enumerate() {
             s.push_str(&format!(
-                "| `{}` ([plot](fit_{}.png)) | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.1}, {:.1} |\n",
+                "| `{}` ([plot](fit_{}.png)) | {} | {} | {} | {} | {}, {} |\n",
                 r.source,
                 k + 1,
-                r.rmse_before[0],
-                r.rmse_after[0],
-                r.rmse_before[1],
-                r.rmse_after[1],
-                r.rmse_after[0] / r.noise_floor[0],
-                r.rmse_after[1] / r.noise_floor[1],
+                logged(r.rmse_before[0], 3),
+                logged(r.rmse_after[0], 3),
+                logged(r.rmse_before[1], 3),
+                logged(r.rmse_after[1], 3),
+                logged(r.rmse_after[0] / r.noise_floor[0], 1),
+                logged(r.rmse_after[1] / r.noise_floor[1], 1),
             ));
         }
         s.push('\n');
@@ -439,15 +450,15 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         );
         for (k, h) in d.holdout.iter().enumerate() {
             s.push_str(&format!(
-                "| `{}` ([plot](holdout_{}.png)) | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.1}, {:.1} |\n",
+                "| `{}` ([plot](holdout_{}.png)) | {} | {} | {} | {} | {}, {} |\n",
                 h.source,
                 k + 1,
-                h.rmse_before[0],
-                h.rmse_after[0],
-                h.rmse_before[1],
-                h.rmse_after[1],
-                h.rmse_after[0] / h.noise_floor[0],
-                h.rmse_after[1] / h.noise_floor[1],
+                logged(h.rmse_before[0], 3),
+                logged(h.rmse_after[0], 3),
+                logged(h.rmse_before[1], 3),
+                logged(h.rmse_after[1], 3),
+                logged(h.rmse_after[0] / h.noise_floor[0], 1),
+                logged(h.rmse_after[1] / h.noise_floor[1], 1),
             ));
         }
         s.push('\n');
