@@ -616,13 +616,15 @@ fn five_records_of_a_twin_rig_are_calibrated_jointly() {
         rig_record(&truth, 1, 47, (-0.4, 0.3)),
     ];
     let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let simulations = trms_tools::diagnose::record::simulation_count();
     let (d, _, _, _) = run_jointly(&twin_text(), &fitted, &held_out);
     eprintln!(
         "joint calibration of 5 records of 15 s (2 held out): {:.1} s wall, {:.1} s CPU, {} \
-         simulations in the rounds",
+         simulations of all five records (besides those of one record for the Jacobian column \
+         of its initial angles)",
         wall.elapsed().as_secs_f64(),
         cpu_seconds() - cpu,
-        d.iterations.iter().map(|i| i.simulations).sum::<usize>()
+        trms_tools::diagnose::record::simulation_count() - simulations
     );
     let floor = COUNT / 12f64.sqrt();
     assert_eq!(d.records.len(), 5);
