@@ -170,6 +170,23 @@ fn run_jointly(
     (d, prepared, conventions, config)
 }
 
+/// What the diagnosis `d` of `prepared` estimated of the conventions, as
+/// `trms diagnose` reports it.
+fn estimated(
+    d: &Diagnosis,
+    prepared: &rig::Prepared,
+    conventions: &RecordConventions,
+) -> rig::Estimated {
+    let residual = [&d.after[0].residual[..], &d.after[1].residual[..]];
+    rig::estimated(
+        conventions,
+        prepared,
+        &d.last.estimates,
+        residual,
+        &d.last.trajectory.shift,
+    )
+}
+
 /// The truth of the quantization tests: the configuration of [`TABLE`].
 fn table_truth() -> Config {
     rig::parse_config(TABLE, "rig.toml").unwrap().0
@@ -317,15 +334,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
         .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
         .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
     let (d, prepared, conventions, _) = run(&text, &records);
-    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
-    let shift = d.last.trajectory.shift.clone();
-    let e = rig::estimated(
-        &conventions,
-        &prepared,
-        &d.last.estimates,
-        [&residual[0], &residual[1]],
-        &shift,
-    );
+    let e = estimated(&d, &prepared, &conventions);
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
     assert!(
@@ -568,15 +577,7 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
             );
         }
     }
-    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
-    let shift = d.last.trajectory.shift.clone();
-    let e = rig::estimated(
-        &conventions,
-        &prepared,
-        &d.last.estimates,
-        [&residual[0], &residual[1]],
-        &shift,
-    );
+    let e = estimated(&d, &prepared, &conventions);
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
     assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");

@@ -290,6 +290,27 @@ fn logged(v: f64, digits: usize) -> String {
     }
 }
 
+/// A row of the tables of fitted and held-out records: the record with
+/// its plot, the RMSE per channel before and after, and after over the
+/// noise floor.
+fn rmse_row(
+    source: &str,
+    plot: &str,
+    before: [f64; 2],
+    after: [f64; 2],
+    floor: [f64; 2],
+) -> String {
+    format!(
+        "| `{source}` ([plot]({plot})) | {} | {} | {} | {} | {}, {} |\n",
+        logged(before[0], 3),
+        logged(after[0], 3),
+        logged(before[1], 3),
+        logged(after[1], 3),
+        logged(after[0] / floor[0], 1),
+        logged(after[1] / floor[1], 1),
+    )
+}
+
 /// An encoder step for the report: rad, or "none detected".
 fn step(q: f64) -> String {
     if q > 0.0 {
@@ -427,16 +448,13 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
              / floor (pitch, yaw) |\n| --- | --- | --- | --- | --- | --- |\n",
         );
         for (k, r) in d.records.iter().enumerate() {
-            s.push_str(&format!(
-                "| `{}` ([plot](fit_{}.png)) | {} | {} | {} | {} | {}, {} |\n",
-                r.source,
-                k + 1,
-                logged(r.rmse_before[0], 3),
-                logged(r.rmse_after[0], 3),
-                logged(r.rmse_before[1], 3),
-                logged(r.rmse_after[1], 3),
-                logged(r.rmse_after[0] / r.noise_floor[0], 1),
-                logged(r.rmse_after[1] / r.noise_floor[1], 1),
+            let plot = format!("fit_{}.png", k + 1);
+            s.push_str(&rmse_row(
+                &r.source,
+                &plot,
+                r.rmse_before,
+                r.rmse_after,
+                r.noise_floor,
             ));
         }
         s.push('\n');
@@ -449,16 +467,13 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
              | --- | --- | --- | --- | --- | --- |\n",
         );
         for (k, h) in d.holdout.iter().enumerate() {
-            s.push_str(&format!(
-                "| `{}` ([plot](holdout_{}.png)) | {} | {} | {} | {} | {}, {} |\n",
-                h.source,
-                k + 1,
-                logged(h.rmse_before[0], 3),
-                logged(h.rmse_after[0], 3),
-                logged(h.rmse_before[1], 3),
-                logged(h.rmse_after[1], 3),
-                logged(h.rmse_after[0] / h.noise_floor[0], 1),
-                logged(h.rmse_after[1] / h.noise_floor[1], 1),
+            let plot = format!("holdout_{}.png", k + 1);
+            s.push_str(&rmse_row(
+                &h.source,
+                &plot,
+                h.rmse_before,
+                h.rmse_after,
+                h.noise_floor,
             ));
         }
         s.push('\n');
