@@ -11,7 +11,7 @@
 
 use trms::config::Config;
 use trms::plant::Effect;
-use trms_tools::diagnose::record::simulate;
+use trms_tools::diagnose::record::{simulate, Initial};
 use trms_tools::diagnose::rig::{self, Gain, Offset, RecordConventions};
 use trms_tools::diagnose::synthetic::Rng;
 use trms_tools::diagnose::{diagnose_with_holdouts, Diagnosis, Options, Record};
@@ -45,6 +45,19 @@ delay = 0.01
 /// [`COUNT`], yaw counted the other way. The commands reach the motors
 /// one sample late.
 fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Vec<[f64; 5]> {
+    rig_record_with_pulse(truth, motor, seed, levels, None)
+}
+
+/// The record of [`rig_record`], with the duty set to `pulse.2` over the
+/// rows `pulse.0..pulse.1` (a command beyond the interface's range: a
+/// saturated command).
+fn rig_record_with_pulse(
+    truth: &Config,
+    motor: usize,
+    seed: u64,
+    levels: (f64, f64),
+    pulse: Option<(usize, usize, f64)>,
+) -> Vec<[f64; 5]> {
     let mut rng = Rng(seed);
     let n = 1501;
     let mut duty = vec![0.0; n];
@@ -60,6 +73,11 @@ fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Ve
         if k >= 100 {
             *d = level;
         }
+        if let Some((from, to, duty)) = pulse {
+            if (from..to).contains(&k) {
+                *d = duty;
+            }
+        }
     }
     // Model volts at the motors: 2.5 V per unit, the tail's sign turned,
     // one row late.
@@ -74,7 +92,7 @@ fn rig_record(truth: &Config, motor: usize, seed: u64, levels: (f64, f64)) -> Ve
         [k as f64 * 0.01, um, ut, rest[0], 0.0]
     }))
     .unwrap();
-    let angles = simulate(truth, &model, (rest[0], rest[1]), 1e-9).unwrap();
+    let angles = simulate(truth, &model, &Initial::at(vec![(rest[0], rest[1])]), 1e-9).unwrap();
     (0..n)
         .map(|k| {
             let pitch = ((angles.pitch[k] - rest[0]) / COUNT).round() * COUNT;
@@ -95,9 +113,25 @@ fn run(
     text: &str,
     records: &[Vec<[f64; 5]>],
 ) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
+    run_jointly(text, &records[..1], &records[1..])
+}
+
+/// Diagnoses `fitted` jointly with `held_out` never fitted, as
+/// `trms diagnose A.csv B.csv --holdout C.csv D.csv --config` does.
+fn run_jointly(
+    text: &str,
+    fitted: &[Vec<[f64; 5]>],
+    held_out: &[Vec<[f64; 5]>],
+) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
     let (config, uncertainty, conventions) = rig::parse_config(text, "rig.toml").unwrap();
-    let prepared = rig::prepare(&conventions, &records[0], &config, &uncertainty, 1e-6).unwrap();
-    let holdouts: Vec<(String, Record)> = records[1..]
+    let named: Vec<(String, Vec<[f64; 5]>)> = fitted
+        .iter()
+        .enumerate()
+        .map(|(k, rows)| (format!("fitted{k}"), rows.clone()))
+        .collect();
+    let prepared = rig::prepare(&conventions, &named, &config, &uncertainty, 1e-6).unwrap();
+    eprintln!("commands converted with gains {:?}", prepared.gain);
+    let holdouts: Vec<(String, Record)> = held_out
         .iter()
         .enumerate()
         .map(|(k, rows)| {
@@ -116,6 +150,14 @@ fn run(
         eprintln!("{l}")
     })
     .unwrap();
+    for e in d
+        .last
+        .estimates
+        .iter()
+        .filter(|e| e.name.contains("gain") || e.name == "delay")
+    {
+        eprintln!("fitted {} = {} +- {}", e.name, e.value, e.std);
+    }
     eprintln!(
         "diagnosis in {:.1} s: added {:?}; RMSE {:.2e}/{:.2e} -> {:.2e}/{:.2e}",
         started.elapsed().as_secs_f64(),
@@ -126,6 +168,23 @@ fn run(
         d.after[1].rmse
     );
     (d, prepared, conventions, config)
+}
+
+/// What the diagnosis `d` of `prepared` estimated of the conventions, as
+/// `trms diagnose` reports it.
+fn estimated(
+    d: &Diagnosis,
+    prepared: &rig::Prepared,
+    conventions: &RecordConventions,
+) -> rig::Estimated {
+    let residual = [&d.after[0].residual[..], &d.after[1].residual[..]];
+    rig::estimated(
+        conventions,
+        prepared,
+        &d.last.estimates,
+        residual,
+        &d.last.trajectory.shift,
+    )
 }
 
 /// The truth of the quantization tests: the configuration of [`TABLE`].
@@ -141,6 +200,9 @@ fn the_record_table_parses_with_its_errors_naming_the_key_and_line() {
     assert_eq!(c.angle_gain, [1.0, -1.0]);
     assert_eq!(c.offset, [Offset::Start, Offset::Start]);
     assert_eq!(c.delay, 0.01);
+    assert!(!c.estimate_delay);
+    let (_, _, c) = rig::parse_config("[record]\ndelay = \"estimate\"\n", "x").unwrap();
+    assert!(c.estimate_delay);
     let (_, _, c) = rig::parse_config(
         "[record]\nUm_gain = \"estimate\"\nyaw_offset = \"estimate\"\npitch_offset = -0.5\n\
          pitch_resolution = 0.0015\n",
@@ -271,18 +333,8 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     let text = TABLE
         .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
         .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"");
-    let (mut d, prepared, conventions, given) = run(&text, &records);
-    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
-    let shift = d.last.trajectory.shift;
-    let e = rig::estimated(
-        &conventions,
-        &prepared,
-        &given,
-        &mut d.last.config,
-        &d.parameters,
-        [&residual[0], &residual[1]],
-        shift,
-    );
+    let (d, prepared, conventions, _) = run(&text, &records);
+    let e = estimated(&d, &prepared, &conventions);
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
     assert!(
@@ -291,7 +343,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     );
     // Model yaw = -measured + offset: the truth's offset is -0.4 (the
     // measured yaw is -(model yaw) - 0.4).
-    let (offset, std) = e.offset[1].unwrap();
+    let (offset, std) = e.offset[0][1].unwrap();
     eprintln!("yaw_offset {offset} +- {std}");
     assert!((offset + 0.4).abs() <= 3.0 * std, "{offset} +- {std}");
     // The calibrated table carries the numbers.
@@ -390,24 +442,202 @@ fn twin_rigs_of_more_seeds_are_calibrated() {
     }
 }
 
-/// A known miss, and the report honest about it: on this twin rig the
-/// estimated gain and the motor and thrust constants settle where the
-/// fitted record is at its floor but the held-out records are predicted
-/// to 2.4 and 3.8 floors (1e-3 rad, against 0.08-0.14 rad for the given
-/// model). The prediction still improves by more than 30 times, and the
-/// verdict on the report's first line says the model misses the
-/// held-out pitch.
+/// The twin rig whose estimated gain once traded off with its motor and
+/// thrust constants (the gain was then carried by the interface's linear
+/// coefficient, and the fit settled where the held-out records missed by
+/// 2.4-3.8 floors): with the gain fitted as a factor on the command
+/// itself, before the interface's clamp and polynomial, it is calibrated
+/// like the others, and the report's first line says so.
 #[test]
-fn a_miss_on_held_out_records_is_reported_first() {
+fn the_twin_rig_whose_gain_traded_off_with_its_thrust_is_calibrated() {
     let d = twin_rig(7, true);
     let verdict = trms_tools::diagnose::report::verdict(&d);
     eprintln!("{verdict}");
+    let floor = COUNT / 12f64.sqrt();
     for h in &d.holdout {
-        assert!(h.rmse_after[0] * 30.0 < h.rmse_before[0]);
-        if h.rmse_after[0] > 1.5 * h.noise_floor[0] {
-            assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
-            assert!(verdict.contains(&format!("pitch of held-out {}", h.source)));
+        assert!(h.rmse_before[0] > 10.0 * floor);
+        assert!(h.rmse_after[0] <= 1.5 * floor, "{}", h.source);
+    }
+    assert!(!verdict.starts_with("NOT EXPLAINED"), "{verdict}");
+}
+
+/// The CPU time of this process so far (every thread), s, from
+/// `getrusage`: beside the wall time, the figure that does not depend on
+/// what else the machine runs.
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes the struct it is handed and nothing else.
+    let usage = unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        libc::getrusage(libc::RUSAGE_SELF, &mut u);
+        u
+    };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(usage.ru_utime) + t(usage.ru_stime)
+}
+
+/// A twin rig of `seed` (every parameter of [`TWIN_FACTORS`] off by a
+/// log-uniform factor in 0.4-2.5) and its factors for the log.
+fn twin_truth(seed: u64) -> Config {
+    let mut truth = table_truth();
+    let mut rng = Rng(seed);
+    let mut factors = Vec::new();
+    for name in TWIN_FACTORS {
+        let f = (0.4f64.ln() + rng.uniform() * (2.5f64 / 0.4).ln()).exp();
+        let v = truth.parameters.get(name).unwrap();
+        truth.parameters.set(name, v * f).unwrap();
+        factors.push(format!("{name} x{f:.2}"));
+    }
+    eprintln!("twin rig {seed}: {}", factors.join(", "));
+    truth
+}
+
+/// Several records of one twin rig fitted jointly, two held out, with
+/// what real records bring: normalized commands whose gain is to be
+/// estimated, one motor per record, a saturated command (a 0.15 s pulse
+/// of duty 1.2, beyond the interface's 2.5 V), a pulse test that logged the pitch
+/// only (its yaw column empty throughout), a few missing angle cells, a
+/// gap of missing rows, and a yaw zeroed away from the cable's neutral
+/// with its offset to estimate per record. One parameter set explains
+/// every fitted record and predicts the held-out ones to the
+/// quantization floor; nothing is added (the rig has no effect the
+/// configuration lacks); the estimated gain, the delay and every
+/// record's yaw offset come back within three of their reported
+/// uncertainties.
+#[test]
+fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held_out_ones() {
+    let truth = twin_truth(2026);
+    let mut pulse = rig_record(&truth, 0, 31, (0.2, 0.6));
+    // The pulse test logged the pitch only.
+    for r in pulse.iter_mut() {
+        r[4] = f64::NAN;
+    }
+    let mut saturated = rig_record_with_pulse(&truth, 0, 32, (0.25, 0.55), Some((800, 815, 1.2)));
+    // A few cells the logger missed, and 20 rows (0.2 s) not logged at all.
+    for k in [200, 201, 650, 1100] {
+        saturated[k][3] = f64::NAN;
+    }
+    saturated.drain(900..920);
+    let tail = rig_record(&truth, 1, 33, (-0.5, 0.5));
+    // The yaw encoder of each record zeroed away from the neutral.
+    let yaw_zero = [0.0, 0.3, -0.25];
+    let mut fitted = vec![pulse, saturated, tail];
+    for (rows, zero) in fitted.iter_mut().zip(yaw_zero) {
+        for r in rows.iter_mut() {
+            r[4] -= zero;
         }
     }
-    assert!(verdict.starts_with("NOT EXPLAINED"), "{verdict}");
+    let held_out = vec![
+        rig_record(&truth, 0, 34, (0.25, 0.55)),
+        rig_record(&truth, 1, 35, (-0.4, 0.3)),
+    ];
+    let text = twin_text()
+        .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
+        .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"")
+        .replace("delay = 0.01", "delay = \"estimate\"");
+    let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let (d, prepared, conventions, _) = run_jointly(&text, &fitted, &held_out);
+    eprintln!(
+        "joint calibration of 3 records (2 held out): {:.1} s wall, {:.1} s CPU",
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu
+    );
+    assert_eq!(d.records.len(), 3);
+    assert!(d.added.is_empty(), "{:?}", d.added);
+    let floor = COUNT / 12f64.sqrt();
+    for (i, r) in d.records.iter().enumerate() {
+        eprintln!(
+            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e}",
+            r.source, r.rmse_before[0], r.rmse_after[0], r.rmse_before[1], r.rmse_after[1]
+        );
+        assert!(r.rmse_after[0] <= 1.5 * floor, "{}: pitch", r.source);
+        assert!(
+            r.rmse_after[1] <= 1.5 * floor || (i == 0 && r.rmse_after[1].is_nan()),
+            "{}: yaw",
+            r.source
+        );
+    }
+    // The pulse test's yaw is not scored: no RMSE from a channel it lacks.
+    assert!(d.records[0].rmse_after[1].is_nan());
+    for h in &d.holdout {
+        eprintln!(
+            "{}: pitch {:.2e} -> {:.2e} ({:.2} floors), yaw {:.2e} -> {:.2e}",
+            h.source,
+            h.rmse_before[0],
+            h.rmse_after[0],
+            h.rmse_after[0] / floor,
+            h.rmse_before[1],
+            h.rmse_after[1]
+        );
+        for c in 0..2 {
+            assert!(
+                h.rmse_after[c] <= 1.5 * floor,
+                "{} channel {c}: {:.2e}",
+                h.source,
+                h.rmse_after[c]
+            );
+        }
+    }
+    let e = estimated(&d, &prepared, &conventions);
+    let (gain, std) = e.command_gain[0].unwrap();
+    eprintln!("Um_gain {gain} +- {std}");
+    assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
+    // The loop's one-sample delay (10 ms), to a fraction of a row.
+    let (delay, std) = e.delay.unwrap();
+    eprintln!("delay {delay} +- {std}");
+    assert!(
+        (delay - 0.01).abs() <= 3.0 * std && std < 0.005,
+        "{delay} +- {std}"
+    );
+    // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
+    // truth's offset is -zero (the pulse test has no yaw to offset).
+    for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
+        let (offset, std) = e.offset[i][1].unwrap();
+        eprintln!("record {i}: yaw_offset {offset} +- {std}");
+        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
+}
+
+/// Five 15 s records of one twin rig fitted jointly (main and tail motor
+/// records, the gains given), two more held out: every fitted and
+/// held-out record within 1.5 quantization floors, and the joint
+/// calibration's wall and CPU time printed (the target: within 120 s on a
+/// 2-core machine).
+#[test]
+fn five_records_of_a_twin_rig_are_calibrated_jointly() {
+    let truth = twin_truth(4242);
+    let fitted = vec![
+        rig_record(&truth, 0, 41, (0.2, 0.6)),
+        rig_record(&truth, 0, 42, (0.25, 0.55)),
+        rig_record(&truth, 0, 43, (0.3, 0.5)),
+        rig_record(&truth, 1, 44, (-0.5, 0.5)),
+        rig_record(&truth, 1, 45, (-0.3, 0.4)),
+    ];
+    let held_out = vec![
+        rig_record(&truth, 0, 46, (0.25, 0.6)),
+        rig_record(&truth, 1, 47, (-0.4, 0.3)),
+    ];
+    let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let simulations = trms_tools::diagnose::record::simulation_count();
+    let (d, _, _, _) = run_jointly(&twin_text(), &fitted, &held_out);
+    eprintln!(
+        "joint calibration of 5 records of 15 s (2 held out): {:.1} s wall, {:.1} s CPU, {} \
+         simulations of all five records (besides those of one record for the Jacobian column \
+         of its initial angles)",
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu,
+        trms_tools::diagnose::record::simulation_count() - simulations
+    );
+    let floor = COUNT / 12f64.sqrt();
+    assert_eq!(d.records.len(), 5);
+    assert!(d.added.is_empty(), "{:?}", d.added);
+    for (source, after) in d
+        .records
+        .iter()
+        .map(|r| (&r.source, r.rmse_after))
+        .chain(d.holdout.iter().map(|h| (&h.source, h.rmse_after)))
+    {
+        for (c, rmse) in after.iter().enumerate() {
+            assert!(*rmse <= 1.5 * floor, "{source} channel {c}: {rmse:.2e}");
+        }
+    }
 }

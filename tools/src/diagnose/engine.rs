@@ -14,7 +14,7 @@ use super::accept::{self, CrossValidation};
 use super::clues::{self, Clues};
 use super::fit::{fit, screen, Estimate, Fit};
 use super::prior::{self, Informedness, Posterior, Priors};
-use super::record::{simulate, Record, Trajectory};
+use super::record::{simulate, Drive, Initial, Record, Trajectory};
 use super::stats::{self, CorrelationTest};
 use super::DiagnoseError;
 
@@ -77,8 +77,11 @@ impl Default for Options {
 pub struct ChannelAnalysis {
     /// "pitch" or "yaw".
     pub channel: &'static str,
-    /// Root mean square error, rad.
+    /// Root mean square error over the measured rows, rad.
     pub rmse: f64,
+    /// Rows at which the angle is measured (0: the record does not log
+    /// it; then nothing is left to explain there).
+    pub measured: usize,
     /// Largest absolute error, rad.
     pub max_error: f64,
     /// The time of the largest error, s.
@@ -104,7 +107,8 @@ pub struct ChannelAnalysis {
     pub ljung_box: (f64, f64),
     /// The correlation tests of Rahideh et al. (2008) against Um and Ut.
     pub tests: Vec<CorrelationTest>,
-    /// The residual, measured minus simulated, rad, one per row.
+    /// The residual, measured minus simulated, rad, one per row (NaN
+    /// where the angle is not measured).
     pub residual: Vec<f64>,
 }
 
@@ -127,7 +131,9 @@ impl ChannelAnalysis {
     /// Whether the residual is at the noise: RMSE within 1.5 times the
     /// noise floor, and white by the Ljung-Box test at the 0.1 % level.
     pub fn at_noise(&self) -> bool {
-        (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3) || self.at_resolution()
+        self.measured == 0
+            || (self.rmse <= 1.5 * self.noise_floor && self.ljung_box.1 > 1e-3)
+            || self.at_resolution()
     }
 
     /// Whether the residual is the encoder's rounding: on a quantized
@@ -167,8 +173,9 @@ impl ChannelAnalysis {
 /// channel is at the floor when [`ChannelAnalysis::at_resolution`] holds.
 pub fn at_noise_floor(analysis: &[ChannelAnalysis; 2]) -> bool {
     analysis.iter().all(|a| {
-        let n = a.residual.len().max(1) as f64;
-        a.at_resolution()
+        let n = a.measured.max(1) as f64;
+        a.measured == 0
+            || a.at_resolution()
             || (a.rmse <= (1.0 + 3.0 * (1.5 / n).sqrt()) * a.noise_floor
                 && a.ljung_box.1 > 0.01
                 && a.tests.iter().all(CorrelationTest::passes))
@@ -188,15 +195,30 @@ pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAna
     let n = record.len();
     let dt = record.duration() / (n - 1) as f64;
     [0, 1].map(|c| {
-        let (m, s) = (record.channel(c), sim.channel(c));
-        let e: Vec<f64> = (0..n).map(|k| m[k] - s[k]).collect();
-        let kmax = (0..n).fold(0, |a, k| if e[k].abs() > e[a].abs() { k } else { a });
+        // NaN where the angle is not measured: scored nowhere; the
+        // statistics of a time series see a zero there.
+        let e = record.residual(c, sim.channel(c));
+        let measured = stats::measured(&e);
+        let filled = stats::zero_filled(&e);
+        let kmax = (0..n).fold(0, |a, k| {
+            if filled[k].abs() > filled[a].abs() {
+                k
+            } else {
+                a
+            }
+        });
         let windows = (0..10)
             .map(|w| {
                 let (a, b) = (w * n / 10, ((w + 1) * n / 10).max(w * n / 10 + 1).min(n));
-                (record.time[a], record.time[b - 1], stats::rms(&e[a..b]))
+                (
+                    record.time[a],
+                    record.time[b - 1],
+                    stats::rms(&stats::measured(&e[a..b])),
+                )
             })
             .collect();
+        let e_all = e;
+        let e = filled;
         let spectrum = stats::welch_psd(&e, dt, 512);
         let total: f64 = spectrum.iter().skip(1).map(|p| p.1).sum();
         let low: f64 = spectrum
@@ -219,19 +241,20 @@ pub fn analyse(record: &Record, sim: &Trajectory, max_lag: usize) -> [ChannelAna
         ));
         ChannelAnalysis {
             channel: ["pitch", "yaw"][c],
-            rmse: stats::rms(&e),
+            rmse: stats::rms(&measured),
+            measured: measured.len(),
             max_error: e[kmax].abs(),
             max_error_time: record.time[kmax],
             noise_floor: record.noise_floor(c),
             resolution: record.resolution[c],
-            within_resolution: stats::share_within_resolution(&e, record.resolution[c]),
+            within_resolution: stats::share_within_resolution(&measured, record.resolution[c]),
             windows,
             dominant_frequency: dominant,
             low_frequency_share: if total > 0.0 { low / total } else { 0.0 },
             spectrum,
             ljung_box: stats::ljung_box(&e, max_lag),
             tests,
-            residual: e,
+            residual: e_all,
         }
     })
 }
@@ -349,6 +372,42 @@ pub struct Diagnosis {
     pub clues: Vec<Clues>,
     /// The held-out records' predictions, before and after calibration.
     pub holdout: Vec<HoldOut>,
+    /// Every fitted record (segment) on its own: its RMSE before and
+    /// after calibration and its noise floor.
+    pub records: Vec<RecordFit>,
+}
+
+/// One fitted record of a joint diagnosis, scored on its own rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordFit {
+    /// Where the record came from (its file).
+    pub source: String,
+    /// Its rows.
+    pub rows: std::ops::Range<usize>,
+    /// RMSE of the given model, pitch and yaw, over its measured rows,
+    /// rad (NaN: the record does not log that angle).
+    pub rmse_before: [f64; 2],
+    /// RMSE of the calibrated model, pitch and yaw, rad.
+    pub rmse_after: [f64; 2],
+    /// Its noise floors, pitch and yaw, rad.
+    pub noise_floor: [f64; 2],
+}
+
+/// Each segment of `record` scored on its own rows: the given and the
+/// calibrated trajectory's RMSE and the segment's noise floor.
+fn record_fits(record: &Record, given: &Trajectory, last: &Trajectory) -> Vec<RecordFit> {
+    (0..record.segments.len())
+        .map(|i| {
+            let own = record.segment(i);
+            RecordFit {
+                source: record.segments[i].source.clone(),
+                rows: record.segment_rows(i),
+                rmse_before: [0, 1].map(|c| record.segment_rmse(c, given.channel(c), i)),
+                rmse_after: [0, 1].map(|c| record.segment_rmse(c, last.channel(c), i)),
+                noise_floor: [0, 1].map(|c| own.noise_floor(c)),
+            }
+        })
+        .collect()
 }
 
 /// The parameters re-estimated for a model to which the diagnosis added
@@ -365,6 +424,75 @@ fn base_names(informed: &[&'static str], added: &[Effect]) -> Vec<&'static str> 
         }
     }
     unique
+}
+
+/// Starts of the global stage of the first base fit ([`diagnose`]): at
+/// most this many, the given start among them.
+pub const MULTI_STARTS: usize = 6;
+
+/// The starts of the global stage, (configuration, input delay in s):
+/// `config` itself, and, where some of `core` have a wide prior
+/// ([`prior::WIDE`]), [`MULTI_STARTS`] - 1 more with each wide one moved
+/// in ln units by 1.5 prior deviations times a point of the Halton
+/// sequence mapped to [-1, 1] (one prime base per parameter: the starts
+/// cover the box evenly, and the same every run). Where `record` leaves
+/// the delay to estimate, the starts take 0, 1 and 2 rows in turn (a
+/// delay's misfit has a valley per row where a step of the command meets
+/// the wrong row; the fit refines it within its valley).
+fn global_starts(
+    priors: &Priors,
+    config: Config,
+    core: &[&'static str],
+    record: &Record,
+) -> Vec<(Config, f64)> {
+    let dt = record.duration() / (record.len() - 1) as f64;
+    let delays: Vec<f64> = if record.free_drive[2] {
+        vec![0.0, dt, 2.0 * dt]
+    } else {
+        vec![0.0]
+    };
+    let delay = |j: usize| delays[j % delays.len()];
+    const PRIMES: [u64; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+    let wide: Vec<(&'static str, f64)> = core
+        .iter()
+        .filter_map(|n| {
+            priors
+                .of(n)
+                .filter(|p| p.sigma >= prior::WIDE)
+                .map(|p| (*n, p.sigma))
+        })
+        .collect();
+    let mut starts = vec![(config, delay(0))];
+    if wide.is_empty() {
+        starts.extend((1..delays.len()).map(|j| (config, delay(j))));
+        return starts;
+    }
+    let halton = |mut j: u64, base: u64| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while j > 0 {
+            f /= base as f64;
+            r += f * (j % base) as f64;
+            j /= base;
+        }
+        r
+    };
+    for j in 1..MULTI_STARTS as u64 {
+        let mut c = config;
+        for (i, (name, sigma)) in wide.iter().enumerate() {
+            let u = 2.0 * halton(j, PRIMES[i % PRIMES.len()]) - 1.0;
+            if let Ok(v) = c.parameters.get(name) {
+                let moved = match trms::plant::Parameters::spec(name) {
+                    Some(spec) if spec.bound != trms::plant::parameters::Bound::Free => {
+                        v * (1.5 * sigma * u).exp()
+                    }
+                    _ => v * (1.0 + 1.5 * sigma * u),
+                };
+                let _ = c.parameters.set(name, moved);
+            }
+        }
+        starts.push((c, delay(j as usize)));
+    }
+    starts
 }
 
 /// What a record can reveal about `effect`: a sentence, starting with
@@ -429,7 +557,7 @@ pub fn identifiability(record: &Record, config: &Config, effect: Effect) -> Stri
 /// 0.2 s moving average, with a hysteresis of 3 noise floors so noise
 /// alone does not count.
 fn reversals(record: &Record, c: usize) -> usize {
-    let y = record.channel(c);
+    let y = &stats::measured(record.channel(c));
     let n = y.len();
     let dt = record.duration() / (n - 1) as f64;
     let w = ((0.2 / dt).round() as usize).max(1);
@@ -526,7 +654,7 @@ fn score(c: &mut Candidate, record: &Record, base: &Fit, weights: [f64; 2], nois
     let base_w = weighted_sse(base, weights);
     // The part of base_w that the noise alone would leave.
     let excess_floor = (0..2)
-        .map(|k| base.n as f64 * (noise[k] * weights[k]).powi(2))
+        .map(|k| base.n[k] as f64 * (noise[k] * weights[k]).powi(2))
         .sum::<f64>();
     match &c.fit {
         Ok(f) => {
@@ -534,7 +662,7 @@ fn score(c: &mut Candidate, record: &Record, base: &Fit, weights: [f64; 2], nois
             c.delta_bic = f.bic - base.bic;
             c.whitened_delta_bic = accept::whitened_delta_bic(record, base, f);
             c.likelihood_ratio =
-                (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((2 * f.n) as f64).ln();
+                (base.bic - f.bic) + (f.k as f64 - base.k as f64) * ((f.n[0] + f.n[1]) as f64).ln();
             c.extra_parameters = f.k.saturating_sub(base.k);
             c.explained = 1.0 - w / base_w;
             c.excess_explained = (base_w - w) / (base_w - excess_floor).max(f64::MIN_POSITIVE);
@@ -576,21 +704,29 @@ pub struct HoldOut {
     pub noise_floor: [f64; 2],
 }
 
-/// A model's prediction of a held-out record and its RMSE per channel.
+/// A model's prediction of a held-out record and its RMSE per channel,
+/// its commands driven by `drive` (the fitted records' factors and delay:
+/// one value for the rig).
 fn predict(
     config: &Config,
+    drive: Drive,
     record: &Record,
     rtol: f64,
 ) -> Result<(Trajectory, [f64; 2]), DiagnoseError> {
-    let tr = simulate(config, record, (record.pitch[0], record.yaw[0]), rtol)?;
+    let rest_pitch = config.plant()?.rest_state()[0];
+    let initial = Initial {
+        drive,
+        ..record.first_angles(rest_pitch)
+    };
+    let tr = simulate(config, record, &initial, rtol)?;
+    // NaN for an angle the record does not log.
     let rmse = [0, 1].map(|c| {
-        let e: Vec<f64> = record
-            .channel(c)
-            .iter()
-            .zip(tr.channel(c))
-            .map(|(a, b)| a - b)
-            .collect();
-        stats::rms(&e)
+        let e = stats::measured(&record.residual(c, tr.channel(c)));
+        if e.is_empty() {
+            f64::NAN
+        } else {
+            stats::rms(&e)
+        }
     });
     Ok((tr, rmse))
 }
@@ -599,15 +735,17 @@ fn predict(
 /// over its noise floor squared: the prediction error a candidate must
 /// lower to be added when held-out records are given. A prediction that
 /// fails to simulate scores infinity.
-fn holdout_score(config: &Config, holdouts: &[(String, Record)], rtol: f64) -> f64 {
+fn holdout_score(fit: &Fit, holdouts: &[(String, Record)], rtol: f64) -> f64 {
     holdouts
         .iter()
-        .map(|(_, r)| match predict(config, r, rtol) {
-            Ok((_, rmse)) => (0..2)
-                .map(|c| (rmse[c] / r.noise_floor(c).max(1e-6)).powi(2))
-                .sum::<f64>(),
-            Err(_) => f64::INFINITY,
-        })
+        .map(
+            |(_, r)| match predict(&fit.config, fit.initial.drive, r, rtol) {
+                Ok((_, rmse)) => (0..2)
+                    .map(|c| (rmse[c] / r.noise_floor(c).max(1e-6)).powi(2))
+                    .sum::<f64>(),
+                Err(_) => f64::INFINITY,
+            },
+        )
         .sum()
 }
 
@@ -634,8 +772,8 @@ pub fn diagnose_with_holdouts(
     holdouts: &[(String, Record)],
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Diagnosis, DiagnoseError> {
-    let first = (record.pitch[0], record.yaw[0]);
-    let given_trajectory = simulate(given, record, first, options.rtol)?;
+    let first = record.first_angles(given.plant()?.rest_state()[0]);
+    let given_trajectory = simulate(given, record, &first, options.rtol)?;
     let before = analyse(record, &given_trajectory, options.max_lag);
     let noise = [before[0].noise_floor, before[1].noise_floor];
     // Weights 1/noise: a record without noise (synthetic) still gets a
@@ -652,7 +790,7 @@ pub fn diagnose_with_holdouts(
         uncertainty: options.uncertainty,
         added: Vec::new(),
     };
-    let informedness = prior::informedness(record, &priors, first, weights, options.rtol)?;
+    let informedness = prior::informedness(record, &priors, &first, weights, options.rtol)?;
     let informed: Vec<&'static str> = informedness
         .iter()
         .filter(|i| i.informed)
@@ -685,7 +823,7 @@ pub fn diagnose_with_holdouts(
         .copied()
         .take(options.screening_parameters)
         .collect();
-    let mut start = (current, first);
+    let mut start = (current, first.clone());
     // Staged identification: the informed parameters with a wide prior
     // (a gain to be estimated, the parameters of a twin rig) are fitted
     // alone first, every other parameter at its given value. Fitted
@@ -703,7 +841,7 @@ pub fn diagnose_with_holdouts(
     if !wide.is_empty() && wide.len() < informed.len() {
         let near = fit(
             record,
-            &priors.spec(current, &wide, first),
+            &priors.spec(current, &wide, &first),
             weights,
             options.rtol,
             options.refit_budget,
@@ -715,32 +853,79 @@ pub fn diagnose_with_holdouts(
             near.rmse()[1],
             near.simulations
         ));
-        start = (near.config, near.initial);
+        start = (near.config, near.initial.clone());
     }
-    if core.len() < informed.len() {
-        let near = fit(
-            record,
-            &priors.spec(start.0, &core, start.1),
-            weights,
-            options.rtol,
-            options.refit_budget,
-        )?;
+    if core.len() < informed.len() || record.free_drive[2] {
+        // A global stage where the core has wide priors: the first stage
+        // from several starts in log space (the given values, and
+        // [`MULTI_STARTS`] - 1 points of a Halton sequence over +-1.5
+        // prior deviations of each wide core parameter), in parallel; the
+        // best by its posterior (the BIC with the prior penalty) goes on.
+        // A gain to be estimated and the thrust and motor constants it
+        // trades off with (the static curve depends on their product) end
+        // a single start in whichever end of their valley it reached;
+        // starts spread over it let the record choose.
+        let starts = global_starts(&priors, start.0, &core, record);
+        let fits: Vec<Result<Fit, DiagnoseError>> = starts
+            .par_iter()
+            .map(|(config, delay)| {
+                let mut initial = start.1.clone();
+                initial.drive.delay = *delay;
+                fit(
+                    record,
+                    &priors.spec(*config, &core, &initial),
+                    weights,
+                    options.rtol,
+                    options.refit_budget,
+                )
+            })
+            .collect();
+        let tried = fits.len();
+        let simulations: usize = fits
+            .iter()
+            .map(|f| f.as_ref().map_or(0, |f| f.simulations))
+            .sum();
+        let near = fits
+            .into_iter()
+            .filter_map(Result::ok)
+            .min_by(|a, b| a.bic.total_cmp(&b.bic))
+            .map_or_else(
+                || {
+                    fit(
+                        record,
+                        &priors.spec(start.0, &core, &start.1),
+                        weights,
+                        options.rtol,
+                        options.refit_budget,
+                    )
+                },
+                Ok,
+            )?;
         progress(&format!(
-            "first stage ({}): RMSE {:.3e}/{:.3e} rad, {} simulations",
+            "first stage ({}) from {tried} start(s): best RMSE {:.3e}/{:.3e} rad, {simulations} \
+             simulations",
             core.join(", "),
             near.rmse()[0],
             near.rmse()[1],
-            near.simulations
         ));
-        start = (near.config, near.initial);
+        start = (near.config, near.initial.clone());
     }
     let mut base = fit(
         record,
-        &priors.spec(start.0, &names, start.1),
+        &priors.spec(start.0, &names, &start.1),
         weights,
         options.rtol,
         options.refit_budget,
     )?;
+    progress(&format!(
+        "base fit ({} parameters and {} initial angles): RMSE {:.3e}/{:.3e} rad, {} simulations, {}",
+        names.len(),
+        2 * first.angles.len(),
+        base.rmse()[0],
+        base.rmse()[1],
+        base.simulations,
+        base.termination
+    ));
     let mut base_names_now = names;
     let mut iterations = Vec::new();
     loop {
@@ -846,17 +1031,17 @@ pub fn diagnose_with_holdouts(
                 // absent start; a start equal to another is fitted once.
                 let mut pristine = *given;
                 pristine.effects = library.effects;
-                let mut starts = vec![(library, base.initial)];
+                let mut starts = vec![(library, base.initial.clone())];
                 if !effect.parameters().is_empty() && absent != library {
-                    starts.push((absent, base.initial));
+                    starts.push((absent, base.initial.clone()));
                 }
                 if !starts.iter().any(|(c, _)| *c == pristine) {
-                    starts.push((pristine, first));
+                    starts.push((pristine, first.clone()));
                 }
                 let fits: Vec<Result<Fit, String>> = starts
                     .into_par_iter()
                     .map(|(config, initial)| {
-                        let spec = priors.spec(config, &screened_names, initial);
+                        let spec = priors.spec(config, &screened_names, &initial);
                         screen(
                             record,
                             &spec,
@@ -924,7 +1109,7 @@ pub fn diagnose_with_holdouts(
                 .par_iter()
                 .map(|f| match f {
                     Ok(s) if s.stopped_by_screening() => {
-                        let spec = priors.spec(s.config, names, s.initial);
+                        let spec = priors.spec(s.config, names, &s.initial);
                         match fit(record, &spec, weights, options.rtol, options.budget) {
                             Ok(mut full) => {
                                 full.simulations += s.simulations;
@@ -1006,7 +1191,7 @@ pub fn diagnose_with_holdouts(
             // effort to learn so (measured: 68 iterations, 1174
             // simulations, for the reaction torque of the benchmark). A
             // refit that beats the base within them is completed.
-            let spec = priors.spec(off, &base_names_now, f.initial);
+            let spec = priors.spec(off, &base_names_now, &f.initial);
             let rebased = screen(
                 record,
                 &spec,
@@ -1017,7 +1202,7 @@ pub fn diagnose_with_holdouts(
             )
             .and_then(|r| {
                 if r.bic < base.bic && r.stopped_by_screening() {
-                    let spec = priors.spec(r.config, &base_names_now, r.initial);
+                    let spec = priors.spec(r.config, &base_names_now, &r.initial);
                     fit(record, &spec, weights, options.rtol, options.budget).map(|mut full| {
                         full.simulations += r.simulations;
                         full
@@ -1100,8 +1285,8 @@ pub fn diagnose_with_holdouts(
             }
             let cv = accept::cross_validate(
                 record,
-                &priors.spec(base.config, &base_names_now, base.initial),
-                &priors.spec(f.config, &names, f.initial),
+                &priors.spec(base.config, &base_names_now, &base.initial),
+                &priors.spec(f.config, &names, &f.initial),
                 weights,
                 options.rtol,
                 options.budget,
@@ -1124,8 +1309,8 @@ pub fn diagnose_with_holdouts(
             c.cross_validation = Some(cv);
             if passes && !holdouts.is_empty() {
                 let (b, a) = (
-                    holdout_score(&base.config, holdouts, options.rtol),
-                    holdout_score(&f.config, holdouts, options.rtol),
+                    holdout_score(&base, holdouts, options.rtol),
+                    holdout_score(&f, holdouts, options.rtol),
                 );
                 progress(&format!(
                     "  {:<24} held-out records: sum of (RMSE / noise floor)^2 {b:.1} -> {a:.1}",
@@ -1201,7 +1386,7 @@ pub fn diagnose_with_holdouts(
                 // round's candidates to absorb.
                 let refit = fit(
                     record,
-                    &priors.spec(f.config, &base_names_now, f.initial),
+                    &priors.spec(f.config, &base_names_now, &f.initial),
                     weights,
                     options.rtol,
                     options.refit_budget,
@@ -1259,10 +1444,10 @@ pub fn diagnose_with_holdouts(
         Vec::new()
     } else {
         let outputs =
-            super::record::simulate_outputs(&base.config, record, base.initial, options.rtol)?;
+            super::record::simulate_outputs(&base.config, record, &base.initial, options.rtol)?;
         unexplained_channels
             .iter()
-            .map(|&c| clues::clues(record, &outputs, c, &after[c].residual))
+            .map(|&c| clues::clues(record, &outputs, c, &stats::zero_filled(&after[c].residual)))
             .collect()
     };
     let unexplained = unexplained_channels
@@ -1273,8 +1458,8 @@ pub fn diagnose_with_holdouts(
     let holdout = holdouts
         .iter()
         .map(|(source, r)| {
-            let (before, rmse_before) = predict(given, r, options.rtol)?;
-            let (after, rmse_after) = predict(&base.config, r, options.rtol)?;
+            let (before, rmse_before) = predict(given, first.drive, r, options.rtol)?;
+            let (after, rmse_after) = predict(&base.config, base.initial.drive, r, options.rtol)?;
             progress(&format!(
                 "held out {source}: RMSE pitch {:.3e} -> {:.3e} rad, yaw {:.3e} -> {:.3e} rad",
                 rmse_before[0], rmse_after[0], rmse_before[1], rmse_after[1]
@@ -1291,6 +1476,7 @@ pub fn diagnose_with_holdouts(
         })
         .collect::<Result<Vec<_>, DiagnoseError>>()?;
     Ok(Diagnosis {
+        records: record_fits(record, &given_trajectory, &base.trajectory),
         holdout,
         given: *given,
         given_trajectory,
