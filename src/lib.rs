@@ -18,6 +18,7 @@ pub mod bond_graph;
 pub mod config;
 pub mod controller;
 pub mod fmi2;
+pub mod fmi3;
 pub mod plant;
 pub mod simulation;
 pub mod solver;

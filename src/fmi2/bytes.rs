@@ -4,7 +4,7 @@
 //!
 //! | field | bytes |
 //! | --- | --- |
-//! | magic (the model's) | 8 |
+//! | magic (the model's; its last byte `3` for FMI 3.0) | 8 |
 //! | format version (u32) | 4 |
 //! | GUID length (u32), GUID (ASCII) | 4 + n |
 //! | payload length (u64) | 8 |
@@ -17,7 +17,29 @@
 //! forgery: FMU states are not a security boundary.)
 
 use super::fmu_state::FmuStateError;
+use super::machine::Standard;
 use crate::variables::fnv;
+
+/// The magic of a model's states saved through `standard`: the model's
+/// own for FMI 2.0 (the bytes FMI 2.0 instances always wrote), its last
+/// byte `3` for FMI 3.0, so that each standard's instances refuse the
+/// other's states with that reason (their payloads would mean other
+/// states of another state machine).
+pub fn standard_magic(magic: &[u8; 8], standard: Standard) -> [u8; 8] {
+    let mut m = *magic;
+    if standard == Standard::Fmi3 {
+        m[7] = b'3';
+    }
+    m
+}
+
+/// The standard other than `standard`.
+fn other(standard: Standard) -> Standard {
+    match standard {
+        Standard::Fmi2 => Standard::Fmi3,
+        Standard::Fmi3 => Standard::Fmi2,
+    }
+}
 
 /// The checksum of a serialized state: FNV-1a 64 with the standard basis.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -133,10 +155,17 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// The envelope around `payload`: magic, version, GUID, length, checksum.
-pub fn seal(magic: &[u8; 8], version: u32, guid: &str, payload: &[u8]) -> Vec<u8> {
+/// The envelope around `payload`: magic (of the model, tagged with
+/// `standard`), version, GUID, length, checksum.
+pub fn seal(
+    magic: &[u8; 8],
+    standard: Standard,
+    version: u32,
+    guid: &str,
+    payload: &[u8],
+) -> Vec<u8> {
     let mut w = Writer(Vec::with_capacity(payload.len() + 64));
-    w.0.extend_from_slice(magic);
+    w.0.extend_from_slice(&standard_magic(magic, standard));
     w.u32(version);
     // GUIDs are 38 characters and payloads a few kilobytes at most: the
     // casts cannot truncate.
@@ -149,12 +178,14 @@ pub fn seal(magic: &[u8; 8], version: u32, guid: &str, payload: &[u8]) -> Vec<u8
     w.0
 }
 
-/// The payload inside an envelope, once magic, version, GUID, lengths and
-/// checksum are checked. A wrong version or GUID is reported as such only
-/// when the checksum holds (else the bytes are corrupted).
+/// The payload inside an envelope, once magic (and the standard it
+/// tags), version, GUID, lengths and checksum are checked. A wrong version
+/// or GUID is reported as such only when the checksum holds (else the
+/// bytes are corrupted).
 pub fn unseal<'a>(
     bytes: &'a [u8],
     magic: &[u8; 8],
+    standard: Standard,
     version: u32,
     guid: &str,
 ) -> Result<&'a [u8], FmuStateError> {
@@ -166,7 +197,14 @@ pub fn unseal<'a>(
     }
     let (body, sum) = bytes.split_at(bytes.len() - 8);
     let mut r = Reader::new(body);
-    if &r.array::<8>()? != magic {
+    let theirs = r.array::<8>()?;
+    if theirs == standard_magic(magic, other(standard)) {
+        return Err(FmuStateError::OtherStandard {
+            saved: other(standard).name(),
+            instance: standard.name(),
+        });
+    }
+    if theirs != standard_magic(magic, standard) {
         return Err(FmuStateError::Magic);
     }
     let sum_ok = fnv1a64(body).to_le_bytes() == sum;

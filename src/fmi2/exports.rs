@@ -30,19 +30,29 @@ use crate::variables::{Type, Value};
 
 use super::error::FmuError;
 use super::fmu_state::FmuStateError;
-use super::instance::{mask, Instance, Interface, Mask};
+use super::instance::Instance;
 use super::logging::{Category, Logger};
+use super::machine::{mask, Interface, Mask, Standard};
 use super::model::Model;
-use super::pid::PidInstance;
+use super::pid::Pid;
+use super::trms::Trms;
 use super::types::*;
 
 const COMPONENT_MAGIC: u64 = 0x5452_4d53_464d_4932; // "TRMSFMI2"
 
-/// What an fmi2Component points to: one of the models ([`Model`]).
+/// What an fmi2Component points to: an instance of one of the models.
 #[repr(C)]
 struct Component {
     magic: u64,
-    model: Box<dyn Model>,
+    instance: Models,
+}
+
+/// The instance of one of the binary's models (chosen by the GUID).
+enum Models {
+    /// The TRMS plant.
+    Trms(Instance<Trms>),
+    /// Its PID controller.
+    Pid(Instance<Pid>),
 }
 
 /// The component behind `c`, if it is one of ours.
@@ -69,22 +79,15 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// Runs `body` on the instance behind `c` if the call is allowed in its
-/// state; an error is logged and moves the instance to the error state.
-///
-/// # Safety
-/// As [`component`].
-unsafe fn guard(
-    c: Fmi2Component,
+/// Runs `body` on `instance` if the call is allowed in its state (mask
+/// `allowed`); an error is logged and moves the instance to the error
+/// state; a panic is caught and becomes an error.
+fn guard<M: Model>(
+    instance: &mut Instance<M>,
     function: &'static str,
     allowed: Mask,
-    body: impl FnOnce(&mut dyn Model) -> Result<Fmi2Status, FmuError>,
+    body: impl FnOnce(&mut Instance<M>) -> Result<Fmi2Status, FmuError>,
 ) -> Fmi2Status {
-    // SAFETY: per the function's contract.
-    let Some(comp) = (unsafe { component(c) }) else {
-        return Fmi2Status::Error;
-    };
-    let instance = &mut *comp.model;
     let result = catch_unwind(AssertUnwindSafe(|| {
         if !instance.allows(allowed) {
             instance.check_state(function, allowed)?;
@@ -100,6 +103,24 @@ unsafe fn guard(
     // failure); the catch is for the importer's callback unwinding.
     let _ = catch_unwind(AssertUnwindSafe(|| instance.fail(function, &error)));
     Fmi2Status::Error
+}
+
+/// `guard!(c, function, mask, |inst| body)`: [`guard`] on the instance
+/// behind the fmi2Component `c`, whichever model it is (the body is
+/// compiled once per model, so every call is dispatched statically);
+/// fmi2Error for a NULL or foreign `c`. Used inside an `unsafe` block
+/// whose SAFETY comment states the caller's contract (`c` from
+/// fmi2Instantiate, the pointers the body reads valid).
+macro_rules! guard {
+    ($c:expr, $function:expr, $allowed:expr, |$inst:pat_param| $body:expr $(,)?) => {
+        match component($c) {
+            None => Fmi2Status::Error,
+            Some(comp) => match &mut comp.instance {
+                Models::Trms(i) => guard(i, $function, $allowed, |$inst| $body),
+                Models::Pid(i) => guard(i, $function, $allowed, |$inst| $body),
+            },
+        }
+    };
 }
 
 /// An input array: empty for n = 0, else checked non-NULL, aligned and of
@@ -187,14 +208,14 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 ) -> Fmi2Status {
     // SAFETY: the caller's contract, forwarded.
     unsafe {
-        guard(c, "fmi2SetDebugLogging", mask::ANY, |inst| {
+        guard!(c, "fmi2SetDebugLogging", mask::ANY, |inst| {
             let pointers = slice(categories, n, "categories")?;
             let mut names = Vec::with_capacity(n);
             for &p in pointers {
                 names.push(text(p).ok_or(FmuError::NullArgument("categories[i]"))?);
             }
             let names: Vec<&str> = names.iter().map(String::as_str).collect();
-            inst.logger()
+            inst.logger
                 .set_debug_logging(logging_on != FMI2_FALSE, &names)?;
             Ok(Fmi2Status::Ok)
         })
@@ -336,7 +357,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         // The GUID chooses the model: this binary is TRMS.so and, renamed,
         // TRMS_PID.so (one library, two model descriptions).
         let (trms, pid) = (guid(), super::pid::variables::guid());
-        let model: Box<dyn Model> = match given_guid {
+        let instance = match given_guid {
             None => return refuse("fmuGUID is NULL".into()),
             Some(g) if g == trms => {
                 let config = match resource_config(location.as_deref(), &logger) {
@@ -344,7 +365,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
                     Err(e) => return refuse(e.to_string()),
                 };
                 logger.info(Category::Events, "fmi2Instantiate: instantiated (TRMS)");
-                Box::new(Instance::new(logger, config, interface))
+                Models::Trms(Instance::new(
+                    logger,
+                    interface,
+                    Standard::Fmi2,
+                    Trms::new(config, interface),
+                ))
             }
             Some(g) if g == pid => {
                 if interface != Interface::CoSimulation {
@@ -353,7 +379,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
                     ));
                 }
                 logger.info(Category::Events, "fmi2Instantiate: instantiated (TRMS_PID)");
-                Box::new(PidInstance::new(logger))
+                Models::Pid(Instance::new(
+                    logger,
+                    Interface::CoSimulation,
+                    Standard::Fmi2,
+                    Pid::default(),
+                ))
             }
             Some(g) => {
                 return refuse(format!(
@@ -363,7 +394,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         let component = Box::new(Component {
             magic: COMPONENT_MAGIC,
-            model,
+            instance,
         });
         Box::into_raw(component).cast::<c_void>()
     });
@@ -407,7 +438,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetupExperiment", mask::INSTANTIATED, |inst| {
+        guard!(c, "fmi2SetupExperiment", mask::INSTANTIATED, |inst| {
             inst.setup_experiment(
                 (tolerance_defined != FMI2_FALSE).then_some(tolerance),
                 start_time,
@@ -425,7 +456,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2EnterInitializationMode", mask::INSTANTIATED, |m| {
+        guard!(c, "fmi2EnterInitializationMode", mask::INSTANTIATED, |m| {
             m.enter_initialization_mode()
         })
     }
@@ -439,7 +470,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2St
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2ExitInitializationMode", mask::INITIALIZATION, |m| {
+        guard!(c, "fmi2ExitInitializationMode", mask::INITIALIZATION, |m| {
             m.exit_initialization_mode()
         })
     }
@@ -452,7 +483,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Sta
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard(c, "fmi2Terminate", mask::TERMINATE, |m| m.terminate()) }
+    unsafe { guard!(c, "fmi2Terminate", mask::TERMINATE, |m| m.terminate()) }
 }
 
 /// fmi2Reset: back to instantiated with the instance's defaults.
@@ -462,7 +493,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
-    unsafe { guard(c, "fmi2Reset", mask::ANY, |m| m.reset()) }
+    unsafe { guard!(c, "fmi2Reset", mask::ANY, |m| m.reset()) }
 }
 
 // ---------------------------------------------------------------------
@@ -480,7 +511,7 @@ unsafe fn get<T>(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, function, mask::GET, |inst| {
+        guard!(c, function, mask::GET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
             inst.get(vrs, ty, &mut |k, v| out[k] = convert(v))?;
@@ -500,10 +531,10 @@ unsafe fn set<T: Copy>(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, function, mask::SET, |inst| {
+        guard!(c, function, mask::SET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let values = slice(value, nvr, "value")?;
-            inst.set(vrs, ty, &mut values.iter().map(|&v| convert(v)))
+            inst.set(function, vrs, ty, &mut values.iter().map(|&v| convert(v)))
         })
     }
 }
@@ -530,7 +561,7 @@ pub unsafe extern "C" fn fmi2GetReal(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetReal", mask::GET, |inst| {
+        guard!(c, "fmi2GetReal", mask::GET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
             inst.get_reals(vrs, out)?;
@@ -623,10 +654,10 @@ pub unsafe extern "C" fn fmi2SetReal(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetReal", mask::SET, |inst| {
+        guard!(c, "fmi2SetReal", mask::SET, |inst| {
             let vrs = slice(vr, nvr, "vr")?;
             let values = slice(value, nvr, "value")?;
-            inst.set_reals(vrs, values)
+            inst.set_reals("fmi2SetReal", vrs, values)
         })
     }
 }
@@ -708,7 +739,7 @@ pub unsafe extern "C" fn fmi2SetString(
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetFMUstate", mask::ANY, |inst| {
+        guard!(c, "fmi2GetFMUstate", mask::ANY, |inst| {
             inst.get_fmu_state(out(state, "FMUstate")?)?;
             Ok(Fmi2Status::Ok)
         })
@@ -724,7 +755,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetFMUstate", mask::ANY, |inst| {
+        guard!(c, "fmi2SetFMUstate", mask::ANY, |inst| {
             if state.is_null() {
                 return Err(FmuError::NullArgument("FMUstate"));
             }
@@ -745,7 +776,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2FreeFMUstate", mask::ANY, |inst| {
+        guard!(c, "fmi2FreeFMUstate", mask::ANY, |inst| {
             if state.is_null() || (*state).is_null() {
                 return Ok(Fmi2Status::Ok);
             }
@@ -771,7 +802,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SerializedFMUstateSize", mask::ANY, |inst| {
+        guard!(c, "fmi2SerializedFMUstateSize", mask::ANY, |inst| {
             let size = out(size, "size")?;
             *size = inst.serialize_fmu_state(state)?.len();
             Ok(Fmi2Status::Ok)
@@ -793,7 +824,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SerializeFMUstate", mask::ANY, |inst| {
+        guard!(c, "fmi2SerializeFMUstate", mask::ANY, |inst| {
             let data = inst.serialize_fmu_state(state)?;
             if bytes.is_null() {
                 return Err(FmuError::NullArgument("serializedState"));
@@ -824,7 +855,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2DeSerializeFMUstate", mask::ANY, |inst| {
+        guard!(c, "fmi2DeSerializeFMUstate", mask::ANY, |inst| {
             let slot = out(state, "FMUstate")?;
             if bytes.is_null() {
                 return Err(FmuError::NullArgument("serializedState"));
@@ -853,7 +884,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
+        guard!(
             c,
             "fmi2GetDirectionalDerivative",
             mask::DIRECTIONAL,
@@ -862,7 +893,8 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 let knowns = slice(v_known_ref, n_known, "vKnown_ref")?;
                 let seed = slice(dv_known, n_known, "dvKnown")?;
                 let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
-                inst.directional_derivative(unknowns, knowns, seed, out)
+                inst.model.directional_derivative(unknowns, knowns, seed, out)?;
+                Ok(Fmi2Status::Ok)
             },
         )
     }
@@ -887,7 +919,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
+        guard!(
             c,
             "fmi2SetRealInputDerivatives",
             mask::SET_INPUT_DERIVATIVES,
@@ -895,7 +927,8 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 let vrs = slice(vr, nvr, "vr")?;
                 let orders = slice(order, nvr, "order")?;
                 let values = slice(value, nvr, "value")?;
-                inst.set_input_derivatives(vrs, orders, values)
+                inst.model.set_input_derivatives(vrs, orders, values)?;
+                Ok(Fmi2Status::Ok)
             },
         )
     }
@@ -915,7 +948,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
+        guard!(
             c,
             "fmi2GetRealOutputDerivatives",
             mask::GET_OUTPUT_DERIVATIVES,
@@ -938,7 +971,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2DoStep", mask::STEP_COMPLETE, |inst| {
+        guard!(c, "fmi2DoStep", mask::STEP_COMPLETE, |inst| {
             inst.do_step(current_communication_point, communication_step_size)
         })
     }
@@ -952,7 +985,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2CancelStep", mask::CANCEL, |_| {
+        guard!(c, "fmi2CancelStep", mask::CANCEL, |_| {
             Err(FmuError::InvalidArgument(
                 "not in stepInProgress: fmi2DoStep is synchronous, there is no step to cancel"
                     .into(),
@@ -976,7 +1009,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetStatus", mask::STATUS, |_| {
+        guard!(c, "fmi2GetStatus", mask::STATUS, |_| {
             Err(match kind {
                 fmi2_status_kind::DO_STEP_STATUS | fmi2_status_kind::PENDING_STATUS => {
                     FmuError::InvalidArgument(PENDING_ONLY.into())
@@ -1001,7 +1034,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetRealStatus", mask::STATUS, |inst| {
+        guard!(c, "fmi2GetRealStatus", mask::STATUS, |inst| {
             if kind != fmi2_status_kind::LAST_SUCCESSFUL_TIME {
                 return Err(FmuError::InvalidArgument(format!(
                     "status kind {kind} is not one of fmi2GetRealStatus (fmi2LastSuccessfulTime)"
@@ -1025,7 +1058,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetIntegerStatus", mask::STATUS, |_| {
+        guard!(c, "fmi2GetIntegerStatus", mask::STATUS, |_| {
             Err(FmuError::InvalidArgument(format!(
                 "status kind {kind}: FMI 2.0 defines no Integer status"
             )))
@@ -1046,7 +1079,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetBooleanStatus", mask::STATUS, |_| {
+        guard!(c, "fmi2GetBooleanStatus", mask::STATUS, |_| {
             if kind != fmi2_status_kind::TERMINATED {
                 return Err(FmuError::InvalidArgument(format!(
                     "status kind {kind} is not one of fmi2GetBooleanStatus (fmi2Terminated)"
@@ -1070,7 +1103,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetStringStatus", mask::STATUS, |_| {
+        guard!(c, "fmi2GetStringStatus", mask::STATUS, |_| {
             Err(FmuError::InvalidArgument(
                 if kind == fmi2_status_kind::PENDING_STATUS {
                     PENDING_ONLY.into()
@@ -1096,7 +1129,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2EnterEventMode", mask::EVENT_OR_CONTINUOUS, |m| {
+        guard!(c, "fmi2EnterEventMode", mask::EVENT_OR_CONTINUOUS, |m| {
             m.enter_event_mode()
         })
     }
@@ -1114,9 +1147,9 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2NewDiscreteStates", mask::EVENT, |inst| {
+        guard!(c, "fmi2NewDiscreteStates", mask::EVENT, |inst| {
             let slot = out(event_info, "fmi2EventInfo")?;
-            let info = inst.new_discrete_states()?;
+            let info = inst.new_discrete_states();
             let b = |x: bool| if x { FMI2_TRUE } else { FMI2_FALSE };
             *slot = Fmi2EventInfo {
                 new_discrete_states_needed: b(info.new_discrete_states_needed),
@@ -1139,7 +1172,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
 pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2EnterContinuousTimeMode", mask::EVENT, |m| {
+        guard!(c, "fmi2EnterContinuousTimeMode", mask::EVENT, |m| {
             m.enter_continuous_time_mode()
         })
     }
@@ -1158,10 +1191,10 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2CompletedIntegratorStep", mask::CONTINUOUS, |inst| {
+        guard!(c, "fmi2CompletedIntegratorStep", mask::CONTINUOUS, |inst| {
             let enter = out(enter_event_mode, "enterEventMode")?;
             let terminate = out(terminate_simulation, "terminateSimulation")?;
-            let (e, t) = inst.completed_integrator_step()?;
+            let (e, t) = inst.completed_integrator_step();
             *enter = Fmi2Boolean::from(e);
             *terminate = Fmi2Boolean::from(t);
             Ok(Fmi2Status::Ok)
@@ -1177,8 +1210,9 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, time: Fmi2Real) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetTime", mask::EVENT_OR_CONTINUOUS, |inst| {
-            inst.set_time(time)
+        guard!(c, "fmi2SetTime", mask::EVENT_OR_CONTINUOUS, |inst| {
+            inst.model.set_time(time)?;
+            Ok(Fmi2Status::Ok)
         })
     }
 }
@@ -1195,11 +1229,12 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2SetContinuousStates", mask::CONTINUOUS, |inst| {
+        guard!(c, "fmi2SetContinuousStates", mask::CONTINUOUS, |inst| {
             if x.is_null() {
                 return Err(FmuError::NullArgument("x"));
             }
-            inst.set_continuous_states(slice(x, nx, "x")?)
+            inst.model.set_continuous_states(slice(x, nx, "x")?)?;
+            Ok(Fmi2Status::Ok)
         })
     }
 }
@@ -1233,8 +1268,9 @@ pub unsafe extern "C" fn fmi2GetDerivatives(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetDerivatives", mask::GET_DERIVATIVES, |inst| {
-            inst.get_derivatives(states_out(derivatives, nx, "derivatives")?)
+        guard!(c, "fmi2GetDerivatives", mask::GET_DERIVATIVES, |inst| {
+            inst.model.get_derivatives(states_out(derivatives, nx, "derivatives")?)?;
+            Ok(Fmi2Status::Ok)
         })
     }
 }
@@ -1251,8 +1287,8 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetEventIndicators", mask::GET_STATES, |inst| {
-            inst.get_event_indicators(ni)
+        guard!(c, "fmi2GetEventIndicators", mask::GET_STATES, |inst| {
+            inst.check_event_indicators(ni)
         })
     }
 }
@@ -1269,8 +1305,9 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(c, "fmi2GetContinuousStates", mask::GET_STATES, |inst| {
-            inst.get_continuous_states(states_out(x, nx, "x")?)
+        guard!(c, "fmi2GetContinuousStates", mask::GET_STATES, |inst| {
+            inst.model.get_continuous_states(states_out(x, nx, "x")?)?;
+            Ok(Fmi2Status::Ok)
         })
     }
 }
@@ -1288,11 +1325,15 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard(
+        guard!(
             c,
             "fmi2GetNominalsOfContinuousStates",
             mask::NOMINALS,
-            |inst| inst.get_nominals(states_out(x_nominal, nx, "x_nominal")?),
+            |inst| {
+                inst.model
+                    .get_nominals(states_out(x_nominal, nx, "x_nominal")?)?;
+                Ok(Fmi2Status::Ok)
+            }
         )
     }
 }

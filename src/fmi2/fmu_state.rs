@@ -21,7 +21,8 @@ use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 
 use super::bytes::{seal, unseal, Reader, Writer};
 use super::full_model::{FullRun, FullSnapshot};
-use super::instance::{Interface, MachineState, Running, Settings};
+use super::machine::{Interface, MachineState, Standard};
+use super::trms::{Running, Settings};
 use super::model_exchange::Continuous;
 use crate::bond_graph::trms::{FullState, Lookahead, FULL_STATES};
 use crate::variables::ModelKind;
@@ -43,6 +44,14 @@ pub enum FmuStateError {
     /// Not a TRMS FMU state.
     #[error("serialized FMU state: bad magic (not a TRMS FMU state)")]
     Magic,
+    /// Saved through the other standard's instance.
+    #[error("serialized FMU state: it was saved by an {saved} instance and cannot be restored into an {instance} one (their state machines differ)")]
+    OtherStandard {
+        /// The standard of the instance that saved it.
+        saved: &'static str,
+        /// This instance's standard.
+        instance: &'static str,
+    },
     /// Another format version.
     #[error("serialized FMU state: format version {0} is not the one this FMU reads")]
     Version(u32),
@@ -438,20 +447,31 @@ impl Saved {
         })
     }
 
-    /// The serialized bytes, for the model with `guid`.
-    pub fn serialize(&self, guid: &str) -> Vec<u8> {
+    /// The serialized bytes, for the model with `guid`, in `standard`'s
+    /// envelope.
+    pub fn serialize(&self, guid: &str, standard: Standard) -> Vec<u8> {
         let mut payload = Writer(Vec::new());
         self.write(&mut payload);
-        seal(&MAGIC, FORMAT_VERSION, guid, &payload.0)
+        seal(&MAGIC, standard, FORMAT_VERSION, guid, &payload.0)
     }
 
     /// Reads and checks serialized bytes: magic, version, GUID, lengths,
     /// checksum, then every value (see [`Saved::check`]).
-    pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
-        let payload = unseal(bytes, &MAGIC, FORMAT_VERSION, guid)?;
+    pub fn deserialize(
+        bytes: &[u8],
+        guid: &str,
+        standard: Standard,
+    ) -> Result<Saved, FmuStateError> {
+        let payload = unseal(bytes, &MAGIC, standard, FORMAT_VERSION, guid)?;
         let mut r = Reader::new(payload);
         let saved = Saved::read(&mut r)?;
         r.finish()?;
+        if !saved.machine.belongs_to(standard) {
+            return Err(FmuStateError::Invalid(format!(
+                "state machine code {}",
+                saved.machine as u8
+            )));
+        }
         saved.check()?;
         Ok(saved)
     }
@@ -497,10 +517,10 @@ fn read_parameters(r: &mut Reader) -> Result<crate::plant::Parameters, FmuStateE
 }
 
 impl super::model::SavedState for Saved {
-    fn serialize(&self, guid: &str) -> Vec<u8> {
-        Saved::serialize(self, guid)
+    fn serialize(&self, guid: &str, standard: Standard) -> Vec<u8> {
+        Saved::serialize(self, guid, standard)
     }
-    fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
-        Saved::deserialize(bytes, guid)
+    fn deserialize(bytes: &[u8], guid: &str, standard: Standard) -> Result<Saved, FmuStateError> {
+        Saved::deserialize(bytes, guid, standard)
     }
 }

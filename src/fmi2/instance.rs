@@ -1,527 +1,55 @@
-//! One FMU instance: the state machines of FMI 2.0 Co-Simulation (section
-//! 4.2.4) and Model Exchange (section 3.2.3) on one set of states and one
-//! mask table, the model's settings before initialization, the running
-//! [`Running`] model after it (the [`Simulation`] of CS with `model =
-//! reduced`, the [`FullRun`] of CS with `model = full`, or the
-//! [`Continuous`] state of ME), and the Get/Set dispatch
-//! of the variables table. No C here: the exported
-//! functions in [`super::exports`] check pointers and call these methods.
+//! One FMU instance of any model, for either standard: what is the same
+//! for every model, written once. It owns the state machine (the state,
+//! the masks' check, the error transition, reset, the state after
+//! initialization), the importer's logger, the FMU states handed out and
+//! their serialized envelope, and the one rule of which variable may be set
+//! in which state ([`super::machine::check_settable`], applied from the
+//! row's causality, variability and initial); the model ([`Model`]) does
+//! the rest. The fmi2 functions ([`super::exports`]) and the fmi3 ones
+//! ([`crate::fmi3`]) are two faces of this type.
 //!
-//! The masks: every function has one [`Mask`], the states it is allowed in
-//! plus the interfaces it belongs to ([`mask::CS`], [`mask::ME`]); a call
-//! passes when both the instance's state and its interface are in the mask.
-//! The states that only one interface reaches (stepComplete, eventMode,
-//! ...) need no interface bit of their own, but the shared ones
-//! (instantiated, terminated, error, ...) do: fmi2GetRealStatus in an ME
-//! instance's terminated state is refused by the interface bit.
-//!
-//! Choices, each documented where it is made:
-//! - Every call that returns fmi2Error moves the instance to the `error`
-//!   state (section 2.1.3: the simulation cannot continue with it); from
-//!   there fmi2Reset, fmi2SetFMUstate (to a state saved earlier),
-//!   fmi2FreeInstance, Get* (for debugging) and fmi2SetDebugLogging work.
-//! - The FMU's time is its own: fmi2DoStep advances it by exactly h from
-//!   where it is (`Simulation::step`), and `currentCommunicationPoint` is
-//!   only checked against it within [`time_tolerance`], so a master's
-//!   accumulated rounding is tolerated but never fed into the model.
-//! - A Co-Simulation instance integrates up to |t| = [`MAX_SIMULATED_TIME`]
-//!   (1e8 s): later start, stop or step-end times are refused with the
-//!   reason, since the resolution of time there is too coarse for the
-//!   integrator's steps after an input jump.
-//! - fmi2SetReal of inputs that are already held at the values set, and
-//!   fmi2GetReal of states and inputs, take a direct path (a table lookup
-//!   and a comparison or a copy per value); everything else takes the
-//!   checked one, with the same answers.
-//! - A new fmi2SetReal of an input resets that input's slope to 0: the
-//!   derivatives of fmi2SetRealInputDerivatives hold for the step that
-//!   follows them (section 4.2.1), and a master that interpolates sets
-//!   them again before every step.
+//! Choices:
+//! - Every call that returns Error moves the instance to the `error`
+//!   state (FMI 2.0 section 2.1.3, FMI 3.0 section 2.2.4: the simulation
+//!   cannot continue with it); from there Reset, SetFMUState (to a state
+//!   saved earlier), FreeInstance, Get* (for debugging) and
+//!   SetDebugLogging work.
+//! - Reset keeps the debug-logging settings, and saved FMU states stay
+//!   valid.
 
-use crate::config::Config;
-use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
-use crate::plant::{Effect, Inputs, Plant, State, OUTPUTS, OUTPUT_NAMES, PARAMETERS, STATES};
-use crate::simulation::{Simulation, TOLERANCE_RANGE};
-use crate::variables::model_description::guid;
-use crate::variables::{
-    table, Access, Causality, Defaults, Initial, ModelKind, Type, Value, Variability, Variable,
-    INPUT_NAMES,
-};
+use crate::variables::{Type, Value, Variable};
 
 use super::error::FmuError;
-use super::fmu_state::Saved;
-use super::full_model::FullRun;
 use super::logging::{Category, Logger};
-use super::model::Kept;
-use super::model_exchange::{Continuous, EventInfo, CONTINUOUS_STATES, NO_EVENTS};
-use super::types::Fmi2Status;
+use super::machine::{check_settable, Declared, Interface, MachineState, Mask, Standard};
+use super::model::{Kept, Model, SavedState, SetContext};
+use super::model_exchange::{EventInfo, NO_EVENTS};
+use super::types::{Fmi2FmuState, Fmi2Status};
 
-/// The states of FMI 2.0 CS (section 4.2.4) and ME (section 3.2.3) that
-/// this FMU can be in. stepInProgress and stepCanceled never occur
-/// (fmi2DoStep is synchronous), nor does fatal (no error corrupts the
-/// process).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MachineState {
-    /// After fmi2Instantiate or fmi2Reset.
-    Instantiated,
-    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
-    InitializationMode,
-    /// Ready for fmi2DoStep.
-    StepComplete,
-    /// After an fmi2DoStep that returned fmi2Discard (never: a failed step
-    /// returns fmi2Error); kept for the masks of section 4.2.4.
-    StepFailed,
-    /// After fmi2Terminate.
-    Terminated,
-    /// After any fmi2Error.
-    Error,
-    /// ME: after fmi2ExitInitializationMode or fmi2EnterEventMode.
-    EventMode,
-    /// ME: after fmi2EnterContinuousTimeMode (the importer integrates).
-    ContinuousTimeMode,
-}
-
-impl MachineState {
-    /// Every state, in code order (also the serialized code).
-    pub const ALL: [MachineState; 8] = [
-        MachineState::Instantiated,
-        MachineState::InitializationMode,
-        MachineState::StepComplete,
-        MachineState::StepFailed,
-        MachineState::Terminated,
-        MachineState::Error,
-        MachineState::EventMode,
-        MachineState::ContinuousTimeMode,
-    ];
-
-    /// The state's bit in a [`Mask`].
-    pub fn bit(self) -> Mask {
-        1 << (self as u32)
-    }
-
-    /// The state's name in the standard.
-    pub fn name(self) -> &'static str {
-        match self {
-            MachineState::Instantiated => "instantiated",
-            MachineState::InitializationMode => "initializationMode",
-            MachineState::StepComplete => "stepComplete",
-            MachineState::StepFailed => "stepFailed",
-            MachineState::Terminated => "terminated",
-            MachineState::Error => "error",
-            MachineState::EventMode => "eventMode",
-            MachineState::ContinuousTimeMode => "continuousTimeMode",
-        }
-    }
-
-    /// The interface whose state machine has this state, if only one has.
-    pub fn interface(self) -> Option<Interface> {
-        match self {
-            MachineState::StepComplete | MachineState::StepFailed => Some(Interface::CoSimulation),
-            MachineState::EventMode | MachineState::ContinuousTimeMode => {
-                Some(Interface::ModelExchange)
-            }
-            _ => None,
-        }
-    }
-
-    /// Whether the running model exists in this state (after
-    /// initialization; in error it may or may not).
-    pub fn is_running(self) -> bool {
-        !matches!(
-            self,
-            MachineState::Instantiated | MachineState::InitializationMode | MachineState::Error
-        )
-    }
-}
-
-/// The interface an instance was created for (fmi2Instantiate's fmuType).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interface {
-    /// fmi2ModelExchange.
-    ModelExchange,
-    /// fmi2CoSimulation.
-    CoSimulation,
-}
-
-impl Interface {
-    /// The interface's bit in a [`Mask`].
-    pub fn bit(self) -> Mask {
-        match self {
-            Interface::ModelExchange => mask::ME,
-            Interface::CoSimulation => mask::CS,
-        }
-    }
-
-    /// The interface's name in the standard.
-    pub fn name(self) -> &'static str {
-        match self {
-            Interface::ModelExchange => "Model Exchange",
-            Interface::CoSimulation => "Co-Simulation",
-        }
-    }
-}
-
-/// A set of states in which a function may be called, and the
-/// interfaces it belongs to (bits 8 and 9).
-pub type Mask = u32;
-
-/// The allowed-state masks of sections 4.2.4 (Co-Simulation) and 3.2.3
-/// (Model Exchange): one table for both interfaces.
-pub mod mask {
-    use super::{MachineState::*, Mask};
-    const fn s(states: &[super::MachineState]) -> Mask {
-        let mut m = 0;
-        let mut k = 0;
-        while k < states.len() {
-            m |= 1 << states[k] as u32;
-            k += 1;
-        }
-        m
-    }
-    /// Functions of Co-Simulation instances.
-    pub const CS: Mask = 1 << 8;
-    /// Functions of Model-Exchange instances.
-    pub const ME: Mask = 1 << 9;
-    const BOTH: Mask = CS | ME;
-    /// Every state of either interface (SetDebugLogging, Reset,
-    /// FreeInstance, FMU-state functions).
-    pub const ANY: Mask = ((1 << super::MachineState::ALL.len()) - 1) | BOTH;
-    /// fmi2SetupExperiment, fmi2EnterInitializationMode.
-    pub const INSTANTIATED: Mask = s(&[Instantiated]) | BOTH;
-    /// fmi2ExitInitializationMode.
-    pub const INITIALIZATION: Mask = s(&[InitializationMode]) | BOTH;
-    /// fmi2DoStep.
-    pub const STEP_COMPLETE: Mask = s(&[StepComplete]) | CS;
-    /// fmi2Terminate: stepComplete or stepFailed (CS), eventMode or
-    /// continuousTimeMode (ME).
-    pub const TERMINATE: Mask =
-        s(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]) | BOTH;
-    /// fmi2Get*: initializationMode (initial values), stepComplete,
-    /// eventMode, continuousTimeMode and terminated, and stepFailed/error
-    /// for debugging.
-    pub const GET: Mask = s(&[
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-        EventMode,
-        ContinuousTimeMode,
-    ]) | BOTH;
-    /// fmi2Set* (continuousTimeMode: continuous inputs only, checked per
-    /// variable).
-    pub const SET: Mask = s(&[
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        EventMode,
-        ContinuousTimeMode,
-    ]) | BOTH;
-    /// fmi2GetDirectionalDerivative (both interfaces, as fmi2Get*).
-    pub const DIRECTIONAL: Mask = GET;
-    /// fmi2SetRealInputDerivatives.
-    pub const SET_INPUT_DERIVATIVES: Mask =
-        s(&[Instantiated, InitializationMode, StepComplete]) | CS;
-    /// fmi2GetRealOutputDerivatives.
-    pub const GET_OUTPUT_DERIVATIVES: Mask = s(&[
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-    ]) | CS;
-    /// fmi2CancelStep (refused with a reason in every state: the step is
-    /// never in progress).
-    pub const CANCEL: Mask = s(&[
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        Terminated,
-        Error,
-    ]) | CS;
-    /// fmi2Get*Status.
-    pub const STATUS: Mask = s(&[StepComplete, StepFailed, Terminated]) | CS;
-    /// fmi2EnterEventMode, fmi2SetTime.
-    pub const EVENT_OR_CONTINUOUS: Mask = s(&[EventMode, ContinuousTimeMode]) | ME;
-    /// fmi2NewDiscreteStates, fmi2EnterContinuousTimeMode.
-    pub const EVENT: Mask = s(&[EventMode]) | ME;
-    /// fmi2CompletedIntegratorStep, fmi2SetContinuousStates.
-    pub const CONTINUOUS: Mask = s(&[ContinuousTimeMode]) | ME;
-    /// fmi2GetEventIndicators, fmi2GetContinuousStates.
-    pub const GET_STATES: Mask = s(&[
-        InitializationMode,
-        EventMode,
-        ContinuousTimeMode,
-        Terminated,
-        Error,
-    ]) | ME;
-    /// fmi2GetDerivatives.
-    pub const GET_DERIVATIVES: Mask = s(&[EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
-    /// fmi2GetNominalsOfContinuousStates.
-    pub const NOMINALS: Mask = s(&[
-        Instantiated,
-        EventMode,
-        ContinuousTimeMode,
-        Terminated,
-        Error,
-    ]) | ME;
-}
-
-/// Everything of an instance besides the running simulation: the
-/// parameters set so far, the inputs before initialization, the
-/// experiment. Plain data, saved as it is in FMU states.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
-    /// Parameters and effect switches (mirrors the simulation's once running).
-    pub config: Config,
-    /// Relative tolerance.
-    pub tolerance: f64,
-    /// Start at the computed rest state.
-    pub start_at_rest: bool,
-    /// Initial pitch otherwise, rad.
-    pub initial_pitch: f64,
-    /// Initial yaw otherwise, rad.
-    pub initial_yaw: f64,
-    /// Commands as set before initialization, V (unclamped).
-    pub inputs: [f64; 2],
-    /// Their slopes, V/s.
-    pub slopes: [f64; 2],
-    /// fmi2SetupExperiment's startTime.
-    pub start_time: f64,
-    /// fmi2SetupExperiment's stopTime, if defined.
-    pub stop_time: Option<f64>,
-    /// The structural parameter `model`.
-    pub model: ModelKind,
-}
-
-impl Settings {
-    /// The settings right after instantiation.
-    pub fn new(defaults: &Defaults) -> Settings {
-        Settings {
-            config: defaults.config,
-            tolerance: defaults.tolerance,
-            start_at_rest: defaults.start_at_rest,
-            initial_pitch: defaults.initial_pitch,
-            initial_yaw: defaults.initial_yaw,
-            inputs: [0.0; 2],
-            slopes: [0.0; 2],
-            start_time: 0.0,
-            stop_time: None,
-            model: defaults.model,
-        }
-    }
-
-    /// The initial state of `plant` these settings ask for.
-    pub fn initial_state(&self, plant: &Plant) -> State {
-        if self.start_at_rest {
-            plant.rest_state()
-        } else {
-            plant.state_at_rest(self.initial_pitch, self.initial_yaw)
-        }
-    }
-
-    /// Checks every value (for restored states: a byte string may lie).
-    pub fn validate(&self) -> Result<(), String> {
-        for spec in PARAMETERS {
-            let v = (spec.get)(&self.config.parameters);
-            if !spec.bound.admits(v) {
-                return Err(format!(
-                    "parameter {} = {v} is not {}",
-                    spec.name,
-                    spec.bound.describe()
-                ));
-            }
-        }
-        let (lo, hi) = TOLERANCE_RANGE;
-        if !(self.tolerance >= lo && self.tolerance <= hi) {
-            return Err(format!(
-                "tolerance {} is outside [1e-12, 1e-2]",
-                self.tolerance
-            ));
-        }
-        let reals = [
-            ("initial_pitch", self.initial_pitch),
-            ("initial_yaw", self.initial_yaw),
-            ("Um", self.inputs[0]),
-            ("Ut", self.inputs[1]),
-            ("der(Um)", self.slopes[0]),
-            ("der(Ut)", self.slopes[1]),
-            ("start time", self.start_time),
-            ("stop time", self.stop_time.unwrap_or(0.0)),
-        ];
-        match reals.iter().find(|(_, v)| !v.is_finite()) {
-            Some((name, v)) => Err(format!("{name} = {v} is not finite")),
-            None => Ok(()),
-        }
-    }
-}
-
-/// The relative tolerance of communication-point comparisons:
-/// 1e-9 max(1, |t|) (a master adding 1e6 steps of 0.01 s accumulates
-/// about 1e-10 relative error; a wrong point is off by a whole step).
-pub fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
-}
-
-/// Refuses an fmi2SetupExperiment whose startTime is not finite or whose
-/// stopTime is not finite or lies before startTime (both models' rule).
-pub fn check_experiment_times(start_time: f64, stop_time: Option<f64>) -> Result<(), FmuError> {
-    if !start_time.is_finite() {
-        return Err(FmuError::InvalidArgument(format!(
-            "startTime {start_time} is not finite"
-        )));
-    }
-    if let Some(stop) = stop_time {
-        if !(stop.is_finite() && stop >= start_time) {
-            return Err(FmuError::InvalidArgument(format!(
-                "stopTime {stop} is refused: it must be finite and >= startTime {start_time}"
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// Refuses an fmi2DoStep(current, h) from the FMU's time `t` whose
-/// communication point is not `t` (within [`time_tolerance`]) or that ends
-/// past the stop time (both models' rule).
-pub fn check_step_point(t: f64, current: f64, h: f64, stop: Option<f64>) -> Result<(), FmuError> {
-    if !(current.is_finite() && (current - t).abs() <= time_tolerance(t)) {
-        return Err(FmuError::InvalidArgument(format!(
-            "currentCommunicationPoint {current} is not the FMU's time {t} (tolerance {:e})",
-            time_tolerance(t)
-        )));
-    }
-    if let Some(stop) = stop {
-        if t + h > stop + time_tolerance(stop) {
-            return Err(FmuError::InvalidArgument(format!(
-                "a step of {h} s from {t} s ends past the stopTime {stop} s of fmi2SetupExperiment"
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// The longest communication step: with held inputs the integrator's
-/// steps are capped at [`crate::simulation::MAX_LOOKAHEAD_STEP`] (0.1 s)
-/// and one call may take 10^6 of them, so a longer step would run for
-/// seconds and then fail; it is refused at once instead.
-pub const MAX_COMMUNICATION_STEP: f64 = 1e5;
-
-/// What an instance is running: nothing before fmi2ExitInitializationMode
-/// (and after fmi2Reset), then exactly one model, chosen by the interface
-/// and the structural parameter `model`.
-///
-/// The reduced simulation, the hot path of every fmi2DoStep, is held
-/// inline (one instance has one `Running`, inside the heap-allocated
-/// component, so the size difference costs nothing); the full model,
-/// many times larger, is boxed.
-#[allow(clippy::large_enum_variant)]
+/// One instance: the life cycle around a model `M`.
 #[derive(Debug)]
-pub enum Running {
-    /// Not initialized: the settings are all there is.
-    Nothing,
-    /// CS, `model = reduced`: the simulation of the 8-state plant.
-    Reduced(Simulation),
-    /// CS, `model = full`: the 61-state model.
-    Full(Box<FullRun>),
-    /// ME: the continuous state the importer integrates.
-    Continuous(Continuous),
-}
-
-/// The largest |time| a Co-Simulation instance integrates to: 1e8 s
-/// (about three years). The integrator's smallest step is a few ulps of
-/// t, and after an input jump it needs steps of about 1e-6 s (the
-/// armature currents' time constants); the spacing of doubles grows with
-/// |t| (1.5e-8 s at 1e8 s, 6e-8 s at 5e8 s, 1.2e-7 s at 1e9 s), and from
-/// a few 1e8 s on a jump of Um fails the step ("step size too small").
-/// The model is time-invariant, so nothing is lost by starting an
-/// experiment near 0; fmi2SetupExperiment and fmi2DoStep refuse times
-/// beyond this bound with that reason instead of failing inside the solver.
-pub const MAX_SIMULATED_TIME: f64 = 1e8;
-
-/// Refuses a time beyond [`MAX_SIMULATED_TIME`] (`what` names it).
-fn check_simulated_time(what: &str, t: f64) -> Result<(), FmuError> {
-    if t.abs() > MAX_SIMULATED_TIME {
-        return Err(FmuError::InvalidArgument(format!(
-            "{what} {t:e} s is refused: beyond |t| = {MAX_SIMULATED_TIME:e} s the resolution of time ({:e} s there) is too coarse for the integrator's steps after an input change; the model is time-invariant, so start the experiment nearer t = 0",
-            f64::EPSILON * t.abs()
-        )));
-    }
-    Ok(())
-}
-
-/// What the fast paths of fmi2GetReal and fmi2SetReal need of a row,
-/// by value reference: a Real input or state (read or compared
-/// directly), or anything else (the checked path).
-#[derive(Clone, Copy, Debug)]
-enum RealSlot {
-    /// Command `k`.
-    Input(usize),
-    /// Continuous state `k`.
-    State(usize),
-    /// Another row, or not a Real.
-    Other,
-}
-
-/// The [`RealSlot`] of every row of `variables`, in value-reference order.
-fn real_slots(variables: &[Variable]) -> Vec<RealSlot> {
-    variables
-        .iter()
-        .map(|v| match (v.ty, v.access) {
-            (Type::Real, Access::Input(k)) => RealSlot::Input(k),
-            (Type::Real, Access::State(k)) => RealSlot::State(k),
-            _ => RealSlot::Other,
-        })
-        .collect()
-}
-
-/// One FMU instance.
-#[derive(Debug)]
-pub struct Instance {
+pub struct Instance<M: Model> {
     /// The importer's logger and debug-logging settings.
     pub logger: Logger,
-    defaults: Defaults,
-    variables: Vec<Variable>,
-    real_slots: Vec<RealSlot>,
     interface: Interface,
+    standard: Standard,
     machine: MachineState,
-    settings: Settings,
-    running: Running,
-    /// The FMU states handed out (fmi2GetFMUstate, fmi2DeSerializeFMUstate).
-    pub(super) saved: Kept<Saved>,
-    /// The model's GUID.
-    pub(super) guid: String,
+    kept: Kept<M::Saved>,
+    /// The model.
+    pub model: M,
 }
 
-/// Which variables each state lets fmi2Set* change (section 4.2.4).
-const SETTABLE_BEFORE_INIT: &str = "only inputs and variables with initial exact or approx can be set before and during initialization";
-const SETTABLE_RUNNING: &str =
-    "only inputs and tunable parameters can be set in stepComplete and eventMode";
-const SETTABLE_CONTINUOUS: &str = "only continuous inputs can be set in continuousTimeMode";
-
-impl Instance {
-    /// An instance of `interface` in state instantiated, with `config` as
-    /// its defaults.
-    pub fn new(logger: Logger, config: Config, interface: Interface) -> Instance {
-        let defaults = Defaults::new(config);
-        let variables = table();
+impl<M: Model> Instance<M> {
+    /// An instance of `model` in state instantiated.
+    pub fn new(logger: Logger, interface: Interface, standard: Standard, model: M) -> Self {
         Instance {
             logger,
-            settings: Settings::new(&defaults),
-            defaults,
-            real_slots: real_slots(&variables),
-            variables,
             interface,
+            standard,
             machine: MachineState::Instantiated,
-            running: Running::Nothing,
-            saved: Kept::default(),
-            guid: guid(),
+            kept: Kept::default(),
+            model,
         }
-    }
-
-    /// The model's GUID (the model description's).
-    pub fn guid(&self) -> &str {
-        &self.guid
     }
 
     /// The current state.
@@ -534,770 +62,310 @@ impl Instance {
         self.interface
     }
 
-    /// Enters the error state (after a failed call: see
-    /// [`super::model::Model::fail`]).
-    pub fn enter_error(&mut self) {
+    /// The standard the instance was created through.
+    pub fn standard(&self) -> Standard {
+        self.standard
+    }
+
+    /// The current state's name, as the instance's standard writes it.
+    pub fn state_name(&self) -> &'static str {
+        self.machine.name_in(self.standard)
+    }
+
+    /// Whether a function of mask `allowed` may be called now (the
+    /// success path's test: a flag, no error value built).
+    pub fn allows(&self, allowed: Mask) -> bool {
+        allowed & self.interface.bit() != 0 && allowed & self.machine.bit() != 0
+    }
+
+    /// Refuses a call outside its allowed states, or of the other
+    /// interface.
+    pub fn check_state(&self, function: &'static str, allowed: Mask) -> Result<(), FmuError> {
+        if allowed & self.interface.bit() == 0 {
+            return Err(FmuError::WrongInterface {
+                function,
+                interface: self.interface.name(),
+            });
+        }
+        if allowed & self.machine.bit() == 0 {
+            return Err(FmuError::IllegalCall {
+                function,
+                state: self.state_name(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Logs the reason of a failed call and enters the error state.
+    pub fn fail(&mut self, function: &'static str, error: &FmuError) {
+        let message = match error {
+            FmuError::IllegalCall { .. } | FmuError::WrongInterface { .. } => error.to_string(),
+            _ => format!("{function}: {error}"),
+        };
+        self.logger.error(&message);
         self.machine = MachineState::Error;
     }
 
-    /// fmi2Reset: back to instantiated with the instance's defaults (the
-    /// debug-logging settings are kept, saved FMU states stay valid).
+    /// Moves to `state` (a transition the caller's mask has allowed).
+    pub fn enter(&mut self, state: MachineState) {
+        self.machine = state;
+    }
+
+    /// EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::InitializationMode;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// ME: EnterEventMode.
+    pub fn enter_event_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::EventMode;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// ME: EnterContinuousTimeMode.
+    pub fn enter_continuous_time_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+        self.machine = MachineState::ContinuousTimeMode;
+        Ok(Fmi2Status::Ok)
+    }
+
+    /// ME: CompletedIntegratorStep's (enterEventMode, terminateSimulation),
+    /// never requested (no model has state or step events).
+    pub fn completed_integrator_step(&self) -> (bool, bool) {
+        (false, false)
+    }
+
+    /// Reset: back to instantiated with the model's defaults.
     pub fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.settings = Settings::new(&self.defaults);
-        self.running = Running::Nothing;
+        self.model.reset();
         self.machine = MachineState::Instantiated;
         self.logger.info(
             Category::Events,
-            "fmi2Reset: back to instantiated with the defaults",
+            &format!(
+                "{}Reset: back to instantiated with the defaults",
+                self.standard.prefix()
+            ),
         );
         Ok(Fmi2Status::Ok)
     }
 
-    /// fmi2SetupExperiment (section 2.1.6).
+    /// fmi2SetupExperiment, or the experiment of fmi3EnterInitializationMode.
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
         start_time: f64,
         stop_time: Option<f64>,
     ) -> Result<Fmi2Status, FmuError> {
-        if let Some(t) = tolerance {
-            let (lo, hi) = TOLERANCE_RANGE;
-            if !(t >= lo && t <= hi) {
-                return Err(FmuError::InvalidArgument(format!(
-                    "tolerance {t} is refused: the integrator's relative tolerance must be in [{lo:e}, {hi:e}]"
-                )));
-            }
-        }
-        check_experiment_times(start_time, stop_time)?;
-        if self.interface == Interface::CoSimulation {
-            check_simulated_time("startTime", start_time)?;
-            if let Some(stop) = stop_time {
-                check_simulated_time("stopTime", stop)?;
-            }
-        }
-        if let Some(t) = tolerance {
-            self.settings.tolerance = t;
-        }
-        self.settings.start_time = start_time;
-        self.settings.stop_time = stop_time;
+        self.model
+            .setup_experiment(tolerance, start_time, stop_time)?;
         Ok(Fmi2Status::Ok)
     }
 
-    /// fmi2EnterInitializationMode.
-    pub fn enter_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.machine = MachineState::InitializationMode;
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// fmi2ExitInitializationMode: builds the simulation (CS) or the
-    /// continuous state (ME, then in eventMode) from the parameters set so
-    /// far, at the initial state they ask for.
+    /// ExitInitializationMode: starts the model; Model Exchange goes to
+    /// eventMode, Co-Simulation to stepComplete (FMI 2.0) or Step Mode
+    /// (FMI 3.0, event mode not used).
     pub fn exit_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
-        let s = &self.settings;
-        let plant = Plant::new(s.config.parameters, s.config.effects)?;
-        let x0 = s.initial_state(&plant);
-        if self.interface == Interface::ModelExchange {
-            self.logger.info(
-                Category::Events,
-                &format!(
-                    "fmi2ExitInitializationMode: eventMode at t = {}, pitch = {} rad, yaw = {} rad",
-                    s.start_time, x0[0], x0[1]
-                ),
-            );
-            self.running = Running::Continuous(Continuous {
-                plant,
-                time: s.start_time,
-                state: x0,
-            });
-            self.machine = MachineState::EventMode;
-            return Ok(Fmi2Status::Ok);
-        }
-        if s.model == ModelKind::Full {
-            let at = (!s.start_at_rest).then_some((s.initial_pitch, s.initial_yaw));
-            let mut full = FullRun::start(&s.config, at, s.start_time, s.tolerance)?;
-            full.set_commands(s.inputs);
-            let o = full.outputs();
-            self.logger.info(
-                Category::Events,
-                &format!(
-                    "fmi2ExitInitializationMode: running the full model (61 states, the paper's pads) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
-                    s.start_time, o.pitch, o.yaw, s.tolerance
-                ),
-            );
-            self.running = Running::Full(Box::new(full));
-            self.machine = MachineState::StepComplete;
-            return Ok(Fmi2Status::Ok);
-        }
-        let mut sim = Simulation::new(plant, x0, s.start_time, s.tolerance)?;
-        sim.set_inputs(s.inputs[0], s.inputs[1])?;
-        if s.slopes != [0.0; 2] {
-            sim.set_input_slopes(s.slopes[0], s.slopes[1])?;
-        }
-        self.logger.info(
-            Category::Events,
-            &format!(
-                "fmi2ExitInitializationMode: running from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
-                s.start_time, x0[0], x0[1], s.tolerance
-            ),
-        );
-        self.running = Running::Reduced(sim);
-        self.machine = MachineState::StepComplete;
+        let function = match self.standard {
+            Standard::Fmi2 => "fmi2ExitInitializationMode",
+            Standard::Fmi3 => "fmi3ExitInitializationMode",
+        };
+        self.model.start(&self.logger, function)?;
+        self.machine = match (self.interface, self.standard) {
+            (Interface::ModelExchange, _) => MachineState::EventMode,
+            (Interface::CoSimulation, Standard::Fmi2) => MachineState::StepComplete,
+            (Interface::CoSimulation, Standard::Fmi3) => MachineState::StepMode,
+        };
         Ok(Fmi2Status::Ok)
     }
 
-    /// fmi2Terminate.
+    /// Terminate.
     pub fn terminate(&mut self) -> Result<Fmi2Status, FmuError> {
         self.machine = MachineState::Terminated;
-        self.logger.info(Category::Events, "fmi2Terminate");
+        self.logger.info(
+            Category::Events,
+            &format!("{}Terminate", self.standard.prefix()),
+        );
         Ok(Fmi2Status::Ok)
-    }
-
-    /// The running simulation's time (CS).
-    fn simulated_time(&self) -> Result<f64, FmuError> {
-        // In stepComplete the simulation exists (built on leaving
-        // initialization, kept by every path into stepComplete).
-        match &self.running {
-            Running::Reduced(sim) => Ok(sim.time()),
-            Running::Full(full) => Ok(full.time()),
-            Running::Nothing | Running::Continuous(_) => Err(FmuError::InvalidArgument(
-                "the instance has no simulation (not initialized)".into(),
-            )),
-        }
-    }
-
-    /// fmi2DoStep (section 4.2.2).
-    pub fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
-        let stop = self.settings.stop_time;
-        let t = self.simulated_time()?;
-        if !(h.is_finite() && h > 0.0) {
-            return Err(FmuError::InvalidArgument(format!(
-                "communicationStepSize {h} is refused: it must be finite and > 0"
-            )));
-        }
-        // A step below the resolution of time at t is no step the
-        // integrator can take (its smallest is a few ulps of t): refused
-        // with that reason, not left to fail inside the solver.
-        let resolution = 16.0 * f64::EPSILON * t.abs().max(1.0);
-        if h > MAX_COMMUNICATION_STEP {
-            return Err(FmuError::InvalidArgument(format!(
-                "communicationStepSize {h:e} is refused: one step integrates at most {MAX_COMMUNICATION_STEP:e} s (it would exhaust the integrator's step budget)"
-            )));
-        }
-        if h < resolution {
-            return Err(FmuError::InvalidArgument(format!(
-                "communicationStepSize {h:e} is below the resolution of time at t = {t} ({resolution:e} s)"
-            )));
-        }
-        check_step_point(t, current, h, stop)?;
-        check_simulated_time("the step's end", t + h)?;
-        match &mut self.running {
-            Running::Full(full) => full.step(h)?,
-            Running::Reduced(sim) => {
-                sim.step(h)?;
-            }
-            // simulated_time has refused these.
-            Running::Nothing | Running::Continuous(_) => {}
-        }
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// The simulated time (the start time before initialization).
-    pub fn time(&self) -> f64 {
-        match &self.running {
-            Running::Reduced(sim) => sim.time(),
-            Running::Continuous(c) => c.time,
-            Running::Full(full) => full.time(),
-            Running::Nothing => self.settings.start_time,
-        }
-    }
-
-    /// Runs `f` on the plant, the state and the (clamped) commands now:
-    /// the simulation's (CS), the importer's (ME), the reduced plant at
-    /// the full model's equivalent state (CS, `model = full`), or before
-    /// initialization the initial state the settings ask for.
-    fn at_point<R>(&self, f: impl FnOnce(&Plant, &State, &Inputs) -> R) -> Result<R, FmuError> {
-        match &self.running {
-            Running::Reduced(sim) => return Ok(f(sim.plant(), sim.state(), &sim.inputs())),
-            Running::Full(full) => {
-                return Ok(f(full.plant(), &full.equivalent_state(), &full.inputs()))
-            }
-            Running::Continuous(c) => return Ok(f(&c.plant, &c.state, &self.commands())),
-            Running::Nothing => {}
-        }
-        let u = self.commands();
-        let s = &self.settings;
-        let plant = Plant::new(s.config.parameters, s.config.effects)?;
-        Ok(f(&plant, &s.initial_state(&plant), &u))
-    }
-
-    /// The commands as set (before clamping) now.
-    fn commanded(&self) -> [f64; 2] {
-        match &self.running {
-            Running::Reduced(sim) => current_signal(sim).0,
-            Running::Full(full) => full.commanded(),
-            Running::Nothing | Running::Continuous(_) => self.settings.inputs,
-        }
-    }
-
-    /// The clamped commands of the settings (ME and before initialization).
-    fn commands(&self) -> Inputs {
-        let [um, ut] = self.settings.inputs.map(|x| clamp_command(x).0);
-        Inputs { um, ut }
     }
 
     /// The row of `vr`, if it has type `ty`.
-    pub fn variable(&self, vr: u32, ty: Type) -> Result<&Variable, FmuError> {
-        self.variables
+    pub fn variable(&self, vr: u32, ty: Type) -> Result<&Variable<M::Access>, FmuError> {
+        self.model
+            .variables()
             .get(vr as usize)
             .filter(|v| v.ty == ty)
             .ok_or_else(|| FmuError::UnknownValueReference { vr, ty: ty.name() })
     }
 
-    /// Reads the variables `vrs` of type `ty` (fmi2GetReal/Boolean/...),
-    /// handing each value to `write` with its position; allocates nothing.
+    /// Get* of type `ty`: each value to `write` with its position.
     pub fn get(
         &self,
         vrs: &[u32],
         ty: Type,
-        mut write: impl FnMut(usize, Value),
+        write: &mut dyn FnMut(usize, Value),
     ) -> Result<(), FmuError> {
-        let mut outputs: Option<[f64; OUTPUTS]> = None;
-        let mut derivatives: Option<State> = None;
-        for (position, &vr) in vrs.iter().enumerate() {
-            let v = self.variable(vr, ty)?;
-            let s = &self.settings;
-            write(
-                position,
-                match v.access {
-                    Access::Input(k) => Value::Real(match &self.running {
-                        Running::Reduced(sim) => [sim.inputs().um, sim.inputs().ut][k],
-                        _ => clamp_command(self.commanded()[k]).0,
-                    }),
-                    Access::State(k) => Value::Real(match &self.running {
-                        Running::Reduced(sim) => sim.state()[k],
-                        Running::Continuous(c) => c.state[k],
-                        Running::Full(full) => match full.angle(k) {
-                            Some(angle) => angle,
-                            None => self.at_point(|_, x, _| x[k])?,
-                        },
-                        Running::Nothing => self.at_point(|_, x, _| x[k])?,
-                    }),
-                    Access::Output(k) => {
-                        let o = match (outputs, &self.running) {
-                            (Some(o), _) => o,
-                            (None, Running::Full(full)) => {
-                                *outputs.insert(full.plant_outputs().to_array())
-                            }
-                            (None, _) => *outputs
-                                .insert(self.at_point(|p, x, u| p.outputs(x, u).to_array())?),
-                        };
-                        Value::Real(o[k])
-                    }
-                    Access::FullOutput(k) => Value::Real(match &self.running {
-                        Running::Full(full) => full.extra_outputs()[k],
-                        _ => 0.0,
-                    }),
-                    Access::Model => Value::String(s.model.c_name().into()),
-                    Access::Derivative(k) => {
-                        let d = match derivatives {
-                            Some(d) => d,
-                            None => *derivatives.insert(self.at_point(Plant::derivatives)?),
-                        };
-                        Value::Real(d[k])
-                    }
-                    Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
-                    Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
-                    Access::Tolerance => Value::Real(s.tolerance),
-                    Access::StartAtRest => Value::Boolean(s.start_at_rest),
-                    Access::InitialPitch => Value::Real(s.initial_pitch),
-                    Access::InitialYaw => Value::Real(s.initial_yaw),
-                    Access::RestPitch => {
-                        Value::Real(self.at_point(|p, _, _| p.beam().rest_pitch())?)
-                    }
-                },
-            );
-        }
-        Ok(())
+        self.model.get(vrs, ty, write)
     }
 
-    /// fmi2GetReal: the states and inputs of a running reduced simulation
-    /// (what a master reads at every step) are copied straight from it;
-    /// any other read, and every refusal, goes through [`Instance::get`],
+    /// GetReal/GetFloat64: the model's direct path where it has one (the
+    /// states and inputs a master reads every step), else [`Model::get`],
     /// which gives the same values. Allocates nothing.
     pub fn get_reals(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
-        if self.get_reals_direct(vrs, out) {
+        if self.model.get_reals_direct(vrs, out) {
             return Ok(());
         }
         self.get_reals_checked(vrs, out)
     }
 
-    /// The direct reads of [`Instance::get_reals`]: false if a value
-    /// needs the checked path (`out` may then hold some of the values).
-    fn get_reals_direct(&self, vrs: &[u32], out: &mut [f64]) -> bool {
-        if let Running::Reduced(sim) = &self.running {
-            let state = sim.state();
-            let direct = vrs.iter().zip(out.iter_mut()).all(|(&vr, slot)| {
-                match self.real_slots.get(vr as usize) {
-                    Some(&RealSlot::State(k)) => {
-                        *slot = state[k];
-                        true
-                    }
-                    Some(&RealSlot::Input(k)) => {
-                        let u = sim.inputs();
-                        *slot = [u.um, u.ut][k];
-                        true
-                    }
-                    _ => false,
-                }
-            });
-            return direct;
-        }
-        false
-    }
-
-    /// [`Instance::get`] of Reals, out of line (so the direct path stays
-    /// a small function).
+    /// [`Model::get`] of Reals, out of line (so the direct path stays a
+    /// small function).
     #[inline(never)]
     fn get_reals_checked(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmuError> {
-        self.get(vrs, Type::Real, |k, v| {
+        self.model.get(vrs, Type::Real, &mut |k, v| {
             if let Value::Real(x) = v {
                 out[k] = x;
             }
         })
     }
 
-    /// fmi2SetReal: in stepComplete, values that are the held inputs
-    /// already (a master sets every input at every step, changed or not)
-    /// are recognised with one comparison each and change nothing; any
-    /// other value, and every refusal, goes through [`Instance::set`] with
-    /// its checks, statuses and messages. Allocates nothing.
-    pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
-        if self.inputs_unchanged(vrs, values) {
-            return Ok(Fmi2Status::Ok);
+    /// Set* of type `ty`, in order, stopping at the first refusal (the
+    /// values before it are set): every row checked by the settability
+    /// rule of the state, then set by the model. The worst status of the
+    /// values (fmi2Warning for a clamped command). Allocates nothing unless
+    /// a value is refused.
+    pub fn set(
+        &mut self,
+        function: &'static str,
+        vrs: &[u32],
+        ty: Type,
+        values: &mut dyn Iterator<Item = Value>,
+    ) -> Result<Fmi2Status, FmuError> {
+        let mut status = Fmi2Status::Ok;
+        for (&vr, value) in vrs.iter().zip(values) {
+            let v = self.variable(vr, ty)?;
+            let declared = Declared {
+                causality: v.causality,
+                variability: v.variability,
+                initial: v.initial,
+                structural: self.model.is_structural(v),
+            };
+            if let Err(reason) = check_settable(self.machine, self.standard, declared) {
+                return Err(FmuError::NotSettable {
+                    name: v.name.clone(),
+                    state: self.state_name(),
+                    reason,
+                });
+            }
+            let at = SetContext {
+                logger: &self.logger,
+                state: self.machine.name_in(self.standard),
+                function,
+            };
+            status = status.max(self.model.set_value(vr, value, &at)?);
         }
-        self.set_reals_checked(vrs, values)
+        Ok(status)
     }
 
-    /// Whether every value of an fmi2SetReal in stepComplete is a held
-    /// input equal to it already (see [`Instance::set_reals`]).
-    fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
-        if let (MachineState::StepComplete, Running::Reduced(sim)) = (self.machine, &self.running) {
-            let signal = sim.input_signal();
-            let held = [signal.value.um, signal.value.ut];
-            let unchanged = vrs.iter().zip(values).all(|(&vr, &x)| {
-                match self.real_slots.get(vr as usize) {
-                    // A held (slope 0) command equal to x, inside the
-                    // amplifiers' range (else fmi2Warning): NaN is never
-                    // equal, so it takes the checked path.
-                    Some(&RealSlot::Input(k)) => {
-                        signal.slope[k] == 0.0 && held[k] == x && x.abs() <= COMMAND_LIMIT
-                    }
-                    _ => false,
-                }
-            });
-            return unchanged;
+    /// SetReal/SetFloat64: while stepping, values that are the held inputs
+    /// already (a master sets every input at every step, changed or not)
+    /// are recognised by the model with one comparison each and change
+    /// nothing; any other value, and every refusal, goes through
+    /// [`Instance::set`] with its checks, statuses and messages.
+    pub fn set_reals(
+        &mut self,
+        function: &'static str,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<Fmi2Status, FmuError> {
+        if self.machine.is_stepping() && self.model.inputs_held(vrs, values) {
+            return Ok(Fmi2Status::Ok);
         }
-        false
+        self.set_reals_checked(function, vrs, values)
     }
 
     /// [`Instance::set`] of Reals, out of line (so the unchanged-input
     /// path stays a small function).
     #[inline(never)]
-    fn set_reals_checked(&mut self, vrs: &[u32], values: &[f64]) -> Result<Fmi2Status, FmuError> {
-        self.set(vrs, Type::Real, values.iter().map(|&x| Value::Real(x)))
-    }
-
-    /// Writes the variables `vrs` of type `ty`, in order, stopping at the
-    /// first refusal (the values before it are set). Returns fmi2Warning
-    /// when a command was clamped.
-    /// Allocates nothing unless a value is refused.
-    pub fn set(
+    fn set_reals_checked(
         &mut self,
+        function: &'static str,
         vrs: &[u32],
-        ty: Type,
-        values: impl Iterator<Item = Value>,
-    ) -> Result<Fmi2Status, FmuError> {
-        let mut status = Fmi2Status::Ok;
-        for (&vr, value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, ty)?;
-            self.check_settable(v)?;
-            let access = v.access;
-            status = status.max(self.set_one(vr, access, value)?);
-        }
-        Ok(status)
-    }
-
-    fn check_settable(&self, v: &Variable) -> Result<(), FmuError> {
-        let input = v.causality == Causality::Input;
-        let parameter = v.causality == Causality::Parameter;
-        let (ok, reason) = match self.machine {
-            MachineState::Instantiated | MachineState::InitializationMode => (
-                input || (parameter && matches!(v.initial, Some(Initial::Exact | Initial::Approx))),
-                SETTABLE_BEFORE_INIT,
-            ),
-            MachineState::ContinuousTimeMode => (
-                input && v.variability == Variability::Continuous,
-                SETTABLE_CONTINUOUS,
-            ),
-            _ => (
-                input || (parameter && v.variability == Variability::Tunable),
-                SETTABLE_RUNNING,
-            ),
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(FmuError::NotSettable {
-                name: v.name.clone(),
-                state: self.machine.name(),
-                reason,
-            })
-        }
-    }
-
-    /// Sets the variable `vr` (whose row has `access`); its name is looked
-    /// up only for an error message.
-    fn set_one(&mut self, vr: u32, access: Access, value: Value) -> Result<Fmi2Status, FmuError> {
-        let name = |this: &Self| this.variables[vr as usize].name.clone();
-        let non_finite = |this: &Self, x: f64| FmuError::NonFinite {
-            name: name(this),
-            value: x,
-        };
-        match (access, value) {
-            (Access::Input(k), Value::Real(x)) => {
-                if !x.is_finite() {
-                    return Err(non_finite(self, x));
-                }
-                self.set_input(k, x)?;
-                if clamp_command(x).1 {
-                    self.logger.warning(&format!(
-                        "fmi2SetReal: {} = {x} V is outside [-{COMMAND_LIMIT}, {COMMAND_LIMIT}] V: clamped to {} V (the amplifier saturates)",
-                        INPUT_NAMES[k],
-                        clamp_command(x).0
-                    ));
-                    return Ok(Fmi2Status::Warning);
-                }
-            }
-            (Access::Parameter(spec), Value::Real(x)) => {
-                if !x.is_finite() {
-                    return Err(non_finite(self, x));
-                }
-                self.settings.config.parameters.set(spec.name, x)?;
-            }
-            (Access::Effect(effect), Value::Boolean(on)) => self.set_effect(effect, on)?,
-            (Access::Tolerance, Value::Real(x)) => {
-                let (lo, hi) = TOLERANCE_RANGE;
-                if !(x >= lo && x <= hi) {
-                    return Err(FmuError::InvalidArgument(format!(
-                        "tolerance = {x} is refused: it must be in [{lo:e}, {hi:e}]"
-                    )));
-                }
-                self.settings.tolerance = x;
-            }
-            (Access::StartAtRest, Value::Boolean(b)) => self.settings.start_at_rest = b,
-            (Access::Model, Value::String(text)) => self.set_model(&text.to_string_lossy())?,
-            (Access::InitialPitch | Access::InitialYaw, Value::Real(x)) => {
-                if !x.is_finite() {
-                    return Err(non_finite(self, x));
-                }
-                if matches!(access, Access::InitialPitch) {
-                    self.settings.initial_pitch = x;
-                } else {
-                    self.settings.initial_yaw = x;
-                }
-            }
-            _ => {
-                return Err(FmuError::NotSettable {
-                    name: name(self),
-                    state: self.machine.name(),
-                    reason: "it is computed by the model",
-                })
-            }
-        }
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// Sets the structural parameter `model` (in instantiated or
-    /// initializationMode: `check_settable` has refused every other
-    /// state). `full` is refused in a Model-Exchange instance: the number
-    /// of continuous states (8) is fixed by modelDescription.xml, and the
-    /// full model has 61. Refusing it here, at the fmi2SetString, is the
-    /// earliest point and leaves nothing half-built.
-    fn set_model(&mut self, text: &str) -> Result<(), FmuError> {
-        let Some(kind) = ModelKind::from_name(text) else {
-            return Err(FmuError::InvalidArgument(format!(
-                "model = '{}' is refused: it must be 'reduced' or 'full'",
-                text.escape_debug()
-            )));
-        };
-        if kind == ModelKind::Full && self.interface == Interface::ModelExchange {
-            return Err(FmuError::InvalidArgument(
-                "model = 'full' is refused in Model Exchange: modelDescription.xml fixes the continuous states at the reduced model's 8, the full model has 61; use a Co-Simulation instance for the full model".into(),
-            ));
-        }
-        if kind == ModelKind::Full && self.settings.slopes != [0.0; 2] {
-            return Err(FmuError::InvalidArgument(
-                "model = 'full' is refused: input derivatives were set, and the full model holds its inputs over each step".into(),
-            ));
-        }
-        self.settings.model = kind;
-        Ok(())
-    }
-
-    /// Sets command `k` (already checked finite); its slope returns to 0.
-    fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
-        match &mut self.running {
-            Running::Full(full) => {
-                let mut u = full.commanded();
-                if u[k] != x {
-                    u[k] = x;
-                    full.set_commands(u);
-                }
-            }
-            Running::Nothing | Running::Continuous(_) => {
-                self.settings.inputs[k] = x;
-                self.settings.slopes[k] = 0.0;
-            }
-            Running::Reduced(sim) => {
-                let (mut u, mut slope) = current_signal(sim);
-                if u[k] == x && slope[k] == 0.0 {
-                    // The same held value again (what a master does at
-                    // every step for an input that did not change).
-                    return Ok(());
-                }
-                u[k] = x;
-                slope[k] = 0.0;
-                sim.set_input_slopes(slope[0], slope[1])?;
-                sim.set_inputs(u[0], u[1])?;
-            }
-        }
-        Ok(())
-    }
-
-    /// fmi2SetRealInputDerivatives (section 4.2.1): first-order slopes of
-    /// Um and Ut for the coming step.
-    pub fn set_input_derivatives(
-        &mut self,
-        vrs: &[u32],
-        orders: &[i32],
         values: &[f64],
     ) -> Result<Fmi2Status, FmuError> {
-        for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
-            let v = self.variable(vr, Type::Real)?;
-            let Access::Input(k) = v.access else {
-                return Err(FmuError::InvalidArgument(format!(
-                    "'{}' is not an input: derivatives can be set for Um and Ut only",
-                    v.name
-                )));
-            };
-            if order != 1 {
-                return Err(FmuError::InvalidArgument(format!(
-                    "derivative order {order} of '{}' is refused: only order 1 is supported",
-                    v.name
-                )));
-            }
-            if !x.is_finite() {
-                return Err(FmuError::NonFinite {
-                    name: format!("der({})", v.name),
-                    value: x,
-                });
-            }
-            if self.settings.model == ModelKind::Full {
-                if x != 0.0 {
-                    return Err(FmuError::InvalidArgument(format!(
-                        "der({}) = {x} is refused: with model = full the inputs are held over each step (the 61-state model integrates piecewise-constant inputs); only the reduced model ramps them",
-                        v.name
-                    )));
-                }
-                continue;
-            }
-            match &mut self.running {
-                Running::Reduced(sim) => {
-                    let (_, mut slope) = current_signal(sim);
-                    slope[k] = x;
-                    sim.set_input_slopes(slope[0], slope[1])?;
-                }
-                _ => self.settings.slopes[k] = x,
-            }
-        }
-        Ok(Fmi2Status::Ok)
+        self.set(
+            function,
+            vrs,
+            Type::Real,
+            &mut values.iter().map(|&x| Value::Real(x)),
+        )
     }
 
-    fn set_effect(&mut self, effect: Effect, on: bool) -> Result<(), FmuError> {
-        let mut effects = self.settings.config.effects;
-        effects.set(effect, on);
-        let u = self.commands();
-        let switched = if on { "on" } else { "off" };
-        match &mut self.running {
-            Running::Continuous(c) => {
-                // ME (eventMode): the plant is rebuilt as parts; a current
-                // that becomes a state starts at the quasi-static value it had.
-                let plant = Plant::new(self.settings.config.parameters, effects)?;
-                c.state = plant.carry_state(&c.plant, &c.state, &u);
-                c.plant = plant;
-            }
-            Running::Full(full) => {
-                full.set_effects(&self.settings.config, effects)?;
-                let t = full.time();
-                self.logger.info(
-                    Category::Events,
-                    &format!(
-                        "effect {} switched {switched} at t = {t} (full model)",
-                        effect.id()
-                    ),
-                );
-            }
-            Running::Reduced(sim) => {
-                sim.set_effects(effects)?;
-                let t = sim.time();
-                self.logger.info(
-                    Category::Events,
-                    &format!("effect {} switched {switched} at t = {t}", effect.id()),
-                );
-            }
-            Running::Nothing => {}
-        }
-        self.settings.config.effects = effects;
-        Ok(())
+    /// GetFMUState: a new state in `*slot` if it is NULL, else the state
+    /// there (one of this instance's) overwritten.
+    pub fn get_fmu_state(&mut self, slot: &mut Fmi2FmuState) -> Result<(), FmuError> {
+        let saved = self.model.save(self.machine);
+        self.kept.save_into(slot, saved)
     }
 
-    /// A plain-data copy of the instance's state (fmi2GetFMUstate).
-    pub fn save(&self) -> Saved {
-        Saved {
-            interface: self.interface,
-            machine: self.machine,
-            settings: self.settings,
-            snapshot: match &self.running {
-                Running::Reduced(sim) => Some(sim.snapshot()),
-                _ => None,
-            },
-            continuous: match &self.running {
-                Running::Continuous(c) => Some((c.time, c.state)),
-                _ => None,
-            },
-            full: match &self.running {
-                Running::Full(full) => Some(full.snapshot()),
-                _ => None,
-            },
-        }
-    }
-
-    /// Restores a saved state (fmi2SetFMUstate), validating it.
-    pub fn restore(&mut self, saved: &Saved) -> Result<Fmi2Status, FmuError> {
-        if saved.interface != self.interface {
-            return Err(FmuError::InvalidArgument(format!(
-                "the FMU state was saved by a {} instance, this one is {}",
-                saved.interface.name(),
-                self.interface.name()
-            )));
-        }
-        if saved.settings.model != self.settings.model {
-            return Err(FmuError::InvalidArgument(format!(
-                "the FMU state was saved with model = {}, this instance has model = {}: restore it into an instance of the same model (set model before fmi2ExitInitializationMode)",
-                saved.settings.model.name(),
-                self.settings.model.name()
-            )));
-        }
-        let running = saved.check()?;
-        self.machine = saved.machine;
-        self.settings = saved.settings;
-        self.running = running;
+    /// SetFMUState (`state` non-NULL, dereferenced only if it is one of
+    /// this instance's).
+    pub fn set_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Fmi2Status, FmuError> {
+        let saved = *self.kept.get(state)?;
+        // Every kept state was saved by this instance or deserialized in
+        // its standard's envelope (whose states are checked to be that
+        // standard's), so its state machine's state is one of ours.
+        self.machine = self.model.restore(&saved)?;
         self.logger.info(
             Category::Events,
             &format!(
-                "fmi2SetFMUstate: state {} at t = {}",
-                self.machine.name(),
-                self.time()
+                "{}SetFMUstate: state {} at t = {}",
+                self.standard.prefix(),
+                self.state_name(),
+                self.model.time()
             ),
         );
         Ok(Fmi2Status::Ok)
     }
 
-    fn continuous(&mut self) -> Result<&mut Continuous, FmuError> {
-        // In eventMode and continuousTimeMode the continuous state exists
-        // (built on leaving initialization, kept by every path there).
-        match &mut self.running {
-            Running::Continuous(c) => Ok(c),
-            _ => Err(FmuError::InvalidArgument(
-                "the instance has no continuous state (not initialized)".into(),
-            )),
-        }
+    /// FreeFMUState of a non-NULL state: false if it is not ours.
+    pub fn free_fmu_state(&mut self, state: Fmi2FmuState) -> bool {
+        self.kept.release(state)
     }
 
-    /// fmi2EnterEventMode.
-    pub fn enter_event_mode(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.machine = MachineState::EventMode;
+    /// The serialized bytes of one of this instance's states.
+    pub fn serialize_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Vec<u8>, FmuError> {
+        let saved = self.kept.get(state)?;
+        Ok(saved.serialize(self.model.guid(), self.standard))
+    }
+
+    /// A new state from serialized bytes, checked whole.
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<Fmi2FmuState, FmuError> {
+        let saved = M::Saved::deserialize(bytes, self.model.guid(), self.standard)?;
+        Ok(self.kept.keep(saved))
+    }
+
+    /// DoStep.
+    pub fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
+        self.model.do_step(current, h)?;
         Ok(Fmi2Status::Ok)
     }
 
-    /// fmi2NewDiscreteStates: the model has no discrete states and no
-    /// events, so nothing ever needs an update ([`NO_EVENTS`]).
-    pub fn new_discrete_states(&mut self) -> Result<EventInfo, FmuError> {
-        Ok(NO_EVENTS)
+    /// The time reached (GetRealStatus(fmi2LastSuccessfulTime),
+    /// fmi3DoStep's lastSuccessfulTime).
+    pub fn last_successful_time(&self) -> f64 {
+        self.model.time()
     }
 
-    /// fmi2EnterContinuousTimeMode.
-    pub fn enter_continuous_time_mode(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.machine = MachineState::ContinuousTimeMode;
-        Ok(Fmi2Status::Ok)
+    /// ME: NewDiscreteStates / fmi3UpdateDiscreteStates. No model of this
+    /// binary has discrete states or events, so nothing ever needs an
+    /// update ([`NO_EVENTS`]).
+    pub fn new_discrete_states(&mut self) -> EventInfo {
+        NO_EVENTS
     }
 
-    /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation),
-    /// never requested (no state events, no step events).
-    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), FmuError> {
-        Ok((false, false))
-    }
-
-    /// fmi2SetTime: the independent variable, finite.
-    pub fn set_time(&mut self, t: f64) -> Result<Fmi2Status, FmuError> {
-        if !t.is_finite() {
-            return Err(FmuError::NonFinite {
-                name: "time".into(),
-                value: t,
-            });
-        }
-        self.continuous()?.time = t;
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// fmi2SetContinuousStates: all eight or nothing.
-    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<Fmi2Status, FmuError> {
-        check_nx("nx", x.len())?;
-        self.continuous()?.set_states(x)?;
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// fmi2GetContinuousStates (in initializationMode: the initial state).
-    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<Fmi2Status, FmuError> {
-        check_nx("nx", out.len())?;
-        let x = self.at_point(|_, x, _| *x)?;
-        out.copy_from_slice(x.as_slice());
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// fmi2GetDerivatives.
-    pub fn get_derivatives(&self, out: &mut [f64]) -> Result<Fmi2Status, FmuError> {
-        check_nx("nx", out.len())?;
-        let d = self.at_point(Plant::derivatives)?;
-        out.copy_from_slice(d.as_slice());
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// fmi2GetNominalsOfContinuousStates: the table's `nominal` of each
-    /// state (the model description's).
-    pub fn get_nominals(&self, out: &mut [f64]) -> Result<Fmi2Status, FmuError> {
-        check_nx("nx", out.len())?;
-        for v in &self.variables {
-            if let (Access::State(k), Some(n)) = (v.access, v.nominal) {
-                out[k] = n;
-            }
-        }
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// fmi2GetEventIndicators: the model has none (numberOfEventIndicators
-    /// = 0), so only ni = 0 is accepted.
-    pub fn get_event_indicators(&self, ni: usize) -> Result<Fmi2Status, FmuError> {
+    /// ME: GetEventIndicators. No model has event indicators
+    /// (numberOfEventIndicators = 0), so only ni = 0 is accepted.
+    pub fn check_event_indicators(&self, ni: usize) -> Result<Fmi2Status, FmuError> {
         if ni != 0 {
             return Err(FmuError::InvalidArgument(format!(
                 "ni = {ni} is refused: this FMU has no event indicators (numberOfEventIndicators = 0)"
@@ -1305,126 +373,4 @@ impl Instance {
         }
         Ok(Fmi2Status::Ok)
     }
-
-    /// fmi2GetDirectionalDerivative (section 2.1.9): dv_unknown = J
-    /// dv_known, with the unknowns among the state derivatives and the
-    /// outputs and the knowns among the continuous states and the inputs,
-    /// from the plant's analytic Jacobians at the current point (CS: the
-    /// communication point; ME: the time and state the importer set;
-    /// initializationMode: the initial state). A command outside the
-    /// amplifiers' range is clamped, so the derivative with respect to it
-    /// is zero. Writes `out` only when every reference is valid.
-    pub fn directional_derivative(
-        &self,
-        unknowns: &[u32],
-        knowns: &[u32],
-        seed: &[f64],
-        out: &mut [f64],
-    ) -> Result<Fmi2Status, FmuError> {
-        if matches!(self.running, Running::Full(_)) {
-            return Err(FmuError::InvalidArgument(
-                "fmi2GetDirectionalDerivative is refused with model = full: its unknowns and knowns are the reduced model's states, which the 61-state model does not have".into(),
-            ));
-        }
-        let mut known = Vec::with_capacity(knowns.len());
-        for (&vr, &dv) in knowns.iter().zip(seed) {
-            let v = self.variable(vr, Type::Real)?;
-            let column = match v.access {
-                Access::State(j) => j,
-                Access::Input(k) => STATES + k,
-                _ => {
-                    return Err(FmuError::InvalidArgument(format!(
-                        "known '{}' (vr {vr}) is neither a continuous state nor an input: directional derivatives are with respect to states and inputs",
-                        v.name
-                    )))
-                }
-            };
-            if !dv.is_finite() {
-                return Err(FmuError::NonFinite {
-                    name: format!("dvKnown for '{}'", v.name),
-                    value: dv,
-                });
-            }
-            known.push((column, dv));
-        }
-        let mut rows = Vec::with_capacity(unknowns.len());
-        for &vr in unknowns {
-            let v = self.variable(vr, Type::Real)?;
-            let row = match v.access {
-                Access::Derivative(k) => Unknown::Derivative(k),
-                // Roll and the pivot deflections are 0 in the reduced model.
-                Access::FullOutput(_) => Unknown::Zero,
-                Access::Output(k) => Unknown::Output(k),
-                Access::State(k) if v.causality == Causality::Output => Unknown::Output(
-                    // pitch and yaw: the outputs of the same name.
-                    OUTPUT_NAMES.iter().position(|n| *n == v.name).unwrap_or(k),
-                ),
-                _ => {
-                    return Err(FmuError::InvalidArgument(format!(
-                        "unknown '{}' (vr {vr}) is neither a state derivative nor an output",
-                        v.name
-                    )))
-                }
-            };
-            rows.push(row);
-        }
-        let clamped = self.commanded().map(|x| clamp_command(x).1);
-        let (a, b, c, d) = self.at_point(|p, x, u| {
-            let (c, d) = p.output_jacobian(x, u);
-            (p.jacobian(x, u), p.input_jacobian(u), c, d)
-        })?;
-        for (slot, row) in out.iter_mut().zip(&rows) {
-            *slot = known
-                .iter()
-                .map(|&(j, dv)| {
-                    let partial = match (*row, j) {
-                        (_, j) if j >= STATES && clamped[j - STATES] => 0.0,
-                        (Unknown::Derivative(i), j) if j < STATES => a[(i, j)],
-                        (Unknown::Derivative(i), j) => b[(i, j - STATES)],
-                        (Unknown::Output(i), j) if j < STATES => c[(i, j)],
-                        (Unknown::Output(i), j) => d[(i, j - STATES)],
-                        (Unknown::Zero, _) => 0.0,
-                    };
-                    partial * dv
-                })
-                .sum();
-        }
-        Ok(Fmi2Status::Ok)
-    }
-
-    /// GetRealStatus(fmi2LastSuccessfulTime): the time reached.
-    pub fn last_successful_time(&self) -> f64 {
-        self.time()
-    }
 }
-
-/// A row of fmi2GetDirectionalDerivative: a state derivative or an output.
-#[derive(Clone, Copy)]
-enum Unknown {
-    Derivative(usize),
-    Output(usize),
-    /// An output that is identically 0 (the full model's, in the reduced).
-    Zero,
-}
-
-/// Refuses an `nx` other than the number of continuous states.
-fn check_nx(name: &'static str, n: usize) -> Result<(), FmuError> {
-    if n != CONTINUOUS_STATES {
-        return Err(FmuError::InvalidArgument(format!(
-            "{name} = {n} is refused: this FMU has {CONTINUOUS_STATES} continuous states"
-        )));
-    }
-    Ok(())
-}
-
-/// The unclamped commands at the simulation's time and their slopes.
-fn current_signal(sim: &Simulation) -> ([f64; 2], [f64; 2]) {
-    let signal = sim.input_signal();
-    (signal.commanded_at(sim.time()), signal.slope)
-}
-
-/// Instances may run on different threads (FMI 2.0 section 2.1.5).
-const _: fn() = || {
-    fn send<T: Send>() {}
-    send::<Instance>();
-};

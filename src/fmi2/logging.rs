@@ -1,13 +1,15 @@
 //! Logging through the importer's callback (FMI 2.0 section 2.1.5,
-//! `fmi2CallbackLogger`, and section 2.2.4, `LogCategories`).
+//! `fmi2CallbackLogger`, and section 2.2.4, `LogCategories`; FMI 3.0
+//! section 2.3.1, `fmi3LogMessageCallback`, the same categories).
 //!
 //! Rules, chosen to be strict to the standard and safe with every importer:
 //! - Every message goes through the importer's logger only, never to
 //!   stdout or stderr; with a NULL logger nothing is logged.
 //! - Every message carries a declared, non-NULL category, the instance
-//!   name, and a preformatted text in which `%` is doubled (some importers
-//!   pass the message to printf as a format) and interior NULs are replaced
-//!   (so building the C string cannot fail).
+//!   name (FMI 2.0; FMI 3.0's callback has none), and a preformatted text
+//!   in which interior NULs are replaced (so building the C string cannot
+//!   fail) and, for FMI 2.0, `%` is doubled (some importers pass the
+//!   message to printf as a format; FMI 3.0's message is no format).
 //! - Messages returned with fmi2Warning or fmi2Error are always passed to
 //!   the logger, whatever fmi2SetDebugLogging said: section 2.1.3 defines
 //!   those statuses as "the logger was called" with the reason. Debug
@@ -17,12 +19,13 @@
 use std::ffi::CString;
 
 use super::types::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
+use crate::fmi3::types::{Fmi3LogMessageCallback, Fmi3Status};
 
 pub use crate::variables::log_category::{Category, UnknownCategory};
 
 /// The importer's logger and the debug-logging settings of one instance.
 pub struct Logger {
-    callback: Option<Fmi2CallbackLogger>,
+    callback: Option<Sink>,
     environment: Fmi2ComponentEnvironment,
     instance_name: CString,
     logging_on: bool,
@@ -34,6 +37,15 @@ pub struct Logger {
 // FMI 2.0 (section 2.1.5) lets an importer call an instance from any thread
 // as long as the calls are not concurrent, which `&mut` access guarantees.
 unsafe impl Send for Logger {}
+
+/// The importer's callback, of either standard.
+#[derive(Clone, Copy)]
+enum Sink {
+    /// fmi2CallbackLogger.
+    Fmi2(Fmi2CallbackLogger),
+    /// fmi3LogMessageCallback.
+    Fmi3(Fmi3LogMessageCallback),
+}
 
 impl std::fmt::Debug for Logger {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -56,7 +68,24 @@ impl Logger {
         logging_on: bool,
     ) -> Logger {
         Logger {
-            callback,
+            callback: callback.map(Sink::Fmi2),
+            environment,
+            instance_name: c_text(instance_name),
+            logging_on,
+            enabled: [true; Category::ALL.len()],
+        }
+    }
+
+    /// A logger through an FMI 3.0 callback (fmi3Instantiate*'s
+    /// `logMessage` and `instanceEnvironment`).
+    pub fn fmi3(
+        callback: Option<Fmi3LogMessageCallback>,
+        environment: Fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Logger {
+        Logger {
+            callback: callback.map(Sink::Fmi3),
             environment,
             instance_name: c_text(instance_name),
             logging_on,
@@ -119,22 +148,37 @@ impl Logger {
     }
 
     fn emit(&self, status: Fmi2Status, category: Category, message: &str) {
-        let Some(callback) = self.callback else {
-            return;
-        };
-        let text = c_text(&message.replace('%', "%%"));
-        // SAFETY: the callback was given by the importer for this purpose;
-        // every pointer passed is valid, NUL-terminated and outlives the
-        // call; no variadic argument is passed (the text is preformatted
-        // and has no conversion specification left, `%` being doubled).
-        unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status,
-                category.c_name().as_ptr(),
-                text.as_ptr(),
-            );
+        match self.callback {
+            None => {}
+            Some(Sink::Fmi2(callback)) => {
+                let text = c_text(&message.replace('%', "%%"));
+                // SAFETY: the callback was given by the importer for this
+                // purpose; every pointer passed is valid, NUL-terminated
+                // and outlives the call; no variadic argument is passed
+                // (the text is preformatted and has no conversion
+                // specification left, `%` being doubled).
+                unsafe {
+                    callback(
+                        self.environment,
+                        self.instance_name.as_ptr(),
+                        status,
+                        category.c_name().as_ptr(),
+                        text.as_ptr(),
+                    );
+                }
+            }
+            Some(Sink::Fmi3(callback)) => {
+                let text = c_text(message);
+                // SAFETY: as above (no variadic arguments in FMI 3.0).
+                unsafe {
+                    callback(
+                        self.environment,
+                        Fmi3Status::from(status),
+                        category.c_name().as_ptr(),
+                        text.as_ptr(),
+                    );
+                }
+            }
         }
     }
 }

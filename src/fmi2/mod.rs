@@ -4,16 +4,20 @@
 //! - [`logging`]: messages through the importer's logger callback (its
 //!   categories are the model description's,
 //!   [`crate::variables::log_category`]).
-//! - [`instance`]: one instance: the state machines of sections 4.2.4 (CS)
-//!   and 3.2.3 (ME) on one mask table, the settings, the simulation, the
-//!   variables' Get/Set, the directional derivatives.
+//! - [`machine`]: the state machines of sections 4.2.4 (CS) and 3.2.3
+//!   (ME), and FMI 3.0's, on one state type; the fmi2 functions' masks; the
+//!   one rule of which variable may be set in which state.
+//! - [`instance`]: the generic instance of any model, for either standard:
+//!   state machine, settability, logger, FMU states and their envelope.
+//! - [`model`]: the [`model::Model`] trait, what differs per model (the
+//!   TRMS plant and the PID controller are two models of one binary), and
+//!   the FMU-state store ([`model::Kept`]).
+//! - [`trms`]: the TRMS plant as a model: settings, the running
+//!   simulation, the variables' Get/Set, the directional derivatives.
 //! - [`model_exchange`]: the continuous state of an ME instance.
 //! - [`full_model`]: the full 61-state model of a CS instance with
 //!   `model = full`.
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
-//! - [`model`]: the [`model::Model`] trait the exports are generic over
-//!   (the TRMS plant and the PID controller are two models of one binary),
-//!   and the FMU-state bookkeeping both share ([`model::Kept`]).
 //! - [`pid`]: the PID controller as a model (`TRMS_PID.fmu`).
 //! - [`bytes`]: the byte form of serialized FMU states.
 //! - [`exports`]: the exported C functions, guarding every call.
@@ -26,7 +30,9 @@ pub mod fmu_state;
 pub mod full_model;
 pub mod instance;
 pub mod logging;
+pub mod machine;
 pub mod model;
 pub mod model_exchange;
 pub mod pid;
+pub mod trms;
 pub mod types;

@@ -292,6 +292,15 @@ impl<A> Variable<A> {
 }
 
 impl Variable {
+    /// Whether the row is a structural parameter: `model`, which changes
+    /// the number of states the running model has. FMI 3.0 declares it
+    /// `causality="structuralParameter"` (set in Instantiated and
+    /// Configuration Mode); FMI 2.0, which has no such causality, a fixed
+    /// parameter.
+    pub fn is_structural(&self) -> bool {
+        matches!(self.access, Access::Model)
+    }
+
     /// The start value from `defaults`, for rows that have one.
     pub fn start(&self, defaults: &Defaults) -> Option<Value> {
         if !self.has_start() {

@@ -23,8 +23,6 @@ use crate::plant::{Parameters, PlantError, OUTPUT_NAMES, STATES};
 /// The model identifier: the binary's name (`binaries/linux64/TRMS.so`)
 /// and the CoSimulation element's attribute.
 pub const MODEL_IDENTIFIER: &str = "TRMS";
-/// The model name.
-pub const MODEL_NAME: &str = "TRMS";
 /// The DefaultExperiment (section 2.2.5): start, stop, communication step.
 pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 60.0, 0.01);
 /// One degree in radians' display factor: deg = factor * rad.
@@ -135,6 +133,92 @@ pub fn yes(b: bool) -> String {
     b.to_string()
 }
 
+/// What the head of a model's description says: the root element's
+/// attributes, the interfaces and their capabilities, the default
+/// experiment. Both models of the binary write their head with
+/// [`write_head`].
+pub struct Head<'a> {
+    /// `modelName` (and `modelIdentifier` of every interface element).
+    pub model_identifier: &'a str,
+    /// `guid`.
+    pub guid: String,
+    /// `description`.
+    pub description: &'a str,
+    /// Whether the model has a Model-Exchange interface (else
+    /// Co-Simulation only).
+    pub model_exchange: bool,
+    /// `canInterpolateInputs` (Co-Simulation).
+    pub can_interpolate_inputs: bool,
+    /// `providesDirectionalDerivative` (every interface).
+    pub provides_directional_derivative: bool,
+    /// The DefaultExperiment: start, stop, communication step.
+    pub experiment: (f64, f64, f64),
+    /// The DefaultExperiment's tolerance, if the model has one.
+    pub tolerance: Option<f64>,
+}
+
+/// The head of a model description (FMI 2.0 section 2.2, in the order of
+/// `fmi2ModelDescription.xsd`): the open `fmiModelDescription` element,
+/// ModelExchange (if any) and CoSimulation, UnitDefinitions of `rows`,
+/// LogCategories and DefaultExperiment. The caller writes ModelVariables
+/// and ModelStructure and closes the root.
+pub fn write_head<A>(x: &mut Xml, head: &Head<'_>, rows: &[Variable<A>]) -> Result<(), UnknownUnit> {
+    x.open(
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0".into()),
+            ("modelName", head.model_identifier.into()),
+            ("guid", head.guid.clone()),
+            ("description", head.description.into()),
+            ("version", env!("CARGO_PKG_VERSION").into()),
+            ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),
+            ("variableNamingConvention", "structured".into()),
+            ("numberOfEventIndicators", "0".into()),
+        ],
+    );
+    let state_capabilities = [
+        ("canBeInstantiatedOnlyOncePerProcess", yes(false)),
+        ("canNotUseMemoryManagementFunctions", yes(true)),
+        ("canGetAndSetFMUstate", yes(true)),
+        ("canSerializeFMUstate", yes(true)),
+        (
+            "providesDirectionalDerivative",
+            yes(head.provides_directional_derivative),
+        ),
+    ];
+    // One binary for both interfaces (same modelIdentifier); the
+    // ModelExchange element comes first (fmi2ModelDescription.xsd).
+    if head.model_exchange {
+        let mut attributes = vec![
+            ("modelIdentifier", head.model_identifier.into()),
+            ("needsExecutionTool", yes(false)),
+            ("completedIntegratorStepNotNeeded", yes(true)),
+        ];
+        attributes.extend(state_capabilities.iter().cloned());
+        x.empty("ModelExchange", &attributes);
+    }
+    let mut attributes = vec![
+        ("modelIdentifier", head.model_identifier.into()),
+        ("needsExecutionTool", yes(false)),
+        ("canHandleVariableCommunicationStepSize", yes(true)),
+        ("canInterpolateInputs", yes(head.can_interpolate_inputs)),
+        ("maxOutputDerivativeOrder", "0".into()),
+        ("canRunAsynchronuously", yes(false)),
+    ];
+    attributes.extend(state_capabilities.iter().cloned());
+    x.empty("CoSimulation", &attributes);
+    unit_definitions(x, rows)?;
+    log_categories(x);
+    let (start, stop, step) = head.experiment;
+    let mut experiment = vec![("startTime", real(start)), ("stopTime", real(stop))];
+    if let Some(tolerance) = head.tolerance {
+        experiment.push(("tolerance", real(tolerance)));
+    }
+    experiment.push(("stepSize", real(step)));
+    x.empty("DefaultExperiment", &experiment);
+    Ok(())
+}
+
 /// The model description for a configuration (start values from it).
 ///
 /// Fails only if a unit of the table cannot be decomposed (a programming
@@ -143,65 +227,17 @@ pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError
     let defaults = Defaults::new(*config);
     let rows = table();
     let mut x = Xml::document();
-    x.open(
-        "fmiModelDescription",
-        &[
-            ("fmiVersion", "2.0".into()),
-            ("modelName", MODEL_NAME.into()),
-            ("guid", guid()),
-            (
-                "description",
-                "Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside".into(),
-            ),
-            ("version", env!("CARGO_PKG_VERSION").into()),
-            ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),
-            ("variableNamingConvention", "structured".into()),
-            ("numberOfEventIndicators", "0".into()),
-        ],
-    );
-    // One binary for both interfaces (same modelIdentifier); the
-    // ModelExchange element comes first (fmi2ModelDescription.xsd).
-    x.empty(
-        "ModelExchange",
-        &[
-            ("modelIdentifier", MODEL_IDENTIFIER.into()),
-            ("needsExecutionTool", yes(false)),
-            ("completedIntegratorStepNotNeeded", yes(true)),
-            ("canBeInstantiatedOnlyOncePerProcess", yes(false)),
-            ("canNotUseMemoryManagementFunctions", yes(true)),
-            ("canGetAndSetFMUstate", yes(true)),
-            ("canSerializeFMUstate", yes(true)),
-            ("providesDirectionalDerivative", yes(true)),
-        ],
-    );
-    x.empty(
-        "CoSimulation",
-        &[
-            ("modelIdentifier", MODEL_IDENTIFIER.into()),
-            ("needsExecutionTool", yes(false)),
-            ("canHandleVariableCommunicationStepSize", yes(true)),
-            ("canInterpolateInputs", yes(true)),
-            ("maxOutputDerivativeOrder", "0".into()),
-            ("canRunAsynchronuously", yes(false)),
-            ("canBeInstantiatedOnlyOncePerProcess", yes(false)),
-            ("canNotUseMemoryManagementFunctions", yes(true)),
-            ("canGetAndSetFMUstate", yes(true)),
-            ("canSerializeFMUstate", yes(true)),
-            ("providesDirectionalDerivative", yes(true)),
-        ],
-    );
-    unit_definitions(&mut x, &rows)?;
-    log_categories(&mut x);
-    let (start, stop, step) = DEFAULT_EXPERIMENT;
-    x.empty(
-        "DefaultExperiment",
-        &[
-            ("startTime", real(start)),
-            ("stopTime", real(stop)),
-            ("tolerance", real(defaults.tolerance)),
-            ("stepSize", real(step)),
-        ],
-    );
+    let head = Head {
+        model_identifier: MODEL_IDENTIFIER,
+        guid: guid(),
+        description: "Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside",
+        model_exchange: true,
+        can_interpolate_inputs: true,
+        provides_directional_derivative: true,
+        experiment: DEFAULT_EXPERIMENT,
+        tolerance: Some(defaults.tolerance),
+    };
+    write_head(&mut x, &head, &rows)?;
     x.open("ModelVariables", &[]);
     for v in &rows {
         let derivative_of = match v.access {

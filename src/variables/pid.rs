@@ -13,8 +13,7 @@
 
 use crate::controller::{Gains, LIMIT};
 use crate::variables::model_description::{
-    interface_guid, log_categories, real, scalar_variable, unit_definitions, yes, DescriptionError,
-    Xml,
+    interface_guid, scalar_variable, write_head, DescriptionError, Head, Xml,
 };
 use crate::variables::{Causality, Initial, Type, Value, Variability};
 
@@ -299,49 +298,17 @@ pub fn model_description_xml() -> Result<String, DescriptionError> {
     let tuning = Tuning::default();
     let rows = table();
     let mut x = Xml::document();
-    x.open(
-        "fmiModelDescription",
-        &[
-            ("fmiVersion", "2.0".into()),
-            ("modelName", MODEL_IDENTIFIER.into()),
-            ("guid", guid()),
-            (
-                "description",
-                "PID control of the TRMS pitch and yaw (bond-graph paper section 4, Fig. 29, Table 2): filtered derivative, +-2.5 V clamp with back-calculation anti-windup, pitch feed-forward; sampled at the communication step".into(),
-            ),
-            ("version", env!("CARGO_PKG_VERSION").into()),
-            ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),
-            ("variableNamingConvention", "structured".into()),
-            ("numberOfEventIndicators", "0".into()),
-        ],
-    );
-    x.empty(
-        "CoSimulation",
-        &[
-            ("modelIdentifier", MODEL_IDENTIFIER.into()),
-            ("needsExecutionTool", yes(false)),
-            ("canHandleVariableCommunicationStepSize", yes(true)),
-            ("canInterpolateInputs", yes(false)),
-            ("maxOutputDerivativeOrder", "0".into()),
-            ("canRunAsynchronuously", yes(false)),
-            ("canBeInstantiatedOnlyOncePerProcess", yes(false)),
-            ("canNotUseMemoryManagementFunctions", yes(true)),
-            ("canGetAndSetFMUstate", yes(true)),
-            ("canSerializeFMUstate", yes(true)),
-            ("providesDirectionalDerivative", yes(false)),
-        ],
-    );
-    unit_definitions(&mut x, &rows)?;
-    log_categories(&mut x);
-    let (start, stop, step) = DEFAULT_EXPERIMENT;
-    x.empty(
-        "DefaultExperiment",
-        &[
-            ("startTime", real(start)),
-            ("stopTime", real(stop)),
-            ("stepSize", real(step)),
-        ],
-    );
+    let head = Head {
+        model_identifier: MODEL_IDENTIFIER,
+        guid: guid(),
+        description: "PID control of the TRMS pitch and yaw (bond-graph paper section 4, Fig. 29, Table 2): filtered derivative, +-2.5 V clamp with back-calculation anti-windup, pitch feed-forward; sampled at the communication step",
+        model_exchange: false,
+        can_interpolate_inputs: false,
+        provides_directional_derivative: false,
+        experiment: DEFAULT_EXPERIMENT,
+        tolerance: None,
+    };
+    write_head(&mut x, &head, &rows)?;
     x.open("ModelVariables", &[]);
     for v in &rows {
         scalar_variable(&mut x, v, v.start(&tuning).map(Value::Real), None);

@@ -1,7 +1,7 @@
 //! The PID controller as a Co-Simulation model (`TRMS_PID.fmu`): the law
 //! of [`crate::controller`] behind the same fmi2 layer as the plant (the
-//! [`Model`] trait; the state machine, masks, logging and errors are the
-//! layer's). The binary is the same library as `TRMS.so`, packaged a
+//! [`Model`] trait; the state machine, masks, settability rule, logging,
+//! FMU-state bookkeeping and errors are the generic instance's). The binary is the same library as `TRMS.so`, packaged a
 //! second time under the model identifier `TRMS_PID`; fmi2Instantiate
 //! chooses this model by its GUID ([`variables::guid`]).
 //!
@@ -28,47 +28,44 @@ pub mod saved;
 pub use crate::variables::pid as variables;
 
 use crate::controller::{Axis, Command};
-use crate::variables::{Causality, Initial, Type, Value, Variability};
+use crate::variables::{Type, Value};
 
 use super::error::FmuError;
-use super::instance::{check_experiment_times, check_step_point, Interface, MachineState};
 use super::logging::{Category, Logger};
-use super::model::{Kept, Model};
-use super::types::{Fmi2FmuState, Fmi2Status};
+use super::machine::MachineState;
+use super::model::{Model, SetContext};
+use super::trms::{check_experiment_times, check_step_point};
+use super::types::Fmi2Status;
 
 use saved::{Running, Saved, Settings};
 use variables::{table, Access, Variable, INPUT_NAMES};
 
-/// One PID instance.
+/// The PID controller behind an instance.
 #[derive(Debug)]
-pub struct PidInstance {
-    logger: Logger,
-    machine: MachineState,
+pub struct Pid {
     settings: Settings,
     running: Option<Running>,
-    saved: Kept<Saved>,
     variables: Vec<Variable>,
     guid: String,
 }
 
-impl PidInstance {
-    /// An instance in state instantiated with the default tuning.
-    pub fn new(logger: Logger) -> PidInstance {
-        PidInstance {
-            logger,
-            machine: MachineState::Instantiated,
+impl Default for Pid {
+    /// The controller with the default tuning.
+    fn default() -> Pid {
+        Pid {
             settings: Settings::default(),
             running: None,
-            saved: Kept::default(),
             variables: table(),
             guid: variables::guid(),
         }
     }
+}
 
+impl Pid {
     fn variable(&self, vr: u32, ty: Type) -> Result<&Variable, FmuError> {
         self.variables
             .get(vr as usize)
-            .filter(|_| ty == Type::Real)
+            .filter(|v| v.ty == ty)
             .ok_or(FmuError::UnknownValueReference { vr, ty: ty.name() })
     }
 
@@ -95,29 +92,13 @@ impl PidInstance {
             .unwrap_or(self.settings.start_time)
     }
 
-    fn check_settable(&self, v: &Variable) -> Result<(), FmuError> {
-        let ok = match v.causality {
-            Causality::Input => true,
-            Causality::Parameter => match self.machine {
-                MachineState::Instantiated | MachineState::InitializationMode => {
-                    v.initial == Some(Initial::Exact)
-                }
-                _ => v.variability == Variability::Tunable,
-            },
-            _ => false,
-        };
-        if ok {
-            return Ok(());
-        }
-        Err(FmuError::NotSettable {
-            name: v.name.clone(),
-            state: self.machine.name(),
-            reason:
-                "only inputs and (tunable) parameters can be set; outputs and locals are computed",
-        })
-    }
-
-    fn set_one(&mut self, access: Access, name: &str, x: f64) -> Result<(), FmuError> {
+    fn set_one(
+        &mut self,
+        access: Access,
+        name: &str,
+        x: f64,
+        state: &'static str,
+    ) -> Result<(), FmuError> {
         if !x.is_finite() {
             return Err(FmuError::NonFinite {
                 name: name.to_string(),
@@ -147,7 +128,7 @@ impl PidInstance {
             Access::Command(_) | Access::Integral(_) | Access::Derivative(_) => {
                 return Err(FmuError::NotSettable {
                     name: name.to_string(),
-                    state: self.machine.name(),
+                    state,
                     reason: "it is computed by the controller",
                 })
             }
@@ -157,31 +138,22 @@ impl PidInstance {
     }
 }
 
-impl Model for PidInstance {
-    fn logger(&mut self) -> &mut Logger {
-        &mut self.logger
-    }
-    fn machine(&self) -> MachineState {
-        self.machine
-    }
-    fn interface(&self) -> Interface {
-        Interface::CoSimulation
-    }
-    fn enter_error(&mut self) {
-        self.machine = MachineState::Error;
+impl Model for Pid {
+    type Access = Access;
+    type Saved = Saved;
+
+    fn variables(&self) -> &[Variable] {
+        &self.variables
     }
 
-    /// Back to instantiated with the default tuning (saved FMU states stay
-    /// valid).
-    fn reset(&mut self) -> Result<Fmi2Status, FmuError> {
+    fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    /// The default tuning again.
+    fn reset(&mut self) {
         self.settings = Settings::default();
         self.running = None;
-        self.machine = MachineState::Instantiated;
-        self.logger.info(
-            Category::Events,
-            "fmi2Reset: back to instantiated with the defaults",
-        );
-        Ok(Fmi2Status::Ok)
     }
 
     /// The tolerance is not used (the controller integrates nothing but a
@@ -191,20 +163,15 @@ impl Model for PidInstance {
         _tolerance: Option<f64>,
         start_time: f64,
         stop_time: Option<f64>,
-    ) -> Result<Fmi2Status, FmuError> {
+    ) -> Result<(), FmuError> {
         check_experiment_times(start_time, stop_time)?;
         self.settings.start_time = start_time;
         self.settings.stop_time = stop_time;
-        Ok(Fmi2Status::Ok)
-    }
-
-    fn enter_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.machine = MachineState::InitializationMode;
-        Ok(Fmi2Status::Ok)
+        Ok(())
     }
 
     /// Starts the controller at the start time with empty memory.
-    fn exit_initialization_mode(&mut self) -> Result<Fmi2Status, FmuError> {
+    fn start(&mut self, logger: &Logger, function: &str) -> Result<(), FmuError> {
         let outputs = [self.command(0).u, self.command(1).u];
         let running = Running {
             time: self.settings.start_time,
@@ -218,21 +185,18 @@ impl Model for PidInstance {
             ))
         })?;
         self.running = Some(running);
-        self.machine = MachineState::StepComplete;
-        self.logger.info(
+        logger.info(
             Category::Events,
             &format!(
-                "fmi2ExitInitializationMode: sampling from t = {}",
+                "{function}: sampling from t = {}",
                 self.settings.start_time
             ),
         );
-        Ok(Fmi2Status::Ok)
+        Ok(())
     }
 
-    fn terminate(&mut self) -> Result<Fmi2Status, FmuError> {
-        self.machine = MachineState::Terminated;
-        self.logger.info(Category::Events, "fmi2Terminate");
-        Ok(Fmi2Status::Ok)
+    fn time(&self) -> f64 {
+        Pid::time(self)
     }
 
     fn get(
@@ -274,67 +238,41 @@ impl Model for PidInstance {
         Ok(())
     }
 
-    fn set(
+    fn set_value(
         &mut self,
-        vrs: &[u32],
-        ty: Type,
-        values: &mut dyn Iterator<Item = Value>,
+        vr: u32,
+        value: Value,
+        at: &SetContext<'_>,
     ) -> Result<Fmi2Status, FmuError> {
-        for (&vr, value) in vrs.iter().zip(values) {
-            let v = self.variable(vr, ty)?;
-            self.check_settable(v)?;
-            let (access, name) = (v.access, v.name.clone());
-            let Value::Real(x) = value else {
-                // Every row is Real and `variable` matched the type.
-                return Err(FmuError::UnknownValueReference { vr, ty: ty.name() });
-            };
-            self.set_one(access, &name, x)?;
-        }
+        let v = &self.variables[vr as usize];
+        let (access, name) = (v.access, v.name.clone());
+        let Value::Real(x) = value else {
+            // Every row is Real and the instance matched the type.
+            return Err(FmuError::UnknownValueReference { vr, ty: "Real" });
+        };
+        self.set_one(access, &name, x, at.state)?;
         Ok(Fmi2Status::Ok)
     }
 
-    fn get_fmu_state(&mut self, slot: &mut Fmi2FmuState) -> Result<(), FmuError> {
-        let saved = Saved {
-            machine: self.machine,
+    fn save(&self, machine: MachineState) -> Saved {
+        Saved {
+            machine,
             settings: self.settings,
             running: self.running,
-        };
-        self.saved.save_into(slot, saved)
+        }
     }
 
-    fn set_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Fmi2Status, FmuError> {
-        let saved = *self.saved.get(state)?;
+    fn restore(&mut self, saved: &Saved) -> Result<MachineState, FmuError> {
         saved.check()?;
-        self.machine = saved.machine;
         self.settings = saved.settings;
         self.running = saved.running;
-        self.logger.info(
-            Category::Events,
-            &format!(
-                "fmi2SetFMUstate: state {} at t = {}",
-                self.machine.name(),
-                self.time()
-            ),
-        );
-        Ok(Fmi2Status::Ok)
-    }
-
-    fn free_fmu_state(&mut self, state: Fmi2FmuState) -> bool {
-        self.saved.release(state)
-    }
-
-    fn serialize_fmu_state(&mut self, state: Fmi2FmuState) -> Result<Vec<u8>, FmuError> {
-        self.saved.serialize(state, &self.guid)
-    }
-
-    fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<Fmi2FmuState, FmuError> {
-        self.saved.deserialize(bytes, &self.guid)
+        Ok(saved.machine)
     }
 
     /// One sample: the memory moves over `h` from the inputs as set now.
     /// Refused: a non-finite or non-positive `h`, one too small to move
     /// the time, a wrong communication point, a step past the stop time.
-    fn do_step(&mut self, current: f64, h: f64) -> Result<Fmi2Status, FmuError> {
+    fn do_step(&mut self, current: f64, h: f64) -> Result<(), FmuError> {
         let e = [self.error(0), self.error(1)];
         let stop = self.settings.stop_time;
         let tuning = self.settings.tuning;
@@ -367,7 +305,7 @@ impl Model for PidInstance {
             )));
         }
         *r = next;
-        Ok(Fmi2Status::Ok)
+        Ok(())
     }
 
     fn set_input_derivatives(
@@ -375,19 +313,15 @@ impl Model for PidInstance {
         _vrs: &[u32],
         _orders: &[i32],
         _values: &[f64],
-    ) -> Result<Fmi2Status, FmuError> {
+    ) -> Result<(), FmuError> {
         Err(FmuError::Unsupported(
             "canInterpolateInputs is false: TRMS_PID samples its inputs at communication points",
         ))
-    }
-
-    fn last_successful_time(&self) -> f64 {
-        self.time()
     }
 }
 
 /// Instances may run on different threads (FMI 2.0 section 2.1.5).
 const _: fn() = || {
     fn send<T: Send>() {}
-    send::<PidInstance>();
+    send::<Pid>();
 };

@@ -11,7 +11,7 @@
 use crate::controller::{Axis, Gains};
 use crate::fmi2::bytes::{seal, unseal, Reader, Writer};
 use crate::fmi2::fmu_state::FmuStateError;
-use crate::fmi2::instance::MachineState;
+use crate::fmi2::machine::{MachineState, Standard};
 
 use super::variables::{Field, Tuning};
 
@@ -145,8 +145,9 @@ impl Saved {
         Ok(())
     }
 
-    /// The serialized bytes, for the model with `guid`.
-    pub fn serialize(&self, guid: &str) -> Vec<u8> {
+    /// The serialized bytes, for the model with `guid`, in `standard`'s
+    /// envelope.
+    pub fn serialize(&self, guid: &str, standard: Standard) -> Vec<u8> {
         let mut w = Writer(Vec::new());
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -177,15 +178,20 @@ impl Saved {
                 w.f64(u);
             }
         }
-        seal(&MAGIC, FORMAT_VERSION, guid, &w.0)
+        seal(&MAGIC, standard, FORMAT_VERSION, guid, &w.0)
     }
 
     /// Reads and checks serialized bytes (envelope, then every value).
-    pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
-        let mut r = Reader::new(unseal(bytes, &MAGIC, FORMAT_VERSION, guid)?);
+    pub fn deserialize(
+        bytes: &[u8],
+        guid: &str,
+        standard: Standard,
+    ) -> Result<Saved, FmuStateError> {
+        let mut r = Reader::new(unseal(bytes, &MAGIC, standard, FORMAT_VERSION, guid)?);
         let code = r.u8()?;
         let machine = *MachineState::ALL
             .get(usize::from(code))
+            .filter(|m| m.belongs_to(standard))
             .ok_or_else(|| FmuStateError::Invalid(format!("state machine code {code}")))?;
         let mut gains = [Gains::pitch(), Gains::yaw()];
         for g in &mut gains {
@@ -234,10 +240,10 @@ impl Saved {
 }
 
 impl crate::fmi2::model::SavedState for Saved {
-    fn serialize(&self, guid: &str) -> Vec<u8> {
-        Saved::serialize(self, guid)
+    fn serialize(&self, guid: &str, standard: Standard) -> Vec<u8> {
+        Saved::serialize(self, guid, standard)
     }
-    fn deserialize(bytes: &[u8], guid: &str) -> Result<Saved, FmuStateError> {
-        Saved::deserialize(bytes, guid)
+    fn deserialize(bytes: &[u8], guid: &str, standard: Standard) -> Result<Saved, FmuStateError> {
+        Saved::deserialize(bytes, guid, standard)
     }
 }
