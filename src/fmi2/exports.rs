@@ -47,7 +47,10 @@ struct Component {
     instance: Models,
 }
 
-/// The instance of one of the binary's models (chosen by the GUID).
+/// The instance of one of the binary's models (chosen by the GUID). The
+/// component is allocated once per instance, so the PID's variant being
+/// smaller costs nothing worth a box (and a pointer chase on every call).
+#[allow(clippy::large_enum_variant)]
 enum Models {
     /// The TRMS plant.
     Trms(Instance<Trms>),
@@ -71,7 +74,8 @@ unsafe fn component<'a>(c: Fmi2Component) -> Option<&'a mut Component> {
     (comp.magic == COMPONENT_MAGIC).then_some(comp)
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+/// The text of a caught panic's payload (for the logged error).
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -128,7 +132,11 @@ macro_rules! guard {
 ///
 /// # Safety
 /// A non-NULL `p` points to `n` valid elements (the caller's contract).
-unsafe fn slice<'a, T>(p: *const T, n: usize, name: &'static str) -> Result<&'a [T], FmuError> {
+pub(crate) unsafe fn slice<'a, T>(
+    p: *const T,
+    n: usize,
+    name: &'static str,
+) -> Result<&'a [T], FmuError> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -146,7 +154,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, name: &'static str) -> Result<&'a 
 ///
 /// # Safety
 /// As [`slice`], writable.
-unsafe fn slice_mut<'a, T>(
+pub(crate) unsafe fn slice_mut<'a, T>(
     p: *mut T,
     n: usize,
     name: &'static str,
@@ -164,7 +172,7 @@ unsafe fn slice_mut<'a, T>(
 ///
 /// # Safety
 /// A non-NULL `p` is valid for writes.
-unsafe fn out<'a, T>(p: *mut T, name: &'static str) -> Result<&'a mut T, FmuError> {
+pub(crate) unsafe fn out<'a, T>(p: *mut T, name: &'static str) -> Result<&'a mut T, FmuError> {
     // SAFETY: per the contract, after the NULL check of `slice_mut`.
     Ok(unsafe { &mut slice_mut(p, 1, name)?[0] })
 }
@@ -173,7 +181,7 @@ unsafe fn out<'a, T>(p: *mut T, name: &'static str) -> Result<&'a mut T, FmuErro
 ///
 /// # Safety
 /// A non-NULL `s` is NUL-terminated.
-unsafe fn text(s: Fmi2String) -> Option<String> {
+pub(crate) unsafe fn text(s: Fmi2String) -> Option<String> {
     // SAFETY: per the contract.
     (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
 }
@@ -283,6 +291,20 @@ fn resource_config(location: Option<&str>, logger: &Logger) -> Result<Config, Fm
         return Ok(Config::default());
     };
     let dir = resource_directory(location).map_err(FmuError::InvalidArgument)?;
+    config_in_directory(Some(dir), logger)
+}
+
+/// The defaults of a new instance from a resources directory (fmi3's
+/// resourcePath is one): `config.toml` there if present, else (also with
+/// no directory) the default parameters.
+pub(crate) fn config_in_directory(
+    dir: Option<PathBuf>,
+    logger: &Logger,
+) -> Result<Config, FmuError> {
+    let Some(dir) = dir else {
+        logger.info(Category::Events, "no resource path: default parameters");
+        return Ok(Config::default());
+    };
     let file = dir.join("config.toml");
     if !file.is_file() {
         logger.info(
@@ -893,7 +915,8 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 let knowns = slice(v_known_ref, n_known, "vKnown_ref")?;
                 let seed = slice(dv_known, n_known, "dvKnown")?;
                 let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
-                inst.model.directional_derivative(unknowns, knowns, seed, out)?;
+                inst.model
+                    .directional_derivative(unknowns, knowns, seed, out)?;
                 Ok(Fmi2Status::Ok)
             },
         )
@@ -1269,7 +1292,8 @@ pub unsafe extern "C" fn fmi2GetDerivatives(
     // SAFETY: forwarded contract.
     unsafe {
         guard!(c, "fmi2GetDerivatives", mask::GET_DERIVATIVES, |inst| {
-            inst.model.get_derivatives(states_out(derivatives, nx, "derivatives")?)?;
+            inst.model
+                .get_derivatives(states_out(derivatives, nx, "derivatives")?)?;
             Ok(Fmi2Status::Ok)
         })
     }

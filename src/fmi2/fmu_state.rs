@@ -22,8 +22,8 @@ use crate::solver::{DenseStep, IntegratorMemory, Statistics};
 use super::bytes::{seal, unseal, Reader, Writer};
 use super::full_model::{FullRun, FullSnapshot};
 use super::machine::{Interface, MachineState, Standard};
-use super::trms::{Running, Settings};
 use super::model_exchange::Continuous;
+use super::trms::{Running, Settings};
 use crate::bond_graph::trms::{FullState, Lookahead, FULL_STATES};
 use crate::variables::ModelKind;
 

@@ -393,9 +393,10 @@ pub fn check_settable(
             settable::BEFORE_INIT,
         ),
         MachineState::InitializationMode if structural => (false, settable::STRUCTURAL),
-        MachineState::InitializationMode => {
-            (input || v.initial == Some(Initial::Exact), settable::BEFORE_INIT)
-        }
+        MachineState::InitializationMode => (
+            input || v.initial == Some(Initial::Exact),
+            settable::BEFORE_INIT,
+        ),
         MachineState::StepComplete | MachineState::EventMode | MachineState::StepMode
             if structural =>
         {

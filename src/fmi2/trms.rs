@@ -721,7 +721,9 @@ impl Model for Trms {
                 }
                 self.settings.config.parameters.set(spec.name, x)?;
             }
-            (Access::Effect(effect), Value::Boolean(on)) => self.set_effect(effect, on, at.logger)?,
+            (Access::Effect(effect), Value::Boolean(on)) => {
+                self.set_effect(effect, on, at.logger)?
+            }
             (Access::Tolerance, Value::Real(x)) => {
                 let (lo, hi) = TOLERANCE_RANGE;
                 if !(x >= lo && x <= hi) {

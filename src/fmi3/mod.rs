@@ -7,5 +7,9 @@
 //! states are the ones FMI 2.0 uses.
 //!
 //! - [`types`]: the C types of the standard's headers.
+//! - [`mask`]: the allowed-state masks of the fmi3 functions.
+//! - [`exports`]: the exported C functions, guarding every call.
 
+pub mod exports;
+pub mod mask;
 pub mod types;

@@ -162,7 +162,11 @@ pub struct Head<'a> {
 /// ModelExchange (if any) and CoSimulation, UnitDefinitions of `rows`,
 /// LogCategories and DefaultExperiment. The caller writes ModelVariables
 /// and ModelStructure and closes the root.
-pub fn write_head<A>(x: &mut Xml, head: &Head<'_>, rows: &[Variable<A>]) -> Result<(), UnknownUnit> {
+pub fn write_head<A>(
+    x: &mut Xml,
+    head: &Head<'_>,
+    rows: &[Variable<A>],
+) -> Result<(), UnknownUnit> {
     x.open(
         "fmiModelDescription",
         &[
@@ -171,7 +175,10 @@ pub fn write_head<A>(x: &mut Xml, head: &Head<'_>, rows: &[Variable<A>]) -> Resu
             ("guid", head.guid.clone()),
             ("description", head.description.into()),
             ("version", env!("CARGO_PKG_VERSION").into()),
-            ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),
+            (
+                "generationTool",
+                format!("trms {}", env!("CARGO_PKG_VERSION")),
+            ),
             ("variableNamingConvention", "structured".into()),
             ("numberOfEventIndicators", "0".into()),
         ],

@@ -187,10 +187,7 @@ impl Model for Pid {
         self.running = Some(running);
         logger.info(
             Category::Events,
-            &format!(
-                "{function}: sampling from t = {}",
-                self.settings.start_time
-            ),
+            &format!("{function}: sampling from t = {}", self.settings.start_time),
         );
         Ok(())
     }
