@@ -1,6 +1,7 @@
 //! Memory: a C importer (`tests/memcheck/driver.c`) loads the release FMU
 //! binary with dlopen and repeats instantiate / step / get-set FMU state /
-//! serialize-deserialize / illegal calls / free, under valgrind's memcheck:
+//! serialize-deserialize / illegal calls / free, through the fmi2 and the
+//! fmi3 functions (and fmi3's derivatives), under valgrind's memcheck:
 //! no invalid access, no use of an uninitialised value, no leak (definite,
 //! indirect or possible), and every block freed. The one uninitialised use
 //! memcheck reports, an optimizer's speculated `sincos` whose result is
@@ -17,13 +18,20 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use trms::variables::model_description::guid;
+use trms::variables::table;
 
 fn driver(dir: &Path) -> PathBuf {
     let exe = dir.join("driver");
     let source =
         Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("tests/memcheck/driver.c");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let model = table()
+        .into_iter()
+        .find(|v| v.name == "model")
+        .expect("the table has `model`")
+        .value_reference;
     let status = Command::new(cc)
+        .arg(format!("-DMODEL_VR={model}"))
         .args(["-Wall", "-Wextra", "-Werror", "-O1", "-g", "-o"])
         .arg(&exe)
         .arg(&source)

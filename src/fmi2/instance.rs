@@ -238,7 +238,7 @@ impl<M: Model> Instance<M> {
         function: &'static str,
         vrs: &[u32],
         ty: Type,
-        values: &mut dyn Iterator<Item = Value>,
+        values: impl Iterator<Item = Value>,
     ) -> Result<Fmi2Status, FmuError> {
         let mut status = Fmi2Status::Ok;
         for (&vr, value) in vrs.iter().zip(values) {
@@ -296,7 +296,7 @@ impl<M: Model> Instance<M> {
             function,
             vrs,
             Type::Real,
-            &mut values.iter().map(|&x| Value::Real(x)),
+            values.iter().map(|&x| Value::Real(x)),
         )
     }
 

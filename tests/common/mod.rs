@@ -12,6 +12,8 @@ use std::sync::Mutex;
 
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
+use trms::fmi3::exports::*;
+use trms::fmi3::types::{Fmi3Instance, Fmi3InstanceEnvironment, Fmi3Status, Fmi3String};
 use trms::variables::model_description::guid;
 
 /// Value references of the inputs Um, Ut and of the outputs pitch, yaw.
@@ -65,6 +67,46 @@ pub fn running_instance(name: &str) -> Fmi2Component {
         );
         assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
         assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
+        c
+    }
+}
+
+unsafe extern "C" fn silent3(
+    _: Fmi3InstanceEnvironment,
+    _: Fmi3Status,
+    _: Fmi3String,
+    _: Fmi3String,
+) {
+}
+
+/// An FMI 3.0 Co-Simulation instance named `name`, initialized as
+/// [`running_instance`] (default tolerance, from rest at t = 0), in Step
+/// Mode, with a logger that discards messages.
+pub fn running_instance3(name: &str) -> Fmi3Instance {
+    let name = CString::new(name).expect("test names have no NUL");
+    let token = CString::new(guid()).expect("the GUID has no NUL");
+    // SAFETY: the FMI 3.0 calling sequence with valid pointers.
+    unsafe {
+        let c = fmi3InstantiateCoSimulation(
+            name.as_ptr(),
+            token.as_ptr(),
+            null(),
+            false,
+            false,
+            false,
+            false,
+            null(),
+            0,
+            std::ptr::null_mut(),
+            Some(silent3),
+            None,
+        );
+        assert!(!c.is_null());
+        assert_eq!(
+            fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0),
+            Fmi3Status::Ok
+        );
+        assert_eq!(fmi3ExitInitializationMode(c), Fmi3Status::Ok);
         c
     }
 }
