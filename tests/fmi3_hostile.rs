@@ -371,7 +371,8 @@ fn random_call(s: &mut Subject, rng: &mut ChaCha8Rng) -> Outcome {
                 if status == OK {
                     assert!(d.iter().all(|x| x.is_finite()));
                 }
-                let allowed = s.me && matches!(st, Event | Continuous | Terminated | Error);
+                let allowed =
+                    s.me && matches!(st, Initialization | Event | Continuous | Terminated | Error);
                 (
                     "GetContinuousStateDerivatives",
                     status,

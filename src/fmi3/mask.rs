@@ -111,8 +111,15 @@ pub const GET_STATES: Mask = s(&[
     Terminated,
     Error,
 ]) | ME;
-/// fmi3GetContinuousStateDerivatives.
-pub const GET_DERIVATIVES: Mask = s(&[EventMode, ContinuousTimeMode, Terminated, Error]) | ME;
+/// fmi3GetContinuousStateDerivatives (in Initialization Mode: at the
+/// initial state).
+pub const GET_DERIVATIVES: Mask = s(&[
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    Terminated,
+    Error,
+]) | ME;
 /// fmi3GetNominalsOfContinuousStates.
 pub const NOMINALS: Mask = s(&[
     Instantiated,
