@@ -29,12 +29,12 @@ use crate::variables::model_description::guid;
 use crate::variables::{Type, Value};
 
 use super::error::FmuError;
-use super::fmu_state::FmuStateError;
 use super::instance::Instance;
 use super::logging::{Category, Logger};
 use super::machine::{mask, Interface, Mask, Standard};
 use super::model::Model;
 use super::pid::Pid;
+use super::state_calls;
 use super::trms::Trms;
 use super::types::*;
 
@@ -761,10 +761,11 @@ pub unsafe extern "C" fn fmi2SetString(
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard!(c, "fmi2GetFMUstate", mask::ANY, |inst| {
-            inst.get_fmu_state(out(state, "FMUstate")?)?;
-            Ok(Fmi2Status::Ok)
-        })
+        guard!(c, "fmi2GetFMUstate", mask::ANY, |inst| state_calls::get(
+            inst,
+            state,
+            &state_calls::FMI2
+        ))
     }
 }
 
@@ -777,12 +778,11 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard!(c, "fmi2SetFMUstate", mask::ANY, |inst| {
-            if state.is_null() {
-                return Err(FmuError::NullArgument("FMUstate"));
-            }
-            inst.set_fmu_state(state)
-        })
+        guard!(c, "fmi2SetFMUstate", mask::ANY, |inst| state_calls::set(
+            inst,
+            state,
+            &state_calls::FMI2
+        ))
     }
 }
 
@@ -798,17 +798,9 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 ) -> Fmi2Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard!(c, "fmi2FreeFMUstate", mask::ANY, |inst| {
-            if state.is_null() || (*state).is_null() {
-                return Ok(Fmi2Status::Ok);
-            }
-            let p = *state;
-            if !inst.free_fmu_state(p) {
-                return Err(FmuStateError::Foreign(p as usize).into());
-            }
-            *state = std::ptr::null_mut();
-            Ok(Fmi2Status::Ok)
-        })
+        guard!(c, "fmi2FreeFMUstate", mask::ANY, |inst| state_calls::free(
+            inst, state
+        ))
     }
 }
 
@@ -825,9 +817,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     // SAFETY: forwarded contract.
     unsafe {
         guard!(c, "fmi2SerializedFMUstateSize", mask::ANY, |inst| {
-            let size = out(size, "size")?;
-            *size = inst.serialize_fmu_state(state)?.len();
-            Ok(Fmi2Status::Ok)
+            state_calls::size(inst, state, size)
         })
     }
 }
@@ -847,19 +837,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     // SAFETY: forwarded contract.
     unsafe {
         guard!(c, "fmi2SerializeFMUstate", mask::ANY, |inst| {
-            let data = inst.serialize_fmu_state(state)?;
-            if bytes.is_null() {
-                return Err(FmuError::NullArgument("serializedState"));
-            }
-            if size < data.len() {
-                return Err(FmuError::InvalidArgument(format!(
-                    "size {size} is too small: the state needs {} bytes (fmi2SerializedFMUstateSize)",
-                    data.len()
-                )));
-            }
-            let target = slice_mut(bytes.cast::<u8>(), data.len(), "serializedState")?;
-            target.copy_from_slice(&data);
-            Ok(Fmi2Status::Ok)
+            state_calls::serialize(inst, state, bytes.cast(), size, &state_calls::FMI2)
         })
     }
 }
@@ -878,13 +856,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     // SAFETY: forwarded contract.
     unsafe {
         guard!(c, "fmi2DeSerializeFMUstate", mask::ANY, |inst| {
-            let slot = out(state, "FMUstate")?;
-            if bytes.is_null() {
-                return Err(FmuError::NullArgument("serializedState"));
-            }
-            let data = slice(bytes.cast::<u8>(), size, "serializedState")?;
-            *slot = inst.deserialize_fmu_state(data)?;
-            Ok(Fmi2Status::Ok)
+            state_calls::deserialize(inst, bytes.cast(), size, state, &state_calls::FMI2)
         })
     }
 }

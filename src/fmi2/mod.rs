@@ -20,6 +20,8 @@
 //! - [`fmu_state`]: saved and serialized FMU states (section 2.1.8).
 //! - [`pid`]: the PID controller as a model (`TRMS_PID.fmu`).
 //! - [`bytes`]: the byte form of serialized FMU states.
+//! - [`state_calls`]: the FMU-state functions' bodies, shared by the fmi2
+//!   and fmi3 exports.
 //! - [`exports`]: the exported C functions, guarding every call.
 //! - [`error`]: the layer's errors, each an fmi2Error with a logged reason.
 
@@ -34,5 +36,6 @@ pub mod machine;
 pub mod model;
 pub mod model_exchange;
 pub mod pid;
+pub mod state_calls;
 pub mod trms;
 pub mod types;

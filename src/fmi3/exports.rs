@@ -30,11 +30,11 @@ use std::path::PathBuf;
 
 use crate::fmi2::error::FmuError;
 use crate::fmi2::exports::{config_in_directory, out, panic_message, slice, slice_mut, text};
-use crate::fmi2::fmu_state::FmuStateError;
 use crate::fmi2::instance::Instance;
 use crate::fmi2::logging::{Category, Logger};
 use crate::fmi2::machine::{Interface, MachineState, Mask, Standard};
 use crate::fmi2::model::Model;
+use crate::fmi2::state_calls;
 use crate::fmi2::trms::Trms;
 use crate::fmi2::types::Fmi2Status;
 use crate::variables::model_description::guid;
@@ -885,8 +885,7 @@ pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuSta
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi3GetFMUState", mask::FMU_STATE, |inst| {
-            inst.get_fmu_state(out(state, "FMUState")?)?;
-            Ok(Fmi2Status::Ok)
+            state_calls::get(inst, state, &state_calls::FMI3)
         })
     }
 }
@@ -901,10 +900,7 @@ pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, state: Fmi3FmuState) -
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi3SetFMUState", mask::FMU_STATE, |inst| {
-            if state.is_null() {
-                return Err(FmuError::NullArgument("FMUState"));
-            }
-            inst.set_fmu_state(state)
+            state_calls::set(inst, state, &state_calls::FMI3)
         })
     }
 }
@@ -919,15 +915,7 @@ pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, state: *mut Fmi3FmuSt
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi3FreeFMUState", mask::FMU_STATE, |inst| {
-            if state.is_null() || (*state).is_null() {
-                return Ok(Fmi2Status::Ok);
-            }
-            let p = *state;
-            if !inst.free_fmu_state(p) {
-                return Err(FmuStateError::Foreign(p as usize).into());
-            }
-            *state = std::ptr::null_mut();
-            Ok(Fmi2Status::Ok)
+            state_calls::free(inst, state)
         })
     }
 }
@@ -945,9 +933,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi3SerializedFMUStateSize", mask::FMU_STATE, |inst| {
-            let size = out(size, "size")?;
-            *size = inst.serialize_fmu_state(state)?.len();
-            Ok(Fmi2Status::Ok)
+            state_calls::size(inst, state, size)
         })
     }
 }
@@ -969,19 +955,7 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi3SerializeFMUState", mask::FMU_STATE, |inst| {
-            let data = inst.serialize_fmu_state(state)?;
-            if bytes.is_null() {
-                return Err(FmuError::NullArgument("serializedState"));
-            }
-            if size < data.len() {
-                return Err(FmuError::InvalidArgument(format!(
-                    "size {size} is too small: the state needs {} bytes (fmi3SerializedFMUStateSize)",
-                    data.len()
-                )));
-            }
-            let target = slice_mut(bytes, data.len(), "serializedState")?;
-            target.copy_from_slice(&data);
-            Ok(Fmi2Status::Ok)
+            state_calls::serialize(inst, state, bytes, size, &state_calls::FMI3)
         })
     }
 }
@@ -1000,13 +974,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     // SAFETY: forwarded contract.
     unsafe {
         guard(c, "fmi3DeserializeFMUState", mask::FMU_STATE, |inst| {
-            let slot = out(state, "FMUState")?;
-            if bytes.is_null() {
-                return Err(FmuError::NullArgument("serializedState"));
-            }
-            let data = slice(bytes, size, "serializedState")?;
-            *slot = inst.deserialize_fmu_state(data)?;
-            Ok(Fmi2Status::Ok)
+            state_calls::deserialize(inst, bytes, size, state, &state_calls::FMI3)
         })
     }
 }
