@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{dd0f87d3-4dfb-fa16-d421-44342cf43921}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TRMS" guid="{dd2479aa-c2e0-af7c-48e5-6b68afe17acb}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="TRMS" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="TRMS" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -55,8 +55,14 @@
     <Unit name="N.m/rad4">
       <BaseUnit kg="1" m="2" s="-2" rad="-4"/>
     </Unit>
+    <Unit name="N.s/m">
+      <BaseUnit kg="1" s="-1"/>
+    </Unit>
     <Unit name="N.s2/rad2">
       <BaseUnit kg="1" m="1" rad="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
     <Unit name="Ohm">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
@@ -418,6 +424,18 @@
     </ScalarVariable>
     <ScalarVariable name="model" valueReference="107" description="Which plant runs: &apos;reduced&apos; (the 8-state model of docs/model.md, default) or &apos;full&apos; (the bond-graph paper&apos;s 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)" causality="parameter" variability="fixed" initial="exact">
       <String start="reduced"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cp_translational" valueReference="108" description="Stiffness Cp of the translational pads (the pivot&apos;s, and those holding the counterweight and shields to the beam; bond-graph paper, docs/model.md section 7); model = full only" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/m" min="0.0" start="100000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Rp_translational" valueReference="109" description="Damping Rp of the translational pads; model = full only" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.s/m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Cp_rotational" valueReference="110" description="Stiffness Cp of the rotational pads (the bodies&apos; on the beam, and the roll lock); model = full only" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Rp_rotational" valueReference="111" description="Damping Rp of the rotational pads; model = full only" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.01"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,6 +1,8 @@
 //! The model configuration file: TOML with a `[parameters]` table of
 //! docs/model.md names = values, an `[effects]` table of effect ids =
-//! true/false, and an `[uncertainty]` table of docs/model.md names = relative
+//! true/false, a `[pads]` table of the full model's pad values (the
+//! bond-graph paper's Cp and Rp, [`PAD_PARAMETERS`]: used by `model =
+//! full` only), and an `[uncertainty]` table of docs/model.md names = relative
 //! standard uncertainties of the configured values (read by `trms
 //! diagnose` as its prior knowledge; see [`Uncertainty`]). Anything absent
 //! keeps its default. The same file configures `trms simulate`, `trms
@@ -13,6 +15,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::bond_graph::trms::{PadValues, PAD_PARAMETERS};
 use crate::plant::{Effect, Effects, Parameters, Plant, PlantError, PARAMETERS};
 
 /// Errors reading or checking a configuration.
@@ -44,7 +47,7 @@ pub enum ConfigError {
     },
 }
 
-/// The file's shape: three optional tables, nothing else.
+/// The file's shape: four optional tables, nothing else.
 #[derive(Serialize, Deserialize, Default, Debug)]
 #[serde(deny_unknown_fields)]
 struct ConfigFile {
@@ -52,6 +55,8 @@ struct ConfigFile {
     parameters: BTreeMap<String, f64>,
     #[serde(default)]
     effects: BTreeMap<String, bool>,
+    #[serde(default)]
+    pads: BTreeMap<String, f64>,
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     uncertainty: BTreeMap<String, f64>,
 }
@@ -138,13 +143,17 @@ impl Uncertainty {
     }
 }
 
-/// A checked model configuration: parameter values and effect switches.
+/// A checked model configuration: parameter values, effect switches and
+/// the full model's pads.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Config {
     /// Every parameter (defaults where the file is silent).
     pub parameters: Parameters,
     /// Every effect switch (defaults where the file is silent).
     pub effects: Effects,
+    /// The full model's pad values (the bond-graph paper's where the file
+    /// is silent); the reduced model, whose joints are rigid, has none.
+    pub pads: PadValues,
 }
 
 impl Config {
@@ -194,6 +203,9 @@ impl Config {
         for (id, on) in &file.effects {
             config.effects.set(Effect::from_id(id).map_err(model)?, *on);
         }
+        for (name, value) in &file.pads {
+            config.pads.set(name, *value).map_err(model)?;
+        }
         config.plant().map_err(model)?;
         let mut uncertainty = Uncertainty::default();
         for (name, value) in &file.uncertainty {
@@ -207,8 +219,8 @@ impl Config {
         Plant::new(self.parameters, self.effects)
     }
 
-    /// The configuration as TOML text, every parameter and effect written
-    /// out (so a calibrated file says everything it assumes).
+    /// The configuration as TOML text, every parameter, effect and pad
+    /// value written out (so a calibrated file says everything it assumes).
     pub fn to_toml(&self) -> String {
         self.toml_text(None)
     }
@@ -238,6 +250,10 @@ impl Config {
             effects: Effect::ALL
                 .iter()
                 .map(|e| (e.id().to_string(), self.effects.is_on(*e)))
+                .collect(),
+            pads: PAD_PARAMETERS
+                .iter()
+                .map(|s| (s.name.to_string(), (s.get)(&self.pads)))
                 .collect(),
         };
         // Serializing two maps of plain values cannot fail.
@@ -282,6 +298,26 @@ mod tests {
         assert!(err("[uncertainty]\nRamm = 0.1\n").contains("unknown parameter 'Ramm'"));
         assert!(err("[uncertainty]\nRam = -0.1\n").contains("Ram = -0.1"));
         assert!(err("[uncertainty]\nRam = nan\n").contains("Ram = NaN"));
+        assert!(err("[pads]\nCp = 1e6\n").contains("unknown parameter 'Cp'"));
+        for bad in ["0", "-1e5", "nan", "inf"] {
+            let e = err(&format!("[pads]\nCp_translational = {bad}\n"));
+            assert!(e.contains("Cp_translational") && e.contains("> 0"), "{e}");
+        }
+    }
+
+    #[test]
+    fn pads_are_read_and_written() {
+        let c = Config::parse(
+            "[pads]\nCp_rotational = 100.0\nRp_translational = 2.5\n",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(c.pads.rotational_stiffness, 100.0);
+        assert_eq!(c.pads.translational_damping, 2.5);
+        // The others keep the bond-graph paper's values.
+        assert_eq!(c.pads.translational_stiffness, 1e5);
+        assert_eq!(c.pads.rotational_damping, 0.01);
+        assert_eq!(Config::parse(&c.to_toml(), "round trip").unwrap(), c);
     }
 
     #[test]

@@ -78,7 +78,7 @@ fn bad_pad_values_are_refused_by_name() {
         let err = FullTrms::new(&Parameters::default(), Effects::default(), pads)
             .err()
             .unwrap();
-        assert!(err.to_string().contains("rotational_damping"), "{err}");
+        assert!(err.to_string().contains("Rp_rotational"), "{err}");
     }
 }
 

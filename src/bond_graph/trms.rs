@@ -31,7 +31,7 @@ use super::law::{FnLaw, SignedSquare};
 use super::ode::GraphOde;
 use super::BondGraphError;
 use crate::plant::interface::{clamp_command, InterfaceGain};
-use crate::plant::{Effect, Effects, Parameters};
+use crate::plant::{Effect, Effects, Parameters, PlantError};
 use crate::simulation::MAX_LOOKAHEAD_STEP;
 use crate::solver::{
     DenseStep, IntegratorMemory, Rosenbrock, SolverError, SolverSettings, Statistics,
@@ -46,16 +46,20 @@ pub const FULL_STATES: usize = 61;
 /// The state vector of the full model.
 pub type FullState = SVector<f64, FULL_STATES>;
 
-/// Pad stiffness and damping (docs/model.md section 7, the bond-graph paper's values).
+/// Pad stiffness and damping (docs/model.md section 7, the bond-graph
+/// paper's Cp and Rp): the translational pads (the pivot's three, and the
+/// three that hold each body to the beam, in inertial axes) and the
+/// rotational ones (three per body on the beam, in body axes, and the
+/// roll lock).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PadValues {
-    /// N/m (seed: Cp = 1e5).
+    /// Cp of the translational pads, N/m (the paper's 1e5).
     pub translational_stiffness: f64,
-    /// N s/m (seed: Rp = 1).
+    /// Rp of the translational pads, N s/m (the paper's 1).
     pub translational_damping: f64,
-    /// N m/rad (seed: 10).
+    /// Cp of the rotational pads, N m/rad (the paper's 10).
     pub rotational_stiffness: f64,
-    /// N m s/rad (seed: 0.01).
+    /// Rp of the rotational pads, N m s/rad (the paper's 0.01).
     pub rotational_damping: f64,
 }
 
@@ -70,6 +74,58 @@ impl Default for PadValues {
     }
 }
 
+/// One pad value as a named parameter: the configuration key of the
+/// `[pads]` table and the FMU's parameter of the same name.
+#[derive(Debug)]
+pub struct PadSpec {
+    /// The name (the paper's symbol with the pad family).
+    pub name: &'static str,
+    /// SI unit, as written in the FMI model description.
+    pub unit: &'static str,
+    /// What the value is, physically.
+    pub description: &'static str,
+    /// Reads the value.
+    pub get: fn(&PadValues) -> f64,
+    /// Writes the value (unchecked; [`PadValues::set`] checks).
+    pub set: fn(&mut PadValues, f64),
+}
+
+/// The four pad values, in the order of the configuration file and the
+/// FMU's variables.
+pub static PAD_PARAMETERS: [PadSpec; 4] = [
+    PadSpec {
+        name: "Cp_translational",
+        unit: "N/m",
+        description: "Stiffness Cp of the translational pads (the pivot's, and those holding the counterweight and shields to the beam; bond-graph paper, docs/model.md section 7); model = full only",
+        get: |p| p.translational_stiffness,
+        set: |p, v| p.translational_stiffness = v,
+    },
+    PadSpec {
+        name: "Rp_translational",
+        unit: "N.s/m",
+        description: "Damping Rp of the translational pads; model = full only",
+        get: |p| p.translational_damping,
+        set: |p, v| p.translational_damping = v,
+    },
+    PadSpec {
+        name: "Cp_rotational",
+        unit: "N.m/rad",
+        description: "Stiffness Cp of the rotational pads (the bodies' on the beam, and the roll lock); model = full only",
+        get: |p| p.rotational_stiffness,
+        set: |p, v| p.rotational_stiffness = v,
+    },
+    PadSpec {
+        name: "Rp_rotational",
+        unit: "N.m.s/rad",
+        description: "Damping Rp of the rotational pads; model = full only",
+        get: |p| p.rotational_damping,
+        set: |p, v| p.rotational_damping = v,
+    },
+];
+
+/// What a pad value must be, in words.
+const PAD_REQUIREMENT: &str = "finite and > 0 (a pad with no stiffness or damping leaves its joint free, one with infinite stiffness is the reduced model)";
+
 impl PadValues {
     /// All four values multiplied by `factor`: stiffer pads with the
     /// bond-graph paper's ratio of damping to stiffness (the pad's time constant
@@ -81,6 +137,51 @@ impl PadValues {
             rotational_stiffness: self.rotational_stiffness * factor,
             rotational_damping: self.rotational_damping * factor,
         }
+    }
+
+    /// The spec of the pad value `name` ([`PAD_PARAMETERS`]).
+    pub fn spec(name: &str) -> Option<&'static PadSpec> {
+        PAD_PARAMETERS.iter().find(|s| s.name == name)
+    }
+
+    /// Sets the pad value `name`: refused unless it is one of
+    /// [`PAD_PARAMETERS`] and `value` is finite and > 0.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
+        let spec =
+            Self::spec(name).ok_or_else(|| PlantError::UnknownParameter(name.to_string()))?;
+        check_pad(spec, value)?;
+        (spec.set)(self, value);
+        Ok(())
+    }
+
+    /// Checks every value (finite and > 0), naming the first refused.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        PAD_PARAMETERS
+            .iter()
+            .try_for_each(|spec| check_pad(spec, (spec.get)(self)))
+    }
+}
+
+/// `Cp_translational = 100000 N/m, ...`: every value with its name and unit.
+impl std::fmt::Display for PadValues {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (k, spec) in PAD_PARAMETERS.iter().enumerate() {
+            let sep = if k == 0 { "" } else { ", " };
+            write!(f, "{sep}{} = {} {}", spec.name, (spec.get)(self), spec.unit)?;
+        }
+        Ok(())
+    }
+}
+
+fn check_pad(spec: &'static PadSpec, value: f64) -> Result<(), PlantError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::InvalidParameter {
+            name: spec.name,
+            value,
+            requirement: PAD_REQUIREMENT,
+        })
     }
 }
 
@@ -177,20 +278,11 @@ impl FullTrms {
     /// pads `pads`.
     pub fn new(p: &Parameters, effects: Effects, pads: PadValues) -> Result<Self, BondGraphError> {
         let on = |e: Effect| effects.is_on(e);
-        for (name, v) in [
-            ("translational_stiffness", pads.translational_stiffness),
-            ("translational_damping", pads.translational_damping),
-            ("rotational_stiffness", pads.rotational_stiffness),
-            ("rotational_damping", pads.rotational_damping),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(BondGraphError::Structure {
-                    element: "pads".into(),
-                    bond: None,
-                    rule: format!("{name} must be finite and > 0, got {v}"),
-                });
-            }
-        }
+        pads.validate().map_err(|e| BondGraphError::Structure {
+            element: "pads".into(),
+            bond: None,
+            rule: e.to_string(),
+        })?;
         let mut g = BondGraph::new();
         let m_beam = crate::plant::beam::support_beam_mass(p);
         let (kt, rt, kr, rr) = (

@@ -9,7 +9,7 @@
 //! `FullRun::restore`, which reproduce the trajectory to the last bit, or
 //! the ME plant from the settings.
 //!
-//! Byte format, version 6: the envelope of [`super::bytes`] (magic
+//! Byte format, version 7: the envelope of [`super::bytes`] (magic
 //! `TRMSFMU\0`, version, GUID, length, FNV-1a checksum) around the payload
 //! of [`Saved::write`], every number little-endian.
 
@@ -23,13 +23,13 @@ use super::bytes::{seal, unseal, Reader, Writer};
 use super::full_model::{FullRun, FullSnapshot};
 use super::instance::{Interface, MachineState, Running, Settings};
 use super::model_exchange::Continuous;
-use crate::bond_graph::trms::{FullState, Lookahead, FULL_STATES};
+use crate::bond_graph::trms::{FullState, Lookahead, PadValues, FULL_STATES, PAD_PARAMETERS};
 use crate::variables::ModelKind;
 
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -146,7 +146,8 @@ impl Saved {
     }
 
     /// The payload: machine state code (u8); the settings (parameter count
-    /// u32 and values f64 in table order, effect bits u16, tolerance,
+    /// u32 and values f64 in table order, effect bits u16, the four pad
+    /// values f64 of `PAD_PARAMETERS` (since version 7), tolerance,
     /// start_at_rest u8, initial pitch and yaw, inputs, slopes, start time,
     /// stop time defined u8 and value); snapshot present u8, and then the
     /// snapshot (parameters as above, effect bits, rtol, time, the 8
@@ -171,6 +172,9 @@ impl Saved {
         let s = &self.settings;
         write_parameters(w, &s.config.parameters);
         w.u16(s.config.effects.bits());
+        for spec in &PAD_PARAMETERS {
+            w.f64((spec.get)(&s.config.pads));
+        }
         w.f64(s.tolerance);
         w.bool(s.start_at_rest);
         for x in [
@@ -281,6 +285,7 @@ impl Saved {
             config: crate::config::Config {
                 parameters: read_parameters(r)?,
                 effects: effects(r.u16()?)?,
+                pads: read_pads(r)?,
             },
             tolerance: r.f64()?,
             start_at_rest: r.bool()?,
@@ -479,6 +484,16 @@ fn read_state(r: &mut Reader) -> Result<State, FmuStateError> {
         state[k] = r.f64()?;
     }
     Ok(state)
+}
+
+/// The four pad values of [`PAD_PARAMETERS`], in order (checked by
+/// [`Settings::validate`]).
+fn read_pads(r: &mut Reader) -> Result<PadValues, FmuStateError> {
+    let mut pads = PadValues::default();
+    for spec in &PAD_PARAMETERS {
+        (spec.set)(&mut pads, r.f64()?);
+    }
+    Ok(pads)
 }
 
 fn read_parameters(r: &mut Reader) -> Result<crate::plant::Parameters, FmuStateError> {

@@ -21,9 +21,7 @@ use std::cell::{Cell, RefCell};
 use std::fmt;
 
 use crate::bond_graph::equations::Workspace;
-use crate::bond_graph::trms::{
-    FullOutputs, FullSimulation, FullState, FullTrms, Lookahead, PadValues,
-};
+use crate::bond_graph::trms::{FullOutputs, FullSimulation, FullState, FullTrms, Lookahead};
 use crate::bond_graph::BondGraphError;
 use crate::config::Config;
 use crate::plant::index::{H_M, H_T, I_M, I_T, PSI, P_PSI, P_THETA, THETA};
@@ -93,11 +91,6 @@ impl fmt::Debug for FullRun {
     }
 }
 
-/// The pads of the FMU's full model: the bond-graph paper's (docs/model.md section 7).
-pub fn pads() -> PadValues {
-    PadValues::default()
-}
-
 impl FullRun {
     /// The full model with `config` from its rest state (`at_rest`) or at
     /// rest at `pitch` and `yaw`, at `t0`, with relative tolerance `rtol`.
@@ -107,7 +100,7 @@ impl FullRun {
         t0: f64,
         rtol: f64,
     ) -> Result<FullRun, FullModelError> {
-        let model = FullTrms::new(&config.parameters, config.effects, pads())?;
+        let model = FullTrms::new(&config.parameters, config.effects, config.pads)?;
         let x0 = match at_rest {
             None => model.rest_state(),
             Some((pitch, yaw)) => model.state_at_rest(pitch, yaw),
@@ -161,7 +154,7 @@ impl FullRun {
                 "{name} = {v} is not finite"
             )));
         }
-        let model = FullTrms::new(&config.parameters, config.effects, pads())?;
+        let model = FullTrms::new(&config.parameters, config.effects, config.pads)?;
         let mut run = Self::build(config, model, snapshot.state, snapshot.time, rtol)?;
         run.set_commands(snapshot.commanded);
         // After set_commands, which restarts the integrator on a change.
@@ -277,7 +270,7 @@ impl FullRun {
     /// trades the armature's flux linkage for a charge observer and is
     /// refused with that reason).
     pub fn set_effects(&mut self, config: &Config, effects: Effects) -> Result<(), FullModelError> {
-        let model = FullTrms::new(&config.parameters, effects, pads())?;
+        let model = FullTrms::new(&config.parameters, effects, config.pads)?;
         let names = |m: &FullTrms| -> Vec<String> {
             m.equations()
                 .states()
@@ -293,10 +286,7 @@ impl FullRun {
                 "armature_inductance cannot be switched while the full model runs: its armature state changes meaning (flux linkage or charge observer); set it before fmi2ExitInitializationMode".into(),
             ));
         }
-        let config = Config {
-            parameters: config.parameters,
-            effects,
-        };
+        let config = Config { effects, ..*config };
         let mut next = Self::build(
             &config,
             model,

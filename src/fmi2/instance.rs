@@ -332,6 +332,7 @@ impl Settings {
                 ));
             }
         }
+        self.config.pads.validate().map_err(|e| e.to_string())?;
         let (lo, hi) = TOLERANCE_RANGE;
         if !(self.tolerance >= lo && self.tolerance <= hi) {
             return Err(format!(
@@ -620,8 +621,8 @@ impl Instance {
             self.logger.info(
                 Category::Events,
                 &format!(
-                    "fmi2ExitInitializationMode: running the full model (61 states, the paper's pads) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
-                    s.start_time, o.pitch, o.yaw, s.tolerance
+                    "fmi2ExitInitializationMode: running the full model (61 states, pads {}) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
+                    s.config.pads, s.start_time, o.pitch, o.yaw, s.tolerance
                 ),
             );
             self.running = Running::Full(Box::new(full));
@@ -806,6 +807,7 @@ impl Instance {
                         Value::Real(d[k])
                     }
                     Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
+                    Access::Pad(spec) => Value::Real((spec.get)(&s.config.pads)),
                     Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
                     Access::Tolerance => Value::Real(s.tolerance),
                     Access::StartAtRest => Value::Boolean(s.start_at_rest),
@@ -983,6 +985,12 @@ impl Instance {
                     return Err(non_finite(self, x));
                 }
                 self.settings.config.parameters.set(spec.name, x)?;
+            }
+            (Access::Pad(spec), Value::Real(x)) => {
+                if !x.is_finite() {
+                    return Err(non_finite(self, x));
+                }
+                self.settings.config.pads.set(spec.name, x)?;
             }
             (Access::Effect(effect), Value::Boolean(on)) => self.set_effect(effect, on)?,
             (Access::Tolerance, Value::Real(x)) => {

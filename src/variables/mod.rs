@@ -17,6 +17,7 @@ pub mod units;
 use std::borrow::Cow;
 use std::ffi::CStr;
 
+use crate::bond_graph::trms::{PadSpec, PAD_PARAMETERS};
 use crate::config::Config;
 use crate::plant::parameters::{Bound, ParameterSpec};
 use crate::plant::{index, output_index as o, Effect, PARAMETERS};
@@ -212,6 +213,9 @@ pub enum Access {
     /// 0 in the reduced model, whose constraints hold exactly (no roll,
     /// a rigid pivot).
     FullOutput(usize),
+    /// A pad value of the full model ([`PAD_PARAMETERS`]; unused by the
+    /// reduced model).
+    Pad(&'static PadSpec),
 }
 
 /// The defaults an instance starts from (and returns to on fmi2Reset):
@@ -306,6 +310,7 @@ impl Variable {
             Access::InitialPitch => Value::Real(defaults.initial_pitch),
             Access::InitialYaw => Value::Real(defaults.initial_yaw),
             Access::Model => Value::String(Cow::Borrowed(defaults.model.c_name())),
+            Access::Pad(spec) => Value::Real((spec.get)(&defaults.config.pads)),
             Access::Output(_)
             | Access::State(_)
             | Access::Derivative(_)
@@ -405,6 +410,10 @@ const ANGLE_NOMINAL: f64 = 1.0;
 ///   Strings by name too, where an Enumeration would be an opaque integer.
 ///   It and the full model's outputs are the last rows, so every older
 ///   value reference is unchanged.
+/// - The pad values of the full model ([`PAD_PARAMETERS`]) follow `model`:
+///   fixed parameters like the plant's (the full model is built from them
+///   in fmi2ExitInitializationMode), `min="0"`, and a value that is not
+///   finite and > 0 refused at fmi2SetReal with the reason.
 pub fn table() -> Vec<Variable> {
     let mut rows: Vec<Variable> = Vec::new();
     let mut push = |mut v: Variable| {
@@ -609,6 +618,20 @@ pub fn table() -> Vec<Variable> {
             "Which plant runs: 'reduced' (the 8-state model of docs/model.md, default) or 'full' (the bond-graph paper's 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)",
         )
     });
+    for spec in &PAD_PARAMETERS {
+        push(Variable {
+            min: Some(0.0),
+            ..real(
+                spec.name,
+                Causality::Parameter,
+                Variability::Fixed,
+                Some(Initial::Exact),
+                spec.unit,
+                Access::Pad(spec),
+                spec.description,
+            )
+        });
+    }
     rows
 }
 

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use trms::bond_graph::trms::{FullSimulation, FullTrms, PadValues};
+use trms::bond_graph::trms::{FullSimulation, FullTrms};
 use trms::config::Config;
 use trms::simulation::{Simulation, DEFAULT_TOLERANCE};
 use trms_tools::experiment::{self, InputSignal, Motor, Sample};
@@ -113,7 +113,7 @@ struct SimulateArgs {
     /// Output interval and communication step, s.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     interval: f64,
-    /// Model configuration (TOML: [parameters] by docs/model.md names, [effects] by id).
+    /// Model configuration (TOML: [parameters] by docs/model.md names, [effects] by id, [pads] for --model full).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Relative tolerance of the stiff integrator, in [1e-12, 1e-2].
@@ -234,7 +234,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
             (samples, sim.statistics())
         }
         ModelChoice::Full => {
-            let model = FullTrms::new(plant.parameters(), plant.effects(), PadValues::default())
+            let model = FullTrms::new(plant.parameters(), plant.effects(), config.pads)
                 .map_err(|e| e.to_string())?;
             let mut sim =
                 FullSimulation::at_rest(model, args.tolerance).map_err(|e| e.to_string())?;
@@ -291,10 +291,8 @@ fn graph(args: &GraphArgs) -> Result<(), String> {
             trms::bond_graph::text::load(&text).map_err(|e| format!("{}: {e}", path.display()))?
         }
         None => {
-            let plant = load_config(args.config.as_deref())?
-                .plant()
-                .map_err(|e| e.to_string())?;
-            FullTrms::new(plant.parameters(), plant.effects(), PadValues::default())
+            let config = load_config(args.config.as_deref())?;
+            FullTrms::new(&config.parameters, config.effects, config.pads)
                 .map_err(|e| e.to_string())?
                 .equations()
                 .clone()
