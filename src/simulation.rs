@@ -105,6 +105,24 @@ impl InputSignal {
     /// outside the amplifiers' ±2.5 V the magnitude does not matter (the
     /// clamp holds the limit), so saturating keeps the signal finite
     /// without changing what the plant sees.
+    /// The rates of the clamped commands at time `t`, V/s: a command's
+    /// slope while it is inside the amplifiers' range (or on the limit and
+    /// moving inwards), 0 while the clamp holds it.
+    pub fn rate_at(&self, t: f64) -> [f64; 2] {
+        let commanded = self.commanded_at(t);
+        [0, 1].map(|k| {
+            let (c, s) = (commanded[k], self.slope[k]);
+            let inside = c.abs() < COMMAND_LIMIT
+                || (c >= COMMAND_LIMIT && s < 0.0)
+                || (c <= -COMMAND_LIMIT && s > 0.0);
+            if inside {
+                s
+            } else {
+                0.0
+            }
+        })
+    }
+
     pub fn commanded_at(&self, t: f64) -> [f64; 2] {
         let dt = t - self.t_ref;
         [
@@ -140,18 +158,7 @@ impl OdeSystem<STATES> for PlantOde<'_> {
             // Held inputs: the plant is autonomous.
             return State::zeros();
         }
-        let commanded = self.input.commanded_at(t);
-        let [dum, dut] = [0, 1].map(|k| {
-            let (c, s) = (commanded[k], self.input.slope[k]);
-            let inside = c.abs() < COMMAND_LIMIT
-                || (c >= COMMAND_LIMIT && s < 0.0)
-                || (c <= -COMMAND_LIMIT && s > 0.0);
-            if inside {
-                s
-            } else {
-                0.0
-            }
-        });
+        let [dum, dut] = self.input.rate_at(t);
         self.plant.input_jacobian(&self.input.at(t)) * nalgebra::Vector2::new(dum, dut)
     }
 }

@@ -1118,28 +1118,7 @@ mod full_model {
     }
 
     #[test]
-    fn input_derivatives_and_armature_switch_are_refused_with_a_reason() {
-        let f = full();
-        let order = 1;
-        let zero = 0.0;
-        unsafe {
-            assert_eq!(
-                fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &zero),
-                OK,
-                "a zero slope is a held input"
-            );
-        }
-        let slope = 0.5;
-        unsafe {
-            assert_eq!(
-                fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &slope),
-                ERR
-            );
-        }
-        assert!(f
-            .last()
-            .text
-            .contains("with model = full the inputs are held"));
+    fn the_armature_switch_is_refused_with_a_reason() {
         let g = full();
         assert_eq!(g.set_bool("armature_inductance.enabled", false), ERR);
         assert!(g
@@ -1154,14 +1133,181 @@ mod full_model {
         assert_eq!(h.set_bool("rotor_drag.enabled", false), OK);
         assert_eq!(h.get("pitch"), pitch, "state carried over");
         assert_eq!(h.step(0.1, 0.01), OK);
-        // Slopes set before `model = full` make it refused.
-        let k = Fmu::new();
-        unsafe {
-            assert_eq!(
-                fmi2SetRealInputDerivatives(k.c, &vr("Ut"), 1, &order, &slope),
-                OK
+    }
+
+    /// A full-model instance with the pads of `factor` times the
+    /// bond-graph paper's (the FMU's parameters), and `armature_inductance`
+    /// as given, run 0.5 s under commands that change at every step (so
+    /// that no internal step reaches past the last communication point:
+    /// setting an input then leaves the state where it is).
+    fn full_after_a_manoeuvre(factor: f64, inductance: bool) -> Fmu {
+        let f = Fmu::new();
+        assert_eq!(set_model(&f, "full"), OK);
+        drive(&f, factor, inductance);
+        f
+    }
+
+    /// Sets the pads and the armature switch of a fresh instance, starts
+    /// it and drives it 0.5 s (see [`full_after_a_manoeuvre`]).
+    fn drive(f: &Fmu, factor: f64, inductance: bool) {
+        for (name, paper) in [
+            ("Cp_translational", 1e5),
+            ("Rp_translational", 1.0),
+            ("Cp_rotational", 10.0),
+            ("Rp_rotational", 0.01),
+        ] {
+            assert_eq!(f.set(name, paper * factor), OK, "{name}");
+        }
+        assert_eq!(f.set_bool("armature_inductance.enabled", inductance), OK);
+        f.start(None);
+        for k in 0..50 {
+            let t = 0.01 * k as f64;
+            assert_eq!(f.set("Um", 1.2 + 0.3 * t), OK);
+            assert_eq!(f.set("Ut", -0.8 + 0.2 * t), OK);
+            assert_eq!(f.step(t, 0.01), OK, "{:?}", f.messages());
+        }
+    }
+
+    /// The unknowns a Co-Simulation master may ask for: every output and
+    /// every state derivative.
+    fn unknowns() -> Vec<u32> {
+        table()
+            .into_iter()
+            .filter(|v| {
+                matches!(v.causality, trms::variables::Causality::Output)
+                    || v.name.starts_with("der(")
+            })
+            .map(|v| v.value_reference)
+            .collect()
+    }
+
+    fn directional(f: &Fmu, unknowns: &[u32], known: &str, seed: f64) -> Vec<f64> {
+        let mut out = vec![f64::NAN; unknowns.len()];
+        let status = unsafe {
+            fmi2GetDirectionalDerivative(
+                f.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                &vr(known),
+                1,
+                &seed,
+                out.as_mut_ptr(),
+            )
+        };
+        assert_eq!(status, OK, "{:?}", f.messages());
+        out
+    }
+
+    fn read(f: &Fmu, vrs: &[u32]) -> Vec<f64> {
+        let mut out = vec![f64::NAN; vrs.len()];
+        assert_eq!(
+            unsafe { fmi2GetReal(f.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
+            OK
+        );
+        out
+    }
+
+    /// Central differences of the unknowns in `known`, through fmi2SetReal
+    /// of the input (the state held: no step between the reads).
+    fn central_difference(f: &Fmu, unknowns: &[u32], known: &str, h: f64) -> Vec<f64> {
+        let u0 = f.get(known);
+        assert_eq!(f.set(known, u0 + h), OK);
+        let plus = read(f, unknowns);
+        assert_eq!(f.set(known, u0 - h), OK);
+        let minus = read(f, unknowns);
+        assert_eq!(f.set(known, u0), OK);
+        plus.iter()
+            .zip(&minus)
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect()
+    }
+
+    #[test]
+    fn directional_derivatives_of_the_full_model_match_central_differences() {
+        let names: Vec<String> = unknowns()
+            .iter()
+            .map(|&vr| table()[vr as usize].name.clone())
+            .collect();
+        for inductance in [true, false] {
+            let f = full_after_a_manoeuvre(1.0, inductance);
+            let unknowns = unknowns();
+            let mut non_zero = 0;
+            for known in ["Um", "Ut"] {
+                let exact = directional(&f, &unknowns, known, 1.0);
+                let fd = central_difference(&f, &unknowns, known, 1e-4);
+                let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for ((name, e), d) in names.iter().zip(&exact).zip(&fd) {
+                    assert!(
+                        (e - d).abs() <= 1e-6 * d.abs() + 1e-10 * scale,
+                        "inductance {inductance}, d {name} / d {known}: exact {e}, central {d}"
+                    );
+                    non_zero += usize::from(e.abs() > 1e-8 * scale);
+                }
+                // The seed scales the result (the map is linear).
+                let doubled = directional(&f, &unknowns, known, -2.0);
+                for (a, b) in exact.iter().zip(&doubled) {
+                    assert!((b + 2.0 * a).abs() <= 1e-12 * a.abs().max(1e-300));
+                }
+            }
+            // The electrical power and the armatures' rates at least (and
+            // the currents with quasi-static armatures): not only zeros.
+            assert!(
+                non_zero >= 4,
+                "inductance {inductance}: {non_zero} non-zero"
             );
         }
-        assert_eq!(set_model(&k, "full"), ERR);
+    }
+
+    #[test]
+    fn directional_derivatives_refuse_state_knowns_and_clamp() {
+        let f = full_after_a_manoeuvre(1.0, true);
+        let der = vr("der(h_m)");
+        let mut out = 0.0;
+        let status = unsafe {
+            fmi2GetDirectionalDerivative(f.c, &der, 1, &vr("p_theta"), 1, &1.0, &mut out)
+        };
+        assert_eq!(status, ERR);
+        assert!(
+            f.last()
+                .text
+                .contains("the knowns are the inputs Um and Ut"),
+            "{}",
+            f.last().text
+        );
+        // A command beyond the amplifiers' range is clamped: no derivative.
+        let g = full_after_a_manoeuvre(1.0, true);
+        assert_eq!(g.set("Um", 3.0), Fmi2Status::Warning);
+        let unknowns = unknowns();
+        assert!(directional(&g, &unknowns, "Um", 1.0)
+            .iter()
+            .all(|&d| d == 0.0));
+        assert!(directional(&g, &unknowns, "Ut", 1.0)
+            .iter()
+            .any(|&d| d != 0.0));
+    }
+
+    #[test]
+    fn full_model_derivatives_converge_to_the_reduced_models_as_the_pads_stiffen() {
+        let unknowns = unknowns();
+        let gap = |factor: f64| {
+            let f = full_after_a_manoeuvre(factor, false);
+            let r = Fmu::new();
+            drive(&r, factor, false);
+            let mut worst = 0.0f64;
+            for known in ["Um", "Ut"] {
+                let a = directional(&f, &unknowns, known, 1.0);
+                let b = directional(&r, &unknowns, known, 1.0);
+                let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (x, y) in a.iter().zip(&b) {
+                    worst = worst.max((x - y).abs() / scale);
+                }
+            }
+            worst
+        };
+        let (paper, stiff) = (gap(1.0), gap(100.0));
+        // Measured: 4.5e-5 with the paper's pads, 1e-7 with pads 100 times
+        // stiffer (the integrators' tolerance, rtol 1e-6, from there on).
+        assert!(stiff < 1e-6, "pads x100: {stiff}");
+        assert!(stiff < paper / 10.0, "paper's pads {paper}, x100 {stiff}");
     }
 }

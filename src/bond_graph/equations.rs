@@ -447,6 +447,36 @@ impl Equations {
         }
     }
 
+    /// Every bond variable and its exact gradient with respect to the
+    /// states and inputs at `(x, u)` (forward mode over the tape, as for
+    /// [`Equations::jacobian`]): read them with [`Equations::effort`],
+    /// [`Equations::flow`], [`Equations::effort_gradient`] and
+    /// [`Equations::flow_gradient`].
+    pub fn differentiate(&self, x: &[f64], u: &[f64], ws: &mut Workspace) {
+        self.check_sizes(x, u);
+        self.tape.differentiate(x, u, &mut ws.tape);
+    }
+
+    /// The gradient of bond `b`'s effort after [`Equations::differentiate`]
+    /// (or [`Equations::jacobian`]): its structural nonzeros as
+    /// `(j, de/dx_j)` for states `j < n` and `(n + k, de/du_k)` for inputs.
+    pub fn effort_gradient<'a>(
+        &'a self,
+        ws: &'a Workspace,
+        b: usize,
+    ) -> impl Iterator<Item = (usize, f64)> + 'a {
+        self.tape.gradient(effort(b), &ws.tape)
+    }
+
+    /// The gradient of bond `b`'s flow, as [`Equations::effort_gradient`].
+    pub fn flow_gradient<'a>(
+        &'a self,
+        ws: &'a Workspace,
+        b: usize,
+    ) -> impl Iterator<Item = (usize, f64)> + 'a {
+        self.tape.gradient(flow(b), &ws.tape)
+    }
+
     /// Effort of bond `b` after [`Equations::evaluate`].
     pub fn effort(&self, ws: &Workspace, b: usize) -> f64 {
         ws.tape.values[effort(b)]

@@ -22,7 +22,9 @@
 //! Pitch, as in docs/model.md, is minus the beam's second Euler angle; yaw is
 //! its first; roll its third (the roll pad's deflection).
 
-use nalgebra::SVector;
+use std::cell::RefCell;
+
+use nalgebra::{SMatrix, SVector};
 
 use super::equations::{Equations, Workspace};
 use super::fragments::{self, RigidBody, RotorSpec};
@@ -31,10 +33,10 @@ use super::law::{FnLaw, SignedSquare};
 use super::ode::GraphOde;
 use super::BondGraphError;
 use crate::plant::interface::{clamp_command, InterfaceGain};
-use crate::plant::{Effect, Effects, Parameters, PlantError};
-use crate::simulation::MAX_LOOKAHEAD_STEP;
+use crate::plant::{Effect, Effects, Inputs, Parameters, PlantError};
+use crate::simulation::{InputSignal, MAX_LOOKAHEAD_STEP};
 use crate::solver::{
-    DenseStep, IntegratorMemory, Rosenbrock, SolverError, SolverSettings, Statistics,
+    DenseStep, IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
 };
 
 /// Number of states of the full TRMS: four rigid bodies of nine (three
@@ -607,6 +609,46 @@ impl FullTrms {
         }
     }
 
+    /// The derivative of the outputs at state `x` and clamped commands `u`
+    /// in the direction `du` of the commands, the state held: the direct
+    /// feedthrough `(d outputs / du) du`, exact, from the gradients of the
+    /// tape ([`Equations::differentiate`]). Pitch, yaw, roll, the pivot
+    /// deflections and the stored energy are functions of the state alone
+    /// (0); the rates, speeds, currents and thrusts are bond flows and
+    /// efforts whose gradients carry the inputs' columns (non-zero where
+    /// the graph makes them depend on the commands, e.g. the quasi-static
+    /// armature currents when `armature_inductance` is off); the electrical
+    /// power is `d(e f) = e df + f de` on the amplifiers' bonds.
+    pub fn output_derivative(
+        &self,
+        x: &FullState,
+        u: [f64; 2],
+        du: [f64; 2],
+        ws: &mut Workspace,
+    ) -> FullOutputs {
+        self.eq.differentiate(x.as_slice(), &u, ws);
+        let along = |g: &mut dyn Iterator<Item = (usize, f64)>| -> f64 {
+            g.filter(|&(j, _)| j >= FULL_STATES)
+                .map(|(j, p)| p * du[j - FULL_STATES])
+                .sum()
+        };
+        let flow = |b: usize| along(&mut self.eq.flow_gradient(ws, b));
+        let effort = |b: usize| along(&mut self.eq.effort_gradient(ws, b));
+        let power = |b: usize| self.eq.effort(ws, b) * flow(b) + self.eq.flow(ws, b) * effort(b);
+        FullOutputs {
+            pitch: 0.0,
+            yaw: 0.0,
+            roll: 0.0,
+            omega: self.shaft_bonds.map(flow),
+            pivot_deflection: [0.0; 3],
+            rates: [-flow(self.rate_bonds[0]), flow(self.rate_bonds[1])],
+            current: self.current_bonds.map(flow),
+            thrust: [effort(self.thrust_bonds[0]), -effort(self.thrust_bonds[1])],
+            electrical_power: self.voltage_bonds.iter().map(|&b| power(b)).sum(),
+            stored_energy: 0.0,
+        }
+    }
+
     /// Per-state absolute tolerances: `atol` for momenta and angles, and
     /// `atol` in units of force over the stiffness for pad deflections
     /// (a deflection error of `atol / k` is a force error of `atol`).
@@ -651,6 +693,73 @@ impl FullTrms {
 /// 10 ms. `1e-6` restores the tighter behaviour.
 pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 
+/// The full model with ramped inputs, `x' = f(x, u(t))` with `u(t)` the
+/// signal's clamped commands: its Jacobian at `u(t)` and its time
+/// derivative `f_t = (df/du) u'(t)` exact from the tape (the inputs'
+/// columns of [`Equations::jacobian_entries`]), a clamped command not
+/// moving ([`InputSignal::rate_at`]).
+struct RampedOde<'a> {
+    model: &'a FullTrms,
+    input: InputSignal,
+    ws: RefCell<Workspace>,
+}
+
+impl RampedOde<'_> {
+    fn commands(&self, t: f64) -> [f64; 2] {
+        let u = self.input.at(t);
+        [u.um, u.ut]
+    }
+}
+
+impl OdeSystem<FULL_STATES> for RampedOde<'_> {
+    fn rhs(&self, t: f64, x: &FullState) -> FullState {
+        let mut dx = FullState::zeros();
+        self.model.eq.rates_only(
+            x.as_slice(),
+            &self.commands(t),
+            &mut self.ws.borrow_mut(),
+            dx.as_mut_slice(),
+        );
+        dx
+    }
+
+    fn jacobian(
+        &self,
+        t: f64,
+        x: &FullState,
+        _fx: &FullState,
+    ) -> SMatrix<f64, FULL_STATES, FULL_STATES> {
+        let mut jac = SMatrix::<f64, FULL_STATES, FULL_STATES>::zeros();
+        self.model.eq.jacobian_entries(
+            x.as_slice(),
+            &self.commands(t),
+            &mut self.ws.borrow_mut(),
+            |i, j, g| {
+                if j < FULL_STATES {
+                    jac[(i, j)] = g;
+                }
+            },
+        );
+        jac
+    }
+
+    fn time_derivative(&self, t: f64, x: &FullState, _fx: &FullState) -> FullState {
+        let rate = self.input.rate_at(t);
+        let mut ft = FullState::zeros();
+        self.model.eq.jacobian_entries(
+            x.as_slice(),
+            &self.commands(t),
+            &mut self.ws.borrow_mut(),
+            |i, j, g| {
+                if j >= FULL_STATES {
+                    ft[i] += g * rate[j - FULL_STATES];
+                }
+            },
+        );
+        ft
+    }
+}
+
 /// The full model advanced by Rodas4 with inputs held between calls (the
 /// co-simulation contract of the FMU).
 ///
@@ -668,7 +777,10 @@ pub struct FullSimulation {
     solver: Rosenbrock<FULL_STATES>,
     x: FullState,
     t: f64,
+    /// The clamped commands at `t`.
     u: [f64; 2],
+    /// The commands over time (held, or ramped by their slopes).
+    input: InputSignal,
     ws: Workspace,
     /// The last internal step, when it reaches past `t` (inputs held).
     ahead: Option<DenseStep<FULL_STATES>>,
@@ -722,6 +834,10 @@ impl FullSimulation {
             x: x0,
             t: t0,
             u: [0.0; 2],
+            input: InputSignal {
+                t_ref: t0,
+                ..InputSignal::default()
+            },
             ws,
             ahead: None,
             input_changed: true,
@@ -760,9 +876,27 @@ impl FullSimulation {
     /// interpolant (should that landing fail, the interpolant is kept: it
     /// is within the tolerance too).
     pub fn set_inputs(&mut self, um: f64, ut: f64) -> bool {
-        let (a, ca) = clamp_command(um);
-        let (b, cb) = clamp_command(ut);
-        if [a, b] != self.u {
+        self.set_input_signal(InputSignal {
+            value: Inputs { um, ut },
+            slope: [0.0; 2],
+            t_ref: self.t,
+        });
+        clamp_command(um).1 || clamp_command(ut).1
+    }
+
+    /// Sets the commands over time from now on: `signal.commanded_at(t)`,
+    /// clamped at every instant (fmi2SetRealInputDerivatives: a ramp over
+    /// the coming steps, as the reduced model's
+    /// [`crate::simulation::Simulation::set_input_slopes`]). An unchanged
+    /// signal changes nothing; a changed one is handled as in
+    /// [`FullSimulation::set_inputs`]. While a slope is non-zero every step
+    /// lands exactly on its end, with the time derivative of the inputs in
+    /// Rodas4's stages (the system is then non-autonomous).
+    pub fn set_input_signal(&mut self, signal: InputSignal) {
+        let now = signal.at(self.t);
+        let [a, b] = [now.um, now.ut];
+        let same = signal.slope == self.input.slope && [a, b] == self.u;
+        if !same {
             if let Some(ahead) = self.ahead.take() {
                 if ahead.t0 < self.t && self.t < ahead.t1 {
                     let mut x = ahead.x0;
@@ -774,7 +908,12 @@ impl FullSimulation {
             self.input_changed = true;
         }
         self.u = [a, b];
-        ca || cb
+        self.input = signal;
+    }
+
+    /// The commands over time, as set.
+    pub fn input_signal(&self) -> InputSignal {
+        self.input
     }
 
     /// Rodas4 with the inputs held from `(t0, x)` exactly to `t_end`.
@@ -795,7 +934,9 @@ impl FullSimulation {
     /// when the integrator steps past `t + h`); on error nothing changed.
     pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
         let t_end = self.t + h;
-        if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
+        if self.input.slope != [0.0; 2] {
+            self.step_ramped(t_end)?;
+        } else if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
             self.x = ahead.at(t_end);
         } else if !self.input_changed {
             let (t_from, x_from) = self
@@ -821,6 +962,26 @@ impl FullSimulation {
         self.t = t_end;
         self.input_changed = false;
         Ok(self.solver.statistics())
+    }
+
+    /// Rodas4 with the inputs ramped ([`RampedOde`]) exactly to `t_end`,
+    /// where the clamped commands are then those of the signal; on error
+    /// nothing changed.
+    fn step_ramped(&mut self, t_end: f64) -> Result<(), SolverError> {
+        let ode = RampedOde {
+            model: &self.model,
+            input: self.input,
+            ws: RefCell::new(std::mem::take(&mut self.ws)),
+        };
+        let mut x = self.x;
+        let r = self.solver.integrate(&ode, self.t, &mut x, t_end);
+        self.ws = ode.ws.into_inner();
+        r?;
+        self.x = x;
+        self.ahead = None;
+        let u = self.input.at(t_end);
+        self.u = [u.um, u.ut];
+        Ok(())
     }
 
     /// The internal step past now and the input-change flag (FMU states).
@@ -878,7 +1039,7 @@ impl FullSimulation {
         self.solver.statistics()
     }
 
-    /// The held (clamped) commands.
+    /// The clamped commands now.
     pub fn inputs(&self) -> [f64; 2] {
         self.u
     }

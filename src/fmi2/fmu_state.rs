@@ -166,7 +166,9 @@ impl Saved {
     /// and Rodas4's memory (next step, previous step, previous error);
     /// version 6 added after them the full model's input-changed u8 and
     /// internal step past the time present u8, then its t0, t1 and 4 x 61
-    /// values x0, x1, d2, d3.
+    /// values x0, x1, d2, d3; version 7 the pad values (above) and, after
+    /// the full snapshot's internal step, its two input slopes and the
+    /// inputs' reference time.
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -254,8 +256,8 @@ impl Saved {
             }
             let m = &f.memory;
             for x in [
-                f.commanded[0],
-                f.commanded[1],
+                f.input.value.um,
+                f.input.value.ut,
                 m.next_step,
                 m.previous_step,
                 m.previous_error,
@@ -272,6 +274,9 @@ impl Saved {
                         w.f64(*x);
                     }
                 }
+            }
+            for x in [f.input.slope[0], f.input.slope[1], f.input.t_ref] {
+                w.f64(x);
             }
         }
     }
@@ -420,10 +425,18 @@ impl Saved {
             } else {
                 None
             };
+            let input = InputSignal {
+                value: Inputs {
+                    um: commanded[0],
+                    ut: commanded[1],
+                },
+                slope: [r.f64()?, r.f64()?],
+                t_ref: r.f64()?,
+            };
             Some(FullSnapshot {
                 time,
                 state,
-                commanded,
+                input,
                 memory,
                 lookahead: Lookahead {
                     ahead,

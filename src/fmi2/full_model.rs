@@ -12,10 +12,11 @@
 //! reduced model's rates there, so a master that records every variable
 //! gets meaningful numbers, not an error.
 //!
-//! Input ramps (fmi2SetRealInputDerivatives) are not supported with the
-//! full model: [`FullSimulation`] integrates with its inputs held (the
-//! co-simulation contract), so a non-zero slope is refused with a reason
-//! by the instance.
+//! Inputs are held over each step or ramped by the slopes of
+//! fmi2SetRealInputDerivatives ([`FullRun::set_slope`], the reduced
+//! model's semantics), and fmi2GetDirectionalDerivative gives the exact
+//! derivatives of the outputs and `der(x)` with respect to the inputs
+//! ([`FullRun::directional_derivative`]).
 
 use std::cell::{Cell, RefCell};
 use std::fmt;
@@ -27,7 +28,11 @@ use crate::config::Config;
 use crate::plant::index::{H_M, H_T, I_M, I_T, PSI, P_PSI, P_THETA, THETA};
 use crate::plant::interface::clamp_command;
 use crate::plant::{Effect, Effects, Inputs, Outputs, Plant, PlantError, State};
+use crate::simulation::InputSignal;
 use crate::solver::{IntegratorMemory, SolverError};
+use crate::variables::{Access, Causality, Variable};
+
+use super::error::FmuError;
 
 /// Why the full model cannot be built, stepped or restored.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -62,8 +67,9 @@ pub struct FullSnapshot {
     pub time: f64,
     /// The 61 states.
     pub state: FullState,
-    /// The commands as the master set them (before clamping), V.
-    pub commanded: [f64; 2],
+    /// The commands as the master set them (before clamping) and their
+    /// slopes (fmi2SetRealInputDerivatives).
+    pub input: InputSignal,
     /// Rodas4's step-size memory.
     pub memory: IntegratorMemory,
     /// The internal step past `time` and the input-change flag.
@@ -76,7 +82,6 @@ pub struct FullRun {
     /// The reduced plant of the same parameters and effects: the
     /// equivalent state's rates and the rest pitch.
     plant: Plant,
-    commanded: [f64; 2],
     rtol: f64,
     ws: RefCell<Workspace>,
     outputs: Cell<Option<FullOutputs>>,
@@ -86,7 +91,7 @@ impl fmt::Debug for FullRun {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("FullRun")
             .field("time", &self.sim.time())
-            .field("commanded", &self.commanded)
+            .field("input", &self.sim.input_signal())
             .finish_non_exhaustive()
     }
 }
@@ -131,7 +136,6 @@ impl FullRun {
         Ok(FullRun {
             sim: FullSimulation::new(model, x0, t0, rtol)?,
             plant,
-            commanded: [0.0; 2],
             rtol,
             ws,
             outputs: Cell::new(None),
@@ -146,9 +150,16 @@ impl FullRun {
         rtol: f64,
         snapshot: &FullSnapshot,
     ) -> Result<FullRun, FullModelError> {
-        if let Some((name, v)) = [("Um", snapshot.commanded[0]), ("Ut", snapshot.commanded[1])]
-            .into_iter()
-            .find(|(_, v)| !v.is_finite())
+        let i = &snapshot.input;
+        if let Some((name, v)) = [
+            ("Um", i.value.um),
+            ("Ut", i.value.ut),
+            ("der(Um)", i.slope[0]),
+            ("der(Ut)", i.slope[1]),
+            ("the inputs' reference time", i.t_ref),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
         {
             return Err(FullModelError::Invalid(format!(
                 "{name} = {v} is not finite"
@@ -156,8 +167,8 @@ impl FullRun {
         }
         let model = FullTrms::new(&config.parameters, config.effects, config.pads)?;
         let mut run = Self::build(config, model, snapshot.state, snapshot.time, rtol)?;
-        run.set_commands(snapshot.commanded);
-        // After set_commands, which restarts the integrator on a change.
+        run.sim.set_input_signal(snapshot.input);
+        // After the inputs, which restart the integrator on a change.
         run.sim.set_memory(snapshot.memory);
         run.sim
             .set_lookahead(snapshot.lookahead)
@@ -170,32 +181,81 @@ impl FullRun {
         FullSnapshot {
             time: self.sim.time(),
             state: *self.sim.state(),
-            commanded: self.commanded,
+            input: self.sim.input_signal(),
             memory: self.sim.memory(),
             lookahead: self.sim.lookahead(),
         }
     }
 
     /// Sets both commands (finite; clamped to the amplifiers' range, as in
-    /// the reduced model).
+    /// the reduced model), held from now on.
     pub fn set_commands(&mut self, commanded: [f64; 2]) {
-        self.commanded = commanded;
         self.sim.set_inputs(commanded[0], commanded[1]);
         self.outputs.set(None);
     }
 
-    /// The commands as set (before clamping), V.
-    pub fn commanded(&self) -> [f64; 2] {
-        self.commanded
+    /// Sets command `k` (finite) from now on, held: its slope returns to 0
+    /// (the other input keeps its value and slope), as a new fmi2SetReal
+    /// does in the reduced model. The same held value again changes nothing.
+    pub fn set_command(&mut self, k: usize, x: f64) {
+        let mut signal = self.rereferenced();
+        if k == 0 {
+            signal.value.um = x;
+        } else {
+            signal.value.ut = x;
+        }
+        signal.slope[k] = 0.0;
+        self.set_signal(signal);
     }
 
-    /// The clamped commands, V.
+    /// Sets the slope of command `k` (finite, V/s) from now on
+    /// (fmi2SetRealInputDerivatives, first order): the command ramps from
+    /// its value now over the coming steps, clamped at every instant.
+    pub fn set_slope(&mut self, k: usize, slope: f64) {
+        let mut signal = self.rereferenced();
+        signal.slope[k] = slope;
+        self.set_signal(signal);
+    }
+
+    /// The signal referred to now (the same commands from now on).
+    fn rereferenced(&self) -> InputSignal {
+        let old = self.sim.input_signal();
+        let [um, ut] = old.commanded_at(self.sim.time());
+        InputSignal {
+            value: Inputs { um, ut },
+            slope: old.slope,
+            t_ref: self.sim.time(),
+        }
+    }
+
+    fn set_signal(&mut self, signal: InputSignal) {
+        let old = self.sim.input_signal();
+        let t = self.sim.time();
+        if signal.slope == old.slope && signal.commanded_at(t) == old.commanded_at(t) {
+            return;
+        }
+        self.sim.set_input_signal(signal);
+        self.outputs.set(None);
+    }
+
+    /// The commands as set (before clamping) now, V.
+    pub fn commanded(&self) -> [f64; 2] {
+        self.sim.input_signal().commanded_at(self.sim.time())
+    }
+
+    /// The slopes of the commands, V/s (0: held).
+    pub fn slopes(&self) -> [f64; 2] {
+        self.sim.input_signal().slope
+    }
+
+    /// The clamped commands now, V.
     pub fn inputs(&self) -> Inputs {
-        let [um, ut] = self.commanded.map(|x| clamp_command(x).0);
+        let [um, ut] = self.sim.inputs();
         Inputs { um, ut }
     }
 
-    /// Advances by `h` with the inputs held; on error nothing changed.
+    /// Advances by `h` with the inputs held or ramped by their slopes; on
+    /// error nothing changed.
     pub fn step(&mut self, h: f64) -> Result<(), FullModelError> {
         self.sim.step(h)?;
         self.outputs.set(None);
@@ -294,8 +354,103 @@ impl FullRun {
             self.sim.time(),
             self.rtol,
         )?;
-        next.set_commands(self.commanded);
+        next.sim.set_input_signal(self.sim.input_signal());
         *self = next;
+        Ok(())
+    }
+}
+
+impl FullRun {
+    /// fmi2GetDirectionalDerivative with `model = full` (FMI 2.0 section
+    /// 2.1.9; in Co-Simulation the partial derivatives of the outputs
+    /// with respect to the inputs at the communication point): `out =
+    /// (d unknowns / d knowns) seed`, exact, with the full model's state
+    /// held. The knowns are the inputs Um and Ut (the continuous states of
+    /// the model description are the reduced model's, which the 61-state
+    /// model reads out but does not have: refused with that reason). The
+    /// unknowns are the outputs (their direct feedthrough from the tape,
+    /// [`FullTrms::output_derivative`]) and the state derivatives `der(x)`,
+    /// which read the reduced model's rates at the equivalent state, so
+    /// their derivative is `A dx_eq + B du`, the reduced model's Jacobians
+    /// at that state applied to the change of the equivalent state (through
+    /// the outputs it is made of) and of the commands. A command outside
+    /// the amplifiers' range is clamped: the derivative with respect to it
+    /// is 0. Writes `out` only when every row is valid.
+    pub fn directional_derivative(
+        &self,
+        unknowns: &[&Variable],
+        knowns: &[(&Variable, f64)],
+        out: &mut [f64],
+    ) -> Result<(), FmuError> {
+        let mut du = [0.0; 2];
+        for &(v, dv) in knowns {
+            let Access::Input(k) = v.access else {
+                return Err(FmuError::InvalidArgument(format!(
+                    "known '{}' (vr {}) is refused with model = full: the knowns are the inputs Um and Ut (the continuous states of modelDescription.xml are the reduced model's, which the 61-state model reads out but does not have as independent states)",
+                    v.name, v.value_reference
+                )));
+            };
+            if !dv.is_finite() {
+                return Err(FmuError::NonFinite {
+                    name: format!("dvKnown for '{}'", v.name),
+                    value: dv,
+                });
+            }
+            du[k] += dv;
+        }
+        for v in unknowns {
+            let valid = matches!(
+                v.access,
+                Access::Output(_) | Access::Derivative(_) | Access::FullOutput(_)
+            ) || (matches!(v.access, Access::State(_))
+                && v.causality == Causality::Output);
+            if !valid {
+                return Err(FmuError::InvalidArgument(format!(
+                    "unknown '{}' (vr {}) is neither a state derivative nor an output",
+                    v.name, v.value_reference
+                )));
+            }
+        }
+        let commanded = self.commanded();
+        for k in 0..2 {
+            if clamp_command(commanded[k]).1 {
+                du[k] = 0.0;
+            }
+        }
+        let u = self.inputs();
+        let d = self
+            .sim
+            .model()
+            .output_derivative(
+                self.sim.state(),
+                [u.um, u.ut],
+                du,
+                &mut self.ws.borrow_mut(),
+            )
+            .as_plant_outputs();
+        let d_outputs = d.to_array();
+        // The equivalent state is linear in the rates, speeds and currents
+        // at a given pitch, which does not depend on the commands.
+        let x_eq = self.equivalent_state();
+        let mut d_eq = equivalent_state(
+            &self.plant,
+            &Outputs {
+                pitch: x_eq[THETA],
+                ..d
+            },
+        );
+        d_eq[THETA] = 0.0;
+        d_eq[PSI] = 0.0;
+        let d_rates = self.plant.jacobian(&x_eq, &u) * d_eq
+            + self.plant.input_jacobian(&u) * nalgebra::Vector2::new(du[0], du[1]);
+        for (slot, v) in out.iter_mut().zip(unknowns) {
+            *slot = match v.access {
+                Access::Output(i) => d_outputs[i],
+                Access::Derivative(k) => d_rates[k],
+                // Pitch, yaw, roll and the pivot deflections are states.
+                _ => 0.0,
+            };
+        }
         Ok(())
     }
 }

@@ -617,6 +617,9 @@ impl Instance {
             let at = (!s.start_at_rest).then_some((s.initial_pitch, s.initial_yaw));
             let mut full = FullRun::start(&s.config, at, s.start_time, s.tolerance)?;
             full.set_commands(s.inputs);
+            for (k, &slope) in s.slopes.iter().enumerate() {
+                full.set_slope(k, slope);
+            }
             let o = full.outputs();
             self.logger.info(
                 Category::Events,
@@ -1043,11 +1046,6 @@ impl Instance {
                 "model = 'full' is refused in Model Exchange: modelDescription.xml fixes the continuous states at the reduced model's 8, the full model has 61; use a Co-Simulation instance for the full model".into(),
             ));
         }
-        if kind == ModelKind::Full && self.settings.slopes != [0.0; 2] {
-            return Err(FmuError::InvalidArgument(
-                "model = 'full' is refused: input derivatives were set, and the full model holds its inputs over each step".into(),
-            ));
-        }
         self.settings.model = kind;
         Ok(())
     }
@@ -1055,13 +1053,7 @@ impl Instance {
     /// Sets command `k` (already checked finite); its slope returns to 0.
     fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
         match &mut self.running {
-            Running::Full(full) => {
-                let mut u = full.commanded();
-                if u[k] != x {
-                    u[k] = x;
-                    full.set_commands(u);
-                }
-            }
+            Running::Full(full) => full.set_command(k, x),
             Running::Nothing | Running::Continuous(_) => {
                 self.settings.inputs[k] = x;
                 self.settings.slopes[k] = 0.0;
@@ -1110,16 +1102,8 @@ impl Instance {
                     value: x,
                 });
             }
-            if self.settings.model == ModelKind::Full {
-                if x != 0.0 {
-                    return Err(FmuError::InvalidArgument(format!(
-                        "der({}) = {x} is refused: with model = full the inputs are held over each step (the 61-state model integrates piecewise-constant inputs); only the reduced model ramps them",
-                        v.name
-                    )));
-                }
-                continue;
-            }
             match &mut self.running {
+                Running::Full(full) => full.set_slope(k, x),
                 Running::Reduced(sim) => {
                     let (_, mut slope) = current_signal(sim);
                     slope[k] = x;
@@ -1329,10 +1313,15 @@ impl Instance {
         seed: &[f64],
         out: &mut [f64],
     ) -> Result<Fmi2Status, FmuError> {
-        if matches!(self.running, Running::Full(_)) {
-            return Err(FmuError::InvalidArgument(
-                "fmi2GetDirectionalDerivative is refused with model = full: its unknowns and knowns are the reduced model's states, which the 61-state model does not have".into(),
-            ));
+        if let Running::Full(full) = &self.running {
+            let rows = |vrs: &[u32]| -> Result<Vec<&Variable>, FmuError> {
+                vrs.iter()
+                    .map(|&vr| self.variable(vr, Type::Real))
+                    .collect()
+            };
+            let known = rows(knowns)?.into_iter().zip(seed.iter().copied());
+            full.directional_derivative(&rows(unknowns)?, &known.collect::<Vec<_>>(), out)?;
+            return Ok(Fmi2Status::Ok);
         }
         let mut known = Vec::with_capacity(knowns.len());
         for (&vr, &dv) in knowns.iter().zip(seed) {
