@@ -689,3 +689,85 @@ fn restored_lookahead_continues_bit_for_bit() {
     }
     assert!(b.set_lookahead(stale).is_err());
 }
+
+/// Ramped inputs (`FullSimulation::set_input_signal`, what
+/// fmi2SetRealInputDerivatives gives with `model = full`) over 10 ms
+/// steps against a fine-step reference: the ramp's commands sampled at the
+/// midpoints of 25 us steps and held (the midpoint rule: its error is of
+/// second order in the fine step). Um ramps at 6 V/s from 1.5 V into the
+/// amplifier's 2.5 V limit at t = 1/6 s (the clamp's kink inside a step),
+/// Ut at -2 V/s from 0, for 0.2 s. Measured: every output within 1.3e-6
+/// of the reference (relative; omega_main 2.1e-5 rad/s of 28), against
+/// 1e-3 to 5e-2 for the same commands held over each 10 ms step (the
+/// co-simulation default the ramp replaces).
+#[test]
+fn ramped_inputs_match_a_fine_step_reference() {
+    use trms::plant::Inputs;
+    use trms::simulation::InputSignal;
+    let model = full(PadValues::default());
+    let rtol = 1e-8;
+    let signal = InputSignal {
+        value: Inputs { um: 1.5, ut: 0.0 },
+        slope: [6.0, -2.0],
+        t_ref: 0.0,
+    };
+    let (h, steps) = (0.01, 20);
+    let observe = |sim: &mut FullSimulation| {
+        let o = sim.outputs();
+        [
+            o.pitch,
+            o.yaw,
+            o.omega[0],
+            o.omega[1],
+            o.current[0],
+            o.current[1],
+        ]
+    };
+    let mut ramp = FullSimulation::at_rest(model.clone(), rtol).unwrap();
+    ramp.set_input_signal(signal);
+    let mut held = FullSimulation::at_rest(model.clone(), rtol).unwrap();
+    for k in 0..steps {
+        ramp.step(h).unwrap();
+        let u = signal.at(k as f64 * h);
+        held.set_inputs(u.um, u.ut);
+        held.step(h).unwrap();
+    }
+    let fine_h = 2.5e-5;
+    let mut fine = FullSimulation::at_rest(model, rtol).unwrap();
+    for k in 0..(steps * 400) {
+        let u = signal.at((k as f64 + 0.5) * fine_h);
+        fine.set_inputs(u.um, u.ut);
+        fine.step(fine_h).unwrap();
+    }
+    assert!((ramp.time() - fine.time()).abs() < 1e-12);
+    let [um, ut] = ramp.inputs();
+    assert!(
+        um == 2.5 && (ut + 0.4).abs() < 1e-12,
+        "clamped Um, ramped Ut at 0.2 s"
+    );
+    let (r, f, d) = (observe(&mut ramp), observe(&mut fine), observe(&mut held));
+    let names = [
+        "pitch",
+        "yaw",
+        "omega_main",
+        "omega_tail",
+        "i_main",
+        "i_tail",
+    ];
+    for k in 0..6 {
+        let scale = f[k].abs().max(1e-3);
+        let (ramp_error, held_error) = ((r[k] - f[k]).abs(), (d[k] - f[k]).abs());
+        assert!(
+            ramp_error < 1e-5 * scale,
+            "{}: ramp {} against the reference {}",
+            names[k],
+            r[k],
+            f[k]
+        );
+        assert!(
+            ramp_error < 0.01 * held_error,
+            "{}: ramp error {ramp_error:e}, held error {held_error:e}",
+            names[k]
+        );
+    }
+}

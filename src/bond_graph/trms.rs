@@ -32,7 +32,7 @@ use super::graph::{Arg, BondGraph, Expr, Resistance};
 use super::law::{FnLaw, SignedSquare};
 use super::ode::GraphOde;
 use super::BondGraphError;
-use crate::plant::interface::{clamp_command, InterfaceGain};
+use crate::plant::interface::{clamp_command, InterfaceGain, COMMAND_LIMIT};
 use crate::plant::{Effect, Effects, Inputs, Parameters, PlantError};
 use crate::simulation::{InputSignal, MAX_LOOKAHEAD_STEP};
 use crate::solver::{
@@ -693,14 +693,16 @@ impl FullTrms {
 /// 10 ms. `1e-6` restores the tighter behaviour.
 pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 
-/// The full model with ramped inputs, `x' = f(x, u(t))` with `u(t)` the
+/// The full model with ramped inputs over an interval where no command
+/// reaches the amplifiers' limit, `x' = f(x, u(t))` with `u(t)` the
 /// signal's clamped commands: its Jacobian at `u(t)` and its time
-/// derivative `f_t = (df/du) u'(t)` exact from the tape (the inputs'
-/// columns of [`Equations::jacobian_entries`]), a clamped command not
-/// moving ([`InputSignal::rate_at`]).
+/// derivative `f_t = (df/du) u'` exact from the tape (the inputs' columns
+/// of [`Equations::jacobian_entries`]), with `u'` the commands' rates over
+/// the interval (0 for a clamped one, [`InputSignal::rate_at`]).
 struct RampedOde<'a> {
     model: &'a FullTrms,
     input: InputSignal,
+    rate: [f64; 2],
     ws: RefCell<Workspace>,
 }
 
@@ -744,7 +746,7 @@ impl OdeSystem<FULL_STATES> for RampedOde<'_> {
     }
 
     fn time_derivative(&self, t: f64, x: &FullState, _fx: &FullState) -> FullState {
-        let rate = self.input.rate_at(t);
+        let rate = self.rate;
         let mut ft = FullState::zeros();
         self.model.eq.jacobian_entries(
             x.as_slice(),
@@ -967,16 +969,50 @@ impl FullSimulation {
     /// Rodas4 with the inputs ramped ([`RampedOde`]) exactly to `t_end`,
     /// where the clamped commands are then those of the signal; on error
     /// nothing changed.
+    ///
+    /// The step is cut where a ramped command reaches the amplifiers'
+    /// limit: there the input's slope jumps (to 0, the clamp holding it),
+    /// and a Rosenbrock step across that kink has a local error of second
+    /// order that its embedded estimate, wrong the same way, does not see
+    /// (measured: omega_main 6.6e-4 rad/s off a fine-step reference at
+    /// rtol 1e-8 over a 10 ms step across it, 2.1e-5 with the cut).
     fn step_ramped(&mut self, t_end: f64) -> Result<(), SolverError> {
-        let ode = RampedOde {
-            model: &self.model,
-            input: self.input,
-            ws: RefCell::new(std::mem::take(&mut self.ws)),
-        };
+        let mut cuts = [t_end; 5];
+        let mut n = 0;
+        for k in 0..2 {
+            let (c0, s) = (self.input.commanded_at(self.t)[k], self.input.slope[k]);
+            for limit in [-COMMAND_LIMIT, COMMAND_LIMIT] {
+                let at = self.t + (limit - c0) / s;
+                if s != 0.0 && at > self.t && at < t_end {
+                    cuts[n] = at;
+                    n += 1;
+                }
+            }
+        }
+        cuts[..n].sort_by(f64::total_cmp);
+        let mut ws = std::mem::take(&mut self.ws);
         let mut x = self.x;
-        let r = self.solver.integrate(&ode, self.t, &mut x, t_end);
-        self.ws = ode.ws.into_inner();
-        r?;
+        let mut t = self.t;
+        let mut result = Ok(());
+        for &t_next in &cuts[..=n] {
+            if t_next <= t {
+                continue;
+            }
+            let ode = RampedOde {
+                model: &self.model,
+                input: self.input,
+                rate: self.input.rate_at(0.5 * (t + t_next)),
+                ws: RefCell::new(ws),
+            };
+            result = self.solver.integrate(&ode, t, &mut x, t_next).map(|_| ());
+            ws = ode.ws.into_inner();
+            if result.is_err() {
+                break;
+            }
+            t = t_next;
+        }
+        self.ws = ws;
+        result?;
         self.x = x;
         self.ahead = None;
         let u = self.input.at(t_end);
