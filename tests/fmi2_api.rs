@@ -1310,4 +1310,76 @@ mod full_model {
         assert!(stiff < 1e-6, "pads x100: {stiff}");
         assert!(stiff < paper / 10.0, "paper's pads {paper}, x100 {stiff}");
     }
+
+    #[test]
+    fn input_ramps_of_the_full_model_follow_the_reduced_models() {
+        // Um ramped at 1 V/s from 0.5 V (slope set before initialization),
+        // Ut at -0.5 V/s from t = 0.5 s, 1 s of 10 ms steps, pads 100
+        // times the paper's; then a new fmi2SetReal holds Um again.
+        let order = 1;
+        let run = |model: &str| {
+            let f = Fmu::new();
+            assert_eq!(set_model(&f, model), OK);
+            for (name, paper) in [
+                ("Cp_translational", 1e5),
+                ("Rp_translational", 1.0),
+                ("Cp_rotational", 10.0),
+                ("Rp_rotational", 0.01),
+            ] {
+                assert_eq!(f.set(name, 100.0 * paper), OK);
+            }
+            assert_eq!(f.set("Um", 0.5), OK);
+            unsafe {
+                assert_eq!(
+                    fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &1.0),
+                    OK
+                );
+            }
+            f.start(None);
+            for k in 0..100 {
+                if k == 50 {
+                    unsafe {
+                        assert_eq!(
+                            fmi2SetRealInputDerivatives(f.c, &vr("Ut"), 1, &order, &-0.5),
+                            OK
+                        );
+                    }
+                }
+                assert_eq!(f.step(0.01 * k as f64, 0.01), OK, "{:?}", f.messages());
+            }
+            assert!(
+                (f.get("Um") - 1.5).abs() < 1e-12,
+                "Um ramped to {}",
+                f.get("Um")
+            );
+            assert!(
+                (f.get("Ut") + 0.25).abs() < 1e-12,
+                "Ut ramped to {}",
+                f.get("Ut")
+            );
+            let ramped = ["pitch", "yaw", "omega_main", "omega_tail"].map(|n| f.get(n));
+            assert_eq!(f.set("Um", 1.0), OK);
+            for k in 0..10 {
+                assert_eq!(f.step(1.0 + 0.01 * k as f64, 0.01), OK);
+            }
+            assert_eq!(f.get("Um"), 1.0, "a new value holds Um");
+            assert!((f.get("Ut") + 0.3).abs() < 1e-12, "Ut keeps its slope");
+            ramped
+        };
+        let (full, reduced) = (run("full"), run("reduced"));
+        for (k, name) in ["pitch", "yaw", "omega_main", "omega_tail"]
+            .iter()
+            .enumerate()
+        {
+            let gap = (full[k] - reduced[k]).abs();
+            // Measured: 1.3e-7 rad in pitch, 1.2e-6 rad in yaw, 2e-5 rad/s
+            // in the rotor speeds.
+            assert!(
+                gap < 1e-5 * reduced[k].abs().max(1.0),
+                "{name}: full {}, reduced {}",
+                full[k],
+                reduced[k]
+            );
+        }
+    }
 }
