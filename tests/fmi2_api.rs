@@ -1382,4 +1382,54 @@ mod full_model {
             );
         }
     }
+
+    #[test]
+    fn pad_parameters_are_validated_and_shape_the_full_model() {
+        // The bond-graph paper's values (docs/model.md section 7).
+        for (name, paper) in [
+            ("Cp_translational", 1e5),
+            ("Rp_translational", 1.0),
+            ("Cp_rotational", 10.0),
+            ("Rp_rotational", 0.01),
+        ] {
+            for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+                let f = Fmu::new();
+                assert_eq!(f.set(name, bad), ERR, "{name} = {bad}");
+                let m = f.last();
+                assert!(m.text.contains(name), "{}", m.text);
+                assert!(
+                    m.text.contains("> 0") || m.text.contains("not a finite number"),
+                    "{}",
+                    m.text
+                );
+                // In the error state now, where Get* is allowed: unchanged.
+                assert_eq!(f.get(name), paper, "{name} after the refusal");
+            }
+        }
+        // Independently of the bond graph: the pivot pad carries the
+        // TRMS's weight, so twice the stiffness halves its static
+        // deflection M g / Cp.
+        let p = Parameters::default();
+        let mass =
+            trms::plant::beam::support_beam_mass(&p) + p.mcb + p.mb + p.mm + p.mmr + p.mt + p.mtr;
+        let f = Fmu::new();
+        assert_eq!(set_model(&f, "full"), OK);
+        assert_eq!(f.set("Cp_translational", 2e5), OK);
+        f.start(None);
+        f.run(0.0, 0.01, 100);
+        let dz = f.get("pivot_deflection_z");
+        let expected = -mass * p.g / 2e5;
+        assert!(
+            (dz - expected).abs() < 1e-3 * expected.abs(),
+            "{dz} m, {expected} m"
+        );
+        // Fixed: not settable while running; saved in FMU states.
+        assert_eq!(f.set("Cp_translational", 3e5), ERR);
+        let bytes = bytes_of(&f);
+        let g = Fmu::new();
+        assert_eq!(set_model(&g, "full"), OK);
+        assert_eq!(deserialize(&g, &bytes), OK);
+        assert_eq!(g.get("Cp_translational"), 2e5);
+        assert_eq!(g.get("pivot_deflection_z"), dz);
+    }
 }
