@@ -37,6 +37,41 @@ enum Command {
     /// Print a bond graph (the full TRMS, or a TOML description) as
     /// Graphviz DOT with its causal strokes.
     Graph(GraphArgs),
+    /// The full model's gap to the reduced one (pitch and yaw RMSE and
+    /// maximum) as the pads stiffen: what the joints' compliance does.
+    Gap(GapArgs),
+}
+
+#[derive(Args)]
+struct GapArgs {
+    /// Pad settings, comma-separated: presets soft (x0.1), paper or
+    /// default (x1), stiff (x10), stiffer (x100), or factors (e.g. 1,10,100),
+    /// each scaling all four pad values of --config's [pads] (default: the
+    /// bond-graph paper's Cp, Rp).
+    #[arg(long, default_value = "paper,stiff,stiffer")]
+    pads: String,
+    /// Cases, comma-separated: step-main (Um = 1.2 V, 60 s), step-tail
+    /// (Ut = 1.0 V, 60 s), sine-main (Um 1.5 V 0.16 Hz, 100 s), sine-tail
+    /// (Ut 0.6 V 0.08 Hz, 150 s).
+    #[arg(long, default_value = "step-main,sine-main")]
+    cases: String,
+    /// Replaces every case's duration, s (a quicker look).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Output interval and communication step, s (inputs held over it).
+    #[arg(long, default_value_t = 0.01)]
+    interval: f64,
+    /// Relative tolerance of both integrators, in [1e-12, 1e-2] (the gap
+    /// must stand above it: 1e-8 resolves pads 100 times the paper's).
+    #[arg(long, default_value_t = 1e-8)]
+    tolerance: f64,
+    /// Model configuration (as for `simulate --config`; its [pads] are
+    /// the factors' base).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Also write the table as CSV (full precision).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -135,6 +170,7 @@ fn main() -> ExitCode {
         Command::Trim(args) => trim(&args),
         Command::Linearize(args) => linearize(&args),
         Command::Graph(args) => graph(&args),
+        Command::Gap(args) => gap(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -275,6 +311,36 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
             "wrote {} (time,Um,Ut,pitch,yaw in the record's units of the [record] table)",
             path.display()
         );
+    }
+    Ok(())
+}
+
+fn gap(args: &GapArgs) -> Result<(), String> {
+    use trms_tools::gap::{self, GapSettings};
+    let config = load_config(args.config.as_deref())?;
+    let pads = gap::parse_pads(&args.pads)?;
+    let cases = gap::parse_cases(&args.cases)?;
+    let started = std::time::Instant::now();
+    let rows = gap::gap_table(
+        &config,
+        &cases,
+        &pads,
+        GapSettings {
+            interval: args.interval,
+            rtol: args.tolerance,
+            duration: args.duration,
+        },
+        |done, total, what| {
+            eprintln!(
+                "[{done}/{total}] {what} ({:.1} s)",
+                started.elapsed().as_secs_f64()
+            )
+        },
+    )?;
+    print!("{}", gap::markdown(&rows));
+    if let Some(path) = &args.out {
+        std::fs::write(path, gap::csv(&rows)).map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }
