@@ -12,7 +12,10 @@
 //! resource URIs, a malformed `config.toml`); several instances at once,
 //! instances freed in any state (stepping, with FMU states outstanding);
 //! serialized FMU states replayed whole, truncated, extended, with one bit
-//! flipped, or from another instance.
+//! flipped, or from another instance; one instance in ten runs the full
+//! model (`model = full`, set at instantiation and after every fmi2Reset,
+//! and by the random fmi2SetString calls), whose FMU states the reduced
+//! model's instances must refuse and vice versa.
 //!
 //! What must hold after every call: the process is alive (a crash aborts
 //! the test binary); the status is fmi2OK/Warning/Error only, and exactly
@@ -166,6 +169,9 @@ struct Model {
     time: f64,
     stop: Option<f64>,
     tainted: bool,
+    /// `model = full` (the 61-state bond graph): a saved state restores
+    /// only into an instance with the same model.
+    full: bool,
 }
 
 impl Model {
@@ -175,6 +181,7 @@ impl Model {
             time: 0.0,
             stop: None,
             tainted: false,
+            full: false,
         }
     }
 }
@@ -195,7 +202,16 @@ struct Fmu {
     bytes: Vec<(Vec<u8>, Model)>,
     /// Left the error state by a documented recovery, no step done since.
     recovering: bool,
+    /// One of the campaign's full-model instances: `model = full` is set
+    /// at instantiation and again after every fmi2Reset (guided calls).
+    runs_full: bool,
 }
+
+/// One instance in this many runs the full model: each of its
+/// initializations and restored FMU states builds the 61-state bond graph
+/// (milliseconds), so one in ten adds about 16 s to the default campaign
+/// (2 s without; 3,400 full-model steps of 56,000).
+const FULL_SHARE: u32 = 10;
 
 /// How many freed FMU-state addresses an instance keeps as stale pointers.
 const STALE_KEPT: usize = 16;
@@ -269,6 +285,8 @@ struct Tally {
     corrupted_states_refused: usize,
     recoveries: usize,
     steps: usize,
+    /// fmi2DoStep calls that advanced a full-model instance.
+    full_steps: usize,
 }
 
 struct Campaign {
@@ -556,6 +574,7 @@ impl Campaign {
             unsafe { fmi2FreeInstance(c) };
             return;
         }
+        let runs_full = self.rng.random_range(0..FULL_SHARE) == 0;
         self.fmus.push(Fmu {
             c,
             log,
@@ -565,6 +584,7 @@ impl Campaign {
             freed: Vec::new(),
             bytes: Vec::new(),
             recovering: false,
+            runs_full,
         });
     }
 
@@ -664,13 +684,12 @@ impl Campaign {
                     Expect::Any
                 }
             }
-            // `model`: its start value is accepted (settable exactly
+            // `model`: `reduced` and `full` are accepted (settable exactly
             // before initialization, by the check above); anything else
             // this campaign passes ("Full", printf directives) is no
-            // model's name. ("full" itself is left to tests/fmi2_api.rs:
-            // the 61-state model would make the campaign's long steps slow.)
+            // model's name.
             Value::String(t) => {
-                if Some(Value::String(t)) == v.start(&self.defaults) {
+                if matches!(t.to_bytes(), b"reduced" | b"full") {
                     Expect::Ok
                 } else {
                     Expect::Error
@@ -1010,13 +1029,25 @@ impl Campaign {
                 f = "fmi2SetInteger";
             }
             Type::String => {
-                let texts = ["%s%n%x", "reduced", "Full"].map(|t| CString::new(t).unwrap());
+                let texts = ["%s%n%x", "reduced", "Full", "full"].map(|t| CString::new(t).unwrap());
                 let picked: Vec<&CString> = (0..n)
                     .map(|_| texts.choose(&mut self.rng).unwrap())
                     .collect();
+                // The values are set in order up to the first refusal: the
+                // model an accepted `model` value selects stays selected.
+                let mut full = self.fmus[k].model.full;
+                let mut refused = false;
                 for (&vr, t) in vrs.iter().zip(&picked) {
                     let value = Value::String((*t).clone().into());
-                    legal = legal.then(self.set_outcome(s, vr, ty, value, &mut taint));
+                    let outcome = self.set_outcome(s, vr, ty, value, &mut taint);
+                    refused |= outcome == Expect::Error;
+                    if !refused {
+                        full = t.to_bytes() == b"full";
+                    }
+                    legal = legal.then(outcome);
+                }
+                if !(null_vr || null_values) && gate("fmi2SetString", Expect::Ok) == Expect::Ok {
+                    self.fmus[k].model.full = full;
                 }
                 self.note(format!("fmi2SetString({vrs:?}, {picked:?}) in {s:?}"));
                 let xs: Vec<_> = picked.iter().map(|t| t.as_ptr()).collect();
@@ -1118,8 +1149,9 @@ impl Campaign {
             // Below the resolution of time (16 ulps of max(1, |t|)): refused.
             7 => (5e-324, false),
             8 => (r.random_range(0.5..3.0), true),
-            // A long step: 1000 integrator steps of the 0.1 s cap.
-            9 if r.random_range(0..4) == 0 => (100.0, true),
+            // A long step: 1000 integrator steps of the 0.1 s cap (10 for
+            // the full model, whose steps cost a hundred times more).
+            9 if r.random_range(0..4) == 0 => (if m.full { 1.0 } else { 100.0 }, true),
             _ => (*[1e-3, 0.01, 0.01, 0.02, 0.05].choose(r).unwrap(), true),
         };
         // A huge step (past anything one call can integrate): refused at
@@ -1147,6 +1179,7 @@ impl Campaign {
         let expect = gate("fmi2DoStep", legal);
         if st == Fmi2Status::Ok && expect != Expect::Error {
             self.tally.steps += 1;
+            self.tally.full_steps += usize::from(m.full);
             let f = &mut self.fmus[k];
             f.model.time = t + h;
             if f.recovering {
@@ -1374,7 +1407,8 @@ impl Campaign {
                 ));
                 // SAFETY: `p` is only compared with the instance's own states.
                 let st = unsafe { fmi2SetFMUstate(c, p) };
-                let expect = if real_c && ours.is_some() {
+                // A state saved with the other model is refused.
+                let expect = if real_c && ours.is_some_and(|o| o.full == m.full) {
                     Expect::Ok
                 } else {
                     Expect::Error
@@ -1559,6 +1593,18 @@ impl Campaign {
         let m = self.fmus[k].model;
         let pick = self.rng.random_range(0..10);
         let (status, expect) = match m.state {
+            Instantiated if self.fmus[k].runs_full && !m.full => {
+                self.note("guided fmi2SetString(model = full)".into());
+                let full = CString::new("full").unwrap();
+                let p = full.as_ptr();
+                let vr = self.vars.iter().position(|v| v.name == "model").unwrap() as u32;
+                // SAFETY: arrays of 1.
+                let st = unsafe { fmi2SetString(c, &vr, 1, &p) };
+                if st == Fmi2Status::Ok {
+                    self.fmus[k].model.full = true;
+                }
+                (st, Expect::Ok)
+            }
             Instantiated if pick == 0 => {
                 let stop = m.time + [0.5, 10.0][self.rng.random_range(0..2)];
                 self.note(format!(
@@ -1618,6 +1664,7 @@ impl Campaign {
                     let st = unsafe { fmi2DoStep(c, m.time, h, FMI2_FALSE) };
                     if st == Fmi2Status::Ok {
                         self.tally.steps += 1;
+                        self.tally.full_steps += usize::from(m.full);
                         let f = &mut self.fmus[k];
                         f.model.time = m.time + h;
                         if f.recovering {
@@ -1635,7 +1682,7 @@ impl Campaign {
                 let earlier = self.fmus[k]
                     .states
                     .iter()
-                    .filter(|(_, s, _)| s.state != Error)
+                    .filter(|(_, s, _)| s.state != Error && s.full == m.full)
                     .copied()
                     .collect::<Vec<_>>();
                 match earlier.choose(&mut self.rng) {
@@ -1723,12 +1770,13 @@ fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
     let t = &campaign.tally;
     println!("slowest call: {:?}", campaign.slowest);
     println!(
-        "hostile callers, seed {seed}: {} calls in {:.1} s: {} fmi2Error, {} fmi2Warning, {} steps, {} instances ({} refused), {} freed while stepping, {} corrupted states refused, {} recoveries after an error",
+        "hostile callers, seed {seed}: {} calls in {:.1} s: {} fmi2Error, {} fmi2Warning, {} steps ({} of the full model), {} instances ({} refused), {} freed while stepping, {} corrupted states refused, {} recoveries after an error",
         t.calls,
         started.elapsed().as_secs_f64(),
         t.errors,
         t.warnings,
         t.steps,
+        t.full_steps,
         t.instantiations,
         t.refused_instantiations,
         t.frees_while_stepping,
@@ -1739,6 +1787,7 @@ fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
     assert!(t.calls >= calls);
     let scale = calls / 10_000;
     assert!(t.steps >= 100 * scale, "{t:?}");
+    assert!(t.full_steps >= 10 * scale, "{t:?}");
     assert!(t.recoveries >= scale, "{t:?}");
     assert!(t.corrupted_states_refused >= scale, "{t:?}");
     assert!(
