@@ -500,7 +500,15 @@ fn do_step_checks() {
 /// and 2 V every 100 steps (the input jumps that need the integrator's
 /// smallest steps), or the failing status and message.
 fn jumps_from(t0: f64, h: f64) -> Result<[f64; 2], (Fmi2Status, String)> {
+    jumps_with("reduced", t0, h)
+}
+
+/// [`jumps_from`] with the structural parameter `model` set to `model`.
+fn jumps_with(model: &str, t0: f64, h: f64) -> Result<[f64; 2], (Fmi2Status, String)> {
     let f = Fmu::new();
+    let text = CString::new(model).unwrap();
+    let p = text.as_ptr();
+    assert_eq!(unsafe { fmi2SetString(f.c, &vr("model"), 1, &p) }, OK);
     unsafe {
         let st = fmi2SetupExperiment(f.c, FMI2_TRUE, 1e-6, t0, FMI2_FALSE, 0.0);
         if st != OK {
@@ -1431,5 +1439,32 @@ mod full_model {
         assert_eq!(deserialize(&g, &bytes), OK);
         assert_eq!(g.get("Cp_translational"), 2e5);
         assert_eq!(g.get("pivot_deflection_z"), dz);
+    }
+
+    /// As `far_times_integrate_up_to_1e8_s_and_are_refused_beyond`, with
+    /// the full model: just below 1e8 s its trajectory under input jumps
+    /// is the one from t = 0 (time-invariant), and beyond, the start time
+    /// and a step ending there are refused with the reason.
+    #[test]
+    fn far_times_with_the_full_model_integrate_up_to_1e8_s_and_are_refused_beyond() {
+        let near = jumps_with("full", 0.0, 1e-2).expect("from t = 0");
+        let far = jumps_with("full", 1e8 - 5.0, 1e-2).expect("from t = 1e8 - 5 s");
+        for (a, b) in near.iter().zip(far) {
+            assert!(
+                (a - b).abs() < 1e-5,
+                "{near:?} from 0, {far:?} from 1e8 - 5 s"
+            );
+        }
+        let (st, text) = jumps_with("full", 1e9, 1e-2).expect_err("refused");
+        assert_eq!(st, ERR);
+        assert!(
+            text.contains("startTime 1e9 s is refused")
+                && text.contains("resolution of time")
+                && text.contains("start the experiment nearer t = 0"),
+            "{text}"
+        );
+        let (st, text) = jumps_with("full", 1e8 - 1.0, 1e-2).expect_err("a step past 1e8 s");
+        assert_eq!(st, ERR);
+        assert!(text.contains("the step's end"), "{text}");
     }
 }

@@ -1,6 +1,7 @@
 //! Memory: a C importer (`tests/memcheck/driver.c`) loads the release FMU
 //! binary with dlopen and repeats instantiate / step / get-set FMU state /
-//! serialize-deserialize / illegal calls / free, under valgrind's memcheck:
+//! serialize-deserialize / illegal calls / free (every fourth life cycle
+//! with `model = full`), under valgrind's memcheck:
 //! no invalid access, no use of an uninitialised value, no leak (definite,
 //! indirect or possible), and every block freed. The one uninitialised use
 //! memcheck reports, an optimizer's speculated `sincos` whose result is
@@ -77,6 +78,14 @@ fn instance_life_cycles_under_valgrind_leak_nothing_and_touch_no_invalid_or_unin
         eprintln!("skipped: valgrind missing and TRMS_SKIP_VALGRIND set");
         return;
     }
+    let model = trms::variables::table()
+        .into_iter()
+        .find(|v| v.name == "model")
+        .unwrap();
+    assert_eq!(
+        model.value_reference, 107,
+        "tests/memcheck/driver.c sets `model` by this value reference"
+    );
     let library = trms_package::library().expect("the release FMU binary");
     let dir = tempfile::tempdir().unwrap();
     let exe = driver(dir.path());

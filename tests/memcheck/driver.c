@@ -68,6 +68,7 @@ typedef fmi2Status (*fmi2SetupExperiment_t)(fmi2Component, int, double, double, 
 typedef fmi2Status (*fmi2EnterInitializationMode_t)(fmi2Component);
 typedef fmi2Status (*fmi2ExitInitializationMode_t)(fmi2Component);
 typedef fmi2Status (*fmi2DoStep_t)(fmi2Component, double, double, int);
+typedef fmi2Status (*fmi2SetString_t)(fmi2Component, const fmi2ValueReference *, size_t, const char *const *);
 typedef fmi2Status (*fmi2SetReal_t)(fmi2Component, const fmi2ValueReference *, size_t, const double *);
 typedef fmi2Status (*fmi2GetReal_t)(fmi2Component, const fmi2ValueReference *, size_t, double *);
 typedef fmi2Status (*fmi2GetFMUstate_t)(fmi2Component, fmi2FMUstate *);
@@ -92,13 +93,16 @@ int main(int argc, char **argv) {
     }
     LOAD(fmi2Instantiate) LOAD(fmi2FreeInstance) LOAD(fmi2SetupExperiment)
     LOAD(fmi2EnterInitializationMode) LOAD(fmi2ExitInitializationMode) LOAD(fmi2DoStep)
-    LOAD(fmi2SetReal) LOAD(fmi2GetReal) LOAD(fmi2GetFMUstate) LOAD(fmi2SetFMUstate)
+    LOAD(fmi2SetReal) LOAD(fmi2SetString) LOAD(fmi2GetReal) LOAD(fmi2GetFMUstate) LOAD(fmi2SetFMUstate)
     LOAD(fmi2FreeFMUstate) LOAD(fmi2SerializedFMUstateSize) LOAD(fmi2SerializeFMUstate)
     LOAD(fmi2DeSerializeFMUstate) LOAD(fmi2Reset) LOAD(fmi2Terminate) LOAD(fmi2SetDebugLogging)
 
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     const fmi2ValueReference in[2] = {0, 1}, out[2] = {2, 3};
     const char *all[1] = {"logAll"};
+    /* The value reference of `model` (tests/memcheck.rs checks it). */
+    const fmi2ValueReference model = 107;
+    const char *full[1] = {"full"};
     int iterations = atoi(argv[3]);
     for (int it = 0; it < iterations; it++) {
         fmi2Component c = fmi2Instantiate("memcheck", 1, argv[2], NULL, &cb, 0, it % 2);
@@ -111,6 +115,9 @@ int main(int argc, char **argv) {
         EXPECT(fmi2SetDebugLogging(c, 1, 1, all), fmi2OK);
         EXPECT(fmi2DoStep(c, 0.0, 0.01, 0), fmi2Error); /* illegal: logged */
         EXPECT(fmi2Reset(c), fmi2OK);
+        /* Every fourth life cycle runs the full model (61 states). */
+        int runs_full = it % 4 == 3;
+        if (runs_full) EXPECT(fmi2SetString(c, &model, 1, full), fmi2OK);
         EXPECT(fmi2SetupExperiment(c, 1, 1e-6, 0.0, 0, 0.0), fmi2OK);
         EXPECT(fmi2EnterInitializationMode(c), fmi2OK);
         EXPECT(fmi2ExitInitializationMode(c), fmi2OK);
@@ -136,6 +143,7 @@ int main(int argc, char **argv) {
         EXPECT(fmi2SerializeFMUstate(c, saved, bytes, size), fmi2OK);
         EXPECT(fmi2DeSerializeFMUstate(c, bytes, size - 1, &restored), fmi2Error);
         EXPECT(fmi2Reset(c), fmi2OK);
+        if (runs_full) EXPECT(fmi2SetString(c, &model, 1, full), fmi2OK);
         EXPECT(fmi2DeSerializeFMUstate(c, bytes, size, &restored), fmi2OK);
         EXPECT(fmi2SetFMUstate(c, restored), fmi2OK);
         EXPECT(fmi2DoStep(c, 0.21, 0.01, 0), fmi2OK);
