@@ -3,7 +3,9 @@
 //! since `#[global_allocator]` is per binary), over `FullSimulation::step`
 //! with inputs that change at every communication step (exact landings)
 //! and held (steps past the communication points, interpolation, the
-//! re-landing at an input change inside a pending step). The FMU's calls
+//! re-landing at an input change inside a pending step), and ramped (the
+//! slopes of fmi2SetRealInputDerivatives, one command ramping into the
+//! amplifiers' limit inside a step). The FMU's calls
 //! around it with model = full are thin glue over this step
 //! (src/fmi2/full_model.rs).
 
@@ -47,5 +49,18 @@ fn full_simulation_steps_allocate_nothing() {
         });
     }
     assert!(sim.lookahead().ahead.is_some(), "the held steps went past");
+    // Ramps: Um from 2.2 V at 5 V/s reaches 2.5 V at 0.06 s (a cut step).
+    let signal = trms::simulation::InputSignal {
+        value: trms::plant::Inputs { um: 2.2, ut: 0.0 },
+        slope: [5.0, -1.0],
+        t_ref: sim.time(),
+    };
+    allocations += allocations_of(|| {
+        sim.set_input_signal(signal);
+        for _ in 0..20 {
+            sim.step(h).unwrap();
+        }
+    });
+    assert_eq!(sim.inputs()[0], 2.5, "the ramp reached the limit");
     assert_eq!(allocations, 0);
 }

@@ -9,7 +9,7 @@
 //! `R = Rz(psi) Ry(theta) Rx(phi)` maps body to inertial components (seed
 //! eq. 13).
 
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 use super::graph::{Arg, BondGraph, Expr, Kind, Resistance};
 use super::law::{Entry, FnLaw, Linear, LinearField, SignedSquare, VectorLaw, Weighted};
@@ -83,9 +83,9 @@ impl VectorLaw for Rotation {
     }
 }
 
-fn rotation_law() -> Arc<dyn VectorLaw> {
-    static LAW: OnceLock<Arc<dyn VectorLaw>> = OnceLock::new();
-    LAW.get_or_init(|| Arc::new(Rotation)).clone()
+/// The rotation matrix's law, one per graph ([`BondGraph::shared_law`]).
+fn rotation_law(g: &mut BondGraph) -> Arc<dyn VectorLaw> {
+    g.shared_law("rotation", || Arc::new(Rotation))
 }
 
 /// The (row, column) of the entries of the Euler-angle transform
@@ -131,9 +131,9 @@ impl VectorLaw for Eatf {
     }
 }
 
-fn eatf_law() -> Arc<dyn VectorLaw> {
-    static LAW: OnceLock<Arc<dyn VectorLaw>> = OnceLock::new();
-    LAW.get_or_init(|| Arc::new(Eatf)).clone()
+/// The Euler-angle transform's law, one per graph.
+fn eatf_law(g: &mut BondGraph) -> Arc<dyn VectorLaw> {
+    g.shared_law("eatf", || Arc::new(Eatf))
 }
 
 /// An energy-free displacement observer: a C element with zero effort
@@ -280,7 +280,7 @@ pub fn rigid_body(
         g.add(a.clone(), Kind::C(law))?;
     }
     let tp = [Arg::state(&angle[1]), Arg::state(&angle[2])];
-    let eatf = eatf_law();
+    let eatf = eatf_law(g);
     let sums = ["s_psi", "s_theta", "s_phi"].map(n);
     for k in 0..3 {
         g.add(sums[k].clone(), Kind::Zero)?;
@@ -373,7 +373,7 @@ pub fn ctf_rows(
         g.add(o.clone(), Kind::One)?;
         for (j, f) in from.iter().enumerate() {
             let (a, b) = if inverse { (j, i) } else { (i, j) };
-            let law = Entry::new(rotation_law(), 3 * a + b).expect("nine entries");
+            let law = Entry::new(rotation_law(g), 3 * a + b).expect("nine entries");
             let tf = n(&format!("T{i}{j}"));
             g.add(tf.clone(), Kind::Tf(Expr::new(law, angles.to_vec())))?;
             g.connect(f, &tf)?;

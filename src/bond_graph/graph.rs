@@ -15,7 +15,7 @@ use std::collections::HashMap;
 use std::fmt;
 use std::sync::Arc;
 
-use super::law::{Constant, FieldLaw, Law, Linear};
+use super::law::{Constant, FieldLaw, Law, Linear, VectorLaw};
 use super::BondGraphError;
 
 /// An argument of a law, bound by name when the graph is built and
@@ -181,9 +181,41 @@ pub struct BondGraph {
     by_name: HashMap<String, usize>,
     bond_names: HashMap<String, usize>,
     inputs: usize,
+    shared: Vec<(&'static str, SharedLaw)>,
+}
+
+/// A vector law shared by the elements of one graph
+/// ([`BondGraph::shared_law`]).
+#[derive(Clone)]
+struct SharedLaw(Arc<dyn VectorLaw>);
+
+impl fmt::Debug for SharedLaw {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("SharedLaw")
+    }
 }
 
 impl BondGraph {
+    /// The vector law `name` of this graph, made by `make` on its first
+    /// use: the elements that read one law with the same arguments share
+    /// its evaluation on the tape, which groups the entries of a vector
+    /// law by its identity (a body's rotation matrix, evaluated once for
+    /// all its coordinate transforms). Per graph, not per process: a
+    /// process-wide static would keep its allocation after the FMU's
+    /// library is unloaded (a leak under valgrind's memcheck).
+    pub fn shared_law(
+        &mut self,
+        name: &'static str,
+        make: fn() -> Arc<dyn VectorLaw>,
+    ) -> Arc<dyn VectorLaw> {
+        if let Some((_, law)) = self.shared.iter().find(|(n, _)| *n == name) {
+            return law.0.clone();
+        }
+        let law = make();
+        self.shared.push((name, SharedLaw(law.clone())));
+        law
+    }
+
     /// An empty graph.
     pub fn new() -> Self {
         Self::default()
