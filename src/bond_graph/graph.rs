@@ -11,8 +11,10 @@
 //! zero, at a 1-junction the signed efforts, with `+` for bonds into the
 //! junction.
 
+use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
 use std::fmt;
+use std::hash::BuildHasherDefault;
 use std::sync::Arc;
 
 use super::law::{Constant, FieldLaw, Law, Linear, VectorLaw};
@@ -173,13 +175,21 @@ pub struct Bond {
     pub to: usize,
 }
 
+/// Names to indices. Hashed with fixed keys (`DefaultHasher`, SipHash):
+/// the standard `RandomState` draws its keys from a thread-local, whose
+/// dynamic-TLS block glibc keeps for the thread's life after the FMU's
+/// library is unloaded (memcheck counts it as still reachable), and
+/// element names are no attacker's input.
+pub(super) type FixedMap<K, V> = HashMap<K, V, BuildHasherDefault<DefaultHasher>>;
+type NameMap = FixedMap<String, usize>;
+
 /// A bond graph under construction or ready to compile.
 #[derive(Clone, Debug, Default)]
 pub struct BondGraph {
     elements: Vec<Element>,
     bonds: Vec<Bond>,
-    by_name: HashMap<String, usize>,
-    bond_names: HashMap<String, usize>,
+    by_name: NameMap,
+    bond_names: NameMap,
     inputs: usize,
     shared: Vec<(&'static str, SharedLaw)>,
 }

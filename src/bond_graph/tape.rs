@@ -28,7 +28,7 @@
 //! it reads, so a slot's gradient storage is allocated after those of its
 //! operands and the chain rule reads below the target and writes above.
 
-use std::collections::HashMap;
+use super::graph::FixedMap;
 use std::sync::Arc;
 
 use super::equations::{Assignment, Op, Operand};
@@ -195,8 +195,8 @@ impl Tape {
         };
         // Vector laws already emitted: (law, argument slots) -> first
         // output slot.
-        let mut vectors: HashMap<(usize, Vec<Slot>), Slot> = HashMap::new();
-        let mut adapters: HashMap<usize, Arc<dyn VectorLaw>> = HashMap::new();
+        let mut vectors: FixedMap<(usize, Vec<Slot>), Slot> = FixedMap::default();
+        let mut adapters: FixedMap<usize, Arc<dyn VectorLaw>> = FixedMap::default();
         let mut vector = |t: &mut Tape, law: Arc<dyn VectorLaw>, args: Vec<Slot>, k: usize| {
             let key = (thin(&law), args.clone());
             let first = *vectors.entry(key).or_insert_with(|| {
