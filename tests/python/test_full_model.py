@@ -3,7 +3,7 @@ and sine cases against the reduced model (an independent derivation of the
 same physics, docs/model.md section 4) within the gap that the pads' compliance
 explains, the rotor's steady state against this suite's own algebra
 (trms_model.py), fmpy's validation on every run, start values, FMU states,
-and the refusals (Model Exchange, input derivatives, cross-model states)."""
+and the refusals (Model Exchange, cross-model states); input ramps."""
 
 import math
 
@@ -150,9 +150,18 @@ def test_model_is_fixed_after_initialization_and_names_are_checked(new):
     assert "cannot be set in state stepComplete" in s.messages[-1].text
 
 
-def test_input_derivatives_are_refused_with_the_full_model(new):
+def test_input_derivatives_ramp_the_full_models_inputs(new):
+    # fmi2SetRealInputDerivatives with model = full: Um ramps at 0.5 V/s
+    # from 1 V over the coming steps (0.5 s: to 1.25 V), until a new value
+    # holds it again.
     s = new()
     s.initialize(strings=FULL)
-    assert s.set_input_derivatives({"Um": 0.0}) == OK
-    assert s.set_input_derivatives({"Um": 0.5}) == ERROR
-    assert "with model = full the inputs are held" in s.messages[-1].text
+    assert s.set_real({"Um": 1.0}) == OK
+    assert s.set_input_derivatives({"Um": 0.5}) == OK
+    for _ in range(50):
+        assert s.do_step(0.01) == OK, s.messages[-3:]
+    assert abs(s.get_real(["Um"])[0] - 1.25) < 1e-12
+    assert s.set_real({"Um": 0.8}) == OK
+    for _ in range(10):
+        assert s.do_step(0.01) == OK
+    assert s.get_real(["Um"])[0] == 0.8
