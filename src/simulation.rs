@@ -105,6 +105,15 @@ impl InputSignal {
     /// outside the amplifiers' ±2.5 V the magnitude does not matter (the
     /// clamp holds the limit), so saturating keeps the signal finite
     /// without changing what the plant sees.
+    pub fn commanded_at(&self, t: f64) -> [f64; 2] {
+        let dt = t - self.t_ref;
+        [
+            self.value.um + self.slope[0] * dt,
+            self.value.ut + self.slope[1] * dt,
+        ]
+        .map(|u| u.clamp(-f64::MAX, f64::MAX))
+    }
+
     /// The rates of the clamped commands at time `t`, V/s: a command's
     /// slope while it is inside the amplifiers' range (or on the limit and
     /// moving inwards), 0 while the clamp holds it.
@@ -121,15 +130,6 @@ impl InputSignal {
                 0.0
             }
         })
-    }
-
-    pub fn commanded_at(&self, t: f64) -> [f64; 2] {
-        let dt = t - self.t_ref;
-        [
-            self.value.um + self.slope[0] * dt,
-            self.value.ut + self.slope[1] * dt,
-        ]
-        .map(|u| u.clamp(-f64::MAX, f64::MAX))
     }
 }
 
