@@ -209,8 +209,8 @@ struct Fmu {
 
 /// One instance in this many runs the full model: each of its
 /// initializations and restored FMU states builds the 61-state bond graph
-/// (milliseconds), so one in ten adds about 16 s to the default campaign
-/// (2 s without; 3,400 full-model steps of 56,000).
+/// (milliseconds), so one in ten takes the default campaign from 2 s to
+/// 7-18 s wall (3,415 full-model steps of 56,013).
 const FULL_SHARE: u32 = 10;
 
 /// How many freed FMU-state addresses an instance keeps as stale pointers.
