@@ -500,7 +500,15 @@ fn do_step_checks() {
 /// and 2 V every 100 steps (the input jumps that need the integrator's
 /// smallest steps), or the failing status and message.
 fn jumps_from(t0: f64, h: f64) -> Result<[f64; 2], (Fmi2Status, String)> {
+    jumps_with("reduced", t0, h)
+}
+
+/// [`jumps_from`] with the structural parameter `model` set to `model`.
+fn jumps_with(model: &str, t0: f64, h: f64) -> Result<[f64; 2], (Fmi2Status, String)> {
     let f = Fmu::new();
+    let text = CString::new(model).unwrap();
+    let p = text.as_ptr();
+    assert_eq!(unsafe { fmi2SetString(f.c, &vr("model"), 1, &p) }, OK);
     unsafe {
         let st = fmi2SetupExperiment(f.c, FMI2_TRUE, 1e-6, t0, FMI2_FALSE, 0.0);
         if st != OK {
@@ -1118,28 +1126,7 @@ mod full_model {
     }
 
     #[test]
-    fn input_derivatives_and_armature_switch_are_refused_with_a_reason() {
-        let f = full();
-        let order = 1;
-        let zero = 0.0;
-        unsafe {
-            assert_eq!(
-                fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &zero),
-                OK,
-                "a zero slope is a held input"
-            );
-        }
-        let slope = 0.5;
-        unsafe {
-            assert_eq!(
-                fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &slope),
-                ERR
-            );
-        }
-        assert!(f
-            .last()
-            .text
-            .contains("with model = full the inputs are held"));
+    fn the_armature_switch_is_refused_with_a_reason() {
         let g = full();
         assert_eq!(g.set_bool("armature_inductance.enabled", false), ERR);
         assert!(g
@@ -1154,14 +1141,330 @@ mod full_model {
         assert_eq!(h.set_bool("rotor_drag.enabled", false), OK);
         assert_eq!(h.get("pitch"), pitch, "state carried over");
         assert_eq!(h.step(0.1, 0.01), OK);
-        // Slopes set before `model = full` make it refused.
-        let k = Fmu::new();
-        unsafe {
-            assert_eq!(
-                fmi2SetRealInputDerivatives(k.c, &vr("Ut"), 1, &order, &slope),
-                OK
+    }
+
+    /// A full-model instance with the pads of `factor` times the
+    /// bond-graph paper's (the FMU's parameters), and `armature_inductance`
+    /// as given, run 0.5 s under commands that change at every step (so
+    /// that no internal step reaches past the last communication point:
+    /// setting an input then leaves the state where it is).
+    fn full_after_a_manoeuvre(factor: f64, inductance: bool) -> Fmu {
+        let f = Fmu::new();
+        assert_eq!(set_model(&f, "full"), OK);
+        drive(&f, factor, inductance);
+        f
+    }
+
+    /// Sets the pads and the armature switch of a fresh instance, starts
+    /// it and drives it 0.5 s (see [`full_after_a_manoeuvre`]).
+    fn drive(f: &Fmu, factor: f64, inductance: bool) {
+        for (name, paper) in [
+            ("Cp_translational", 1e5),
+            ("Rp_translational", 1.0),
+            ("Cp_rotational", 10.0),
+            ("Rp_rotational", 0.01),
+        ] {
+            assert_eq!(f.set(name, paper * factor), OK, "{name}");
+        }
+        assert_eq!(f.set_bool("armature_inductance.enabled", inductance), OK);
+        f.start(None);
+        for k in 0..50 {
+            let t = 0.01 * k as f64;
+            assert_eq!(f.set("Um", 1.2 + 0.3 * t), OK);
+            assert_eq!(f.set("Ut", -0.8 + 0.2 * t), OK);
+            assert_eq!(f.step(t, 0.01), OK, "{:?}", f.messages());
+        }
+    }
+
+    /// The unknowns a Co-Simulation master may ask for: every output and
+    /// every state derivative.
+    fn unknowns() -> Vec<u32> {
+        table()
+            .into_iter()
+            .filter(|v| {
+                matches!(v.causality, trms::variables::Causality::Output)
+                    || v.name.starts_with("der(")
+            })
+            .map(|v| v.value_reference)
+            .collect()
+    }
+
+    fn directional(f: &Fmu, unknowns: &[u32], known: &str, seed: f64) -> Vec<f64> {
+        let mut out = vec![f64::NAN; unknowns.len()];
+        let status = unsafe {
+            fmi2GetDirectionalDerivative(
+                f.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                &vr(known),
+                1,
+                &seed,
+                out.as_mut_ptr(),
+            )
+        };
+        assert_eq!(status, OK, "{:?}", f.messages());
+        out
+    }
+
+    fn read(f: &Fmu, vrs: &[u32]) -> Vec<f64> {
+        let mut out = vec![f64::NAN; vrs.len()];
+        assert_eq!(
+            unsafe { fmi2GetReal(f.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) },
+            OK
+        );
+        out
+    }
+
+    /// Central differences of the unknowns in `known`, through fmi2SetReal
+    /// of the input (the state held: no step between the reads).
+    fn central_difference(f: &Fmu, unknowns: &[u32], known: &str, h: f64) -> Vec<f64> {
+        let u0 = f.get(known);
+        assert_eq!(f.set(known, u0 + h), OK);
+        let plus = read(f, unknowns);
+        assert_eq!(f.set(known, u0 - h), OK);
+        let minus = read(f, unknowns);
+        assert_eq!(f.set(known, u0), OK);
+        plus.iter()
+            .zip(&minus)
+            .map(|(p, m)| (p - m) / (2.0 * h))
+            .collect()
+    }
+
+    #[test]
+    fn directional_derivatives_of_the_full_model_match_central_differences() {
+        let names: Vec<String> = unknowns()
+            .iter()
+            .map(|&vr| table()[vr as usize].name.clone())
+            .collect();
+        for inductance in [true, false] {
+            let f = full_after_a_manoeuvre(1.0, inductance);
+            let unknowns = unknowns();
+            let mut non_zero = 0;
+            for known in ["Um", "Ut"] {
+                let exact = directional(&f, &unknowns, known, 1.0);
+                let fd = central_difference(&f, &unknowns, known, 1e-4);
+                let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for ((name, e), d) in names.iter().zip(&exact).zip(&fd) {
+                    assert!(
+                        (e - d).abs() <= 1e-6 * d.abs() + 1e-10 * scale,
+                        "inductance {inductance}, d {name} / d {known}: exact {e}, central {d}"
+                    );
+                    non_zero += usize::from(e.abs() > 1e-8 * scale);
+                }
+                // The seed scales the result (the map is linear).
+                let doubled = directional(&f, &unknowns, known, -2.0);
+                for (a, b) in exact.iter().zip(&doubled) {
+                    assert!((b + 2.0 * a).abs() <= 1e-12 * a.abs().max(1e-300));
+                }
+            }
+            // The electrical power and the armatures' rates at least (and
+            // the currents with quasi-static armatures): not only zeros.
+            assert!(
+                non_zero >= 4,
+                "inductance {inductance}: {non_zero} non-zero"
             );
         }
-        assert_eq!(set_model(&k, "full"), ERR);
+    }
+
+    #[test]
+    fn directional_derivatives_refuse_state_knowns_and_clamp() {
+        let f = full_after_a_manoeuvre(1.0, true);
+        let der = vr("der(h_m)");
+        let mut out = 0.0;
+        let status = unsafe {
+            fmi2GetDirectionalDerivative(f.c, &der, 1, &vr("p_theta"), 1, &1.0, &mut out)
+        };
+        assert_eq!(status, ERR);
+        assert!(
+            f.last()
+                .text
+                .contains("the knowns are the inputs Um and Ut"),
+            "{}",
+            f.last().text
+        );
+        // A command beyond the amplifiers' range is clamped: no derivative.
+        let g = full_after_a_manoeuvre(1.0, true);
+        assert_eq!(g.set("Um", 3.0), Fmi2Status::Warning);
+        let unknowns = unknowns();
+        assert!(directional(&g, &unknowns, "Um", 1.0)
+            .iter()
+            .all(|&d| d == 0.0));
+        assert!(directional(&g, &unknowns, "Ut", 1.0)
+            .iter()
+            .any(|&d| d != 0.0));
+    }
+
+    #[test]
+    fn full_model_derivatives_converge_to_the_reduced_models_as_the_pads_stiffen() {
+        let unknowns = unknowns();
+        let gap = |factor: f64| {
+            let f = full_after_a_manoeuvre(factor, false);
+            let r = Fmu::new();
+            drive(&r, factor, false);
+            let mut worst = 0.0f64;
+            for known in ["Um", "Ut"] {
+                let a = directional(&f, &unknowns, known, 1.0);
+                let b = directional(&r, &unknowns, known, 1.0);
+                let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (x, y) in a.iter().zip(&b) {
+                    worst = worst.max((x - y).abs() / scale);
+                }
+            }
+            worst
+        };
+        let (paper, stiff) = (gap(1.0), gap(100.0));
+        // Measured: 4.5e-5 with the paper's pads, 1e-7 with pads 100 times
+        // stiffer (the integrators' tolerance, rtol 1e-6, from there on).
+        assert!(stiff < 1e-6, "pads x100: {stiff}");
+        assert!(stiff < paper / 10.0, "paper's pads {paper}, x100 {stiff}");
+    }
+
+    #[test]
+    fn input_ramps_of_the_full_model_follow_the_reduced_models() {
+        // Um ramped at 1 V/s from 0.5 V (slope set before initialization),
+        // Ut at -0.5 V/s from t = 0.5 s, 1 s of 10 ms steps, pads 100
+        // times the paper's; then a new fmi2SetReal holds Um again.
+        let order = 1;
+        let run = |model: &str| {
+            let f = Fmu::new();
+            assert_eq!(set_model(&f, model), OK);
+            for (name, paper) in [
+                ("Cp_translational", 1e5),
+                ("Rp_translational", 1.0),
+                ("Cp_rotational", 10.0),
+                ("Rp_rotational", 0.01),
+            ] {
+                assert_eq!(f.set(name, 100.0 * paper), OK);
+            }
+            assert_eq!(f.set("Um", 0.5), OK);
+            unsafe {
+                assert_eq!(
+                    fmi2SetRealInputDerivatives(f.c, &vr("Um"), 1, &order, &1.0),
+                    OK
+                );
+            }
+            f.start(None);
+            for k in 0..100 {
+                if k == 50 {
+                    unsafe {
+                        assert_eq!(
+                            fmi2SetRealInputDerivatives(f.c, &vr("Ut"), 1, &order, &-0.5),
+                            OK
+                        );
+                    }
+                }
+                assert_eq!(f.step(0.01 * k as f64, 0.01), OK, "{:?}", f.messages());
+            }
+            assert!(
+                (f.get("Um") - 1.5).abs() < 1e-12,
+                "Um ramped to {}",
+                f.get("Um")
+            );
+            assert!(
+                (f.get("Ut") + 0.25).abs() < 1e-12,
+                "Ut ramped to {}",
+                f.get("Ut")
+            );
+            let ramped = ["pitch", "yaw", "omega_main", "omega_tail"].map(|n| f.get(n));
+            assert_eq!(f.set("Um", 1.0), OK);
+            for k in 0..10 {
+                assert_eq!(f.step(1.0 + 0.01 * k as f64, 0.01), OK);
+            }
+            assert_eq!(f.get("Um"), 1.0, "a new value holds Um");
+            assert!((f.get("Ut") + 0.3).abs() < 1e-12, "Ut keeps its slope");
+            ramped
+        };
+        let (full, reduced) = (run("full"), run("reduced"));
+        for (k, name) in ["pitch", "yaw", "omega_main", "omega_tail"]
+            .iter()
+            .enumerate()
+        {
+            let gap = (full[k] - reduced[k]).abs();
+            // Measured: 1.3e-7 rad in pitch, 1.2e-6 rad in yaw, 2e-5 rad/s
+            // in the rotor speeds.
+            assert!(
+                gap < 1e-5 * reduced[k].abs().max(1.0),
+                "{name}: full {}, reduced {}",
+                full[k],
+                reduced[k]
+            );
+        }
+    }
+
+    #[test]
+    fn pad_parameters_are_validated_and_shape_the_full_model() {
+        // The bond-graph paper's values (docs/model.md section 7).
+        for (name, paper) in [
+            ("Cp_translational", 1e5),
+            ("Rp_translational", 1.0),
+            ("Cp_rotational", 10.0),
+            ("Rp_rotational", 0.01),
+        ] {
+            for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+                let f = Fmu::new();
+                assert_eq!(f.set(name, bad), ERR, "{name} = {bad}");
+                let m = f.last();
+                assert!(m.text.contains(name), "{}", m.text);
+                assert!(
+                    m.text.contains("> 0") || m.text.contains("not a finite number"),
+                    "{}",
+                    m.text
+                );
+                // In the error state now, where Get* is allowed: unchanged.
+                assert_eq!(f.get(name), paper, "{name} after the refusal");
+            }
+        }
+        // Independently of the bond graph: the pivot pad carries the
+        // TRMS's weight, so twice the stiffness halves its static
+        // deflection M g / Cp.
+        let p = Parameters::default();
+        let mass =
+            trms::plant::beam::support_beam_mass(&p) + p.mcb + p.mb + p.mm + p.mmr + p.mt + p.mtr;
+        let f = Fmu::new();
+        assert_eq!(set_model(&f, "full"), OK);
+        assert_eq!(f.set("Cp_translational", 2e5), OK);
+        f.start(None);
+        f.run(0.0, 0.01, 100);
+        let dz = f.get("pivot_deflection_z");
+        let expected = -mass * p.g / 2e5;
+        assert!(
+            (dz - expected).abs() < 1e-3 * expected.abs(),
+            "{dz} m, {expected} m"
+        );
+        // Fixed: not settable while running; saved in FMU states.
+        assert_eq!(f.set("Cp_translational", 3e5), ERR);
+        let bytes = bytes_of(&f);
+        let g = Fmu::new();
+        assert_eq!(set_model(&g, "full"), OK);
+        assert_eq!(deserialize(&g, &bytes), OK);
+        assert_eq!(g.get("Cp_translational"), 2e5);
+        assert_eq!(g.get("pivot_deflection_z"), dz);
+    }
+
+    /// As `far_times_integrate_up_to_1e8_s_and_are_refused_beyond`, with
+    /// the full model: just below 1e8 s its trajectory under input jumps
+    /// is the one from t = 0 (time-invariant), and beyond, the start time
+    /// and a step ending there are refused with the reason.
+    #[test]
+    fn far_times_with_the_full_model_integrate_up_to_1e8_s_and_are_refused_beyond() {
+        let near = jumps_with("full", 0.0, 1e-2).expect("from t = 0");
+        let far = jumps_with("full", 1e8 - 5.0, 1e-2).expect("from t = 1e8 - 5 s");
+        for (a, b) in near.iter().zip(far) {
+            assert!(
+                (a - b).abs() < 1e-5,
+                "{near:?} from 0, {far:?} from 1e8 - 5 s"
+            );
+        }
+        let (st, text) = jumps_with("full", 1e9, 1e-2).expect_err("refused");
+        assert_eq!(st, ERR);
+        assert!(
+            text.contains("startTime 1e9 s is refused")
+                && text.contains("resolution of time")
+                && text.contains("start the experiment nearer t = 0"),
+            "{text}"
+        );
+        let (st, text) = jumps_with("full", 1e8 - 1.0, 1e-2).expect_err("a step past 1e8 s");
+        assert_eq!(st, ERR);
+        assert!(text.contains("the step's end"), "{text}");
     }
 }

@@ -11,11 +11,13 @@
 //! zero, at a 1-junction the signed efforts, with `+` for bonds into the
 //! junction.
 
+use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
 use std::fmt;
+use std::hash::BuildHasherDefault;
 use std::sync::Arc;
 
-use super::law::{Constant, FieldLaw, Law, Linear};
+use super::law::{Constant, FieldLaw, Law, Linear, VectorLaw};
 use super::BondGraphError;
 
 /// An argument of a law, bound by name when the graph is built and
@@ -173,17 +175,57 @@ pub struct Bond {
     pub to: usize,
 }
 
+/// Names to indices. Hashed with fixed keys (`DefaultHasher`, SipHash):
+/// the standard `RandomState` draws its keys from a thread-local, whose
+/// dynamic-TLS block glibc keeps for the thread's life after the FMU's
+/// library is unloaded (memcheck counts it as still reachable), and
+/// element names are no attacker's input.
+pub(super) type FixedMap<K, V> = HashMap<K, V, BuildHasherDefault<DefaultHasher>>;
+type NameMap = FixedMap<String, usize>;
+
 /// A bond graph under construction or ready to compile.
 #[derive(Clone, Debug, Default)]
 pub struct BondGraph {
     elements: Vec<Element>,
     bonds: Vec<Bond>,
-    by_name: HashMap<String, usize>,
-    bond_names: HashMap<String, usize>,
+    by_name: NameMap,
+    bond_names: NameMap,
     inputs: usize,
+    shared: Vec<(&'static str, SharedLaw)>,
+}
+
+/// A vector law shared by the elements of one graph
+/// ([`BondGraph::shared_law`]).
+#[derive(Clone)]
+struct SharedLaw(Arc<dyn VectorLaw>);
+
+impl fmt::Debug for SharedLaw {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("SharedLaw")
+    }
 }
 
 impl BondGraph {
+    /// The vector law `name` of this graph, made by `make` on its first
+    /// use: the elements that read one law with the same arguments share
+    /// its evaluation on the tape, which groups the entries of a vector
+    /// law by its identity (a body's rotation matrix, evaluated once for
+    /// all its coordinate transforms). Per graph, not per process: a
+    /// process-wide static would keep its allocation after the FMU's
+    /// library is unloaded (a leak under valgrind's memcheck).
+    pub fn shared_law(
+        &mut self,
+        name: &'static str,
+        make: fn() -> Arc<dyn VectorLaw>,
+    ) -> Arc<dyn VectorLaw> {
+        if let Some((_, law)) = self.shared.iter().find(|(n, _)| *n == name) {
+            return law.0.clone();
+        }
+        let law = make();
+        self.shared.push((name, SharedLaw(law.clone())));
+        law
+    }
+
     /// An empty graph.
     pub fn new() -> Self {
         Self::default()

@@ -22,7 +22,9 @@
 //! Pitch, as in docs/model.md, is minus the beam's second Euler angle; yaw is
 //! its first; roll its third (the roll pad's deflection).
 
-use nalgebra::SVector;
+use std::cell::RefCell;
+
+use nalgebra::{SMatrix, SVector};
 
 use super::equations::{Equations, Workspace};
 use super::fragments::{self, RigidBody, RotorSpec};
@@ -30,11 +32,11 @@ use super::graph::{Arg, BondGraph, Expr, Resistance};
 use super::law::{FnLaw, SignedSquare};
 use super::ode::GraphOde;
 use super::BondGraphError;
-use crate::plant::interface::{clamp_command, InterfaceGain};
-use crate::plant::{Effect, Effects, Parameters};
-use crate::simulation::MAX_LOOKAHEAD_STEP;
+use crate::plant::interface::{clamp_command, InterfaceGain, COMMAND_LIMIT};
+use crate::plant::{Effect, Effects, Inputs, Parameters, PlantError};
+use crate::simulation::{InputSignal, MAX_LOOKAHEAD_STEP};
 use crate::solver::{
-    DenseStep, IntegratorMemory, Rosenbrock, SolverError, SolverSettings, Statistics,
+    DenseStep, IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
 };
 
 /// Number of states of the full TRMS: four rigid bodies of nine (three
@@ -46,16 +48,20 @@ pub const FULL_STATES: usize = 61;
 /// The state vector of the full model.
 pub type FullState = SVector<f64, FULL_STATES>;
 
-/// Pad stiffness and damping (docs/model.md section 7, the bond-graph paper's values).
+/// Pad stiffness and damping (docs/model.md section 7, the bond-graph
+/// paper's Cp and Rp): the translational pads (the pivot's three, and the
+/// three that hold each body to the beam, in inertial axes) and the
+/// rotational ones (three per body on the beam, in body axes, and the
+/// roll lock).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PadValues {
-    /// N/m (seed: Cp = 1e5).
+    /// Cp of the translational pads, N/m (the paper's 1e5).
     pub translational_stiffness: f64,
-    /// N s/m (seed: Rp = 1).
+    /// Rp of the translational pads, N s/m (the paper's 1).
     pub translational_damping: f64,
-    /// N m/rad (seed: 10).
+    /// Cp of the rotational pads, N m/rad (the paper's 10).
     pub rotational_stiffness: f64,
-    /// N m s/rad (seed: 0.01).
+    /// Rp of the rotational pads, N m s/rad (the paper's 0.01).
     pub rotational_damping: f64,
 }
 
@@ -70,6 +76,58 @@ impl Default for PadValues {
     }
 }
 
+/// One pad value as a named parameter: the configuration key of the
+/// `[pads]` table and the FMU's parameter of the same name.
+#[derive(Debug)]
+pub struct PadSpec {
+    /// The name (the paper's symbol with the pad family).
+    pub name: &'static str,
+    /// SI unit, as written in the FMI model description.
+    pub unit: &'static str,
+    /// What the value is, physically.
+    pub description: &'static str,
+    /// Reads the value.
+    pub get: fn(&PadValues) -> f64,
+    /// Writes the value (unchecked; [`PadValues::set`] checks).
+    pub set: fn(&mut PadValues, f64),
+}
+
+/// The four pad values, in the order of the configuration file and the
+/// FMU's variables.
+pub static PAD_PARAMETERS: [PadSpec; 4] = [
+    PadSpec {
+        name: "Cp_translational",
+        unit: "N/m",
+        description: "Stiffness Cp of the translational pads (the pivot's, and those holding the counterweight and shields to the beam; bond-graph paper, docs/model.md section 7); model = full only",
+        get: |p| p.translational_stiffness,
+        set: |p, v| p.translational_stiffness = v,
+    },
+    PadSpec {
+        name: "Rp_translational",
+        unit: "N.s/m",
+        description: "Damping Rp of the translational pads; model = full only",
+        get: |p| p.translational_damping,
+        set: |p, v| p.translational_damping = v,
+    },
+    PadSpec {
+        name: "Cp_rotational",
+        unit: "N.m/rad",
+        description: "Stiffness Cp of the rotational pads (the bodies' on the beam, and the roll lock); model = full only",
+        get: |p| p.rotational_stiffness,
+        set: |p, v| p.rotational_stiffness = v,
+    },
+    PadSpec {
+        name: "Rp_rotational",
+        unit: "N.m.s/rad",
+        description: "Damping Rp of the rotational pads; model = full only",
+        get: |p| p.rotational_damping,
+        set: |p, v| p.rotational_damping = v,
+    },
+];
+
+/// What a pad value must be, in words.
+const PAD_REQUIREMENT: &str = "finite and > 0 (a pad with no stiffness or damping leaves its joint free, one with infinite stiffness is the reduced model)";
+
 impl PadValues {
     /// All four values multiplied by `factor`: stiffer pads with the
     /// bond-graph paper's ratio of damping to stiffness (the pad's time constant
@@ -81,6 +139,51 @@ impl PadValues {
             rotational_stiffness: self.rotational_stiffness * factor,
             rotational_damping: self.rotational_damping * factor,
         }
+    }
+
+    /// The spec of the pad value `name` ([`PAD_PARAMETERS`]).
+    pub fn spec(name: &str) -> Option<&'static PadSpec> {
+        PAD_PARAMETERS.iter().find(|s| s.name == name)
+    }
+
+    /// Sets the pad value `name`: refused unless it is one of
+    /// [`PAD_PARAMETERS`] and `value` is finite and > 0.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
+        let spec =
+            Self::spec(name).ok_or_else(|| PlantError::UnknownParameter(name.to_string()))?;
+        check_pad(spec, value)?;
+        (spec.set)(self, value);
+        Ok(())
+    }
+
+    /// Checks every value (finite and > 0), naming the first refused.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        PAD_PARAMETERS
+            .iter()
+            .try_for_each(|spec| check_pad(spec, (spec.get)(self)))
+    }
+}
+
+/// `Cp_translational = 100000 N/m, ...`: every value with its name and unit.
+impl std::fmt::Display for PadValues {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (k, spec) in PAD_PARAMETERS.iter().enumerate() {
+            let sep = if k == 0 { "" } else { ", " };
+            write!(f, "{sep}{} = {} {}", spec.name, (spec.get)(self), spec.unit)?;
+        }
+        Ok(())
+    }
+}
+
+fn check_pad(spec: &'static PadSpec, value: f64) -> Result<(), PlantError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(PlantError::InvalidParameter {
+            name: spec.name,
+            value,
+            requirement: PAD_REQUIREMENT,
+        })
     }
 }
 
@@ -177,20 +280,11 @@ impl FullTrms {
     /// pads `pads`.
     pub fn new(p: &Parameters, effects: Effects, pads: PadValues) -> Result<Self, BondGraphError> {
         let on = |e: Effect| effects.is_on(e);
-        for (name, v) in [
-            ("translational_stiffness", pads.translational_stiffness),
-            ("translational_damping", pads.translational_damping),
-            ("rotational_stiffness", pads.rotational_stiffness),
-            ("rotational_damping", pads.rotational_damping),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(BondGraphError::Structure {
-                    element: "pads".into(),
-                    bond: None,
-                    rule: format!("{name} must be finite and > 0, got {v}"),
-                });
-            }
-        }
+        pads.validate().map_err(|e| BondGraphError::Structure {
+            element: "pads".into(),
+            bond: None,
+            rule: e.to_string(),
+        })?;
         let mut g = BondGraph::new();
         let m_beam = crate::plant::beam::support_beam_mass(p);
         let (kt, rt, kr, rr) = (
@@ -515,6 +609,46 @@ impl FullTrms {
         }
     }
 
+    /// The derivative of the outputs at state `x` and clamped commands `u`
+    /// in the direction `du` of the commands, the state held: the direct
+    /// feedthrough `(d outputs / du) du`, exact, from the gradients of the
+    /// tape ([`Equations::differentiate`]). Pitch, yaw, roll, the pivot
+    /// deflections and the stored energy are functions of the state alone
+    /// (0); the rates, speeds, currents and thrusts are bond flows and
+    /// efforts whose gradients carry the inputs' columns (non-zero where
+    /// the graph makes them depend on the commands, e.g. the quasi-static
+    /// armature currents when `armature_inductance` is off); the electrical
+    /// power is `d(e f) = e df + f de` on the amplifiers' bonds.
+    pub fn output_derivative(
+        &self,
+        x: &FullState,
+        u: [f64; 2],
+        du: [f64; 2],
+        ws: &mut Workspace,
+    ) -> FullOutputs {
+        self.eq.differentiate(x.as_slice(), &u, ws);
+        let along = |g: &mut dyn Iterator<Item = (usize, f64)>| -> f64 {
+            g.filter(|&(j, _)| j >= FULL_STATES)
+                .map(|(j, p)| p * du[j - FULL_STATES])
+                .sum()
+        };
+        let flow = |b: usize| along(&mut self.eq.flow_gradient(ws, b));
+        let effort = |b: usize| along(&mut self.eq.effort_gradient(ws, b));
+        let power = |b: usize| self.eq.effort(ws, b) * flow(b) + self.eq.flow(ws, b) * effort(b);
+        FullOutputs {
+            pitch: 0.0,
+            yaw: 0.0,
+            roll: 0.0,
+            omega: self.shaft_bonds.map(flow),
+            pivot_deflection: [0.0; 3],
+            rates: [-flow(self.rate_bonds[0]), flow(self.rate_bonds[1])],
+            current: self.current_bonds.map(flow),
+            thrust: [effort(self.thrust_bonds[0]), -effort(self.thrust_bonds[1])],
+            electrical_power: self.voltage_bonds.iter().map(|&b| power(b)).sum(),
+            stored_energy: 0.0,
+        }
+    }
+
     /// Per-state absolute tolerances: `atol` for momenta and angles, and
     /// `atol` in units of force over the stiffness for pad deflections
     /// (a deflection error of `atol / k` is a force error of `atol`).
@@ -559,6 +693,75 @@ impl FullTrms {
 /// 10 ms. `1e-6` restores the tighter behaviour.
 pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 
+/// The full model with ramped inputs over an interval where no command
+/// reaches the amplifiers' limit, `x' = f(x, u(t))` with `u(t)` the
+/// signal's clamped commands: its Jacobian at `u(t)` and its time
+/// derivative `f_t = (df/du) u'` exact from the tape (the inputs' columns
+/// of [`Equations::jacobian_entries`]), with `u'` the commands' rates over
+/// the interval (0 for a clamped one, [`InputSignal::rate_at`]).
+struct RampedOde<'a> {
+    model: &'a FullTrms,
+    input: InputSignal,
+    rate: [f64; 2],
+    ws: RefCell<Workspace>,
+}
+
+impl RampedOde<'_> {
+    fn commands(&self, t: f64) -> [f64; 2] {
+        let u = self.input.at(t);
+        [u.um, u.ut]
+    }
+}
+
+impl OdeSystem<FULL_STATES> for RampedOde<'_> {
+    fn rhs(&self, t: f64, x: &FullState) -> FullState {
+        let mut dx = FullState::zeros();
+        self.model.eq.rates_only(
+            x.as_slice(),
+            &self.commands(t),
+            &mut self.ws.borrow_mut(),
+            dx.as_mut_slice(),
+        );
+        dx
+    }
+
+    fn jacobian(
+        &self,
+        t: f64,
+        x: &FullState,
+        _fx: &FullState,
+    ) -> SMatrix<f64, FULL_STATES, FULL_STATES> {
+        let mut jac = SMatrix::<f64, FULL_STATES, FULL_STATES>::zeros();
+        self.model.eq.jacobian_entries(
+            x.as_slice(),
+            &self.commands(t),
+            &mut self.ws.borrow_mut(),
+            |i, j, g| {
+                if j < FULL_STATES {
+                    jac[(i, j)] = g;
+                }
+            },
+        );
+        jac
+    }
+
+    fn time_derivative(&self, t: f64, x: &FullState, _fx: &FullState) -> FullState {
+        let rate = self.rate;
+        let mut ft = FullState::zeros();
+        self.model.eq.jacobian_entries(
+            x.as_slice(),
+            &self.commands(t),
+            &mut self.ws.borrow_mut(),
+            |i, j, g| {
+                if j >= FULL_STATES {
+                    ft[i] += g * rate[j - FULL_STATES];
+                }
+            },
+        );
+        ft
+    }
+}
+
 /// The full model advanced by Rodas4 with inputs held between calls (the
 /// co-simulation contract of the FMU).
 ///
@@ -576,7 +779,10 @@ pub struct FullSimulation {
     solver: Rosenbrock<FULL_STATES>,
     x: FullState,
     t: f64,
+    /// The clamped commands at `t`.
     u: [f64; 2],
+    /// The commands over time (held, or ramped by their slopes).
+    input: InputSignal,
     ws: Workspace,
     /// The last internal step, when it reaches past `t` (inputs held).
     ahead: Option<DenseStep<FULL_STATES>>,
@@ -630,6 +836,10 @@ impl FullSimulation {
             x: x0,
             t: t0,
             u: [0.0; 2],
+            input: InputSignal {
+                t_ref: t0,
+                ..InputSignal::default()
+            },
             ws,
             ahead: None,
             input_changed: true,
@@ -668,9 +878,27 @@ impl FullSimulation {
     /// interpolant (should that landing fail, the interpolant is kept: it
     /// is within the tolerance too).
     pub fn set_inputs(&mut self, um: f64, ut: f64) -> bool {
-        let (a, ca) = clamp_command(um);
-        let (b, cb) = clamp_command(ut);
-        if [a, b] != self.u {
+        self.set_input_signal(InputSignal {
+            value: Inputs { um, ut },
+            slope: [0.0; 2],
+            t_ref: self.t,
+        });
+        clamp_command(um).1 || clamp_command(ut).1
+    }
+
+    /// Sets the commands over time from now on: `signal.commanded_at(t)`,
+    /// clamped at every instant (fmi2SetRealInputDerivatives: a ramp over
+    /// the coming steps, as the reduced model's
+    /// [`crate::simulation::Simulation::set_input_slopes`]). An unchanged
+    /// signal changes nothing; a changed one is handled as in
+    /// [`FullSimulation::set_inputs`]. While a slope is non-zero every step
+    /// lands exactly on its end, with the time derivative of the inputs in
+    /// Rodas4's stages (the system is then non-autonomous).
+    pub fn set_input_signal(&mut self, signal: InputSignal) {
+        let now = signal.at(self.t);
+        let [a, b] = [now.um, now.ut];
+        let same = signal.slope == self.input.slope && [a, b] == self.u;
+        if !same {
             if let Some(ahead) = self.ahead.take() {
                 if ahead.t0 < self.t && self.t < ahead.t1 {
                     let mut x = ahead.x0;
@@ -682,7 +910,12 @@ impl FullSimulation {
             self.input_changed = true;
         }
         self.u = [a, b];
-        ca || cb
+        self.input = signal;
+    }
+
+    /// The commands over time, as set.
+    pub fn input_signal(&self) -> InputSignal {
+        self.input
     }
 
     /// Rodas4 with the inputs held from `(t0, x)` exactly to `t_end`.
@@ -703,7 +936,9 @@ impl FullSimulation {
     /// when the integrator steps past `t + h`); on error nothing changed.
     pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
         let t_end = self.t + h;
-        if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
+        if self.input.slope != [0.0; 2] {
+            self.step_ramped(t_end)?;
+        } else if let Some(ahead) = self.ahead.as_ref().filter(|a| t_end <= a.t1) {
             self.x = ahead.at(t_end);
         } else if !self.input_changed {
             let (t_from, x_from) = self
@@ -729,6 +964,60 @@ impl FullSimulation {
         self.t = t_end;
         self.input_changed = false;
         Ok(self.solver.statistics())
+    }
+
+    /// Rodas4 with the inputs ramped ([`RampedOde`]) exactly to `t_end`,
+    /// where the clamped commands are then those of the signal; on error
+    /// nothing changed.
+    ///
+    /// The step is cut where a ramped command reaches the amplifiers'
+    /// limit: there the input's slope jumps (to 0, the clamp holding it),
+    /// and a Rosenbrock step across that kink has a local error of second
+    /// order that its embedded estimate, wrong the same way, does not see
+    /// (measured: omega_main 6.6e-4 rad/s off a fine-step reference at
+    /// rtol 1e-8 over a 10 ms step across it, 2.1e-5 with the cut).
+    fn step_ramped(&mut self, t_end: f64) -> Result<(), SolverError> {
+        let mut cuts = [t_end; 5];
+        let mut n = 0;
+        for k in 0..2 {
+            let (c0, s) = (self.input.commanded_at(self.t)[k], self.input.slope[k]);
+            for limit in [-COMMAND_LIMIT, COMMAND_LIMIT] {
+                let at = self.t + (limit - c0) / s;
+                if s != 0.0 && at > self.t && at < t_end {
+                    cuts[n] = at;
+                    n += 1;
+                }
+            }
+        }
+        cuts[..n].sort_by(f64::total_cmp);
+        let mut ws = std::mem::take(&mut self.ws);
+        let mut x = self.x;
+        let mut t = self.t;
+        let mut result = Ok(());
+        for &t_next in &cuts[..=n] {
+            if t_next <= t {
+                continue;
+            }
+            let ode = RampedOde {
+                model: &self.model,
+                input: self.input,
+                rate: self.input.rate_at(0.5 * (t + t_next)),
+                ws: RefCell::new(ws),
+            };
+            result = self.solver.integrate(&ode, t, &mut x, t_next).map(|_| ());
+            ws = ode.ws.into_inner();
+            if result.is_err() {
+                break;
+            }
+            t = t_next;
+        }
+        self.ws = ws;
+        result?;
+        self.x = x;
+        self.ahead = None;
+        let u = self.input.at(t_end);
+        self.u = [u.um, u.ut];
+        Ok(())
     }
 
     /// The internal step past now and the input-change flag (FMU states).
@@ -786,7 +1075,7 @@ impl FullSimulation {
         self.solver.statistics()
     }
 
-    /// The held (clamped) commands.
+    /// The clamped commands now.
     pub fn inputs(&self) -> [f64; 2] {
         self.u
     }

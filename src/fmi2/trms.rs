@@ -107,6 +107,7 @@ impl Settings {
                 ));
             }
         }
+        self.config.pads.validate().map_err(|e| e.to_string())?;
         let (lo, hi) = TOLERANCE_RANGE;
         if !(self.tolerance >= lo && self.tolerance <= hi) {
             return Err(format!(
@@ -397,6 +398,7 @@ impl Trms {
                         Value::Real(d[k])
                     }
                     Access::Parameter(spec) => Value::Real((spec.get)(&s.config.parameters)),
+                    Access::Pad(spec) => Value::Real((spec.get)(&s.config.pads)),
                     Access::Effect(e) => Value::Boolean(s.config.effects.is_on(e)),
                     Access::Tolerance => Value::Real(s.tolerance),
                     Access::StartAtRest => Value::Boolean(s.start_at_rest),
@@ -429,11 +431,6 @@ impl Trms {
                 "model = 'full' is refused in Model Exchange: modelDescription.xml fixes the continuous states at the reduced model's 8, the full model has 61; use a Co-Simulation instance for the full model".into(),
             ));
         }
-        if kind == ModelKind::Full && self.settings.slopes != [0.0; 2] {
-            return Err(FmuError::InvalidArgument(
-                "model = 'full' is refused: input derivatives were set, and the full model holds its inputs over each step".into(),
-            ));
-        }
         self.settings.model = kind;
         Ok(())
     }
@@ -441,13 +438,7 @@ impl Trms {
     /// Sets command `k` (already checked finite); its slope returns to 0.
     fn set_input(&mut self, k: usize, x: f64) -> Result<(), FmuError> {
         match &mut self.running {
-            Running::Full(full) => {
-                let mut u = full.commanded();
-                if u[k] != x {
-                    u[k] = x;
-                    full.set_commands(u);
-                }
-            }
+            Running::Full(full) => full.set_command(k, x),
             Running::Nothing | Running::Continuous(_) => {
                 self.settings.inputs[k] = x;
                 self.settings.slopes[k] = 0.0;
@@ -600,12 +591,15 @@ impl Model for Trms {
             let at = (!s.start_at_rest).then_some((s.initial_pitch, s.initial_yaw));
             let mut full = FullRun::start(&s.config, at, s.start_time, s.tolerance)?;
             full.set_commands(s.inputs);
+            for (k, &slope) in s.slopes.iter().enumerate() {
+                full.set_slope(k, slope);
+            }
             let o = full.outputs();
             logger.info(
                 Category::Events,
                 &format!(
-                    "{function}: running the full model (61 states, the paper's pads) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
-                    s.start_time, o.pitch, o.yaw, s.tolerance
+                    "{function}: running the full model (61 states, pads {}) from t = {}, pitch = {} rad, yaw = {} rad, rtol = {}",
+                    s.config.pads, s.start_time, o.pitch, o.yaw, s.tolerance
                 ),
             );
             self.running = Running::Full(Box::new(full));
@@ -741,6 +735,12 @@ impl Model for Trms {
                     return Err(non_finite(self, x));
                 }
                 self.settings.config.parameters.set(spec.name, x)?;
+            }
+            (Access::Pad(spec), Value::Real(x)) => {
+                if !x.is_finite() {
+                    return Err(non_finite(self, x));
+                }
+                self.settings.config.pads.set(spec.name, x)?;
             }
             (Access::Effect(effect), Value::Boolean(on)) => {
                 self.set_effect(effect, on, at.logger)?
@@ -884,16 +884,8 @@ impl Model for Trms {
                     value: x,
                 });
             }
-            if self.settings.model == ModelKind::Full {
-                if x != 0.0 {
-                    return Err(FmuError::InvalidArgument(format!(
-                        "der({}) = {x} is refused: with model = full the inputs are held over each step (the 61-state model integrates piecewise-constant inputs); only the reduced model ramps them",
-                        v.name
-                    )));
-                }
-                continue;
-            }
             match &mut self.running {
+                Running::Full(full) => full.set_slope(k, x),
                 Running::Reduced(sim) => {
                     let (_, mut slope) = current_signal(sim);
                     slope[k] = x;
@@ -920,10 +912,15 @@ impl Model for Trms {
         seed: &[f64],
         out: &mut [f64],
     ) -> Result<(), FmuError> {
-        if matches!(self.running, Running::Full(_)) {
-            return Err(FmuError::InvalidArgument(
-                "fmi2GetDirectionalDerivative is refused with model = full: its unknowns and knowns are the reduced model's states, which the 61-state model does not have".into(),
-            ));
+        if let Running::Full(full) = &self.running {
+            let rows = |vrs: &[u32]| -> Result<Vec<&Variable>, FmuError> {
+                vrs.iter()
+                    .map(|&vr| self.variable(vr, Type::Real))
+                    .collect()
+            };
+            let known = rows(knowns)?.into_iter().zip(seed.iter().copied());
+            full.directional_derivative(&rows(unknowns)?, &known.collect::<Vec<_>>(), out)?;
+            return Ok(());
         }
         let mut known = Vec::with_capacity(knowns.len());
         for (&vr, &dv) in knowns.iter().zip(seed) {
