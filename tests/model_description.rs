@@ -6,11 +6,12 @@
 //! To regenerate the committed file after an interface change:
 //! `TRMS_BLESS=1 cargo test --test model_description`.
 
+mod xml;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use quick_xml::events::Event;
-use quick_xml::Reader;
+use xml::{parse, path_is, Element};
 
 use trms::config::Config;
 use trms::variables::model_description::{guid, model_description_xml};
@@ -38,57 +39,6 @@ fn generated_equals_committed() {
         "modelDescription/modelDescription.xml differs from the generator: \
          regenerate it with `TRMS_BLESS=1 cargo test --test model_description` and review the diff"
     );
-}
-
-/// An element with its attributes, and its parent chain.
-#[derive(Debug, Clone)]
-struct Element {
-    path: Vec<String>,
-    attributes: BTreeMap<String, String>,
-}
-
-fn element(stack: &[String], e: &quick_xml::events::BytesStart) -> Element {
-    let name = String::from_utf8(e.name().as_ref().to_vec()).unwrap();
-    let mut attributes = BTreeMap::new();
-    for a in e.attributes() {
-        let a = a.expect("well-formed attribute");
-        let key = String::from_utf8(a.key.as_ref().to_vec()).unwrap();
-        let value = a.unescape_value().unwrap().into_owned();
-        assert!(
-            attributes.insert(key, value).is_none(),
-            "duplicate attribute"
-        );
-    }
-    let mut path = stack.to_vec();
-    path.push(name);
-    Element { path, attributes }
-}
-
-fn parse(text: &str) -> Vec<Element> {
-    let mut reader = Reader::from_str(text);
-    let mut stack: Vec<String> = Vec::new();
-    let mut out = Vec::new();
-    loop {
-        match reader.read_event().expect("well-formed XML") {
-            Event::Start(e) => {
-                let element = element(&stack, &e);
-                stack.push(element.path.last().cloned().unwrap_or_default());
-                out.push(element);
-            }
-            Event::Empty(e) => out.push(element(&stack, &e)),
-            Event::End(_) => {
-                stack.pop();
-            }
-            Event::Eof => break,
-            _ => {}
-        }
-    }
-    assert!(stack.is_empty(), "unbalanced XML");
-    out
-}
-
-fn path_is(e: &Element, p: &[&str]) -> bool {
-    e.path.len() == p.len() && e.path.iter().zip(p).all(|(a, b)| a == b)
 }
 
 #[test]

@@ -11,6 +11,7 @@
 pub mod fnv;
 pub mod log_category;
 pub mod model_description;
+pub mod model_description_fmi3;
 pub mod pid;
 pub mod units;
 
@@ -606,11 +607,23 @@ pub fn table() -> Vec<Variable> {
             Some(Initial::Exact),
             "",
             Access::Model,
-            "Which plant runs: 'reduced' (the 8-state model of docs/model.md, default) or 'full' (the bond-graph paper's 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)",
+            &format!("{MODEL_CHOICE}. Structural: set it before fmi2ExitInitializationMode (FMI 2.0 has no structuralParameter causality: this is a fixed parameter)"),
         )
     });
     rows
 }
+
+/// What the structural parameter `model` chooses, the part of its
+/// description both FMI versions share (each adds when it may be set).
+pub const MODEL_CHOICE: &str = "Which plant runs: 'reduced' (the 8-state model of docs/model.md, default) or 'full' (the bond-graph paper's 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description)";
+
+/// The value reference of the independent variable `time`, which FMI 3.0
+/// requires (section 2.4.7) and FMI 2.0's description does not declare:
+/// outside the table (its rows take the references from 0 up, 108 of
+/// them now), so no row added later can meet it soon, and the rows'
+/// references are the same in both descriptions. A test checks that the
+/// table stays below it.
+pub const TIME_VALUE_REFERENCE: u32 = 1000;
 
 /// The FMU's name of continuous state `k`: pitch and yaw are the outputs,
 /// the others the docs/model.md symbols.

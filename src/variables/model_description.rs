@@ -25,6 +25,8 @@ use crate::plant::{Parameters, PlantError, OUTPUT_NAMES, STATES};
 pub const MODEL_IDENTIFIER: &str = "TRMS";
 /// The model name.
 pub const MODEL_NAME: &str = "TRMS";
+/// The model's `description` attribute (FMI 2.0 and 3.0 alike).
+pub const MODEL_TEXT: &str = "Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside";
 /// The DefaultExperiment (section 2.2.5): start, stop, communication step.
 pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 60.0, 0.01);
 /// One degree in radians' display factor: deg = factor * rad.
@@ -149,12 +151,12 @@ pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError
             ("fmiVersion", "2.0".into()),
             ("modelName", MODEL_NAME.into()),
             ("guid", guid()),
-            (
-                "description",
-                "Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside".into(),
-            ),
+            ("description", MODEL_TEXT.into()),
             ("version", env!("CARGO_PKG_VERSION").into()),
-            ("generationTool", format!("trms {}", env!("CARGO_PKG_VERSION"))),
+            (
+                "generationTool",
+                format!("trms {}", env!("CARGO_PKG_VERSION")),
+            ),
             ("variableNamingConvention", "structured".into()),
             ("numberOfEventIndicators", "0".into()),
         ],
@@ -219,13 +221,19 @@ pub fn model_description_xml(config: &Config) -> Result<String, DescriptionError
 /// The LogCategories element: the categories the logger uses (both
 /// models log the same ones).
 pub fn log_categories(x: &mut Xml) {
+    log_categories_with(x, str::to_string);
+}
+
+/// The LogCategories element with each description passed through
+/// `text` (the FMI 3.0 description names the fmi3 functions).
+pub(super) fn log_categories_with(x: &mut Xml, text: impl Fn(&str) -> String) {
     x.open("LogCategories", &[]);
     for c in Category::ALL {
         x.empty(
             "Category",
             &[
                 ("name", c.name().into()),
-                ("description", c.description().into()),
+                ("description", text(c.description())),
             ],
         );
     }
@@ -235,14 +243,25 @@ pub fn log_categories(x: &mut Xml) {
 /// The UnitDefinitions element: every unit of `rows`, with its SI base
 /// units and the display units rows declare for it (deg for rad).
 pub fn unit_definitions<A>(x: &mut Xml, rows: &[Variable<A>]) -> Result<(), UnknownUnit> {
-    let units: BTreeSet<&str> = rows.iter().filter_map(|v| v.unit).collect();
+    let uses: Vec<UnitUse> = rows.iter().map(|v| (v.unit, v.display_unit)).collect();
+    unit_definitions_of(x, &uses)
+}
+
+/// A unit and the display unit one variable declares with it.
+pub(super) type UnitUse = (Option<&'static str>, Option<&'static str>);
+
+/// The UnitDefinitions element of the units in `uses` (the same element in
+/// FMI 2.0 and 3.0: `Unit`, `BaseUnit`, `DisplayUnit`, with display =
+/// factor * unit in both).
+pub(super) fn unit_definitions_of(x: &mut Xml, uses: &[UnitUse]) -> Result<(), UnknownUnit> {
+    let units: BTreeSet<&str> = uses.iter().filter_map(|u| u.0).collect();
     x.open("UnitDefinitions", &[]);
     for unit in units {
         let base = base_unit(unit)?;
-        let displays: BTreeSet<&str> = rows
+        let displays: BTreeSet<&str> = uses
             .iter()
-            .filter(|v| v.unit == Some(unit))
-            .filter_map(|v| v.display_unit)
+            .filter(|u| u.0 == Some(unit))
+            .filter_map(|u| u.1)
             .collect();
         if base.is_empty() && displays.is_empty() {
             x.empty("Unit", &[("name", unit.into())]);
@@ -322,7 +341,7 @@ fn index(v: &Variable) -> String {
 }
 
 /// The row of continuous state `k` (pitch, yaw or a local state).
-fn state_row(rows: &[Variable], k: usize) -> &Variable {
+pub(super) fn state_row(rows: &[Variable], k: usize) -> &Variable {
     // Every state has a row (the table's construction); a missing one is
     // caught by the model-description tests, never reached at run time.
     rows.iter()
@@ -330,89 +349,121 @@ fn state_row(rows: &[Variable], k: usize) -> &Variable {
         .expect("every state has a row")
 }
 
-/// The dependency list of one unknown: the states `j` with `on_state[j]`
-/// and the inputs `k` with `on_input[k]`, as sorted ModelVariables indices.
-fn dependencies(rows: &[Variable], on_state: &[bool], on_input: &[bool]) -> String {
-    let mut deps: Vec<u32> = rows
-        .iter()
+/// The knowns one unknown depends on: the rows of the states `j` with
+/// `on_state[j]` and of the inputs `k` with `on_input[k]`, in
+/// value-reference order (the rows' order).
+fn dependency_rows<'a>(
+    rows: &'a [Variable],
+    on_state: &[bool],
+    on_input: &[bool],
+) -> Vec<&'a Variable> {
+    rows.iter()
         .filter(|v| match v.access {
             Access::State(j) => on_state[j],
             Access::Input(k) => on_input[k],
             _ => false,
         })
-        .map(|v| v.value_reference + 1)
-        .collect();
-    deps.sort_unstable();
-    deps.iter()
-        .map(u32::to_string)
-        .collect::<Vec<_>>()
-        .join(" ")
+        .collect()
 }
 
-/// ModelStructure (section 2.2.8). Outputs and Derivatives list their
-/// dependencies on the states and inputs from the plant's Jacobian
-/// sparsity ([`sparsity`]: the union over the tunable effect switches).
-/// InitialUnknowns lists outputs, the calculated parameter, the states
-/// and the derivatives without `dependencies` (= on every known): in
-/// initialization mode the knowns are the inputs and the exact
-/// parameters, and the initial state itself is computed from the
-/// parameters (the rest pitch atan2(-G1, G2) from a dozen masses and
-/// lengths), a dependency the Jacobian does not describe.
-fn model_structure(
-    x: &mut Xml,
-    rows: &[Variable],
+/// An unknown of the ModelStructure and the knowns it depends on.
+pub(super) type Unknown<'a> = (&'a Variable, Vec<&'a Variable>);
+
+/// The content of ModelStructure, the same in FMI 2.0 (section 2.2.8) and
+/// 3.0 (section 2.4.8), which differ only in how they name a variable
+/// (index or value reference) and in the element names.
+pub(super) struct Structure<'a> {
+    /// Every output, in value-reference order, with its dependencies.
+    pub outputs: Vec<Unknown<'a>>,
+    /// Every state derivative, in state order (the order of the
+    /// continuous-state vector), with its dependencies.
+    pub derivatives: Vec<Unknown<'a>>,
+    /// The initial unknowns, in value-reference order, each depending on
+    /// every known (no `dependencies` attribute).
+    pub initial_unknowns: Vec<&'a Variable>,
+}
+
+/// The ModelStructure of `rows` for a plant with `parameters`. Outputs
+/// and derivatives depend on the states and inputs the plant's Jacobian
+/// sparsity says ([`sparsity`]: the union over the tunable effect
+/// switches); the full model's outputs depend on nothing of the
+/// description (no direct dependence on an input, and roll and the pivot
+/// deflections are states of the full model only): an empty list.
+/// The initial unknowns are the outputs, the calculated parameter, the
+/// states and the derivatives, on every known: in initialization mode the
+/// knowns are the inputs and the exact parameters, and the initial state
+/// itself is computed from the parameters (the rest pitch atan2(-G1, G2)
+/// from a dozen masses and lengths), a dependency the Jacobian does not
+/// describe.
+pub(super) fn structure<'a>(
+    rows: &'a [Variable],
     parameters: &Parameters,
-) -> Result<(), DescriptionError> {
+) -> Result<Structure<'a>, DescriptionError> {
     let s = sparsity(parameters)?;
-    x.open("ModelStructure", &[]);
-    x.open("Outputs", &[]);
+    let mut outputs = Vec::new();
     for v in rows.iter().filter(|v| v.causality == Causality::Output) {
-        if let Access::FullOutput(_) = v.access {
-            // No direct dependence on an input, and no continuous state of
-            // this description (roll and the pivot deflections are states
-            // of the full model only): an empty list (section 2.2.8).
-            x.empty(
-                "Unknown",
-                &[("index", index(v)), ("dependencies", String::new())],
-            );
-            continue;
-        }
-        let k = OUTPUT_NAMES
-            .iter()
-            .position(|n| *n == v.name)
-            .ok_or_else(|| DescriptionError::NoOutput(v.name.clone()))?;
-        x.empty(
-            "Unknown",
-            &[
-                ("index", index(v)),
-                ("dependencies", dependencies(rows, &s.c[k], &s.d[k])),
-            ],
-        );
+        let deps = match v.access {
+            Access::FullOutput(_) => Vec::new(),
+            _ => {
+                let k = OUTPUT_NAMES
+                    .iter()
+                    .position(|n| *n == v.name)
+                    .ok_or_else(|| DescriptionError::NoOutput(v.name.clone()))?;
+                dependency_rows(rows, &s.c[k], &s.d[k])
+            }
+        };
+        outputs.push((v, deps));
     }
-    x.close("Outputs");
-    x.open("Derivatives", &[]);
+    let mut derivatives = Vec::new();
     for k in 0..STATES {
         let v = rows
             .iter()
             .find(|v| matches!(v.access, Access::Derivative(j) if j == k))
             .ok_or_else(|| DescriptionError::NoOutput(format!("der({})", state_name(k))))?;
-        x.empty(
-            "Unknown",
-            &[
-                ("index", index(v)),
-                ("dependencies", dependencies(rows, &s.a[k], &s.b[k])),
-            ],
-        );
+        derivatives.push((v, dependency_rows(rows, &s.a[k], &s.b[k])));
     }
-    x.close("Derivatives");
+    let initial_unknowns = rows
+        .iter()
+        .filter(|v| {
+            (v.causality == Causality::Output
+                && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
+                || v.causality == Causality::CalculatedParameter
+                || matches!(v.access, Access::State(_) | Access::Derivative(_))
+        })
+        .collect();
+    Ok(Structure {
+        outputs,
+        derivatives,
+        initial_unknowns,
+    })
+}
+
+/// A list of variables as one attribute: their names by `name`, joined.
+pub(super) fn list(rows: &[&Variable], name: impl Fn(&Variable) -> String) -> String {
+    rows.iter().map(|v| name(v)).collect::<Vec<_>>().join(" ")
+}
+
+/// ModelStructure (section 2.2.8) of [`structure`], naming variables by
+/// their 1-based ModelVariables index.
+fn model_structure(
+    x: &mut Xml,
+    rows: &[Variable],
+    parameters: &Parameters,
+) -> Result<(), DescriptionError> {
+    let s = structure(rows, parameters)?;
+    x.open("ModelStructure", &[]);
+    for (section, unknowns) in [("Outputs", &s.outputs), ("Derivatives", &s.derivatives)] {
+        x.open(section, &[]);
+        for (v, deps) in unknowns {
+            x.empty(
+                "Unknown",
+                &[("index", index(v)), ("dependencies", list(deps, index))],
+            );
+        }
+        x.close(section);
+    }
     x.open("InitialUnknowns", &[]);
-    // Rows are in value-reference order, so the indices come out sorted.
-    for v in rows.iter().filter(|v| {
-        (v.causality == Causality::Output
-            && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
-            || v.causality == Causality::CalculatedParameter
-            || matches!(v.access, Access::State(_) | Access::Derivative(_))
-    }) {
+    for v in &s.initial_unknowns {
         x.empty("Unknown", &[("index", index(v))]);
     }
     x.close("InitialUnknowns");
