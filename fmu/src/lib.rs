@@ -4,6 +4,12 @@
 //! configuration, read back by the binary at instantiation so that binary
 //! and XML start values agree), `documentation/index.html` and the
 //! licence texts in `documentation/licenses/` (FMI 2.0 section 2.3).
+//! `TRMS-fmi3.fmu` ([`package_fmi3_for`]): the same plant as an FMI 3.0
+//! FMU, the same cdylib (its fmi3 functions) at
+//! `binaries/<arch>-<sys>/TRMS.<ext>` (FMI 3.0 section 2.5.1, platform
+//! tuples such as `x86_64-linux`), the FMI 3.0 description
+//! ([`trms::variables::model_description_fmi3`]), the same configuration,
+//! documentation and licences.
 //! `TRMS_PID.fmu` ([`package_pid_for`]): the same cdylib as
 //! `binaries/<platform>/TRMS_PID.<ext>` with the PID model's description
 //! ([`trms::fmi2::pid`]; the binary chooses the model by the GUID).
@@ -36,10 +42,16 @@ use trms::fmi2::pid::variables::MODEL_IDENTIFIER as PID_IDENTIFIER;
 use trms::plant::Effect;
 use trms::variables::model_description::DescriptionError;
 use trms::variables::model_description::{guid, model_description_xml, real, MODEL_IDENTIFIER};
-use trms::variables::{table, Defaults, Value};
+use trms::variables::model_description_fmi3::{
+    fmi3_causality, fmi3_description, model_description_fmi3_xml,
+};
+use trms::variables::{table, Defaults, Value, Variable, TIME_VALUE_REFERENCE};
 
 /// The default output path, relative to the crate.
 pub const DEFAULT_OUT: &str = "target/fmu/TRMS.fmu";
+/// The default output path of the FMI 3.0 FMU, relative to the crate
+/// (beside [`DEFAULT_OUT`], see [`fmi3_path`]).
+pub const DEFAULT_FMI3_OUT: &str = "target/fmu/TRMS-fmi3.fmu";
 /// The default output path of the PID FMU, relative to the crate.
 pub const DEFAULT_PID_OUT: &str = "target/fmu/TRMS_PID.fmu";
 
@@ -101,6 +113,9 @@ pub enum PackageError {
     /// Two binaries for one platform.
     #[error("two binaries for {0}: give each platform once")]
     DuplicatePlatform(&'static str),
+    /// A processor FMI 3.0's platform tuples do not name.
+    #[error("{0}: no FMI 3.0 architecture (x86, x86_64, aarch32, aarch64) for it")]
+    Architecture(String),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackageError + '_ {
@@ -205,6 +220,108 @@ pub fn host_platform() -> Result<Platform, PackageError> {
         return Err(PackageError::Platform);
     };
     platform_named(&format!("{os}{}", usize::BITS))
+}
+
+/// The FMI 3.0 architecture (section 2.5.1: the `<arch>` of a platform
+/// tuple) of a Rust target triple's processor.
+pub fn arch_of_target(triple: &str) -> Result<&'static str, PackageError> {
+    let arch = triple.split('-').next().unwrap_or("");
+    fmi3_arch(arch).ok_or_else(|| PackageError::Architecture(format!("target {triple}")))
+}
+
+/// The FMI 3.0 architecture of a processor as Rust names it (the first
+/// part of a target triple, or `target_arch`).
+fn fmi3_arch(arch: &str) -> Option<&'static str> {
+    Some(match arch {
+        "x86_64" => "x86_64",
+        "x86" | "i386" | "i586" | "i686" => "x86",
+        "aarch64" | "arm64" => "aarch64",
+        a if a.starts_with("arm") || a.starts_with("thumbv7") => "aarch32",
+        _ => return None,
+    })
+}
+
+/// The FMI 3.0 architecture of the running build (the default target).
+pub fn host_arch() -> Result<&'static str, PackageError> {
+    fmi3_arch(std::env::consts::ARCH).ok_or_else(|| {
+        PackageError::Architecture(format!("this machine ({})", std::env::consts::ARCH))
+    })
+}
+
+/// The FMI 3.0 architectures of a library's code, read from its header
+/// (ELF `e_machine`, PE machine, Mach-O CPU type, every slice of a
+/// universal Mach-O), for a binary built elsewhere: its FMI 2.0 platform
+/// name (`darwin64`) does not say the processor.
+pub fn archs_of_binary(bytes: &[u8]) -> Vec<&'static str> {
+    let u16_le = |k: usize| {
+        bytes
+            .get(k..k + 2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]))
+    };
+    let u32_at = |k: usize, big: bool| {
+        bytes.get(k..k + 4).map(|b| {
+            let b = [b[0], b[1], b[2], b[3]];
+            if big {
+                u32::from_be_bytes(b)
+            } else {
+                u32::from_le_bytes(b)
+            }
+        })
+    };
+    // Mach-O CPU types: x86 7, ARM 12, with the 64-bit flag 0x0100_0000.
+    let mach = |cpu: u32| match cpu {
+        0x0100_0007 => Some("x86_64"),
+        7 => Some("x86"),
+        0x0100_000c => Some("aarch64"),
+        12 => Some("aarch32"),
+        _ => None,
+    };
+    if bytes.starts_with(b"\x7fELF") {
+        // e_machine at 18, little-endian objects (EI_DATA = 1) only.
+        let machine = if bytes.get(5) == Some(&1) {
+            u16_le(18)
+        } else {
+            None
+        };
+        return match machine {
+            Some(0x3e) => vec!["x86_64"],
+            Some(0x03) => vec!["x86"],
+            Some(0xb7) => vec!["aarch64"],
+            Some(0x28) => vec!["aarch32"],
+            _ => vec![],
+        };
+    }
+    if bytes.starts_with(b"MZ") {
+        let pe = u32_at(0x3c, false).map(|o| o as usize);
+        return match pe.and_then(|o| u16_le(o + 4)) {
+            Some(0x8664) => vec!["x86_64"],
+            Some(0x014c) => vec!["x86"],
+            Some(0xaa64) => vec!["aarch64"],
+            Some(0x01c4) => vec!["aarch32"],
+            _ => vec![],
+        };
+    }
+    if bytes.starts_with(&[0xca, 0xfe, 0xba, 0xbe]) {
+        // A universal binary: nfat_arch entries of 20 bytes, big-endian.
+        let n = u32_at(4, true).unwrap_or(0).min(16) as usize;
+        return (0..n)
+            .filter_map(|k| u32_at(8 + 20 * k, true).and_then(mach))
+            .collect();
+    }
+    if bytes.starts_with(&[0xcf, 0xfa, 0xed, 0xfe]) || bytes.starts_with(&[0xce, 0xfa, 0xed, 0xfe])
+    {
+        return u32_at(4, false).and_then(mach).into_iter().collect();
+    }
+    vec![]
+}
+
+/// The `<sys>` of an FMI 3.0 platform tuple for an FMI 2.0 platform.
+fn fmi3_system(platform: Platform) -> &'static str {
+    match &platform.name[..platform.name.len() - 2] {
+        "linux" => "linux",
+        "win" => "windows",
+        _ => "darwin",
+    }
 }
 
 /// Checks that `bytes` are a shared library of `platform`'s format and
@@ -367,43 +484,155 @@ pub fn package_with_binaries(
     added: &[AddedBinary],
     out: &Path,
 ) -> Result<PathBuf, PackageError> {
-    let binaries = binaries(platform, library, added)?;
+    let binaries = binaries(platform, None, library, added)?;
     let xml = model_description_xml(config)?;
+    let entries = fmu_entries(Standard::Fmi2, MODEL_IDENTIFIER, &xml, &binaries)?;
+    write_plant_archive(config, entries, &documentation(config), out)
+}
+
+/// Where `cargo fmu` writes the FMI 3.0 FMU when the FMI 2.0 one goes to
+/// `out`: beside it, `-fmi3` added to its name (`TRMS.fmu` ->
+/// `TRMS-fmi3.fmu`).
+pub fn fmi3_path(out: &Path) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| MODEL_IDENTIFIER.to_string());
+    out.with_file_name(format!("{stem}-fmi3.fmu"))
+}
+
+/// Packages the FMI 3.0 FMU (`TRMS-fmi3.fmu`) with the binary built for
+/// `target` (None: the default target) and the binaries `added`, as
+/// [`package_for`] does for FMI 2.0: the same library, whose fmi3
+/// functions serve this archive.
+pub fn package_fmi3_for(
+    config: &Config,
+    target: Option<&str>,
+    added: &[AddedBinary],
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
+    let (platform, lib) = library_for(target)?;
+    let arch = match target {
+        Some(t) => arch_of_target(t)?,
+        None => host_arch()?,
+    };
+    package_fmi3_with_binaries(config, platform, arch, &lib, added, out)
+}
+
+/// Packages the FMI 3.0 FMU: `library` (taken as it is) at
+/// `binaries/<arch>-<sys>/TRMS.<ext>` for `platform`'s system and the
+/// processor `arch`, and each of `added` checked as [`package_with_binaries`]
+/// does, at the platform tuple of every processor its header names
+/// ([`archs_of_binary`]; a universal Mach-O lands in each). Besides, what
+/// the FMI 2.0 FMU holds: the configuration, the documentation page (its
+/// FMI 3.0 version, [`documentation_fmi3`]) and the licences.
+pub fn package_fmi3_with_binaries(
+    config: &Config,
+    platform: Platform,
+    arch: &'static str,
+    library: &Path,
+    added: &[AddedBinary],
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
+    let binaries = binaries(platform, Some(arch), library, added)?;
+    let xml = model_description_fmi3_xml(config)?;
+    let entries = fmu_entries(Standard::Fmi3, MODEL_IDENTIFIER, &xml, &binaries)?;
+    write_plant_archive(config, entries, &documentation_fmi3(config), out)
+}
+
+/// Writes the plant's archive: `entries` ([`fmu_entries`]), the
+/// configuration the binary reads back and the documentation page.
+fn write_plant_archive(
+    config: &Config,
+    entries: Vec<(String, &[u8])>,
+    html: &str,
+    out: &Path,
+) -> Result<PathBuf, PackageError> {
     let toml = config.to_toml();
-    let html = documentation(config);
-    let mut entries = fmu_entries(MODEL_IDENTIFIER, &xml, &binaries);
+    let mut entries = entries;
     entries.push(("resources/config.toml".into(), toml.as_bytes()));
     entries.push(("documentation/index.html".into(), html.as_bytes()));
     write_archive(out, &entries)
 }
 
+/// The version of the standard an archive follows: it names the binary
+/// directories.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Standard {
+    /// FMI 2.0 (section 2.3): `binaries/linux64/`, ...
+    Fmi2,
+    /// FMI 3.0 (section 2.5.1): `binaries/x86_64-linux/`, ...
+    Fmi3,
+}
+
+/// A binary of an FMU.
+struct Binary {
+    /// Its FMI 2.0 platform (the system and pointer width).
+    platform: Platform,
+    /// The FMI 3.0 architectures it runs on (empty: not known, which only
+    /// an FMI 3.0 archive refuses).
+    archs: Vec<&'static str>,
+    /// Where it was read from.
+    path: PathBuf,
+    /// Its bytes.
+    bytes: Vec<u8>,
+}
+
 /// The model description, the binaries of an FMU, each binary as
-/// `binaries/<platform>/<identifier>.<ext>`, and the [`LICENSES`].
+/// `binaries/<platform>/<identifier>.<ext>` (FMI 2.0) or
+/// `binaries/<arch>-<sys>/<identifier>.<ext>` (FMI 3.0), and the
+/// [`LICENSES`].
 fn fmu_entries<'a>(
+    standard: Standard,
     identifier: &str,
     xml: &'a str,
-    binaries: &'a [(Platform, Vec<u8>)],
-) -> Vec<(String, &'a [u8])> {
+    binaries: &'a [Binary],
+) -> Result<Vec<(String, &'a [u8])>, PackageError> {
     let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
-    for (p, bytes) in binaries {
-        entries.push((format!("binaries/{}/{identifier}.{}", p.name, p.ext), bytes));
+    for b in binaries {
+        let ext = b.platform.ext;
+        match standard {
+            Standard::Fmi2 => entries.push((
+                format!("binaries/{}/{identifier}.{ext}", b.platform.name),
+                &b.bytes,
+            )),
+            Standard::Fmi3 => {
+                if b.archs.is_empty() {
+                    return Err(PackageError::Architecture(b.path.display().to_string()));
+                }
+                let sys = fmi3_system(b.platform);
+                for arch in &b.archs {
+                    entries.push((
+                        format!("binaries/{arch}-{sys}/{identifier}.{ext}"),
+                        &b.bytes,
+                    ));
+                }
+            }
+        }
     }
     for (name, text) in LICENSES {
         entries.push((name.into(), text.as_bytes()));
     }
-    entries
+    Ok(entries)
 }
 
-/// The binaries of an FMU: `library` for `platform` and each of `added`
-/// once checked ([`check_binary`]), one per platform.
+/// The binaries of an FMU: `library` for `platform` (running on `arch`,
+/// when known) and each of `added` once checked ([`check_binary`]), one
+/// per platform.
 fn binaries(
     platform: Platform,
+    arch: Option<&'static str>,
     library: &Path,
     added: &[AddedBinary],
-) -> Result<Vec<(Platform, Vec<u8>)>, PackageError> {
-    let mut binaries = vec![(platform, std::fs::read(library).map_err(io(library))?)];
+) -> Result<Vec<Binary>, PackageError> {
+    let mut binaries = vec![Binary {
+        platform,
+        archs: arch.into_iter().collect(),
+        path: library.to_path_buf(),
+        bytes: std::fs::read(library).map_err(io(library))?,
+    }];
     for a in added {
-        if binaries.iter().any(|(p, _)| p.name == a.platform.name) {
+        if binaries.iter().any(|b| b.platform.name == a.platform.name) {
             return Err(PackageError::DuplicatePlatform(a.platform.name));
         }
         let bytes = std::fs::read(&a.path).map_err(io(&a.path))?;
@@ -412,7 +641,12 @@ fn binaries(
             path: a.path.clone(),
             why,
         })?;
-        binaries.push((a.platform, bytes));
+        binaries.push(Binary {
+            platform: a.platform,
+            archs: archs_of_binary(&bytes),
+            path: a.path.clone(),
+            bytes,
+        });
     }
     Ok(binaries)
 }
@@ -454,10 +688,10 @@ pub fn package_pid_with_binaries(
     added: &[AddedBinary],
     out: &Path,
 ) -> Result<PathBuf, PackageError> {
-    let binaries = binaries(platform, library, added)?;
+    let binaries = binaries(platform, None, library, added)?;
     let xml = trms::fmi2::pid::variables::model_description_xml()?;
     let html = pid_documentation();
-    let mut entries = fmu_entries(PID_IDENTIFIER, &xml, &binaries);
+    let mut entries = fmu_entries(Standard::Fmi2, PID_IDENTIFIER, &xml, &binaries)?;
     entries.push(("documentation/index.html".into(), html.as_bytes()));
     write_archive(out, &entries)
 }
@@ -561,10 +795,45 @@ pub fn model_reference_html() -> String {
     out
 }
 
-/// The documentation page: the template `fmu/index.html` with the model
-/// reference ([`model_reference_html`]), the effects as packaged and the
-/// variable table (the one table of [`trms::variables`]) filled in.
+/// The documentation page of `TRMS.fmu` (FMI 2.0): the template
+/// `fmu/index.html` with the model reference ([`model_reference_html`]),
+/// the effects as packaged and the variable table (the one table of
+/// [`trms::variables`]) filled in.
 pub fn documentation(config: &Config) -> String {
+    page(config, Standard::Fmi2)
+}
+
+/// The documentation page of `TRMS-fmi3.fmu`: the FMI 2.0 page's text with
+/// a section on what FMI 3.0 changes at the interface (the function
+/// names, the structural parameter, the types), and the variable table
+/// with the FMI 3.0 causalities and descriptions.
+pub fn documentation_fmi3(config: &Config) -> String {
+    page(config, Standard::Fmi3)
+}
+
+/// What the FMI 3.0 page adds after its first paragraph.
+const FMI3_NOTES: &str = "<h2>This archive: FMI 3.0</h2>
+<p>The binary is the one of <code>TRMS.fmu</code> (FMI 2.0); its fmi3
+functions serve this archive, with the same model, variables and value
+references. Where this page names an fmi2 function, its FMI 3.0 counterpart
+applies: <code>fmi3DoStep</code>; the tolerance and stop time are arguments
+of <code>fmi3EnterInitializationMode</code> (FMI 3.0 has no
+<code>fmi2SetupExperiment</code>); <code>fmi3GetDirectionalDerivative</code>,
+and <code>fmi3GetAdjointDerivative</code> for the transposed product;
+warnings are <code>fmi3Warning</code>. FMI 3.0 Co-Simulation has no input
+derivatives: inputs are held over each step. Real variables are
+<code>Float64</code>, the effect switches <code>Boolean</code>,
+<code>model</code> is a <code>String</code> with
+<code>causality=\"structuralParameter\"</code>: set it in Configuration
+Mode (<code>fmi3EnterConfigurationMode</code>, then
+<code>fmi3ExitConfigurationMode</code>) before initialization. The
+independent variable <code>time</code> has value reference {{TIME_VR}}. The
+binaries sit in FMI 3.0 platform-tuple directories
+(<code>binaries/x86_64-linux/</code>).</p>
+";
+
+/// The documentation page for `standard`.
+fn page(config: &Config, standard: Standard) -> String {
     let defaults = Defaults::new(*config);
     let mut effects =
         String::from("<table>\n<tr><th>switch</th><th>effect</th><th>in this FMU</th></tr>\n");
@@ -577,6 +846,11 @@ pub fn documentation(config: &Config) -> String {
         ));
     }
     effects.push_str("</table>");
+    let (causality, description): (fn(&Variable) -> &'static str, fn(&Variable) -> String) =
+        match standard {
+            Standard::Fmi2 => (|v| v.causality.name(), |v| v.description.clone()),
+            Standard::Fmi3 => (fmi3_causality, fmi3_description),
+        };
     let mut vars = String::from(
         "<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n",
     );
@@ -591,16 +865,24 @@ pub fn documentation(config: &Config) -> String {
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(v.name.as_str()),
             v.value_reference,
-            v.causality.name(),
+            causality(&v),
             v.variability.name(),
             escape(v.unit.unwrap_or("")),
             start,
-            escape(v.description.as_str())
+            escape(description(&v).as_str())
         ));
     }
     vars.push_str("</table>");
+    let (name, token, notes) = match standard {
+        Standard::Fmi2 => ("FMI 2.0", "GUID", ""),
+        Standard::Fmi3 => ("FMI 3.0", "instantiation token", FMI3_NOTES),
+    };
     include_str!("../index.html")
         .replace("{{VERSION}}", env!("CARGO_PKG_VERSION"))
+        .replace("{{STANDARD_NOTES}}", notes)
+        .replace("{{TIME_VR}}", &TIME_VALUE_REFERENCE.to_string())
+        .replace("{{STANDARD}}", name)
+        .replace("{{TOKEN}}", token)
         .replace("{{GUID}}", &guid())
         .replace("{{MODEL}}", &model_reference_html())
         .replace("{{EFFECTS}}", &effects)

@@ -10,13 +10,14 @@ use clap::Parser;
 
 use trms::config::Config;
 use trms_package::{
-    package_for, package_pid_for, ssp, target_dir, AddedBinary, PackageError, DEFAULT_OUT,
-    DEFAULT_PID_OUT,
+    fmi3_path, package_fmi3_for, package_for, package_pid_for, ssp, target_dir, AddedBinary,
+    PackageError, DEFAULT_OUT, DEFAULT_PID_OUT,
 };
 
 /// Builds the TRMS plant model's release library (`cargo build --release
 /// -p trms`) and packages it: TRMS.fmu (FMI 2.0 Co-Simulation and Model
-/// Exchange), TRMS_PID.fmu, or the closed loop TRMS_closed_loop.ssp.
+/// Exchange) and TRMS-fmi3.fmu (the same as FMI 3.0) beside it,
+/// TRMS_PID.fmu, or the closed loop TRMS_closed_loop.ssp.
 #[derive(Parser)]
 #[command(name = "trms-package", version, about, long_about = None)]
 struct Cli {
@@ -25,7 +26,8 @@ struct Cli {
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// Where to write the FMU [default: target/fmu/TRMS.fmu, with --pid
-    /// target/fmu/TRMS_PID.fmu, with --ssp target/fmu/TRMS_closed_loop.ssp].
+    /// target/fmu/TRMS_PID.fmu, with --ssp target/fmu/TRMS_closed_loop.ssp];
+    /// the FMI 3.0 FMU goes beside TRMS.fmu, `-fmi3` added to its name.
     #[arg(long, value_name = "PATH")]
     out: Option<PathBuf>,
     /// Package the PID controller, TRMS_PID.fmu (the same binary, its own
@@ -105,7 +107,10 @@ fn package(args: &Cli) -> Result<(), String> {
         None => Config::default(),
     };
     if !args.ssp {
-        let path = package_for(&config, target, added, &default(DEFAULT_OUT)).map_err(e)?;
+        let out = default(DEFAULT_OUT);
+        let path = package_for(&config, target, added, &out).map_err(e)?;
+        eprintln!("wrote {}", path.display());
+        let path = package_fmi3_for(&config, target, added, &fmi3_path(&out)).map_err(e)?;
         eprintln!("wrote {}", path.display());
         return Ok(());
     }
