@@ -6,10 +6,10 @@
 //! - the names in the variables tables of the README and
 //!   `docs/variables.md` are variables of the one table in
 //!   `trms::variables`, and together they cover every input and output;
-//! - the `documentation/index.html` inside the packaged FMU is what the
-//!   generator writes, carries the model reference of `docs/model.md`, and
-//!   says how to choose `model = full`;
-//! - both FMUs carry the licence texts of the repository in
+//! - the `documentation/index.html` inside the packaged FMUs (FMI 2.0 and
+//!   3.0) is what the generator writes, carries the model reference of
+//!   `docs/model.md`, and says how to choose `model = full`;
+//! - every FMU carries the licence texts of the repository in
 //!   `documentation/licenses/`, and every crate declares the licence;
 //! - words that mean something only inside the team stay out.
 //!
@@ -25,7 +25,10 @@ use pulldown_cmark::{Event, Options, Parser, Tag, TagEnd};
 use trms::config::Config;
 use trms::plant::Effect;
 use trms::variables::{table, Causality};
-use trms_package::{documentation, package_pid_with_binaries, package_with_binaries};
+use trms_package::{
+    documentation, documentation_fmi3, package_fmi3_with_binaries, package_pid_with_binaries,
+    package_with_binaries,
+};
 
 fn root() -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).to_path_buf()
@@ -281,8 +284,9 @@ fn entry(archive: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Vec<u8> {
     data
 }
 
-/// Packages both FMUs around a stand-in library in a temporary directory.
-fn packaged() -> (tempfile::TempDir, PathBuf, PathBuf) {
+/// Packages the three FMUs (TRMS.fmu, TRMS_PID.fmu, TRMS-fmi3.fmu)
+/// around a stand-in library in a temporary directory.
+fn packaged() -> (tempfile::TempDir, PathBuf, PathBuf, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let lib = dir.path().join("libtrms.so");
     std::fs::write(&lib, b"\x7fELF\x02 stand-in").unwrap();
@@ -291,7 +295,9 @@ fn packaged() -> (tempfile::TempDir, PathBuf, PathBuf) {
     let pid = dir.path().join("TRMS_PID.fmu");
     package_with_binaries(&Config::default(), platform, &lib, &[], &trms).unwrap();
     package_pid_with_binaries(platform, &lib, &[], &pid).unwrap();
-    (dir, trms, pid)
+    let fmi3 = dir.path().join("TRMS-fmi3.fmu");
+    package_fmi3_with_binaries(&Config::default(), platform, "x86_64", &lib, &[], &fmi3).unwrap();
+    (dir, trms, pid, fmi3)
 }
 
 /// What the FMU's page must hold whatever the generator does: the model
@@ -323,11 +329,16 @@ fn check_page(html: &str) {
 
 #[test]
 fn the_documentation_inside_the_fmu_is_the_generators_and_carries_the_model_reference() {
-    let (_dir, trms, _) = packaged();
-    let mut archive = zip::ZipArchive::new(std::fs::File::open(&trms).unwrap()).unwrap();
-    let html = String::from_utf8(entry(&mut archive, "documentation/index.html")).unwrap();
-    assert_eq!(html, documentation(&Config::default()));
-    check_page(&html);
+    let (_dir, trms, _, fmi3) = packaged();
+    for (fmu, page) in [
+        (trms, documentation as fn(&Config) -> String),
+        (fmi3, documentation_fmi3),
+    ] {
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+        let html = String::from_utf8(entry(&mut archive, "documentation/index.html")).unwrap();
+        assert_eq!(html, page(&Config::default()));
+        check_page(&html);
+    }
 }
 
 /// The FMU `cargo fmu` built (./test.sh builds it before the tests; a
@@ -335,35 +346,43 @@ fn the_documentation_inside_the_fmu_is_the_generators_and_carries_the_model_refe
 /// what the generator writes for the configuration it carries.
 #[test]
 fn the_built_fmu_carries_the_page_the_generator_writes() {
-    let path = root().join(trms_package::DEFAULT_OUT);
-    if !path.exists() {
-        eprintln!(
-            "{} not built (cargo fmu): nothing to compare",
+    for (out, page) in [
+        (
+            trms_package::DEFAULT_OUT,
+            documentation as fn(&Config) -> String,
+        ),
+        (trms_package::DEFAULT_FMI3_OUT, documentation_fmi3),
+    ] {
+        let path = root().join(out);
+        if !path.exists() {
+            eprintln!(
+                "{} not built (cargo fmu): nothing to compare",
+                path.display()
+            );
+            continue;
+        }
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+        let config = String::from_utf8(entry(&mut archive, "resources/config.toml")).unwrap();
+        let config = Config::parse(&config, "resources/config.toml").unwrap();
+        let html = String::from_utf8(entry(&mut archive, "documentation/index.html")).unwrap();
+        assert!(
+            html == page(&config),
+            "{}: documentation/index.html differs from the generator's: rebuild it with cargo fmu",
             path.display()
         );
-        return;
+        check_page(&html);
     }
-    let mut archive = zip::ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
-    let config = String::from_utf8(entry(&mut archive, "resources/config.toml")).unwrap();
-    let config = Config::parse(&config, "resources/config.toml").unwrap();
-    let html = String::from_utf8(entry(&mut archive, "documentation/index.html")).unwrap();
-    assert!(
-        html == documentation(&config),
-        "{}: documentation/index.html differs from the generator's: rebuild it with cargo fmu",
-        path.display()
-    );
-    check_page(&html);
 }
 
 #[test]
-fn both_fmus_carry_the_repositorys_licences() {
+fn every_fmu_carries_the_repositorys_licences() {
     let mit = std::fs::read(root().join("LICENSE-MIT")).unwrap();
     let apache = std::fs::read(root().join("LICENSE-APACHE")).unwrap();
     assert!(String::from_utf8_lossy(&mit).contains("Permission is hereby granted, free of charge"));
     assert!(String::from_utf8_lossy(&apache).contains("Apache License"));
     assert!(String::from_utf8_lossy(&apache).contains("Version 2.0, January 2004"));
-    let (_dir, trms, pid) = packaged();
-    for fmu in [trms, pid] {
+    let (_dir, trms, pid, fmi3) = packaged();
+    for fmu in [trms, pid, fmi3] {
         let mut archive = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
         assert_eq!(
             entry(&mut archive, "documentation/licenses/LICENSE-MIT.txt"),

@@ -11,6 +11,8 @@ from fmpy import simulate_fmu
 
 ROOT = Path(__file__).resolve().parents[2]
 FMU_PATH = Path(os.environ.get("TRMS_FMU", ROOT / "target" / "fmu" / "TRMS.fmu"))
+# The same plant as an FMI 3.0 FMU, written beside TRMS.fmu by `cargo fmu`.
+FMU3_PATH = Path(os.environ.get("TRMS_FMU3", FMU_PATH.with_name(FMU_PATH.stem + "-fmi3.fmu")))
 TRMS_BIN = Path(os.environ.get(
     "TRMS_BIN",
     Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "trms"))
@@ -35,6 +37,24 @@ def input_table(duration, dt, Um=None, Ut=None):
     if Ut is not None:
         table["Ut"] = Ut(t)
     return table
+
+
+def held_table(duration, dt, Um, Ut):
+    """The inputs on the grid k*dt as steps: each grid time appears twice
+    (the value before, the value after), which fmpy reads as an input
+    event. In Model Exchange it then stops CVode there, applies the new
+    value and restarts the solver: the same piecewise-constant input that
+    Co-Simulation holds over each step, with the discontinuity announced.
+    (Applied without an event, between two CVode calls, the jump in
+    di/dt = (V - Ra i - Ka W)/La of 10^3 A/s^2 per 10 mV lands inside
+    CVode's history and its error test fails.)"""
+    grid = input_table(duration, dt, Um, Ut)
+    rows = [grid[0]]
+    for k in range(1, grid.size):
+        before = grid[k - 1].copy()
+        before["time"] = grid[k]["time"]
+        rows += [before, grid[k]]
+    return np.array(rows, dtype=grid.dtype)
 
 
 def sine(amplitude, frequency):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from helpers import FMU_PATH, input_table, sine
+from helpers import FMU_PATH, held_table, input_table, sine
 from trms_model import Model
 
 MODEL = Model()
@@ -17,24 +17,6 @@ RTOL = 1e-8
 # 1e-5 rad (measured: at most 1.2e-6 rad, tail step; CVode at rtol 1e-8
 # with absolute tolerances 1e-8 times the nominals is the larger error).
 ANGLE_TOL = 1e-5
-
-
-def held_table(duration, dt, Um, Ut):
-    """The inputs on the grid k*dt as steps: each grid time appears twice
-    (the value before, the value after), which fmpy reads as an input
-    event. In Model Exchange it then stops CVode there, applies the new
-    value and restarts the solver: the same piecewise-constant input that
-    Co-Simulation holds over each step, with the discontinuity announced.
-    (Applied without an event, between two CVode calls, the jump in
-    di/dt = (V - Ra i - Ka W)/La of 10^3 A/s^2 per 10 mV lands inside
-    CVode's history and its error test fails.)"""
-    grid = input_table(duration, dt, Um, Ut)
-    rows = [grid[0]]
-    for k in range(1, grid.size):
-        before = grid[k - 1].copy()
-        before["time"] = grid[k]["time"]
-        rows += [before, grid[k]]
-    return np.array(rows, dtype=grid.dtype)
 
 
 def run(fmi_type, duration, interval=0.01, Um=None, Ut=None, start_values=None, **kwargs):
