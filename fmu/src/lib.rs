@@ -824,9 +824,10 @@ warnings are <code>fmi3Warning</code>. FMI 3.0 Co-Simulation has no input
 derivatives: inputs are held over each step. Real variables are
 <code>Float64</code>, the effect switches <code>Boolean</code>,
 <code>model</code> is a <code>String</code> with
-<code>causality=\"structuralParameter\"</code>: set it in Configuration
-Mode (<code>fmi3EnterConfigurationMode</code>, then
-<code>fmi3ExitConfigurationMode</code>) before initialization. The
+<code>causality=\"structuralParameter\"</code>: set it after
+instantiation, directly or in Configuration Mode
+(<code>fmi3EnterConfigurationMode</code>, then
+<code>fmi3ExitConfigurationMode</code>), before initialization. The
 independent variable <code>time</code> has value reference {{TIME_VR}}. The
 binaries sit in FMI 3.0 platform-tuple directories
 (<code>binaries/x86_64-linux/</code>).</p>

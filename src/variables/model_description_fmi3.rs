@@ -28,11 +28,9 @@
 
 use super::model_description::{
     guid, list, log_categories_with, real, state_row, structure, unit_definitions_of, yes,
-    DescriptionError, UnitUse, Xml, DEFAULT_EXPERIMENT, MODEL_IDENTIFIER, MODEL_NAME, MODEL_TEXT,
+    DescriptionError, UnitUse, Xml, DEFAULT_EXPERIMENT, MODEL_IDENTIFIER, MODEL_TEXT,
 };
-use super::{
-    table, Access, Causality, Defaults, Type, Value, Variable, MODEL_CHOICE, TIME_VALUE_REFERENCE,
-};
+use super::{table, Access, Defaults, Type, Value, Variable, MODEL_CHOICE, TIME_VALUE_REFERENCE};
 use crate::config::Config;
 
 /// The `fmiVersion` attribute.
@@ -55,9 +53,10 @@ pub fn fmi3_type(ty: Type) -> &'static str {
 /// The FMI 3.0 causality of a row: `model` is the one structural
 /// parameter; every other row keeps its FMI 2.0 causality.
 pub fn fmi3_causality(v: &Variable) -> &'static str {
-    match (v.causality, v.access) {
-        (Causality::Parameter, Access::Model) => "structuralParameter",
-        (c, _) => c.name(),
+    if v.is_structural() {
+        "structuralParameter"
+    } else {
+        v.causality.name()
     }
 }
 
@@ -67,7 +66,7 @@ pub fn fmi3_causality(v: &Variable) -> &'static str {
 pub fn fmi3_description(v: &Variable) -> String {
     if let Access::Model = v.access {
         return format!(
-            "{MODEL_CHOICE}. A structural parameter: set it in Configuration Mode (fmi3EnterConfigurationMode after instantiation), before fmi3EnterInitializationMode"
+            "{MODEL_CHOICE}. A structural parameter: set it after instantiation, directly or in Configuration Mode (between fmi3EnterConfigurationMode and fmi3ExitConfigurationMode), before fmi3EnterInitializationMode"
         );
     }
     fmi3_text(&v.description)
@@ -92,7 +91,7 @@ pub fn model_description_fmi3_xml(config: &Config) -> Result<String, Description
         "fmiModelDescription",
         &[
             ("fmiVersion", FMI_VERSION.into()),
-            ("modelName", MODEL_NAME.into()),
+            ("modelName", MODEL_IDENTIFIER.into()),
             ("instantiationToken", guid()),
             ("description", MODEL_TEXT.into()),
             ("version", env!("CARGO_PKG_VERSION").into()),
