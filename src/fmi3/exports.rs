@@ -38,7 +38,7 @@ use crate::fmi2::model::Model;
 use crate::fmi2::trms::Trms;
 use crate::fmi2::types::Fmi2Status;
 use crate::variables::model_description::guid;
-use crate::variables::{Type, Value};
+use crate::variables::{Type, Value, TIME_VALUE_REFERENCE};
 
 use super::mask;
 use super::types::*;
@@ -579,7 +579,19 @@ pub unsafe extern "C" fn fmi3GetFloat64(
             let vrs = slice(vr, nvr, "valueReferences")?;
             let out = slice_mut(values, nvr, "values")?;
             check_gettable(inst, vrs)?;
-            inst.get_reals(vrs, out)?;
+            if !vrs.contains(&TIME_VALUE_REFERENCE) {
+                inst.get_reals(vrs, out)?;
+                return Ok(Fmi2Status::Ok);
+            }
+            // The independent variable `time` of the FMI 3.0 description
+            // (section 2.4.7) is no row of the table: the instance's time.
+            for (k, &r) in vrs.iter().enumerate() {
+                if r == TIME_VALUE_REFERENCE {
+                    out[k] = inst.model.time();
+                } else {
+                    inst.get_reals(&vrs[k..=k], &mut out[k..=k])?;
+                }
+            }
             Ok(Fmi2Status::Ok)
         })
     }

@@ -165,10 +165,14 @@ def model_exchange(path, duration, Um=None, Ut=None, start_values=None):
 
 
 def assert_angles_agree(a, b, bound):
+    """Pitch and yaw agree within `bound` rad on the same time grid (the
+    largest difference is printed: `pytest tests/python/test_fmi3.py -s`)."""
     assert a["time"].shape == b["time"].shape
     assert np.abs(a["time"] - b["time"]).max() < 1e-9
     for name in ("pitch", "yaw"):
-        assert np.abs(a[name] - b[name]).max() <= bound, name
+        difference = np.abs(a[name] - b[name]).max()
+        print(f" {name}: max difference {difference:.3g} rad (bound {bound:g})", end="")
+        assert difference <= bound, name
 
 
 def signals(Um, Ut):
