@@ -2,7 +2,9 @@
 //! importer: it loads TRMS.fmu from the archive, reads the model
 //! description with its own schema, instantiates, steps and reads the
 //! outputs, which must equal the library's own simulation; FMU states go
-//! through its API too.
+//! through its API too. Its FMI 3.0 importer (feature `fmi3`) does the
+//! same with TRMS-fmi3.fmu, Co-Simulation and Model Exchange, on a copy
+//! of the description without what its schema cannot read (below).
 //!
 //! What that crate does that an FMU must survive (read in fmi-sys 0.6.0,
 //! `src/fmi2/logger.c` and `logger.rs`): its variadic logger passes the
@@ -151,22 +153,6 @@ fn the_fmi_crate_loads_steps_and_matches_the_library() {
     std::fs::remove_file(&path).ok();
 }
 
-/// Whether the library `cargo fmu` built exports the fmi3 functions (the
-/// FMI 3.0 face of the instance): the FMI 3.0 test below needs them.
-fn exports_fmi3(library: &std::path::Path) -> bool {
-    let path = std::ffi::CString::new(library.to_str().unwrap()).unwrap();
-    // SAFETY: loading our own library; its initializers do nothing.
-    let handle = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-    if handle.is_null() {
-        return false;
-    }
-    // SAFETY: a valid handle and a NUL-terminated name.
-    let found = !unsafe { libc::dlsym(handle, c"fmi3InstantiateCoSimulation".as_ptr()) }.is_null();
-    // SAFETY: the handle from dlopen, nothing of it in use.
-    unsafe { libc::dlclose(handle) };
-    found
-}
-
 /// The attributes of a `<Float64>` that fmi-schema 0.8.0 does not read
 /// (its FmiFloat64 has only start, initial, min, max, derivative and
 /// reinit of the XSD's fmi3RealBaseAttributes and fmi3Float64Attributes),
@@ -250,13 +236,6 @@ fn the_fmi_crate_loads_and_runs_the_fmi3_fmu() {
         &dir.path().join("TRMS-fmi3.fmu"),
     )
     .expect("packaging");
-    let library = trms_package::library().unwrap();
-    if !exports_fmi3(&library) {
-        eprintln!(
-            "{} exports no fmi3 functions: only the description is checked",
-            library.display()
-        );
-    }
     // fmi-schema 0.8.0 reads FMI 3.0's BaseUnit exponents `A` and `K` as
     // attributes `a` and `k` (its FMI 2.0 reader has them right), and its
     // Float64 variables without unit, displayUnit or nominal; reading
@@ -299,9 +278,6 @@ fn the_fmi_crate_loads_and_runs_the_fmi3_fmu() {
     let model = vars.iter().find(|v| v.name() == "model").unwrap();
     assert_eq!(model.causality(), Causality::StructuralParameter);
     assert_eq!(md.model_structure.continuous_state_derivatives().count(), 8);
-    if !exports_fmi3(&library) {
-        return;
-    }
     let vr = |name: &str| {
         rows.iter()
             .find(|r| r.name == name)

@@ -50,8 +50,8 @@ def md2(fmu_path):
 
 @pytest.fixture(scope="module")
 def runnable(fmu3, tmp_path_factory):
-    """The simulations need the binary's fmi3 functions: without them the
-    tests say so and stop (the description tests above need none)."""
+    """The simulations need the binary's fmi3 functions: a binary without
+    them fails here with the names, not somewhere inside fmpy."""
     so = tmp_path_factory.mktemp("fmi3-binary") / "TRMS.so"
     with zipfile.ZipFile(fmu3) as z:
         so.write_bytes(z.read(LIBRARY))
@@ -60,7 +60,7 @@ def runnable(fmu3, tmp_path_factory):
                            "fmi3DoStep", "fmi3GetContinuousStateDerivatives")
                if not hasattr(lib, f)]
     if missing:
-        pytest.skip(f"the binary exports no {', '.join(missing)}: the fmi3 C API is not built in")
+        pytest.fail(f"the binary exports no {', '.join(missing)}", pytrace=False)
     return fmu3
 
 
