@@ -847,11 +847,14 @@ fn page(config: &Config, standard: Standard) -> String {
         ));
     }
     effects.push_str("</table>");
-    let (causality, description): (fn(&Variable) -> &'static str, fn(&Variable) -> String) =
-        match standard {
-            Standard::Fmi2 => (|v| v.causality.name(), |v| v.description.clone()),
-            Standard::Fmi3 => (fmi3_causality, fmi3_description),
-        };
+    let causality = |v: &Variable| match standard {
+        Standard::Fmi2 => v.causality.name(),
+        Standard::Fmi3 => fmi3_causality(v),
+    };
+    let description = |v: &Variable| match standard {
+        Standard::Fmi2 => v.description.clone(),
+        Standard::Fmi3 => fmi3_description(v),
+    };
     let mut vars = String::from(
         "<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n",
     );
