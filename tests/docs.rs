@@ -17,10 +17,12 @@
 //! as the renderer sees them, not by regular expressions); code blocks
 //! are commands and output, not citations, and are not checked.
 
+mod archive;
+
 use std::collections::BTreeSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use archive::entry;
 use pulldown_cmark::{Event, Options, Parser, Tag, TagEnd};
 use trms::config::Config;
 use trms::plant::Effect;
@@ -273,15 +275,6 @@ fn the_variables_tables_name_real_variables_and_cover_every_input_and_output() {
             e.id()
         );
     }
-}
-
-fn entry(archive: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Vec<u8> {
-    let mut f = archive
-        .by_name(name)
-        .unwrap_or_else(|_| panic!("{name} missing from the archive"));
-    let mut data = Vec::new();
-    f.read_to_end(&mut data).unwrap();
-    data
 }
 
 /// Packages the three FMUs (TRMS.fmu, TRMS_PID.fmu, TRMS-fmi3.fmu)

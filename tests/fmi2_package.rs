@@ -5,21 +5,14 @@
 //! that its binary exports every FMI 2.0 function, unprefixed:
 //! `cargo test --test fmi2_package -- --ignored`.
 
-use std::io::Read;
+mod archive;
+
+use archive::{entry, fake_pe};
 
 use trms::config::Config;
 use trms::variables::model_description::{guid, model_description_xml};
 use trms::variables::table;
 use trms_package::{documentation, package, package_with_library, DEFAULT_OUT};
-
-fn entry(archive: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Vec<u8> {
-    let mut f = archive
-        .by_name(name)
-        .unwrap_or_else(|_| panic!("{name} missing"));
-    let mut data = Vec::new();
-    f.read_to_end(&mut data).unwrap();
-    data
-}
 
 #[test]
 fn archive_holds_description_binary_config_and_documentation() {
@@ -137,16 +130,6 @@ fn real_fmu_exports_every_function() {
         fmu.display(),
         std::fs::metadata(&fmu).unwrap().len()
     );
-}
-
-/// A minimal PE header of a DLL for `machine` (MZ, e_lfanew = 0x40, "PE\0\0").
-fn fake_pe(machine: u16) -> Vec<u8> {
-    let mut b = vec![0u8; 0x80];
-    b[..2].copy_from_slice(b"MZ");
-    b[0x3c..0x40].copy_from_slice(&0x40u32.to_le_bytes());
-    b[0x40..0x44].copy_from_slice(b"PE\0\0");
-    b[0x44..0x46].copy_from_slice(&machine.to_le_bytes());
-    b
 }
 
 #[test]

@@ -14,19 +14,13 @@
 mod xml;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
 
-use xml::{parse, path_is, Element};
+use xml::{assert_committed, parse, path_is, Element};
 
 use trms::config::Config;
 use trms::variables::model_description::{guid, model_description_xml};
 use trms::variables::model_description_fmi3::model_description_fmi3_xml;
 use trms::variables::{table, TIME_VALUE_REFERENCE};
-
-const COMMITTED: &str = concat!(
-    concat!(env!("CARGO_MANIFEST_DIR"), "/.."),
-    "/modelDescription/modelDescription-fmi3.xml"
-);
 
 fn generated() -> String {
     model_description_fmi3_xml(&Config::default()).expect("every unit of the table decomposes")
@@ -34,16 +28,10 @@ fn generated() -> String {
 
 #[test]
 fn generated_equals_committed() {
-    let text = generated();
-    if std::env::var_os("TRMS_BLESS").is_some() {
-        std::fs::create_dir_all(Path::new(COMMITTED).parent().unwrap()).unwrap();
-        std::fs::write(COMMITTED, &text).unwrap();
-    }
-    let committed = std::fs::read_to_string(COMMITTED).unwrap_or_default();
-    assert!(
-        committed == text,
-        "modelDescription/modelDescription-fmi3.xml differs from the generator: \
-         regenerate it with `TRMS_BLESS=1 cargo test --test fmi3_model_description` and review the diff"
+    assert_committed(
+        "modelDescription-fmi3.xml",
+        &generated(),
+        "fmi3_model_description",
     );
 }
 

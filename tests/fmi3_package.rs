@@ -8,8 +8,11 @@
 //! that its binary exports every function FMI 3.0 asks of a Co-Simulation
 //! and Model Exchange FMU: `cargo test --test fmi3_package -- --ignored`.
 
-use std::io::Read;
+mod archive;
+
 use std::path::Path;
+
+use archive::{entry, fake_pe};
 
 use trms::config::Config;
 use trms::variables::model_description::guid;
@@ -20,15 +23,6 @@ use trms_package::{
     package_fmi3_for, package_fmi3_with_binaries, platform_named, AddedBinary, PackageError,
     DEFAULT_FMI3_OUT, DEFAULT_OUT,
 };
-
-fn entry(archive: &mut zip::ZipArchive<std::fs::File>, name: &str) -> Vec<u8> {
-    let mut f = archive
-        .by_name(name)
-        .unwrap_or_else(|_| panic!("{name} missing"));
-    let mut data = Vec::new();
-    f.read_to_end(&mut data).unwrap();
-    data
-}
 
 fn names(archive: &zip::ZipArchive<std::fs::File>) -> Vec<String> {
     let mut names: Vec<String> = archive.file_names().map(str::to_string).collect();
@@ -44,16 +38,6 @@ fn fake_elf(machine: u16) -> Vec<u8> {
     b[4] = 2; // 64-bit
     b[5] = 1; // little-endian
     b[18..20].copy_from_slice(&machine.to_le_bytes());
-    b
-}
-
-/// A minimal PE header of a DLL for `machine` (MZ, e_lfanew = 0x40, "PE\0\0").
-fn fake_pe(machine: u16) -> Vec<u8> {
-    let mut b = vec![0u8; 0x80];
-    b[..2].copy_from_slice(b"MZ");
-    b[0x3c..0x40].copy_from_slice(&0x40u32.to_le_bytes());
-    b[0x40..0x44].copy_from_slice(b"PE\0\0");
-    b[0x44..0x46].copy_from_slice(&machine.to_le_bytes());
     b
 }
 
