@@ -6,20 +6,15 @@
 //! To regenerate the committed file after an interface change:
 //! `TRMS_BLESS=1 cargo test --test model_description`.
 
-use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+mod xml;
 
-use quick_xml::events::Event;
-use quick_xml::Reader;
+use std::collections::{BTreeMap, BTreeSet};
+
+use xml::{assert_committed, parse, path_is, Element};
 
 use trms::config::Config;
 use trms::variables::model_description::{guid, model_description_xml};
 use trms::variables::table;
-
-const COMMITTED: &str = concat!(
-    concat!(env!("CARGO_MANIFEST_DIR"), "/.."),
-    "/modelDescription/modelDescription.xml"
-);
 
 fn generated() -> String {
     model_description_xml(&Config::default()).expect("every unit of the table decomposes")
@@ -27,68 +22,7 @@ fn generated() -> String {
 
 #[test]
 fn generated_equals_committed() {
-    let text = generated();
-    if std::env::var_os("TRMS_BLESS").is_some() {
-        std::fs::create_dir_all(Path::new(COMMITTED).parent().unwrap()).unwrap();
-        std::fs::write(COMMITTED, &text).unwrap();
-    }
-    let committed = std::fs::read_to_string(COMMITTED).unwrap_or_default();
-    assert!(
-        committed == text,
-        "modelDescription/modelDescription.xml differs from the generator: \
-         regenerate it with `TRMS_BLESS=1 cargo test --test model_description` and review the diff"
-    );
-}
-
-/// An element with its attributes, and its parent chain.
-#[derive(Debug, Clone)]
-struct Element {
-    path: Vec<String>,
-    attributes: BTreeMap<String, String>,
-}
-
-fn element(stack: &[String], e: &quick_xml::events::BytesStart) -> Element {
-    let name = String::from_utf8(e.name().as_ref().to_vec()).unwrap();
-    let mut attributes = BTreeMap::new();
-    for a in e.attributes() {
-        let a = a.expect("well-formed attribute");
-        let key = String::from_utf8(a.key.as_ref().to_vec()).unwrap();
-        let value = a.unescape_value().unwrap().into_owned();
-        assert!(
-            attributes.insert(key, value).is_none(),
-            "duplicate attribute"
-        );
-    }
-    let mut path = stack.to_vec();
-    path.push(name);
-    Element { path, attributes }
-}
-
-fn parse(text: &str) -> Vec<Element> {
-    let mut reader = Reader::from_str(text);
-    let mut stack: Vec<String> = Vec::new();
-    let mut out = Vec::new();
-    loop {
-        match reader.read_event().expect("well-formed XML") {
-            Event::Start(e) => {
-                let element = element(&stack, &e);
-                stack.push(element.path.last().cloned().unwrap_or_default());
-                out.push(element);
-            }
-            Event::Empty(e) => out.push(element(&stack, &e)),
-            Event::End(_) => {
-                stack.pop();
-            }
-            Event::Eof => break,
-            _ => {}
-        }
-    }
-    assert!(stack.is_empty(), "unbalanced XML");
-    out
-}
-
-fn path_is(e: &Element, p: &[&str]) -> bool {
-    e.path.len() == p.len() && e.path.iter().zip(p).all(|(a, b)| a == b)
+    assert_committed("modelDescription.xml", &generated(), "model_description");
 }
 
 #[test]
