@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TRMS" instantiationToken="{dd0f87d3-4dfb-fa16-d421-44342cf43921}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="TRMS" instantiationToken="{dd2479aa-c2e0-af7c-48e5-6b68afe17acb}" description="Twin-rotor MIMO system (Feedback Instruments 33-220): bond-graph plant model with DC motors, rotors, beam, flat cable; stiff integrator inside" version="0.1.0" generationTool="trms 0.1.0" variableNamingConvention="structured">
   <ModelExchange modelIdentifier="TRMS" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>
   <CoSimulation modelIdentifier="TRMS" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="true" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
@@ -55,8 +55,14 @@
     <Unit name="N.m/rad4">
       <BaseUnit kg="1" m="2" s="-2" rad="-4"/>
     </Unit>
+    <Unit name="N.s/m">
+      <BaseUnit kg="1" s="-1"/>
+    </Unit>
     <Unit name="N.s2/rad2">
       <BaseUnit kg="1" m="1" rad="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
     <Unit name="Ohm">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
@@ -209,6 +215,10 @@
     <String name="model" valueReference="107" description="Which plant runs: &apos;reduced&apos; (the 8-state model of docs/model.md, default) or &apos;full&apos; (the bond-graph paper&apos;s 61-state bond graph with pads; Co-Simulation only, refused in Model Exchange, whose 8 continuous states are fixed by this description). A structural parameter: set it after instantiation, directly or in Configuration Mode (between fmi3EnterConfigurationMode and fmi3ExitConfigurationMode), before fmi3EnterInitializationMode" causality="structuralParameter" variability="fixed" initial="exact">
       <Start value="reduced"/>
     </String>
+    <Float64 name="Cp_translational" valueReference="108" description="Stiffness Cp of the translational pads (the pivot&apos;s, and those holding the counterweight and shields to the beam; bond-graph paper, docs/model.md section 7); model = full only" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0.0" start="100000.0"/>
+    <Float64 name="Rp_translational" valueReference="109" description="Damping Rp of the translational pads; model = full only" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0.0" start="1.0"/>
+    <Float64 name="Cp_rotational" valueReference="110" description="Stiffness Cp of the rotational pads (the bodies&apos; on the beam, and the roll lock); model = full only" causality="parameter" variability="fixed" initial="exact" unit="N.m/rad" min="0.0" start="10.0"/>
+    <Float64 name="Rp_rotational" valueReference="111" description="Damping Rp of the rotational pads; model = full only" causality="parameter" variability="fixed" initial="exact" unit="N.m.s/rad" min="0.0" start="0.01"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies="2"/>
