@@ -566,6 +566,25 @@ mod second_assembly {
     }
 }
 
+/// The largest pitch or yaw difference from `reference` (one row per
+/// communication point) when `sim` is driven by `u`, held over each
+/// communication step of `h`.
+fn worst_angle_error(
+    sim: &mut FullSimulation,
+    u: &[[f64; 2]],
+    reference: &[[f64; 2]],
+    h: f64,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (uk, rk) in u.iter().zip(reference) {
+        sim.set_inputs(uk[0], uk[1]);
+        sim.step(h).unwrap();
+        let [pitch, yaw] = sim.model().angles(sim.state());
+        worst = worst.max((pitch - rk[0]).abs()).max((yaw - rk[1]).abs());
+    }
+    worst
+}
+
 /// The reference of the full model's stepping tests: Rodas4 at rtol and
 /// every atol 1e-10 with the dense partial-pivoting LU (no sparsity given),
 /// landing exactly on every communication point, inputs held over each.
@@ -615,15 +634,7 @@ fn held_inputs_step_past_communication_points_within_the_tolerance() {
         .collect();
     let reference = full_reference(&model, &u, h);
     let mut sim = FullSimulation::at_rest(model, 1e-6).unwrap();
-    let mut worst: f64 = 0.0;
-    for (k, uk) in u.iter().enumerate() {
-        sim.set_inputs(uk[0], uk[1]);
-        sim.step(h).unwrap();
-        let [pitch, yaw] = sim.model().angles(sim.state());
-        worst = worst
-            .max((pitch - reference[k][0]).abs())
-            .max((yaw - reference[k][1]).abs());
-    }
+    let worst = worst_angle_error(&mut sim, &u, &reference, h);
     let steps = sim.statistics().steps;
     assert!(
         steps < 400,
@@ -644,15 +655,7 @@ fn changing_inputs_land_exactly_within_the_tolerance() {
         .collect();
     let reference = full_reference(&model, &u, h);
     let mut sim = FullSimulation::at_rest(model, 1e-6).unwrap();
-    let mut worst: f64 = 0.0;
-    for (k, uk) in u.iter().enumerate() {
-        sim.set_inputs(uk[0], uk[1]);
-        sim.step(h).unwrap();
-        let [pitch, yaw] = sim.model().angles(sim.state());
-        worst = worst
-            .max((pitch - reference[k][0]).abs())
-            .max((yaw - reference[k][1]).abs());
-    }
+    let worst = worst_angle_error(&mut sim, &u, &reference, h);
     assert!(worst < 1e-6, "pitch/yaw off the reference by {worst:e} rad");
 }
 
