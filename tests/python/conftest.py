@@ -11,16 +11,12 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from helpers import FMU_PATH, TRMS_BIN  # noqa: E402
+from helpers import FMU_PATH, TRMS_BIN, built  # noqa: E402
 
 
 @pytest.fixture(scope="session")
 def fmu_path():
-    if not FMU_PATH.is_file():
-        pytest.fail(f"{FMU_PATH} does not exist: build it with "
-                    "`cargo fmu` (./test.sh does this first)",
-                    pytrace=False)
-    return FMU_PATH
+    return built(FMU_PATH, "cargo fmu")
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -32,10 +28,7 @@ def _fmu_is_built(fmu_path):
 
 @pytest.fixture(scope="session")
 def trms_bin():
-    if not TRMS_BIN.is_file():
-        pytest.fail(f"{TRMS_BIN} does not exist: build it with `cargo build --release` "
-                    "(./test.sh does this first)", pytrace=False)
-    return TRMS_BIN
+    return built(TRMS_BIN, "cargo build --release -p trms-tools --bin trms")
 
 
 @pytest.fixture(scope="session")

@@ -21,6 +21,17 @@ OUTPUTS = ["pitch", "yaw", "pitch_rate", "yaw_rate", "omega_main", "omega_tail",
            "i_main", "i_tail", "thrust_main", "thrust_tail"]
 
 
+
+def built(path, command):
+    """`path`, which `command` builds (./test.sh runs it before pytest): a
+    missing artefact fails the test with that command, never a silent
+    skip."""
+    import pytest
+    if not Path(path).is_file():
+        pytest.fail(f"{path} does not exist: build it with `{command}` "
+                    "(./test.sh does this first)", pytrace=False)
+    return path
+
 def input_table(duration, dt, Um=None, Ut=None):
     """A structured input array for simulate_fmu on the grid k*dt.
 

@@ -33,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "scripts"))
 
 import closed_loop as cl  # noqa: E402
+from helpers import built as built_artefact  # noqa: E402
 
 H = cl.STEP
 #: Seconds from rest to the operating point before the step or the sine
@@ -52,11 +53,9 @@ MARGIN = 0.10
 
 @pytest.fixture(scope="module")
 def built():
-    for p in (cl.SSP_PATH, cl.TRMS_FMU, cl.PID_FMU):
-        if not p.is_file():
-            pytest.fail(f"{p} is missing: `cargo fmu --ssp` "
-                        "(./test.sh does it)", pytrace=False)
-    return cl.SSP_PATH
+    for p in (cl.TRMS_FMU, cl.PID_FMU):
+        built_artefact(p, "cargo fmu --ssp")
+    return built_artefact(cl.SSP_PATH, "cargo fmu --ssp")
 
 
 def linear_model(trms_bin, pitch):

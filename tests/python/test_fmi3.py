@@ -16,7 +16,7 @@ import pytest
 from fmpy import read_model_description, simulate_fmu, supported_platforms
 from fmpy.validation import validate_fmu
 
-from helpers import FMU3_PATH, FMU_PATH, held_table, input_table, sine
+from helpers import FMU3_PATH, FMU_PATH, built, held_table, input_table, sine
 from test_model_exchange import RTOL, SINES, STEPS
 from test_sine_cases import CASES as LONG_SINES
 
@@ -32,10 +32,7 @@ LIBRARY = "binaries/x86_64-linux/TRMS.so"
 
 @pytest.fixture(scope="module")
 def fmu3():
-    if not FMU3_PATH.is_file():
-        pytest.fail(f"{FMU3_PATH} does not exist: build it with `cargo fmu` "
-                    "(./test.sh does this first)", pytrace=False)
-    return FMU3_PATH
+    return built(FMU3_PATH, "cargo fmu")
 
 
 @pytest.fixture(scope="module")

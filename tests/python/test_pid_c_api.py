@@ -17,16 +17,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 
 import closed_loop as cl  # noqa: E402
 from fmu_api import CO_SIMULATION, ERROR, MODEL_EXCHANGE, OK, Slave  # noqa: E402
+from helpers import built  # noqa: E402
 
 H = 0.01
 
 
 @pytest.fixture(scope="module")
 def pid_md():
-    if not cl.PID_FMU.is_file():
-        pytest.fail(f"{cl.PID_FMU} is missing: `cargo fmu --pid`",
-                    pytrace=False)
-    return read_model_description(str(cl.PID_FMU))
+    return read_model_description(str(built(cl.PID_FMU, "cargo fmu --pid")))
 
 
 @pytest.fixture(scope="module")
