@@ -51,7 +51,9 @@ use rand_chacha::ChaCha8Rng;
 use trms::fmi2::exports::*;
 use trms::fmi2::types::*;
 use trms::variables::model_description::guid;
-use trms::variables::{table, Causality, Defaults, Initial, Type, Value, Variability, Variable};
+use trms::variables::{
+    table, Access, Causality, Defaults, Initial, Type, Value, Variability, Variable,
+};
 
 /// What an instance's logger saw (the logger's `componentEnvironment`).
 #[derive(Default)]
@@ -134,7 +136,11 @@ fn allowed(f: &str, s: St) -> bool {
         "fmi2ExitInitializationMode" => s == Init,
         "fmi2DoStep" => s == StepComplete,
         "fmi2Terminate" => s == StepComplete,
-        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" | "fmi2GetString" => s != Instantiated,
+        "fmi2GetReal"
+        | "fmi2GetInteger"
+        | "fmi2GetBoolean"
+        | "fmi2GetString"
+        | "fmi2GetDirectionalDerivative" => s != Instantiated,
         "fmi2SetReal"
         | "fmi2SetInteger"
         | "fmi2SetBoolean"
@@ -287,6 +293,10 @@ struct Tally {
     steps: usize,
     /// fmi2DoStep calls that advanced a full-model instance.
     full_steps: usize,
+    /// fmi2GetDirectionalDerivative calls answered fmi2OK, and how many of
+    /// them by a running full model.
+    directional: usize,
+    full_directional: usize,
 }
 
 struct Campaign {
@@ -831,7 +841,9 @@ impl Campaign {
             39..=41 => self.set_derivatives(c, k, gate),
             42..=58 => self.do_step(c, k, gate),
             59..=61 => self.statuses(c, k, gate),
-            62..=64 => self.unsupported(c),
+            62..=63 => self.unsupported(c),
+            64 if self.capabilities.directional_derivatives => self.directional(c, k, gate),
+            64 => self.unsupported(c),
             65..=89 => self.fmu_state(c, k, real_c),
             _ => self.serialized(c, k, real_c),
         };
@@ -1273,6 +1285,114 @@ impl Campaign {
                 (st, gate("fmi2GetStringStatus", Expect::Error))
             }
         }
+    }
+
+    /// fmi2GetDirectionalDerivative with random unknowns, knowns and
+    /// seeds (NaN, infinities, wrong value references, NULL arrays). The
+    /// rule, written from FMI 2.0 section 2.1.9 and the model description:
+    /// the unknowns are outputs or state derivatives, the knowns inputs or
+    /// continuous states (only the inputs once the full model runs: it has
+    /// no states of the description's), every seed finite. An accepted
+    /// call with moderate seeds writes finite partial derivatives.
+    fn directional(
+        &mut self,
+        c: Fmi2Component,
+        k: usize,
+        gate: impl Fn(&str, Expect) -> Expect,
+    ) -> (Fmi2Status, Expect) {
+        let m = self.fmus[k].model;
+        let pick = |this: &mut Self, wanted: &dyn Fn(&Variable) -> bool| -> u32 {
+            if this.rng.random_range(0..4) == 0 {
+                return this.vr(Type::Real);
+            }
+            let rows: Vec<u32> = this
+                .vars
+                .iter()
+                .filter(|v| wanted(v))
+                .map(|v| v.value_reference)
+                .collect();
+            *rows.choose(&mut this.rng).unwrap()
+        };
+        let is_unknown = |v: &Variable| {
+            matches!(
+                v.access,
+                Access::Output(_) | Access::Derivative(_) | Access::FullOutput(_)
+            ) || (matches!(v.access, Access::State(_)) && v.causality == Causality::Output)
+        };
+        let is_known = |v: &Variable| matches!(v.access, Access::Input(_) | Access::State(_));
+        let n_unknown = self.rng.random_range(0..4);
+        let n_known = self.rng.random_range(0..3);
+        let unknowns: Vec<u32> = (0..n_unknown).map(|_| pick(self, &is_unknown)).collect();
+        let knowns: Vec<u32> = (0..n_known).map(|_| pick(self, &is_known)).collect();
+        let seed: Vec<f64> = (0..n_known)
+            .map(|_| {
+                if self.rng.random_range(0..3) == 0 {
+                    self.real()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let row = |vr: u32| self.vars.get(vr as usize).filter(|v| v.ty == Type::Real);
+        // The full model runs from fmi2ExitInitializationMode until a reset.
+        let running_full = m.full && matches!(m.state, StepComplete | Terminated);
+        let mut legal = Expect::Ok;
+        if !unknowns.iter().all(|&vr| row(vr).is_some_and(is_unknown))
+            || !seed.iter().all(|x| x.is_finite())
+        {
+            legal = Expect::Error;
+        }
+        for &vr in &knowns {
+            match row(vr).map(|v| v.access) {
+                Some(Access::Input(_)) => {}
+                Some(Access::State(_)) if !running_full => {}
+                _ => legal = Expect::Error,
+            }
+        }
+        // In error (a failed step of either model) or after random
+        // parameters the instance's model is not followed here.
+        if legal == Expect::Ok && (m.tainted || m.state == Error) {
+            legal = Expect::Any;
+        }
+        let null_array = (n_unknown > 0 || n_known > 0) && self.rng.random_range(0..12) == 0;
+        if null_array {
+            legal = Expect::Error;
+        }
+        self.note(format!(
+            "fmi2GetDirectionalDerivative({unknowns:?}, {knowns:?}, {seed:?}, NULL arrays {null_array}) in {:?}",
+            m.state
+        ));
+        let mut out = vec![f64::NAN; n_unknown];
+        let (u_p, k_p) = if null_array {
+            (null(), null())
+        } else {
+            (unknowns.as_ptr(), knowns.as_ptr())
+        };
+        // SAFETY: arrays of their lengths (or NULL).
+        let st = unsafe {
+            fmi2GetDirectionalDerivative(
+                c,
+                u_p,
+                n_unknown,
+                k_p,
+                n_known,
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+        let expect = gate("fmi2GetDirectionalDerivative", legal);
+        if st == Fmi2Status::Ok {
+            self.tally.directional += 1;
+            self.tally.full_directional += usize::from(running_full);
+        }
+        if st == Fmi2Status::Ok && expect == Expect::Ok && seed.iter().all(|x| x.abs() <= 1e6) {
+            check!(
+                self,
+                out.iter().all(|x| x.is_finite()),
+                "fmi2GetDirectionalDerivative wrote {out:?}"
+            );
+        }
+        (st, expect)
     }
 
     /// Functions this FMU does not provide: fmi2Error in every state.
@@ -1770,13 +1890,15 @@ fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
     let t = &campaign.tally;
     println!("slowest call: {:?}", campaign.slowest);
     println!(
-        "hostile callers, seed {seed}: {} calls in {:.1} s: {} fmi2Error, {} fmi2Warning, {} steps ({} of the full model), {} instances ({} refused), {} freed while stepping, {} corrupted states refused, {} recoveries after an error",
+        "hostile callers, seed {seed}: {} calls in {:.1} s: {} fmi2Error, {} fmi2Warning, {} steps ({} of the full model), {} directional derivatives ({} of the full model), {} instances ({} refused), {} freed while stepping, {} corrupted states refused, {} recoveries after an error",
         t.calls,
         started.elapsed().as_secs_f64(),
         t.errors,
         t.warnings,
         t.steps,
         t.full_steps,
+        t.directional,
+        t.full_directional,
         t.instantiations,
         t.refused_instantiations,
         t.frees_while_stepping,
@@ -1788,6 +1910,10 @@ fn random_call_sequences_never_crash_and_answer_as_the_standard_says() {
     let scale = calls / 10_000;
     assert!(t.steps >= 100 * scale, "{t:?}");
     assert!(t.full_steps >= 10 * scale, "{t:?}");
+    assert!(
+        t.directional >= scale && t.full_directional * 10 >= scale,
+        "{t:?}"
+    );
     assert!(t.recoveries >= scale, "{t:?}");
     assert!(t.corrupted_states_refused >= scale, "{t:?}");
     assert!(
