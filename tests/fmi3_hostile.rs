@@ -26,7 +26,7 @@ use rand_chacha::ChaCha8Rng;
 use trms::fmi3::exports::*;
 use trms::fmi3::types::*;
 use trms::variables::model_description::guid;
-use trms::variables::table;
+use trms::variables::{table, Access, Causality, Variable};
 
 const OK: Fmi3Status = Fmi3Status::Ok;
 const WARN: Fmi3Status = Fmi3Status::Warning;
@@ -183,8 +183,11 @@ fn random_call(s: &mut Subject, rng: &mut ChaCha8Rng) -> Outcome {
             Terminated => 6,
         }
     } else {
-        rng.random_range(0..19)
+        rng.random_range(0..21)
     };
+    if pick >= 19 {
+        return derivative_call(s, c, rng, pick == 20);
+    }
     // (call name, status, expected, next state if OK)
     let (call, status, ok, warn, next): (&str, Fmi3Status, bool, bool, Option<St>) = unsafe {
         match pick {
@@ -473,6 +476,112 @@ fn random_call(s: &mut Subject, rng: &mut ChaCha8Rng) -> Outcome {
     finish(s, call, status, expect(ok, warn), next, null_instance)
 }
 
+/// fmi3GetDirectionalDerivative (or, `adjoint`, fmi3GetAdjointDerivative)
+/// with random unknowns, knowns and seeds: valid in Initialization, Event,
+/// Continuous-Time and Step Mode, Terminated and Error (FMI 3.0 section
+/// 2.3.1), with outputs or state derivatives as unknowns, inputs or
+/// continuous states as knowns, finite seeds and nSeed/nSensitivity equal
+/// to the lengths they stand for (nKnowns and nUnknowns, swapped for the
+/// adjoint). An accepted call writes finite sensitivities.
+fn derivative_call(
+    s: &mut Subject,
+    c: Fmi3Instance,
+    rng: &mut ChaCha8Rng,
+    adjoint: bool,
+) -> Outcome {
+    use St::*;
+    let rows = table();
+    let pick = |rng: &mut ChaCha8Rng, wanted: &dyn Fn(&Variable) -> bool| -> u32 {
+        if rng.random_bool(0.2) {
+            return [9999, u32::MAX, vr("Jmrz"), vr("Um"), vr("pitch")][rng.random_range(0..5)];
+        }
+        let fit: Vec<u32> = rows
+            .iter()
+            .filter(|v| wanted(v))
+            .map(|v| v.value_reference)
+            .collect();
+        fit[rng.random_range(0..fit.len())]
+    };
+    let unknown = |v: &Variable| {
+        matches!(
+            v.access,
+            Access::Output(_) | Access::Derivative(_) | Access::FullOutput(_)
+        ) || (matches!(v.access, Access::State(_)) && v.causality == Causality::Output)
+    };
+    let known = |v: &Variable| matches!(v.access, Access::Input(_) | Access::State(_));
+    let row = |vr: u32| rows.iter().find(|v| v.value_reference == vr);
+    let unknowns: Vec<u32> = (0..rng.random_range(0..4))
+        .map(|_| pick(rng, &unknown))
+        .collect();
+    let knowns: Vec<u32> = (0..rng.random_range(0..3))
+        .map(|_| pick(rng, &known))
+        .collect();
+    let (n_seed, n_sensitivity) = if adjoint {
+        (unknowns.len(), knowns.len())
+    } else {
+        (knowns.len(), unknowns.len())
+    };
+    let mut seed: Vec<f64> = (0..n_seed)
+        .map(|_| {
+            if rng.random_bool(0.1) {
+                f64::NAN
+            } else {
+                rng.random_range(-1.0..1.0)
+            }
+        })
+        .collect();
+    let wrong_length = rng.random_bool(0.1);
+    let n_seed_passed = if wrong_length { n_seed + 1 } else { n_seed };
+    seed.push(0.0);
+    let mut out = vec![f64::NAN; n_sensitivity + 1];
+    let valid = unknowns.iter().all(|&r| row(r).is_some_and(unknown))
+        && knowns.iter().all(|&r| row(r).is_some_and(known))
+        && seed[..n_seed].iter().all(|x| x.is_finite())
+        && !wrong_length;
+    let allowed = matches!(
+        s.state,
+        Initialization | Event | Continuous | Step | Terminated | Error
+    );
+    // SAFETY: arrays at least as long as the lengths passed.
+    let status = unsafe {
+        let f = if adjoint {
+            fmi3GetAdjointDerivative
+        } else {
+            fmi3GetDirectionalDerivative
+        };
+        f(
+            c,
+            unknowns.as_ptr(),
+            unknowns.len(),
+            knowns.as_ptr(),
+            knowns.len(),
+            seed.as_ptr(),
+            n_seed_passed,
+            out.as_mut_ptr(),
+            n_sensitivity,
+        )
+    };
+    if status == OK && !c.is_null() {
+        assert!(
+            out[..n_sensitivity].iter().all(|x| x.is_finite()),
+            "sensitivities {out:?}"
+        );
+    }
+    // In Error the instance may hold no point to differentiate at.
+    let expected: &'static [Fmi3Status] = match (allowed && valid, s.state) {
+        (true, Error) => &[OK, ERR],
+        (ok, _) => expect(ok, false),
+    };
+    let call = if adjoint {
+        "GetAdjointDerivative"
+    } else {
+        "GetDirectionalDerivative"
+    };
+    let null_instance = c.is_null();
+    let state = s.state;
+    finish(s, call, status, expected, Some(state), null_instance)
+}
+
 /// Records a call's outcome and moves the model: to `next` on success, to
 /// Error on failure; a NULL instance changes nothing.
 fn finish(
@@ -499,12 +608,21 @@ fn finish(
     }
 }
 
-/// A campaign of `calls` calls from `seed`: the statuses in order.
-fn campaign(seed: u64, calls: usize) -> (Vec<Fmi3Status>, usize) {
+/// What a campaign did: the statuses in order, the recoveries from an
+/// error to a step, the directional and adjoint derivatives answered OK.
+struct Tally {
+    statuses: Vec<Fmi3Status>,
+    recovered: usize,
+    derivatives: usize,
+}
+
+/// A campaign of `calls` calls from `seed`.
+fn campaign(seed: u64, calls: usize) -> Tally {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut subjects = [Subject::new(false), Subject::new(true)];
     let mut statuses = Vec::with_capacity(calls);
     let mut recovered = 0;
+    let mut derivatives = 0;
     let mut history: Vec<String> = Vec::new();
     for n in 0..calls {
         let k = rng.random_range(0..2);
@@ -550,11 +668,18 @@ fn campaign(seed: u64, calls: usize) -> (Vec<Fmi3Status>, usize) {
             recovered += 1;
             s.had_error = false;
         }
+        if o.call.ends_with("Derivative") && o.status == OK {
+            derivatives += 1;
+        }
         // Keep the logs short.
         s.log.0.lock().unwrap().clear();
         statuses.push(o.status);
     }
-    (statuses, recovered)
+    Tally {
+        statuses,
+        recovered,
+        derivatives,
+    }
 }
 
 fn calls() -> usize {
@@ -573,13 +698,21 @@ fn seed() -> u64 {
 
 #[test]
 fn random_fmi3_call_sequences_answer_as_the_state_machine_says() {
-    let (statuses, recovered) = campaign(seed(), calls());
+    let Tally {
+        statuses,
+        recovered,
+        derivatives,
+    } = campaign(seed(), calls());
     assert!(
         recovered > 10,
         "only {recovered} recoveries from an error to a step"
     );
+    assert!(
+        derivatives * 1000 > statuses.len(),
+        "only {derivatives} derivatives answered"
+    );
     eprintln!(
-        "{} calls: {} OK, {} Warning, {} Error, {recovered} recoveries from an error to a step",
+        "{} calls: {} OK, {} Warning, {} Error, {recovered} recoveries from an error to a step, {derivatives} directional or adjoint derivatives answered",
         statuses.len(),
         statuses.iter().filter(|&&s| s == OK).count(),
         statuses.iter().filter(|&&s| s == WARN).count(),
@@ -597,5 +730,5 @@ fn random_fmi3_call_sequences_answer_as_the_state_machine_says() {
 #[test]
 fn one_seed_makes_the_same_fmi3_calls_with_the_same_statuses() {
     let n = calls().min(20_000);
-    assert_eq!(campaign(seed(), n).0, campaign(seed(), n).0);
+    assert_eq!(campaign(seed(), n).statuses, campaign(seed(), n).statuses);
 }
