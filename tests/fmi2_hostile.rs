@@ -36,8 +36,8 @@
 //!
 //! Run length and seed: `TRMS_HOSTILE_CALLS` (default 240,000) and
 //! `TRMS_HOSTILE_SEED` (default fixed); a failure prints the seed, the call
-//! number and the last calls. The longer campaign of the README:
-//! `TRMS_HOSTILE_CALLS=20000000 cargo test --release --test fmi2_hostile -- --nocapture`.
+//! number and the last calls. The longer campaign of docs/testing.md:
+//! `TRMS_HOSTILE_CALLS=10000000 TRMS_HOSTILE_SEED=7 cargo test --profile test-release -p trms-tests --test fmi2_hostile -- --nocapture`.
 
 use std::collections::VecDeque;
 use std::ffi::{c_char, c_void, CStr, CString};
