@@ -21,6 +21,9 @@
 
 use trms::config::Config;
 use trms::plant::Effect;
+use trms_tools::diagnose::accept::{self, CrossValidation, Folding};
+use trms_tools::diagnose::fit::{fit, FitSpec};
+use trms_tools::diagnose::prior::Priors;
 use trms_tools::diagnose::synthetic::WORKED_EXAMPLE_SEED;
 use trms_tools::diagnose::synthetic::{
     given_without, measure, measure_with, noise_rms, offset, true_rig, worked_example, Measurement,
@@ -454,4 +457,90 @@ fn write_worked_example() {
         std::fs::write(&path, text).unwrap();
         eprintln!("wrote {}", path.display());
     }
+}
+
+/// The two cross-validations of `candidate` (the given model with the
+/// pitch damping on, its `r_theta` fitted) against `given` on the records
+/// `a` (20 s) and `b` (10 s) joined: over three blocks of the joined rows,
+/// and leaving each record out.
+fn cross_validations(given: &Config, a: Record, b: Record) -> [CrossValidation; 2] {
+    let joined = Record::join(vec![a.named("a.csv"), b.named("b.csv")]).unwrap();
+    let priors = Priors {
+        given: *given,
+        uncertainty: Options::default().uncertainty,
+        added: Vec::new(),
+    };
+    let first = joined.first_angles(given.plant().unwrap().rest_state()[0]);
+    let mut with_damping = *given;
+    with_damping.effects.set(Effect::PitchDamping, true);
+    let weights = [1.0 / noise_rms(); 2];
+    let o = Options::default();
+    // Each fold starts where the fit of all the records ended, as in the
+    // diagnosis.
+    let joint = |spec: FitSpec| {
+        let f = fit(&joined, &spec, weights, o.rtol, o.budget).unwrap();
+        eprintln!("joint fit: {:?}", f.estimates);
+        priors.spec(f.config, &spec.names, &f.initial)
+    };
+    let base = joint(priors.spec(*given, &[], &first));
+    let candidate = joint(priors.spec(with_damping, &["r_theta"], &first));
+    type Folded = fn(
+        &Record,
+        &FitSpec,
+        &FitSpec,
+        [f64; 2],
+        f64,
+        usize,
+        usize,
+    ) -> Result<CrossValidation, trms_tools::diagnose::DiagnoseError>;
+    let run = |cv: Folded, iterations: usize| {
+        let cv = cv(
+            &joined, &base, &candidate, weights, o.rtol, o.budget, iterations,
+        )
+        .unwrap();
+        eprintln!("{:?}: {:?}", cv.folding, cv.folds);
+        cv
+    };
+    [
+        run(accept::cross_validate_blocks, o.screening_iterations),
+        run(accept::cross_validate_records, o.record_fold_iterations),
+    ]
+}
+
+/// Leave-one-record-out cross-validation changes the answer where an
+/// element fits what one record alone shows. Two records of one rig whose
+/// pitch damping was there in the first run (20 s) and gone in the second
+/// (10 s): fitted on both, the damping explains the first; blocks of the
+/// joined rows (two of the first record, one of the second) confirm it,
+/// since two of three blocks see it in their own record; leaving each
+/// record out refuses it: fitted on the first it mispredicts the second,
+/// fitted on the second it improves the first by little. Where both runs
+/// have the damping, leaving each record out confirms it, each left-out
+/// record predicted better.
+#[test]
+fn leaving_each_record_out_refuses_an_element_only_one_record_shows() {
+    let given = given_without(&[Effect::PitchDamping]);
+    let damped = true_rig(&given, &[Effect::PitchDamping], false);
+    let [blocks, records] = cross_validations(
+        &given,
+        measure(&damped, 20.0, 61),
+        measure(&given, 10.0, 62),
+    );
+    assert_eq!(blocks.folding, Folding::Blocks);
+    assert_eq!(records.folding, Folding::Records);
+    assert_eq!(records.folds.len(), 2);
+    assert_eq!(records.folds[1].held_out, "b.csv");
+    assert!(blocks.passes(), "{:?}", blocks.folds);
+    // Fitted on the damped record, the candidate predicts the undamped
+    // one worse than the undamped base does; fitted on the undamped one,
+    // it gains less on the damped one than it loses there.
+    assert!(records.folds[1].candidate > records.folds[1].base);
+    assert!(!records.passes(), "{:?}", records.folds);
+    let [_, records] = cross_validations(
+        &given,
+        measure(&damped, 20.0, 63),
+        measure(&damped, 10.0, 64),
+    );
+    assert!(records.passes(), "{:?}", records.folds);
+    assert!(records.folds.iter().all(|f| f.candidate < f.base));
 }

@@ -14,7 +14,7 @@
 use rayon::prelude::*;
 
 use super::fit::{screen, Fit, FitSpec};
-use super::record::Record;
+use super::record::{simulate, Initial, Record, Trajectory};
 use super::stats;
 use super::DiagnoseError;
 
@@ -33,8 +33,8 @@ pub const AR_ORDER: usize = 4;
 /// under 1 %.
 pub const EXCESS_SHARE: f64 = 0.1;
 
-/// Blocks of the cross-validation over time: 3 contiguous thirds, each
-/// held out once (long enough to contain steps of every kind of the
+/// Blocks of the cross-validation over time of a single record: 3
+/// contiguous thirds, each held out once (long enough to contain steps of every kind of the
 /// record, few enough that the six fits cost about one candidate's).
 pub const FOLDS: usize = 3;
 
@@ -76,29 +76,101 @@ pub fn whitened_delta_bic(record: &Record, base: &Fit, candidate: &Fit) -> f64 {
         - base.prior_penalty
 }
 
-/// The outcome of the blocked cross-validation of a candidate against
-/// its base: per fold, the held-out weighted sums of squares of the base
-/// and of the candidate, each fitted on the other folds.
+/// One held-out part of a cross-validation: a block of rows of a single
+/// record, or one whole record of several fitted jointly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fold {
+    /// What was held out: "rows t0-t1 s" of a single record, or the
+    /// left-out record's source.
+    pub held_out: String,
+    /// Its first and last time in the (joined) record, s.
+    pub start: f64,
+    /// See `start`, s.
+    pub end: f64,
+    /// The base's weighted sum of squares there, fitted without it.
+    pub base: f64,
+    /// The candidate's, fitted the same way.
+    pub candidate: f64,
+}
+
+/// How a cross-validation folds the fitted data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Folding {
+    /// [`FOLDS`] contiguous blocks of one record ([`cross_validate_blocks`]).
+    Blocks,
+    /// Each fitted record left out in turn ([`cross_validate_records`]).
+    Records,
+}
+
+impl Folding {
+    /// Its key in `report.json`: "blocks" or "records".
+    pub fn id(self) -> &'static str {
+        match self {
+            Folding::Blocks => "blocks",
+            Folding::Records => "records",
+        }
+    }
+
+    /// What one fold holds out, in the plural, for the report.
+    pub fn folds_held_out(self) -> &'static str {
+        match self {
+            Folding::Blocks => "blocks of the record",
+            Folding::Records => "left-out records",
+        }
+    }
+}
+
+/// The outcome of the cross-validation of a candidate against its base:
+/// per fold, the held-out weighted sums of squares of the base and of the
+/// candidate, each fitted without that fold.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CrossValidation {
-    /// (start time, end time, base, candidate) per held-out block, s, s,
-    /// weighted rad^2.
-    pub folds: Vec<(f64, f64, f64, f64)>,
-    /// Simulations the fits ran.
+    /// How the data were folded.
+    pub folding: Folding,
+    /// The folds, in order.
+    pub folds: Vec<Fold>,
+    /// Simulations the fits and predictions ran.
     pub simulations: usize,
 }
 
 impl CrossValidation {
-    /// Whether the candidate predicts the held-out blocks better than the
-    /// base in sum (a fold without the element's excitation may go either
-    /// way by a little; an element that only fits noise or takes up
-    /// another fault loses in sum).
+    /// Whether the candidate predicts the held-out folds better than the
+    /// base. Blocks of one record: in sum of the weighted squares (a
+    /// block without the element's excitation may go either way by a
+    /// little; an element that only fits noise or takes up another fault
+    /// loses in sum). Left-out records: in geometric mean of the ratio
+    /// candidate / base over the records ([`CrossValidation::log_ratio`]
+    /// below 0): each record is one run of the rig and counts alike,
+    /// however large its base misfit. In a plain sum, one record whose
+    /// base misses by far (an element that one run alone shows) outweighs
+    /// the others, and any trace of the element left in a fold's fit on
+    /// the other records would confirm it there; a property of the rig
+    /// predicts the runs that excite it much better, and the others
+    /// alike.
     pub fn passes(&self) -> bool {
-        let (b, c) = self
-            .folds
+        match self.folding {
+            Folding::Blocks => {
+                let (b, c) = self.totals();
+                c < b
+            }
+            // NaN (a fold neither model can simulate) refuses.
+            Folding::Records => self.log_ratio() < 0.0,
+        }
+    }
+
+    /// The sum over the folds of ln(candidate / base) of the held-out
+    /// weighted sums of squares (negative: the candidate predicts better
+    /// in geometric mean).
+    pub fn log_ratio(&self) -> f64 {
+        self.folds.iter().map(|f| (f.candidate / f.base).ln()).sum()
+    }
+
+    /// The held-out weighted sums of squares, base and candidate, over
+    /// all folds.
+    pub fn totals(&self) -> (f64, f64) {
+        self.folds
             .iter()
-            .fold((0.0, 0.0), |(b, c), f| (b + f.2, c + f.3));
-        c < b
+            .fold((0.0, 0.0), |(b, c), f| (b + f.base, c + f.candidate))
     }
 }
 
@@ -112,11 +184,59 @@ fn block(n: usize, k: usize) -> std::ops::Range<usize> {
     start..(k + 1) * n / FOLDS
 }
 
-/// Weighted sum of squares of `f` over `rows`.
-fn held_out_sse(record: &Record, f: &Fit, rows: std::ops::Range<usize>, w: [f64; 2]) -> f64 {
+/// Weighted sum of squares of `trajectory` over `rows` of `record`.
+fn weighted_sse(
+    record: &Record,
+    trajectory: &Trajectory,
+    rows: std::ops::Range<usize>,
+    w: [f64; 2],
+) -> f64 {
     (0..2)
-        .map(|c| record.sse(c, f.trajectory.channel(c), rows.clone()) * w[c] * w[c])
+        .map(|c| record.sse(c, trajectory.channel(c), rows.clone()) * w[c] * w[c])
         .sum()
+}
+
+/// The cross-validation that decides whether `candidate` confirms out of
+/// sample: with two or more fitted records (segments of `record`), each
+/// record left out in turn ([`cross_validate_records`]); with one, the
+/// blocks over time ([`cross_validate_blocks`]). Blocks of a joined record
+/// would cut across records and hold out a record's start, and a block's
+/// fit still sees the rest of its record: an element that fits what one
+/// record alone shows (a rig whose friction changed between two runs)
+/// would predict its own record's other blocks. Left-out records ask
+/// what the rig is for: one parameter set that predicts a run it has not
+/// seen. `iterations`: the Levenberg-Marquardt iterations of each fold's
+/// fits, blocks and left-out records.
+pub fn cross_validate(
+    record: &Record,
+    base: &FitSpec,
+    candidate: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+    budget: usize,
+    iterations: [usize; 2],
+) -> Result<CrossValidation, DiagnoseError> {
+    if record.segments.len() >= 2 {
+        cross_validate_records(
+            record,
+            base,
+            candidate,
+            weights,
+            rtol,
+            budget,
+            iterations[1],
+        )
+    } else {
+        cross_validate_blocks(
+            record,
+            base,
+            candidate,
+            weights,
+            rtol,
+            budget,
+            iterations[0],
+        )
+    }
 }
 
 /// Blocked cross-validation over time: for each of [`FOLDS`] contiguous
@@ -129,7 +249,7 @@ fn held_out_sse(record: &Record, f: &Fit, rows: std::ops::Range<usize>, w: [f64;
 /// a full fit per fold would cost six candidates' fits; base and candidate
 /// are treated alike, so a start that favours the held-out block favours
 /// both).
-pub fn cross_validate(
+pub fn cross_validate_blocks(
     record: &Record,
     base: &FitSpec,
     candidate: &FitSpec,
@@ -153,16 +273,99 @@ pub fn cross_validate(
     let folds = (0..FOLDS)
         .map(|k| {
             let rows = block(n, k);
-            (
-                record.time[rows.start],
-                record.time[rows.end - 1],
-                held_out_sse(record, &fits[2 * k], rows.clone(), weights),
-                held_out_sse(record, &fits[2 * k + 1], rows, weights),
-            )
+            let (start, end) = (record.time[rows.start], record.time[rows.end - 1]);
+            Fold {
+                held_out: format!("rows {start:.2}-{end:.2} s"),
+                start,
+                end,
+                base: weighted_sse(record, &fits[2 * k].trajectory, rows.clone(), weights),
+                candidate: weighted_sse(record, &fits[2 * k + 1].trajectory, rows, weights),
+            }
         })
         .collect();
     Ok(CrossValidation {
+        folding: Folding::Blocks,
         folds,
         simulations: fits.iter().map(|f| f.simulations).sum(),
     })
+}
+
+/// Leave-one-record-out cross-validation of a joint fit: for each fitted
+/// record (segment of `record`), the base and the candidate are fitted on
+/// the other records alone, and each predicts the left-out record as a
+/// held-out record is predicted: simulated from its first samples, the
+/// beam at rest ([`Record::first_angles`]), with the fitted gains and
+/// delay (one value for the rig) and, where the offsets are estimated,
+/// the least-squares offset of that prediction on the record's own rows
+/// (the mean residual, the one quantity taken from it: an offset is one
+/// value per record, and nothing of the others tells it). Its initial
+/// angles are not fitted on it: a fit of them on the left-out rows would
+/// let both models absorb some of their misfit there. Each fold's fits
+/// start at the whole records' optimum and run at most `iterations`
+/// Levenberg-Marquardt iterations, as in [`cross_validate_blocks`]; the
+/// start there knows the left-out record, so the fits need enough
+/// iterations to leave it where the other records disagree
+/// ([`super::Options::record_fold_iterations`]). A prediction that fails
+/// to simulate scores infinity.
+pub fn cross_validate_records(
+    record: &Record,
+    base: &FitSpec,
+    candidate: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+    budget: usize,
+    iterations: usize,
+) -> Result<CrossValidation, DiagnoseError> {
+    let records = record.segments.len();
+    let training: Vec<Record> = (0..records)
+        .map(|k| record.without_segment(k))
+        .collect::<Result<_, _>>()?;
+    let jobs: Vec<(usize, &FitSpec)> = (0..records)
+        .flat_map(|k| [(k, base), (k, candidate)])
+        .collect();
+    let outcomes: Vec<(f64, usize)> = jobs
+        .par_iter()
+        .map(|&(k, spec)| {
+            let mut s = spec.clone();
+            s.initial.angles.remove(k);
+            let f = screen(&training[k], &s, weights, rtol, budget, iterations)?;
+            let left_out = record.segment(k);
+            let sse = predict_sse(&f, &left_out, weights, rtol);
+            Ok::<_, DiagnoseError>((sse, f.simulations + 1))
+        })
+        .collect::<Result<_, _>>()?;
+    let folds = (0..records)
+        .map(|k| {
+            let rows = record.segment_rows(k);
+            Fold {
+                held_out: record.segments[k].source.clone(),
+                start: record.time[rows.start],
+                end: record.time[rows.end - 1],
+                base: outcomes[2 * k].0,
+                candidate: outcomes[2 * k + 1].0,
+            }
+        })
+        .collect();
+    Ok(CrossValidation {
+        folding: Folding::Records,
+        folds,
+        simulations: outcomes.iter().map(|o| o.1).sum(),
+    })
+}
+
+/// The weighted sum of squares of `fit`'s prediction of `record` (one
+/// record it was not fitted to), simulated from its first samples at
+/// rest with the fit's drive; infinity where the model cannot simulate it.
+fn predict_sse(fit: &Fit, record: &Record, weights: [f64; 2], rtol: f64) -> f64 {
+    let Ok(plant) = fit.config.plant() else {
+        return f64::INFINITY;
+    };
+    let initial = Initial {
+        drive: fit.initial.drive,
+        ..record.first_angles(plant.rest_state()[0])
+    };
+    match simulate(&fit.config, record, &initial, rtol) {
+        Ok(tr) => weighted_sse(record, &tr, 0..record.len(), weights),
+        Err(_) => f64::INFINITY,
+    }
 }

@@ -52,6 +52,18 @@ pub struct Options {
     /// Candidates cross-validated per round at most (in BIC order, each
     /// one that passes the other rules, until one passes all).
     pub max_cross_validations: usize,
+    /// Levenberg-Marquardt iterations of each fit of the
+    /// leave-one-record-out cross-validation (several fitted records;
+    /// one record's blocks take `screening_iterations`). More than the
+    /// blocks': a fold starts at the optimum of every record, the
+    /// left-out one among them, and on records that do not show an
+    /// element its parameter moves slowly toward its absence (measured in
+    /// the test `leaving_each_record_out_refuses_an_element_only_one_record_shows`:
+    /// a pitch damping started at the optimum of a damped and an undamped
+    /// record and fitted on the undamped one still improved the
+    /// prediction of the damped one by 22 % after 3 iterations, by 6 %
+    /// after 8 and after 20).
+    pub record_fold_iterations: usize,
 }
 
 impl Default for Options {
@@ -67,6 +79,7 @@ impl Default for Options {
             full_fits: 2,
             uncertainty: Uncertainty::default(),
             max_cross_validations: 2,
+            record_fold_iterations: 8,
             screening_parameters: 6,
         }
     }
@@ -1290,16 +1303,17 @@ pub fn diagnose_with_holdouts(
                 weights,
                 options.rtol,
                 options.budget,
-                options.screening_iterations,
+                [options.screening_iterations, options.record_fold_iterations],
             )?;
             progress(&format!(
-                "  {:<24} cross-validation over {} blocks: held-out weighted SSE {} ({} \
+                "  {:<24} cross-validation over {} {}: held-out weighted SSE {} ({} \
                  simulations)",
                 c.effect.id(),
-                accept::FOLDS,
+                cv.folds.len(),
+                cv.folding.folds_held_out(),
                 cv.folds
                     .iter()
-                    .map(|f| format!("{:.0} -> {:.0}", f.2, f.3))
+                    .map(|f| format!("{:.0} -> {:.0}", f.base, f.candidate))
                     .collect::<Vec<_>>()
                     .join(", "),
                 cv.simulations
@@ -1329,11 +1343,15 @@ pub fn diagnose_with_holdouts(
                 winner_index = Some(k);
                 break;
             }
-            c.rejected = Some(
-                "fitted on two thirds of the record, it predicts the held-out third worse \
-                 than the base in sum: not confirmed out of sample"
+            c.rejected = Some(match c.cross_validation.as_ref().map(|cv| cv.folding) {
+                Some(accept::Folding::Records) => "fitted on the other records, it predicts \
+                     each left-out record worse than the base in sum: what it fits is not one \
+                     property of the rig shared by every record"
                     .into(),
-            );
+                _ => "fitted on two thirds of the record, it predicts the held-out third \
+                     worse than the base in sum: not confirmed out of sample"
+                    .into(),
+            });
         }
         let winner = winner_index.map(|k| candidates[k].effect);
         // Alike: other candidates that pass the cheap rules with a BIC

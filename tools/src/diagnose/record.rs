@@ -274,6 +274,18 @@ impl Record {
         }
     }
 
+    /// The record with segment `k` left out: the others joined as
+    /// [`Record::join`] joins records (the leave-one-record-out fits of
+    /// the cross-validation).
+    pub fn without_segment(&self, k: usize) -> Result<Record, DiagnoseError> {
+        Record::join(
+            (0..self.segments.len())
+                .filter(|&i| i != k)
+                .map(|i| self.segment(i))
+                .collect(),
+        )
+    }
+
     /// The first measured angles of every segment, the beam at rest there
     /// (the start of every fit's initial angles): a channel not measured
     /// at the segment's first row takes its first measured value, one

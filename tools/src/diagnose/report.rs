@@ -119,8 +119,10 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
                     "whitened_delta_bic": c.whitened_delta_bic,
                     "cross_validation": c.cross_validation.as_ref().map(|cv| json!({
                         "passes": cv.passes(),
+                        "folding": cv.folding.id(),
                         "folds": cv.folds.iter().map(|f| json!({
-                            "start": f.0, "end": f.1, "base_sse": f.2, "candidate_sse": f.3,
+                            "held_out": f.held_out, "start": f.start, "end": f.end,
+                            "base_sse": f.base, "candidate_sse": f.candidate,
                         })).collect::<Vec<_>>(),
                     })),
                     "rejected": c.rejected,
@@ -545,11 +547,8 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         ));
         for c in &it.candidates {
             let cv = c.cross_validation.as_ref().map_or("-".to_string(), |cv| {
-                let (b, k) = cv
-                    .folds
-                    .iter()
-                    .fold((0.0, 0.0), |(b, k), f| (b + f.2, k + f.3));
-                format!("{b:.0} -> {k:.0}")
+                let (b, k) = cv.totals();
+                format!("{b:.0} -> {k:.0} ({})", cv.folding.folds_held_out())
             });
             s.push_str(&format!(
                 "| `{}` | {:.1} | {:.1} | {:.1} ({}) | {:.1} % | {:.1} % | {cv} | {} | {} |\n",
