@@ -347,7 +347,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     eprintln!("yaw_offset {offset} +- {std}");
     assert!((offset + 0.4).abs() <= 3.0 * std, "{offset} +- {std}");
     // The calibrated table carries the numbers.
-    let table = conventions.to_toml(&e);
+    let table = conventions.to_toml(&e, &["fitted0".to_string()]);
     assert!(
         table.contains("Um_gain = 2.") && !table.contains("estimate"),
         "{table}"
@@ -595,6 +595,112 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
         eprintln!("record {i}: yaw_offset {offset} +- {std}");
         assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
     }
+    assert_replays_reproduce_the_report(&d, &prepared, &conventions, &fitted);
+}
+
+/// The angles of `rows` (a record in the rig's units) replayed as
+/// `trms simulate --config calibrated.toml --inputs NAME` replays them,
+/// with the conventions `c`: the commands converted by its gains and
+/// delay, the model simulated from rest at 10 ms intervals, the response
+/// written back into the rig's units; (time, pitch, yaw) per sample.
+fn replay(config: &Config, c: &RecordConventions, rows: &[[f64; 5]]) -> Vec<[f64; 3]> {
+    use trms_tools::experiment::{self, InputSignal};
+    let time: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let column = |j: usize| rows.iter().map(|r| r[j]).collect::<Vec<f64>>();
+    let [um, ut] = c.commands(
+        &time,
+        &column(1),
+        &column(2),
+        c.given_command_gains().unwrap(),
+    );
+    let table = InputSignal::Table((0..rows.len()).map(|k| (time[k], um[k], ut[k])).collect());
+    let plant = config.plant().unwrap();
+    let rest_pitch = plant.rest_state()[0];
+    let mut sim =
+        trms::simulation::Simulation::at_rest(plant, trms::simulation::DEFAULT_TOLERANCE).unwrap();
+    let samples = experiment::run(&mut sim, &table, time[time.len() - 1], 0.01, |_| {}).unwrap();
+    c.replay_csv(&samples, rest_pitch)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[3], v[4]]
+        })
+        .collect()
+}
+
+/// The report of `d` written as `trms diagnose` writes it, and every
+/// fitted record replayed with its `calibrated.toml` in the record's own
+/// units (each with its own offsets, from its `[record.offsets."NAME"]`
+/// table): the RMSE of the replay against the record, converted to rad,
+/// is the report's RMSE after calibration within 3 % (the replay starts
+/// at the model's rest and the diagnosis from fitted initial angles, and
+/// it rounds the delay to whole rows). A yaw offset taken from another
+/// record instead misses by about the difference of the two (0.25-0.55
+/// rad, hundreds of floors). The `[record]` table's own offsets are the
+/// first record's that logs each angle.
+fn assert_replays_reproduce_the_report(
+    d: &Diagnosis,
+    prepared: &rig::Prepared,
+    conventions: &RecordConventions,
+    fitted: &[Vec<[f64; 5]>],
+) {
+    let e = estimated(d, prepared, conventions);
+    let dir = std::env::temp_dir().join(format!("trms-diagnose-replay-{}", std::process::id()));
+    trms_tools::diagnose::report::write_report(
+        &dir,
+        d,
+        &prepared.record,
+        "fitted0, fitted1, fitted2",
+        (conventions, &e),
+    )
+    .unwrap();
+    let path = dir.join("calibrated.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    eprintln!("{}", &text[text.find("[record]").unwrap()..]);
+    let (config, _, calibrated) = rig::load_config(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(calibrated.per_record.len(), fitted.len());
+    let rmse = |c: &RecordConventions, rows: &[[f64; 5]], channel: usize| {
+        let replayed = replay(&config, c, rows);
+        let errors: Vec<f64> = rows
+            .iter()
+            .filter(|r| !r[3 + channel].is_nan())
+            .map(|r| {
+                let k = (r[0] / 0.01).round() as usize;
+                assert!((replayed[k][0] - r[0]).abs() < 1e-9);
+                (replayed[k][1 + channel] - r[3 + channel]) * c.angle_gain[channel].abs()
+            })
+            .collect();
+        (errors.iter().map(|x| x * x).sum::<f64>() / errors.len() as f64).sqrt()
+    };
+    for (i, rows) in fitted.iter().enumerate() {
+        let own = calibrated.for_record(&format!("fitted{i}")).unwrap();
+        for channel in 0..2 {
+            let report = d.records[i].rmse_after[channel];
+            if report.is_nan() {
+                continue;
+            }
+            let replayed = rmse(&own, rows, channel);
+            eprintln!(
+                "fitted{i} channel {channel}: replay RMSE {replayed:.3e}, report {report:.3e}"
+            );
+            assert!(
+                (replayed / report - 1.0).abs() < 0.03,
+                "fitted{i} channel {channel}: replay {replayed:.3e}, report {report:.3e}"
+            );
+        }
+    }
+    // Record 1's yaw offset, the first estimated, is the [record] table's;
+    // record 2 replayed with it misses.
+    assert_eq!(
+        calibrated.offset[1],
+        Offset::Given(e.offset[1][1].unwrap().0)
+    );
+    assert!(rmse(&calibrated, &fitted[2], 1) > 100.0 * d.records[2].rmse_after[1]);
+    // A record of no table: none.
+    assert!(calibrated.for_record("other.csv").is_none());
 }
 
 /// Five 15 s records of one twin rig fitted jointly (main and tail motor

@@ -160,6 +160,12 @@ struct SimulateArgs {
     /// Output CSV; the plot is written beside it with the extension .png.
     #[arg(long, value_name = "FILE", default_value = "results/simulation.csv")]
     out: PathBuf,
+    /// The record whose offsets to replay with, where --config has
+    /// per-record offsets (`[record.offsets."NAME"]` tables, as the
+    /// calibrated.toml of a diagnosis of several records): NAME as given
+    /// to `trms diagnose`, or its file name. Default: the --inputs file's.
+    #[arg(long, value_name = "NAME")]
+    record: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -214,6 +220,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
         None => (Config::default(), rig::RecordConventions::default()),
     };
     let in_record_units = conventions != rig::RecordConventions::default();
+    let conventions = record_offsets(conventions, args)?;
     let motor = match args.motor {
         MotorChoice::Main => Motor::Main,
         MotorChoice::Tail => Motor::Tail,
@@ -313,6 +320,54 @@ fn simulate(args: &SimulateArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// The conventions with the offsets of the record `--record` names (or
+/// the `--inputs` file, if a `[record.offsets."NAME"]` table matches it)
+/// in place of the `[record]` table's.
+fn record_offsets(
+    conventions: trms_tools::diagnose::rig::RecordConventions,
+    args: &SimulateArgs,
+) -> Result<trms_tools::diagnose::rig::RecordConventions, String> {
+    let names = || {
+        conventions
+            .per_record
+            .iter()
+            .map(|r| format!("{:?}", r.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (&args.record, &args.inputs) {
+        (Some(name), _) => conventions.for_record(name).ok_or_else(|| {
+            format!(
+                "--record {name}: the configuration has no [record.offsets] table of that name \
+                 (it has: {})",
+                if conventions.per_record.is_empty() {
+                    "none".to_string()
+                } else {
+                    names()
+                }
+            )
+        }),
+        (None, Some(path)) if !conventions.per_record.is_empty() => {
+            let name = path.display().to_string();
+            Ok(match conventions.for_record(&name) {
+                Some(c) => {
+                    eprintln!("replaying with the offsets of {name} ([record.offsets])");
+                    c
+                }
+                None => {
+                    eprintln!(
+                        "no [record.offsets] table for {name} (there are: {}): the [record] \
+                         table's offsets, the first record's; choose one with --record NAME",
+                        names()
+                    );
+                    conventions
+                }
+            })
+        }
+        _ => Ok(conventions),
+    }
 }
 
 fn gap(args: &GapArgs) -> Result<(), String> {

@@ -817,7 +817,7 @@ pub fn write_report(
         format!(
             "{}\n{}",
             d.last.config.to_toml_with(&posterior),
-            rig.0.to_toml(rig.1)
+            rig.0.to_toml(rig.1, &sources)
         ),
     )?;
     for (name, figure) in [

@@ -41,9 +41,20 @@ pub enum Offset {
     Start,
 }
 
+/// The offsets of one record, from a `[record.offsets."NAME"]` table:
+/// offsets are one value per record, so a calibration of several records
+/// writes each one's under its name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordOffsets {
+    /// The record's path as it was given to `trms diagnose`.
+    pub name: String,
+    /// Its pitch and yaw offsets, rad (None: the `[record]` table's).
+    pub offset: [Option<f64>; 2],
+}
+
 /// The `[record]` table (every key optional; docs/model.md section 2 for the
 /// model's units: V for the commands, rad for the angles).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RecordConventions {
     /// Model volts per record unit of the Um and Ut columns.
     pub command_gain: [Gain; 2],
@@ -60,6 +71,9 @@ pub struct RecordConventions {
     /// The encoder steps of pitch and yaw in record units, if known (else
     /// detected from the record).
     pub resolution: [Option<f64>; 2],
+    /// Offsets of single records by name (`[record.offsets."NAME"]`),
+    /// in place of [`Self::offset`] for that record ([`Self::for_record`]).
+    pub per_record: Vec<RecordOffsets>,
 }
 
 impl Default for RecordConventions {
@@ -72,9 +86,14 @@ impl Default for RecordConventions {
             delay: 0.0,
             estimate_delay: false,
             resolution: [None; 2],
+            per_record: Vec::new(),
         }
     }
 }
+
+/// The offset keys of the `[record]` table and of each
+/// `[record.offsets."NAME"]` table, pitch and yaw.
+const OFFSET_KEYS: [&str; 2] = ["pitch_offset", "yaw_offset"];
 
 /// The keys of the `[record]` table, in the order the report lists them.
 pub(crate) const RECORD_KEYS: [&str; 9] = [
@@ -99,6 +118,44 @@ fn number(v: &toml::Value) -> Option<f64> {
         toml::Value::Integer(i) => Some(*i as f64),
         _ => None,
     }
+}
+
+/// The `[record.offsets."NAME"]` tables: per record name, `pitch_offset`
+/// and `yaw_offset` as numbers, rad (an offset "start" or "estimate" is
+/// the `[record]` table's business, not one record's).
+fn per_record_offsets(v: &toml::Value) -> Result<Vec<RecordOffsets>, String> {
+    let tables = v.as_table().ok_or_else(|| {
+        "[record] offsets: write each record's offsets as a table [record.offsets.\"NAME\"]"
+            .to_string()
+    })?;
+    tables
+        .iter()
+        .map(|(name, t)| {
+            let t = t.as_table().ok_or_else(|| {
+                format!("[record.offsets] {name:?}: a table of pitch_offset and yaw_offset")
+            })?;
+            let mut offset = [None; 2];
+            for (key, x) in t {
+                let k = match key.as_str() {
+                    "pitch_offset" => 0,
+                    "yaw_offset" => 1,
+                    _ => {
+                        return Err(format!(
+                            "[record.offsets.{name:?}] has no key '{key}' (known: \
+                             pitch_offset, yaw_offset)"
+                        ))
+                    }
+                };
+                offset[k] = Some(number(x).filter(|x| x.is_finite()).ok_or_else(|| {
+                    format!("[record.offsets.{name:?}] {key} = {x}: a finite number (rad)")
+                })?);
+            }
+            Ok(RecordOffsets {
+                name: name.clone(),
+                offset,
+            })
+        })
+        .collect()
 }
 
 impl RecordConventions {
@@ -167,9 +224,11 @@ impl RecordConventions {
                         _ => return Err(bad(key, v, "a finite number > 0 (record units)")),
                     };
                 }
+                "offsets" => c.per_record = per_record_offsets(v)?,
                 _ => {
                     return Err(format!(
-                        "[record] has no key '{key}' (known: {})",
+                        "[record] has no key '{key}' (known: {}, and the tables \
+                         [record.offsets.\"NAME\"])",
                         RECORD_KEYS.join(", ")
                     ))
                 }
@@ -179,9 +238,16 @@ impl RecordConventions {
     }
 
     /// The table as TOML text (a `[record]` header and a line per key),
-    /// with `estimated` (Um, Ut gains and pitch, yaw offsets where they
-    /// were estimated) filled in as numbers.
-    pub fn to_toml(&self, estimated: &Estimated) -> String {
+    /// with `estimated` (Um, Ut gains, the delay, and the pitch, yaw
+    /// offsets per record where they were estimated) filled in as
+    /// numbers. The offsets of the `[record]` table itself are the first
+    /// record's (a file that replays the record it was calibrated on; for
+    /// an angle the first record does not log, the first record's that
+    /// does); with estimated offsets and several records, every record of
+    /// `sources` (the fitted records' paths, in order) gets its own in a
+    /// `[record.offsets."NAME"]` table, which `trms simulate --config`
+    /// takes for the record of that name ([`Self::for_record`]).
+    pub fn to_toml(&self, estimated: &Estimated, sources: &[String]) -> String {
         let mut s = String::from("[record]\n");
         for (k, key) in ["Um_gain", "Ut_gain"].iter().enumerate() {
             let value = match (self.command_gain[k], estimated.calibrated_gain[k]) {
@@ -193,15 +259,17 @@ impl RecordConventions {
         for (k, key) in ["pitch_gain", "yaw_gain"].iter().enumerate() {
             s.push_str(&format!("{key} = {:?}\n", self.angle_gain[k]));
         }
-        for (k, key) in ["pitch_offset", "yaw_offset"].iter().enumerate() {
-            match (self.offset[k], estimated.offset.first().and_then(|o| o[k])) {
-                // Offsets are per record: a calibrated file replays the
-                // (first) record it was calibrated on with them.
+        for (k, key) in OFFSET_KEYS.iter().enumerate() {
+            // An estimated offset: the first record's that has one (a
+            // record that does not log the angle has none).
+            match (self.offset[k], estimated.offset.iter().find_map(|o| o[k])) {
                 (Offset::Estimate, Some((x, _))) | (Offset::Given(x), _) => {
                     s.push_str(&format!("{key} = {x:?}\n"))
                 }
                 (Offset::Start, _) => s.push_str(&format!("{key} = \"start\"\n")),
-                (Offset::Estimate, None) => s.push_str(&format!("{key} = \"estimate\"\n")),
+                (Offset::Estimate, None) => s.push_str(&format!(
+                    "{key} = 0.0  # no record logs this angle: nothing to estimate\n"
+                )),
             }
         }
         let delay = match (self.estimate_delay, estimated.delay) {
@@ -214,7 +282,58 @@ impl RecordConventions {
                 s.push_str(&format!("{key} = {q:?}\n"));
             }
         }
+        if self.offset.contains(&Offset::Estimate) && sources.len() > 1 {
+            s.push_str(
+                "\n# Each fitted record's estimated offsets, rad: `trms simulate --config \
+                 THIS --inputs NAME`\n# replays the record NAME with its own (the \
+                 [record] table's are the first record's\n# that logs the angle).\n",
+            );
+            for (name, offsets) in sources.iter().zip(&estimated.offset) {
+                s.push_str(&format!(
+                    "[record.offsets.{}]\n",
+                    toml::Value::from(name.as_str())
+                ));
+                for (k, key) in OFFSET_KEYS.iter().enumerate() {
+                    if let (Offset::Estimate, Some((x, _))) = (self.offset[k], offsets[k]) {
+                        s.push_str(&format!("{key} = {x:?}\n"));
+                    }
+                }
+            }
+        }
         s
+    }
+
+    /// The conventions for replaying the record `name`: the offsets of its
+    /// `[record.offsets."NAME"]` table in place of the `[record]` table's
+    /// (None: no table of that name). A name matches the table's as given,
+    /// or by its file name alone where exactly one table has that file
+    /// name (a record replayed from another directory).
+    pub fn for_record(&self, name: &str) -> Option<RecordConventions> {
+        let file = |n: &str| {
+            Path::new(n)
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+        };
+        let by_file: Vec<&RecordOffsets> = self
+            .per_record
+            .iter()
+            .filter(|r| file(&r.name).is_some() && file(&r.name) == file(name))
+            .collect();
+        let entry =
+            self.per_record
+                .iter()
+                .find(|r| r.name == name)
+                .or(match by_file.as_slice() {
+                    [one] => Some(*one),
+                    _ => None,
+                })?;
+        let mut c = self.clone();
+        for k in 0..2 {
+            if let Some(x) = entry.offset[k] {
+                c.offset[k] = Offset::Given(x);
+            }
+        }
+        Some(c)
     }
 
     /// The record's command rows converted to model volts: each command
@@ -333,7 +452,8 @@ fn split(text: &str, origin: &str) -> Result<(String, RecordConventions), Diagno
     for line in text.lines() {
         let head = line.trim_start();
         if head.starts_with('[') {
-            inside = head.trim_end().starts_with("[record]");
+            // The [record] table and its [record.offsets."NAME"] tables.
+            inside = head.starts_with("[record]") || head.starts_with("[record.");
             found |= inside;
         }
         if !inside {
