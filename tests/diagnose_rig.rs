@@ -747,3 +747,88 @@ fn five_records_of_a_twin_rig_are_calibrated_jointly() {
         }
     }
 }
+
+/// The joint test with a hidden effect: a twin rig (every parameter of
+/// [`TWIN_FACTORS`] off by a seeded factor in 0.4-2.5) whose truth has
+/// the DC motors' reaction torque and the rotors' gyroscopic coupling
+/// (docs/model.md section 6, `reaction_torque`), which the given
+/// configuration lacks. Three 15 s records fitted jointly (two of the
+/// main motor, one of the tail), two more held out; normalized commands
+/// whose main gain is to be estimated, the loop's one-sample delay to
+/// estimate, 4096-count encoders zeroed at rest, yaw zeroed away from the
+/// cable's neutral with its offset to estimate per record. The effect
+/// found is the hidden one and only it; the held-out records are
+/// predicted within 1.5 quantization floors; the gain, the delay and the
+/// offsets come back within three of their reported uncertainties. (The
+/// same rig without a hidden effect adds nothing: the test
+/// `several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held_out_ones`.)
+#[test]
+fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() {
+    let mut truth = twin_truth(515);
+    truth.effects.set(Effect::ReactionTorque, true);
+    let yaw_zero = [0.2, -0.15, 0.3];
+    let mut fitted = vec![
+        rig_record(&truth, 0, 51, (0.2, 0.6)),
+        rig_record(&truth, 0, 52, (0.3, 0.5)),
+        rig_record(&truth, 1, 53, (-0.5, 0.5)),
+    ];
+    for (rows, zero) in fitted.iter_mut().zip(yaw_zero) {
+        for r in rows.iter_mut() {
+            r[4] -= zero;
+        }
+    }
+    let held_out = vec![
+        rig_record(&truth, 0, 54, (0.25, 0.55)),
+        rig_record(&truth, 1, 55, (-0.4, 0.3)),
+    ];
+    let text = format!(
+        "{}\n[effects]\nreaction_torque = false\n",
+        twin_text()
+            .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
+            .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"")
+            .replace("delay = 0.01", "delay = \"estimate\"")
+    );
+    let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let (d, prepared, conventions, given) = run_jointly(&text, &fitted, &held_out);
+    eprintln!(
+        "joint diagnosis of 3 records with a hidden effect (2 held out): {:.1} s wall, {:.1} s \
+         CPU",
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu
+    );
+    assert!(!given.effects.is_on(Effect::ReactionTorque));
+    assert_eq!(d.added, vec![Effect::ReactionTorque]);
+    let floor = COUNT / 12f64.sqrt();
+    for h in &d.holdout {
+        eprintln!(
+            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
+            h.source,
+            h.rmse_before[0],
+            h.rmse_after[0],
+            h.rmse_before[1],
+            h.rmse_after[1],
+            h.rmse_after[0] / floor,
+            h.rmse_after[1] / floor
+        );
+        for c in 0..2 {
+            assert!(
+                h.rmse_after[c] <= 1.5 * floor,
+                "{} channel {c}: {:.2e}",
+                h.source,
+                h.rmse_after[c]
+            );
+        }
+    }
+    let e = estimated(&d, &prepared, &conventions);
+    let (gain, std) = e.command_gain[0].unwrap();
+    eprintln!("Um_gain {gain} +- {std}");
+    assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
+    let (delay, std) = e.delay.unwrap();
+    eprintln!("delay {delay} +- {std}");
+    assert!((delay - 0.01).abs() <= 3.0 * std, "{delay} +- {std}");
+    for (i, zero) in yaw_zero.iter().enumerate() {
+        let (offset, std) = e.offset[i][1].unwrap();
+        eprintln!("record {i}: yaw_offset {offset} +- {std}");
+        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
+}

@@ -439,6 +439,40 @@ fn base_names(informed: &[&'static str], added: &[Effect]) -> Vec<&'static str> 
     unique
 }
 
+/// The uncertain parameters that the records inform in the model of
+/// `fit` (an effect just added, `priors.added`) and did not in the given
+/// model: an element can carry a parameter's effect onto the angles (the
+/// reaction torque carries the rotors' drag torques onto the beam, so
+/// the drag coefficients, which set only the rotor speeds before, move
+/// the angles; held at their given values, a twin rig's drag a factor 2
+/// off stays in the residual). The ranking of [`prior::informedness`]
+/// at the fit's optimum, one Jacobian; the parameters it finds informed
+/// are marked so in `informedness` (their ratio the new one) and
+/// returned.
+fn newly_informed(
+    record: &Record,
+    priors: &Priors,
+    fit: &Fit,
+    informedness: &mut [Informedness],
+    weights: [f64; 2],
+    rtol: f64,
+) -> Result<Vec<&'static str>, DiagnoseError> {
+    let at_fit = Priors {
+        given: fit.config,
+        ..priors.clone()
+    };
+    let ranked = prior::informedness(record, &at_fit, &fit.initial, weights, rtol)?;
+    let mut joining = Vec::new();
+    for i in informedness.iter_mut().filter(|i| !i.informed) {
+        if let Some(r) = ranked.iter().find(|r| r.name == i.name && r.informed) {
+            i.informed = true;
+            i.ratio = r.ratio;
+            joining.push(i.name);
+        }
+    }
+    Ok(joining)
+}
+
 /// Starts of the global stage of the first base fit ([`diagnose`]): at
 /// most this many, the given start among them.
 pub const MULTI_STARTS: usize = 6;
@@ -803,8 +837,8 @@ pub fn diagnose_with_holdouts(
         uncertainty: options.uncertainty,
         added: Vec::new(),
     };
-    let informedness = prior::informedness(record, &priors, &first, weights, options.rtol)?;
-    let informed: Vec<&'static str> = informedness
+    let mut informedness = prior::informedness(record, &priors, &first, weights, options.rtol)?;
+    let mut informed: Vec<&'static str> = informedness
         .iter()
         .filter(|i| i.informed)
         .map(|i| i.name)
@@ -1391,6 +1425,22 @@ pub fn diagnose_with_holdouts(
             (Some(effect), Some(f)) => {
                 added.push(effect);
                 priors.added = added.clone();
+                let joining = newly_informed(
+                    record,
+                    &priors,
+                    &f,
+                    &mut informedness,
+                    weights,
+                    options.rtol,
+                )?;
+                if !joining.is_empty() {
+                    progress(&format!(
+                        "with {} the records also inform {}: re-estimated from here on",
+                        effect.id(),
+                        joining.join(", ")
+                    ));
+                    informed.extend(joining);
+                }
                 base_names_now = base_names(&informed, &added);
                 progress(&format!(
                     "added {} ({}); refitting {} quantities to convergence",
