@@ -145,7 +145,7 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
             "rows": record.len(),
             "duration_s": record.duration(),
         },
-        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts held-out thirds of the record better than the base (blocked cross-validation)",
+        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts data it was not fitted to better than the base: held-out thirds of a single record (blocked cross-validation, in sum), each fitted record left out in turn where there are several (in geometric mean), and the held-out records where given",
         "parameters": d.parameters.iter().map(|p| json!({
             "name": p.name, "given": p.given, "value": p.value, "std": p.std,
             "prior_relative_std": p.prior_sigma, "informed": p.informed,
