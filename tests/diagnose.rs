@@ -14,7 +14,8 @@
 //! armature inductance, pitch damping, pitch Coulomb friction, the
 //! reaction torque, rotor drag, thrust asymmetry, the interface
 //! nonlinearity, the closed-loop and the 50 Hz records, and the dynamic
-//! outside the library. The other six (the cable stiffness alone and with
+//! outside the library; and the leave-one-record-out cross-validation's
+//! test (under a second). The other six (the cable stiffness alone and with
 //! the reaction torque, two and three effects, yaw damping, yaw Coulomb
 //! friction: 6-25 s each, loaded) are `#[ignore]`d: run every scenario
 //! with `cargo test --release --test diagnose -- --include-ignored`.

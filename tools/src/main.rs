@@ -550,8 +550,21 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
                 .map_err(|e| e.to_string())
         })
         .collect::<Result<_, String>>()?;
+    let search = conventions.command_gain.contains(&rig::Gain::Estimate);
+    if search {
+        progress(
+            "estimated command gain: searching its sign and magnitude with the given model \
+             (25 points of ln |gain| per sign, then golden section)",
+        );
+    }
     let prepared = rig::prepare(&conventions, &fitted, &config, &uncertainty, rtol)
         .map_err(|e| e.to_string())?;
+    if search {
+        progress(&format!(
+            "command gains to start the fit from: Um {:.4}, Ut {:.4} (model V per record unit)",
+            prepared.gain[0], prepared.gain[1]
+        ));
+    }
     let holdouts: Vec<(String, diagnose::Record)> = args
         .holdout
         .iter()
