@@ -439,16 +439,21 @@ fn base_names(informed: &[&'static str], added: &[Effect]) -> Vec<&'static str> 
     unique
 }
 
-/// The uncertain parameters that the records inform in the model of
-/// `fit` (an effect just added, `priors.added`) and did not in the given
-/// model: an element can carry a parameter's effect onto the angles (the
-/// reaction torque carries the rotors' drag torques onto the beam, so
-/// the drag coefficients, which set only the rotor speeds before, move
-/// the angles; held at their given values, a twin rig's drag a factor 2
-/// off stays in the residual). The ranking of [`prior::informedness`]
-/// at the fit's optimum, one Jacobian; the parameters it finds informed
-/// are marked so in `informedness` (their ratio the new one) and
-/// returned.
+/// The uncertain parameters with a wide prior ([`prior::WIDE`]) that the
+/// records inform in the model of `fit` (an effect just added,
+/// `priors.added`) and did not in the given model: an element can carry
+/// a parameter's effect onto the angles (the reaction torque carries the
+/// rotors' drag torques onto the beam, so the drag coefficients, which
+/// set only the rotor speeds before, move the angles; held at their
+/// given values, a twin rig's drag a factor 2 off stays in the residual).
+/// The ranking of [`prior::informedness`] at the fit's optimum, one
+/// Jacobian; the parameters it finds informed are marked so in
+/// `informedness` (their ratio the new one) and returned. Only wide
+/// priors: a parameter known to a few per cent held at its median is
+/// off by about that, which the free parameters take up (with the
+/// default 5 % priors, re-estimating the newly informed armature
+/// resistance of the benchmark cost 53 % more simulations for the same
+/// answer); one known to a factor of 2-3 is not.
 fn newly_informed(
     record: &Record,
     priors: &Priors,
@@ -457,13 +462,22 @@ fn newly_informed(
     weights: [f64; 2],
     rtol: f64,
 ) -> Result<Vec<&'static str>, DiagnoseError> {
+    if !informedness
+        .iter()
+        .any(|i| !i.informed && i.sigma >= prior::WIDE)
+    {
+        return Ok(Vec::new());
+    }
     let at_fit = Priors {
         given: fit.config,
         ..priors.clone()
     };
     let ranked = prior::informedness(record, &at_fit, &fit.initial, weights, rtol)?;
     let mut joining = Vec::new();
-    for i in informedness.iter_mut().filter(|i| !i.informed) {
+    for i in informedness
+        .iter_mut()
+        .filter(|i| !i.informed && i.sigma >= prior::WIDE)
+    {
         if let Some(r) = ranked.iter().find(|r| r.name == i.name && r.informed) {
             i.informed = true;
             i.ratio = r.ratio;
