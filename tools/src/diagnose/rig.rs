@@ -868,3 +868,112 @@ impl RecordConventions {
         Ok(s)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PER_RECORD: &str = "\
+[parameters]
+Ram = 8.0
+
+[record]
+yaw_offset = \"estimate\"
+delay = 0.01
+
+[record.offsets.\"runs/a.csv\"]
+yaw_offset = 0.3
+[record.offsets.\"b.csv\"]
+pitch_offset = -0.1
+yaw_offset = -0.25
+[record.offsets.\"other/b.csv\"]
+yaw_offset = 1.0
+";
+
+    #[test]
+    fn per_record_offsets_parse_and_replace_the_tables_own_for_their_record() {
+        let (config, _, c) = parse_config(PER_RECORD, "calibrated.toml").unwrap();
+        // The FMU crate's parser saw none of the record tables.
+        assert_eq!(config.parameters.Ram, 8.0);
+        assert_eq!(c.per_record.len(), 3);
+        assert_eq!(c.offset[1], Offset::Estimate);
+        let a = c.for_record("runs/a.csv").unwrap();
+        assert_eq!(a.offset, [Offset::Given(0.0), Offset::Given(0.3)]);
+        // By file name alone where one table has it: a.csv from elsewhere.
+        let moved = c.for_record("/data/a.csv").unwrap();
+        assert_eq!(moved.offset[1], Offset::Given(0.3));
+        // Two tables named b.csv: the path decides, the file name does not.
+        let b = c.for_record("b.csv").unwrap();
+        assert_eq!(b.offset, [Offset::Given(-0.1), Offset::Given(-0.25)]);
+        assert_eq!(
+            c.for_record("other/b.csv").unwrap().offset[1],
+            Offset::Given(1.0)
+        );
+        assert!(c.for_record("third/b.csv").is_none());
+        assert!(c.for_record("c.csv").is_none());
+        // The rest of the table is the record's too.
+        assert_eq!(b.delay, 0.01);
+    }
+
+    #[test]
+    fn per_record_offsets_refuse_what_is_not_a_number_in_rad() {
+        let err = |tail: &str| {
+            parse_config(&format!("[record]\ndelay = 0.0\n{tail}"), "x.toml")
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("[record.offsets.\"a.csv\"]\nyaw_ofset = 0.1\n");
+        assert!(e.contains("no key 'yaw_ofset'"), "{e}");
+        let e = err("[record.offsets.\"a.csv\"]\nyaw_offset = \"start\"\n");
+        assert!(e.contains("a finite number (rad)"), "{e}");
+        let e = err("[record.offsets.\"a.csv\"]\npitch_offset = nan\n");
+        assert!(e.contains("pitch_offset = nan"), "{e}");
+        let e = err("[record.offsets]\n\"a.csv\" = 1.0\n");
+        assert!(e.contains("a table of pitch_offset and yaw_offset"), "{e}");
+    }
+
+    #[test]
+    fn a_calibration_of_several_records_writes_each_ones_offsets_and_reads_back() {
+        let (_, _, c) = parse_config(
+            "[record]\npitch_offset = \"start\"\nyaw_offset = \"estimate\"\n",
+            "x.toml",
+        )
+        .unwrap();
+        let estimated = Estimated {
+            // The first record logs no yaw: the table takes the second's.
+            offset: vec![
+                [None, None],
+                [None, Some((0.2, 1e-3))],
+                [None, Some((-0.4, 1e-3))],
+            ],
+            ..Estimated::default()
+        };
+        let sources = ["p.csv", "q.csv", "r.csv"].map(String::from);
+        let text = c.to_toml(&estimated, &sources);
+        let (_, _, back) = parse_config(&text, "calibrated.toml").unwrap();
+        assert_eq!(back.offset, [Offset::Start, Offset::Given(0.2)]);
+        assert_eq!(
+            back.for_record("r.csv").unwrap().offset[1],
+            Offset::Given(-0.4)
+        );
+        assert_eq!(
+            back.for_record("q.csv").unwrap().offset[1],
+            Offset::Given(0.2)
+        );
+        assert_eq!(
+            back.for_record("p.csv").unwrap().offset[1],
+            Offset::Given(0.2)
+        );
+        // One record: the single-record form, no per-record tables.
+        let one = c.to_toml(
+            &Estimated {
+                offset: vec![[None, Some((0.2, 1e-3))]],
+                ..Estimated::default()
+            },
+            &sources[..1],
+        );
+        assert!(!one.contains("[record.offsets"), "{one}");
+        let (_, _, back) = parse_config(&one, "calibrated.toml").unwrap();
+        assert_eq!(back.offset[1], Offset::Given(0.2));
+    }
+}
