@@ -927,18 +927,39 @@ pub fn diagnose_with_holdouts(
         // a single start in whichever end of their valley it reached;
         // starts spread over it let the record choose.
         let starts = global_starts(&priors, start.0, &core, record);
+        let finished = std::sync::atomic::AtomicUsize::new(0);
         let fits: Vec<Result<Fit, DiagnoseError>> = starts
             .par_iter()
-            .map(|(config, delay)| {
+            .enumerate()
+            .map(|(k, (config, delay))| {
                 let mut initial = start.1.clone();
                 initial.drive.delay = *delay;
-                fit(
+                let f = fit(
                     record,
                     &priors.spec(*config, &core, &initial),
                     weights,
                     options.rtol,
                     options.refit_budget,
-                )
+                );
+                // A stage of minutes on a long record: a line per start.
+                let done = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress(&match &f {
+                    Ok(f) => format!(
+                        "  global stage: start {} done ({done} of {}): RMSE {:.3e}/{:.3e} rad, \
+                         {} simulations",
+                        k + 1,
+                        starts.len(),
+                        f.rmse()[0],
+                        f.rmse()[1],
+                        f.simulations
+                    ),
+                    Err(e) => format!(
+                        "  global stage: start {} failed ({done} of {}): {e}",
+                        k + 1,
+                        starts.len()
+                    ),
+                });
+                f
             })
             .collect();
         let tried = fits.len();
