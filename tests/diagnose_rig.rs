@@ -558,15 +558,34 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     }
     // The pulse test's yaw is not scored: no RMSE from a channel it lacks.
     assert!(d.records[0].rmse_after[1].is_nan());
+    let e = estimated(&d, &prepared, &conventions);
+    assert_held_out_and_drive_within(&d, &e);
+    // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
+    // truth's offset is -zero (the pulse test has no yaw to offset).
+    for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
+        let (offset, std) = e.offset[i][1].unwrap();
+        eprintln!("record {i}: yaw_offset {offset} +- {std}");
+        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
+    assert_replays_reproduce_the_report(&d, &prepared, &conventions, &fitted);
+}
+
+/// Every held-out record of `d` predicted within 1.5 quantization floors
+/// on both channels, and the estimated main gain (truth 2.5) and delay
+/// (truth one 10 ms row, to a fraction of a row) within three of their
+/// reported uncertainties.
+fn assert_held_out_and_drive_within(d: &Diagnosis, e: &rig::Estimated) {
+    let floor = COUNT / 12f64.sqrt();
     for h in &d.holdout {
         eprintln!(
-            "{}: pitch {:.2e} -> {:.2e} ({:.2} floors), yaw {:.2e} -> {:.2e}",
+            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
             h.source,
             h.rmse_before[0],
             h.rmse_after[0],
-            h.rmse_after[0] / floor,
             h.rmse_before[1],
-            h.rmse_after[1]
+            h.rmse_after[1],
+            h.rmse_after[0] / floor,
+            h.rmse_after[1] / floor
         );
         for c in 0..2 {
             assert!(
@@ -577,25 +596,15 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
             );
         }
     }
-    let e = estimated(&d, &prepared, &conventions);
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
     assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
-    // The loop's one-sample delay (10 ms), to a fraction of a row.
     let (delay, std) = e.delay.unwrap();
     eprintln!("delay {delay} +- {std}");
     assert!(
         (delay - 0.01).abs() <= 3.0 * std && std < 0.005,
         "{delay} +- {std}"
     );
-    // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
-    // truth's offset is -zero (the pulse test has no yaw to offset).
-    for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
-        let (offset, std) = e.offset[i][1].unwrap();
-        eprintln!("record {i}: yaw_offset {offset} +- {std}");
-        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
-    }
-    assert_replays_reproduce_the_report(&d, &prepared, &conventions, &fitted);
 }
 
 /// The angles of `rows` (a record in the rig's units) replayed as
@@ -798,34 +807,8 @@ fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() 
     );
     assert!(!given.effects.is_on(Effect::ReactionTorque));
     assert_eq!(d.added, vec![Effect::ReactionTorque]);
-    let floor = COUNT / 12f64.sqrt();
-    for h in &d.holdout {
-        eprintln!(
-            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
-            h.source,
-            h.rmse_before[0],
-            h.rmse_after[0],
-            h.rmse_before[1],
-            h.rmse_after[1],
-            h.rmse_after[0] / floor,
-            h.rmse_after[1] / floor
-        );
-        for c in 0..2 {
-            assert!(
-                h.rmse_after[c] <= 1.5 * floor,
-                "{} channel {c}: {:.2e}",
-                h.source,
-                h.rmse_after[c]
-            );
-        }
-    }
     let e = estimated(&d, &prepared, &conventions);
-    let (gain, std) = e.command_gain[0].unwrap();
-    eprintln!("Um_gain {gain} +- {std}");
-    assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
-    let (delay, std) = e.delay.unwrap();
-    eprintln!("delay {delay} +- {std}");
-    assert!((delay - 0.01).abs() <= 3.0 * std, "{delay} +- {std}");
+    assert_held_out_and_drive_within(&d, &e);
     for (i, zero) in yaw_zero.iter().enumerate() {
         let (offset, std) = e.offset[i][1].unwrap();
         eprintln!("record {i}: yaw_offset {offset} +- {std}");
