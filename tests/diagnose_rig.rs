@@ -347,7 +347,7 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     eprintln!("yaw_offset {offset} +- {std}");
     assert!((offset + 0.4).abs() <= 3.0 * std, "{offset} +- {std}");
     // The calibrated table carries the numbers.
-    let table = conventions.to_toml(&e);
+    let table = conventions.to_toml(&e, &["fitted0".to_string()]);
     assert!(
         table.contains("Um_gain = 2.") && !table.contains("estimate"),
         "{table}"
@@ -558,15 +558,34 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     }
     // The pulse test's yaw is not scored: no RMSE from a channel it lacks.
     assert!(d.records[0].rmse_after[1].is_nan());
+    let e = estimated(&d, &prepared, &conventions);
+    assert_held_out_and_drive_within(&d, &e);
+    // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
+    // truth's offset is -zero (the pulse test has no yaw to offset).
+    for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
+        let (offset, std) = e.offset[i][1].unwrap();
+        eprintln!("record {i}: yaw_offset {offset} +- {std}");
+        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
+    assert_replays_reproduce_the_report(&d, &prepared, &conventions, &fitted);
+}
+
+/// Every held-out record of `d` predicted within 1.5 quantization floors
+/// on both channels, and the estimated main gain (truth 2.5) and delay
+/// (truth one 10 ms row, to a fraction of a row) within three of their
+/// reported uncertainties.
+fn assert_held_out_and_drive_within(d: &Diagnosis, e: &rig::Estimated) {
+    let floor = COUNT / 12f64.sqrt();
     for h in &d.holdout {
         eprintln!(
-            "{}: pitch {:.2e} -> {:.2e} ({:.2} floors), yaw {:.2e} -> {:.2e}",
+            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
             h.source,
             h.rmse_before[0],
             h.rmse_after[0],
-            h.rmse_after[0] / floor,
             h.rmse_before[1],
-            h.rmse_after[1]
+            h.rmse_after[1],
+            h.rmse_after[0] / floor,
+            h.rmse_after[1] / floor
         );
         for c in 0..2 {
             assert!(
@@ -577,24 +596,120 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
             );
         }
     }
-    let e = estimated(&d, &prepared, &conventions);
     let (gain, std) = e.command_gain[0].unwrap();
     eprintln!("Um_gain {gain} +- {std}");
     assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
-    // The loop's one-sample delay (10 ms), to a fraction of a row.
     let (delay, std) = e.delay.unwrap();
     eprintln!("delay {delay} +- {std}");
     assert!(
         (delay - 0.01).abs() <= 3.0 * std && std < 0.005,
         "{delay} +- {std}"
     );
-    // Model yaw = -measured + offset, measured = -(model yaw) - zero: the
-    // truth's offset is -zero (the pulse test has no yaw to offset).
-    for (i, zero) in yaw_zero.iter().enumerate().skip(1) {
-        let (offset, std) = e.offset[i][1].unwrap();
-        eprintln!("record {i}: yaw_offset {offset} +- {std}");
-        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+}
+
+/// The angles of `rows` (a record in the rig's units) replayed as
+/// `trms simulate --config calibrated.toml --inputs NAME` replays them,
+/// with the conventions `c`: the commands converted by its gains and
+/// delay, the model simulated from rest at 10 ms intervals, the response
+/// written back into the rig's units; (time, pitch, yaw) per sample.
+fn replay(config: &Config, c: &RecordConventions, rows: &[[f64; 5]]) -> Vec<[f64; 3]> {
+    use trms_tools::experiment::{self, InputSignal};
+    let time: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let column = |j: usize| rows.iter().map(|r| r[j]).collect::<Vec<f64>>();
+    let [um, ut] = c.commands(
+        &time,
+        &column(1),
+        &column(2),
+        c.given_command_gains().unwrap(),
+    );
+    let table = InputSignal::Table((0..rows.len()).map(|k| (time[k], um[k], ut[k])).collect());
+    let plant = config.plant().unwrap();
+    let rest_pitch = plant.rest_state()[0];
+    let mut sim =
+        trms::simulation::Simulation::at_rest(plant, trms::simulation::DEFAULT_TOLERANCE).unwrap();
+    let samples = experiment::run(&mut sim, &table, time[time.len() - 1], 0.01, |_| {}).unwrap();
+    c.replay_csv(&samples, rest_pitch)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[3], v[4]]
+        })
+        .collect()
+}
+
+/// The report of `d` written as `trms diagnose` writes it, and every
+/// fitted record replayed with its `calibrated.toml` in the record's own
+/// units (each with its own offsets, from its `[record.offsets."NAME"]`
+/// table): the RMSE of the replay against the record, converted to rad,
+/// is the report's RMSE after calibration within 3 % (the replay starts
+/// at the model's rest and the diagnosis from fitted initial angles, and
+/// it rounds the delay to whole rows). A yaw offset taken from another
+/// record instead misses by about the difference of the two (0.25-0.55
+/// rad, hundreds of floors). The `[record]` table's own offsets are the
+/// first record's that logs each angle.
+fn assert_replays_reproduce_the_report(
+    d: &Diagnosis,
+    prepared: &rig::Prepared,
+    conventions: &RecordConventions,
+    fitted: &[Vec<[f64; 5]>],
+) {
+    let e = estimated(d, prepared, conventions);
+    let dir = std::env::temp_dir().join(format!("trms-diagnose-replay-{}", std::process::id()));
+    trms_tools::diagnose::report::write_report(
+        &dir,
+        d,
+        &prepared.record,
+        "fitted0, fitted1, fitted2",
+        (conventions, &e),
+    )
+    .unwrap();
+    let path = dir.join("calibrated.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    eprintln!("{}", &text[text.find("[record]").unwrap()..]);
+    let (config, _, calibrated) = rig::load_config(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(calibrated.per_record.len(), fitted.len());
+    let rmse = |c: &RecordConventions, rows: &[[f64; 5]], channel: usize| {
+        let replayed = replay(&config, c, rows);
+        let errors: Vec<f64> = rows
+            .iter()
+            .filter(|r| !r[3 + channel].is_nan())
+            .map(|r| {
+                let k = (r[0] / 0.01).round() as usize;
+                assert!((replayed[k][0] - r[0]).abs() < 1e-9);
+                (replayed[k][1 + channel] - r[3 + channel]) * c.angle_gain[channel].abs()
+            })
+            .collect();
+        (errors.iter().map(|x| x * x).sum::<f64>() / errors.len() as f64).sqrt()
+    };
+    for (i, rows) in fitted.iter().enumerate() {
+        let own = calibrated.for_record(&format!("fitted{i}")).unwrap();
+        for channel in 0..2 {
+            let report = d.records[i].rmse_after[channel];
+            if report.is_nan() {
+                continue;
+            }
+            let replayed = rmse(&own, rows, channel);
+            eprintln!(
+                "fitted{i} channel {channel}: replay RMSE {replayed:.3e}, report {report:.3e}"
+            );
+            assert!(
+                (replayed / report - 1.0).abs() < 0.03,
+                "fitted{i} channel {channel}: replay {replayed:.3e}, report {report:.3e}"
+            );
+        }
     }
+    // Record 1's yaw offset, the first estimated, is the [record] table's;
+    // record 2 replayed with it misses.
+    assert_eq!(
+        calibrated.offset[1],
+        Offset::Given(e.offset[1][1].unwrap().0)
+    );
+    assert!(rmse(&calibrated, &fitted[2], 1) > 100.0 * d.records[2].rmse_after[1]);
+    // A record of no table: none.
+    assert!(calibrated.for_record("other.csv").is_none());
 }
 
 /// Five 15 s records of one twin rig fitted jointly (main and tail motor
@@ -639,5 +754,64 @@ fn five_records_of_a_twin_rig_are_calibrated_jointly() {
         for (c, rmse) in after.iter().enumerate() {
             assert!(*rmse <= 1.5 * floor, "{source} channel {c}: {rmse:.2e}");
         }
+    }
+}
+
+/// The joint test with a hidden effect: a twin rig (every parameter of
+/// [`TWIN_FACTORS`] off by a seeded factor in 0.4-2.5) whose truth has
+/// the DC motors' reaction torque and the rotors' gyroscopic coupling
+/// (docs/model.md section 6, `reaction_torque`), which the given
+/// configuration lacks. Three 15 s records fitted jointly (two of the
+/// main motor, one of the tail), two more held out; normalized commands
+/// whose main gain is to be estimated, the loop's one-sample delay to
+/// estimate, 4096-count encoders zeroed at rest, yaw zeroed away from the
+/// cable's neutral with its offset to estimate per record. The effect
+/// found is the hidden one and only it; the held-out records are
+/// predicted within 1.5 quantization floors; the gain, the delay and the
+/// offsets come back within three of their reported uncertainties. (The
+/// same rig without a hidden effect adds nothing: the test
+/// `several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held_out_ones`.)
+#[test]
+fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() {
+    let mut truth = twin_truth(515);
+    truth.effects.set(Effect::ReactionTorque, true);
+    let yaw_zero = [0.2, -0.15, 0.3];
+    let mut fitted = vec![
+        rig_record(&truth, 0, 51, (0.2, 0.6)),
+        rig_record(&truth, 0, 52, (0.3, 0.5)),
+        rig_record(&truth, 1, 53, (-0.5, 0.5)),
+    ];
+    for (rows, zero) in fitted.iter_mut().zip(yaw_zero) {
+        for r in rows.iter_mut() {
+            r[4] -= zero;
+        }
+    }
+    let held_out = vec![
+        rig_record(&truth, 0, 54, (0.25, 0.55)),
+        rig_record(&truth, 1, 55, (-0.4, 0.3)),
+    ];
+    let text = format!(
+        "{}\n[effects]\nreaction_torque = false\n",
+        twin_text()
+            .replace("Um_gain = 2.5", "Um_gain = \"estimate\"")
+            .replace("yaw_offset = \"start\"", "yaw_offset = \"estimate\"")
+            .replace("delay = 0.01", "delay = \"estimate\"")
+    );
+    let (wall, cpu) = (std::time::Instant::now(), cpu_seconds());
+    let (d, prepared, conventions, given) = run_jointly(&text, &fitted, &held_out);
+    eprintln!(
+        "joint diagnosis of 3 records with a hidden effect (2 held out): {:.1} s wall, {:.1} s \
+         CPU",
+        wall.elapsed().as_secs_f64(),
+        cpu_seconds() - cpu
+    );
+    assert!(!given.effects.is_on(Effect::ReactionTorque));
+    assert_eq!(d.added, vec![Effect::ReactionTorque]);
+    let e = estimated(&d, &prepared, &conventions);
+    assert_held_out_and_drive_within(&d, &e);
+    for (i, zero) in yaw_zero.iter().enumerate() {
+        let (offset, std) = e.offset[i][1].unwrap();
+        eprintln!("record {i}: yaw_offset {offset} +- {std}");
+        assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
     }
 }

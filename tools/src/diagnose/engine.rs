@@ -52,6 +52,18 @@ pub struct Options {
     /// Candidates cross-validated per round at most (in BIC order, each
     /// one that passes the other rules, until one passes all).
     pub max_cross_validations: usize,
+    /// Levenberg-Marquardt iterations of each fit of the
+    /// leave-one-record-out cross-validation (several fitted records;
+    /// one record's blocks take `screening_iterations`). More than the
+    /// blocks': a fold starts at the optimum of every record, the
+    /// left-out one among them, and on records that do not show an
+    /// element its parameter moves slowly toward its absence (measured in
+    /// the test `leaving_each_record_out_refuses_an_element_only_one_record_shows`:
+    /// a pitch damping started at the optimum of a damped and an undamped
+    /// record and fitted on the undamped one still improved the
+    /// prediction of the damped one by 22 % after 3 iterations, by 6 %
+    /// after 8 and after 20).
+    pub record_fold_iterations: usize,
 }
 
 impl Default for Options {
@@ -67,6 +79,7 @@ impl Default for Options {
             full_fits: 2,
             uncertainty: Uncertainty::default(),
             max_cross_validations: 2,
+            record_fold_iterations: 8,
             screening_parameters: 6,
         }
     }
@@ -424,6 +437,54 @@ fn base_names(informed: &[&'static str], added: &[Effect]) -> Vec<&'static str> 
         }
     }
     unique
+}
+
+/// The uncertain parameters with a wide prior ([`prior::WIDE`]) that the
+/// records inform in the model of `fit` (an effect just added,
+/// `priors.added`) and did not in the given model: an element can carry
+/// a parameter's effect onto the angles (the reaction torque carries the
+/// rotors' drag torques onto the beam, so the drag coefficients, which
+/// set only the rotor speeds before, move the angles; held at their
+/// given values, a twin rig's drag a factor 2 off stays in the residual).
+/// The ranking of [`prior::informedness`] at the fit's optimum, one
+/// Jacobian; the parameters it finds informed are marked so in
+/// `informedness` (their ratio the new one) and returned. Only wide
+/// priors: a parameter known to a few per cent held at its median is
+/// off by about that, which the free parameters take up (with the
+/// default 5 % priors, re-estimating the newly informed armature
+/// resistance of the benchmark cost 53 % more simulations for the same
+/// answer); one known to a factor of 2-3 is not.
+fn newly_informed(
+    record: &Record,
+    priors: &Priors,
+    fit: &Fit,
+    informedness: &mut [Informedness],
+    weights: [f64; 2],
+    rtol: f64,
+) -> Result<Vec<&'static str>, DiagnoseError> {
+    if !informedness
+        .iter()
+        .any(|i| !i.informed && i.sigma >= prior::WIDE)
+    {
+        return Ok(Vec::new());
+    }
+    let at_fit = Priors {
+        given: fit.config,
+        ..priors.clone()
+    };
+    let ranked = prior::informedness(record, &at_fit, &fit.initial, weights, rtol)?;
+    let mut joining = Vec::new();
+    for i in informedness
+        .iter_mut()
+        .filter(|i| !i.informed && i.sigma >= prior::WIDE)
+    {
+        if let Some(r) = ranked.iter().find(|r| r.name == i.name && r.informed) {
+            i.informed = true;
+            i.ratio = r.ratio;
+            joining.push(i.name);
+        }
+    }
+    Ok(joining)
 }
 
 /// Starts of the global stage of the first base fit ([`diagnose`]): at
@@ -790,8 +851,8 @@ pub fn diagnose_with_holdouts(
         uncertainty: options.uncertainty,
         added: Vec::new(),
     };
-    let informedness = prior::informedness(record, &priors, &first, weights, options.rtol)?;
-    let informed: Vec<&'static str> = informedness
+    let mut informedness = prior::informedness(record, &priors, &first, weights, options.rtol)?;
+    let mut informed: Vec<&'static str> = informedness
         .iter()
         .filter(|i| i.informed)
         .map(|i| i.name)
@@ -866,18 +927,39 @@ pub fn diagnose_with_holdouts(
         // a single start in whichever end of their valley it reached;
         // starts spread over it let the record choose.
         let starts = global_starts(&priors, start.0, &core, record);
+        let finished = std::sync::atomic::AtomicUsize::new(0);
         let fits: Vec<Result<Fit, DiagnoseError>> = starts
             .par_iter()
-            .map(|(config, delay)| {
+            .enumerate()
+            .map(|(k, (config, delay))| {
                 let mut initial = start.1.clone();
                 initial.drive.delay = *delay;
-                fit(
+                let f = fit(
                     record,
                     &priors.spec(*config, &core, &initial),
                     weights,
                     options.rtol,
                     options.refit_budget,
-                )
+                );
+                // A stage of minutes on a long record: a line per start.
+                let done = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress(&match &f {
+                    Ok(f) => format!(
+                        "  global stage: start {} done ({done} of {}): RMSE {:.3e}/{:.3e} rad, \
+                         {} simulations",
+                        k + 1,
+                        starts.len(),
+                        f.rmse()[0],
+                        f.rmse()[1],
+                        f.simulations
+                    ),
+                    Err(e) => format!(
+                        "  global stage: start {} failed ({done} of {}): {e}",
+                        k + 1,
+                        starts.len()
+                    ),
+                });
+                f
             })
             .collect();
         let tried = fits.len();
@@ -1290,16 +1372,17 @@ pub fn diagnose_with_holdouts(
                 weights,
                 options.rtol,
                 options.budget,
-                options.screening_iterations,
+                [options.screening_iterations, options.record_fold_iterations],
             )?;
             progress(&format!(
-                "  {:<24} cross-validation over {} blocks: held-out weighted SSE {} ({} \
+                "  {:<24} cross-validation over {} {}: held-out weighted SSE {} ({} \
                  simulations)",
                 c.effect.id(),
-                accept::FOLDS,
+                cv.folds.len(),
+                cv.folding.folds_held_out(),
                 cv.folds
                     .iter()
-                    .map(|f| format!("{:.0} -> {:.0}", f.2, f.3))
+                    .map(|f| format!("{:.0} -> {:.0}", f.base, f.candidate))
                     .collect::<Vec<_>>()
                     .join(", "),
                 cv.simulations
@@ -1329,11 +1412,15 @@ pub fn diagnose_with_holdouts(
                 winner_index = Some(k);
                 break;
             }
-            c.rejected = Some(
-                "fitted on two thirds of the record, it predicts the held-out third worse \
-                 than the base in sum: not confirmed out of sample"
+            c.rejected = Some(match c.cross_validation.as_ref().map(|cv| cv.folding) {
+                Some(accept::Folding::Records) => "fitted on the other records, it predicts \
+                     each left-out record worse than the base in sum: what it fits is not one \
+                     property of the rig shared by every record"
                     .into(),
-            );
+                _ => "fitted on two thirds of the record, it predicts the held-out third \
+                     worse than the base in sum: not confirmed out of sample"
+                    .into(),
+            });
         }
         let winner = winner_index.map(|k| candidates[k].effect);
         // Alike: other candidates that pass the cheap rules with a BIC
@@ -1373,6 +1460,22 @@ pub fn diagnose_with_holdouts(
             (Some(effect), Some(f)) => {
                 added.push(effect);
                 priors.added = added.clone();
+                let joining = newly_informed(
+                    record,
+                    &priors,
+                    &f,
+                    &mut informedness,
+                    weights,
+                    options.rtol,
+                )?;
+                if !joining.is_empty() {
+                    progress(&format!(
+                        "with {} the records also inform {}: re-estimated from here on",
+                        effect.id(),
+                        joining.join(", ")
+                    ));
+                    informed.extend(joining);
+                }
                 base_names_now = base_names(&informed, &added);
                 progress(&format!(
                     "added {} ({}); refitting {} quantities to convergence",

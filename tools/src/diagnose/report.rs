@@ -119,8 +119,10 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
                     "whitened_delta_bic": c.whitened_delta_bic,
                     "cross_validation": c.cross_validation.as_ref().map(|cv| json!({
                         "passes": cv.passes(),
+                        "folding": cv.folding.id(),
                         "folds": cv.folds.iter().map(|f| json!({
-                            "start": f.0, "end": f.1, "base_sse": f.2, "candidate_sse": f.3,
+                            "held_out": f.held_out, "start": f.start, "end": f.end,
+                            "base_sse": f.base, "candidate_sse": f.candidate,
                         })).collect::<Vec<_>>(),
                     })),
                     "rejected": c.rejected,
@@ -143,7 +145,7 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
             "rows": record.len(),
             "duration_s": record.duration(),
         },
-        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts held-out thirds of the record better than the base (blocked cross-validation)",
+        "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts data it was not fitted to better than the base: held-out thirds of a single record (blocked cross-validation, in sum), each fitted record left out in turn where there are several (in geometric mean), and the held-out records where given",
         "parameters": d.parameters.iter().map(|p| json!({
             "name": p.name, "given": p.given, "value": p.value, "std": p.std,
             "prior_relative_std": p.prior_sigma, "informed": p.informed,
@@ -545,11 +547,8 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         ));
         for c in &it.candidates {
             let cv = c.cross_validation.as_ref().map_or("-".to_string(), |cv| {
-                let (b, k) = cv
-                    .folds
-                    .iter()
-                    .fold((0.0, 0.0), |(b, k), f| (b + f.2, k + f.3));
-                format!("{b:.0} -> {k:.0}")
+                let (b, k) = cv.totals();
+                format!("{b:.0} -> {k:.0} ({})", cv.folding.folds_held_out())
             });
             s.push_str(&format!(
                 "| `{}` | {:.1} | {:.1} | {:.1} ({}) | {:.1} % | {:.1} % | {cv} | {} | {} |\n",
@@ -818,7 +817,7 @@ pub fn write_report(
         format!(
             "{}\n{}",
             d.last.config.to_toml_with(&posterior),
-            rig.0.to_toml(rig.1)
+            rig.0.to_toml(rig.1, &sources)
         ),
     )?;
     for (name, figure) in [
