@@ -365,6 +365,9 @@ pub struct Diagnosis {
     /// Every uncertain parameter after calibration: given value,
     /// estimate, posterior uncertainty, informed or not.
     pub parameters: Vec<Posterior>,
+    /// The interface curves whose coefficients have a prior or were
+    /// estimated, with their posterior uncertainty.
+    pub interface_curves: Vec<prior::CurvePoint>,
     /// Statements about residuals no effect of the library explains.
     pub unexplained: Vec<String>,
     /// What the unexplained residual looks like, per channel not at the
@@ -453,13 +456,13 @@ fn global_starts(
     };
     let delay = |j: usize| delays[j % delays.len()];
     const PRIMES: [u64; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
-    let wide: Vec<(&'static str, f64)> = core
+    let wide: Vec<(&'static str, super::fit::Prior)> = core
         .iter()
         .filter_map(|n| {
             priors
                 .of(n)
                 .filter(|p| p.sigma >= prior::WIDE)
-                .map(|p| (*n, p.sigma))
+                .map(|p| (*n, p))
         })
         .collect();
     let mut starts = vec![(config, delay(0))];
@@ -478,16 +481,10 @@ fn global_starts(
     };
     for j in 1..MULTI_STARTS as u64 {
         let mut c = config;
-        for (i, (name, sigma)) in wide.iter().enumerate() {
+        for (i, (name, prior)) in wide.iter().enumerate() {
             let u = 2.0 * halton(j, PRIMES[i % PRIMES.len()]) - 1.0;
             if let Ok(v) = c.parameters.get(name) {
-                let moved = match trms::plant::Parameters::spec(name) {
-                    Some(spec) if spec.bound != trms::plant::parameters::Bound::Free => {
-                        v * (1.5 * sigma * u).exp()
-                    }
-                    _ => v * (1.0 + 1.5 * sigma * u),
-                };
-                let _ = c.parameters.set(name, moved);
+                let _ = c.parameters.set(name, prior.moved(v, 1.5 * u));
             }
         }
         starts.push((c, delay(j as usize)));
@@ -1416,7 +1413,7 @@ pub fn diagnose_with_holdouts(
     }
     let after = analyse(record, &base.trajectory, options.max_lag);
     let final_weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
-    let parameters = prior::posterior(
+    let (parameters, interface_curves) = prior::posterior(
         record,
         &priors,
         &informedness,
@@ -1488,6 +1485,7 @@ pub fn diagnose_with_holdouts(
         reestimated,
         informedness,
         parameters,
+        interface_curves,
         unexplained,
         clues,
     })

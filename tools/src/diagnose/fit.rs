@@ -8,14 +8,17 @@
 //! deviation from the prior's mean in prior standard deviations: the
 //! least squares is then a maximum a posteriori estimate with a
 //! log-normal prior (Gaussian in ln of the value; Gaussian in the value
-//! for sign-free parameters), and the Gauss-Newton covariance includes
-//! the prior's precision.
+//! for sign-free parameters, of a deviation relative to |value| or, for
+//! the interface polynomials' coefficients, to the linear term's voltage
+//! at full command: see [`Prior`]), and the Gauss-Newton covariance
+//! includes the prior's precision.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 
 use trms::config::Config;
+use trms::plant::interface::COMMAND_LIMIT;
 use trms::plant::parameters::Bound;
 use trms::plant::Parameters;
 
@@ -85,28 +88,104 @@ impl Map {
     }
 }
 
-/// The prior knowledge of a parameter: a log-normal distribution of
-/// median `mean` and standard deviation `sigma` in ln units (for a
-/// sign-free parameter, a normal one of deviation `sigma` |mean|).
+/// The interface polynomials' coefficients (docs/model.md section 2):
+/// the main motor's a1..a4 and the tail's b1..b4, by order 1..4.
+const INTERFACE_COEFFICIENTS: [[&str; 4]; 2] = [["a1", "a2", "a3", "a4"], ["b1", "b2", "b3", "b4"]];
+
+/// The physical unit of an interface polynomial coefficient (docs/model.md
+/// section 2: V = c1 U + c2 U^2 + c3 U^3 + c4 U^4) in `parameters`: the
+/// change of c_k whose term, at the full command U = 2.5 V, adds as many
+/// volts as the linear term gives there, |c1| 2.5^(1-k) (|c1| itself for
+/// the linear term). A coefficient of 0 (a4 and b4 in Table 1) or of
+/// either sign then has a scale: an uncertainty of 1 on a2 says its
+/// term may reach the linear term's voltage at full command. Where c1 is
+/// 0 its docs/model.md value stands in. None for every other parameter.
+pub fn interface_unit(name: &str, parameters: &Parameters) -> Option<f64> {
+    let (motor, order) = INTERFACE_COEFFICIENTS
+        .iter()
+        .enumerate()
+        .find_map(|(m, names)| names.iter().position(|n| *n == name).map(|k| (m, k as i32)))?;
+    let linear = INTERFACE_COEFFICIENTS[motor][0];
+    let c1 = match parameters.get(linear) {
+        Ok(v) if v != 0.0 && v.is_finite() => v.abs(),
+        _ => Parameters::spec(linear)?.default.abs(),
+    };
+    Some(c1 * COMMAND_LIMIT.powi(-order))
+}
+
+/// The prior knowledge of a parameter (see [`Prior::of`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Prior {
-    /// The configured value.
+    /// The configured value: the median.
     pub mean: f64,
-    /// Relative standard uncertainty (finite, > 0).
+    /// The configured uncertainty (finite, > 0): ln units for a
+    /// log-normal prior, units of `unit` for a normal one.
     pub sigma: f64,
+    /// None: log-normal (a parameter with a physical lower bound). Some:
+    /// normal, of standard deviation `sigma` times this unit (a sign-free
+    /// parameter: |mean|, or an interface coefficient's
+    /// [`interface_unit`]).
+    pub unit: Option<f64>,
 }
 
 impl Prior {
+    /// The prior of `name` of median `mean` and configured uncertainty
+    /// `sigma`, `given` the configuration's parameters (the interface
+    /// coefficients' unit is their linear term's): log-normal for a
+    /// parameter with a lower bound, normal for a sign-free one. None
+    /// where `sigma` is not finite and > 0, or where a relative
+    /// uncertainty of the value has no meaning: a bounded parameter given
+    /// as 0, a sign-free one given as 0 that is no interface coefficient.
+    pub fn of(name: &str, mean: f64, sigma: f64, given: &Parameters) -> Option<Prior> {
+        if !(sigma > 0.0 && sigma.is_finite() && mean.is_finite()) {
+            return None;
+        }
+        let unit = match Parameters::spec(name)?.bound {
+            Bound::Free => Some(interface_unit(name, given).unwrap_or(mean.abs())),
+            _ => None,
+        };
+        match unit {
+            None if mean <= 0.0 => None,
+            Some(u) if u <= 0.0 => None,
+            _ => Some(Prior { mean, sigma, unit }),
+        }
+    }
+
     /// The residual of `value` against the prior: its deviation in prior
     /// standard deviations (the square is -2 ln of the prior density,
     /// up to a constant).
-    pub fn residual(&self, name: &str, value: f64) -> f64 {
-        match Parameters::spec(name) {
-            Some(spec) if spec.bound != Bound::Free && self.mean > 0.0 && value > 0.0 => {
-                (value / self.mean).ln() / self.sigma
-            }
-            _ => (value - self.mean) / (self.sigma * self.mean.abs().max(f64::MIN_POSITIVE)),
+    pub fn residual(&self, value: f64) -> f64 {
+        match self.unit {
+            None => (value.max(f64::MIN_POSITIVE) / self.mean).ln() / self.sigma,
+            Some(unit) => (value - self.mean) / (self.sigma * unit),
         }
+    }
+
+    /// The prior's standard deviation in a fit's coordinate whose unit
+    /// (dx/dz) is `coordinate_unit` ([`coordinate_unit`]): `sigma` for a
+    /// log-normal prior (a positive parameter's coordinate is ln of it),
+    /// `sigma` unit / `coordinate_unit` for a normal one.
+    pub fn deviation_in(&self, coordinate_unit: f64) -> f64 {
+        match self.unit {
+            None => self.sigma,
+            Some(unit) => self.sigma * unit / coordinate_unit,
+        }
+    }
+
+    /// `value` moved by `deviations` prior standard deviations: times
+    /// exp(sigma deviations) for a log-normal prior, plus sigma unit
+    /// deviations for a normal one (a coefficient of 0 moves too).
+    pub fn moved(&self, value: f64, deviations: f64) -> f64 {
+        match self.unit {
+            None => value * (self.sigma * deviations).exp(),
+            Some(unit) => value + self.sigma * unit * deviations,
+        }
+    }
+
+    /// The unit the configured `sigma` is in, in SI: the median for a
+    /// log-normal prior (to first order), `unit` for a normal one.
+    pub fn sigma_unit(&self) -> f64 {
+        self.unit.unwrap_or(self.mean)
     }
 }
 
@@ -401,9 +480,7 @@ impl Problem<'_> {
         self.priors
             .iter()
             .enumerate()
-            .filter_map(move |(k, prior)| {
-                prior.map(|p| p.residual(self.names[k], self.maps[k].value(z[k])))
-            })
+            .filter_map(move |(k, prior)| prior.map(|p| p.residual(self.maps[k].value(z[k]))))
     }
 
     /// Remembers the point z with its trajectory (None: it failed).
@@ -540,7 +617,7 @@ fn maps_for(spec: &FitSpec, record: &Record) -> Result<Vec<Map>, DiagnoseError> 
     let mut maps: Vec<Map> = spec
         .names
         .iter()
-        .map(|name| spec.config.parameters.get(name).map(|v| map_for(name, v)))
+        .map(|name| map_for(name, &spec.config.parameters))
         .collect::<Result<_, _>>()?;
     for term in free_drive(record) {
         maps.push(match term {
@@ -567,9 +644,15 @@ fn free_drive(record: &Record) -> Vec<usize> {
     (0..3).filter(|&j| record.free_drive[j]).collect()
 }
 
-/// The mapping of a parameter from its start value and its bound.
-fn map_for(name: &str, start: f64) -> Map {
-    match Parameters::spec(name) {
+/// The mapping of parameter `name` from its start value in `parameters`
+/// and its bound: a bounded parameter is positive (from its docs/model.md
+/// value where it starts at 0); a sign-free one moves by its
+/// [`interface_unit`] per unit of z where it is an interface coefficient
+/// (so a coefficient of 0 has a physical scale), else by |start| (0.01
+/// where it starts at 0).
+fn map_for(name: &str, parameters: &Parameters) -> Result<Map, DiagnoseError> {
+    let start = parameters.get(name)?;
+    Ok(match Parameters::spec(name) {
         Some(spec) if spec.bound != Bound::Free => Map::Positive {
             // A positive map cannot start at 0: start from the docs/model.md
             // default then (an effect that was off with a zero value).
@@ -577,9 +660,22 @@ fn map_for(name: &str, start: f64) -> Map {
         },
         _ => Map::Linear {
             x0: start,
-            scale: if start != 0.0 { start.abs() } else { 0.01 },
+            scale: interface_unit(name, parameters).unwrap_or(if start != 0.0 {
+                start.abs()
+            } else {
+                0.01
+            }),
         },
-    }
+    })
+}
+
+/// The unit of parameter `name`'s fitted coordinate at `parameters`
+/// (dx/dz at z = 0, SI): its value for a bounded parameter (whose
+/// coordinate is ln of it), the map's scale for a sign-free one. A
+/// Jacobian column of [`jacobian`] times this is the sensitivity to the
+/// parameter in SI.
+pub fn coordinate_unit(name: &str, parameters: &Parameters) -> Result<f64, DiagnoseError> {
+    Ok(map_for(name, parameters)?.derivative(0.0))
 }
 
 /// Fits `spec` to `record`, residuals weighted per channel by `weights`
@@ -790,8 +886,9 @@ fn information(jac: &DMatrix<f64>, data_rows: usize, s2: f64) -> DMatrix<f64> {
 /// then yaw, one per record row; held-out rows zero) with respect to its
 /// mapped coordinates at the start (columns: `names`, then the initial
 /// pitch and yaw): for a positive parameter the coordinate is ln of its
-/// value relative to the start, for a sign-free one its change relative
-/// to |start|, for an angle its change in units of 0.01 rad. Forward
+/// value relative to the start, for a sign-free one its change in units
+/// of [`coordinate_unit`] (|start|, or an interface coefficient's
+/// [`interface_unit`]), for an angle its change in units of 0.01 rad. Forward
 /// differences, in parallel. Returned with the weighted residuals at the
 /// start.
 pub fn jacobian(
@@ -879,8 +976,69 @@ mod tests {
             scale: 0.5,
         };
         assert_eq!(l.value(2.0), 0.5);
-        assert!(matches!(map_for("Cmtp", 0.0), Map::Positive { x0 } if x0 == 1.2e-5));
-        assert!(matches!(map_for("a4", 0.0), Map::Linear { scale, .. } if scale == 0.01));
+        let mut p = Parameters::default();
+        p.Cmtp = 0.0;
+        assert!(matches!(map_for("Cmtp", &p), Ok(Map::Positive { x0 }) if x0 == 1.2e-5));
+        // A sign-free parameter that is no interface coefficient, at 0.
+        p.K1 = 0.0;
+        assert!(matches!(map_for("K1", &p), Ok(Map::Linear { scale, .. }) if scale == 0.01));
+    }
+
+    /// The interface coefficients' unit by hand: a1 = 6.5 (docs/model.md
+    /// section 2), so a4's term a4 U^4 at U = 2.5 V equals the linear
+    /// term's 6.5 x 2.5 = 16.25 V for a4 = 16.25 / 2.5^4 = 0.416.
+    #[test]
+    fn an_interface_coefficient_of_zero_has_the_linear_terms_scale() {
+        let mut p = Parameters::default();
+        assert!((interface_unit("a4", &p).unwrap() - 0.416).abs() < 1e-12);
+        assert!((interface_unit("a2", &p).unwrap() - 2.6).abs() < 1e-12);
+        assert_eq!(interface_unit("a1", &p), Some(6.5));
+        // The tail's coefficients scale with b1 = 5.3: b3 = 5.3 / 6.25.
+        assert!((interface_unit("b3", &p).unwrap() - 0.848).abs() < 1e-12);
+        assert_eq!(interface_unit("Kam", &p), None);
+        // A zero linear term: its docs/model.md value stands in.
+        p.a1 = 0.0;
+        assert!((interface_unit("a4", &p).unwrap() - 0.416).abs() < 1e-12);
+        // The fit's coordinate moves a4 by that unit, from 0.
+        let p = Parameters::default();
+        assert!(
+            matches!(map_for("a4", &p), Ok(Map::Linear { x0, scale }) if x0 == 0.0 && (scale - 0.416).abs() < 1e-12)
+        );
+        assert!((coordinate_unit("a4", &p).unwrap() - 0.416).abs() < 1e-12);
+        assert!((coordinate_unit("Cmtp", &p).unwrap() - 1.2e-5).abs() < 1e-18);
+    }
+
+    /// A zero-mean coefficient's prior: a4 = 0 with [uncertainty] a4 =
+    /// 0.5 is normal of deviation 0.5 x 0.416 = 0.208; a4 = 0.104 is half
+    /// a deviation, and in the fit's coordinate (0.416 per unit) the
+    /// prior's deviation is 0.5.
+    #[test]
+    fn a_zero_mean_coefficient_has_a_finite_prior_in_its_physical_scale() {
+        let given = Parameters::default();
+        let prior = Prior::of("a4", 0.0, 0.5, &given).unwrap();
+        assert!((prior.unit.unwrap() - 0.416).abs() < 1e-12);
+        assert!((prior.residual(0.104) - 0.5).abs() < 1e-12);
+        assert!((prior.residual(-0.208) + 1.0).abs() < 1e-12);
+        assert_eq!(prior.residual(0.0), 0.0);
+        assert!((prior.deviation_in(0.416) - 0.5).abs() < 1e-12);
+        assert!((prior.moved(0.0, 2.0) - 0.416).abs() < 1e-12);
+        // The prior residual's derivative along the fit's coordinate is
+        // 1 / the deviation there (the Jacobian's prior row).
+        let map = map_for("a4", &given).unwrap();
+        let h = 1e-6;
+        let slope = (prior.residual(map.value(h)) - prior.residual(map.value(0.0))) / h;
+        assert!((slope - 2.0).abs() < 1e-6, "{slope}");
+        // A positive parameter keeps its log-normal prior: ln 2 / 0.9.
+        let thrust = Prior::of("Cmtp", 1.2e-5, 0.9, &given).unwrap();
+        assert_eq!(thrust.unit, None);
+        assert!((thrust.residual(2.4e-5) - 2f64.ln() / 0.9).abs() < 1e-12);
+        assert!((thrust.moved(1.2e-5, 1.0) - 1.2e-5 * 0.9f64.exp()).abs() < 1e-18);
+        // A relative uncertainty of a value of 0 has no meaning elsewhere.
+        assert_eq!(Prior::of("K1", 0.0, 0.5, &given), None);
+        assert_eq!(Prior::of("r_theta", 0.0, 0.5, &given), None);
+        // A sign-free parameter that is not 0: relative to |mean|.
+        let cable = Prior::of("K1", -0.021, 0.5, &given).unwrap();
+        assert!((cable.residual(-0.0105) - 1.0).abs() < 1e-12);
     }
 
     #[test]

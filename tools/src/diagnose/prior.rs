@@ -22,10 +22,12 @@
 use nalgebra::{DMatrix, DVector};
 
 use trms::config::{Config, Uncertainty};
+use trms::plant::interface::InterfaceGain;
 use trms::plant::Effect;
 
-use super::fit::{covariance, jacobian, Fit, FitSpec, Prior};
+use super::fit::{coordinate_unit, covariance, jacobian, Fit, FitSpec, Prior};
 use super::record::{Initial, Record};
+use super::stats;
 use super::DiagnoseError;
 
 /// A prior at least this wide (relative standard uncertainty, ln units
@@ -73,7 +75,7 @@ impl Priors {
         }
         let sigma = self.uncertainty.get(name).ok()?;
         let mean = self.given.parameters.get(name).ok()?;
-        (sigma > 0.0 && sigma.is_finite()).then_some(Prior { mean, sigma })
+        Prior::of(name, mean, sigma, &self.given.parameters)
     }
 
     /// The priors of `names`, in order.
@@ -95,18 +97,45 @@ impl Priors {
 
     /// The uncertain parameters that act in a model with the given
     /// configuration's effects: every parameter with a non-zero
-    /// uncertainty, except those of effects that are off.
-    pub fn uncertain(&self) -> Vec<&'static str> {
+    /// uncertainty, except those of effects that are off, those whose
+    /// relative uncertainty has no meaning (given as 0, see
+    /// [`Prior::of`]: held), and the interface coefficients of a motor
+    /// whose command gain `record` estimates (see [`held_by_gain`]).
+    pub fn uncertain_in(&self, record: &Record) -> Vec<&'static str> {
         self.uncertainty
             .uncertain()
+            .filter(|(n, sigma)| !sigma.is_finite() || self.of(n).is_some())
             .map(|(n, _)| n)
             .filter(|n| {
                 Effect::ALL
                     .iter()
                     .all(|e| !e.parameters().contains(n) || self.given.effects.is_on(*e))
             })
+            .filter(|n| !held_by_gain(record).contains(n))
             .collect()
     }
+}
+
+/// The interface coefficients (docs/model.md section 2: a1..a4 of the
+/// main motor, b1..b4 of the tail) that `record` leaves to its estimated
+/// command gains, held at their given values. Below the 2.5 V clamp the
+/// motor sees c1 g U + c2 g^2 U^2 + c3 g^3 U^3 + c4 g^4 U^4 of the record's
+/// command U: only the products c_k g^k are determined, so the linear
+/// term and the gain trade off exactly, and the gain is told from the
+/// motor constants by the curve's known shape alone (with the shape free,
+/// a record of two PRBS levels fits a gain 27 % off at the noise floor and
+/// misses held-out records of other levels by 2.6 floors). The gain then
+/// carries the curve's scale in the record's units and the given
+/// polynomial its shape. Only where a command drives the clamp would the
+/// records tell the gain from the curve (the clamp sits at 2.5 V after the
+/// gain, whatever the polynomial).
+pub fn held_by_gain(record: &Record) -> Vec<&'static str> {
+    [["a1", "a2", "a3", "a4"], ["b1", "b2", "b3", "b4"]]
+        .into_iter()
+        .zip(record.free_drive)
+        .filter(|(_, free)| *free)
+        .flat_map(|(names, _)| names)
+        .collect()
 }
 
 /// One uncertain parameter's standing in the record.
@@ -193,19 +222,27 @@ pub fn informedness(
     weights: [f64; 2],
     rtol: f64,
 ) -> Result<Vec<Informedness>, DiagnoseError> {
-    let names = priors.uncertain();
+    let names = priors.uncertain_in(record);
     let spec = priors.spec(priors.given, &names, initial);
     let (jac, _) = jacobian(record, &spec, weights, rtol)?;
+    // The prior deviation in each column's coordinate: ln units for a
+    // positive parameter, the map's unit for a sign-free one (for the
+    // interface coefficients the prior's own unit, so the configured
+    // sigma; infinite: flat).
     let sigmas: Vec<f64> = names
         .iter()
-        .map(|n| priors.uncertainty.get(n).unwrap_or(0.0))
-        .collect();
+        .zip(&spec.priors)
+        .map(|(n, prior)| match prior {
+            Some(p) => coordinate_unit(n, &priors.given.parameters).map(|u| p.deviation_in(u)),
+            None => Ok(priors.uncertainty.get(n).unwrap_or(f64::INFINITY)),
+        })
+        .collect::<Result<_, _>>()?;
     let mut out: Vec<Informedness> = rank(&jac, &sigmas)
         .into_iter()
         .enumerate()
         .map(|(rank, (j, ratio))| Informedness {
             name: names[j],
-            sigma: sigmas[j],
+            sigma: priors.uncertainty.get(names[j]).unwrap_or(f64::NAN),
             ratio,
             rank,
             informed: ratio >= INFORMED_RATIO,
@@ -231,19 +268,107 @@ pub struct Posterior {
     pub value: f64,
     /// Its posterior standard uncertainty (SI).
     pub std: f64,
+    /// The posterior standard uncertainty in the units of the prior's
+    /// sigma (ln units, or the unit of a sign-free parameter's normal
+    /// prior: see [`Prior::unit`]), as an `[uncertainty]` entry of the
+    /// next configuration would give it.
+    pub sigma: f64,
+    /// The unit of `sigma` in SI: the given value for a relative prior,
+    /// an interface coefficient's [`super::fit::interface_unit`]. Changes
+    /// are reported in it (a coefficient given as 0 has no relative
+    /// change).
+    pub unit: f64,
     /// Whether the record informed it (and it was estimated).
     pub informed: bool,
     /// The record's information relative to the prior's (see [`rank`]).
     pub ratio: f64,
 }
 
+/// One point of a motor's interface curve after the diagnosis
+/// (docs/model.md section 2: V = c1 U + c2 U^2 + c3 U^3 + c4 U^4): the
+/// records determine the curve, not each coefficient (the coefficients'
+/// estimates are strongly correlated), so its uncertainty is the one to
+/// read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurvePoint {
+    /// "main" (a1..a4) or "tail" (b1..b4).
+    pub motor: &'static str,
+    /// The command at the interface's input U, V.
+    pub command: f64,
+    /// The given configuration's motor voltage there, V.
+    pub given: f64,
+    /// The calibrated one, V.
+    pub value: f64,
+    /// Its posterior standard uncertainty, V (from the covariance of every
+    /// coefficient that was estimated or has a prior).
+    pub std: f64,
+}
+
+/// The commands at which [`CurvePoint`]s are reported, V: both signs, up
+/// to the interface's clamp.
+pub const CURVE_COMMANDS: [f64; 10] = [-2.5, -2.0, -1.5, -1.0, -0.5, 0.5, 1.0, 1.5, 2.0, 2.5];
+
+/// The interface curves of the motors some of whose coefficients are
+/// among `names`, at [`CURVE_COMMANDS`], with the uncertainty from
+/// `cov` (the covariance of `names`' coordinates, whose units are
+/// `units`): dV/dc_k = U^k, so var V(U) = g^T C g with g_k = U^k times
+/// c_k's coordinate unit.
+fn interface_curves(
+    given: &Config,
+    last: &Config,
+    names: &[&'static str],
+    units: &[f64],
+    cov: &DMatrix<f64>,
+) -> Vec<CurvePoint> {
+    let mut points = Vec::new();
+    for (motor, coefficients) in [
+        ("main", ["a1", "a2", "a3", "a4"]),
+        ("tail", ["b1", "b2", "b3", "b4"]),
+    ] {
+        let columns: Vec<(usize, i32)> = coefficients
+            .iter()
+            .enumerate()
+            .filter_map(|(k, c)| names.iter().position(|n| n == c).map(|j| (j, k as i32 + 1)))
+            .collect();
+        if columns.is_empty() {
+            continue;
+        }
+        let curve = |config: &Config| InterfaceGain {
+            coefficients: coefficients.map(|c| config.parameters.get(c).unwrap_or(f64::NAN)),
+            nonlinear: config.effects.is_on(Effect::InterfaceNonlinearity),
+        };
+        let (before, after) = (curve(given), curve(last));
+        for u in CURVE_COMMANDS {
+            let g: Vec<f64> = columns.iter().map(|&(j, k)| u.powi(k) * units[j]).collect();
+            let mut var = 0.0;
+            for (a, &(ja, _)) in columns.iter().enumerate() {
+                for (b, &(jb, _)) in columns.iter().enumerate() {
+                    var += g[a] * cov[(ja, jb)] * g[b];
+                }
+            }
+            points.push(CurvePoint {
+                motor,
+                command: u,
+                given: before.voltage(u),
+                value: after.voltage(u),
+                std: var.max(0.0).sqrt(),
+            });
+        }
+    }
+    points
+}
+
 /// The posterior of every uncertain parameter at the fit `last`: one
 /// Jacobian over all of them (informed or not), the effects' fitted
 /// parameters and the initial angles, the record's information added to
 /// the priors' precision (J^T J / s^2 + diag(1 / sigma^2) in ln units),
-/// inverted. Uninformed parameters come out near their prior deviation;
+/// inverted (the record's share deflated for the serial correlation of
+/// its residual, [`stats::correlation_inflation`]). Uninformed parameters
+/// come out near their prior deviation;
 /// informed ones get the deviation that also counts what the uninformed
-/// ones, held at their medians, might contribute.
+/// ones, held at their medians, might contribute. Returned with the
+/// interface curves of the motors whose coefficients are among them
+/// ([`CurvePoint`]).
 pub fn posterior(
     record: &Record,
     priors: &Priors,
@@ -251,7 +376,7 @@ pub fn posterior(
     last: &Fit,
     weights: [f64; 2],
     rtol: f64,
-) -> Result<Vec<Posterior>, DiagnoseError> {
+) -> Result<(Vec<Posterior>, Vec<CurvePoint>), DiagnoseError> {
     let mut names: Vec<&'static str> = ranking.iter().map(|i| i.name).collect();
     for e in &priors.added {
         for p in e.parameters() {
@@ -266,31 +391,54 @@ pub fn posterior(
     let fitted = names.len() + jac.ncols().saturating_sub(names.len());
     let dof = (measured.saturating_sub(fitted)).max(1) as f64;
     let s2 = (r0.norm_squared() / dof).max(f64::MIN_POSITIVE);
-    let mut info = jac.transpose() * &jac / s2;
+    // Each column's coordinate unit at the fit (dx/dz, SI).
+    let units: Vec<f64> = names
+        .iter()
+        .map(|n| coordinate_unit(n, &last.config.parameters))
+        .collect::<Result<_, _>>()?;
+    // The Gauss-Newton information assumes independent rows: the data's
+    // share is deflated for the serial correlation of the residual (an
+    // encoder record's is far from white), the priors' is not.
+    let residuals = [0, 1].map(|c| record.residual(c, last.trajectory.channel(c)));
+    let inflation = stats::correlation_inflation([&residuals[0], &residuals[1]]);
+    let mut info = jac.transpose() * &jac / (s2 * inflation * inflation);
     for (k, prior) in spec.priors.iter().enumerate() {
         if let Some(p) = prior {
-            info[(k, k)] += 1.0 / (p.sigma * p.sigma);
+            let deviation = p.deviation_in(units[k]);
+            info[(k, k)] += 1.0 / (deviation * deviation);
         }
     }
     let cov = covariance(&info);
-    Ok(ranking
+    let curves = interface_curves(&priors.given, &last.config, &names, &units, &cov);
+    let parameters = ranking
         .iter()
         .enumerate()
         .map(|(k, i)| {
             let value = last.config.parameters.get(i.name).unwrap_or(f64::NAN);
+            // The coordinate's deviation in SI (the positive map's
+            // coordinate is ln(value / start): times the value).
+            let std = cov[(k, k)].sqrt() * units[k];
+            let prior = spec.priors[k];
             Posterior {
                 name: i.name,
                 given: priors.given.parameters.get(i.name).unwrap_or(f64::NAN),
                 prior_sigma: i.sigma,
                 value,
-                // ln units to SI at the value (the positive map's
-                // coordinate is ln(value / start)).
-                std: cov[(k, k)].sqrt() * value.abs(),
+                std,
+                // In the prior's units: ln units (std / value, to first
+                // order) for a log-normal prior, the prior's unit for a
+                // normal one.
+                sigma: match prior.and_then(|p| p.unit) {
+                    Some(unit) => std / unit,
+                    None => std / value.abs(),
+                },
+                unit: prior.map_or(value.abs(), |p| p.sigma_unit().abs()),
                 informed: i.informed,
                 ratio: i.ratio,
             }
         })
-        .collect())
+        .collect();
+    Ok((parameters, curves))
 }
 
 #[cfg(test)]

@@ -146,8 +146,13 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
         "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts held-out thirds of the record better than the base (blocked cross-validation)",
         "parameters": d.parameters.iter().map(|p| json!({
             "name": p.name, "given": p.given, "value": p.value, "std": p.std,
-            "prior_relative_std": p.prior_sigma, "informed": p.informed,
+            "prior_relative_std": p.prior_sigma, "posterior_relative_std": p.sigma,
+            "relative_to": p.unit, "informed": p.informed,
             "information_over_prior": p.ratio,
+        })).collect::<Vec<_>>(),
+        "interface_curves": d.interface_curves.iter().map(|c| json!({
+            "motor": c.motor, "command_V": c.command, "given_V": c.given,
+            "value_V": c.value, "std_V": c.std,
         })).collect::<Vec<_>>(),
         "clues": d.clues.iter().map(|c| json!({
             "channel": c.channel,
@@ -503,7 +508,9 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
     }
     s.push_str(
         "\n## Parameters with a prior\n\nThe configuration's values are the priors' medians \
-         (log-normal, relative deviation as configured). Informed: the record's information \
+         (log-normal, relative deviation as configured; for the interface polynomials' \
+         coefficients normal, the deviation and the change relative to the linear term's \
+         volts at full command, c1 2.5^(1-k)). Informed: the record's information \
          about the parameter, beyond the ones ranked before it, is at least 10 times the \
          prior's precision; it was re-estimated (maximum a posteriori). The others are held \
          at their given values. The uncertainty is the posterior standard deviation over all \
@@ -517,11 +524,26 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
             p.given,
             p.value,
             p.std,
-            100.0 * p.std / p.value.abs(),
-            100.0 * (p.value / p.given - 1.0),
+            100.0 * p.sigma,
+            100.0 * (p.value - p.given) / p.unit,
             p.ratio,
             if p.informed { "yes" } else { "no" }
         ));
+    }
+    if !d.interface_curves.is_empty() {
+        s.push_str(
+            "\n## Interface curves\n\nThe motor voltage V at the interface command U \
+             (docs/model.md section 2), given and calibrated, with the posterior uncertainty \
+             from the covariance of the coefficients: the records determine the curve, not \
+             each coefficient.\n\n| motor | U (V) | given V | calibrated V | uncertainty (V) |\n\
+             | --- | --- | --- | --- | --- |\n",
+        );
+        for c in &d.interface_curves {
+            s.push_str(&format!(
+                "| {} | {:+.1} | {:.3} | {:.3} | {:.2e} |\n",
+                c.motor, c.command, c.given, c.value, c.std
+            ));
+        }
     }
     s.push_str("\n## Re-estimated parameters (moved by more than 3 standard uncertainties)\n\n");
     if d.reestimated.is_empty() {
@@ -806,7 +828,7 @@ pub fn write_report(
     // a prior for the next record of the same rig.
     let mut posterior = trms::config::Uncertainty::default();
     for p in &d.parameters {
-        let relative = (p.std / p.value.abs()).min(p.prior_sigma);
+        let relative = p.sigma.min(p.prior_sigma);
         if relative.is_finite() && relative > 0.0 {
             posterior
                 .set(p.name, relative)

@@ -22,6 +22,48 @@ pub fn measured(r: &[f64]) -> Vec<f64> {
     r.iter().copied().filter(|v| !v.is_nan()).collect()
 }
 
+/// The factor by which a least-squares deviation computed as if the rows
+/// were independent is inflated for the residuals' serial correlation:
+/// sqrt(tau) for the larger integrated autocorrelation time tau of the
+/// channels' `residuals` (NaN where not measured), tau = 1 + 2 sum_k
+/// rho_k over lags k up to Sokal's window (the first M with M >= 5
+/// tau(M); Sokal 1997, "Monte Carlo methods in statistical mechanics",
+/// section 3): the effective-sample-size correction of a mean, which is
+/// (1 + r) / (1 - r) for AR(1) rows of lag-1 correlation r. An encoder
+/// record's residual is far from independent (a beam held at one angle
+/// keeps one rounding error for seconds).
+pub fn correlation_inflation(residuals: [&[f64]; 2]) -> f64 {
+    residuals
+        .iter()
+        .map(|r| integrated_autocorrelation_time(&measured(r)).sqrt())
+        .fold(1.0, f64::max)
+}
+
+/// The integrated autocorrelation time of `e` with Sokal's window (see
+/// [`correlation_inflation`]), at least 1; 1 for fewer than 3 values or
+/// a constant series.
+pub fn integrated_autocorrelation_time(e: &[f64]) -> f64 {
+    let n = e.len();
+    if n < 3 {
+        return 1.0;
+    }
+    let m = mean(e);
+    let d: Vec<f64> = e.iter().map(|v| v - m).collect();
+    let c0: f64 = d.iter().map(|v| v * v).sum();
+    if c0 == 0.0 {
+        return 1.0;
+    }
+    let mut tau = 1.0;
+    for lag in 1..n / 2 {
+        let c: f64 = d[..n - lag].iter().zip(&d[lag..]).map(|(a, b)| a * b).sum();
+        tau += 2.0 * c / c0;
+        if lag as f64 >= 5.0 * tau {
+            break;
+        }
+    }
+    tau.max(1.0)
+}
+
 /// Largest absolute value of `r`.
 pub fn max_abs(r: &[f64]) -> f64 {
     r.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
@@ -512,6 +554,32 @@ mod tests {
                 (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
             })
             .collect()
+    }
+
+    /// White rows have tau = 1; AR(1) rows of coefficient r have tau =
+    /// (1 + r) / (1 - r) (sum of r^|k| over all lags), 19 for r = 0.9;
+    /// an angle held on one rounding error for runs of 50 rows has the
+    /// triangular correlation 1 - k/50, tau = 1 + 2 (49 - 49/2) = 50, the
+    /// run's length; NaN rows are skipped.
+    #[test]
+    fn integrated_autocorrelation_times_of_known_processes() {
+        let white = gaussian(20000, 5);
+        let tau = integrated_autocorrelation_time(&white);
+        assert!((tau - 1.0).abs() < 0.1, "{tau}");
+        let mut ar = vec![0.0; 20000];
+        for k in 1..ar.len() {
+            ar[k] = 0.9 * ar[k - 1] + white[k];
+        }
+        let tau = integrated_autocorrelation_time(&ar);
+        assert!((tau - 19.0).abs() < 3.0, "{tau}");
+        let held: Vec<f64> = (0..20000).map(|k| white[k / 50]).collect();
+        let tau = integrated_autocorrelation_time(&held);
+        assert!((tau - 50.0).abs() < 8.0, "{tau}");
+        let mut gappy = white.clone();
+        gappy[10] = f64::NAN;
+        let inflation = correlation_inflation([&gappy, &ar]);
+        assert!((inflation - 19f64.sqrt()).abs() < 0.4, "{inflation}");
+        assert_eq!(integrated_autocorrelation_time(&[1.0, 1.0, 1.0]), 1.0);
     }
 
     #[test]
