@@ -99,8 +99,8 @@ impl Priors {
     /// configuration's effects: every parameter with a non-zero
     /// uncertainty, except those of effects that are off, those whose
     /// relative uncertainty has no meaning (given as 0, see
-    /// [`Prior::of`]: held), and the interface coefficients of a motor
-    /// whose command gain `record` estimates (see [`held_by_gain`]).
+    /// [`Prior::of`]: held), and the interface coefficients `record`
+    /// cannot separate ([`held_interface`]).
     pub fn uncertain_in(&self, record: &Record) -> Vec<&'static str> {
         self.uncertainty
             .uncertain()
@@ -111,31 +111,64 @@ impl Priors {
                     .iter()
                     .all(|e| !e.parameters().contains(n) || self.given.effects.is_on(*e))
             })
-            .filter(|n| !held_by_gain(record).contains(n))
+            .filter(|n| !held_interface(record).contains(n))
             .collect()
     }
 }
 
+/// Distinct command levels a motor's records must drive before the bend
+/// of its interface curve (c2..c4, docs/model.md section 2) is estimated:
+/// the curve acts only at the commands the records hold, m levels give m
+/// voltages, the motor constants take their common scale, so the three
+/// higher coefficients need three more.
+pub const CURVE_LEVELS: usize = 4;
+
+/// The distinct levels of a command column: 0.1 V bins of the signed
+/// command (0 excluded) that hold at least 0.5 % of the rows (a step
+/// held for 0.075 s of 15 s; a sine sweeps every bin it crosses).
+pub fn command_levels(command: &[f64]) -> usize {
+    let mut bins: Vec<i64> = command
+        .iter()
+        .map(|u| (u / 0.1).round() as i64)
+        .filter(|&b| b != 0)
+        .collect();
+    bins.sort_unstable();
+    let min_rows = (command.len() / 200).max(1);
+    bins.chunk_by(|a, b| a == b)
+        .filter(|run| run.len() >= min_rows)
+        .count()
+}
+
 /// The interface coefficients (docs/model.md section 2: a1..a4 of the
-/// main motor, b1..b4 of the tail) that `record` leaves to its estimated
-/// command gains, held at their given values. Below the 2.5 V clamp the
-/// motor sees c1 g U + c2 g^2 U^2 + c3 g^3 U^3 + c4 g^4 U^4 of the record's
-/// command U: only the products c_k g^k are determined, so the linear
-/// term and the gain trade off exactly, and the gain is told from the
-/// motor constants by the curve's known shape alone (with the shape free,
-/// a record of two PRBS levels fits a gain 27 % off at the noise floor and
-/// misses held-out records of other levels by 2.6 floors). The gain then
-/// carries the curve's scale in the record's units and the given
-/// polynomial its shape. Only where a command drives the clamp would the
-/// records tell the gain from the curve (the clamp sits at 2.5 V after the
-/// gain, whatever the polynomial).
-pub fn held_by_gain(record: &Record) -> Vec<&'static str> {
-    [["a1", "a2", "a3", "a4"], ["b1", "b2", "b3", "b4"]]
-        .into_iter()
-        .zip(record.free_drive)
-        .filter(|(_, free)| *free)
-        .flat_map(|(names, _)| names)
-        .collect()
+/// main motor, b1..b4 of the tail) that `record` cannot separate, held at
+/// their given values whatever their uncertainty:
+///
+/// - every coefficient of a motor whose command gain is estimated. Below
+///   the 2.5 V clamp the motor sees c1 g U + c2 g^2 U^2 + c3 g^3 U^3 +
+///   c4 g^4 U^4 of the record's command U: only the products c_k g^k are
+///   determined, so the linear term and the gain trade off exactly, and
+///   the gain is told from the motor constants by the curve's known shape
+///   alone (with the shape free, a record of two PRBS levels fitted a
+///   gain 27 % off at the noise floor, and held-out records of other
+///   levels missed by 2.6 floors). The gain carries the curve's scale in
+///   the record's units, the given polynomial its shape. Only a command
+///   that drives the clamp would tell them apart (the clamp sits at 2.5 V
+///   after the gain, whatever the polynomial).
+/// - the higher coefficients c2..c4 of a motor whose commands take fewer
+///   than [`CURVE_LEVELS`] levels ([`command_levels`]): a PRBS between two
+///   levels gives two voltages, which the motor constants and the reverse
+///   thrust already fit.
+pub fn held_interface(record: &Record) -> Vec<&'static str> {
+    let mut held = Vec::new();
+    let curves = [["a1", "a2", "a3", "a4"], ["b1", "b2", "b3", "b4"]];
+    for (m, names) in curves.into_iter().enumerate() {
+        if record.free_drive[m] {
+            held.extend(names);
+        } else if command_levels(if m == 0 { &record.um } else { &record.ut }) < CURVE_LEVELS {
+            held.extend(&names[1..]);
+        }
+    }
+    held
 }
 
 /// One uncertain parameter's standing in the record.
@@ -147,7 +180,8 @@ pub struct Informedness {
     pub sigma: f64,
     /// The record's information about it beyond the parameters ranked
     /// before it, relative to its prior precision (infinite for a flat
-    /// prior with any sensitivity).
+    /// prior with any sensitivity; 0 for an interface coefficient held by
+    /// [`held_interface`], which is not ranked).
     pub ratio: f64,
     /// Its place in the ranking (0: the most informed).
     pub rank: usize,
@@ -251,6 +285,23 @@ pub fn informedness(
     // An uninformed parameter ranks after every informed one (the ranking
     // stops counting there), in the order found.
     out.sort_by_key(|i| (!i.informed, i.rank));
+    // The interface coefficients the record cannot separate come last,
+    // held (their prior still counts in the posterior).
+    let held = held_interface(record);
+    for name in priors
+        .uncertainty
+        .uncertain()
+        .map(|(n, _)| n)
+        .filter(|n| held.contains(n) && priors.of(n).is_some())
+    {
+        out.push(Informedness {
+            name,
+            sigma: priors.uncertainty.get(name).unwrap_or(f64::NAN),
+            ratio: 0.0,
+            rank: out.len(),
+            informed: false,
+        });
+    }
     Ok(out)
 }
 
@@ -444,6 +495,27 @@ pub fn posterior(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A PRBS between two duty levels has two levels; steps at four,
+    /// with a level held for 0.05 s of 15 s (under 0.5 % of the rows)
+    /// not counted, four; a sine of 2 V amplitude crosses 41 bins of 0.1
+    /// V, 40 of them not 0.
+    #[test]
+    fn command_levels_count_the_held_levels() {
+        let prbs: Vec<f64> = (0..1500)
+            .map(|k| if (k / 30) % 3 == 0 { 0.6 } else { 1.5 })
+            .collect();
+        assert_eq!(command_levels(&prbs), 2);
+        let mut steps: Vec<f64> = (0..1500)
+            .map(|k| [0.0, 0.5, 1.0, -1.0, 1.75][k / 300])
+            .collect();
+        for u in steps.iter_mut().skip(700).take(5) {
+            *u = 2.5;
+        }
+        assert_eq!(command_levels(&steps), 4);
+        let sine: Vec<f64> = (0..1500).map(|k| 2.0 * (k as f64 * 0.01).sin()).collect();
+        assert_eq!(command_levels(&sine), 40);
+    }
 
     #[test]
     fn ranking_drops_a_collinear_column_and_a_weak_one() {
