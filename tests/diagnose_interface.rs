@@ -27,6 +27,9 @@ const TWIN_CURVES: [[f64; 4]; 2] = [[6.5, 1.0, -0.2, -0.06], [5.3, -0.25, -0.08,
 /// Table 1's interface polynomials (docs/model.md section 2).
 const TABLE_CURVES: [[f64; 4]; 2] = [[6.5, 0.3928, -0.072, 0.0], [5.3, 0.0344, -0.0483, 0.0]];
 
+/// A record in the rig's units: rows of time, Um, Ut, pitch, yaw.
+type RigRecord = Vec<[f64; 5]>;
+
 /// The names of the coefficients, main then tail.
 const COEFFICIENTS: [[&str; 4]; 2] = [["a1", "a2", "a3", "a4"], ["b1", "b2", "b3", "b4"]];
 
@@ -53,7 +56,7 @@ fn truth() -> Config {
 /// at four levels of both signs, a PRBS) and the held-out ones (main
 /// steps at other levels, a tail PRBS), duty in [-1, 1]: commands of
 /// 0.375-1.75 V on the main motor, -1.5-1.5 V on the tail.
-fn records(truth: &Config) -> (Vec<Vec<[f64; 5]>>, Vec<Vec<[f64; 5]>>) {
+fn records(truth: &Config) -> (Vec<RigRecord>, Vec<RigRecord>) {
     let fitted = vec![
         record_of_duty(truth, 0, &steps(&[0.15, 0.35, 0.55, 0.7])),
         record_of_duty(truth, 0, &prbs(51, (0.25, 0.6))),

@@ -976,11 +976,14 @@ mod tests {
             scale: 0.5,
         };
         assert_eq!(l.value(2.0), 0.5);
-        let mut p = Parameters::default();
-        p.Cmtp = 0.0;
+        // A bounded parameter and a sign-free one that is no interface
+        // coefficient, at 0.
+        let p = Parameters {
+            Cmtp: 0.0,
+            K1: 0.0,
+            ..Default::default()
+        };
         assert!(matches!(map_for("Cmtp", &p), Ok(Map::Positive { x0 }) if x0 == 1.2e-5));
-        // A sign-free parameter that is no interface coefficient, at 0.
-        p.K1 = 0.0;
         assert!(matches!(map_for("K1", &p), Ok(Map::Linear { scale, .. }) if scale == 0.01));
     }
 
