@@ -169,7 +169,7 @@ fn a_twin_rigs_interface_curves_are_estimated_from_the_twin_rig_prior() {
             assert!((point.given - table_v).abs() < 1e-12);
             // The curve's change from Table 1 recovered to 5 %, and the
             // truth within 5 reported standard uncertainties (the fit ends
-            // 3.6-4.0 of them off on the tail's reverse side, in a valley
+            // 3.3-3.9 of them off on the tail's reverse side, in a valley
             // of the motor and thrust constants next to the truth's).
             let error = (point.value - truth_v).abs();
             if error > 0.05 * (table_v - truth_v).abs() || error > 5.0 * point.std {

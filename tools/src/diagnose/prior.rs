@@ -466,13 +466,14 @@ pub fn posterior(
         .enumerate()
         .map(|(k, i)| {
             let value = last.config.parameters.get(i.name).unwrap_or(f64::NAN);
+            let given = priors.given.parameters.get(i.name).unwrap_or(f64::NAN);
             // The coordinate's deviation in SI (the positive map's
             // coordinate is ln(value / start): times the value).
             let std = cov[(k, k)].sqrt() * units[k];
             let prior = spec.priors[k];
             Posterior {
                 name: i.name,
-                given: priors.given.parameters.get(i.name).unwrap_or(f64::NAN),
+                given,
                 prior_sigma: i.sigma,
                 value,
                 std,
@@ -483,7 +484,7 @@ pub fn posterior(
                     Some(unit) => std / unit,
                     None => std / value.abs(),
                 },
-                unit: prior.map_or(value.abs(), |p| p.sigma_unit().abs()),
+                unit: prior.map_or(given.abs(), |p| p.sigma_unit().abs()),
                 informed: i.informed,
                 ratio: i.ratio,
             }
@@ -515,6 +516,25 @@ mod tests {
         assert_eq!(command_levels(&steps), 4);
         let sine: Vec<f64> = (0..1500).map(|k| 2.0 * (k as f64 * 0.01).sin()).collect();
         assert_eq!(command_levels(&sine), 40);
+    }
+
+    /// Steps at four main levels and a tail PRBS of two: the main curve's
+    /// bend is estimable, the tail's held; with the main command's gain
+    /// to estimate, every main coefficient is held too.
+    #[test]
+    fn the_interface_coefficients_a_record_cannot_separate_are_held() {
+        let rows = (0..1500).map(|k| {
+            let um = [0.5, 1.0, 1.5, 2.0, 0.75][k / 300];
+            let ut = if (k / 30) % 2 == 0 { -1.0 } else { 1.0 };
+            [k as f64 * 0.01, um, ut, 0.0, 0.0]
+        });
+        let mut record = Record::from_rows(rows).unwrap();
+        assert_eq!(held_interface(&record), vec!["b2", "b3", "b4"]);
+        record.free_drive[0] = true;
+        assert_eq!(
+            held_interface(&record),
+            vec!["a1", "a2", "a3", "a4", "b2", "b3", "b4"]
+        );
     }
 
     #[test]
