@@ -9,11 +9,11 @@ use thiserror::Error;
 use crate::plant::interface::{clamp_command, COMMAND_LIMIT};
 use crate::plant::{
     check_state, Effects, Inputs, Outputs, Parameters, Plant, PlantError, PowerFlows, State,
-    StoredEnergy, STATES,
+    StoredEnergy, ARMATURE_SLOTS, STATES,
 };
 use crate::solver::{
-    DenseStep, ExponentialSplit, FastMode, IntegratorMemory, OdeSystem, Rosenbrock, SolverError,
-    SolverSettings, SplitSystem, Statistics,
+    DenseStep, ExponentialSplit, FastMode, FastSlot, IntegratorMemory, OdeSystem, Rosenbrock,
+    SolverError, SolverSettings, SplitSystem, Statistics,
 };
 
 /// The default relative tolerance of the integrator.
@@ -137,6 +137,32 @@ impl InputSignal {
 struct PlantOde<'a> {
     plant: &'a Plant,
     input: InputSignal,
+    /// The motor voltages of held commands (slope zero), computed once
+    /// for every evaluation of the step; `None` for a ramp.
+    held_voltage: Option<[f64; 2]>,
+}
+
+impl<'a> PlantOde<'a> {
+    /// The plant with `input`, for Rodas4 (which evaluates the full rates).
+    fn new(plant: &'a Plant, input: InputSignal) -> Self {
+        PlantOde {
+            plant,
+            input,
+            held_voltage: None,
+        }
+    }
+
+    /// The plant with `input`, for the exponential split: held commands'
+    /// motor voltages computed once.
+    fn for_split(plant: &'a Plant, input: InputSignal) -> Self {
+        let held = input.slope[0] == 0.0 && input.slope[1] == 0.0;
+        let held_voltage = held.then(|| plant.motor_voltages(&input.at(input.t_ref)));
+        PlantOde {
+            plant,
+            input,
+            held_voltage,
+        }
+    }
 }
 
 impl OdeSystem<STATES> for PlantOde<'_> {
@@ -166,12 +192,20 @@ impl OdeSystem<STATES> for PlantOde<'_> {
 /// The plant's armature currents as the fast linear modes of the
 /// exponential split ([`Plant::armature_modes`], [`Plant::quasi_static_rates`]).
 impl SplitSystem<STATES, 2> for PlantOde<'_> {
+    const SLOTS: [FastSlot; 2] = ARMATURE_SLOTS;
+
     fn fast_modes(&self) -> [Option<FastMode>; 2] {
         self.plant.armature_modes()
     }
 
+    /// Inlined into the integrator's stages with the plant's rates (a
+    /// call and two copies of the rates less per stage).
+    #[inline(always)]
     fn quasi_static(&self, t: f64, x: &State) -> (State, [f64; 2]) {
-        self.plant.quasi_static_rates(x, &self.input.at(t))
+        match self.held_voltage {
+            Some(voltage) => self.plant.quasi_static_rates_at(x, voltage),
+            None => self.plant.quasi_static_rates(x, &self.input.at(t)),
+        }
     }
 }
 
@@ -382,10 +416,7 @@ impl Simulation {
             // step out first.
             if let Some(ahead) = &self.ahead {
                 if ahead.t0 < self.time && self.time < ahead.t1 {
-                    let ode = PlantOde {
-                        plant: &self.plant,
-                        input: self.input,
-                    };
+                    let ode = PlantOde::new(&self.plant, self.input);
                     let mut x = ahead.x0;
                     if let Ok(stats) = self.integrator.integrate(&ode, ahead.t0, &mut x, self.time)
                     {
@@ -436,10 +467,7 @@ impl Simulation {
                 return Ok(Statistics::default());
             }
         }
-        let ode = PlantOde {
-            plant: &self.plant,
-            input: self.input,
-        };
+        let ode = PlantOde::new(&self.plant, self.input);
         let stats;
         let stage = self.split_stage.take();
         if self.input.slope == [0.0, 0.0] && !self.input_changed {
@@ -455,11 +483,15 @@ impl Simulation {
             self.state = ahead.at(t_end);
             self.ahead = Some(ahead);
         } else {
+            let ode = PlantOde::for_split(&self.plant, self.input);
             let mut x = self.state;
             let now = self.input.at(self.time);
             let first = stage.map(|s| {
+                let voltage = ode
+                    .held_voltage
+                    .unwrap_or_else(|| self.plant.motor_voltages(&now));
                 self.plant
-                    .shift_quasi_static((s.rates, s.currents), &s.input, &now)
+                    .shift_quasi_static((s.rates, s.currents), &s.input, &now, voltage)
             });
             let (call, (rates, currents)) =
                 match self.split.integrate(&ode, self.time, &mut x, t_end, first) {

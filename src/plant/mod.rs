@@ -27,6 +27,8 @@ pub mod rotor;
 mod split;
 pub mod trig;
 
+pub use split::ARMATURE_SLOTS;
+
 use nalgebra::SVector;
 use thiserror::Error;
 
@@ -437,6 +439,13 @@ impl Plant {
     /// by the beam's flows, its moments and the rates.
     #[inline(always)]
     fn port_variables_at(&self, x: &State, u: &Inputs, trig: (f64, f64)) -> PortVariables {
+        self.port_variables_with(x, self.motor_voltages(u), trig)
+    }
+
+    /// [`Plant::port_variables_at`] with the motor voltages `voltage`
+    /// ([`Plant::motor_voltages`]) already computed.
+    #[inline(always)]
+    fn port_variables_with(&self, x: &State, voltage: [f64; 2], trig: (f64, f64)) -> PortVariables {
         let (h_m, h_t) = (x[H_M], x[H_T]);
         let flows = self.beam.flows_at(trig, x[P_THETA], x[P_PSI], h_m, h_t);
         let spin = [self.rotor[MAIN].spin(h_m), self.rotor[TAIL].spin(h_t)];
@@ -450,7 +459,6 @@ impl Plant {
         } else {
             spin
         };
-        let voltage = [self.gain[MAIN].voltage(u.um), self.gain[TAIL].voltage(u.ut)];
         let current = [
             self.motor[MAIN].current(x[I_M], voltage[MAIN], relative_speed[MAIN]),
             self.motor[TAIL].current(x[I_T], voltage[TAIL], relative_speed[TAIL]),

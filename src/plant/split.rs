@@ -12,19 +12,30 @@
 
 use super::trig::sin_cos;
 use super::{index::*, Inputs, Plant, State};
-use crate::solver::FastMode;
+use crate::solver::{FastMode, FastSlot};
+
+/// Where the armature currents sit in the state, as fast modes: the main
+/// motor's current drives the main rotor's momentum, the tail's the
+/// tail's.
+pub const ARMATURE_SLOTS: [FastSlot; 2] = [
+    FastSlot {
+        index: I_M,
+        slow: H_M,
+    },
+    FastSlot {
+        index: I_T,
+        slow: H_T,
+    },
+];
 
 impl Plant {
-    /// The armature currents as fast linear modes (`None` for a motor
-    /// whose current is quasi-static, `armature_inductance` off): state
-    /// index of the current, of the rotor momentum it drives, the
-    /// coupling `Ka` and the time constant `La/Ra`.
+    /// The armature currents of [`ARMATURE_SLOTS`] as fast linear modes
+    /// (`None` for a motor whose current is quasi-static,
+    /// `armature_inductance` off): the coupling `Ka` and the time
+    /// constant `La/Ra`.
     pub fn armature_modes(&self) -> [Option<FastMode>; 2] {
-        [(I_M, H_M, 0), (I_T, H_T, 1)].map(|(index, slow, k)| {
-            let motor = &self.motor[k];
+        self.motor.map(|motor| {
             motor.inductance.map(|la| FastMode {
-                index,
-                slow,
                 coupling: motor.torque_constant,
                 tau: la / motor.resistance,
             })
@@ -37,8 +48,17 @@ impl Plant {
     /// quasi-static currents `F` of both motors, A. One evaluation of the
     /// junction structure, as [`Plant::derivatives`].
     pub fn quasi_static_rates(&self, x: &State, u: &Inputs) -> (State, [f64; 2]) {
+        self.quasi_static_rates_at(x, self.motor_voltages(u))
+    }
+
+    /// [`Plant::quasi_static_rates`] for the motor voltages `voltage`
+    /// ([`Plant::motor_voltages`] of the commands), V: a caller that holds
+    /// the commands over several evaluations computes the interface
+    /// polynomial once.
+    #[inline(always)]
+    pub fn quasi_static_rates_at(&self, x: &State, voltage: [f64; 2]) -> (State, [f64; 2]) {
         let trig = sin_cos(x[THETA]);
-        let mut v = self.port_variables_at(x, u, trig);
+        let mut v = self.port_variables_with(x, voltage, trig);
         let quasi_static = [0, 1].map(|k| {
             let m = &self.motor[k];
             (v.voltage[k] - m.torque_constant * v.relative_speed[k]) / m.resistance
@@ -57,19 +77,22 @@ impl Plant {
     /// currents alone). Lets the integrator start a step after an input
     /// change from the last stage of the step before (first same as last)
     /// instead of a new evaluation.
+    ///
+    /// `after_voltage`: [`Plant::motor_voltages`] of `after` (the caller
+    /// has them: the commands are held over the step that follows).
     pub fn shift_quasi_static(
         &self,
         (rates, currents): (State, [f64; 2]),
         before: &Inputs,
         after: &Inputs,
+        after_voltage: [f64; 2],
     ) -> (State, [f64; 2]) {
         let (mut rates, mut currents) = (rates, currents);
         let change = [(before.um, after.um, H_M, 0), (before.ut, after.ut, H_T, 1)];
         for (b, a, h, k) in change {
             if a != b {
                 let m = &self.motor[k];
-                let g = &self.gain[k];
-                let di = (g.voltage(a) - g.voltage(b)) / m.resistance;
+                let di = (after_voltage[k] - self.gain[k].voltage(b)) / m.resistance;
                 currents[k] += di;
                 rates[h] += m.torque_constant * di;
             }
@@ -111,7 +134,14 @@ mod tests {
         let modes = plant.armature_modes();
         let p = Parameters::default();
         let main = modes[0].unwrap();
-        assert_eq!((main.index, main.slow), (I_M, H_M));
+        assert_eq!(
+            (ARMATURE_SLOTS[0].index, ARMATURE_SLOTS[0].slow),
+            (I_M, H_M)
+        );
+        assert_eq!(
+            (ARMATURE_SLOTS[1].index, ARMATURE_SLOTS[1].slow),
+            (I_T, H_T)
+        );
         assert!((main.tau - p.Lam / p.Ram).abs() < 1e-18 && main.coupling == p.Kam);
         // Inductance off: no fast modes.
         let off = Plant::new(
@@ -122,7 +152,7 @@ mod tests {
         assert_eq!(off.armature_modes(), [None, None]);
         // The shifted values are those evaluated at the new commands.
         let v = Inputs { um: -0.4, ut: 2.5 };
-        let (gs, fs) = plant.shift_quasi_static((g, f), &u, &v);
+        let (gs, fs) = plant.shift_quasi_static((g, f), &u, &v, plant.motor_voltages(&v));
         let (ge, fe) = plant.quasi_static_rates(&x, &v);
         for k in 0..8 {
             assert!(

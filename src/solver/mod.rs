@@ -18,7 +18,7 @@ mod split;
 mod tableau;
 
 pub use rosenbrock::{DenseStep, Rosenbrock};
-pub use split::{ExponentialSplit, FastMode, QuasiStatic, SplitSystem};
+pub use split::{ExponentialSplit, FastMode, FastSlot, QuasiStatic, SplitSystem};
 
 /// Lower floor (in units of the variable) inside the finite-difference
 /// increment `sqrt(eps * max(FD_FLOOR, |v|))`, as in Hairer's `radau5.f`

@@ -47,16 +47,25 @@ use nalgebra::SVector;
 
 use super::{IntegratorMemory, SolverError, SolverSettings, Statistics};
 
-/// A stiff linear mode `x[index]' = (F - x[index]) / tau` whose state
-/// enters the slow rates only as `coupling * x[index]` in the rate of
-/// `x[slow]` (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FastMode {
+/// Where a stiff linear mode `x[index]' = (F - x[index]) / tau` sits in
+/// the state: its own index and that of the slow state `x[slow]` whose
+/// rate it enters (only, as `coupling * x[index]`; see the module
+/// documentation). A system's slots are constants
+/// ([`SplitSystem::SLOTS`]), so that every index is known when the
+/// integrator is compiled for it: no bounds checks, no loads of indices
+/// inside the stages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FastSlot {
     /// Index of the fast state (an armature current).
     pub index: usize,
     /// Index of the slow state it drives (its rotor's momentum).
     pub slow: usize,
-    /// The coefficient of the fast state in that slow rate (Ka).
+}
+
+/// The constants of the stiff linear mode of one [`FastSlot`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FastMode {
+    /// The coefficient of the fast state in the slow rate (Ka).
     pub coupling: f64,
     /// The mode's time constant, s (La/Ra); finite and `>= 0`.
     pub tau: f64,
@@ -64,8 +73,13 @@ pub struct FastMode {
 
 /// An ODE with `M` fast linear modes, for [`ExponentialSplit`].
 pub trait SplitSystem<const N: usize, const M: usize> {
-    /// The fast modes; `None` for a slot without one (e.g. a quasi-static
-    /// current: its state is then a slow state of rate zero).
+    /// Where the `M` fast modes sit in the state (distinct fast indices,
+    /// each slow index no fast one, all below `N`).
+    const SLOTS: [FastSlot; M];
+
+    /// The constants of the fast modes; `None` for a slot without one
+    /// (e.g. a quasi-static current: its state is then a slow state of
+    /// rate zero).
     fn fast_modes(&self) -> [Option<FastMode>; M];
 
     /// At `(t, x)`: the slow rates with every fast mode at its
@@ -102,21 +116,37 @@ pub struct ExponentialSplit<const N: usize, const M: usize> {
     settings: SolverSettings<N>,
     memory: IntegratorMemory,
     statistics: Statistics,
-    /// The modes' step scalars for the last step size (a pure function of
-    /// `h` and the modes: caching it changes no result; a co-simulation
-    /// repeats the same step size). The step size is NaN until the first
-    /// step (no step equals it).
-    cache: (f64, [Option<ModeStep>; M]),
+    /// The modes' step scalars for the last step size and modes (a pure
+    /// function of them: caching it changes no result; a co-simulation
+    /// repeats the same step size).
+    cache: ModeCache<M>,
 }
 
 /// The quasi-static rates and values at a state ([`SplitSystem::quasi_static`]).
 pub type QuasiStatic<const N: usize, const M: usize> = (SVector<f64, N>, [f64; M]);
 
+/// The step scalars of the modes for one step size, and what they were
+/// computed from.
+#[derive(Clone, Copy, Debug)]
+struct ModeCache<const M: usize> {
+    /// The step size; NaN until the first step (no step equals it).
+    h: f64,
+    /// The modes.
+    modes: [Option<FastMode>; M],
+    /// Their step scalars (`None` where a slot has no mode).
+    steps: [Option<ModeStep>; M],
+    /// The number of slow states (the error norm's count): `N` minus the
+    /// modes present, at least 1.
+    slow_count: usize,
+}
+
 /// The scalars of one fast mode in one step of `r = h/tau` time
 /// constants, at the four nodes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct ModeStep {
-    mode: FastMode,
+    /// `coupling tau`, the shift between the slow state and `p` per unit
+    /// of the fast state.
+    shift: f64,
     /// `e^(-c r)`.
     decay: [f64; 4],
     /// `psi(c r)`, the share of F's change over `[0, c h]` the current
@@ -157,7 +187,7 @@ impl ModeStep {
         let delta = missing / (WEIGHTS[1] + WEIGHTS[2]);
         let weight = [1.0, decay[1] + delta, decay[2] + delta, decay[3]];
         ModeStep {
-            mode,
+            shift: mode.coupling * mode.tau,
             decay,
             follow,
             weight,
@@ -165,11 +195,26 @@ impl ModeStep {
     }
 }
 
-/// Outcome of one attempt: the end state, its slow rates and quasi-static
-/// values (the next step's first stage), and the error norm; `None` if a
-/// stage or the result is not finite.
-type Attempt<const N: usize, const M: usize> =
-    Option<(SVector<f64, N>, SVector<f64, N>, [f64; M], f64)>;
+/// Whether `slots` are valid for `N` states: indices below `N`, the fast
+/// ones distinct, no slow one fast (checked when the integrator is
+/// compiled for a system).
+const fn valid_slots<const N: usize, const M: usize>(slots: &[FastSlot; M]) -> bool {
+    let mut k = 0;
+    while k < M {
+        if slots[k].index >= N || slots[k].slow >= N {
+            return false;
+        }
+        let mut j = 0;
+        while j < M {
+            if (j != k && slots[j].index == slots[k].index) || slots[j].index == slots[k].slow {
+                return false;
+            }
+            j += 1;
+        }
+        k += 1;
+    }
+    true
+}
 
 impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
     /// An integrator with validated `settings`, no history, zero counts.
@@ -179,7 +224,12 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
             settings,
             memory: IntegratorMemory::default(),
             statistics: Statistics::default(),
-            cache: (f64::NAN, [None; M]),
+            cache: ModeCache {
+                h: f64::NAN,
+                modes: [None; M],
+                steps: [None; M],
+                slow_count: N.max(1),
+            },
         })
     }
 
@@ -189,7 +239,8 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
     /// caller has it (the last stage of its previous call, FSAL), else it
     /// is evaluated. Returns the counts of the call (`rhs_evaluations`
     /// counts calls of [`SplitSystem::quasi_static`]; no Jacobian, no LU)
-    /// and the quasi-static rates at the end (the next call's `first`).
+    /// and the quasi-static rates at the end (the next call's `first`;
+    /// zero in the fast states' rows).
     pub fn integrate<S: SplitSystem<N, M>>(
         &mut self,
         system: &S,
@@ -198,158 +249,159 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         t_end: f64,
         first: Option<QuasiStatic<N, M>>,
     ) -> Result<(Statistics, QuasiStatic<N, M>), SolverError> {
+        const { assert!(valid_slots::<N, M>(&S::SLOTS), "invalid fast slots") };
         if !(t0.is_finite() && t_end.is_finite() && t_end > t0) {
             return Err(SolverError::InvalidInterval { t0, t_end });
         }
         let mut stats = Statistics::default();
         let mut memory = self.memory;
-        let result = self.run(system, t0, *x, t_end, first, &mut memory, &mut stats);
+        let result = self.run(system, t0, x, t_end, first, &mut memory, &mut stats);
         self.statistics += stats;
-        let (x_end, last) = result?;
-        *x = x_end;
+        let last = result?;
         self.memory = memory;
         Ok((stats, last))
     }
 
     /// Makes the cache hold the modes' step scalars for a step `h`
     /// (recomputed only when `h` or the modes differ from the last ones);
-    /// read in place, as `self.cache.1` (returned by value they were a
-    /// 300-byte copy per step).
+    /// read in place, as `self.cache.steps`.
     fn refresh_mode_steps(&mut self, modes: &[Option<FastMode>; M], h: f64) {
-        let (hc, steps) = &self.cache;
-        let same = steps
-            .iter()
-            .zip(modes)
-            .all(|(s, m)| s.map(|s| s.mode) == *m);
-        if !(*hc == h && same) {
-            self.cache = (h, modes.map(|m| m.map(|m| ModeStep::new(m, h))));
+        let cache = &mut self.cache;
+        if !(cache.h == h && cache.modes == *modes) {
+            cache.h = h;
+            cache.modes = *modes;
+            cache.steps = modes.map(|m| m.map(|m| ModeStep::new(m, h)));
+            let present = modes.iter().flatten().count();
+            cache.slow_count = (N - present).max(1);
         }
     }
 
+    /// The integration of [`ExponentialSplit::integrate`]: on success
+    /// `x` holds the end state; on error it is unchanged.
     #[allow(clippy::too_many_arguments)]
     fn run<S: SplitSystem<N, M>>(
         &mut self,
         system: &S,
         t0: f64,
-        x0: SVector<f64, N>,
+        x_io: &mut SVector<f64, N>,
         t_end: f64,
         first: Option<QuasiStatic<N, M>>,
         memory: &mut IntegratorMemory,
         stats: &mut Statistics,
-    ) -> Result<(SVector<f64, N>, QuasiStatic<N, M>), SolverError> {
+    ) -> Result<QuasiStatic<N, M>, SolverError> {
         let modes = system.fast_modes();
-        let mut fast = [false; N];
-        for mode in modes.iter().flatten() {
-            fast[mode.index] = true;
-        }
         let max_step = self.settings.max_step;
         let h_min = MIN_STEP_ULPS * f64::EPSILON * t0.abs().max(t_end.abs());
-        let (mut t, mut x) = (t0, x0);
-        if !finite(x.as_slice()) {
+        let mut t = t0;
+        let mut x = x_io.data.0[0];
+        if !finite(&x) {
             return Err(SolverError::NonFiniteState { t });
         }
-        let (mut g, mut f) = first.unwrap_or_else(|| {
+        let (g, mut f) = first.unwrap_or_else(|| {
             stats.rhs_evaluations += 1;
-            system.quasi_static(t, &x)
+            system.quasi_static(t, x_io)
         });
-        if !(finite(g.as_slice()) && finite(&f)) {
+        let mut g = g.data.0[0];
+        zero_fast_rows::<S, N, M>(&mut g, &modes);
+        if !(finite(&g) && finite(&f)) {
             return Err(SolverError::NonFiniteState { t });
         }
         let mut h = memory.next_step;
         if !(h.is_finite() && h > 0.0) {
-            h = self.initial_step(system, t, &x, &g, &fast, t_end - t, stats);
+            h = self.initial_step(system, t, x_io, &g, &modes, t_end - t, stats);
         }
         let mut attempts = 0usize;
+        let mut rejected = false;
         loop {
-            let mut rejected = false;
-            loop {
-                if attempts >= self.settings.max_steps_per_call {
-                    return Err(SolverError::TooManySteps { t, steps: attempts });
-                }
-                attempts += 1;
-                h = h.min(max_step);
-                let remaining = t_end - t;
-                let (h_try, last) = if remaining <= STRETCH * h && remaining <= max_step {
-                    (remaining, true)
-                } else if remaining < 2.0 * h {
-                    (0.5 * remaining, false)
-                } else {
-                    (h, false)
-                };
-                if !last && h_try < h_min {
-                    return Err(SolverError::StepSizeTooSmall { t, h: h_try });
-                }
-                let t_next = if last { t_end } else { t + h_try };
-                self.refresh_mode_steps(&modes, h_try);
-                let steps = &self.cache.1;
-                match self.attempt(system, t, &x, &g, &f, h_try, t_next, steps, &fast, stats) {
-                    Some((x_new, g_new, f_new, err)) if err <= 1.0 => {
-                        stats.steps += 1;
-                        memory.previous_step = h_try;
-                        memory.previous_error = err;
-                        // A step shortened only to meet t_end says nothing
-                        // against the longer proposal: keep it (without
-                        // the root when even the largest growth stays
-                        // below it, as at 1 ms communication steps).
-                        h = if rejected {
-                            (h_try * growth(err)).min(h_try)
-                        } else if h_try < h && h_try * MAX_GROWTH <= h {
-                            h
-                        } else if h_try < h {
-                            (h_try * growth(err)).max(h)
-                        } else {
-                            h_try * growth(err)
-                        };
-                        (t, x, g, f) = (t_next, x_new, g_new, f_new);
-                        if last || t >= t_end {
-                            memory.next_step = h;
-                            return Ok((x, (g, f)));
-                        }
-                        break;
-                    }
-                    Some((.., err)) => h = h_try * growth(err).min(1.0),
-                    None => h = h_try * MAX_SHRINK,
-                }
-                stats.rejected += 1;
-                rejected = true;
+            if attempts >= self.settings.max_steps_per_call {
+                return Err(SolverError::TooManySteps { t, steps: attempts });
             }
+            attempts += 1;
+            h = h.min(max_step);
+            let remaining = t_end - t;
+            let (h_try, last) = if remaining <= STRETCH * h && remaining <= max_step {
+                (remaining, true)
+            } else if remaining < 2.0 * h {
+                (0.5 * remaining, false)
+            } else {
+                (h, false)
+            };
+            if !last && h_try < h_min {
+                return Err(SolverError::StepSizeTooSmall { t, h: h_try });
+            }
+            let t_next = if last { t_end } else { t + h_try };
+            self.refresh_mode_steps(&modes, h_try);
+            match self.attempt(system, t, &mut x, &mut g, &mut f, h_try, t_next, stats) {
+                Ok(err) => {
+                    stats.steps += 1;
+                    memory.previous_step = h_try;
+                    memory.previous_error = err;
+                    // A step shortened only to meet t_end says nothing
+                    // against the longer proposal: keep it (without
+                    // the root when even the largest growth stays
+                    // below it, as at 1 ms communication steps).
+                    h = if rejected {
+                        (h_try * growth(err)).min(h_try)
+                    } else if h_try < h && h_try * MAX_GROWTH <= h {
+                        h
+                    } else if h_try < h {
+                        (h_try * growth(err)).max(h)
+                    } else {
+                        h_try * growth(err)
+                    };
+                    t = t_next;
+                    rejected = false;
+                    if last || t >= t_end {
+                        memory.next_step = h;
+                        *x_io = SVector::from(x);
+                        return Ok((SVector::from(g), f));
+                    }
+                    continue;
+                }
+                // Too large an error, or (infinite) a value that is not
+                // finite: the step shrinks by at most MAX_SHRINK.
+                Err(err) => h = h_try * growth(err).min(1.0),
+            }
+            stats.rejected += 1;
+            rejected = true;
         }
     }
 
     /// One step of size `h` from `(t, x)` with `g, f = quasi_static(t, x)`,
-    /// its last stage at `t_next`. On plain arrays, each stage its own
-    /// instantiation of [`ExponentialSplit::stage`] with the pair's
-    /// coefficients as constants (nalgebra's vector temporaries and the
-    /// loop over a variable stage cost about a third of the step).
+    /// its last stage at `t_next`: on acceptance (error norm `<= 1`) `x`,
+    /// `g`, `f` become the end's and the norm is returned; else they are
+    /// unchanged and the norm (infinite if a value was not finite) is the
+    /// error. On plain arrays, each stage its own instantiation of
+    /// [`Stage::point`] with the pair's coefficients and the system's
+    /// slots as constants.
     #[allow(clippy::too_many_arguments)]
     fn attempt<S: SplitSystem<N, M>>(
         &self,
         system: &S,
         t: f64,
-        x: &SVector<f64, N>,
-        g: &SVector<f64, N>,
-        f: &[f64; M],
+        x: &mut [f64; N],
+        g: &mut [f64; N],
+        f: &mut [f64; M],
         h: f64,
         t_next: f64,
-        steps: &[Option<ModeStep>; M],
-        fast: &[bool; N],
         stats: &mut Statistics,
-    ) -> Attempt<N, M> {
-        let x = &x.data.0[0];
+    ) -> Result<f64, f64> {
+        let steps = &self.cache.steps;
         // p = x + coupling tau i on the driven slow states.
         let mut p = *x;
         let mut transient = [0.0; M];
-        for (k, s) in steps.iter().enumerate() {
-            if let Some(s) = s {
-                p[s.mode.slow] += s.mode.coupling * s.mode.tau * x[s.mode.index];
-                transient[k] = x[s.mode.index] - f[k];
+        for k in 0..M {
+            if let Some(s) = &steps[k] {
+                let slot = S::SLOTS[k];
+                p[slot.slow] += s.shift * x[slot.index];
+                transient[k] = x[slot.index] - f[k];
             }
         }
-        let mut gs = [[0.0; N]; 4];
-        gs[0] = g.data.0[0];
+        let mut gs = [*g, [0.0; N], [0.0; N], [0.0; N]];
         let mut fs = [*f; 4];
         let mut point = p;
         let stage = Stage {
+            slots: &S::SLOTS,
             p: &p,
             f,
             transient: &transient,
@@ -357,34 +409,48 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
             h,
         };
         stage.point::<1>(&gs, &fs, &mut point);
-        (gs[1], fs[1]) = evaluate(system, t + NODES[1] * h, &point, stats);
+        evaluate(
+            system,
+            t + NODES[1] * h,
+            &point,
+            steps,
+            &mut gs[1],
+            &mut fs[1],
+            stats,
+        );
         stage.point::<2>(&gs, &fs, &mut point);
-        (gs[2], fs[2]) = evaluate(system, t + NODES[2] * h, &point, stats);
+        evaluate(
+            system,
+            t + NODES[2] * h,
+            &point,
+            steps,
+            &mut gs[2],
+            &mut fs[2],
+            stats,
+        );
         stage.point::<3>(&gs, &fs, &mut point);
         // No check of the stages: every stage's rates enter the error
         // estimate with a non-zero weight and every F the next stage's
         // point or the end's currents, so a non-finite value makes the
         // estimate or the end state non-finite (checked below), and the
         // last stage's values are checked before they are returned.
-        (gs[3], fs[3]) = evaluate(system, t_next, &point, stats);
+        evaluate(system, t_next, &point, steps, &mut gs[3], &mut fs[3], stats);
         // The end: the last stage's point (FSAL), with the currents from
         // the exact F there.
         let mut x_new = point;
-        for (k, s) in steps.iter().enumerate() {
-            if let Some(s) = s {
-                x_new[s.mode.index] =
+        for k in 0..M {
+            if let Some(s) = &steps[k] {
+                x_new[S::SLOTS[k].index] =
                     f[k] + (fs[3][k] - f[k]) * s.follow[3] + s.decay[3] * transient[k];
             }
         }
         if !finite(&x_new) {
-            return None;
+            return Err(f64::INFINITY);
         }
+        // The fast rows of every stage are zero: they add nothing.
         let st = &self.settings;
-        let (mut sum, mut count) = (0.0, 0usize);
+        let mut sum = 0.0;
         for i in 0..N {
-            if fast[i] {
-                continue;
-            }
             let mut e = 0.0;
             for (gk, w) in gs.iter().zip(&ERROR_WEIGHTS) {
                 e += w * gk[i];
@@ -392,11 +458,16 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
             let sc = st.atol[i] + st.rtol * x[i].abs().max(x_new[i].abs());
             let r = h * e / sc;
             sum += r * r;
-            count += 1;
         }
-        let err = (sum / count.max(1) as f64).sqrt();
-        (err.is_finite() && finite(&fs[3]))
-            .then(|| (SVector::from(x_new), SVector::from(gs[3]), fs[3], err))
+        let err = (sum / self.cache.slow_count as f64).sqrt();
+        if !(err.is_finite() && finite(&fs[3])) {
+            return Err(f64::INFINITY);
+        }
+        if err > 1.0 {
+            return Err(err);
+        }
+        (*x, *g, *f) = (x_new, gs[3], fs[3]);
+        Ok(err)
     }
 
     /// Starting step ([`super::starting_step`]) on the slow states, with
@@ -407,17 +478,18 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         system: &S,
         t: f64,
         x: &SVector<f64, N>,
-        g: &SVector<f64, N>,
-        fast: &[bool; N],
+        g: &[f64; N],
+        modes: &[Option<FastMode>; M],
         span: f64,
         stats: &mut Statistics,
     ) -> f64 {
+        let fast = |i: usize| (0..M).any(|k| modes[k].is_some() && S::SLOTS[k].index == i);
         super::starting_step(
             &self.settings,
             x,
-            g,
+            &SVector::from(*g),
             span,
-            |i| !fast[i],
+            |i| !fast(i),
             |r| r.powf(ERROR_EXPONENT),
             |h0, x1| {
                 stats.rhs_evaluations += 1;
@@ -451,6 +523,8 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
 
 /// What every stage of one attempt shares ([`ExponentialSplit::attempt`]).
 struct Stage<'a, const N: usize, const M: usize> {
+    /// The system's slots ([`SplitSystem::SLOTS`], a constant).
+    slots: &'a [FastSlot; M],
     /// `p` at the step start.
     p: &'a [f64; N],
     /// The quasi-static values `F` at the step start.
@@ -484,8 +558,9 @@ impl<const N: usize, const M: usize> Stage<'_, N, M> {
             }
             *v = acc;
         }
-        for (k, s) in self.steps.iter().enumerate() {
-            if let Some(s) = s {
+        for k in 0..M {
+            if let Some(s) = &self.steps[k] {
+                let slot = self.slots[k];
                 let f = self.f[k];
                 let reach = if S == 1 {
                     0.0
@@ -493,25 +568,47 @@ impl<const N: usize, const M: usize> Stage<'_, N, M> {
                     (fs[S - 1][k] - f) * (NODES[S] / NODES[S - 1])
                 };
                 let i = f + reach * s.follow[S] + s.weight[S] * self.transient[k];
-                point[s.mode.slow] -= s.mode.coupling * s.mode.tau * i;
-                point[s.mode.index] = i;
+                point[slot.slow] -= s.shift * i;
+                point[slot.index] = i;
             }
         }
     }
 }
 
-/// One evaluation of [`SplitSystem::quasi_static`] at a stage point, as
-/// plain arrays.
+/// One evaluation of [`SplitSystem::quasi_static`] at a stage point into
+/// `g`, `f`, with the fast rows of `g` zeroed.
 #[inline(always)]
 fn evaluate<S: SplitSystem<N, M>, const N: usize, const M: usize>(
     system: &S,
     t: f64,
     point: &[f64; N],
+    steps: &[Option<ModeStep>; M],
+    g: &mut [f64; N],
+    f: &mut [f64; M],
     stats: &mut Statistics,
-) -> ([f64; N], [f64; M]) {
+) {
     stats.rhs_evaluations += 1;
-    let (g, f) = system.quasi_static(t, &SVector::from(*point));
-    (g.data.0[0], f)
+    let (rates, values) = system.quasi_static(t, &SVector::from(*point));
+    *g = rates.data.0[0];
+    *f = values;
+    for k in 0..M {
+        if steps[k].is_some() {
+            g[S::SLOTS[k].index] = 0.0;
+        }
+    }
+}
+
+/// Zeroes the rows of the fast states of the modes present in `g` (the
+/// error estimate sums every row).
+fn zero_fast_rows<S: SplitSystem<N, M>, const N: usize, const M: usize>(
+    g: &mut [f64; N],
+    modes: &[Option<FastMode>; M],
+) {
+    for k in 0..M {
+        if modes[k].is_some() {
+            g[S::SLOTS[k].index] = 0.0;
+        }
+    }
 }
 
 /// `h_new / h` of the standard controller, `SAFETY err^(-1/(q+1))`, within
@@ -523,8 +620,11 @@ fn growth(err: f64) -> f64 {
     (SAFETY / err.cbrt()).clamp(MAX_SHRINK, MAX_GROWTH)
 }
 
+/// Whether every entry of `v` is finite: `c - c` is 0 for a finite `c`
+/// and NaN for an infinite or NaN one, and a NaN stays in the sum (two
+/// instructions an entry, no branch).
 fn finite(v: &[f64]) -> bool {
-    v.iter().fold(true, |ok, c| ok & c.is_finite())
+    v.iter().fold(0.0, |sum, &c| sum + (c - c)) == 0.0
 }
 
 #[cfg(test)]
@@ -537,8 +637,6 @@ mod tests {
     fn transient_weights_integrate_the_decay_exactly() {
         for r in [1e-6, 1e-3, 0.1, 1.0, 9.3, 93.0, 1e4] {
             let mode = FastMode {
-                index: 0,
-                slow: 1,
                 coupling: 1.0,
                 tau: 1.0,
             };
