@@ -467,22 +467,24 @@ impl Simulation {
                 return Ok(Statistics::default());
             }
         }
-        let ode = PlantOde::new(&self.plant, self.input);
         let stats;
-        let stage = self.split_stage.take();
         if self.input.slope == [0.0, 0.0] && !self.input_changed {
-            let (t_from, x_from) = self
-                .ahead
-                .as_ref()
-                .map_or((self.time, self.state), |a| (a.t1, a.x1));
-            let (ahead, call) = self
-                .integrator
-                .integrate_past(&ode, t_from, &x_from, t_end, MAX_LOOKAHEAD_STEP)
-                .inspect_err(|_| self.split_stage = stage)?;
+            let ode = PlantOde::new(&self.plant, self.input);
+            // From the end of the step past the last call (read in place),
+            // or from now.
+            let (t_from, x_from) = match &self.ahead {
+                Some(a) => (a.t1, &a.x1),
+                None => (self.time, &self.state),
+            };
+            let (ahead, call) =
+                self.integrator
+                    .integrate_past(&ode, t_from, x_from, t_end, MAX_LOOKAHEAD_STEP)?;
             stats = call;
             self.state = ahead.at(t_end);
             self.ahead = Some(ahead);
+            self.split_stage = None;
         } else {
+            let stage = self.split_stage.take();
             let ode = PlantOde::for_split(&self.plant, self.input);
             let mut x = self.state;
             let now = self.input.at(self.time);

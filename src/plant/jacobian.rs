@@ -1,9 +1,12 @@
 //! The analytic Jacobian d(dx/dt)/dx of the plant, by the chain rule
 //! through the same junction structure as [`Plant::rates`]: each port
-//! variable carries its gradient with respect to the eight states. The
-//! stiff integrator needs it at every step; computed analytically it costs
-//! about two right-hand-side evaluations instead of the eight of finite
-//! differences, and it is exact. Also the input Jacobian d(dx/dt)/du.
+//! variable's gradient with respect to the eight states, written entry by
+//! entry on the partial derivatives that can be non-zero. The stiff
+//! integrator needs it at every step; computed so it costs about two
+//! right-hand-side evaluations (about 720 instructions) instead of the
+//! eight of finite differences, and it is exact. Also the input Jacobian
+//! d(dx/dt)/du and the output Jacobians (on dense gradients: they serve
+//! linearization and directional derivatives, not the stepping).
 
 use nalgebra::SMatrix;
 
@@ -32,18 +35,14 @@ fn quadratic_slope(coefficient: f64, w: f64) -> f64 {
 }
 
 /// The gradients with respect to the state of the port variables that
-/// the rates and the outputs are built from (the chain rule through the
-/// junction structure, once, for [`Plant::jacobian`] and
-/// [`Plant::output_jacobian`]).
+/// the outputs are built from (the chain rule through the junction
+/// structure, once, for [`Plant::output_jacobian`]).
 struct PortGradients {
     pitch_rate: Gradient,
     yaw_rate: Gradient,
     relative: [Gradient; 2],
     current: [Gradient; 2],
     thrust: [Gradient; 2],
-    drag: [Gradient; 2],
-    bearing: [Gradient; 2],
-    loss: [Gradient; 2],
 }
 
 impl Plant {
@@ -95,94 +94,160 @@ impl Plant {
             };
             g_spin[k] * quadratic_slope(coefficient, v.spin[k])
         });
-        let g_drag = [0, 1].map(|k| {
-            g_spin[k]
-                * self.rotor[k]
-                    .drag
-                    .map_or(0.0, |cd| quadratic_slope(cd, v.spin[k]))
-        });
-        let g_bearing = [0, 1].map(|k| g_relative[k] * self.rotor[k].bearing_friction);
-        // Beam losses.
-        let rates = [(v.pitch_rate, g_pitch_rate), (v.yaw_rate, g_yaw_rate)];
-        let g_loss = [0, 1].map(|k| {
-            let (rate, g) = rates[k];
-            let viscous = self.damping[k].map_or(0.0, |d| d.coefficient);
-            let coulomb = self.friction[k].map_or(0.0, |f| {
-                let sech = 1.0 / (rate / f.rate_scale).cosh();
-                f.torque_level / f.rate_scale * sech * sech
-            });
-            g * (viscous + coulomb)
-        });
         let gradients = PortGradients {
             pitch_rate: g_pitch_rate,
             yaw_rate: g_yaw_rate,
             relative: g_relative,
             current: g_current,
             thrust: g_thrust,
-            drag: g_drag,
-            bearing: g_bearing,
-            loss: g_loss,
         };
         (v, gradients)
     }
 
-    /// The analytic Jacobian of [`Plant::derivatives`] at (x, u).
+    /// The analytic Jacobian of [`Plant::derivatives`] at (x, u): the
+    /// chain rule of [`Plant::port_gradients`] entry by entry, on the
+    /// partial derivatives that can be non-zero (the beam's rows are
+    /// sparse: a dense 8-vector per port variable cost about four times
+    /// as many instructions, and the stiff integrator evaluates it at
+    /// every step). Each entry sums the same products in the same order
+    /// as the chain rule on dense gradients, less the terms that are
+    /// zero.
     pub fn jacobian(&self, x: &State, u: &Inputs) -> Jacobian {
         let b = &self.beam;
         let (s, c) = sin_cos(x[THETA]);
+        let v = self.port_variables_at(x, u, (s, c));
         let coupled = b.rotor_coupling;
-        let (v, pg) = self.port_gradients(x, u);
-        let PortGradients {
-            pitch_rate: g_pitch_rate,
-            yaw_rate: g_yaw_rate,
-            relative: g_relative,
-            current: g_current,
-            thrust: g_thrust,
-            drag: g_drag,
-            bearing: g_bearing,
-            loss: g_loss,
-            ..
-        } = pg;
+        let h_m = x[H_M];
+        let yaw_inertia = b.yaw_inertia_at((s, c));
+        let d_yaw_inertia = 2.0 * (b.ix - b.iz) * s * c;
+
+        // Beam flows: theta' = (p_theta [+ h_t])/I_y,
+        // psi' = (p_psi [- h_m cos theta])/J(theta).
+        let pitch = 1.0 / b.iy;
+        let yaw = 1.0 / yaw_inertia;
+        let mut yaw_theta = -v.yaw_rate * d_yaw_inertia / yaw_inertia;
+        let mut yaw_h_m = 0.0;
+        if coupled {
+            yaw_h_m = -c / yaw_inertia;
+            yaw_theta += h_m * s / yaw_inertia;
+        }
+        let mut g_pitch = [0.0; STATES];
+        g_pitch[P_THETA] = pitch;
+        let mut g_yaw = [0.0; STATES];
+        g_yaw[THETA] = yaw_theta;
+        g_yaw[P_PSI] = yaw;
+        if coupled {
+            g_pitch[H_T] = pitch;
+            g_yaw[H_M] = yaw_h_m;
+        }
+        // Rotors: d(spin)/dh = 1/J, thrust and drag slopes 2 C |w|.
+        let spin = [0, 1].map(|k| 1.0 / self.rotor[k].spin_inertia);
+        let thrust = [0, 1].map(|k| {
+            let r = &self.rotor[k];
+            let coefficient = if v.spin[k] >= 0.0 {
+                r.thrust_forward
+            } else {
+                r.thrust_reverse
+            };
+            spin[k] * quadratic_slope(coefficient, v.spin[k])
+        });
+        let drag = [0, 1].map(|k| {
+            spin[k]
+                * self.rotor[k]
+                    .drag
+                    .map_or(0.0, |cd| quadratic_slope(cd, v.spin[k]))
+        });
+        // Beam losses' slopes d(torque)/d(rate).
+        let rates = [v.pitch_rate, v.yaw_rate];
+        let loss = [0, 1].map(|k| {
+            let viscous = self.damping[k].map_or(0.0, |d| d.coefficient);
+            let coulomb = self.friction[k].map_or(0.0, |f| {
+                let sech = 1.0 / (rates[k] / f.rate_scale).cosh();
+                f.torque_level / f.rate_scale * sech * sech
+            });
+            viscous + coulomb
+        });
 
         let mut jac = Jacobian::zeros();
-        jac.set_row(THETA, &g_pitch_rate.transpose());
-        jac.set_row(PSI, &g_yaw_rate.transpose());
+        for j in 0..STATES {
+            jac[(THETA, j)] = g_pitch[j];
+            jac[(PSI, j)] = g_yaw[j];
+        }
 
-        // Pitch: centrifugal, gyroscopic, gravity, thrust, tail drag reaction, losses.
+        // Pitch: centrifugal, gyroscopic, gravity, thrust, tail drag
+        // reaction, losses (the pitch rate's gradient: p_theta, h_t).
         let centrifugal = b.ix - b.iz;
-        let mut g = g_yaw_rate * (2.0 * centrifugal * v.yaw_rate * s * c);
-        g[THETA] += centrifugal * v.yaw_rate * v.yaw_rate * (c * c - s * s);
+        let k1 = 2.0 * centrifugal * v.yaw_rate * s * c;
+        let hs = h_m * s;
+        let mut theta = yaw_theta * k1;
+        theta += centrifugal * v.yaw_rate * v.yaw_rate * (c * c - s * s);
+        let mut p_psi = yaw * k1;
+        let mut rotor_main = yaw_h_m * k1;
+        let mut rotor_tail = 0.0;
         if coupled {
-            g -= g_yaw_rate * (x[H_M] * s);
-            g[H_M] -= v.yaw_rate * s;
-            g[THETA] -= x[H_M] * v.yaw_rate * c;
-            g += g_drag[1];
+            theta -= yaw_theta * hs;
+            p_psi -= yaw * hs;
+            rotor_main -= yaw_h_m * hs;
+            rotor_main -= v.yaw_rate * s;
+            theta -= h_m * v.yaw_rate * c;
+            rotor_tail += drag[1];
         }
-        g[THETA] += b.g1 * s - b.g2 * c;
-        g += g_thrust[0] * b.lm;
-        g -= g_loss[0];
-        jac.set_row(P_THETA, &g.transpose());
+        theta += b.g1 * s - b.g2 * c;
+        rotor_main += thrust[0] * b.lm;
+        jac[(P_THETA, THETA)] = theta;
+        jac[(P_THETA, P_THETA)] = -(pitch * loss[0]);
+        jac[(P_THETA, P_PSI)] = p_psi;
+        jac[(P_THETA, H_M)] = rotor_main;
+        jac[(P_THETA, H_T)] = rotor_tail - g_pitch[H_T] * loss[0];
 
-        // Yaw: tail thrust, main drag reaction, losses, cable.
-        let mut g = g_thrust[1] * (b.lt * c);
-        g[THETA] -= b.lt * v.thrust[1] * s;
+        // Yaw: tail thrust, main drag reaction, losses (the yaw rate's
+        // gradient: theta, p_psi, h_m), cable.
+        let mut theta = -(b.lt * v.thrust[1] * s);
+        let mut rotor_main = 0.0;
         if coupled {
-            g -= g_drag[0] * c;
-            g[THETA] += v.drag[0] * s;
+            rotor_main -= drag[0] * c;
+            theta += v.drag[0] * s;
         }
-        g -= g_loss[1];
-        g[PSI] -= self.cable.map_or(0.0, |cable| cable.stiffness(x[PSI]));
-        jac.set_row(P_PSI, &g.transpose());
+        jac[(P_PSI, THETA)] = theta - yaw_theta * loss[1];
+        jac[(P_PSI, PSI)] = -self.cable.map_or(0.0, |cable| cable.stiffness(x[PSI]));
+        jac[(P_PSI, P_PSI)] = -(yaw * loss[1]);
+        jac[(P_PSI, H_M)] = rotor_main - yaw_h_m * loss[1];
+        jac[(P_PSI, H_T)] = thrust[1] * (b.lt * c);
 
-        // Rotors and armatures.
+        // Rotors and armatures: the relative speeds' gradients (the
+        // rotor-beam 0-junctions), on all eight states.
+        let mut relative = [[0.0; STATES]; 2];
+        relative[0][H_M] = spin[0];
+        relative[1][H_T] = spin[1];
+        if coupled {
+            for j in 0..STATES {
+                relative[0][j] -= g_yaw[j] * c;
+                relative[1][j] += g_pitch[j];
+            }
+            relative[0][THETA] += v.yaw_rate * s;
+        }
         for (k, (h, i)) in [(H_M, I_M), (H_T, I_T)].into_iter().enumerate() {
             let motor = &self.motor[k];
-            let g = g_current[k] * motor.torque_constant - g_bearing[k] - g_drag[k];
-            jac.set_row(h, &g.transpose());
+            let bearing = self.rotor[k].bearing_friction;
+            let ka = motor.torque_constant;
+            let mut current = [0.0; STATES];
+            match motor.inductance {
+                Some(_) => current[i] = 1.0,
+                None => {
+                    let slope = -motor.torque_constant / motor.resistance;
+                    for j in 0..STATES {
+                        current[j] = relative[k][j] * slope;
+                    }
+                }
+            }
+            for j in 0..STATES {
+                jac[(h, j)] = current[j] * ka - relative[k][j] * bearing;
+            }
+            jac[(h, h)] -= drag[k];
             if let Some(la) = motor.inductance {
-                let g =
-                    (g_current[k] * motor.resistance + g_relative[k] * motor.torque_constant) / -la;
-                jac.set_row(i, &g.transpose());
+                for j in 0..STATES {
+                    jac[(i, j)] = (current[j] * motor.resistance + relative[k][j] * ka) / -la;
+                }
             }
         }
         jac
@@ -355,6 +420,87 @@ mod tests {
     use super::*;
     use crate::plant::{Effect, Effects, Parameters, OUTPUTS};
 
+    /// The Jacobian by the chain rule on the dense state gradients of
+    /// [`Plant::port_gradients`] (a row per rate, as the rates are built).
+    fn chain_rule_jacobian(p: &Plant, x: &State, u: &Inputs) -> Jacobian {
+        let b = &p.beam;
+        let (s, c) = sin_cos(x[THETA]);
+        let coupled = b.rotor_coupling;
+        let (v, pg) = p.port_gradients(x, u);
+        let PortGradients {
+            pitch_rate: g_pitch_rate,
+            yaw_rate: g_yaw_rate,
+            relative: g_relative,
+            current: g_current,
+            thrust: g_thrust,
+        } = pg;
+        let g_spin = [
+            unit(H_M) / p.rotor[0].spin_inertia,
+            unit(H_T) / p.rotor[1].spin_inertia,
+        ];
+        let g_drag = [0, 1].map(|k| {
+            g_spin[k]
+                * p.rotor[k]
+                    .drag
+                    .map_or(0.0, |cd| quadratic_slope(cd, v.spin[k]))
+        });
+        let g_bearing = [0, 1].map(|k| g_relative[k] * p.rotor[k].bearing_friction);
+        // Beam losses.
+        let rates = [(v.pitch_rate, g_pitch_rate), (v.yaw_rate, g_yaw_rate)];
+        let g_loss = [0, 1].map(|k| {
+            let (rate, g) = rates[k];
+            let viscous = p.damping[k].map_or(0.0, |d| d.coefficient);
+            let coulomb = p.friction[k].map_or(0.0, |f| {
+                let sech = 1.0 / (rate / f.rate_scale).cosh();
+                f.torque_level / f.rate_scale * sech * sech
+            });
+            g * (viscous + coulomb)
+        });
+
+        let mut jac = Jacobian::zeros();
+        jac.set_row(THETA, &g_pitch_rate.transpose());
+        jac.set_row(PSI, &g_yaw_rate.transpose());
+
+        // Pitch: centrifugal, gyroscopic, gravity, thrust, tail drag reaction, losses.
+        let centrifugal = b.ix - b.iz;
+        let mut g = g_yaw_rate * (2.0 * centrifugal * v.yaw_rate * s * c);
+        g[THETA] += centrifugal * v.yaw_rate * v.yaw_rate * (c * c - s * s);
+        if coupled {
+            g -= g_yaw_rate * (x[H_M] * s);
+            g[H_M] -= v.yaw_rate * s;
+            g[THETA] -= x[H_M] * v.yaw_rate * c;
+            g += g_drag[1];
+        }
+        g[THETA] += b.g1 * s - b.g2 * c;
+        g += g_thrust[0] * b.lm;
+        g -= g_loss[0];
+        jac.set_row(P_THETA, &g.transpose());
+
+        // Yaw: tail thrust, main drag reaction, losses, cable.
+        let mut g = g_thrust[1] * (b.lt * c);
+        g[THETA] -= b.lt * v.thrust[1] * s;
+        if coupled {
+            g -= g_drag[0] * c;
+            g[THETA] += v.drag[0] * s;
+        }
+        g -= g_loss[1];
+        g[PSI] -= p.cable.map_or(0.0, |cable| cable.stiffness(x[PSI]));
+        jac.set_row(P_PSI, &g.transpose());
+
+        // Rotors and armatures.
+        for (k, (h, i)) in [(H_M, I_M), (H_T, I_T)].into_iter().enumerate() {
+            let motor = &p.motor[k];
+            let g = g_current[k] * motor.torque_constant - g_bearing[k] - g_drag[k];
+            jac.set_row(h, &g.transpose());
+            if let Some(la) = motor.inductance {
+                let g =
+                    (g_current[k] * motor.resistance + g_relative[k] * motor.torque_constant) / -la;
+                jac.set_row(i, &g.transpose());
+            }
+        }
+        jac
+    }
+
     /// Central differences of the rates, an independent check.
     fn numeric(p: &Plant, x: &State, u: &Inputs) -> Jacobian {
         let mut j = Jacobian::zeros();
@@ -369,6 +515,26 @@ mod tests {
             );
         }
         j
+    }
+
+    /// The sparse entry-by-entry Jacobian is the dense chain rule's, to
+    /// the last bit, for every effect combination (its terms are the same
+    /// products in the same order, less the zero ones).
+    #[test]
+    fn sparse_entries_equal_the_dense_chain_rule_for_every_effect_combination() {
+        for bits in 0..(1u16 << Effect::ALL.len()) {
+            let effects = Effects::from_bits(bits).unwrap();
+            let p = Plant::new(Parameters::default(), effects).unwrap();
+            for (x, u) in GENERIC_POINTS {
+                let x = State::from(x);
+                let u = Inputs { um: u[0], ut: u[1] };
+                assert_eq!(
+                    p.jacobian(&x, &u),
+                    chain_rule_jacobian(&p, &x, &u),
+                    "{effects:?}"
+                );
+            }
+        }
     }
 
     #[test]
