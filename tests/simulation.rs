@@ -531,3 +531,47 @@ fn inputs_changing_inside_a_step_past_the_communication_point_keep_the_tolerance
         assert!(e < 10.0 * rtol, "error {e} at rtol {rtol}");
     }
 }
+
+/// (pitch, yaw) every 10 ms over 3 s from rest, Um ramped from `start` V
+/// at `slope` V/s (set again at every communication point of `h`, as a
+/// master passing input derivatives does), Ut = 0.
+fn ramp_run(h: f64, rtol: f64, start: f64, slope: f64) -> Vec<[f64; 2]> {
+    let mut sim = at_rest(Effects::default(), rtol);
+    let n = (3.0 / h).round() as usize;
+    let every = (0.01 / h).round() as usize;
+    let mut out = Vec::new();
+    for k in 0..n {
+        let t = k as f64 * h;
+        sim.set_input_signal([start + slope * t, 0.0], [slope, 0.0])
+            .unwrap();
+        sim.step(h).unwrap();
+        if (k + 1) % every == 0 {
+            out.push([sim.state()[THETA], sim.state()[PSI]]);
+        }
+    }
+    out
+}
+
+/// A ramp that reaches the amplifiers' 2.5 V limit inside a 10 ms step
+/// (a kink of the clamped command: its slope drops to zero there) keeps
+/// the tolerance: the step's error control rejects and shortens the
+/// attempts that straddle the kink, so no cut of the step at the limit
+/// is needed. Against a fine-step reference (0.1 ms steps, rtol 1e-10,
+/// whose steps end within 1e-18 s of the kink), the kink inside the
+/// step (2.3 V + 40 V/s: 5 ms) is as close as the kink on a step's end
+/// (2.3 V + 20 V/s: 10 ms) and as the tolerance (measured 2.6e-7 and
+/// 2.0e-7 rad at rtol 1e-6, 2.1e-9 and 2.0e-9 at 1e-10); also a steep
+/// ramp from inside the range (0.5 V + 400 V/s: 5 ms).
+#[test]
+fn a_ramp_crossing_the_command_limit_inside_a_step_keeps_the_tolerance() {
+    for (start, slope) in [(2.3, 40.0), (2.3, 20.0), (-2.3, -40.0), (0.5, 400.0)] {
+        let reference = ramp_run(1e-4, 1e-10, start, slope);
+        for (rtol, bound) in [(1e-6, 1e-6), (1e-10, 1e-8)] {
+            let error = max_difference(&ramp_run(0.01, rtol, start, slope), &reference);
+            assert!(
+                error < bound,
+                "{start} V + {slope} V/s at rtol {rtol}: {error:e} rad"
+            );
+        }
+    }
+}

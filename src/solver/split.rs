@@ -451,9 +451,9 @@ impl<const N: usize, const M: usize> ExponentialSplit<N, M> {
         let st = &self.settings;
         let mut sum = 0.0;
         for i in 0..N {
-            let mut e = 0.0;
-            for (gk, w) in gs.iter().zip(&ERROR_WEIGHTS) {
-                e += w * gk[i];
+            let mut e = ERROR_WEIGHTS[0] * gs[0][i];
+            for k in 1..4 {
+                e += ERROR_WEIGHTS[k] * gs[k][i];
             }
             let sc = st.atol[i] + st.rtol * x[i].abs().max(x_new[i].abs());
             let r = h * e / sc;
