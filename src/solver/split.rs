@@ -558,8 +558,8 @@ impl<const N: usize, const M: usize> Stage<'_, N, M> {
             }
             *v = acc;
         }
-        for k in 0..M {
-            if let Some(s) = &self.steps[k] {
+        for (k, step) in self.steps.iter().enumerate() {
+            if let Some(s) = step {
                 let slot = self.slots[k];
                 let f = self.f[k];
                 let reach = if S == 1 {
@@ -620,16 +620,32 @@ fn growth(err: f64) -> f64 {
     (SAFETY / err.cbrt()).clamp(MAX_SHRINK, MAX_GROWTH)
 }
 
-/// Whether every entry of `v` is finite: `c - c` is 0 for a finite `c`
+/// Whether every entry of `v` is finite: `0 c` is zero for a finite `c`
 /// and NaN for an infinite or NaN one, and a NaN stays in the sum (two
 /// instructions an entry, no branch).
 fn finite(v: &[f64]) -> bool {
-    v.iter().fold(0.0, |sum, &c| sum + (c - c)) == 0.0
+    v.iter().fold(0.0, |sum, &c| sum + 0.0 * c) == 0.0
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The branch-free finiteness check refuses every infinity and NaN
+    /// in any position and passes the extreme finite values.
+    #[test]
+    fn finite_refuses_infinities_and_nan_anywhere() {
+        let ok = [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, -0.0, 0.0, 1e-320];
+        assert!(finite(&ok));
+        assert!(finite(&[]));
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for k in 0..ok.len() {
+                let mut v = ok;
+                v[k] = bad;
+                assert!(!finite(&v), "{bad} at {k}");
+            }
+        }
+    }
 
     /// The corrected transient weights integrate e^(-s/tau) exactly for
     /// every h/tau, and tend to the plain decay for h << tau.
