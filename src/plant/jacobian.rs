@@ -105,7 +105,7 @@ impl Plant {
     }
 
     /// The analytic Jacobian of [`Plant::derivatives`] at (x, u): the
-    /// chain rule of [`Plant::port_gradients`] entry by entry, on the
+    /// chain rule through the junction structure entry by entry, on the
     /// partial derivatives that can be non-zero (the beam's rows are
     /// sparse: a dense 8-vector per port variable cost about four times
     /// as many instructions, and the stiff integrator evaluates it at

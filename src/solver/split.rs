@@ -6,7 +6,8 @@
 //! fast modes have been removed.
 //!
 //! The system: `N` states, `M` of them fast linear modes
-//! `i' = (F(t, x) - i)/tau` (a [`FastMode`] each), which enter the other
+//! `i' = (F(t, x) - i)/tau` (a [`FastSlot`] each, a constant of the system,
+//! with its [`FastMode`] constants), which enter the other
 //! ("slow") rates only as `coupling * i` in the rate of one slow state
 //! `h` (a DC motor: `h' = Ka i - ...`, `La i' = V - Ra i - Ka W`). Then
 //! `p = h + coupling tau i` obeys `p' = G(x)`, the slow rates with every
