@@ -36,7 +36,8 @@ use crate::plant::interface::{clamp_command, InterfaceGain, COMMAND_LIMIT};
 use crate::plant::{Effect, Effects, Inputs, Parameters, PlantError};
 use crate::simulation::{InputSignal, MAX_LOOKAHEAD_STEP};
 use crate::solver::{
-    DenseStep, IntegratorMemory, OdeSystem, Rosenbrock, SolverError, SolverSettings, Statistics,
+    DenseStep, IntegratorMemory, KeptJacobian, OdeSystem, Rosenbrock, SolverError, SolverSettings,
+    Statistics, WMethod,
 };
 
 /// Number of states of the full TRMS: four rigid bodies of nine (three
@@ -693,6 +694,21 @@ impl FullTrms {
 /// 10 ms. `1e-6` restores the tighter behaviour.
 pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 
+/// Longest step of the W-method that lands on communication points when
+/// the inputs change at every point ([`FullSimulation`]): a 10 ms
+/// communication step is taken as two equal steps of 5 ms (the bound is
+/// a little above 5 ms so that the two halves are the two steps).
+///
+/// Why: ROS34PW2 is of order 3, Rodas4 of order 4. In one 10 ms step the
+/// lightly damped roll-yaw mode of the beam on its roll lock and the
+/// shields' rotational pads (resolved at this step, not stiff) took a
+/// phase error that left yaw 2.1e-6 rad off the rtol 1e-10 reference
+/// over 2 s of a 1 Hz 2.5 V sine on both motors; in two steps of 5 ms it
+/// is 3e-7 rad (docs/full-model.md, "The integrator"). Tightening the
+/// tolerances instead (1e-8 on the beam's angles) took as many steps with
+/// rejections and more factorizations.
+pub const CHANGING_INPUT_MAX_STEP: f64 = 5.1e-3;
+
 /// The full model with ramped inputs over an interval where no command
 /// reaches the amplifiers' limit, `x' = f(x, u(t))` with `u(t)` the
 /// signal's clamped commands: its Jacobian at `u(t)` and its time
@@ -762,12 +778,15 @@ impl OdeSystem<FULL_STATES> for RampedOde<'_> {
     }
 }
 
-/// The full model advanced by Rodas4 with inputs held between calls (the
+/// The full model advanced with inputs held between calls (the
 /// co-simulation contract of the FMU).
 ///
 /// As the reduced model's [`crate::simulation::Simulation`]: while the
 /// inputs change from one call to the next, every call lands exactly on
-/// its end; once they have been held over a whole call, the integrator
+/// its end, by the Rosenbrock-W method ROS34PW2 ([`WMethod`]) that keeps
+/// its Jacobian and sparse factorization across steps and calls (steps of
+/// at most [`CHANGING_INPUT_MAX_STEP`]); once they have been held over a
+/// whole call, Rodas4
 /// steps past the communication points (steps of at most
 /// [`MAX_LOOKAHEAD_STEP`]) and the state in between is Rodas4's
 /// continuous extension of order 3 ([`DenseStep`]), so a held input costs
@@ -776,7 +795,13 @@ impl OdeSystem<FULL_STATES> for RampedOde<'_> {
 /// step's start with the old inputs (see [`FullSimulation::set_inputs`]).
 pub struct FullSimulation {
     model: FullTrms,
+    /// Rodas4: steps past communication points (held inputs), ramps, and
+    /// the re-landing inside a step past the point.
     solver: Rosenbrock<FULL_STATES>,
+    /// ROS34PW2: the landings after an input change.
+    changing: WMethod<FULL_STATES>,
+    /// The commands `changing`'s kept Jacobian was evaluated with.
+    jacobian_inputs: [f64; 2],
     x: FullState,
     t: f64,
     /// The clamped commands at `t`.
@@ -790,16 +815,30 @@ pub struct FullSimulation {
     input_changed: bool,
 }
 
+/// The W-method's kept Jacobian with the commands it was evaluated with:
+/// enough to evaluate and factor it again bit for bit (FMU states).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptIteration {
+    /// Where it was evaluated and the step it is factored for.
+    pub jacobian: KeptJacobian<FULL_STATES>,
+    /// The clamped commands it was evaluated with.
+    pub inputs: [f64; 2],
+}
+
 /// What a [`FullSimulation`] holds beyond its time, state and inputs: the
-/// internal step past the current time and whether the inputs changed
-/// since the last step (saved in FMU states, so that a restored run
-/// continues bit for bit).
+/// internal step past the current time, whether the inputs changed since
+/// the last step, and the W-method's memory and kept Jacobian (saved in
+/// FMU states, so that a restored run continues bit for bit).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lookahead {
     /// The internal step reaching past the current time, if any.
     pub ahead: Option<DenseStep<FULL_STATES>>,
     /// Whether the inputs changed since the last step.
     pub input_changed: bool,
+    /// The W-method's step-size memory.
+    pub changing_memory: IntegratorMemory,
+    /// The W-method's kept Jacobian, if any.
+    pub jacobian: Option<KeptIteration>,
 }
 
 impl FullSimulation {
@@ -819,6 +858,10 @@ impl FullSimulation {
         };
         let mut ws = model.eq.workspace();
         let mut solver = Rosenbrock::new(settings)?;
+        let changing_settings = SolverSettings {
+            max_step: CHANGING_INPUT_MAX_STEP,
+            ..settings
+        };
         // The Jacobian's structural nonzeros (the tape's supports, the same
         // at every state): 61 x 61 with about 6 % nonzero.
         let mut pattern = Vec::new();
@@ -829,9 +872,12 @@ impl FullSimulation {
                     pattern.push((i, j));
                 }
             });
+        let changing = WMethod::new(changing_settings, pattern.iter().copied())?;
         solver.set_sparsity(pattern);
         Ok(Self {
             solver,
+            changing,
+            jacobian_inputs: [0.0; 2],
             model,
             x: x0,
             t: t0,
@@ -932,6 +978,20 @@ impl FullSimulation {
         r
     }
 
+    /// ROS34PW2 with the inputs held from `(t, x)` exactly to `t_end`,
+    /// keeping the commands of a Jacobian it evaluates.
+    fn integrate_changing(&mut self, x: &mut FullState, t_end: f64) -> Result<(), SolverError> {
+        let u = self.u;
+        let serial = self.changing.kept_jacobian().map(|k| k.serial);
+        let ode = GraphOde::<FULL_STATES>::new(&self.model.eq, &u, std::mem::take(&mut self.ws));
+        let r = self.changing.integrate(&ode, self.t, x, t_end);
+        self.ws = ode.into_workspace();
+        if self.changing.kept_jacobian().map(|k| k.serial) != serial {
+            self.jacobian_inputs = u;
+        }
+        r.map(|_| ())
+    }
+
     /// Advances by `h` with the inputs held (see [`FullSimulation`] for
     /// when the integrator steps past `t + h`); on error nothing changed.
     pub fn step(&mut self, h: f64) -> Result<Statistics, SolverError> {
@@ -957,7 +1017,7 @@ impl FullSimulation {
             self.ahead = Some(ahead);
         } else {
             let mut x = self.x;
-            self.integrate_exact(self.t, &mut x, t_end)?;
+            self.integrate_changing(&mut x, t_end)?;
             self.x = x;
             self.ahead = None;
         }
@@ -1025,18 +1085,37 @@ impl FullSimulation {
         Lookahead {
             ahead: self.ahead,
             input_changed: self.input_changed,
+            changing_memory: self.changing.memory(),
+            jacobian: self.changing.kept_jacobian().map(|jacobian| KeptIteration {
+                jacobian,
+                inputs: self.jacobian_inputs,
+            }),
         }
     }
 
     /// Restores [`FullSimulation::lookahead`] (after the state, time,
     /// inputs and memory); refused unless its step is finite and contains
-    /// the current time.
+    /// the current time, and its kept Jacobian (evaluated and factored
+    /// again at its point) is finite and regular.
     pub fn set_lookahead(&mut self, lookahead: Lookahead) -> Result<(), &'static str> {
         if let Some(a) = &lookahead.ahead {
             if !(a.is_valid() && a.t0 <= self.t && self.t <= a.t1) {
                 return Err("its internal step past the current time is not finite or does not contain that time");
             }
         }
+        let inputs = lookahead.jacobian.map_or([0.0; 2], |k| k.inputs);
+        if !(inputs[0].is_finite() && inputs[1].is_finite()) {
+            return Err("its kept Jacobian's commands are not finite");
+        }
+        let ode =
+            GraphOde::<FULL_STATES>::new(&self.model.eq, &inputs, std::mem::take(&mut self.ws));
+        let r = self
+            .changing
+            .restore_jacobian(&ode, lookahead.jacobian.map(|k| k.jacobian));
+        self.ws = ode.into_workspace();
+        r?;
+        self.jacobian_inputs = inputs;
+        self.changing.set_memory(lookahead.changing_memory);
         self.ahead = lookahead.ahead;
         self.input_changed = lookahead.input_changed;
         Ok(())
@@ -1070,9 +1149,11 @@ impl FullSimulation {
         self.model.outputs(&self.x, self.u, &mut self.ws)
     }
 
-    /// Cumulative integrator statistics.
+    /// Cumulative integrator statistics (both integrators).
     pub fn statistics(&self) -> Statistics {
-        self.solver.statistics()
+        let mut s = self.solver.statistics();
+        s += self.changing.statistics();
+        s
     }
 
     /// The clamped commands now.

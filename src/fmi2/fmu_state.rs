@@ -9,7 +9,8 @@
 //! `FullRun::restore`, which reproduce the trajectory to the last bit, or
 //! the ME plant from the settings.
 //!
-//! Byte format, version 7: the envelope of [`super::bytes`] (magic
+//! Byte format, version 8 (7 before the full model's integrator kept its
+//! Jacobian; a version-7 state is refused by its version): the envelope of [`super::bytes`] (magic
 //! `TRMSFMU\0`, version, GUID, length, FNV-1a checksum) around the payload
 //! of [`Saved::write`], every number little-endian.
 
@@ -17,20 +18,22 @@ use thiserror::Error;
 
 use crate::plant::{Effects, Inputs, Plant, State, PARAMETERS, STATES};
 use crate::simulation::{InputSignal, Simulation, SimulationError, Snapshot, SplitStage};
-use crate::solver::{DenseStep, IntegratorMemory, Statistics};
+use crate::solver::{DenseStep, IntegratorMemory, KeptJacobian, Statistics};
 
 use super::bytes::{seal, unseal, Reader, Writer};
 use super::full_model::{FullRun, FullSnapshot};
 use super::machine::{Interface, MachineState, Standard};
 use super::model_exchange::Continuous;
 use super::trms::{Running, Settings};
-use crate::bond_graph::trms::{FullState, Lookahead, PadValues, FULL_STATES, PAD_PARAMETERS};
+use crate::bond_graph::trms::{
+    FullState, KeptIteration, Lookahead, PadValues, FULL_STATES, PAD_PARAMETERS,
+};
 use crate::variables::ModelKind;
 
 /// The magic at the start of a serialized state.
 pub const MAGIC: [u8; 8] = *b"TRMSFMU\0";
 /// The format version written (and the only one read).
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 
 /// Why a saved or serialized state is refused.
 #[derive(Error, Debug, Clone, PartialEq)]
@@ -177,7 +180,12 @@ impl Saved {
     /// internal step past the time present u8, then its t0, t1 and 4 x 61
     /// values x0, x1, d2, d3; version 7 the pad values (above) and, after
     /// the full snapshot's internal step, its two input slopes and the
-    /// inputs' reference time.
+    /// inputs' reference time; version 8 after them the full model's
+    /// W-method memory (next step, previous step, previous error), its
+    /// kept Jacobian present u8, and then its time, 61 states, factored
+    /// step f64, age u32, serial u64 and the two commands it was evaluated
+    /// with (ROS34PW2 reuses it across steps: a restored run evaluates it
+    /// again there, bit for bit).
     fn write(&self, w: &mut Writer) {
         w.u8(self.machine as u8);
         let s = &self.settings;
@@ -286,6 +294,22 @@ impl Saved {
             }
             for x in [f.input.slope[0], f.input.slope[1], f.input.t_ref] {
                 w.f64(x);
+            }
+            let m = &f.lookahead.changing_memory;
+            for x in [m.next_step, m.previous_step, m.previous_error] {
+                w.f64(x);
+            }
+            w.bool(f.lookahead.jacobian.is_some());
+            if let Some(k) = &f.lookahead.jacobian {
+                w.f64(k.jacobian.t);
+                for x in k.jacobian.x.iter() {
+                    w.f64(*x);
+                }
+                w.f64(k.jacobian.factored_step);
+                w.u32(k.jacobian.age);
+                w.u64(k.jacobian.serial);
+                w.f64(k.inputs[0]);
+                w.f64(k.inputs[1]);
             }
         }
     }
@@ -442,6 +466,25 @@ impl Saved {
                 slope: [r.f64()?, r.f64()?],
                 t_ref: r.f64()?,
             };
+            let changing_memory = IntegratorMemory {
+                next_step: r.f64()?,
+                previous_step: r.f64()?,
+                previous_error: r.f64()?,
+            };
+            let jacobian = if r.bool()? {
+                Some(KeptIteration {
+                    jacobian: KeptJacobian {
+                        t: r.f64()?,
+                        x: read_full(r)?,
+                        factored_step: r.f64()?,
+                        age: r.u32()?,
+                        serial: r.u64()?,
+                    },
+                    inputs: [r.f64()?, r.f64()?],
+                })
+            } else {
+                None
+            };
             Some(FullSnapshot {
                 time,
                 state,
@@ -450,6 +493,8 @@ impl Saved {
                 lookahead: Lookahead {
                     ahead,
                     input_changed,
+                    changing_memory,
+                    jacobian,
                 },
             })
         } else {

@@ -16,9 +16,11 @@ mod rosenbrock;
 mod sparse_lu;
 mod split;
 mod tableau;
+mod wmethod;
 
 pub use rosenbrock::{DenseStep, Rosenbrock};
 pub use split::{ExponentialSplit, FastMode, QuasiStatic, SplitSystem};
+pub use wmethod::{KeptJacobian, WMethod, KEEP_STEP_GROWTH, MAX_JACOBIAN_AGE, SAME_STEP};
 
 /// Lower floor (in units of the variable) inside the finite-difference
 /// increment `sqrt(eps * max(FD_FLOOR, |v|))`, as in Hairer's `radau5.f`

@@ -1,0 +1,904 @@
+//! The Rosenbrock-W method ROS34PW2 with its Jacobian and sparse LU kept
+//! across steps and calls: the integrator of the full bond-graph TRMS
+//! (61 states), where a Rodas4 step's fresh Jacobian and factorization
+//! were half of its cost.
+//!
+//! **Method.** ROS34PW2 of J. Rang and L. Angermann, "New Rosenbrock
+//! W-methods of order 3 for partial differential algebraic equations of
+//! index 1", BIT Numerical Mathematics 45 (2005) 761-787: four stages,
+//! order 3 with an embedded solution of order 2, stiffly accurate,
+//! L-stable (`R(inf) = 0`), and a *W-method*: its order conditions hold
+//! for any matrix `W` in place of the exact Jacobian (Hairer-Wanner II,
+//! Sect. IV.7, "W-methods"; T. Steihaug and A. Wolfbrandt, Math. Comp. 33
+//! (1979) 521-534). A Rosenbrock method such as Rodas4 keeps its order
+//! only with the exact Jacobian at every step; with a Jacobian a few
+//! steps old it drops to order 1 or 2 without its error estimate seeing
+//! it. A W-method's order and its estimate stay valid whatever `W`, so
+//! reusing `W` costs at most stability and step size, which the error
+//! control sees.
+//!
+//! **What is kept, and the reuse rule.** The Jacobian `W` (evaluated at
+//! some earlier step start `(t_J, x_J)`) and the factorization of
+//! `I/(h' gamma) - W` for the step `h'` it was made for. The
+//! factorization serves only a step of that size: a step `h` with it is
+//! the W-method with the matrix `W - (1/(h' gamma) - 1/(h gamma)) I`,
+//! whose shift grows like `1/h`, and a `W` that is not bounded as
+//! `h -> 0` breaks the order conditions (measured: with `h' = 1.2 h` the
+//! local error falls only like `h`, not even consistent; the unit tests
+//! below). So:
+//! - the Jacobian is evaluated at a step start when none is kept, when
+//!   it was kept over [`MAX_JACOBIAN_AGE`] accepted steps, and after a
+//!   rejected attempt made with an older one (the step is retried from
+//!   the same start with a fresh Jacobian; a rejection with a fresh one
+//!   only shrinks the step);
+//! - the factorization is redone when the Jacobian is new or the step
+//!   differs from `h'` by more than [`SAME_STEP`] (relative: the landing
+//!   steps `t_end - t` of equal communication steps differ in their last
+//!   bits);
+//! - the step-size controller keeps `h'` when it proposes a step between
+//!   `h'` and [`KEEP_STEP_GROWTH`] times it (the hysteresis of Hairer's
+//!   RADAU5, `QUOT1 = 1`, `QUOT2 = 1.2`): growing by less is not worth a
+//!   factorization.
+//!
+//! With inputs that change at every 10 ms communication point and one
+//! step per point, that is one Jacobian and one factorization per
+//! [`MAX_JACOBIAN_AGE`] steps and four right-hand sides and five sparse
+//! solves (four stages, one for the error filter) per step.
+//!
+//! **Error estimate** `sum (b_i - bhat_i) k_i`, filtered by
+//! `(I - h gamma W)^-1` as Rodas4's (Shampine 1982; see
+//! [`super::rosenbrock`]), controller exponent `1/3`.
+//!
+//! Only exact landings: it has no continuous extension, and steps past
+//! communication points (held inputs) stay with Rodas4, whose order 4
+//! takes longer steps there.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::lu::Lu;
+use super::sparse_lu::SparseLu;
+use super::{
+    check_rtol, starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics,
+};
+
+/// Stages of ROS34PW2.
+const STAGES: usize = 4;
+
+/// The diagonal coefficient gamma of ROS34PW2 (Rang-Angermann, Table 2):
+/// the root of `x^3 - 3x^2 + 3x/2 - 1/6` that makes the method L-stable.
+const GAMMA: f64 = 4.358_665_215_084_59e-1;
+
+/// `alpha_ij` (strictly lower) of ROS34PW2.
+const ALPHA: [[f64; STAGES]; STAGES] = [
+    [0.0; STAGES],
+    [8.717_330_430_169_18e-1, 0.0, 0.0, 0.0],
+    [
+        8.445_706_001_536_942e-1,
+        -1.129_906_423_648_419e-1,
+        0.0,
+        0.0,
+    ],
+    [0.0, 0.0, 1.0, 0.0],
+];
+
+/// `gamma_ij` (lower, diagonal `GAMMA`) of ROS34PW2.
+const GAMMA_MATRIX: [[f64; STAGES]; STAGES] = [
+    [GAMMA, 0.0, 0.0, 0.0],
+    [-8.717_330_430_169_18e-1, GAMMA, 0.0, 0.0],
+    [
+        -9.033_805_701_304_408e-1,
+        5.418_067_238_809_533e-2,
+        GAMMA,
+        0.0,
+    ],
+    [
+        2.421_238_070_609_535e-1,
+        -1.223_250_583_904_515,
+        5.452_602_553_351_021e-1,
+        GAMMA,
+    ],
+];
+
+/// Weights `b_i` of the order-3 solution.
+const B: [f64; STAGES] = [
+    2.421_238_070_609_535e-1,
+    -1.223_250_583_904_515,
+    1.545_260_255_335_102,
+    GAMMA,
+];
+
+/// Weights `bhat_i` of the embedded order-2 solution.
+const B_HAT: [f64; STAGES] = [
+    3.781_090_314_581_937e-1,
+    -9.604_229_221_242_318e-2,
+    0.5,
+    2.179_332_607_542_295e-1,
+];
+
+/// ROS34PW2 in the transformed variables `u_i = sum_j gamma_ij k_j`
+/// (Hairer-Wanner II, Sect. IV.7): with `A = alpha Gamma^-1`,
+/// `C = diag(1/gamma) - Gamma^-1`, `m = b Gamma^-1`,
+/// `e = (b - bhat) Gamma^-1`, the stages are
+///
+/// ```text
+/// (I/(h gamma) - W) u_i = f(t + c_i h, x + sum_{j<i} a_ij u_j)
+///                         + sum_{j<i} (C_ij / h) u_j + h d_i f_t,
+/// x_new = x + sum_i m_i u_i,   error estimate = sum_i e_i u_i.
+/// ```
+struct Transformed {
+    a: [[f64; STAGES]; STAGES],
+    c: [[f64; STAGES]; STAGES],
+    nodes: [f64; STAGES],
+    gamma_sums: [f64; STAGES],
+    m: [f64; STAGES],
+    e: [f64; STAGES],
+}
+
+/// `Gamma^-1` of a lower triangular `Gamma` by forward substitution.
+const fn lower_inverse(g: &[[f64; STAGES]; STAGES]) -> [[f64; STAGES]; STAGES] {
+    let mut inv = [[0.0; STAGES]; STAGES];
+    let mut col = 0;
+    while col < STAGES {
+        let mut i = col;
+        while i < STAGES {
+            let mut s = if i == col { 1.0 } else { 0.0 };
+            let mut k = col;
+            while k < i {
+                s -= g[i][k] * inv[k][col];
+                k += 1;
+            }
+            inv[i][col] = s / g[i][i];
+            i += 1;
+        }
+        col += 1;
+    }
+    inv
+}
+
+/// `v Gamma^-1` (a row vector times the inverse).
+const fn row_times(v: &[f64; STAGES], inv: &[[f64; STAGES]; STAGES]) -> [f64; STAGES] {
+    let mut out = [0.0; STAGES];
+    let mut j = 0;
+    while j < STAGES {
+        let mut i = 0;
+        while i < STAGES {
+            out[j] += v[i] * inv[i][j];
+            i += 1;
+        }
+        j += 1;
+    }
+    out
+}
+
+const fn transform() -> Transformed {
+    let inv = lower_inverse(&GAMMA_MATRIX);
+    let mut t = Transformed {
+        a: [[0.0; STAGES]; STAGES],
+        c: [[0.0; STAGES]; STAGES],
+        nodes: [0.0; STAGES],
+        gamma_sums: [0.0; STAGES],
+        m: row_times(&B, &inv),
+        e: [0.0; STAGES],
+    };
+    let mut difference = [0.0; STAGES];
+    let mut i = 0;
+    while i < STAGES {
+        difference[i] = B[i] - B_HAT[i];
+        t.a[i] = row_times(&ALPHA[i], &inv);
+        let mut j = 0;
+        while j < STAGES {
+            t.nodes[i] += ALPHA[i][j];
+            t.gamma_sums[i] += GAMMA_MATRIX[i][j];
+            if j < i {
+                t.c[i][j] = -inv[i][j];
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    t.e = row_times(&difference, &inv);
+    t
+}
+
+/// The transformed coefficients, computed at compile time.
+const TAB: Transformed = transform();
+
+/// Accepted steps a Jacobian is kept over before it is evaluated afresh
+/// (besides after a rejection with an older one). Measured on the full
+/// TRMS at 10 ms with a 1 Hz 2.5 V sine on both motors: see
+/// docs/full-model.md ("The integrator").
+pub const MAX_JACOBIAN_AGE: u32 = 20;
+
+/// The factorization of `I/(h' gamma) - W` is reused for a step `h`
+/// with `|h/h' - 1| <= SAME_STEP`: the mismatch acts as an error of
+/// `SAME_STEP / gamma` in `h W`, far below any tolerance.
+pub const SAME_STEP: f64 = 1e-9;
+
+/// A proposed step between `h'` (the factored one) and this many times
+/// it is replaced by `h'`.
+pub const KEEP_STEP_GROWTH: f64 = 1.2;
+
+/// Safety factor of the step-size controller (as Rodas4's).
+const SAFETY: f64 = 0.9;
+/// Largest growth of the step from one step to the next.
+const MAX_GROWTH: f64 = 6.0;
+/// Largest shrink factor after a rejection.
+const MAX_SHRINK: f64 = 0.2;
+/// The last step of a call may be up to this factor longer than
+/// proposed, so that no sliver remains before `t_end`.
+const STRETCH: f64 = 1.1;
+/// Floor of the previous error in Gustafsson's controller.
+const MIN_PREVIOUS_ERROR: f64 = 1e-2;
+/// Consecutive exactly singular iteration matrices tolerated.
+const MAX_SINGULAR: u32 = 5;
+/// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
+const MIN_STEP_ULPS: f64 = 10.0;
+
+/// `x^(1/3)`: the controller's root for the embedded order 2.
+fn error_root(x: f64) -> f64 {
+    x.cbrt()
+}
+
+/// Where the kept Jacobian was evaluated, and how it is factored: what an
+/// FMU state must carry for a restored run to continue bit for bit (the
+/// caller re-evaluates the Jacobian there, [`WMethod::restore_jacobian`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeptJacobian<const N: usize> {
+    /// Time of its evaluation.
+    pub t: f64,
+    /// State of its evaluation.
+    pub x: SVector<f64, N>,
+    /// The step `h'` of the kept factorization of `I/(h' gamma) - W`.
+    pub factored_step: f64,
+    /// Accepted steps made with it.
+    pub age: u32,
+    /// Its evaluation count ([`Statistics::jacobian_evaluations`] when it
+    /// was made): tells a caller that it changed during a call.
+    pub serial: u64,
+}
+
+/// Which factorization is current.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Factored {
+    None,
+    Sparse,
+    Dense,
+}
+
+/// The ROS34PW2 integrator over a sparse Jacobian pattern (see the
+/// module documentation): settings, step-size memory, the kept Jacobian
+/// and its factorization. Construct once; stepping does not allocate.
+pub struct WMethod<const N: usize> {
+    settings: SolverSettings<N>,
+    memory: IntegratorMemory,
+    statistics: Statistics,
+    sparse: SparseLu<N>,
+    /// Partial pivoting, for a Jacobian whose static pivots are refused.
+    dense: Box<Lu<N>>,
+    factored: Factored,
+    /// The kept Jacobian (only the pattern's entries are written).
+    jacobian: Box<SMatrix<f64, N, N>>,
+    kept: Option<KeptJacobian<N>>,
+}
+
+/// Outcome of one step attempt.
+enum Attempt<const N: usize> {
+    /// The new state and the weighted norm of the filtered error.
+    Done { x_new: [f64; N], err: f64 },
+    /// A stage, the new state or the estimate is not finite.
+    NonFinite,
+}
+
+fn finite_slice(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, c| ok & c.is_finite())
+}
+
+/// `(h_try, last)`: as Rodas4's `choose_step` (land on `t_end` when it
+/// fits in `STRETCH h`, halve the rest when below `2 h`).
+fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) {
+    if remaining <= STRETCH * h && remaining <= max_step {
+        (remaining, true)
+    } else if remaining < 2.0 * h {
+        (0.5 * remaining, false)
+    } else {
+        (h, false)
+    }
+}
+
+/// Divisor `h / h_new` of the standard controller.
+fn step_divisor(err: f64) -> f64 {
+    (error_root(err) / SAFETY).clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK)
+}
+
+/// Next step after an accepted one: the standard and Gustafsson's
+/// predictive controller (the smaller wins), no growth after a rejection.
+fn accepted_step(memory: &mut IntegratorMemory, h: f64, err: f64, after_rejection: bool) -> f64 {
+    let mut divisor = step_divisor(err);
+    let (h_prev, err_prev) = (memory.previous_step, memory.previous_error);
+    if h_prev.is_finite() && h_prev > 0.0 && err_prev.is_finite() && err_prev > 0.0 {
+        let gustafsson = (h_prev / h) * error_root(err * err / err_prev) / SAFETY;
+        divisor = divisor.max(gustafsson.clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK));
+    }
+    memory.previous_step = h;
+    memory.previous_error = err.max(MIN_PREVIOUS_ERROR);
+    let h_new = h / divisor;
+    if after_rejection {
+        h_new.min(h)
+    } else {
+        h_new
+    }
+}
+
+impl<const N: usize> WMethod<N> {
+    /// An integrator with validated `settings` for Jacobians zero outside
+    /// `pattern` (row, column); allocates its factors once.
+    pub fn new(
+        settings: SolverSettings<N>,
+        pattern: impl IntoIterator<Item = (usize, usize)>,
+    ) -> Result<Self, SolverError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            memory: IntegratorMemory::default(),
+            statistics: Statistics::default(),
+            sparse: SparseLu::new(pattern),
+            dense: Box::new(Lu::new()),
+            factored: Factored::None,
+            jacobian: Box::new(SMatrix::zeros()),
+            kept: None,
+        })
+    }
+
+    /// Advances `x` from `t0` to exactly `t_end` with error control (see
+    /// [`super::Rosenbrock::integrate`] for the contract: on error, `x`
+    /// and the memory are as on entry; the kept Jacobian may have been
+    /// renewed, which changes no result's validity).
+    pub fn integrate<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        x: &mut SVector<f64, N>,
+        t_end: f64,
+    ) -> Result<Statistics, SolverError> {
+        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
+            return Err(SolverError::InvalidInterval { t0, t_end });
+        }
+        if t_end == t0 {
+            return Ok(Statistics::default());
+        }
+        let mut stats = Statistics::default();
+        let mut memory = self.memory;
+        let result = self.run(system, t0, *x, t_end, &mut memory, &mut stats);
+        self.statistics += stats;
+        *x = result?;
+        self.memory = memory;
+        Ok(stats)
+    }
+
+    /// Evaluates the Jacobian at `(t, x)` into the kept one (no
+    /// factorization yet); `false` if an entry is not finite.
+    fn evaluate_jacobian<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        t: f64,
+        x: &SVector<f64, N>,
+        fx: &SVector<f64, N>,
+        stats: &mut Statistics,
+    ) -> bool {
+        stats.jacobian_evaluations += 1;
+        system.jacobian_into(t, x, fx, &mut self.jacobian);
+        self.factored = Factored::None;
+        let serial = self.statistics.jacobian_evaluations + stats.jacobian_evaluations;
+        self.kept = Some(KeptJacobian {
+            t,
+            x: *x,
+            factored_step: f64::NAN,
+            age: 0,
+            serial,
+        });
+        self.sparse.finite_on_pattern(&self.jacobian)
+    }
+
+    /// Factors `I/(h gamma) - W` (sparse, else dense); `false` if both
+    /// are singular.
+    fn factor(&mut self, h: f64, stats: &mut Statistics) -> bool {
+        stats.lu_decompositions += 1;
+        let shift = 1.0 / (h * GAMMA);
+        self.factored = if self.sparse.refactor_shifted(&self.jacobian, shift) {
+            Factored::Sparse
+        } else if self.dense.refactor_shifted(&self.jacobian, shift) {
+            Factored::Dense
+        } else {
+            Factored::None
+        };
+        if let Some(k) = self.kept.as_mut() {
+            k.factored_step = if self.factored == Factored::None {
+                f64::NAN
+            } else {
+                h
+            };
+        }
+        self.factored != Factored::None
+    }
+
+    /// Whether the kept factorization serves a step of `h`.
+    fn factor_serves(&self, h: f64) -> bool {
+        match (&self.kept, self.factored) {
+            (_, Factored::None) | (None, _) => false,
+            (Some(k), _) => (h / k.factored_step - 1.0).abs() <= SAME_STEP,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        t0: f64,
+        x0: SVector<f64, N>,
+        t_end: f64,
+        memory: &mut IntegratorMemory,
+        stats: &mut Statistics,
+    ) -> Result<SVector<f64, N>, SolverError> {
+        let max_step = self.settings.max_step;
+        let h_min = MIN_STEP_ULPS * f64::EPSILON * t0.abs().max(t_end.abs());
+        let (mut t, mut x) = (t0, x0);
+        let mut h = memory.next_step;
+        let mut attempts = 0usize;
+        let mut u = [[0.0; N]; STAGES];
+        loop {
+            if !finite_slice(x.as_slice()) {
+                return Err(SolverError::NonFiniteState { t });
+            }
+            stats.rhs_evaluations += 1;
+            let fx = system.rhs(t, &x);
+            if !finite_slice(fx.as_slice()) {
+                return Err(SolverError::NonFiniteState { t });
+            }
+            if !(h.is_finite() && h > 0.0) {
+                h = starting_step(
+                    &self.settings,
+                    &x,
+                    &fx,
+                    t_end - t,
+                    |_| true,
+                    error_root,
+                    |h0, x1| {
+                        stats.rhs_evaluations += 1;
+                        system.rhs(t + h0, x1)
+                    },
+                );
+            }
+            let stale = self.kept.as_ref().is_none_or(|k| k.age >= MAX_JACOBIAN_AGE);
+            let mut fresh = false;
+            if stale {
+                if !self.evaluate_jacobian(system, t, &x, &fx, stats) {
+                    self.kept = None;
+                    return Err(SolverError::NonFiniteState { t });
+                }
+                fresh = true;
+            }
+            let dfdt = system.time_derivative(t, &x, &fx);
+            if !finite_slice(dfdt.as_slice()) {
+                return Err(SolverError::NonFiniteState { t });
+            }
+            let autonomous = dfdt.iter().all(|d| *d == 0.0);
+
+            let mut rejected = false;
+            let mut singular = 0u32;
+            loop {
+                if attempts >= self.settings.max_steps_per_call {
+                    return Err(SolverError::TooManySteps { t, steps: attempts });
+                }
+                attempts += 1;
+                h = h.min(max_step);
+                let (h_try, last) = choose_step(h, t_end - t, max_step);
+                if !last && h_try < h_min {
+                    return Err(SolverError::StepSizeTooSmall { t, h: h_try });
+                }
+                if !self.factor_serves(h_try) && !self.factor(h_try, stats) {
+                    singular += 1;
+                    if singular >= MAX_SINGULAR {
+                        return Err(SolverError::SingularMatrix { t });
+                    }
+                    h = h_try * 0.5;
+                    stats.rejected += 1;
+                    rejected = true;
+                    continue;
+                }
+                let t_next = if last { t_end } else { t + h_try };
+                let outcome = match self.factored {
+                    Factored::Dense => self.attempt(
+                        system,
+                        &*self.dense,
+                        t,
+                        &x,
+                        &fx,
+                        &dfdt,
+                        autonomous,
+                        h_try,
+                        t_next,
+                        &mut u,
+                        stats,
+                    ),
+                    _ => self.attempt(
+                        system,
+                        &self.sparse,
+                        t,
+                        &x,
+                        &fx,
+                        &dfdt,
+                        autonomous,
+                        h_try,
+                        t_next,
+                        &mut u,
+                        stats,
+                    ),
+                };
+                match outcome {
+                    Attempt::Done { x_new, err } if err <= 1.0 => {
+                        stats.steps += 1;
+                        if let Some(k) = self.kept.as_mut() {
+                            k.age += 1;
+                        }
+                        let h_new = accepted_step(memory, h_try, err, rejected);
+                        h = if h_try < h && !rejected {
+                            h_new.max(h)
+                        } else {
+                            h_new
+                        };
+                        if let Some(k) = &self.kept {
+                            let r = h / k.factored_step;
+                            if (1.0..=KEEP_STEP_GROWTH).contains(&r) {
+                                h = k.factored_step;
+                            }
+                        }
+                        let x_new = SVector::from(x_new);
+                        if last || t_next >= t_end {
+                            memory.next_step = h;
+                            return Ok(x_new);
+                        }
+                        t = t_next;
+                        x = x_new;
+                        break;
+                    }
+                    Attempt::Done { err, .. } => h = h_try / step_divisor(err),
+                    Attempt::NonFinite => h = h_try * MAX_SHRINK,
+                }
+                stats.rejected += 1;
+                rejected = true;
+                // A rejection with a Jacobian older than this step: retry
+                // with a fresh one before trusting the smaller step alone.
+                if !fresh {
+                    if !self.evaluate_jacobian(system, t, &x, &fx, stats) {
+                        self.kept = None;
+                        return Err(SolverError::NonFiniteState { t });
+                    }
+                    fresh = true;
+                    h = h.max(h_try * 0.5);
+                }
+            }
+        }
+    }
+
+    /// One ROS34PW2 step of `h` from `(t, x)` with the factorization `lu`
+    /// (of `I/(h' gamma) - W`); its last stage at `t_next`.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt<S: OdeSystem<N>, F: Solve<N>>(
+        &self,
+        system: &S,
+        lu: &F,
+        t: f64,
+        x: &SVector<f64, N>,
+        fx: &SVector<f64, N>,
+        dfdt: &SVector<f64, N>,
+        autonomous: bool,
+        h: f64,
+        t_next: f64,
+        u: &mut [[f64; N]; STAGES],
+        stats: &mut Statistics,
+    ) -> Attempt<N> {
+        let x0 = &x.data.0[0];
+        let ft = &dfdt.data.0[0];
+        for i in 0..STAGES {
+            let mut rhs = if i == 0 {
+                fx.data.0[0]
+            } else {
+                let mut arg = *x0;
+                for (j, uj) in u.iter().enumerate().take(i) {
+                    let a = TAB.a[i][j];
+                    if a != 0.0 {
+                        for (v, w) in arg.iter_mut().zip(uj) {
+                            *v += a * w;
+                        }
+                    }
+                }
+                let t_stage = if TAB.nodes[i] == 1.0 {
+                    t_next
+                } else {
+                    t + TAB.nodes[i] * h
+                };
+                stats.rhs_evaluations += 1;
+                let f = system.rhs(t_stage, &SVector::from(arg));
+                if !finite_slice(f.as_slice()) {
+                    return Attempt::NonFinite;
+                }
+                f.data.0[0]
+            };
+            for (j, uj) in u.iter().enumerate().take(i) {
+                let c = TAB.c[i][j] / h;
+                for (r, w) in rhs.iter_mut().zip(uj) {
+                    *r += c * w;
+                }
+            }
+            if !autonomous {
+                let hd = h * TAB.gamma_sums[i];
+                for (r, d) in rhs.iter_mut().zip(ft) {
+                    *r += hd * d;
+                }
+            }
+            lu.solve(&mut rhs);
+            u[i] = rhs;
+        }
+        let mut x_new = *x0;
+        let mut estimate = [0.0; N];
+        for (i, ui) in u.iter().enumerate() {
+            let (m, e) = (TAB.m[i], TAB.e[i]);
+            for k in 0..N {
+                x_new[k] += m * ui[k];
+                estimate[k] += e * ui[k];
+            }
+        }
+        if !(finite_slice(&x_new) && finite_slice(&estimate)) {
+            return Attempt::NonFinite;
+        }
+        // Shampine's filter: (I - h gamma W)^-1 estimate.
+        lu.solve(&mut estimate);
+        let scale = 1.0 / (h * GAMMA);
+        let mut sum = 0.0;
+        for k in 0..N {
+            let sc = self.settings.atol[k] + self.settings.rtol * x0[k].abs().max(x_new[k].abs());
+            let r = estimate[k] * scale / sc;
+            sum += r * r;
+        }
+        let err = (sum / N as f64).sqrt();
+        if err.is_finite() {
+            Attempt::Done { x_new, err }
+        } else {
+            Attempt::NonFinite
+        }
+    }
+
+    /// Where the kept Jacobian was evaluated (FMU states).
+    pub fn kept_jacobian(&self) -> Option<KeptJacobian<N>> {
+        self.kept
+    }
+
+    /// Re-evaluates the Jacobian at `kept`'s point with `system` (which
+    /// must be the system it was evaluated with) and refactors it at its
+    /// step, so that the run continues as the saved one did; `None`
+    /// forgets it. Refused (and forgotten) if the Jacobian is not finite
+    /// there.
+    pub fn restore_jacobian<S: OdeSystem<N>>(
+        &mut self,
+        system: &S,
+        kept: Option<KeptJacobian<N>>,
+    ) -> Result<(), &'static str> {
+        self.factored = Factored::None;
+        self.kept = None;
+        let Some(k) = kept else {
+            return Ok(());
+        };
+        if !(k.t.is_finite() && finite_slice(k.x.as_slice())) {
+            return Err("its kept Jacobian's point is not finite");
+        }
+        let mut stats = Statistics::default();
+        let fx = system.rhs(k.t, &k.x);
+        if !self.evaluate_jacobian(system, k.t, &k.x, &fx, &mut stats) {
+            self.kept = None;
+            return Err("its kept Jacobian is not finite");
+        }
+        if k.factored_step.is_finite()
+            && k.factored_step > 0.0
+            && !self.factor(k.factored_step, &mut stats)
+        {
+            self.kept = None;
+            return Err("its kept Jacobian's iteration matrix is singular");
+        }
+        if let Some(mine) = self.kept.as_mut() {
+            mine.age = k.age;
+            mine.serial = k.serial;
+            mine.factored_step = k.factored_step;
+        }
+        Ok(())
+    }
+
+    /// Snapshot of the step-size memory (FMU states).
+    pub fn memory(&self) -> IntegratorMemory {
+        self.memory
+    }
+
+    /// Restores [`WMethod::memory`].
+    pub fn set_memory(&mut self, memory: IntegratorMemory) {
+        self.memory = memory;
+    }
+
+    /// Cumulative statistics since construction.
+    pub fn statistics(&self) -> Statistics {
+        self.statistics
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &SolverSettings<N> {
+        &self.settings
+    }
+
+    /// Changes the relative tolerance; the history is kept.
+    pub fn set_rtol(&mut self, rtol: f64) -> Result<(), SolverError> {
+        check_rtol(rtol)?;
+        self.settings.rtol = rtol;
+        Ok(())
+    }
+}
+
+/// A factorization the stages solve with (sparse or dense).
+trait Solve<const N: usize> {
+    fn solve(&self, b: &mut [f64; N]);
+}
+
+impl<const N: usize> Solve<N> for SparseLu<N> {
+    #[inline(always)]
+    fn solve(&self, b: &mut [f64; N]) {
+        self.solve_array(b)
+    }
+}
+
+impl<const N: usize> Solve<N> for Lu<N> {
+    #[inline(always)]
+    fn solve(&self, b: &mut [f64; N]) {
+        self.solve_array(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pendulum `x'' = -sin x` with a Jacobian that is any fixed
+    /// matrix `w` (or the exact one for `w = None`).
+    struct Pendulum {
+        w: Option<[[f64; 2]; 2]>,
+    }
+
+    impl OdeSystem<2> for Pendulum {
+        fn rhs(&self, _t: f64, x: &SVector<f64, 2>) -> SVector<f64, 2> {
+            SVector::from([x[1], -x[0].sin()])
+        }
+        fn jacobian(
+            &self,
+            _t: f64,
+            x: &SVector<f64, 2>,
+            _f: &SVector<f64, 2>,
+        ) -> SMatrix<f64, 2, 2> {
+            let w = self.w.unwrap_or([[0.0, 1.0], [-x[0].cos(), 0.0]]);
+            SMatrix::<f64, 2, 2>::new(w[0][0], w[0][1], w[1][0], w[1][1])
+        }
+        fn time_derivative(
+            &self,
+            _t: f64,
+            _x: &SVector<f64, 2>,
+            _f: &SVector<f64, 2>,
+        ) -> SVector<f64, 2> {
+            SVector::zeros()
+        }
+    }
+
+    /// The pendulum's exact flow over `h` from `x`, by 4,000 classical
+    /// Runge-Kutta steps (an independent integrator; its error, about
+    /// 1e-17 h^4... far below the W-method's local error).
+    fn flow(x: [f64; 2], h: f64) -> [f64; 2] {
+        let f = |y: [f64; 2]| [y[1], -y[0].sin()];
+        let n = 4000;
+        let dt = h / n as f64;
+        let mut y = x;
+        for _ in 0..n {
+            let k1 = f(y);
+            let k2 = f([y[0] + 0.5 * dt * k1[0], y[1] + 0.5 * dt * k1[1]]);
+            let k3 = f([y[0] + 0.5 * dt * k2[0], y[1] + 0.5 * dt * k2[1]]);
+            let k4 = f([y[0] + dt * k3[0], y[1] + dt * k3[1]]);
+            for k in 0..2 {
+                y[k] += dt / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]);
+            }
+        }
+        y
+    }
+
+    /// One step's local error and error estimate, the iteration matrix
+    /// factored at `factored_step` (not necessarily `h`).
+    fn one_step(system: &Pendulum, h: f64, factored_step: f64) -> (f64, f64) {
+        let settings = SolverSettings::<2> {
+            rtol: 1e-6,
+            atol: SVector::repeat(1e-6),
+            ..SolverSettings::default()
+        };
+        let mut w = WMethod::<2>::new(settings, [(0, 0), (0, 1), (1, 0), (1, 1)]).unwrap();
+        let mut stats = Statistics::default();
+        let x = SVector::from([1.0, 0.5]);
+        let fx = system.rhs(0.0, &x);
+        assert!(w.evaluate_jacobian(system, 0.0, &x, &fx, &mut stats));
+        assert!(w.factor(factored_step, &mut stats));
+        let mut u = [[0.0; 2]; STAGES];
+        let Attempt::Done { x_new, err } = w.attempt(
+            system,
+            &w.sparse,
+            0.0,
+            &x,
+            &fx,
+            &SVector::zeros(),
+            true,
+            h,
+            h,
+            &mut u,
+            &mut stats,
+        ) else {
+            panic!("finite step")
+        };
+        let exact = flow([1.0, 0.5], h);
+        let local = ((x_new[0] - exact[0]).powi(2) + (x_new[1] - exact[1]).powi(2)).sqrt();
+        (local, err)
+    }
+
+    /// The W-property, measured: with the exact Jacobian and with a fixed
+    /// matrix unrelated to it (and with a factorization made for a step
+    /// longer by `SAME_STEP`), halving the step divides the local error by
+    /// about 2^4 (order 3) and the error estimate by about 2^3 (the
+    /// embedded order 2). A Rosenbrock method that is not a W-method
+    /// (Rodas4) loses its order with the wrong matrix.
+    #[test]
+    fn keeps_its_order_with_any_jacobian() {
+        let wrong = Some([[-3.0, 0.4], [0.7, -2.0]]);
+        let close = 1.0 + SAME_STEP;
+        for (w, stretch) in [(None, 1.0), (wrong, 1.0), (None, close), (wrong, close)] {
+            let system = Pendulum { w };
+            let h = 0.02;
+            let (l1, e1) = one_step(&system, h, h * stretch);
+            let (l2, e2) = one_step(&system, h / 2.0, h / 2.0 * stretch);
+            let (local_ratio, estimate_ratio) = (l1 / l2, e1 / e2);
+            assert!(
+                (12.0..21.0).contains(&local_ratio),
+                "{w:?} x{stretch}: local error ratio {local_ratio}"
+            );
+            assert!(
+                (6.0..10.5).contains(&estimate_ratio),
+                "{w:?} x{stretch}: estimate ratio {estimate_ratio}"
+            );
+        }
+    }
+
+    /// Why a factorization serves only its own step: made for a step 1.2
+    /// times longer, the shift's error `(1 - 1/1.2)/(h gamma)` grows like
+    /// `1/h` and the local error falls only like `h` (halving the step
+    /// halves it: not even consistent).
+    #[test]
+    fn a_factorization_for_another_step_costs_the_order() {
+        let system = Pendulum { w: None };
+        let h = 0.02;
+        let (l1, _) = one_step(&system, h, h * 1.2);
+        let (l2, _) = one_step(&system, h / 2.0, h / 2.0 * 1.2);
+        let ratio = l1 / l2;
+        assert!((1.5..3.0).contains(&ratio), "local error ratio {ratio}");
+    }
+
+    /// The transformed coefficients reproduce the published tableau's
+    /// solution weights (`m Gamma = b`) and the nodes (`c = alpha 1`:
+    /// 0, 0.8717, 0.7316, 1).
+    #[test]
+    fn transformed_coefficients_invert_the_tableau() {
+        for j in 0..STAGES {
+            let b: f64 = (0..STAGES).map(|i| TAB.m[i] * GAMMA_MATRIX[i][j]).sum();
+            assert!((b - B[j]).abs() < 1e-14, "b[{j}]");
+        }
+        assert_eq!(TAB.nodes[0], 0.0);
+        assert!((TAB.nodes[2] - 0.731_579_957_8).abs() < 1e-9);
+        assert_eq!(TAB.nodes[3], 1.0);
+    }
+}
