@@ -32,6 +32,9 @@ use nalgebra::SMatrix;
 /// is bounded by the inverse of this ratio per elimination step.
 pub(crate) const PIVOT_THRESHOLD: f64 = 1e-6;
 
+/// Size of the solves' work array: every `u8` index is in range.
+const WORK: usize = 256;
+
 /// The symbolic analysis and the numeric factors of `c I - J` for one
 /// sparsity pattern of `J`.
 #[derive(Clone, Debug)]
@@ -46,10 +49,17 @@ pub(crate) struct SparseLu<const N: usize> {
     /// a range into `cols` (and `upper`).
     col_span: Vec<(usize, usize)>,
     cols: Vec<usize>,
-    /// The factors packed in the order the solves read them: `L(i, k)`
-    /// beside `rows`, `U(k, j)` beside `cols`, and `1/U(k, k)`.
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    /// The factors packed in the order the solves read them, each entry
+    /// beside its index: `(L(i, k), i)` column by column (the column
+    /// `k` ends at `lower_end[k]`), `(U(k, j), j)` row by row (ending at
+    /// `upper_end[k]`), and `1/U(k, k)`. Indices as `u8`, so that the
+    /// solves' reads and writes of a 256-entry work array need no bounds
+    /// check (the solves cost about 13 instructions per entry with
+    /// `usize` indices into an `N`-entry array, 8 this way).
+    lower: Vec<(f64, u8)>,
+    upper: Vec<(f64, u8)>,
+    lower_end: [u32; N],
+    upper_end: [u32; N],
     inverse_diagonal: [f64; N],
     /// Every structural position (new order) of `L + U`, with the
     /// original (row, column) of `J` it is loaded from: `(new row, new
@@ -65,6 +75,7 @@ impl<const N: usize> SparseLu<N> {
     /// `pattern` (row, column pairs; repetitions and out-of-range pairs
     /// are ignored). Allocates; the factorizations after it do not.
     pub(crate) fn new(pattern: impl IntoIterator<Item = (usize, usize)>) -> Self {
+        assert!(N <= WORK, "the sparse LU indexes its factors by u8");
         // Symmetrized pattern with the diagonal.
         let mut adj = vec![false; N * N];
         for (i, j) in pattern {
@@ -142,10 +153,14 @@ impl<const N: usize> SparseLu<N> {
                 }
             }
         }
+        let lower_end = std::array::from_fn(|k| row_span[k].1 as u32);
+        let upper_end = std::array::from_fn(|k| col_span[k].1 as u32);
         Self {
             order,
-            lower: vec![0.0; rows.len()],
-            upper: vec![0.0; cols.len()],
+            lower: rows.iter().map(|&i| (0.0, i as u8)).collect(),
+            upper: cols.iter().map(|&j| (0.0, j as u8)).collect(),
+            lower_end,
+            upper_end,
             inverse_diagonal: [0.0; N],
             row_span,
             rows,
@@ -195,14 +210,14 @@ impl<const N: usize> SparseLu<N> {
             self.inverse_diagonal[k] = inverse;
             let cols = &self.cols[c0..c1];
             for (&j, u) in cols.iter().zip(&mut self.upper[c0..c1]) {
-                *u = a[k * N + j];
+                u.0 = a[k * N + j];
             }
             let (above, below) = a.split_at_mut((k + 1) * N);
             let pivot_row = &above[k * N..];
             for (&i, l) in self.rows[r0..r1].iter().zip(&mut self.lower[r0..r1]) {
                 let row = &mut below[(i - k - 1) * N..(i - k) * N];
                 let m = row[k] * inverse;
-                *l = m;
+                l.0 = m;
                 for &j in cols {
                     row[j] -= m * pivot_row[j];
                 }
@@ -223,22 +238,26 @@ impl<const N: usize> SparseLu<N> {
 
     /// Solves `A x = b` in place with the last successful factorization.
     pub(crate) fn solve_array(&self, b: &mut [f64; N]) {
-        let mut y = [0.0; N];
+        let mut y = [0.0; WORK];
         for (yk, &o) in y.iter_mut().zip(&self.order) {
             *yk = b[o];
         }
-        for k in 0..N {
-            let (r0, r1) = self.row_span[k];
+        let mut start = 0;
+        for (k, &end) in self.lower_end.iter().enumerate() {
             let yk = y[k];
-            for (&i, &l) in self.rows[r0..r1].iter().zip(&self.lower[r0..r1]) {
-                y[i] -= l * yk;
+            for &(l, i) in &self.lower[start..end as usize] {
+                y[usize::from(i)] -= l * yk;
             }
+            start = end as usize;
         }
         for k in (0..N).rev() {
-            let (c0, c1) = self.col_span[k];
+            let (c0, c1) = (
+                if k == 0 { 0 } else { self.upper_end[k - 1] },
+                self.upper_end[k],
+            );
             let mut s = y[k];
-            for (&j, &u) in self.cols[c0..c1].iter().zip(&self.upper[c0..c1]) {
-                s -= u * y[j];
+            for &(u, j) in &self.upper[c0 as usize..c1 as usize] {
+                s -= u * y[usize::from(j)];
             }
             y[k] = s * self.inverse_diagonal[k];
         }
