@@ -78,6 +78,26 @@ impl VectorLaw for Rotation {
             }
         }
     }
+    /// `R` alone (the right-hand side): one product of the three
+    /// factors written out, without the 81 multiply-adds of the partials.
+    fn values(&self, args: &[f64], values: &mut [f64], _partials: &mut [f64]) {
+        let (sp, cp) = args[0].sin_cos();
+        let (st, ct) = args[1].sin_cos();
+        let (sf, cf) = args[2].sin_cos();
+        // Rz(psi) Ry(theta) Rx(phi), entry by entry.
+        let r = [
+            cp * ct,
+            cp * st * sf - sp * cf,
+            cp * st * cf + sp * sf,
+            sp * ct,
+            sp * st * sf + cp * cf,
+            sp * st * cf - cp * sf,
+            -st,
+            ct * sf,
+            ct * cf,
+        ];
+        values[..9].copy_from_slice(&r);
+    }
     fn describe(&self, k: usize) -> String {
         format!("R{}{}", k / 3, k % 3)
     }
@@ -615,4 +635,28 @@ pub fn coulomb(fc: f64, wc: f64) -> Resistance {
         fc * t
     });
     Resistance::Effort(Expr::new(law, vec![Arg::Own]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rotation law's value-only path (written out entry by entry)
+    /// equals the product `Rz Ry Rx` of [`rotation`] and the values of
+    /// its full evaluation, at angles in every quadrant.
+    #[test]
+    fn rotation_values_equal_the_product_of_the_factors() {
+        let mut partials = [0.0; 27];
+        for &(psi, theta, phi) in &[(0.3, -0.7, 1.9), (-2.5, 1.2, -0.4), (3.0, 0.1, 2.8)] {
+            let (r, _) = rotation(psi, theta, phi);
+            let mut values = [0.0; 9];
+            Rotation.values(&[psi, theta, phi], &mut values, &mut partials);
+            let mut full = [0.0; 9];
+            Rotation.eval(&[psi, theta, phi], &mut full, &mut partials);
+            for k in 0..9 {
+                assert!((values[k] - r[k / 3][k % 3]).abs() < 1e-15, "R{k}");
+                assert!((values[k] - full[k]).abs() < 1e-15, "R{k}");
+            }
+        }
+    }
 }

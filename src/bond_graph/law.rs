@@ -58,6 +58,13 @@ pub trait VectorLaw: Send + Sync {
     /// Writes output `k` into `values[k]` and `d values[k] / d args[j]`
     /// into `partials[k * arity + j]`.
     fn eval(&self, args: &[f64], values: &mut [f64], partials: &mut [f64]);
+    /// The outputs alone, for evaluations that need no derivative (the
+    /// right-hand side): `partials` is scratch space of the size
+    /// [`VectorLaw::eval`] writes. Default: [`VectorLaw::eval`]; a law
+    /// whose partials cost more than its values overrides it.
+    fn values(&self, args: &[f64], values: &mut [f64], partials: &mut [f64]) {
+        self.eval(args, values, partials);
+    }
     /// A short description of output `k`.
     fn describe(&self, k: usize) -> String;
 }

@@ -596,11 +596,12 @@ impl Tape {
                 let outs = outputs.of(&self.out_slots);
                 let np = outs.len() * slots.len();
                 let first = outs[0] as usize;
-                law.eval(
-                    a,
-                    &mut val[first..first + outs.len()],
-                    &mut b.partials[..np],
-                );
+                let (v, p) = (&mut val[first..first + outs.len()], &mut b.partials[..np]);
+                if partials {
+                    law.eval(a, v, p);
+                } else {
+                    law.values(a, v, p);
+                }
             }
         }
     }
