@@ -616,9 +616,10 @@ fn full_reference(model: &FullTrms, u: &[[f64; 2]], h: f64) -> Vec<[f64; 2]> {
 /// than communication steps) and re-lands at each input change, and its
 /// pitch and yaw stay within 1e-5 rad of the tight reference, the bound
 /// the closed-loop tests hold the reduced model to (measured: 4.4e-6 rad
-/// with 301 internal steps; landing on every point instead, 1.1e-7 rad
-/// with 622: the steps past the points grow to about 30 ms, where the
-/// pads' force tolerance of 1e-4 N lets the error grow).
+/// with 320 internal steps, Rodas4's past the points and the W-method's
+/// landings after the three input changes; landing on every point
+/// instead, 1.1e-7 rad with 622: the steps past the points grow to about
+/// 30 ms, where the pads' force tolerance of 1e-4 N lets the error grow).
 #[test]
 fn held_inputs_step_past_communication_points_within_the_tolerance() {
     let model = full(PadValues::default());
@@ -644,8 +645,10 @@ fn held_inputs_step_past_communication_points_within_the_tolerance() {
 }
 
 /// Inputs that change at every communication point (a 1 Hz 2.5 V sine held
-/// per 10 ms step, 2 s): every step lands exactly, and pitch and yaw stay
-/// within 1e-6 rad of the tight reference.
+/// per 10 ms step, 2 s): every step lands exactly (two ROS34PW2 steps per
+/// point, its Jacobian kept over 20 steps), and pitch and yaw stay within
+/// 1e-6 rad of the tight reference (measured: 4.2e-7 rad; in one 10 ms
+/// step per point it was 2.1e-6, see `CHANGING_INPUT_MAX_STEP`).
 #[test]
 fn changing_inputs_land_exactly_within_the_tolerance() {
     let model = full(PadValues::default());

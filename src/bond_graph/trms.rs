@@ -709,6 +709,16 @@ pub const PAD_FORCE_TOLERANCE: f64 = 1e-4;
 /// rejections and more factorizations.
 pub const CHANGING_INPUT_MAX_STEP: f64 = 5.1e-3;
 
+/// The tightest relative tolerance at which [`FullSimulation`] lands
+/// after input changes by the W-method; below it Rodas4 lands too.
+///
+/// Why: an order-3 method needs its steps to shrink faster with the
+/// tolerance than an order-4 one, and its 5 ms cap was chosen for the
+/// FMU's default 1e-6; at tight tolerances (the reference runs of
+/// `trms gap` at 1e-8, whose table is in docs/full-model.md) Rodas4 with
+/// its fresh Jacobian is the method of choice and keeps those figures.
+pub const W_METHOD_TIGHTEST_RTOL: f64 = 1e-7;
+
 /// The full model with ramped inputs over an interval where no command
 /// reaches the amplifiers' limit, `x' = f(x, u(t))` with `u(t)` the
 /// signal's clamped commands: its Jacobian at `u(t)` and its time
@@ -785,7 +795,8 @@ impl OdeSystem<FULL_STATES> for RampedOde<'_> {
 /// inputs change from one call to the next, every call lands exactly on
 /// its end, by the Rosenbrock-W method ROS34PW2 ([`WMethod`]) that keeps
 /// its Jacobian and sparse factorization across steps and calls (steps of
-/// at most [`CHANGING_INPUT_MAX_STEP`]); once they have been held over a
+/// at most [`CHANGING_INPUT_MAX_STEP`]; by Rodas4 at a relative tolerance
+/// below [`W_METHOD_TIGHTEST_RTOL`]); once they have been held over a
 /// whole call, Rodas4
 /// steps past the communication points (steps of at most
 /// [`MAX_LOOKAHEAD_STEP`]) and the state in between is Rodas4's
@@ -802,6 +813,9 @@ pub struct FullSimulation {
     changing: WMethod<FULL_STATES>,
     /// The commands `changing`'s kept Jacobian was evaluated with.
     jacobian_inputs: [f64; 2],
+    /// Whether landings after input changes are `changing`'s (relative
+    /// tolerance at least [`W_METHOD_TIGHTEST_RTOL`]) or Rodas4's.
+    land_by_w_method: bool,
     x: FullState,
     t: f64,
     /// The clamped commands at `t`.
@@ -878,6 +892,7 @@ impl FullSimulation {
             solver,
             changing,
             jacobian_inputs: [0.0; 2],
+            land_by_w_method: rtol >= W_METHOD_TIGHTEST_RTOL,
             model,
             x: x0,
             t: t0,
@@ -1017,7 +1032,11 @@ impl FullSimulation {
             self.ahead = Some(ahead);
         } else {
             let mut x = self.x;
-            self.integrate_changing(&mut x, t_end)?;
+            if self.land_by_w_method {
+                self.integrate_changing(&mut x, t_end)?;
+            } else {
+                self.integrate_exact(self.t, &mut x, t_end)?;
+            }
             self.x = x;
             self.ahead = None;
         }

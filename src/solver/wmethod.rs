@@ -40,9 +40,9 @@
 //!   RADAU5, `QUOT1 = 1`, `QUOT2 = 1.2`): growing by less is not worth a
 //!   factorization.
 //!
-//! With inputs that change at every 10 ms communication point and one
-//! step per point, that is one Jacobian and one factorization per
-//! [`MAX_JACOBIAN_AGE`] steps and four right-hand sides and five sparse
+//! With equal communication steps (the full TRMS at 10 ms takes each as
+//! two equal steps), that is one Jacobian and one factorization per
+//! [`MAX_JACOBIAN_AGE`] steps, and four right-hand sides and five sparse
 //! solves (four stages, one for the error filter) per step.
 //!
 //! **Error estimate** `sum (b_i - bhat_i) k_i`, filtered by
