@@ -271,7 +271,7 @@ fn filtered_error<const N: usize>(
 /// If the rest fits in `STRETCH * h` (and in `max_step`) it is taken in
 /// one step that lands exactly on `t_end`; if it is below `2 h` it is split
 /// in two equal halves; otherwise `h` is taken unchanged.
-fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) {
+pub(super) fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) {
     if remaining <= STRETCH * h && remaining <= max_step {
         (remaining, true)
     } else if remaining < 2.0 * h {

@@ -56,6 +56,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::lu::Lu;
+use super::rosenbrock::choose_step;
 use super::sparse_lu::SparseLu;
 use super::{
     check_rtol, starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics,
@@ -224,9 +225,6 @@ const SAFETY: f64 = 0.9;
 const MAX_GROWTH: f64 = 6.0;
 /// Largest shrink factor after a rejection.
 const MAX_SHRINK: f64 = 0.2;
-/// The last step of a call may be up to this factor longer than
-/// proposed, so that no sliver remains before `t_end`.
-const STRETCH: f64 = 1.1;
 /// Floor of the previous error in Gustafsson's controller.
 const MIN_PREVIOUS_ERROR: f64 = 1e-2;
 /// Consecutive exactly singular iteration matrices tolerated.
@@ -291,18 +289,6 @@ enum Attempt<const N: usize> {
 
 fn finite_slice(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, c| ok & c.is_finite())
-}
-
-/// `(h_try, last)`: as Rodas4's `choose_step` (land on `t_end` when it
-/// fits in `STRETCH h`, halve the rest when below `2 h`).
-fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) {
-    if remaining <= STRETCH * h && remaining <= max_step {
-        (remaining, true)
-    } else if remaining < 2.0 * h {
-        (0.5 * remaining, false)
-    } else {
-        (h, false)
-    }
 }
 
 /// Divisor `h / h_new` of the standard controller.
@@ -506,34 +492,16 @@ impl<const N: usize> WMethod<N> {
                     continue;
                 }
                 let t_next = if last { t_end } else { t + h_try };
-                let outcome = match self.factored {
-                    Factored::Dense => self.attempt(
-                        system,
-                        &*self.dense,
-                        t,
-                        &x,
-                        &fx,
-                        &dfdt,
-                        autonomous,
-                        h_try,
-                        t_next,
-                        &mut u,
-                        stats,
-                    ),
-                    _ => self.attempt(
-                        system,
-                        &self.sparse,
-                        t,
-                        &x,
-                        &fx,
-                        &dfdt,
-                        autonomous,
-                        h_try,
-                        t_next,
-                        &mut u,
-                        stats,
-                    ),
+                // One call through a trait object (ten solves per 10 ms
+                // of the full model: the dispatch is a few instructions
+                // against their 11,000 each).
+                let lu: &dyn Solve<N> = match self.factored {
+                    Factored::Dense => &*self.dense,
+                    _ => &self.sparse,
                 };
+                let outcome = self.attempt(
+                    system, lu, t, &x, &fx, &dfdt, autonomous, h_try, t_next, &mut u, stats,
+                );
                 match outcome {
                     Attempt::Done { x_new, err } if err <= 1.0 => {
                         stats.steps += 1;
@@ -583,10 +551,10 @@ impl<const N: usize> WMethod<N> {
     /// One ROS34PW2 step of `h` from `(t, x)` with the factorization `lu`
     /// (of `I/(h' gamma) - W`); its last stage at `t_next`.
     #[allow(clippy::too_many_arguments)]
-    fn attempt<S: OdeSystem<N>, F: Solve<N>>(
+    fn attempt<S: OdeSystem<N>>(
         &self,
         system: &S,
-        lu: &F,
+        lu: &dyn Solve<N>,
         t: f64,
         x: &SVector<f64, N>,
         fx: &SVector<f64, N>,
