@@ -14,8 +14,10 @@
 //! only with the exact Jacobian at every step; with a Jacobian a few
 //! steps old it drops to order 1 or 2 without its error estimate seeing
 //! it. A W-method's order and its estimate stay valid whatever `W`, so
-//! reusing `W` costs at most stability and step size, which the error
-//! control sees.
+//! reusing `W` costs stability, step size and a larger error constant,
+//! not order; the last is not what the estimate (of the embedded
+//! solution's error) sees, hence the age cap below (docs/full-model.md,
+//! "The integrator", measures it).
 //!
 //! **What is kept, and the reuse rule.** The Jacobian `W` (evaluated at
 //! some earlier step start `(t_J, x_J)`) and the factorization of
@@ -58,9 +60,7 @@ use nalgebra::{SMatrix, SVector};
 use super::lu::Lu;
 use super::rosenbrock::choose_step;
 use super::sparse_lu::SparseLu;
-use super::{
-    check_rtol, starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics,
-};
+use super::{starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
 /// Stages of ROS34PW2.
 const STAGES: usize = 4;
@@ -693,18 +693,6 @@ impl<const N: usize> WMethod<N> {
     /// Cumulative statistics since construction.
     pub fn statistics(&self) -> Statistics {
         self.statistics
-    }
-
-    /// The settings in use.
-    pub fn settings(&self) -> &SolverSettings<N> {
-        &self.settings
-    }
-
-    /// Changes the relative tolerance; the history is kept.
-    pub fn set_rtol(&mut self, rtol: f64) -> Result<(), SolverError> {
-        check_rtol(rtol)?;
-        self.settings.rtol = rtol;
-        Ok(())
     }
 }
 
