@@ -177,14 +177,7 @@ fn estimated(
     prepared: &rig::Prepared,
     conventions: &RecordConventions,
 ) -> rig::Estimated {
-    let residual = [&d.after[0].residual[..], &d.after[1].residual[..]];
-    rig::estimated(
-        conventions,
-        prepared,
-        &d.last.estimates,
-        residual,
-        &d.last.trajectory.shift,
-    )
+    rig::estimated(conventions, prepared, d)
 }
 
 /// The truth of the quantization tests: the configuration of [`TABLE`].
@@ -321,7 +314,11 @@ fn a_hidden_friction_is_found_on_quantized_records_and_confirmed_on_held_out_one
 /// Normalized commands whose gain the table leaves to estimate, and a yaw
 /// zeroed at an arbitrary angle with its offset to estimate: the gain
 /// (2.5 V per unit; the conversion starts from 2.5 / 0.65) and the offset
-/// come back within three of their reported uncertainties.
+/// come back within three of their reported uncertainties. The gain's
+/// includes the held parameters' 5 % priors (the main rotor's drag and
+/// resistance trade with it: the rotor speed is not measured), so it is
+/// no tighter than about them: under 5 % of the gain, and under 0.4 %
+/// were the held values exact.
 #[test]
 fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     let truth = table_truth();
@@ -336,9 +333,10 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     let (d, prepared, conventions, _) = run(&text, &records);
     let e = estimated(&d, &prepared, &conventions);
     let (gain, std) = e.command_gain[0].unwrap();
-    eprintln!("Um_gain {gain} +- {std}");
+    let conditional = e.conditional.command_gain[0].unwrap();
+    eprintln!("Um_gain {gain} +- {std} (conditional {conditional})");
     assert!(
-        (gain - 2.5).abs() <= 3.0 * std && std < 0.05,
+        (gain - 2.5).abs() <= 3.0 * std && std < 0.05 * 2.5 && conditional < 0.01,
         "{gain} +- {std}"
     );
     // Model yaw = -measured + offset: the truth's offset is -0.4 (the
@@ -771,9 +769,12 @@ fn five_records_of_a_twin_rig_are_calibrated_jointly() {
 /// offsets come back within three of their reported uncertainties. (The
 /// same rig without a hidden effect adds nothing: the test
 /// `several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held_out_ones`.)
-#[test]
-fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() {
-    let mut truth = twin_truth(515);
+/// Three records of the twin rig of `seed` with a hidden reaction torque
+/// fitted jointly, two held out (see the tests below), diagnosed: the
+/// diagnosis and its estimates of the conventions, the records' yaw
+/// zeros.
+fn hidden_reaction_torque_jointly(seed: u64) -> (Diagnosis, rig::Estimated, [f64; 3]) {
+    let mut truth = twin_truth(seed);
     truth.effects.set(Effect::ReactionTorque, true);
     let yaw_zero = [0.2, -0.15, 0.3];
     let mut fitted = vec![
@@ -808,10 +809,58 @@ fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() 
     assert!(!given.effects.is_on(Effect::ReactionTorque));
     assert_eq!(d.added, vec![Effect::ReactionTorque]);
     let e = estimated(&d, &prepared, &conventions);
+    for p in &d.parameters {
+        eprintln!(
+            "{} {:.4e} (truth {:.4e}) +- {:.2e} (conditional {:.2e}){}",
+            p.name,
+            p.value,
+            truth.parameters.get(p.name).unwrap_or(f64::NAN),
+            p.std,
+            p.std_conditional,
+            if p.informed { "" } else { ", held" }
+        );
+    }
+    eprintln!(
+        "conditional deviations (held parameters exact): Um_gain {:?}, delay {:?}, offsets {:?}",
+        e.conditional.command_gain[0], e.conditional.delay, e.conditional.offset
+    );
+    (d, e, yaw_zero)
+}
+
+#[test]
+fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() {
+    let (d, e, yaw_zero) = hidden_reaction_torque_jointly(515);
     assert_held_out_and_drive_within(&d, &e);
     for (i, zero) in yaw_zero.iter().enumerate() {
         let (offset, std) = e.offset[i][1].unwrap();
         eprintln!("record {i}: yaw_offset {offset} +- {std}");
         assert!((offset + zero).abs() <= 3.0 * std, "{offset} +- {std}");
+    }
+}
+
+/// The twin rig whose held parameters are far off (seed 616: the drag
+/// of the tail rotor x0.56 and the tail rotor's inertia x0.84, which the
+/// records do not inform enough to fit, held at the wide prior's
+/// medians): the effect is found and the held-out records predicted, but
+/// the estimated main gain takes up what the held values miss. Its
+/// reported deviation, which includes the held parameters' prior
+/// uncertainty (the consider covariance), covers the truth 2.5 within
+/// three; the deviation conditional on the held values being exact
+/// would not (a user would read a confident wrong number).
+#[test]
+fn the_held_parameters_prior_uncertainty_covers_what_the_estimated_gain_absorbs() {
+    let (d, e, _) = hidden_reaction_torque_jointly(616);
+    let (gain, std) = e.command_gain[0].unwrap();
+    let conditional = e.conditional.command_gain[0].unwrap();
+    eprintln!("Um_gain {gain} +- {std} (conditional +- {conditional})");
+    assert!((gain - 2.5).abs() <= 3.0 * std, "{gain} +- {std}");
+    assert!(
+        (gain - 2.5).abs() > 3.0 * conditional,
+        "{gain} +- {conditional}: the conditional deviation alone covers the truth"
+    );
+    // Every parameter's deviation with the consider term is at least its
+    // conditional one.
+    for p in &d.parameters {
+        assert!(p.std >= p.std_conditional * (1.0 - 1e-9), "{}", p.name);
     }
 }

@@ -591,15 +591,7 @@ fn diagnose(args: &DiagnoseArgs) -> Result<(), String> {
     let record = &prepared.record;
     let d = diagnose::diagnose_with_holdouts(record, &config, &options, &holdouts, &progress)
         .map_err(|e| e.to_string())?;
-    let residual = [d.after[0].residual.clone(), d.after[1].residual.clone()];
-    let shift = d.last.trajectory.shift.clone();
-    let estimated = rig::estimated(
-        &conventions,
-        &prepared,
-        &d.last.estimates,
-        [&residual[0], &residual[1]],
-        &shift,
-    );
+    let estimated = rig::estimated(&conventions, &prepared, &d);
     let source = fitted
         .iter()
         .map(|(s, _)| s.as_str())

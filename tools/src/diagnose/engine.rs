@@ -381,6 +381,13 @@ pub struct Diagnosis {
     /// The interface curves whose coefficients have a prior or were
     /// estimated, with their posterior uncertainty.
     pub interface_curves: Vec<prior::CurvePoint>,
+    /// The deviations of the estimated record conventions' fitted
+    /// quantities (command factors, delay) and of the offsets' shifts
+    /// ([`prior::PosteriorSummary`]): with the held parameters' prior
+    /// uncertainty and without; [`super::rig::estimated`] reports them.
+    pub drive_deviation: [Option<prior::Deviation>; 3],
+    /// Per segment and channel: see [`prior::PosteriorSummary::offset_shift`].
+    pub offset_shift_deviation: Vec<[prior::Deviation; 2]>,
     /// Statements about residuals no effect of the library explains.
     pub unexplained: Vec<String>,
     /// What the unexplained residual looks like, per channel not at the
@@ -1516,7 +1523,7 @@ pub fn diagnose_with_holdouts(
     }
     let after = analyse(record, &base.trajectory, options.max_lag);
     let final_weights = base.rmse().map(|r| 1.0 / r.max(1e-6));
-    let (parameters, interface_curves) = prior::posterior(
+    let posterior = prior::posterior(
         record,
         &priors,
         &informedness,
@@ -1524,9 +1531,13 @@ pub fn diagnose_with_holdouts(
         final_weights,
         options.rtol,
     )?;
+    let parameters = posterior.parameters;
     let reestimated = parameters
         .iter()
-        .filter(|p| p.informed && (p.value - p.given).abs() > 3.0 * p.std)
+        // A test of the given configuration against the records: under
+        // its null hypothesis every given value is right, the held ones'
+        // included, so the scale is the deviation conditional on them.
+        .filter(|p| p.informed && (p.value - p.given).abs() > 3.0 * p.std_conditional)
         .map(|p| {
             (
                 Estimate {
@@ -1588,7 +1599,9 @@ pub fn diagnose_with_holdouts(
         reestimated,
         informedness,
         parameters,
-        interface_curves,
+        interface_curves: posterior.curves,
+        drive_deviation: posterior.drive,
+        offset_shift_deviation: posterior.offset_shift,
         unexplained,
         clues,
     })

@@ -415,7 +415,7 @@ impl Problem<'_> {
         z: &DVector<f64>,
         r0: &DVector<f64>,
         i: usize,
-    ) -> Option<DVector<f64>> {
+    ) -> Option<(DVector<f64>, [f64; 2])> {
         self.simulations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (config, initial) = self.at(z).ok()?;
@@ -442,7 +442,7 @@ impl Problem<'_> {
                 r[c * n + k] = self.weighted_row(m[k], s[j], k, c);
             }
         }
-        Some(r)
+        Some((r, part.shift))
     }
 
     /// The weighted residual of row `k` of channel `c`: 0 where the angle
@@ -504,8 +504,26 @@ impl Problem<'_> {
     }
 
     fn jacobian_at(&self, z: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
+        self.jacobian_and_shifts(z, r0, &[]).0
+    }
+
+    /// The Jacobian of [`Self::jacobian_at`], with the derivatives of the
+    /// estimated offsets' shifts ([`Trajectory::shift`]) by the same
+    /// differences: rows 2 i + c for segment i, channel c, from the
+    /// shifts `shift0` at z (empty: no shift rows; the optimizer needs
+    /// none).
+    fn jacobian_and_shifts(
+        &self,
+        z: &DVector<f64>,
+        r0: &DVector<f64>,
+        shift0: &[[f64; 2]],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
         JACOBIAN_SIMULATIONS.fetch_add(z.len(), std::sync::atomic::Ordering::Relaxed);
-        let columns: Vec<DVector<f64>> = (0..z.len())
+        let flat = |shift: &[[f64; 2]]| -> DVector<f64> {
+            DVector::from_iterator(2 * shift.len(), shift.iter().flatten().copied())
+        };
+        let s0 = flat(shift0);
+        let columns: Vec<(DVector<f64>, DVector<f64>)> = (0..z.len())
             .into_par_iter()
             .map(|j| {
                 // r = (measured - simulated) w, so dr/dz is the negated
@@ -524,21 +542,37 @@ impl Problem<'_> {
                 let difference = |h: f64| {
                     let mut zj = z.clone();
                     zj[j] += h;
-                    let r = match segment {
-                        Some(i) => self.segment_difference(&zj, r0, i)?,
+                    let (r, shift) = match segment {
+                        Some(i) => {
+                            let (r, part) = self.segment_difference(&zj, r0, i)?;
+                            let mut shift = shift0.to_vec();
+                            if let Some(s) = shift.get_mut(i) {
+                                *s = part;
+                            }
+                            (r, shift)
+                        }
                         None => {
                             let tr = self.trajectory(&zj).ok()?;
-                            self.weighted_of(&zj, Some(&tr))
+                            (self.weighted_of(&zj, Some(&tr)), tr.shift)
                         }
                     };
-                    Some((r - r0) / h)
+                    let ds = if shift0.is_empty() {
+                        DVector::zeros(0)
+                    } else {
+                        (flat(&shift) - &s0) / h
+                    };
+                    Some(((r - r0) / h, ds))
                 };
                 difference(FD_STEP)
                     .or_else(|| difference(-FD_STEP))
-                    .unwrap_or_else(|| DVector::zeros(r0.len()))
+                    .unwrap_or_else(|| (DVector::zeros(r0.len()), DVector::zeros(s0.len())))
             })
             .collect();
-        DMatrix::from_columns(&columns)
+        let (residual, shift): (Vec<_>, Vec<_>) = columns.into_iter().unzip();
+        (
+            DMatrix::from_columns(&residual),
+            DMatrix::from_columns(&shift),
+        )
     }
 }
 
@@ -897,6 +931,24 @@ pub fn jacobian(
     weights: [f64; 2],
     rtol: f64,
 ) -> Result<(DMatrix<f64>, DVector<f64>), DiagnoseError> {
+    jacobian_with_shifts(record, spec, weights, rtol).map(|(jac, r0, _)| (jac, r0))
+}
+
+/// What [`jacobian_with_shifts`] returns: the Jacobian, the residuals,
+/// the shifts' derivatives.
+pub type WithShifts = (DMatrix<f64>, DVector<f64>, DMatrix<f64>);
+
+/// The Jacobian of [`jacobian`], its residuals, and the derivatives of
+/// the estimated offsets' shifts by the same coordinates (rows 2 i + c
+/// for segment i, channel c, rad per unit; see [`Trajectory::shift`]: an
+/// estimated offset is its conversion's minus its shift, so these are
+/// the offsets' negated sensitivities), from the same simulations.
+pub fn jacobian_with_shifts(
+    record: &Record,
+    spec: &FitSpec,
+    weights: [f64; 2],
+    rtol: f64,
+) -> Result<WithShifts, DiagnoseError> {
     let maps = maps_for(spec, record)?;
     let p = maps.len();
     let (start, start_steps) = simulate_within(
@@ -928,7 +980,8 @@ pub fn jacobian(
     };
     let z0 = DVector::zeros(p);
     let r0 = problem.weighted_of(&z0, Some(&start));
-    Ok((problem.jacobian_at(&z0, &r0), r0))
+    let (jac, shifts) = problem.jacobian_and_shifts(&z0, &r0, &start.shift);
+    Ok((jac, r0, shifts))
 }
 
 /// The inverse of an information matrix by symmetric eigen-decomposition,

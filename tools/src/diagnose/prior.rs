@@ -25,7 +25,9 @@ use trms::config::{Config, Uncertainty};
 use trms::plant::interface::InterfaceGain;
 use trms::plant::Effect;
 
-use super::fit::{coordinate_unit, covariance, jacobian, Fit, FitSpec, Prior};
+use super::fit::{
+    coordinate_unit, covariance, jacobian, jacobian_with_shifts, Fit, FitSpec, Prior,
+};
 use super::record::{Initial, Record};
 use super::stats;
 use super::DiagnoseError;
@@ -319,6 +321,11 @@ pub struct Posterior {
     pub value: f64,
     /// Its posterior standard uncertainty (SI).
     pub std: f64,
+    /// The deviation `std` would be were every parameter held at its
+    /// given value exactly right (SI): the fit's covariance alone,
+    /// without the consider term of [`consider_covariance`]. For a held
+    /// parameter its prior deviation, as `std`.
+    pub std_conditional: f64,
     /// The posterior standard uncertainty in the units of the prior's
     /// sigma (ln units, or the unit of a sign-free parameter's normal
     /// prior: see [`Prior::unit`]), as an `[uncertainty]` entry of the
@@ -351,8 +358,13 @@ pub struct CurvePoint {
     /// The calibrated one, V.
     pub value: f64,
     /// Its posterior standard uncertainty, V (from the covariance of every
-    /// coefficient that was estimated or has a prior).
+    /// coefficient that was estimated or has a prior, including the
+    /// effect of the held parameters' prior uncertainty: see
+    /// [`consider_covariance`]).
     pub std: f64,
+    /// The same conditional on the held parameters being exactly right,
+    /// V.
+    pub std_conditional: f64,
 }
 
 /// The commands at which [`CurvePoint`]s are reported, V: both signs, up
@@ -369,7 +381,7 @@ fn interface_curves(
     last: &Config,
     names: &[&'static str],
     units: &[f64],
-    cov: &DMatrix<f64>,
+    cov: &Consider,
 ) -> Vec<CurvePoint> {
     let mut points = Vec::new();
     for (motor, coefficients) in [
@@ -390,36 +402,172 @@ fn interface_curves(
         };
         let (before, after) = (curve(given), curve(last));
         for u in CURVE_COMMANDS {
-            let g: Vec<f64> = columns.iter().map(|&(j, k)| u.powi(k) * units[j]).collect();
-            let mut var = 0.0;
-            for (a, &(ja, _)) in columns.iter().enumerate() {
-                for (b, &(jb, _)) in columns.iter().enumerate() {
-                    var += g[a] * cov[(ja, jb)] * g[b];
-                }
-            }
+            let g: Vec<(usize, f64)> = columns
+                .iter()
+                .map(|&(j, k)| (j, u.powi(k) * units[j]))
+                .collect();
             points.push(CurvePoint {
                 motor,
                 command: u,
                 given: before.voltage(u),
                 value: after.voltage(u),
-                std: var.max(0.0).sqrt(),
+                std: quadratic_form(&cov.full, &g).sqrt(),
+                std_conditional: quadratic_form(&cov.conditional, &g).sqrt(),
             });
         }
     }
     points
 }
 
+/// The covariance of a fit's quantities with and without the consider
+/// term (Schmidt's consider analysis; Tapley, Schutz and Born 2004,
+/// "Statistical Orbit Determination", section 6.3), in the coordinates
+/// of the Jacobian's columns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Consider {
+    /// The covariance that counts the held quantities' prior
+    /// uncertainty: C + S P_h S^T for the fitted ones, S P_h between
+    /// fitted and held, P_h for the held.
+    pub full: DMatrix<f64>,
+    /// The covariance conditional on the held quantities being exactly
+    /// at their given values: C for the fitted ones, 0 for the held.
+    pub conditional: DMatrix<f64>,
+}
+
+/// The consider covariance of a fit that estimated the quantities not
+/// `held` and held the others at their prior means: `data` is the data's
+/// information over every column (J^T W J), `prior_variance` each
+/// column's prior variance (infinite: flat). With f the fitted and h the
+/// held columns, C = (J_f^T W J_f + P_f^-1)^-1 is the fitted quantities'
+/// covariance were the held ones exact; a held one off by dh moves the
+/// estimate by S dh, S = -C J_f^T W J_h, so over the held ones' prior
+/// P_h the estimate's covariance is C + S P_h S^T. A held quantity with
+/// a flat prior counts only where the data do not depend on it (else
+/// its term is infinite); a direction the fit does not inform stays
+/// infinite ([`covariance`]).
+pub fn consider_covariance(data: &DMatrix<f64>, prior_variance: &[f64], held: &[bool]) -> Consider {
+    let n = data.nrows();
+    let fitted: Vec<usize> = (0..n).filter(|&j| !held[j]).collect();
+    let kept: Vec<usize> = (0..n).filter(|&j| held[j]).collect();
+    let mut a = DMatrix::from_fn(fitted.len(), fitted.len(), |r, c| {
+        data[(fitted[r], fitted[c])]
+    });
+    for (r, &j) in fitted.iter().enumerate() {
+        if prior_variance[j].is_finite() {
+            a[(r, r)] += 1.0 / prior_variance[j];
+        }
+    }
+    let c = covariance(&a);
+    // S = -C J_f^T W J_h, a product that skips exact zeros (an infinite
+    // variance times no dependence is no term).
+    let sensitivity = DMatrix::from_fn(fitted.len(), kept.len(), |r, h| {
+        -(0..fitted.len())
+            .map(|k| (c[(r, k)], data[(fitted[k], kept[h])]))
+            .filter(|&(x, y)| x != 0.0 && y != 0.0)
+            .map(|(x, y)| x * y)
+            .sum::<f64>()
+    });
+    let mut full = DMatrix::zeros(n, n);
+    let mut conditional = DMatrix::zeros(n, n);
+    let term = |x: f64, y: f64| if x == 0.0 || y == 0.0 { 0.0 } else { x * y };
+    for (r, &jr) in fitted.iter().enumerate() {
+        for (q, &jq) in fitted.iter().enumerate() {
+            let spread: f64 = (0..kept.len())
+                .map(|h| {
+                    term(
+                        sensitivity[(r, h)],
+                        term(prior_variance[kept[h]], sensitivity[(q, h)]),
+                    )
+                })
+                .sum();
+            conditional[(jr, jq)] = c[(r, q)];
+            full[(jr, jq)] = c[(r, q)] + spread;
+        }
+        for (h, &jh) in kept.iter().enumerate() {
+            let cross = term(sensitivity[(r, h)], prior_variance[jh]);
+            full[(jr, jh)] = cross;
+            full[(jh, jr)] = cross;
+        }
+    }
+    for &j in &kept {
+        full[(j, j)] = prior_variance[j];
+    }
+    Consider { full, conditional }
+}
+
+/// g^T C g over the columns of `g` ((column, coefficient) pairs), at
+/// least 0; infinite where an infinite or undefined variance enters.
+fn quadratic_form(cov: &DMatrix<f64>, g: &[(usize, f64)]) -> f64 {
+    let mut v = 0.0;
+    for &(a, ga) in g {
+        for &(b, gb) in g {
+            if ga != 0.0 && gb != 0.0 && cov[(a, b)] != 0.0 {
+                v += ga * cov[(a, b)] * gb;
+            }
+        }
+    }
+    if v.is_nan() {
+        f64::INFINITY
+    } else {
+        v.max(0.0)
+    }
+}
+
+/// A deviation with the consider term and without it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Deviation {
+    /// Including the effect of the held parameters' prior uncertainty.
+    pub std: f64,
+    /// Conditional on the held parameters being exactly right.
+    pub conditional: f64,
+}
+
+impl Deviation {
+    /// The deviation of the linear function g^T z of the coordinates.
+    fn of(cov: &Consider, g: &[(usize, f64)]) -> Deviation {
+        Deviation {
+            std: quadratic_form(&cov.full, g).sqrt(),
+            conditional: quadratic_form(&cov.conditional, g).sqrt(),
+        }
+    }
+}
+
+/// What [`posterior`] returns: every uncertain parameter, the interface
+/// curves, and the deviations of the estimated record conventions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PosteriorSummary {
+    /// Every uncertain parameter, in the order of the ranking.
+    pub parameters: Vec<Posterior>,
+    /// The interface curves of the motors whose coefficients are
+    /// uncertain.
+    pub curves: Vec<CurvePoint>,
+    /// Per [`super::record::DRIVE_TERMS`] quantity that was estimated
+    /// (the command gains' fitted factors, dimensionless; the delay, s):
+    /// its deviation.
+    pub drive: [Option<Deviation>; 3],
+    /// Per segment, per channel (pitch, yaw): the deviation of its
+    /// estimated offset's shift ([`super::record::Trajectory::shift`])
+    /// that comes from the uncertainty of the fitted and held quantities,
+    /// rad (0 where the offset is not estimated; the mean residual's own
+    /// noise is [`super::rig::estimated`]'s).
+    pub offset_shift: Vec<[Deviation; 2]>,
+}
+
 /// The posterior of every uncertain parameter at the fit `last`: one
 /// Jacobian over all of them (informed or not), the effects' fitted
-/// parameters and the initial angles, the record's information added to
-/// the priors' precision (J^T J / s^2 + diag(1 / sigma^2) in ln units),
-/// inverted (the record's share deflated for the serial correlation of
-/// its residual, [`stats::correlation_inflation`]). Uninformed parameters
-/// come out near their prior deviation;
-/// informed ones get the deviation that also counts what the uninformed
-/// ones, held at their medians, might contribute. Returned with the
-/// interface curves of the motors whose coefficients are among them
-/// ([`CurvePoint`]).
+/// parameters, the estimated record conventions and the initial angles,
+/// the record's information (J^T J / s^2 in the coordinates, deflated
+/// for the serial correlation of its residual,
+/// [`stats::correlation_inflation`]) with the priors' precision. The
+/// informed parameters, the effects' parameters, the conventions and the
+/// angles were estimated; the uninformed ones were held at their
+/// medians, which may be wrong by their prior deviation: every reported
+/// deviation is the consider covariance's ([`consider_covariance`]),
+/// which counts what the held ones' prior uncertainty moves the
+/// estimates by, beside the deviation conditional on them being exactly
+/// right. A held parameter's own deviation is its prior's (the record
+/// did not move it). Costs one Jacobian: one simulation per column, the
+/// held parameters' included.
 pub fn posterior(
     record: &Record,
     priors: &Priors,
@@ -427,7 +575,7 @@ pub fn posterior(
     last: &Fit,
     weights: [f64; 2],
     rtol: f64,
-) -> Result<(Vec<Posterior>, Vec<CurvePoint>), DiagnoseError> {
+) -> Result<PosteriorSummary, DiagnoseError> {
     let mut names: Vec<&'static str> = ranking.iter().map(|i| i.name).collect();
     for e in &priors.added {
         for p in e.parameters() {
@@ -437,12 +585,11 @@ pub fn posterior(
         }
     }
     let spec = priors.spec(last.config, &names, &last.initial);
-    let (jac, r0) = jacobian(record, &spec, weights, rtol)?;
+    let (jac, r0, shifts) = jacobian_with_shifts(record, &spec, weights, rtol)?;
     let measured = record.observed(0) + record.observed(1);
-    let fitted = names.len() + jac.ncols().saturating_sub(names.len());
-    let dof = (measured.saturating_sub(fitted)).max(1) as f64;
+    let dof = (measured.saturating_sub(jac.ncols())).max(1) as f64;
     let s2 = (r0.norm_squared() / dof).max(f64::MIN_POSITIVE);
-    // Each column's coordinate unit at the fit (dx/dz, SI).
+    // Each parameter column's coordinate unit at the fit (dx/dz, SI).
     let units: Vec<f64> = names
         .iter()
         .map(|n| coordinate_unit(n, &last.config.parameters))
@@ -452,14 +599,42 @@ pub fn posterior(
     // encoder record's is far from white), the priors' is not.
     let residuals = [0, 1].map(|c| record.residual(c, last.trajectory.channel(c)));
     let inflation = stats::correlation_inflation([&residuals[0], &residuals[1]]);
-    let mut info = jac.transpose() * &jac / (s2 * inflation * inflation);
+    let data = jac.transpose() * &jac / (s2 * inflation * inflation);
+    let mut prior_variance = vec![f64::INFINITY; jac.ncols()];
     for (k, prior) in spec.priors.iter().enumerate() {
         if let Some(p) = prior {
-            let deviation = p.deviation_in(units[k]);
-            info[(k, k)] += 1.0 / (deviation * deviation);
+            prior_variance[k] = p.deviation_in(units[k]).powi(2);
         }
     }
-    let cov = covariance(&info);
+    let held: Vec<bool> = (0..jac.ncols())
+        .map(|k| ranking.get(k).is_some_and(|i| !i.informed))
+        .collect();
+    // The interface coefficients the records cannot separate
+    // ([`held_interface`]) are held as conventions of the estimates, not
+    // for want of information: an estimated command gain carries its
+    // motor's curve in the record's units relative to the given
+    // polynomial, and between fewer than [`CURVE_LEVELS`] command levels
+    // the motor constants and the reverse thrust absorb the curve's bend
+    // by design. The estimates are conditional on them (their own
+    // deviation stays their prior's).
+    let by_definition = held_interface(record);
+    let considered: Vec<f64> = prior_variance
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| {
+            if names.get(k).is_some_and(|n| by_definition.contains(n)) {
+                0.0
+            } else {
+                v
+            }
+        })
+        .collect();
+    let mut cov = consider_covariance(&data, &considered, &held);
+    for (k, name) in names.iter().enumerate() {
+        if held[k] && by_definition.contains(name) {
+            cov.full[(k, k)] = prior_variance[k];
+        }
+    }
     let curves = interface_curves(&priors.given, &last.config, &names, &units, &cov);
     let parameters = ranking
         .iter()
@@ -469,20 +644,25 @@ pub fn posterior(
             let given = priors.given.parameters.get(i.name).unwrap_or(f64::NAN);
             // The coordinate's deviation in SI (the positive map's
             // coordinate is ln(value / start): times the value).
-            let std = cov[(k, k)].sqrt() * units[k];
+            let mut d = Deviation::of(&cov, &[(k, units[k])]);
+            if held[k] {
+                // Held: its prior, with or without the others.
+                d.conditional = d.std;
+            }
             let prior = spec.priors[k];
             Posterior {
                 name: i.name,
                 given,
                 prior_sigma: i.sigma,
                 value,
-                std,
+                std: d.std,
+                std_conditional: d.conditional,
                 // In the prior's units: ln units (std / value, to first
                 // order) for a log-normal prior, the prior's unit for a
                 // normal one.
                 sigma: match prior.and_then(|p| p.unit) {
-                    Some(unit) => std / unit,
-                    None => std / value.abs(),
+                    Some(unit) => d.std / unit,
+                    None => d.std / value.abs(),
                 },
                 unit: prior.map_or(given.abs(), |p| p.sigma_unit().abs()),
                 informed: i.informed,
@@ -490,7 +670,38 @@ pub fn posterior(
             }
         })
         .collect();
-    Ok((parameters, curves))
+    // The drive's columns follow the parameters' (see
+    // [`super::fit::jacobian`]): a command factor's coordinate is ln of
+    // it, the delay's in rows.
+    let mut drive = [None; 3];
+    let mut column = names.len();
+    for (term, slot) in drive.iter_mut().enumerate() {
+        if !record.free_drive[term] {
+            continue;
+        }
+        let unit = match term {
+            0 | 1 => last.initial.drive.gain[term],
+            _ => record.duration() / (record.len() - 1) as f64,
+        };
+        *slot = Some(Deviation::of(&cov, &[(column, unit)]));
+        column += 1;
+    }
+    let all: Vec<usize> = (0..jac.ncols()).collect();
+    let offset_shift = (0..record.segments.len())
+        .map(|i| {
+            [0, 1].map(|c| {
+                let g: Vec<(usize, f64)> =
+                    all.iter().map(|&j| (j, shifts[(2 * i + c, j)])).collect();
+                Deviation::of(&cov, &g)
+            })
+        })
+        .collect();
+    Ok(PosteriorSummary {
+        parameters,
+        curves,
+        drive,
+        offset_shift,
+    })
 }
 
 #[cfg(test)]
@@ -535,6 +746,109 @@ mod tests {
             held_interface(&record),
             vec!["a1", "a2", "a3", "a4", "b2", "b3", "b4"]
         );
+    }
+
+    /// The design of the consider tests: y = a x1 + c x2 + b x3 over 40
+    /// rows, the three columns correlated (x3 leans on x1), unit noise.
+    fn consider_design() -> DMatrix<f64> {
+        DMatrix::from_fn(40, 3, |k, j| {
+            let t = k as f64 / 40.0;
+            match j {
+                0 => 1.0 + t,
+                1 => (6.0 * t).sin(),
+                _ => 0.8 * (1.0 + t) + 0.3 * (3.0 * t).cos(),
+            }
+        })
+    }
+
+    /// One fitted quantity a with a normal prior, one held b: by hand,
+    /// the estimate with b held at b0 is a(b0) = (x1^T x1 + 1 / p_a)^-1
+    /// (x1^T (y - b0 x3) + a0 / p_a) (unit noise), so it moves by
+    /// -x1^T x3 / (x1^T x1 + 1 / p_a) per unit of b0, and over b's prior
+    /// variance P its variance is 1 / (x1^T x1 + 1 / p_a) + that squared
+    /// times P; the covariance of the errors of a and b is the slope
+    /// times P, and b's own is P.
+    #[test]
+    fn the_consider_covariance_of_one_fitted_and_one_held_quantity_is_the_hand_derived_one() {
+        let x = consider_design();
+        let (x1, x3) = (x.column(0), x.column(2));
+        let data = DMatrix::from_fn(2, 2, |r, c| {
+            let col = |j: usize| if j == 0 { x1 } else { x3 };
+            col(r).dot(&col(c))
+        });
+        let (p_a, p_b) = (0.5, 0.09);
+        let precision = x1.dot(&x1) + 1.0 / p_a;
+        let slope = -x1.dot(&x3) / precision;
+        let cov = consider_covariance(&data, &[p_a, p_b], &[false, true]);
+        let close = |got: f64, want: f64| (got - want).abs() <= 1e-12 * want.abs().max(1e-300);
+        assert!(close(cov.conditional[(0, 0)], 1.0 / precision));
+        assert!(close(
+            cov.full[(0, 0)],
+            1.0 / precision + slope * slope * p_b
+        ));
+        assert!(close(cov.full[(0, 1)], slope * p_b));
+        assert!(close(cov.full[(1, 1)], p_b));
+        assert_eq!(cov.conditional[(0, 1)], 0.0);
+        assert_eq!(cov.conditional[(1, 1)], 0.0);
+        // The term matters here: x3 leans on x1.
+        assert!(cov.full[(0, 0)] > 2.0 * cov.conditional[(0, 0)]);
+    }
+
+    /// Monte Carlo, independent of the formula: records of y = a x1 + c
+    /// x2 + b x3 + noise with b drawn from its prior N(b0, P) each time,
+    /// a and c fitted by least squares (no prior) with b held at b0. The
+    /// errors' sample covariance over 20 000 records matches the consider
+    /// covariance (within 4 %: the sampling error of a variance over N
+    /// draws is sqrt(2 / N) = 1 %), and not the conditional one.
+    #[test]
+    fn the_consider_covariance_is_the_spread_of_fits_whose_held_value_is_wrong() {
+        let x = consider_design();
+        let noise = 0.05;
+        let p_b = 0.04;
+        let weight = 1.0 / (noise * noise);
+        let data = x.transpose() * &x * weight;
+        let cov = consider_covariance(
+            &data,
+            &[f64::INFINITY, f64::INFINITY, p_b],
+            &[false, false, true],
+        );
+        let fitted = x.columns(0, 2).into_owned();
+        let normal = (fitted.transpose() * &fitted).try_inverse().unwrap();
+        let (a, c, b0) = (1.5, -0.7, 2.0);
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut gaussian = || {
+            let mut u = || {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                (rng >> 11) as f64 / (1u64 << 53) as f64
+            };
+            let (u1, u2) = (u().max(1e-300), u());
+            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        };
+        let draws = 20_000;
+        let mut sum = DMatrix::<f64>::zeros(2, 2);
+        for _ in 0..draws {
+            let b = b0 + p_b.sqrt() * gaussian();
+            let y = DVector::from_fn(40, |k, _| {
+                a * x[(k, 0)] + c * x[(k, 1)] + b * x[(k, 2)] + noise * gaussian()
+            });
+            let estimate = &normal * fitted.transpose() * (y - x.column(2) * b0);
+            let error = DVector::from_vec(vec![estimate[0] - a, estimate[1] - c]);
+            sum += &error * error.transpose();
+        }
+        let sample = sum / draws as f64;
+        for (r, q) in [(0, 0), (1, 1), (0, 1)] {
+            let want = cov.full[(r, q)];
+            assert!(
+                (sample[(r, q)] - want).abs()
+                    <= 0.04 * (cov.full[(r, r)] * cov.full[(q, q)]).sqrt(),
+                "({r}, {q}): sample {} against consider {want}",
+                sample[(r, q)]
+            );
+        }
+        // The conditional variance of a alone misses the spread.
+        assert!(sample[(0, 0)] > 2.0 * cov.conditional[(0, 0)]);
     }
 
     #[test]

@@ -148,6 +148,7 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
         "criterion": "BIC = sum_c n ln(SSE_c/n) + k ln(2n) + prior penalty; an effect is added when it lowers the BIC by more than 10, also with an AR(4) noise model, removes at least 10 % of the excess over the noise floor, and predicts data it was not fitted to better than the base: held-out thirds of a single record (blocked cross-validation, in sum), each fitted record left out in turn where there are several (in geometric mean), and the held-out records where given",
         "parameters": d.parameters.iter().map(|p| json!({
             "name": p.name, "given": p.given, "value": p.value, "std": p.std,
+            "std_conditional": p.std_conditional,
             "prior_relative_std": p.prior_sigma, "posterior_relative_std": p.sigma,
             "relative_to": p.unit, "informed": p.informed,
             "information_over_prior": p.ratio,
@@ -155,6 +156,7 @@ pub fn report_json(d: &Diagnosis, record: &Record, source: &str) -> Value {
         "interface_curves": d.interface_curves.iter().map(|c| json!({
             "motor": c.motor, "command_V": c.command, "given_V": c.given,
             "value_V": c.value, "std_V": c.std,
+            "std_conditional_V": c.std_conditional,
         })).collect::<Vec<_>>(),
         "clues": d.clues.iter().map(|c| json!({
             "channel": c.channel,
@@ -216,18 +218,24 @@ fn fmt_estimate(e: &Estimate) -> String {
 fn conventions_json(c: &RecordConventions, e: &Estimated, sources: &[String]) -> Value {
     let gain = |k: usize| match (c.command_gain[k], e.command_gain[k]) {
         (Gain::Given(x), _) => json!({"given": x}),
-        (Gain::Estimate, Some((x, s))) => json!({"estimate": x, "std": s}),
+        (Gain::Estimate, Some((x, s))) => {
+            json!({"estimate": x, "std": s, "std_conditional": e.conditional.command_gain[k]})
+        }
         (Gain::Estimate, None) => json!({"estimate": null}),
     };
     // Offsets are one per record: the first record's here, every
     // record's under "offsets".
-    let offset_of = |k: usize, o: Option<(f64, f64)>| match (c.offset[k], o) {
-        (Offset::Given(x), _) => json!({"given": x}),
-        (Offset::Start, _) => json!({"given": "start"}),
-        (Offset::Estimate, Some((x, s))) => json!({"estimate": x, "std": s}),
-        (Offset::Estimate, None) => json!({"estimate": null}),
-    };
-    let offset = |k: usize| offset_of(k, e.offset.first().and_then(|o| o[k]));
+    let offset_of =
+        |k: usize, o: Option<(f64, f64)>, conditional: Option<f64>| match (c.offset[k], o) {
+            (Offset::Given(x), _) => json!({"given": x}),
+            (Offset::Start, _) => json!({"given": "start"}),
+            (Offset::Estimate, Some((x, s))) => {
+                json!({"estimate": x, "std": s, "std_conditional": conditional})
+            }
+            (Offset::Estimate, None) => json!({"estimate": null}),
+        };
+    let conditional = |i: usize, k: usize| e.conditional.offset.get(i).and_then(|o| o[k]);
+    let offset = |k: usize| offset_of(k, e.offset.first().and_then(|o| o[k]), conditional(0, k));
     json!({
         "Um_gain": gain(0),
         "Ut_gain": gain(1),
@@ -237,15 +245,17 @@ fn conventions_json(c: &RecordConventions, e: &Estimated, sources: &[String]) ->
         "yaw_offset": offset(1),
         "delay": match (c.estimate_delay, e.delay) {
             (false, _) => json!({"given": c.delay}),
-            (true, Some((x, s))) => json!({"estimate": x, "std": s}),
+            (true, Some((x, s))) => {
+                json!({"estimate": x, "std": s, "std_conditional": e.conditional.delay})
+            }
             (true, None) => json!({"estimate": null}),
         },
         "pitch_resolution": c.resolution[0],
         "yaw_resolution": c.resolution[1],
         "offsets": e.offset.iter().enumerate().map(|(i, o)| json!({
             "record": sources.get(i),
-            "pitch_offset": offset_of(0, o[0]),
-            "yaw_offset": offset_of(1, o[1]),
+            "pitch_offset": offset_of(0, o[0], conditional(i, 0)),
+            "yaw_offset": offset_of(1, o[1], conditional(i, 1)),
         })).collect::<Vec<_>>(),
     })
 }
@@ -253,15 +263,21 @@ fn conventions_json(c: &RecordConventions, e: &Estimated, sources: &[String]) ->
 /// The record's conventions for people: what was given, what estimated.
 fn conventions_markdown(c: &RecordConventions, e: &Estimated, sources: &[String]) -> String {
     let v = conventions_json(c, e, sources);
-    let mut s = String::from("\n## Record conventions ([record] table)\n\n");
+    let mut s = String::from(
+        "\n## Record conventions ([record] table)\n\nAn estimate's uncertainty includes the \
+         effect of the held parameters' prior uncertainty (a parameter held at a given value \
+         that is wrong moves the estimate); the one in parentheses is conditional on the held \
+         parameters being exactly right.\n\n",
+    );
     for key in RECORD_KEYS {
         let entry = &v[key];
         let text = match (entry.get("given"), entry.get("estimate")) {
             (Some(g), _) => format!("{g} (given)"),
             (_, Some(x)) if x.is_number() => format!(
-                "{:.5} +- {:.1e} (estimated)",
+                "{:.5} +- {:.1e} (estimated; +- {:.1e} were the held parameters exact)",
                 x.as_f64().unwrap_or(f64::NAN),
-                entry["std"].as_f64().unwrap_or(f64::NAN)
+                entry["std"].as_f64().unwrap_or(f64::NAN),
+                entry["std_conditional"].as_f64().unwrap_or(f64::NAN)
             ),
             (_, Some(_)) => "estimate (not reached)".into(),
             _ if entry.is_null() => "detected from the record".into(),
@@ -515,18 +531,22 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
          volts at full command, c1 2.5^(1-k)). Informed: the record's information \
          about the parameter, beyond the ones ranked before it, is at least 10 times the \
          prior's precision; it was re-estimated (maximum a posteriori). The others are held \
-         at their given values. The uncertainty is the posterior standard deviation over all \
-         of them.\n\n| parameter | given | estimate | uncertainty | change | information / prior | informed |\n\
-         | --- | --- | --- | --- | --- | --- | --- |\n",
+         at their given values, their uncertainty the prior's. The uncertainty of an \
+         estimate includes the effect of the held parameters' prior uncertainty (the consider \
+         covariance: what a held value that is wrong by its prior deviation moves the \
+         estimate by); the conditional one is the fit's alone, were the held values exactly \
+         right.\n\n| parameter | given | estimate | uncertainty | conditional | change | information / prior | informed |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for p in &d.parameters {
         s.push_str(&format!(
-            "| {} | {:.4e} | {:.4e} | {:.1e} ({:.1} %) | {:+.2} % | {:.3} | {} |\n",
+            "| {} | {:.4e} | {:.4e} | {:.1e} ({:.1} %) | {:.1e} | {:+.2} % | {:.3} | {} |\n",
             p.name,
             p.given,
             p.value,
             p.std,
             100.0 * p.sigma,
+            p.std_conditional,
             100.0 * (p.value - p.given) / p.unit,
             p.ratio,
             if p.informed { "yes" } else { "no" }
@@ -536,18 +556,21 @@ pub fn report_markdown(d: &Diagnosis, record: &Record, source: &str) -> String {
         s.push_str(
             "\n## Interface curves\n\nThe motor voltage V at the interface command U \
              (docs/model.md section 2), given and calibrated, with the posterior uncertainty \
-             from the covariance of the coefficients: the records determine the curve, not \
-             each coefficient.\n\n| motor | U (V) | given V | calibrated V | uncertainty (V) |\n\
-             | --- | --- | --- | --- | --- |\n",
+             from the covariance of the coefficients (including the held parameters' prior \
+             uncertainty; conditional: were they exact): the records determine the curve, not \
+             each coefficient.\n\n| motor | U (V) | given V | calibrated V | uncertainty (V) | conditional (V) |\n\
+             | --- | --- | --- | --- | --- | --- |\n",
         );
         for c in &d.interface_curves {
             s.push_str(&format!(
-                "| {} | {:+.1} | {:.3} | {:.3} | {:.2e} |\n",
-                c.motor, c.command, c.given, c.value, c.std
+                "| {} | {:+.1} | {:.3} | {:.3} | {:.2e} | {:.2e} |\n",
+                c.motor, c.command, c.given, c.value, c.std, c.std_conditional
             ));
         }
     }
-    s.push_str("\n## Re-estimated parameters (moved by more than 3 standard uncertainties)\n\n");
+    s.push_str(
+        "\n## Re-estimated parameters (moved by more than 3 conditional standard uncertainties)\n\n",
+    );
     if d.reestimated.is_empty() {
         s.push_str("None.\n");
     }

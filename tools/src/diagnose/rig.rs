@@ -429,6 +429,23 @@ pub struct Estimated {
     pub calibrated_gain: [Option<f64>; 2],
     /// The input delay and its standard uncertainty, s, where estimated.
     pub delay: Option<(f64, f64)>,
+    /// The standard uncertainties of the same estimates were every held
+    /// parameter exactly right (without the consider term): beside the
+    /// reported ones, to show what the held parameters' prior
+    /// uncertainty adds.
+    pub conditional: Conditional,
+}
+
+/// The standard uncertainties of [`Estimated`]'s estimates conditional on
+/// the held parameters, in the same places.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Conditional {
+    /// Um, Ut gains, model V per record unit.
+    pub command_gain: [Option<f64>; 2],
+    /// Per record, pitch and yaw offsets, rad.
+    pub offset: Vec<[Option<f64>; 2]>,
+    /// The input delay, s.
+    pub delay: Option<f64>,
 }
 
 /// Splits configuration text into its `[record]` table and the rest. The
@@ -690,63 +707,60 @@ fn golden_section(
     Ok(if fc < fd { (c, fc) } else { (d, fd) })
 }
 
-/// What a diagnosis of a [`Prepared`] record estimated of the
-/// conventions, from the estimates of its final fit (`estimates`, whose
-/// uncertainties come from the covariance of every quantity that fit
-/// estimated: marginal, not conditional on the others).
+/// What the diagnosis `d` of a [`Prepared`] record estimated of the
+/// conventions, each value with its standard uncertainty, which includes
+/// the effect of the held parameters' prior uncertainty (the consider
+/// covariance of [`super::prior::posterior`]: a parameter held at a
+/// given value that is wrong moves the estimates, and the uncertainty
+/// says by how much), and the uncertainty conditional on the held
+/// parameters being exactly right beside it ([`Estimated::conditional`]).
 ///
 /// An estimated gain is the search's gain times the fitted factor
 /// ([`prepare`]), its uncertainty the factor's times the search's gain.
-/// An estimated delay is the fitted one, s. Both uncertainties are
-/// inflated for the residual's correlation from row to row (see below).
+/// An estimated delay is the fitted one, s. Their deviations are the
+/// posterior's, whose data information is deflated for the residual's
+/// serial correlation ([`super::stats::correlation_inflation`]).
 ///
 /// An estimated offset (one per record) is the conversion's minus the
 /// trajectory's shift of the record's segment
-/// ([`super::record::Trajectory::shift`]); its uncertainty is that of a
-/// mean of the segment's residual, RMSE / sqrt(n) over its measured rows,
-/// inflated for the residual's lag-1 autocorrelation r by
-/// sqrt((1 + r) / (1 - r)), and at least the encoder step over sqrt(12).
+/// ([`super::record::Trajectory::shift`], the mean residual of the
+/// segment); its variance is that of the mean of the segment's residual,
+/// RMSE^2 / n over its measured rows inflated by the residual's
+/// integrated autocorrelation time (the same correction), at least the
+/// encoder step over sqrt(12) squared, plus what the fitted and held
+/// quantities' uncertainty moves the shift by.
 pub fn estimated(
     conventions: &RecordConventions,
     prepared: &Prepared,
-    estimates: &[super::fit::Estimate],
-    residual: [&[f64]; 2],
-    shift: &[[f64; 2]],
+    d: &super::engine::Diagnosis,
 ) -> Estimated {
     let mut out = Estimated::default();
-    // The fit's deviations assume independent rows; an encoder record's
-    // residual is not (a beam at rest keeps one rounding error for
-    // seconds): they are inflated by sqrt((1 + r) / (1 - r)) for the
-    // larger lag-1 autocorrelation r of the two channels' residuals, the
-    // effective-sample-size correction of a mean of AR(1) rows.
-    let inflation = (0..2)
-        .map(|c| {
-            let e = super::stats::measured(residual[c]);
-            let r1 = super::stats::cross_correlation(&e, &e, 1)
-                .get(2)
-                .copied()
-                .unwrap_or(0.0)
-                .clamp(0.0, 0.99);
-            ((1.0 + r1) / (1.0 - r1)).sqrt()
-        })
-        .fold(1.0, f64::max);
+    let estimates = &d.last.estimates;
+    let residual = [&d.after[0].residual[..], &d.after[1].residual[..]];
+    let shift = &d.last.trajectory.shift;
     let find = |name: &str| estimates.iter().find(|e| e.name == name);
     for k in 0..2 {
         if conventions.command_gain[k] != Gain::Estimate {
             continue;
         }
-        let Some(e) = find(super::record::DRIVE_TERMS[k]) else {
+        let (Some(e), Some(dev)) = (find(super::record::DRIVE_TERMS[k]), d.drive_deviation[k])
+        else {
             continue;
         };
         let g = prepared.gain[k];
-        out.command_gain[k] = Some((g * e.value, (g * e.std).abs() * inflation));
+        out.command_gain[k] = Some((g * e.value, (g * dev.std).abs()));
+        out.conditional.command_gain[k] = Some((g * dev.conditional).abs());
         out.calibrated_gain[k] = Some(g * e.value);
     }
     if conventions.estimate_delay {
-        out.delay = find(super::record::DRIVE_TERMS[2]).map(|e| (e.value.abs(), e.std * inflation));
+        if let (Some(e), Some(dev)) = (find(super::record::DRIVE_TERMS[2]), d.drive_deviation[2]) {
+            out.delay = Some((e.value.abs(), dev.std));
+            out.conditional.delay = Some(dev.conditional);
+        }
     }
     out.offset = vec![[None; 2]; prepared.offset.len()];
-    for (i, offsets) in out.offset.iter_mut().enumerate() {
+    out.conditional.offset = vec![[None; 2]; prepared.offset.len()];
+    for i in 0..prepared.offset.len() {
         let rows = prepared.record.segment_rows(i);
         for c in 0..2 {
             if conventions.offset[c] != Offset::Estimate {
@@ -759,21 +773,41 @@ pub fn estimated(
             }
             let n = e.len().max(2) as f64;
             let rms = super::stats::rms(&e);
-            let r1 = super::stats::cross_correlation(&e, &e, 1)
-                .get(2)
-                .copied()
-                .unwrap_or(0.0)
-                .clamp(-0.99, 0.99);
+            let tau = super::stats::integrated_autocorrelation_time(&e);
             // Never below the rounding of one encoder step: a beam at rest
             // sits on one count, and where within it the angle lies no
             // record of that encoder tells.
-            let std = (rms / n.sqrt() * ((1.0 + r1) / (1.0 - r1)).sqrt())
-                .max(prepared.record.resolution[c] / 12f64.sqrt());
+            let noise =
+                (rms / n.sqrt() * tau.sqrt()).max(prepared.record.resolution[c] / 12f64.sqrt());
+            let spread = d.offset_shift_deviation.get(i).map_or(
+                super::prior::Deviation {
+                    std: 0.0,
+                    conditional: 0.0,
+                },
+                |s| s[c],
+            );
             let moved = shift.get(i).map_or(0.0, |s| s[c]);
-            offsets[c] = Some((prepared.offset[i][c] - moved, std));
+            offsets_set(&mut out, i, c, prepared.offset[i][c] - moved, noise, spread);
         }
     }
     out
+}
+
+/// Sets offset `c` of record `i` of `out` to `value`, its deviation the
+/// mean residual's `noise` and the parameters' `spread` added in
+/// quadrature (independent to first order: the fit's residual has each
+/// segment's mean taken out).
+fn offsets_set(
+    out: &mut Estimated,
+    i: usize,
+    c: usize,
+    value: f64,
+    noise: f64,
+    spread: super::prior::Deviation,
+) {
+    let total = |s: f64| (noise * noise + s * s).sqrt();
+    out.offset[i][c] = Some((value, total(spread.std)));
+    out.conditional.offset[i][c] = Some(total(spread.conditional));
 }
 
 /// Another record of the same rig converted like `prepared`'s: the same
