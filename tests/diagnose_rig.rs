@@ -838,15 +838,17 @@ fn a_hidden_reaction_torque_is_found_jointly_on_several_records_of_a_twin_rig() 
     }
 }
 
-/// The twin rig whose held parameters are far off (seed 616: the drag
-/// of the tail rotor x0.56 and the tail rotor's inertia x0.84, which the
-/// records do not inform enough to fit, held at the wide prior's
-/// medians): the effect is found and the held-out records predicted, but
-/// the estimated main gain takes up what the held values miss. Its
-/// reported deviation, which includes the held parameters' prior
-/// uncertainty (the consider covariance), covers the truth 2.5 within
-/// three; the deviation conditional on the held values being exact
-/// would not (a user would read a confident wrong number).
+/// The twin rig of seed 616: the effect is found and the held-out
+/// records predicted to the floor, but the main gain comes back 2.434
+/// for 2.5. The records do not inform the main rotor's drag `Cdm` (held
+/// at the wide prior's median, within a factor 2.5 of any rig) and the
+/// gain trades with it: the rotor speed is not measured, and scaling it
+/// by b with the gain by 1/b, the drag by b and the thrust coefficient by
+/// b^2 changes the angles only through the rotor's momentum. The reported
+/// deviation, which includes the held parameters' prior uncertainty (the
+/// consider covariance), covers the truth within three; the deviation
+/// conditional on the held values being exact does not (a user would
+/// read a confident wrong number).
 #[test]
 fn the_held_parameters_prior_uncertainty_covers_what_the_estimated_gain_absorbs() {
     let (d, e, _) = hidden_reaction_torque_jointly(616);
