@@ -9,33 +9,17 @@
 //! other noise. Run with `cargo test --release -p trms-tests --test
 //! diagnose_rig`.
 
+mod rig_records;
+
+use rig_records::{
+    cpu_seconds, prbs, quantization_floor, record_of_duty, run_jointly, twin_text, twin_truth,
+    COUNT, TABLE, TWIN_FACTORS,
+};
 use trms::config::Config;
 use trms::plant::Effect;
-use trms_tools::diagnose::record::{simulate, Initial};
 use trms_tools::diagnose::rig::{self, Gain, Offset, RecordConventions};
 use trms_tools::diagnose::synthetic::Rng;
-use trms_tools::diagnose::{diagnose_with_holdouts, Diagnosis, Options, Record};
-
-/// One count of a 4096-count encoder, rad.
-const COUNT: f64 = 2.0 * std::f64::consts::PI / 4096.0;
-
-/// The rig's units: Um and Ut are PWM duty in [-1, 1], 2.5 V per unit;
-/// the main rotor turns the other way (Ut_gain < 0 and the yaw encoder
-/// counts the other way: yaw_gain = -1); the loop delays the command by
-/// one 10 ms sample.
-const TABLE: &str = "\
-[parameters]
-Ram = 8.0
-
-[record]
-Um_gain = 2.5
-Ut_gain = -2.5
-pitch_gain = 1.0
-yaw_gain = -1.0
-pitch_offset = \"start\"
-yaw_offset = \"start\"
-delay = 0.01
-";
+use trms_tools::diagnose::Diagnosis;
 
 /// A record of `truth` in the rig's units of [`TABLE`]: 15 s at 100 Hz,
 /// 1 s at rest, then a pseudo-random binary sequence of duty levels on
@@ -58,53 +42,11 @@ fn rig_record_with_pulse(
     levels: (f64, f64),
     pulse: Option<(usize, usize, f64)>,
 ) -> Vec<[f64; 5]> {
-    let mut rng = Rng(seed);
-    let n = 1501;
-    let mut duty = vec![0.0; n];
-    let mut level = levels.0;
-    for (k, d) in duty.iter_mut().enumerate() {
-        if k % 30 == 0 && rng.uniform() < 0.5 {
-            level = if level == levels.0 {
-                levels.1
-            } else {
-                levels.0
-            };
-        }
-        if k >= 100 {
-            *d = level;
-        }
-        if let Some((from, to, duty)) = pulse {
-            if (from..to).contains(&k) {
-                *d = duty;
-            }
-        }
+    let mut duty = prbs(seed, levels);
+    if let Some((from, to, level)) = pulse {
+        duty[from..to].fill(level);
     }
-    // Model volts at the motors: 2.5 V per unit, the tail's sign turned,
-    // one row late.
-    let volts = |k: usize| if k == 0 { 0.0 } else { 2.5 * duty[k - 1] };
-    let rest = truth.plant().unwrap().rest_state();
-    let model = Record::from_rows((0..n).map(|k| {
-        let (um, ut) = if motor == 0 {
-            (volts(k), 0.0)
-        } else {
-            (0.0, -volts(k))
-        };
-        [k as f64 * 0.01, um, ut, rest[0], 0.0]
-    }))
-    .unwrap();
-    let angles = simulate(truth, &model, &Initial::at(vec![(rest[0], rest[1])]), 1e-9).unwrap();
-    (0..n)
-        .map(|k| {
-            let pitch = ((angles.pitch[k] - rest[0]) / COUNT).round() * COUNT;
-            let yaw = (-(angles.yaw[k] - rest[1]) / COUNT).round() * COUNT;
-            let (um, ut) = if motor == 0 {
-                (duty[k], 0.0)
-            } else {
-                (0.0, duty[k])
-            };
-            [k as f64 * 0.01, um, ut, pitch, yaw]
-        })
-        .collect()
+    record_of_duty(truth, motor, &duty)
 }
 
 /// Diagnoses the first of `records` with the others held out, as
@@ -114,60 +56,6 @@ fn run(
     records: &[Vec<[f64; 5]>],
 ) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
     run_jointly(text, &records[..1], &records[1..])
-}
-
-/// Diagnoses `fitted` jointly with `held_out` never fitted, as
-/// `trms diagnose A.csv B.csv --holdout C.csv D.csv --config` does.
-fn run_jointly(
-    text: &str,
-    fitted: &[Vec<[f64; 5]>],
-    held_out: &[Vec<[f64; 5]>],
-) -> (Diagnosis, rig::Prepared, RecordConventions, Config) {
-    let (config, uncertainty, conventions) = rig::parse_config(text, "rig.toml").unwrap();
-    let named: Vec<(String, Vec<[f64; 5]>)> = fitted
-        .iter()
-        .enumerate()
-        .map(|(k, rows)| (format!("fitted{k}"), rows.clone()))
-        .collect();
-    let prepared = rig::prepare(&conventions, &named, &config, &uncertainty, 1e-6).unwrap();
-    eprintln!("commands converted with gains {:?}", prepared.gain);
-    let holdouts: Vec<(String, Record)> = held_out
-        .iter()
-        .enumerate()
-        .map(|(k, rows)| {
-            (
-                format!("holdout{k}"),
-                rig::prepare_like(&conventions, &prepared, rows, &config).unwrap(),
-            )
-        })
-        .collect();
-    let options = Options {
-        uncertainty: prepared.uncertainty,
-        ..Options::default()
-    };
-    let started = std::time::Instant::now();
-    let d = diagnose_with_holdouts(&prepared.record, &config, &options, &holdouts, &|l| {
-        eprintln!("{l}")
-    })
-    .unwrap();
-    for e in d
-        .last
-        .estimates
-        .iter()
-        .filter(|e| e.name.contains("gain") || e.name == "delay")
-    {
-        eprintln!("fitted {} = {} +- {}", e.name, e.value, e.std);
-    }
-    eprintln!(
-        "diagnosis in {:.1} s: added {:?}; RMSE {:.2e}/{:.2e} -> {:.2e}/{:.2e}",
-        started.elapsed().as_secs_f64(),
-        d.added.iter().map(|e| e.id()).collect::<Vec<_>>(),
-        d.before[0].rmse,
-        d.before[1].rmse,
-        d.after[0].rmse,
-        d.after[1].rmse
-    );
-    (d, prepared, conventions, config)
 }
 
 /// What the diagnosis `d` of `prepared` estimated of the conventions, as
@@ -239,7 +127,7 @@ fn the_conversion_inverts_the_rigs_units_and_detects_the_encoder_step() {
     assert!((record.yaw[700] + rows[700][4]).abs() < 1e-15);
     // One count, detected.
     assert!((record.resolution[0] / COUNT - 1.0).abs() < 1e-9);
-    assert!(record.noise_floor(0) >= (1.0 - 1e-9) * COUNT / 12f64.sqrt());
+    assert!(record.noise_floor(0) >= (1.0 - 1e-9) * quantization_floor());
 }
 
 /// A record of the model itself in the rig's units, quantized and nothing
@@ -255,7 +143,7 @@ fn quantized_records_of_the_model_itself_are_at_the_floor_and_add_nothing() {
         rig_record(&truth, 1, 3, (-0.4, 0.4)),
     ];
     let (d, _, _, _) = run(TABLE, &records);
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     for c in 0..2 {
         assert!(
             d.before[c].noise_floor >= (1.0 - 1e-9) * floor
@@ -298,7 +186,7 @@ fn a_hidden_friction_is_found_on_quantized_records_and_confirmed_on_held_out_one
     ];
     let (d, _, _, _) = run(TABLE, &records);
     assert_eq!(d.added, vec![Effect::PitchCoulombFriction]);
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     for h in &d.holdout {
         assert!(
             h.rmse_after[0] <= 1.5 * floor,
@@ -352,21 +240,6 @@ fn an_estimated_gain_and_offset_come_back_within_their_uncertainties() {
     );
 }
 
-/// The parameters a record of one motor informs, and that a twin rig of
-/// another maker differs in.
-const TWIN_FACTORS: [&str; 12] = [
-    "Cmtp", "Cttp", "Cdm", "Cdt", "Jmrz", "Jtry", "Jmy", "Jmz", "Kam", "Kat", "r_theta", "r_psi",
-];
-
-/// The wide prior of the example configuration for a twin rig, with the
-/// record conventions of [`TABLE`].
-fn twin_text() -> String {
-    let example = include_str!("../examples/diagnose/twin-rig/twin-rig.toml");
-    let uncertainty = &example
-        [example.find("[uncertainty]").unwrap()..example.find("# The rig's record").unwrap()];
-    format!("{}\n{uncertainty}", TABLE)
-}
-
 /// A twin rig: every parameter of [`TWIN_FACTORS`] off by a factor
 /// between 0.4 and 2.5 (log-uniform, seeded by `seed`), diagnosed with
 /// the example's wide prior on one main-motor record, two more held out
@@ -408,7 +281,7 @@ fn twin_rig(seed: u64, estimate_gain: bool) -> Diagnosis {
 /// quantization floors, where the given model misses it by more than 10.
 fn assert_twin_rig_calibrated(seed: u64, estimate_gain: bool) {
     let d = twin_rig(seed, estimate_gain);
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     for h in &d.holdout {
         assert!(h.rmse_before[0] > 10.0 * floor);
         assert!(
@@ -451,42 +324,12 @@ fn the_twin_rig_whose_gain_traded_off_with_its_thrust_is_calibrated() {
     let d = twin_rig(7, true);
     let verdict = trms_tools::diagnose::report::verdict(&d);
     eprintln!("{verdict}");
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     for h in &d.holdout {
         assert!(h.rmse_before[0] > 10.0 * floor);
         assert!(h.rmse_after[0] <= 1.5 * floor, "{}", h.source);
     }
     assert!(!verdict.starts_with("NOT EXPLAINED"), "{verdict}");
-}
-
-/// The CPU time of this process so far (every thread), s, from
-/// `getrusage`: beside the wall time, the figure that does not depend on
-/// what else the machine runs.
-fn cpu_seconds() -> f64 {
-    // SAFETY: getrusage writes the struct it is handed and nothing else.
-    let usage = unsafe {
-        let mut u: libc::rusage = std::mem::zeroed();
-        libc::getrusage(libc::RUSAGE_SELF, &mut u);
-        u
-    };
-    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
-    t(usage.ru_utime) + t(usage.ru_stime)
-}
-
-/// A twin rig of `seed` (every parameter of [`TWIN_FACTORS`] off by a
-/// log-uniform factor in 0.4-2.5) and its factors for the log.
-fn twin_truth(seed: u64) -> Config {
-    let mut truth = table_truth();
-    let mut rng = Rng(seed);
-    let mut factors = Vec::new();
-    for name in TWIN_FACTORS {
-        let f = (0.4f64.ln() + rng.uniform() * (2.5f64 / 0.4).ln()).exp();
-        let v = truth.parameters.get(name).unwrap();
-        truth.parameters.set(name, v * f).unwrap();
-        factors.push(format!("{name} x{f:.2}"));
-    }
-    eprintln!("twin rig {seed}: {}", factors.join(", "));
-    truth
 }
 
 /// Several records of one twin rig fitted jointly, two held out, with
@@ -541,7 +384,7 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
     );
     assert_eq!(d.records.len(), 3);
     assert!(d.added.is_empty(), "{:?}", d.added);
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     for (i, r) in d.records.iter().enumerate() {
         eprintln!(
             "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e}",
@@ -573,7 +416,7 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
 /// (truth one 10 ms row, to a fraction of a row) within three of their
 /// reported uncertainties.
 fn assert_held_out_and_drive_within(d: &Diagnosis, e: &rig::Estimated) {
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     for h in &d.holdout {
         eprintln!(
             "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
@@ -740,7 +583,7 @@ fn five_records_of_a_twin_rig_are_calibrated_jointly() {
         cpu_seconds() - cpu,
         trms_tools::diagnose::record::simulation_count() - simulations
     );
-    let floor = COUNT / 12f64.sqrt();
+    let floor = quantization_floor();
     assert_eq!(d.records.len(), 5);
     assert!(d.added.is_empty(), "{:?}", d.added);
     for (source, after) in d

@@ -5,7 +5,10 @@
 //! command's sign turned and the commands one 10 ms sample late (the
 //! conventions of [`TABLE`]). The conversion into the rig's units is
 //! written out here by hand, independently of the tool's `[record]`
-//! conversion, which the tests then exercise.
+//! conversion, which the tests then exercise. Each test binary that
+//! includes this module uses a part of it.
+
+#![allow(dead_code)]
 
 use trms::config::Config;
 use trms_tools::diagnose::record::{simulate, Initial};
@@ -96,6 +99,7 @@ pub fn run_jointly(
         .map(|(k, rows)| (format!("fitted{k}"), rows.clone()))
         .collect();
     let prepared = rig::prepare(&conventions, &named, &config, &uncertainty, 1e-6).unwrap();
+    eprintln!("commands converted with gains {:?}", prepared.gain);
     let holdouts: Vec<(String, Record)> = held_out
         .iter()
         .enumerate()
@@ -115,6 +119,14 @@ pub fn run_jointly(
         eprintln!("{l}")
     })
     .unwrap();
+    for e in d
+        .last
+        .estimates
+        .iter()
+        .filter(|e| e.name.contains("gain") || e.name == "delay")
+    {
+        eprintln!("fitted {} = {} +- {}", e.name, e.value, e.std);
+    }
     eprintln!(
         "diagnosis in {:.1} s: added {:?}; RMSE {:.2e}/{:.2e} -> {:.2e}/{:.2e}",
         started.elapsed().as_secs_f64(),
