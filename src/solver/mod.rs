@@ -11,6 +11,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+mod controller;
 mod lu;
 mod rosenbrock;
 mod sparse_lu;

@@ -4,22 +4,15 @@ use nalgebra::{SMatrix, SVector};
 
 use std::cell::RefCell;
 
+use super::controller::{accepted_step, step_divisor, MAX_SHRINK};
 use super::lu::Lu;
 use super::sparse_lu::SparseLu;
 use super::tableau::{RODAS4, STAGES};
 use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
 
-/// Safety factor of the step-size controller (`rodas.f`: `SAFE = 0.9`).
-const SAFETY: f64 = 0.9;
-/// Largest growth of the step from one step to the next (`rodas.f`: 6).
-const MAX_GROWTH: f64 = 6.0;
-/// Largest shrink factor after a rejection (`rodas.f`: 1/5).
-const MAX_SHRINK: f64 = 0.2;
 /// The last step of a call may be up to this factor longer than proposed,
 /// so that no tiny sliver remains before `t_end`.
 const STRETCH: f64 = 1.1;
-/// Floor of the previous error in Gustafsson's controller (`rodas.f`).
-const MIN_PREVIOUS_ERROR: f64 = 1e-2;
 /// Consecutive exactly singular iteration matrices tolerated (`rodas.f`: 5).
 const MAX_SINGULAR: u32 = 5;
 /// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
@@ -281,35 +274,6 @@ pub(super) fn choose_step(h: f64, remaining: f64, max_step: f64) -> (f64, bool) 
     }
 }
 
-/// Divisor `h / h_new` of the standard controller
-/// `h_new = h * SAFETY * err^(-1/(q+1))`, limited to
-/// `[1/MAX_GROWTH, 1/MAX_SHRINK]` (Hairer-Wanner II, Sect. IV.8).
-fn step_divisor(err: f64) -> f64 {
-    (error_root(err) / SAFETY).clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK)
-}
-
-/// Next step after an accepted step of size `h` with error `err`: the
-/// standard controller combined with Gustafsson's predictive controller
-/// (Hairer-Wanner II, Sect. IV.8, as in `rodas.f`; the smaller proposal
-/// wins), and no growth after a rejection of this step. Updates the
-/// controller history in `memory`.
-fn accepted_step(memory: &mut IntegratorMemory, h: f64, err: f64, after_rejection: bool) -> f64 {
-    let mut divisor = step_divisor(err);
-    let (h_prev, err_prev) = (memory.previous_step, memory.previous_error);
-    if h_prev.is_finite() && h_prev > 0.0 && err_prev.is_finite() && err_prev > 0.0 {
-        let gustafsson = (h_prev / h) * error_root(err * err / err_prev) / SAFETY;
-        divisor = divisor.max(gustafsson.clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK));
-    }
-    memory.previous_step = h;
-    memory.previous_error = err.max(MIN_PREVIOUS_ERROR);
-    let h_new = h / divisor;
-    if after_rejection {
-        h_new.min(h)
-    } else {
-        h_new
-    }
-}
-
 impl<const N: usize> Rosenbrock<N> {
     /// An integrator with validated `settings`, no step-size history and
     /// zero statistics.
@@ -521,7 +485,7 @@ impl<const N: usize> Rosenbrock<N> {
                 match self.attempt(system, &start, h_try, t_next, &mut u, stats) {
                     Attempt::Done { x_new, err } if err <= 1.0 => {
                         stats.steps += 1;
-                        let h_new = accepted_step(memory, h_try, err, rejected);
+                        let h_new = accepted_step(memory, h_try, err, rejected, error_root);
                         // A step shortened only to meet t_end (or the cap)
                         // says nothing against the longer proposal: keep it.
                         h = if h_try < h && !rejected {
@@ -537,7 +501,7 @@ impl<const N: usize> Rosenbrock<N> {
                         x = x_new;
                         break;
                     }
-                    Attempt::Done { err, .. } => h = h_try / step_divisor(err),
+                    Attempt::Done { err, .. } => h = h_try / step_divisor(err, error_root),
                     Attempt::NonFinite => h = h_try * MAX_SHRINK,
                     Attempt::Singular => {
                         singular += 1;
@@ -789,33 +753,6 @@ mod tests {
         assert_eq!(choose_step(1.0, 5.0, f64::INFINITY), (1.0, false));
         // Stretching never exceeds max_step.
         assert_eq!(choose_step(1.0, 1.05, 1.0), (0.525, false));
-    }
-
-    #[test]
-    fn controller_limits_and_no_growth_after_rejection() {
-        let mut m = IntegratorMemory::default();
-        // Zero error: growth limited to MAX_GROWTH.
-        assert_eq!(accepted_step(&mut m, 1.0, 0.0, false), MAX_GROWTH);
-        let mut m = IntegratorMemory::default();
-        // Same, but after a rejection: no growth.
-        assert_eq!(accepted_step(&mut m, 1.0, 0.0, true), 1.0);
-        // Rejection with a huge error: shrink limited to MAX_SHRINK.
-        assert_eq!(1.0 / step_divisor(1e30), MAX_SHRINK);
-        // err = 1: h_new = SAFETY * h (standard controller, no history).
-        let mut m = IntegratorMemory::default();
-        let h = accepted_step(&mut m, 2.0, 1.0, false);
-        assert!((h - 2.0 * SAFETY).abs() < 1e-15);
-        assert_eq!((m.previous_step, m.previous_error), (2.0, 1.0));
-        // Gustafsson: error growing from 0.01 to 0.5 at equal h predicts a
-        // smaller step than the standard controller would.
-        let mut m = IntegratorMemory {
-            next_step: 1.0,
-            previous_step: 1.0,
-            previous_error: 0.01,
-        };
-        let standard = 1.0 / step_divisor(0.5);
-        let predictive = accepted_step(&mut m, 1.0, 0.5, false);
-        assert!(predictive < standard, "{predictive} vs {standard}");
     }
 
     #[test]

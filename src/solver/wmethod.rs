@@ -57,6 +57,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::controller::{accepted_step, step_divisor, MAX_SHRINK};
 use super::lu::Lu;
 use super::rosenbrock::choose_step;
 use super::sparse_lu::SparseLu;
@@ -219,14 +220,6 @@ pub const SAME_STEP: f64 = 1e-9;
 /// it is replaced by `h'`.
 pub const KEEP_STEP_GROWTH: f64 = 1.2;
 
-/// Safety factor of the step-size controller (as Rodas4's).
-const SAFETY: f64 = 0.9;
-/// Largest growth of the step from one step to the next.
-const MAX_GROWTH: f64 = 6.0;
-/// Largest shrink factor after a rejection.
-const MAX_SHRINK: f64 = 0.2;
-/// Floor of the previous error in Gustafsson's controller.
-const MIN_PREVIOUS_ERROR: f64 = 1e-2;
 /// Consecutive exactly singular iteration matrices tolerated.
 const MAX_SINGULAR: u32 = 5;
 /// Steps below this many ulps of `max(|t|, |t_end|)` are "too small".
@@ -289,30 +282,6 @@ enum Attempt<const N: usize> {
 
 fn finite_slice(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, c| ok & c.is_finite())
-}
-
-/// Divisor `h / h_new` of the standard controller.
-fn step_divisor(err: f64) -> f64 {
-    (error_root(err) / SAFETY).clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK)
-}
-
-/// Next step after an accepted one: the standard and Gustafsson's
-/// predictive controller (the smaller wins), no growth after a rejection.
-fn accepted_step(memory: &mut IntegratorMemory, h: f64, err: f64, after_rejection: bool) -> f64 {
-    let mut divisor = step_divisor(err);
-    let (h_prev, err_prev) = (memory.previous_step, memory.previous_error);
-    if h_prev.is_finite() && h_prev > 0.0 && err_prev.is_finite() && err_prev > 0.0 {
-        let gustafsson = (h_prev / h) * error_root(err * err / err_prev) / SAFETY;
-        divisor = divisor.max(gustafsson.clamp(1.0 / MAX_GROWTH, 1.0 / MAX_SHRINK));
-    }
-    memory.previous_step = h;
-    memory.previous_error = err.max(MIN_PREVIOUS_ERROR);
-    let h_new = h / divisor;
-    if after_rejection {
-        h_new.min(h)
-    } else {
-        h_new
-    }
 }
 
 impl<const N: usize> WMethod<N> {
@@ -508,7 +477,7 @@ impl<const N: usize> WMethod<N> {
                         if let Some(k) = self.kept.as_mut() {
                             k.age += 1;
                         }
-                        let h_new = accepted_step(memory, h_try, err, rejected);
+                        let h_new = accepted_step(memory, h_try, err, rejected, error_root);
                         h = if h_try < h && !rejected {
                             h_new.max(h)
                         } else {
@@ -529,7 +498,7 @@ impl<const N: usize> WMethod<N> {
                         x = x_new;
                         break;
                     }
-                    Attempt::Done { err, .. } => h = h_try / step_divisor(err),
+                    Attempt::Done { err, .. } => h = h_try / step_divisor(err, error_root),
                     Attempt::NonFinite => h = h_try * MAX_SHRINK,
                 }
                 stats.rejected += 1;
