@@ -10,8 +10,7 @@
 mod rig_records;
 
 use rig_records::{
-    cpu_seconds, prbs, quantization_floor, record_of_duty, run_jointly, steps, twin_text,
-    twin_truth,
+    cpu_seconds, holdout_in_floors, prbs, record_of_duty, run_jointly, steps, twin_text, twin_truth,
 };
 use trms::config::Config;
 use trms_tools::diagnose::Diagnosis;
@@ -71,26 +70,14 @@ fn records(truth: &Config) -> (Vec<RigRecord>, Vec<RigRecord>) {
 }
 
 /// The worst held-out RMSE over records and channels, in quantization
-/// floors, logged per record.
+/// floors, logged per record (a channel without a value counts as
+/// infinitely far: every held-out record here logs both angles).
 fn worst_holdout(d: &Diagnosis) -> f64 {
-    let floor = quantization_floor();
-    let mut worst = 0.0f64;
-    for h in &d.holdout {
-        eprintln!(
-            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
-            h.source,
-            h.rmse_before[0],
-            h.rmse_after[0],
-            h.rmse_before[1],
-            h.rmse_after[1],
-            h.rmse_after[0] / floor,
-            h.rmse_after[1] / floor
-        );
-        for rmse in h.rmse_after {
-            worst = worst.max(rmse / floor);
-        }
-    }
-    worst
+    holdout_in_floors(d)
+        .into_iter()
+        .flatten()
+        .map(|f| if f.is_nan() { f64::INFINITY } else { f })
+        .fold(0.0, f64::max)
 }
 
 #[test]

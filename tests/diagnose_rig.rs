@@ -12,8 +12,8 @@
 mod rig_records;
 
 use rig_records::{
-    cpu_seconds, prbs, quantization_floor, record_of_duty, run_jointly, twin_text, twin_truth,
-    COUNT, TABLE, TWIN_FACTORS,
+    cpu_seconds, holdout_in_floors, prbs, quantization_floor, record_of_duty, run_jointly,
+    twin_text, twin_truth, COUNT, TABLE, TWIN_FACTORS,
 };
 use trms::config::Config;
 use trms::plant::Effect;
@@ -416,25 +416,9 @@ fn several_records_of_a_twin_rig_are_fitted_jointly_with_missing_angles_and_held
 /// (truth one 10 ms row, to a fraction of a row) within three of their
 /// reported uncertainties.
 fn assert_held_out_and_drive_within(d: &Diagnosis, e: &rig::Estimated) {
-    let floor = quantization_floor();
-    for h in &d.holdout {
-        eprintln!(
-            "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
-            h.source,
-            h.rmse_before[0],
-            h.rmse_after[0],
-            h.rmse_before[1],
-            h.rmse_after[1],
-            h.rmse_after[0] / floor,
-            h.rmse_after[1] / floor
-        );
-        for c in 0..2 {
-            assert!(
-                h.rmse_after[c] <= 1.5 * floor,
-                "{} channel {c}: {:.2e}",
-                h.source,
-                h.rmse_after[c]
-            );
+    for (h, floors) in d.holdout.iter().zip(holdout_in_floors(d)) {
+        for (c, f) in floors.into_iter().enumerate() {
+            assert!(f <= 1.5, "{} channel {c}: {f:.2} floors", h.source);
         }
     }
     let (gain, std) = e.command_gain[0].unwrap();

@@ -139,6 +139,29 @@ pub fn run_jointly(
     (d, prepared, conventions, config)
 }
 
+/// The held-out records' RMSE after calibration, in quantization floors
+/// (pitch, yaw), each record's before and after logged.
+pub fn holdout_in_floors(d: &Diagnosis) -> Vec<[f64; 2]> {
+    let floor = quantization_floor();
+    d.holdout
+        .iter()
+        .map(|h| {
+            let floors = h.rmse_after.map(|rmse| rmse / floor);
+            eprintln!(
+                "{}: pitch {:.2e} -> {:.2e}, yaw {:.2e} -> {:.2e} ({:.2}, {:.2} floors)",
+                h.source,
+                h.rmse_before[0],
+                h.rmse_after[0],
+                h.rmse_before[1],
+                h.rmse_after[1],
+                floors[0],
+                floors[1]
+            );
+            floors
+        })
+        .collect()
+}
+
 /// The CPU time of this process so far (every thread), s, from
 /// `getrusage`: beside the wall time, the figure that does not depend on
 /// what else the machine runs.
