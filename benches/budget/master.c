@@ -133,7 +133,6 @@ int main(int argc, char **argv) {
     Simple exit_init = (Simple)sym(so, "fmi2ExitInitializationMode");
     Simple terminate = (Simple)sym(so, "fmi2Terminate");
     Free free_instance = (Free)sym(so, "fmi2FreeInstance");
-    SetStrings set_string = (SetStrings)sym(so, "fmi2SetString");
     get_real = (Reals)sym(so, "fmi2GetReal");
     set_real = (SetReals)sym(so, "fmi2SetReal");
     do_step = (DoStep)sym(so, "fmi2DoStep");
@@ -156,6 +155,8 @@ int main(int argc, char **argv) {
         return 1;
     }
     if (full) {
+        /* Looked up only here: the RK4 peer exports no string setter. */
+        SetStrings set_string = (SetStrings)sym(so, "fmi2SetString");
         const char *model = "full";
         check(set_string(c, &vr_model, 1, &model), "fmi2SetString(model)");
     }

@@ -8,25 +8,39 @@
 # budget. Needs valgrind (apt-get install -y valgrind) and a C compiler
 # (CC, default cc).
 #
-#   benches/budget/run.sh [FMU] [BUDGETS]
+# A budget of "-" only reports the count. `benches/budget/run.sh peer`
+# compiles the naive RK4 C FMU of benches/peer and counts it with the same
+# master and cases (benches/budget/peer.txt): the per-step figures the
+# FMU is compared with in docs/benchmarks.md.
+#
+#   benches/budget/run.sh [FMU | peer] [BUDGETS]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 fmu=${1:-$root/target/fmu/TRMS.fmu}
-budgets=${2:-$here/budgets.txt}
 for tool in valgrind callgrind_annotate unzip; do
     command -v "$tool" >/dev/null || { echo "budget: $tool not found (apt-get install -y valgrind unzip)" >&2; exit 2; }
 done
-[[ -f $fmu ]] || { echo "budget: $fmu not found (build it: cargo fmu)" >&2; exit 2; }
 out=$root/target/budget
 rm -rf "$out/fmu" && mkdir -p "$out/fmu"
-unzip -q "$fmu" -d "$out/fmu"
+if [[ $fmu == peer ]]; then
+    budgets=${2:-$here/peer.txt}
+    out=$out/peer
+    rm -rf "$out/fmu" && mkdir -p "$out/fmu/binaries/linux64" "$out/fmu/resources"
+    cp "$root/benches/peer/modelDescription.xml" "$out/fmu/"
+    "${CC:-cc}" -O2 -shared -fPIC -o "$out/fmu/binaries/linux64/TRMS_RK4.so" "$root/benches/peer/trms_rk4.c" -lm
+else
+    budgets=${2:-$here/budgets.txt}
+    [[ -f $fmu ]] || { echo "budget: $fmu not found (build it: cargo fmu)" >&2; exit 2; }
+    unzip -q "$fmu" -d "$out/fmu"
+fi
 "${CC:-cc}" -O2 -o "$out/master" "$here/master.c" -ldl -lm
 xml=$out/fmu/modelDescription.xml
 guid=$(grep -o 'guid="[^"]*"' "$xml" | head -1 | cut -d'"' -f2)
 id=$(grep -o '<CoSimulation[^>]*modelIdentifier="[^"]*"' "$xml" | grep -o 'modelIdentifier="[^"]*"' | cut -d'"' -f2)
-vr() { grep -o "name=\"$1\" valueReference=\"[0-9]*\"" "$xml" | grep -o '[0-9]*"$' | tr -d '"'; }
+vr() { grep -o "name=\"$1\" valueReference=\"[0-9]*\"" "$xml" | grep -o '[0-9]*"$' | tr -d '"' || true; }
 args=("$out/fmu/binaries/linux64/$id.so" "$guid" "file://$out/fmu/resources" "$(vr Um)" "$(vr Ut)" "$(vr pitch)" "$(vr yaw)" "$(vr model)")
+[[ -n ${args[7]} ]] || args[7]=0  # no parameter `model` (the peer): only full-* cases set it
 
 # count CASE H T FUNCTION: instructions inside FUNCTION (inclusive) in a
 # run of T seconds; FUNCTION "loop" is the master's whole loop.
@@ -55,7 +69,8 @@ while read -r kase h t what budget; do
     b=$(count "$kase" "$h" "$t2" "$what")
     per=$(awk -v a="$a" -v b="$b" -v h="$h" -v t="$t" 'BEGIN { printf "%.0f", (b - a) / (t / h) }')
     result=ok
-    if (( per > budget )); then result=OVER; status=1; fi
+    if [[ $budget == - ]]; then result=count
+    elif (( per > budget )); then result=OVER; status=1; fi
     printf '%-10s %6s %-12s %10s %10s  %s\n' "$kase" "$h" "$what" "$per" "$budget" "$result"
 done <"$budgets"
 exit $status

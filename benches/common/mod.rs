@@ -136,10 +136,10 @@ pub struct Fmu {
     get_real: GetReal,
     set_der: SetDer,
     do_step: DoStep,
-    set_string: SetString,
-    /// The value reference of the structural parameter `model`, if the
-    /// FMU has one (TRMS.fmu; not the peer).
-    model_vr: Option<u32>,
+    /// `fmi2SetString` and the value reference of the structural parameter
+    /// `model`, if the FMU has one (TRMS.fmu; not the RK4 peer, which
+    /// exports no string setter).
+    model_setter: Option<(SetString, u32)>,
     /// The configuration the FMU's resources carry (for the mirror).
     pub config: Config,
 }
@@ -219,6 +219,14 @@ impl Fmu {
             assert!(!p.is_null(), "{name} not exported");
             p
         };
+        // SAFETY: fmi2SetString is the FMI 2.0 function of that name, whose
+        // C signature `SetString` transcribes.
+        let model_setter = model_vr.map(|vr| unsafe {
+            (
+                std::mem::transmute::<*mut c_void, SetString>(sym("fmi2SetString")),
+                vr,
+            )
+        });
         let resources_dir = dir.path().join("resources");
         let config_file = resources_dir.join("config.toml");
         let config = if config_file.is_file() {
@@ -249,8 +257,7 @@ impl Fmu {
                     "fmi2SetRealInputDerivatives",
                 )),
                 do_step: std::mem::transmute::<*mut c_void, DoStep>(sym("fmi2DoStep")),
-                set_string: std::mem::transmute::<*mut c_void, SetString>(sym("fmi2SetString")),
-                model_vr,
+                model_setter,
                 _dir: dir,
                 handle,
                 guid: CString::new(guid).unwrap(),
@@ -316,11 +323,10 @@ impl Fmu {
             );
             assert!(!c.is_null(), "fmi2Instantiate failed");
             if let Some(m) = model {
-                let vr = self.model_vr.expect("this FMU has no parameter 'model'");
-                ok(
-                    (self.set_string)(c, &vr, 1, &m.as_ptr()),
-                    "fmi2SetString(model)",
-                );
+                let (set_string, vr) = self
+                    .model_setter
+                    .expect("this FMU has no parameter 'model'");
+                ok(set_string(c, &vr, 1, &m.as_ptr()), "fmi2SetString(model)");
             }
             ok(
                 (self.setup)(
