@@ -145,6 +145,14 @@ impl VectorLaw for Eatf {
             d[2 * k + 1] = df;
         }
     }
+    /// The six entries alone (the right-hand side), without their twelve
+    /// partials.
+    fn values(&self, args: &[f64], v: &mut [f64], _partials: &mut [f64]) {
+        let (st, ct) = args[0].sin_cos();
+        let (sf, cf) = args[1].sin_cos();
+        let (sec, tan) = (1.0 / ct, st / ct);
+        v[..6].copy_from_slice(&[sf * sec, cf * sec, cf, -sf, sf * tan, cf * tan]);
+    }
     fn describe(&self, k: usize) -> String {
         let (r, c) = EATF_ENTRIES[k];
         format!("E{r}{c}")
@@ -640,6 +648,34 @@ pub fn coulomb(fc: f64, wc: f64) -> Resistance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Euler-angle transform's value-only path (the right-hand side's)
+    /// gives the same bits as its full evaluation, and both equal the
+    /// entries of `E(theta, phi)` written with `tan` and `1/cos` (psi' =
+    /// (sin phi q + cos phi r) / cos theta, theta' = cos phi q - sin phi r,
+    /// phi' = p + tan theta (sin phi q + cos phi r)), at angles in every
+    /// quadrant.
+    #[test]
+    fn eatf_values_equal_its_full_evaluation_and_the_transform() {
+        let mut partials = [0.0; 12];
+        for &(theta, phi) in &[(0.3, -0.7), (-1.2, 1.9), (1.4, -2.8), (-0.05, 3.0)] {
+            let (t, c, s) = (f64::tan(theta), f64::cos(theta), f64::sin(phi));
+            let expected = [s / c, phi.cos() / c, phi.cos(), -s, s * t, phi.cos() * t];
+            let mut values = [0.0; 6];
+            Eatf.values(&[theta, phi], &mut values, &mut partials);
+            let mut full = [0.0; 6];
+            Eatf.eval(&[theta, phi], &mut full, &mut partials);
+            for k in 0..6 {
+                assert_eq!(values[k].to_bits(), full[k].to_bits(), "E entry {k}");
+                assert!(
+                    (values[k] - expected[k]).abs() < 1e-13 * (1.0 + expected[k].abs()),
+                    "E entry {k}: {} vs {}",
+                    values[k],
+                    expected[k]
+                );
+            }
+        }
+    }
 
     /// The rotation law's value-only path (written out entry by entry)
     /// equals the product `Rz Ry Rx` of [`rotation`] and the values of

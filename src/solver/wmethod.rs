@@ -519,6 +519,13 @@ impl<const N: usize> WMethod<N> {
 
     /// One ROS34PW2 step of `h` from `(t, x)` with the factorization `lu`
     /// (of `I/(h' gamma) - W`); its last stage at `t_next`.
+    ///
+    /// Every stage combination is one pass over the components
+    /// ([`combine`]): the stage's argument `x + sum_j a_ij u_j`, its
+    /// right-hand side `f + sum_j (C_ij / h) u_j`, and the new state with
+    /// the error estimate together (with their finiteness), instead of a
+    /// pass per term. The sums are taken in the same order as term by
+    /// term, so the results are the same to the bit.
     #[allow(clippy::too_many_arguments)]
     fn attempt<S: OdeSystem<N>>(
         &self,
@@ -536,64 +543,60 @@ impl<const N: usize> WMethod<N> {
     ) -> Attempt<N> {
         let x0 = &x.data.0[0];
         let ft = &dfdt.data.0[0];
+        let mut arg = SVector::<f64, N>::zeros();
         for i in 0..STAGES {
-            let mut rhs = if i == 0 {
-                fx.data.0[0]
+            let (done, rest) = u.split_at_mut(i);
+            let ui = &mut rest[0];
+            if i == 0 {
+                *ui = fx.data.0[0];
             } else {
-                let mut arg = *x0;
-                for (j, uj) in u.iter().enumerate().take(i) {
-                    let a = TAB.a[i][j];
-                    if a != 0.0 {
-                        for (v, w) in arg.iter_mut().zip(uj) {
-                            *v += a * w;
-                        }
-                    }
-                }
+                combine(&mut arg.data.0[0], x0, &TAB.a[i][..i], done);
                 let t_stage = if TAB.nodes[i] == 1.0 {
                     t_next
                 } else {
                     t + TAB.nodes[i] * h
                 };
                 stats.rhs_evaluations += 1;
-                let f = system.rhs(t_stage, &SVector::from(arg));
+                let f = system.rhs(t_stage, &arg);
                 if !finite_slice(f.as_slice()) {
                     return Attempt::NonFinite;
                 }
-                f.data.0[0]
-            };
-            for (j, uj) in u.iter().enumerate().take(i) {
-                let c = TAB.c[i][j] / h;
-                for (r, w) in rhs.iter_mut().zip(uj) {
-                    *r += c * w;
+                let mut c = [0.0; STAGES];
+                for (cj, &tab) in c.iter_mut().zip(&TAB.c[i][..i]) {
+                    *cj = tab / h;
                 }
+                combine(ui, &f.data.0[0], &c[..i], done);
             }
             if !autonomous {
                 let hd = h * TAB.gamma_sums[i];
-                for (r, d) in rhs.iter_mut().zip(ft) {
+                for (r, d) in ui.iter_mut().zip(ft) {
                     *r += hd * d;
                 }
             }
-            lu.solve(&mut rhs);
-            u[i] = rhs;
+            lu.solve(ui);
         }
-        let mut x_new = *x0;
+        let mut x_new = [0.0; N];
         let mut estimate = [0.0; N];
-        for (i, ui) in u.iter().enumerate() {
-            let (m, e) = (TAB.m[i], TAB.e[i]);
-            for k in 0..N {
-                x_new[k] += m * ui[k];
-                estimate[k] += e * ui[k];
-            }
+        let [u0, u1, u2, u3] = &*u;
+        let (m, e) = (TAB.m, TAB.e);
+        let mut finite = true;
+        for k in 0..N {
+            let xk = x0[k] + m[0] * u0[k] + m[1] * u1[k] + m[2] * u2[k] + m[3] * u3[k];
+            let ek = 0.0 + e[0] * u0[k] + e[1] * u1[k] + e[2] * u2[k] + e[3] * u3[k];
+            finite &= xk.is_finite() & ek.is_finite();
+            x_new[k] = xk;
+            estimate[k] = ek;
         }
-        if !(finite_slice(&x_new) && finite_slice(&estimate)) {
+        if !finite {
             return Attempt::NonFinite;
         }
         // Shampine's filter: (I - h gamma W)^-1 estimate.
         lu.solve(&mut estimate);
         let scale = 1.0 / (h * GAMMA);
+        let (atol, rtol) = (&self.settings.atol, self.settings.rtol);
         let mut sum = 0.0;
         for k in 0..N {
-            let sc = self.settings.atol[k] + self.settings.rtol * x0[k].abs().max(x_new[k].abs());
+            let sc = atol[k] + rtol * x0[k].abs().max(x_new[k].abs());
             let r = estimate[k] * scale / sc;
             sum += r * r;
         }
@@ -662,6 +665,39 @@ impl<const N: usize> WMethod<N> {
     /// Cumulative statistics since construction.
     pub fn statistics(&self) -> Statistics {
         self.statistics
+    }
+}
+
+/// `out = base + sum_j w[j] v[j]` in one pass over the components, the
+/// terms added left to right (the order of a pass per term, so the same
+/// bits). ROS34PW2's stages combine one to three earlier stages; other
+/// lengths take the same sums term by term.
+#[inline(always)]
+fn combine<const N: usize>(out: &mut [f64; N], base: &[f64; N], w: &[f64], v: &[[f64; N]]) {
+    match (w, v) {
+        ([a], [p]) => {
+            for k in 0..N {
+                out[k] = base[k] + a * p[k];
+            }
+        }
+        ([a, b], [p, q]) => {
+            for k in 0..N {
+                out[k] = base[k] + a * p[k] + b * q[k];
+            }
+        }
+        ([a, b, c], [p, q, r]) => {
+            for k in 0..N {
+                out[k] = base[k] + a * p[k] + b * q[k] + c * r[k];
+            }
+        }
+        _ => {
+            *out = *base;
+            for (wj, vj) in w.iter().zip(v) {
+                for (o, p) in out.iter_mut().zip(vj) {
+                    *o += wj * p;
+                }
+            }
+        }
     }
 }
 
@@ -811,6 +847,37 @@ mod tests {
         let (l2, _) = one_step(&system, h / 2.0, h / 2.0 * 1.2);
         let ratio = l1 / l2;
         assert!((1.5..3.0).contains(&ratio), "local error ratio {ratio}");
+    }
+
+    /// `combine` gives the bits of a pass per term (the step loop's
+    /// combinations before they were fused), for each number of terms the
+    /// stages use and for the term-by-term fallback.
+    #[test]
+    fn combine_equals_a_pass_per_term() {
+        const M: usize = 7;
+        let vector = |seed: f64| -> [f64; M] {
+            std::array::from_fn(|k| (seed * (k as f64 + 1.3)).sin() * 10f64.powi(k as i32 - 3))
+        };
+        let base = vector(0.7);
+        let vs = [vector(1.1), vector(-2.3), vector(0.37), vector(5.9)];
+        let ws = [0.871_733, -1.129_9e-1, 2.5, -0.3];
+        for terms in 1..=4 {
+            let mut by_term = base;
+            for (w, v) in ws.iter().zip(&vs).take(terms) {
+                for (o, p) in by_term.iter_mut().zip(v) {
+                    *o += w * p;
+                }
+            }
+            let mut fused = [0.0; M];
+            combine(&mut fused, &base, &ws[..terms], &vs[..terms]);
+            for k in 0..M {
+                assert_eq!(
+                    fused[k].to_bits(),
+                    by_term[k].to_bits(),
+                    "{terms} terms, {k}"
+                );
+            }
+        }
     }
 
     /// The transformed coefficients reproduce the published tableau's
