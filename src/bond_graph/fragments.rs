@@ -14,6 +14,11 @@ use std::sync::Arc;
 use super::graph::{Arg, BondGraph, Expr, Kind, Resistance};
 use super::law::{Entry, FnLaw, Linear, LinearField, SignedSquare, VectorLaw, Weighted};
 use super::BondGraphError;
+// The rotation and Euler-angle laws take sin and cos of every body's
+// angles at each right-hand side (20 pairs for the full TRMS): by the
+// plant's kernel, about 60 instructions a pair within 2 ulps of the
+// standard library, where glibc's `sincos` takes about 190.
+use crate::plant::trig::sin_cos;
 
 type Result<T> = std::result::Result<T, BondGraphError>;
 
@@ -33,9 +38,9 @@ fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
 /// `R = Rz(psi) Ry(theta) Rx(phi)` (bond-graph paper eq. 13) and its partials
 /// `[dR/dpsi, dR/dtheta, dR/dphi]`.
 pub fn rotation(psi: f64, theta: f64, phi: f64) -> (Mat3, [Mat3; 3]) {
-    let (sp, cp) = psi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sf, cf) = phi.sin_cos();
+    let (sp, cp) = sin_cos(psi);
+    let (st, ct) = sin_cos(theta);
+    let (sf, cf) = sin_cos(phi);
     let rz = [[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]];
     let drz = [[-sp, -cp, 0.0], [cp, -sp, 0.0], [0.0, 0.0, 0.0]];
     let ry = [[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]];
@@ -81,9 +86,9 @@ impl VectorLaw for Rotation {
     /// `R` alone (the right-hand side): one product of the three
     /// factors written out, without the 81 multiply-adds of the partials.
     fn values(&self, args: &[f64], values: &mut [f64], _partials: &mut [f64]) {
-        let (sp, cp) = args[0].sin_cos();
-        let (st, ct) = args[1].sin_cos();
-        let (sf, cf) = args[2].sin_cos();
+        let (sp, cp) = sin_cos(args[0]);
+        let (st, ct) = sin_cos(args[1]);
+        let (sf, cf) = sin_cos(args[2]);
         // Rz(psi) Ry(theta) Rx(phi), entry by entry.
         let r = [
             cp * ct,
@@ -126,8 +131,8 @@ impl VectorLaw for Eatf {
         2
     }
     fn eval(&self, args: &[f64], v: &mut [f64], d: &mut [f64]) {
-        let (st, ct) = args[0].sin_cos();
-        let (sf, cf) = args[1].sin_cos();
+        let (st, ct) = sin_cos(args[0]);
+        let (sf, cf) = sin_cos(args[1]);
         let (sec, tan) = (1.0 / ct, st / ct);
         let sec2 = sec * sec;
         // (value, d/dtheta, d/dphi) per entry.
@@ -148,8 +153,8 @@ impl VectorLaw for Eatf {
     /// The six entries alone (the right-hand side), without their twelve
     /// partials.
     fn values(&self, args: &[f64], v: &mut [f64], _partials: &mut [f64]) {
-        let (st, ct) = args[0].sin_cos();
-        let (sf, cf) = args[1].sin_cos();
+        let (st, ct) = sin_cos(args[0]);
+        let (sf, cf) = sin_cos(args[1]);
         let (sec, tan) = (1.0 / ct, st / ct);
         v[..6].copy_from_slice(&[sf * sec, cf * sec, cf, -sf, sf * tan, cf * tan]);
     }
