@@ -682,6 +682,40 @@ mod tests {
         }
     }
 
+    /// The rotation matrix by the plant's `sin`/`cos` kernel agrees with
+    /// `Rz(psi) Ry(theta) Rx(phi)` built from the standard library's
+    /// `sin_cos` (each factor within 2 ulps, so a product of three within
+    /// a few 1e-16), and its partial in psi with `dR/dpsi`'s formula.
+    #[test]
+    fn rotation_agrees_with_the_standard_library_trigonometry() {
+        for &(psi, theta, phi) in &[(0.3, -0.7, 1.9), (-2.5, 1.2, -0.4), (3.0, 0.1, 2.8)] {
+            let (sp, cp) = f64::sin_cos(psi);
+            let (st, ct) = f64::sin_cos(theta);
+            let (sf, cf) = f64::sin_cos(phi);
+            let expected = [
+                [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                [-st, ct * sf, ct * cf],
+            ];
+            let (r, dr) = rotation(psi, theta, phi);
+            for a in 0..3 {
+                for b in 0..3 {
+                    assert!((r[a][b] - expected[a][b]).abs() < 2e-15, "R{a}{b}");
+                }
+                // dR/dpsi = dRz/dpsi Ry Rx: rows 0 and 1 are (-row 1, row 0)
+                // of R, row 2 zero.
+                let d_expected = match a {
+                    0 => expected[1].map(|v| -v),
+                    1 => expected[0],
+                    _ => [0.0; 3],
+                };
+                for b in 0..3 {
+                    assert!((dr[0][a][b] - d_expected[b]).abs() < 2e-15, "dR{a}{b}/dpsi");
+                }
+            }
+        }
+    }
+
     /// The rotation law's value-only path (written out entry by entry)
     /// equals the product `Rz Ry Rx` of [`rotation`] and the values of
     /// its full evaluation, at angles in every quadrant.

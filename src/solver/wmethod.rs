@@ -858,6 +858,83 @@ mod tests {
         assert!((1.5..3.0).contains(&ratio), "local error ratio {ratio}");
     }
 
+    /// `x' = -x` with a time derivative that is NaN from `t >= t_bad`
+    /// (a non-autonomous system gone bad), or a right-hand side that is
+    /// NaN once `x` falls below `x_bad`.
+    struct Decay {
+        t_bad: f64,
+        x_bad: f64,
+    }
+
+    impl OdeSystem<1> for Decay {
+        fn rhs(&self, _t: f64, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+            SVector::from([if x[0] < self.x_bad { f64::NAN } else { -x[0] }])
+        }
+        fn jacobian(
+            &self,
+            _t: f64,
+            _x: &SVector<f64, 1>,
+            _f: &SVector<f64, 1>,
+        ) -> SMatrix<f64, 1, 1> {
+            SMatrix::from([[-1.0]])
+        }
+        fn time_derivative(
+            &self,
+            t: f64,
+            _x: &SVector<f64, 1>,
+            _f: &SVector<f64, 1>,
+        ) -> SVector<f64, 1> {
+            SVector::from([if t >= self.t_bad { f64::NAN } else { 0.0 }])
+        }
+    }
+
+    /// With the state checked once per call and the time derivative's
+    /// finiteness only when it is not zero, a non-finite start, a time
+    /// derivative that turns NaN at a later step start, and a right-hand
+    /// side that turns NaN inside a stage are still refused, the state
+    /// left as it was; the same system without them integrates `x' = -x`.
+    #[test]
+    fn refuses_non_finite_states_derivatives_and_stages() {
+        let settings = SolverSettings::<1> {
+            rtol: 1e-6,
+            atol: SVector::repeat(1e-9),
+            max_step: 0.01,
+            ..SolverSettings::default()
+        };
+        let fresh = || WMethod::<1>::new(settings, [(0, 0)]).unwrap();
+        let run = |system: &Decay, x0: f64| {
+            let mut x = SVector::from([x0]);
+            let r = fresh().integrate(system, 0.0, &mut x, 1.0);
+            (r, x[0])
+        };
+        let fine = Decay {
+            t_bad: f64::INFINITY,
+            x_bad: f64::NEG_INFINITY,
+        };
+        let (r, x) = run(&fine, 1.0);
+        assert!(r.is_ok() && (x - (-1.0f64).exp()).abs() < 1e-5, "{r:?} {x}");
+        let (r, x) = run(&fine, f64::NAN);
+        assert!(matches!(r, Err(SolverError::NonFiniteState { t }) if t == 0.0));
+        assert!(x.is_nan());
+        let late_derivative = Decay {
+            t_bad: 0.5,
+            x_bad: f64::NEG_INFINITY,
+        };
+        let (r, x) = run(&late_derivative, 1.0);
+        assert!(
+            matches!(r, Err(SolverError::NonFiniteState { t }) if t >= 0.5 && t < 0.52),
+            "{r:?}"
+        );
+        assert_eq!(x, 1.0);
+        let bad_stage = Decay {
+            t_bad: f64::INFINITY,
+            x_bad: 0.5,
+        };
+        let (r, x) = run(&bad_stage, 1.0);
+        assert!(r.is_err(), "{r:?}");
+        assert_eq!(x, 1.0);
+    }
+
     /// `combine` gives the bits of a pass per term (the step loop's
     /// combinations before they were fused), for each number of terms the
     /// stages use and for the term-by-term fallback.
