@@ -922,7 +922,7 @@ mod tests {
         };
         let (r, x) = run(&late_derivative, 1.0);
         assert!(
-            matches!(r, Err(SolverError::NonFiniteState { t }) if t >= 0.5 && t < 0.52),
+            matches!(r, Err(SolverError::NonFiniteState { t }) if (0.5..0.52).contains(&t)),
             "{r:?}"
         );
         assert_eq!(x, 1.0);
