@@ -14,6 +14,11 @@ use std::sync::Arc;
 use super::graph::{Arg, BondGraph, Expr, Kind, Resistance};
 use super::law::{Entry, FnLaw, Linear, LinearField, SignedSquare, VectorLaw, Weighted};
 use super::BondGraphError;
+// The rotation and Euler-angle laws take sin and cos of every body's
+// angles at each right-hand side (20 pairs for the full TRMS): by the
+// plant's kernel, about 60 instructions a pair within 2 ulps of the
+// standard library, where glibc's `sincos` takes about 190.
+use crate::plant::trig::sin_cos;
 
 type Result<T> = std::result::Result<T, BondGraphError>;
 
@@ -33,9 +38,9 @@ fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
 /// `R = Rz(psi) Ry(theta) Rx(phi)` (bond-graph paper eq. 13) and its partials
 /// `[dR/dpsi, dR/dtheta, dR/dphi]`.
 pub fn rotation(psi: f64, theta: f64, phi: f64) -> (Mat3, [Mat3; 3]) {
-    let (sp, cp) = psi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sf, cf) = phi.sin_cos();
+    let (sp, cp) = sin_cos(psi);
+    let (st, ct) = sin_cos(theta);
+    let (sf, cf) = sin_cos(phi);
     let rz = [[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]];
     let drz = [[-sp, -cp, 0.0], [cp, -sp, 0.0], [0.0, 0.0, 0.0]];
     let ry = [[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]];
@@ -81,9 +86,9 @@ impl VectorLaw for Rotation {
     /// `R` alone (the right-hand side): one product of the three
     /// factors written out, without the 81 multiply-adds of the partials.
     fn values(&self, args: &[f64], values: &mut [f64], _partials: &mut [f64]) {
-        let (sp, cp) = args[0].sin_cos();
-        let (st, ct) = args[1].sin_cos();
-        let (sf, cf) = args[2].sin_cos();
+        let (sp, cp) = sin_cos(args[0]);
+        let (st, ct) = sin_cos(args[1]);
+        let (sf, cf) = sin_cos(args[2]);
         // Rz(psi) Ry(theta) Rx(phi), entry by entry.
         let r = [
             cp * ct,
@@ -126,8 +131,8 @@ impl VectorLaw for Eatf {
         2
     }
     fn eval(&self, args: &[f64], v: &mut [f64], d: &mut [f64]) {
-        let (st, ct) = args[0].sin_cos();
-        let (sf, cf) = args[1].sin_cos();
+        let (st, ct) = sin_cos(args[0]);
+        let (sf, cf) = sin_cos(args[1]);
         let (sec, tan) = (1.0 / ct, st / ct);
         let sec2 = sec * sec;
         // (value, d/dtheta, d/dphi) per entry.
@@ -144,6 +149,14 @@ impl VectorLaw for Eatf {
             d[2 * k] = dt;
             d[2 * k + 1] = df;
         }
+    }
+    /// The six entries alone (the right-hand side), without their twelve
+    /// partials.
+    fn values(&self, args: &[f64], v: &mut [f64], _partials: &mut [f64]) {
+        let (st, ct) = sin_cos(args[0]);
+        let (sf, cf) = sin_cos(args[1]);
+        let (sec, tan) = (1.0 / ct, st / ct);
+        v[..6].copy_from_slice(&[sf * sec, cf * sec, cf, -sf, sf * tan, cf * tan]);
     }
     fn describe(&self, k: usize) -> String {
         let (r, c) = EATF_ENTRIES[k];
@@ -640,6 +653,68 @@ pub fn coulomb(fc: f64, wc: f64) -> Resistance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Euler-angle transform's value-only path (the right-hand side's)
+    /// gives the same bits as its full evaluation, and both equal the
+    /// entries of `E(theta, phi)` written with `tan` and `1/cos` (psi' =
+    /// (sin phi q + cos phi r) / cos theta, theta' = cos phi q - sin phi r,
+    /// phi' = p + tan theta (sin phi q + cos phi r)), at angles in every
+    /// quadrant.
+    #[test]
+    fn eatf_values_equal_its_full_evaluation_and_the_transform() {
+        let mut partials = [0.0; 12];
+        for &(theta, phi) in &[(0.3, -0.7), (-1.2, 1.9), (1.4, -2.8), (-0.05, 3.0)] {
+            let (t, c, s) = (f64::tan(theta), f64::cos(theta), f64::sin(phi));
+            let expected = [s / c, phi.cos() / c, phi.cos(), -s, s * t, phi.cos() * t];
+            let mut values = [0.0; 6];
+            Eatf.values(&[theta, phi], &mut values, &mut partials);
+            let mut full = [0.0; 6];
+            Eatf.eval(&[theta, phi], &mut full, &mut partials);
+            for k in 0..6 {
+                assert_eq!(values[k].to_bits(), full[k].to_bits(), "E entry {k}");
+                assert!(
+                    (values[k] - expected[k]).abs() < 1e-13 * (1.0 + expected[k].abs()),
+                    "E entry {k}: {} vs {}",
+                    values[k],
+                    expected[k]
+                );
+            }
+        }
+    }
+
+    /// The rotation matrix by the plant's `sin`/`cos` kernel agrees with
+    /// `Rz(psi) Ry(theta) Rx(phi)` built from the standard library's
+    /// `sin_cos` (each factor within 2 ulps, so a product of three within
+    /// a few 1e-16), and its partial in psi with `dR/dpsi`'s formula.
+    #[test]
+    fn rotation_agrees_with_the_standard_library_trigonometry() {
+        for &(psi, theta, phi) in &[(0.3, -0.7, 1.9), (-2.5, 1.2, -0.4), (3.0, 0.1, 2.8)] {
+            let (sp, cp) = f64::sin_cos(psi);
+            let (st, ct) = f64::sin_cos(theta);
+            let (sf, cf) = f64::sin_cos(phi);
+            let expected = [
+                [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+                [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+                [-st, ct * sf, ct * cf],
+            ];
+            let (r, dr) = rotation(psi, theta, phi);
+            for a in 0..3 {
+                for b in 0..3 {
+                    assert!((r[a][b] - expected[a][b]).abs() < 2e-15, "R{a}{b}");
+                }
+                // dR/dpsi = dRz/dpsi Ry Rx: rows 0 and 1 are (-row 1, row 0)
+                // of R, row 2 zero.
+                let d_expected = match a {
+                    0 => expected[1].map(|v| -v),
+                    1 => expected[0],
+                    _ => [0.0; 3],
+                };
+                for b in 0..3 {
+                    assert!((dr[0][a][b] - d_expected[b]).abs() < 2e-15, "dR{a}{b}/dpsi");
+                }
+            }
+        }
+    }
 
     /// The rotation law's value-only path (written out entry by entry)
     /// equals the product `Rz Ry Rx` of [`rotation`] and the values of
