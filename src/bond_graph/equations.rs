@@ -355,6 +355,31 @@ impl Equations {
         }
     }
 
+    /// True when the rates and their Jacobian ([`Equations::rates_only`],
+    /// [`Equations::jacobian_entries`]) run straight-line code compiled
+    /// ahead of time for this graph's structure (the full TRMS with the
+    /// default effects, whatever its parameter values; see
+    /// [`super::codegen`]), false when they run the tape's interpreter.
+    /// Both give bit-identical results.
+    pub fn is_compiled(&self) -> bool {
+        self.tape.is_compiled()
+    }
+
+    /// These equations with the tape's interpreter only, whatever
+    /// [`Equations::is_compiled`] says: the reference the compiled code is
+    /// checked against.
+    pub fn interpreted(&self) -> Self {
+        Self {
+            tape: self.tape.interpreted(),
+            ..self.clone()
+        }
+    }
+
+    /// The compiled tape (for the code generator).
+    pub(super) fn tape(&self) -> &Tape {
+        &self.tape
+    }
+
     /// Number of partial derivatives the Jacobian stores: the structural
     /// nonzeros of the gradients of all bond variables (see
     /// [`super::tape`]), against `(n + m)` per variable for dense rows.

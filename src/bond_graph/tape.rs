@@ -33,23 +33,30 @@ use std::sync::Arc;
 
 use super::equations::{Assignment, Op, Operand};
 use super::law::{FieldLaw, Law, VectorLaw};
+use super::{codegen, compiled_trms};
 
-type Slot = u32;
+pub(super) type Slot = u32;
 
 /// A range `start..end` into one of the tape's flat arrays.
 #[derive(Clone, Copy, Debug)]
-struct Span(u32, u32);
+pub(super) struct Span(pub(super) u32, pub(super) u32);
 
 impl Span {
-    fn of<T>(self, v: &[T]) -> &[T] {
+    pub(super) fn of<T>(self, v: &[T]) -> &[T] {
         &v[self.0 as usize..self.1 as usize]
     }
 }
 
+/// One instruction of the tape.
 #[derive(Clone)]
-enum Instr {
+pub(super) enum Instr {
     /// `target = c + sum k_j slot_j` over `terms[span]`.
     Affine { target: Slot, c: f64, terms: Span },
+    /// `target = source`: the common variable of a junction, an entry of
+    /// a vector law. A copy by the graph's structure, never by a
+    /// parameter's value (a law `y = 1 a` is a weighted sum), so that
+    /// the tape's structure does not depend on the numbers.
+    Copy { target: Slot, source: Slot },
     /// `target = a * b`.
     Mul { target: Slot, a: Slot, b: Slot },
     /// `target = a / b`.
@@ -73,54 +80,70 @@ enum Instr {
 /// the target's gradient at the positions `maps[map..map + len]`
 /// (`IDENTITY`: the same positions, the supports being equal).
 #[derive(Clone, Copy, Debug)]
-struct GradOp {
-    partial: u32,
-    src: u32,
-    len: u32,
-    map: u32,
+pub(super) struct GradOp {
+    pub(super) partial: u32,
+    pub(super) src: u32,
+    pub(super) len: u32,
+    pub(super) map: u32,
 }
 
-const IDENTITY: u32 = u32::MAX;
+/// The `map` of a [`GradOp`] whose source has the target's support.
+pub(super) const IDENTITY: u32 = u32::MAX;
 
 /// The chain rule of one output of an instruction: its gradient at
 /// `target..target + len`, the sum of `ops`.
 #[derive(Clone, Copy, Debug)]
-struct GradSpec {
-    target: u32,
-    len: u32,
-    ops: Span,
+pub(super) struct GradSpec {
+    pub(super) target: u32,
+    pub(super) len: u32,
+    pub(super) ops: Span,
 }
 
 /// The flat tape of one compiled graph.
 #[derive(Clone)]
 pub(super) struct Tape {
-    vars: usize,
-    states: usize,
-    inputs: usize,
-    slots: usize,
-    instrs: Vec<Instr>,
-    terms: Vec<(f64, Slot)>,
-    arg_slots: Vec<Slot>,
-    out_slots: Vec<Slot>,
+    pub(super) vars: usize,
+    pub(super) states: usize,
+    pub(super) inputs: usize,
+    pub(super) slots: usize,
+    pub(super) instrs: Vec<Instr>,
+    pub(super) terms: Vec<(f64, Slot)>,
+    pub(super) arg_slots: Vec<Slot>,
+    pub(super) out_slots: Vec<Slot>,
     /// Per instruction, its chain rules in `specs`.
-    grad: Vec<Span>,
-    specs: Vec<GradSpec>,
-    ops: Vec<GradOp>,
-    maps: Vec<u32>,
+    pub(super) grad: Vec<Span>,
+    pub(super) specs: Vec<GradSpec>,
+    pub(super) ops: Vec<GradOp>,
+    pub(super) maps: Vec<u32>,
     /// Per slot, where its gradient is stored (offset, length).
-    storage: Vec<(u32, u32)>,
+    pub(super) storage: Vec<(u32, u32)>,
     /// The independent variable (state `< n`, input `n + k`) of every
     /// stored gradient entry.
-    index: Vec<u32>,
+    pub(super) index: Vec<u32>,
     /// Largest arity of a law, partial count of a vector law.
-    max_args: usize,
-    max_partials: usize,
+    pub(super) max_args: usize,
+    pub(super) max_partials: usize,
     /// The instructions the rates need, in order, without copies (see
     /// [`Tape::rates`]).
-    rates_program: Vec<u32>,
+    pub(super) rates_program: Vec<u32>,
     /// The slot each rate is read from (its variable or, if that is a
     /// copy, the copy's source).
-    rate_slots: Vec<Slot>,
+    pub(super) rate_slots: Vec<Slot>,
+    /// When the tape's structure is that of the checked-in compiled
+    /// module ([`codegen::fingerprint`]), what that code reads at run
+    /// time; `None`: the interpreter runs.
+    compiled: Option<RunTime>,
+}
+
+/// The numbers and laws of a tape that the compiled code of
+/// `compiled_trms.rs` reads at run time (its structure is baked in):
+/// every instruction's constant (`0.0` but for weighted sums), and the
+/// scalar and vector laws in instruction order.
+#[derive(Clone)]
+pub(super) struct RunTime {
+    pub(super) constants: Vec<f64>,
+    pub(super) laws: Vec<Arc<dyn Law>>,
+    pub(super) vectors: Vec<Arc<dyn VectorLaw>>,
 }
 
 /// Evaluation buffers of a [`Tape`].
@@ -192,6 +215,7 @@ impl Tape {
             max_partials: 2,
             rates_program: Vec::new(),
             rate_slots: Vec::new(),
+            compiled: None,
         };
         // Vector laws already emitted: (law, argument slots) -> first
         // output slot.
@@ -237,8 +261,8 @@ impl Tape {
                         let terms = k.into_iter().zip(slots).collect();
                         affine(&mut t, target, c, terms);
                     } else if let Some((v, k)) = law.entry_of() {
-                        let out = vector(&mut t, v, slots, k);
-                        affine(&mut t, target, 0.0, vec![(1.0, out)]);
+                        let source = vector(&mut t, v, slots, k);
+                        t.instrs.push(Instr::Copy { target, source });
                     } else {
                         let a0 = t.arg_slots.len() as u32;
                         t.max_args = t.max_args.max(slots.len());
@@ -259,10 +283,16 @@ impl Tape {
                         Instr::Mul { target, a, b }
                     });
                 }
-                Op::Sum(terms) => {
-                    let terms = terms.iter().map(|&(c, v)| (c, v as Slot)).collect();
-                    affine(&mut t, target, 0.0, terms);
-                }
+                Op::Sum(terms) => match terms[..] {
+                    [(1.0, v)] => t.instrs.push(Instr::Copy {
+                        target,
+                        source: v as Slot,
+                    }),
+                    _ => {
+                        let terms = terms.iter().map(|&(c, v)| (c, v as Slot)).collect();
+                        affine(&mut t, target, 0.0, terms);
+                    }
+                },
                 Op::Field { law, states, k } => {
                     let slots: Vec<Slot> = states.iter().map(|&i| state(i)).collect();
                     if let Some(m) = law.matrix() {
@@ -275,25 +305,53 @@ impl Tape {
                             .entry(thin(law))
                             .or_insert_with(|| Arc::new(FieldVector(law.clone())))
                             .clone();
-                        let out = vector(&mut t, v, slots, *k);
-                        affine(&mut t, target, 0.0, vec![(1.0, out)]);
+                        let source = vector(&mut t, v, slots, *k);
+                        t.instrs.push(Instr::Copy { target, source });
                     }
                 }
             }
         }
         t.propagate_copies(rate_vars);
         t.compile_gradients();
+        if codegen::fingerprint(&t) == compiled_trms::FINGERPRINT {
+            t.compiled = Some(t.run_time());
+        }
         t
     }
 
-    /// The source of a copy instruction (`target = 1 * source`).
-    fn copy_of(&self, ins: &Instr) -> Option<(Slot, Slot)> {
-        match ins {
-            Instr::Affine { target, c, terms } if *c == 0.0 => match terms.of(&self.terms) {
-                [(k, src)] if *k == 1.0 => Some((*target, *src)),
-                _ => None,
-            },
-            _ => None,
+    /// What the compiled code reads from this tape (see [`RunTime`]).
+    fn run_time(&self) -> RunTime {
+        let mut run = RunTime {
+            constants: Vec::with_capacity(self.instrs.len()),
+            laws: Vec::new(),
+            vectors: Vec::new(),
+        };
+        for ins in &self.instrs {
+            run.constants.push(match ins {
+                Instr::Affine { c, .. } => *c,
+                _ => 0.0,
+            });
+            match ins {
+                Instr::Law { law, .. } => run.laws.push(law.clone()),
+                Instr::Vector { law, .. } => run.vectors.push(law.clone()),
+                _ => {}
+            }
+        }
+        run
+    }
+
+    /// True when [`Tape::rates`] and [`Tape::differentiate_rates`] run
+    /// the checked-in straight-line code rather than the interpreter.
+    pub(super) fn is_compiled(&self) -> bool {
+        self.compiled.is_some()
+    }
+
+    /// This tape with the interpreter only (the reference the compiled
+    /// code is checked against).
+    pub(super) fn interpreted(&self) -> Self {
+        Self {
+            compiled: None,
+            ..self.clone()
         }
     }
 
@@ -304,12 +362,10 @@ impl Tape {
     /// listed in `rates_program`.
     fn propagate_copies(&mut self, rate_vars: &[usize]) {
         let mut root: Vec<Slot> = (0..self.slots as Slot).collect();
-        let mut copy = vec![false; self.instrs.len()];
-        for (i, ins) in self.instrs.iter().enumerate() {
-            if let Some((target, src)) = self.copy_of(ins) {
+        for ins in &self.instrs {
+            if let Instr::Copy { target, source } = ins {
                 // Sources are assigned earlier: their root is final.
-                root[target as usize] = root[src as usize];
-                copy[i] = true;
+                root[*target as usize] = root[*source as usize];
             }
         }
         for (_, s) in self.terms.iter_mut() {
@@ -319,9 +375,13 @@ impl Tape {
             *s = root[*s as usize];
         }
         for ins in self.instrs.iter_mut() {
-            if let Instr::Mul { a, b, .. } | Instr::Div { a, b, .. } = ins {
-                *a = root[*a as usize];
-                *b = root[*b as usize];
+            match ins {
+                Instr::Mul { a, b, .. } | Instr::Div { a, b, .. } => {
+                    *a = root[*a as usize];
+                    *b = root[*b as usize];
+                }
+                Instr::Copy { source, .. } => *source = root[*source as usize],
+                _ => {}
             }
         }
         self.rate_slots = rate_vars.iter().map(|&v| root[v]).collect();
@@ -331,9 +391,6 @@ impl Tape {
         }
         let mut program = Vec::new();
         for (i, ins) in self.instrs.iter().enumerate().rev() {
-            if copy[i] {
-                continue;
-            }
             let reads: Vec<Slot> = match ins {
                 Instr::Affine { target, terms, .. } if needed[*target as usize] => {
                     terms.of(&self.terms).iter().map(|&(_, s)| s).collect()
@@ -354,6 +411,7 @@ impl Tape {
                 {
                     args.of(&self.arg_slots).to_vec()
                 }
+                // Copies included: nothing reads their targets.
                 _ => continue,
             };
             for s in reads {
@@ -398,6 +456,7 @@ impl Tape {
                     read[*a as usize] = true;
                     read[*b as usize] = true;
                 }
+                Instr::Copy { source, .. } => read[*source as usize] = true,
                 Instr::Law { args, .. } | Instr::Vector { args, .. } => {
                     for &s in args.of(&self.arg_slots) {
                         read[s as usize] = true;
@@ -410,24 +469,16 @@ impl Tape {
             // (target, operand slots with their partial numbers)
             let mut outs: Vec<(Slot, Vec<(u32, Slot)>)> = Vec::new();
             match &self.instrs[i] {
-                Instr::Affine {
-                    target,
-                    c: _,
-                    terms,
-                } => {
-                    let t = terms.of(&self.terms);
-                    if let [(k, src)] = t {
-                        if *k == 1.0 {
-                            // A copy: the target shares its source's
-                            // gradient.
-                            support[*target as usize] = support[*src as usize].clone();
-                            self.storage[*target as usize] = self.storage[*src as usize];
-                            self.grad.push(Span(s0, s0));
-                            continue;
-                        }
-                    }
-                    let ops = t.iter().enumerate().map(|(j, &(_, s))| (j as u32, s));
-                    outs.push((*target, ops.collect()));
+                Instr::Copy { target, source } => {
+                    // The target shares its source's gradient.
+                    support[*target as usize] = support[*source as usize].clone();
+                    self.storage[*target as usize] = self.storage[*source as usize];
+                    self.grad.push(Span(s0, s0));
+                    continue;
+                }
+                Instr::Affine { target, terms, .. } => {
+                    let ops = terms.of(&self.terms).iter().enumerate();
+                    outs.push((*target, ops.map(|(j, &(_, s))| (j as u32, s)).collect()));
                 }
                 Instr::Mul { target, a, b } | Instr::Div { target, a, b } => {
                     outs.push((*target, vec![(0, *a), (1, *b)]));
@@ -527,6 +578,11 @@ impl Tape {
     /// left out (the other slots of `b.values` are stale afterwards).
     pub(super) fn rates(&self, x: &[f64], u: &[f64], b: &mut Buffers, dx: &mut [f64]) {
         self.prepare(x, u, b);
+        if let Some(run) = &self.compiled {
+            if compiled_trms::rates(&self.terms, run, &mut b.values, dx) {
+                return;
+            }
+        }
         for &i in &self.rates_program {
             self.value(&self.instrs[i as usize], b, false);
         }
@@ -559,6 +615,12 @@ impl Tape {
                     for (p, &(k, _)) in b.partials.iter_mut().zip(terms.of(&self.terms)) {
                         *p = k;
                     }
+                }
+            }
+            Instr::Copy { target, source } => {
+                val[*target as usize] = val[*source as usize];
+                if partials {
+                    b.partials[0] = 1.0;
                 }
             }
             Instr::Mul { target, a, b: m } => {
@@ -618,6 +680,11 @@ impl Tape {
     /// instructions of [`Tape::rates`]; the other slots are stale).
     pub(super) fn differentiate_rates(&self, x: &[f64], u: &[f64], b: &mut Buffers) {
         self.prepare_gradients(x, u, b);
+        if let Some(run) = &self.compiled {
+            if compiled_trms::differentiate_rates(&self.terms, run, &mut b.values, &mut b.grads) {
+                return;
+            }
+        }
         for &i in &self.rates_program {
             self.chain_rule(i as usize, b);
         }
