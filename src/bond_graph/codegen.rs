@@ -28,8 +28,9 @@
 //!
 //! Bit-identical results. Each value and each gradient entry is the same
 //! sequence of IEEE operations as in the interpreter: a weighted sum
-//! starts from its constant (`0.0 + k_0 a_0 + ...`, left to right, no
-//! fused multiply-add: Rust does not contract), a gradient entry from its
+//! starts from its constant, or from its first product when the constant
+//! is `+0` (`k_0 a_0 + k_1 a_1 + ...`, left to right, no fused
+//! multiply-add: Rust does not contract), a gradient entry from its
 //! first operand's product when that operand has the target's support and
 //! from `0.0` otherwise, then adds the other operands' products in their
 //! order. The one rewrite is `p * 1.0 = p` for the gradient of an
@@ -208,9 +209,9 @@ impl<'t> Emitter<'t> {
              //! is [`FINGERPRINT`]. Every slot, span and gradient offset is a literal\n\
              //! index into a fixed-size array; the weights and constants are read from\n\
              //! the tape's arrays and the laws called through its trait objects.\n\
-             //! The lints allowed below are the emitter's style: `0.0 + x` keeps the\n\
-             //! interpreter's sign of zero, every piece takes every array whether it\n\
-             //! reads it or not, and long literal lists are the point of the file.\n\
+             //! The lints allowed below are the emitter's style: every piece takes\n\
+             //! every array whether it reads it or not, and long literal lists are the\n\
+             //! point of the file.\n\
              #![allow(unused_variables, clippy::too_many_arguments, clippy::unreadable_literal)]\n\
              \n\
              use std::sync::Arc;\n\
@@ -325,13 +326,17 @@ impl<'t> Emitter<'t> {
         };
         match &t.instrs[i] {
             Instr::Affine { target, c, terms } => {
-                let mut e = if c.to_bits() == 0 {
-                    "0.0".to_string()
-                } else {
-                    format!("c[{i}]")
+                let products = terms.of(&t.terms).iter().enumerate();
+                let mut products =
+                    products.map(|(j, &(_, s))| format!("w[{}].0 * v[{s}]", terms.0 as usize + j));
+                let mut e = match products.next() {
+                    Some(first) if c.to_bits() == 0 => first,
+                    Some(first) => format!("c[{i}] + {first}"),
+                    None if c.to_bits() == 0 => "0.0".to_string(),
+                    None => format!("c[{i}]"),
                 };
-                for (j, &(_, s)) in terms.of(&t.terms).iter().enumerate() {
-                    let _ = write!(e, " + w[{}].0 * v[{s}]", terms.0 as usize + j);
+                for product in products {
+                    let _ = write!(e, " + {product}");
                 }
                 out.push(format!("v[{target}] = {e};"));
             }

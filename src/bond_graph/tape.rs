@@ -50,7 +50,8 @@ impl Span {
 /// One instruction of the tape.
 #[derive(Clone)]
 pub(super) enum Instr {
-    /// `target = c + sum k_j slot_j` over `terms[span]`.
+    /// `target = c + sum k_j slot_j` over `terms[span]`, added left to
+    /// right from `c`, or from the first product when `c` is `+0`.
     Affine { target: Slot, c: f64, terms: Span },
     /// `target = source`: the common variable of a junction, an entry of
     /// a vector law. A copy by the graph's structure, never by a
@@ -606,8 +607,15 @@ impl Tape {
         let val = &mut b.values;
         match ins {
             Instr::Affine { target, c, terms } => {
-                let mut s = *c;
-                for &(k, j) in terms.of(&self.terms) {
+                let t = terms.of(&self.terms);
+                // Without a constant the sum starts from its first
+                // product (`0 + k a` would cost an addition and turn a
+                // product of -0 into +0).
+                let (mut s, rest) = match t.split_first() {
+                    Some((&(k, j), rest)) if c.to_bits() == 0 => (k * val[j as usize], rest),
+                    _ => (*c, t),
+                };
+                for &(k, j) in rest {
                     s += k * val[j as usize];
                 }
                 val[*target as usize] = s;
