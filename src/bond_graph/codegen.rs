@@ -1,9 +1,9 @@
-//! Ahead-of-time compilation of a [`Tape`] to straight-line Rust: the
+//! Ahead-of-time compilation of a `Tape` to straight-line Rust: the
 //! generator of the checked-in module `compiled_trms.rs` (the full TRMS
 //! with the default effects) and the structural fingerprint that decides
 //! whether a tape may run it.
 //!
-//! Why: the interpreter ([`Tape::rates`], [`Tape::differentiate_rates`])
+//! Why: the interpreter (`Tape::rates`, `Tape::differentiate_rates`)
 //! pays for its generality on every instruction (the enum dispatch, the
 //! spans into the flat arrays, bounds checks): about 39 machine
 //! instructions per tape instruction on the full TRMS, where a weighted
@@ -16,7 +16,7 @@
 //! tape's *structure* (instruction kinds and order, slots, spans, term
 //! counts, which constants are exactly `+0.0`, the rate slots, the
 //! gradient specs, their operands, maps and storage, the sizes), and the
-//! [`fingerprint`] hashes exactly that. It reads the *numbers* at run time
+//! `fingerprint` hashes exactly that. It reads the *numbers* at run time
 //! from the tape's own arrays (the weights of every weighted sum, the
 //! nonzero constants) and calls the tape's own scalar and vector laws, so
 //! a tape of the same structure with other parameter values (the pads,
@@ -313,7 +313,7 @@ impl<'t> Emitter<'t> {
 
     /// Instruction `i`'s value (and, with `partials`, its partials into
     /// `p` where they are not read from elsewhere), as in
-    /// [`Tape::rates`]' `value`.
+    /// `Tape::rates`' `value`.
     fn value(&self, i: usize, partials: bool, out: &mut Vec<String>) {
         let t = self.t;
         let args = |span: super::tape::Span| {

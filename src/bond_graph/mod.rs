@@ -1,7 +1,9 @@
 //! A bond-graph core: elements, junctions and bonds as data
 //! ([`graph`]), causality by the sequential causality assignment procedure
 //! ([`causality`]), state equations with an exact Jacobian and the power on
-//! every bond ([`equations`]), a TOML text format ([`text`]), Graphviz DOT
+//! every bond ([`equations`]) over a flat tape ([`tape`], compiled ahead
+//! of time to straight-line Rust for the full TRMS by [`codegen`]), a TOML
+//! text format ([`text`]), Graphviz DOT
 //! export ([`dot`]), reusable multibody sub-models ([`fragments`]) and the
 //! TRMS of the bond-graph paper assembled from them ([`trms`]).
 //!

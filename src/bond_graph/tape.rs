@@ -27,6 +27,12 @@
 //! (single assignment), in an order where each instruction follows those
 //! it reads, so a slot's gradient storage is allocated after those of its
 //! operands and the chain rule reads below the target and writes above.
+//!
+//! The rates and their gradients ([`Tape::rates`],
+//! [`Tape::differentiate_rates`]) of a tape whose structure is the full
+//! TRMS's run as straight-line code compiled ahead of time
+//! ([`super::codegen`]), with the same results bit for bit; every other
+//! tape runs the interpreter below.
 
 use super::graph::FixedMap;
 use std::sync::Arc;
