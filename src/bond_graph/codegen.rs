@@ -210,9 +210,8 @@ impl<'t> Emitter<'t> {
              //! index into a fixed-size array; the weights and constants are read from\n\
              //! the tape's arrays and the laws called through its trait objects.\n\
              //! The lints allowed below are the emitter's style: every piece takes\n\
-             //! every array whether it reads it or not, and long literal lists are the\n\
-             //! point of the file.\n\
-             #![allow(unused_variables, clippy::too_many_arguments, clippy::unreadable_literal)]\n\
+             //! every array (seven or eight) whether it reads it or not.\n\
+             #![allow(unused_variables, clippy::too_many_arguments)]\n\
              \n\
              use std::sync::Arc;\n\
              \n\

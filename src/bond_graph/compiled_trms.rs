@@ -9,9 +9,8 @@
 //! index into a fixed-size array; the weights and constants are read from
 //! the tape's arrays and the laws called through its trait objects.
 //! The lints allowed below are the emitter's style: every piece takes
-//! every array whether it reads it or not, and long literal lists are the
-//! point of the file.
-#![allow(unused_variables, clippy::too_many_arguments, clippy::unreadable_literal)]
+//! every array (seven or eight) whether it reads it or not.
+#![allow(unused_variables, clippy::too_many_arguments)]
 
 use std::sync::Arc;
 
