@@ -28,8 +28,8 @@
 //! it reads, so a slot's gradient storage is allocated after those of its
 //! operands and the chain rule reads below the target and writes above.
 //!
-//! The rates and their gradients ([`Tape::rates`],
-//! [`Tape::differentiate_rates`]) of a tape whose structure is the full
+//! The rates and their gradients (`Tape::rates`,
+//! `Tape::differentiate_rates`) of a tape whose structure is the full
 //! TRMS's run as straight-line code compiled ahead of time
 //! ([`super::codegen`]), with the same results bit for bit; every other
 //! tape runs the interpreter below.
