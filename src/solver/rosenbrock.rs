@@ -8,7 +8,10 @@ use super::controller::{accepted_step, step_divisor, MAX_SHRINK};
 use super::lu::Lu;
 use super::sparse_lu::SparseLu;
 use super::tableau::{RODAS4, STAGES};
-use super::{check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
+use super::{
+    check_interval, check_rtol, IntegratorMemory, OdeSystem, SolverError, SolverSettings,
+    Statistics,
+};
 
 /// The last step of a call may be up to this factor longer than proposed,
 /// so that no tiny sliver remains before `t_end`.
@@ -331,10 +334,7 @@ impl<const N: usize> Rosenbrock<N> {
         x: &mut SVector<f64, N>,
         t_end: f64,
     ) -> Result<Statistics, SolverError> {
-        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
-            return Err(SolverError::InvalidInterval { t0, t_end });
-        }
-        if t_end == t0 {
+        if !check_interval(t0, t_end)? {
             return Ok(Statistics::default());
         }
         let (step, stats) = self.transaction(system, t0, *x, t_end, Landing::Exact)?;
@@ -366,7 +366,7 @@ impl<const N: usize> Rosenbrock<N> {
         t_min: f64,
         cap: f64,
     ) -> Result<(DenseStep<N>, Statistics), SolverError> {
-        if !(t0.is_finite() && t_min.is_finite() && t_min > t0) {
+        if !check_interval(t0, t_min)? {
             return Err(SolverError::InvalidInterval { t0, t_end: t_min });
         }
         if cap.is_nan() || cap <= 0.0 {

@@ -61,7 +61,10 @@ use super::controller::{accepted_step, step_divisor, MAX_SHRINK};
 use super::lu::Lu;
 use super::rosenbrock::choose_step;
 use super::sparse_lu::SparseLu;
-use super::{starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings, Statistics};
+use super::{
+    check_interval, starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings,
+    Statistics,
+};
 
 /// Stages of ROS34PW2.
 const STAGES: usize = 4;
@@ -315,10 +318,7 @@ impl<const N: usize> WMethod<N> {
         x: &mut SVector<f64, N>,
         t_end: f64,
     ) -> Result<Statistics, SolverError> {
-        if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
-            return Err(SolverError::InvalidInterval { t0, t_end });
-        }
-        if t_end == t0 {
+        if !check_interval(t0, t_end)? {
             return Ok(Statistics::default());
         }
         let mut stats = Statistics::default();
