@@ -67,6 +67,21 @@ fn pivot_accepted(pivot: f64, column_max: f64) -> bool {
     pivot.is_finite() && pivot.abs() > PIVOT_THRESHOLD * column_max && column_max.is_finite()
 }
 
+/// The larger of `max` and `x`, the running maximum of a pivot's column:
+/// a single `maxsd` where `f64::max`'s NaN handling costs about seven
+/// instructions. It equals `max.max(x)` unless `max` is NaN, which only
+/// the first term can be (`|pivot|`, the others join through this
+/// function and a NaN `x` is passed over as `f64::max` passes it over),
+/// and a NaN pivot is refused either way.
+#[inline(always)]
+fn larger(max: f64, x: f64) -> f64 {
+    if x > max {
+        x
+    } else {
+        max
+    }
+}
+
 /// `source` of an [`Entry`] that is fill: no entry of the Jacobian is
 /// loaded, the sum starts at `-0.0` (the negated zero the Jacobian holds
 /// there).
@@ -317,7 +332,7 @@ impl<const N: usize> SparseLu<N> {
             for entry in lower {
                 let s = sum(values, entry, load(jacobian, entry));
                 values[entry.target as usize] = s;
-                column_max = column_max.max(s.abs());
+                column_max = larger(column_max, s.abs());
             }
             if !pivot_accepted(pivot, column_max) {
                 return false;

@@ -198,17 +198,19 @@ v: &mut [f64; VALUES],\n    inverse: &mut [f64; N],\n) -> bool {{"
             let head = format!("v[{}] = {}", entry.target, start(entry));
             wrapped(&mut out, "    ", &head, &terms(entry), ";");
         }
-        let maxima: Vec<String> = lower
-            .iter()
-            .map(|e| format!(".max(v[{}].abs())", e.target))
-            .collect();
-        wrapped(
-            &mut out,
-            "    ",
-            "let column_max = pivot.abs()",
-            &maxima,
-            ";",
-        );
+        if lower.is_empty() {
+            writeln!(out, "    let column_max = pivot.abs();").unwrap();
+        } else {
+            writeln!(out, "    let mut column_max = pivot.abs();").unwrap();
+        }
+        for entry in lower {
+            writeln!(
+                out,
+                "    column_max = super::larger(column_max, v[{}].abs());",
+                entry.target
+            )
+            .unwrap();
+        }
         writeln!(
             out,
             "    if !super::pivot_accepted(pivot, column_max) {{\n        return false;\n    }}"

@@ -114,7 +114,9 @@ pub(super) fn factor(
     let pivot = -j[1364] + diagonal;
     v[2] = -j[1357];
     v[131] = -j[1345];
-    let column_max = pivot.abs().max(v[2].abs()).max(v[131].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[2].abs());
+    column_max = super::larger(column_max, v[131].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -128,7 +130,9 @@ pub(super) fn factor(
     let pivot = -j[1488] + diagonal;
     v[7] = -j[1480];
     v[236] = -j[1468];
-    let column_max = pivot.abs().max(v[7].abs()).max(v[236].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[7].abs());
+    column_max = super::larger(column_max, v[236].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -142,7 +146,9 @@ pub(super) fn factor(
     let pivot = -j[1612] + diagonal;
     v[9] = -j[1603];
     v[272] = -j[1591];
-    let column_max = pivot.abs().max(v[9].abs()).max(v[272].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[9].abs());
+    column_max = super::larger(column_max, v[272].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -156,7 +162,9 @@ pub(super) fn factor(
     let pivot = -j[2294] + diagonal;
     v[3] = -j[2287];
     v[132] = -j[2260];
-    let column_max = pivot.abs().max(v[3].abs()).max(v[132].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[3].abs());
+    column_max = super::larger(column_max, v[132].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -170,7 +178,9 @@ pub(super) fn factor(
     let pivot = -j[2418] + diagonal;
     v[12] = -j[2410];
     v[237] = -j[2383];
-    let column_max = pivot.abs().max(v[12].abs()).max(v[237].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[12].abs());
+    column_max = super::larger(column_max, v[237].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -184,7 +194,9 @@ pub(super) fn factor(
     let pivot = -j[2542] + diagonal;
     v[15] = -j[2533];
     v[273] = -j[2506];
-    let column_max = pivot.abs().max(v[15].abs()).max(v[273].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[15].abs());
+    column_max = super::larger(column_max, v[273].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -198,7 +210,9 @@ pub(super) fn factor(
     let pivot = -j[3224] + diagonal;
     v[5] = -j[3217];
     v[133] = -j[3175];
-    let column_max = pivot.abs().max(v[5].abs()).max(v[133].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[5].abs());
+    column_max = super::larger(column_max, v[133].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -212,7 +226,9 @@ pub(super) fn factor(
     let pivot = -j[3348] + diagonal;
     v[20] = -j[3340];
     v[238] = -j[3298];
-    let column_max = pivot.abs().max(v[20].abs()).max(v[238].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[20].abs());
+    column_max = super::larger(column_max, v[238].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -226,7 +242,9 @@ pub(super) fn factor(
     let pivot = -j[3472] + diagonal;
     v[24] = -j[3463];
     v[274] = -j[3421];
-    let column_max = pivot.abs().max(v[24].abs()).max(v[274].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[24].abs());
+    column_max = super::larger(column_max, v[274].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -240,7 +258,9 @@ pub(super) fn factor(
     let pivot = -j[3658] + diagonal;
     v[0] = -j[3656];
     v[16] = -j[3631];
-    let column_max = pivot.abs().max(v[0].abs()).max(v[16].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[0].abs());
+    column_max = super::larger(column_max, v[16].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -254,7 +274,9 @@ pub(super) fn factor(
     let pivot = -j[3720] + diagonal;
     v[1] = -j[3718];
     v[21] = -j[3706];
-    let column_max = pivot.abs().max(v[1].abs()).max(v[21].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[1].abs());
+    column_max = super::larger(column_max, v[21].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -272,8 +294,11 @@ pub(super) fn factor(
     v[13] = -j[3508];
     v[17] = -j[3509] - v[16] * v[507];
     v[101] = -j[3506];
-    let column_max = pivot.abs().max(v[4].abs()).max(v[13].abs()).max(v[17].abs())
-           .max(v[101].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[4].abs());
+    column_max = super::larger(column_max, v[13].abs());
+    column_max = super::larger(column_max, v[17].abs());
+    column_max = super::larger(column_max, v[101].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -293,8 +318,11 @@ pub(super) fn factor(
     v[22] = -j[3584] - v[21] * v[509];
     v[25] = -j[3585];
     v[391] = -j[3581];
-    let column_max = pivot.abs().max(v[6].abs()).max(v[22].abs()).max(v[25].abs())
-           .max(v[391].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[6].abs());
+    column_max = super::larger(column_max, v[22].abs());
+    column_max = super::larger(column_max, v[25].abs());
+    column_max = super::larger(column_max, v[391].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -318,8 +346,13 @@ pub(super) fn factor(
     v[43] = -j[928];
     v[50] = -j[929];
     v[134] = -j[918] - v[131] * v[489];
-    let column_max = pivot.abs().max(v[8].abs()).max(v[10].abs()).max(v[33].abs())
-           .max(v[43].abs()).max(v[50].abs()).max(v[134].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[8].abs());
+    column_max = super::larger(column_max, v[10].abs());
+    column_max = super::larger(column_max, v[33].abs());
+    column_max = super::larger(column_max, v[43].abs());
+    column_max = super::larger(column_max, v[50].abs());
+    column_max = super::larger(column_max, v[134].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -345,8 +378,13 @@ pub(super) fn factor(
     v[94] = -j[1858];
     v[102] = -j[1859] - v[101] * v[511];
     v[135] = -j[1833] - v[132] * v[495];
-    let column_max = pivot.abs().max(v[14].abs()).max(v[18].abs()).max(v[84].abs())
-           .max(v[94].abs()).max(v[102].abs()).max(v[135].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[14].abs());
+    column_max = super::larger(column_max, v[18].abs());
+    column_max = super::larger(column_max, v[84].abs());
+    column_max = super::larger(column_max, v[94].abs());
+    column_max = super::larger(column_max, v[102].abs());
+    column_max = super::larger(column_max, v[135].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -372,8 +410,13 @@ pub(super) fn factor(
     v[392] = -j[2788] - v[391] * v[515];
     v[407] = -j[2789];
     v[456] = -j[2795];
-    let column_max = pivot.abs().max(v[23].abs()).max(v[26].abs()).max(v[136].abs())
-           .max(v[392].abs()).max(v[407].abs()).max(v[456].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[23].abs());
+    column_max = super::larger(column_max, v[26].abs());
+    column_max = super::larger(column_max, v[136].abs());
+    column_max = super::larger(column_max, v[392].abs());
+    column_max = super::larger(column_max, v[407].abs());
+    column_max = super::larger(column_max, v[456].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -403,9 +446,15 @@ pub(super) fn factor(
     v[306] = -0.0;
     v[329] = -0.0;
     v[353] = -0.0;
-    let column_max = pivot.abs().max(v[161].abs()).max(v[185].abs()).max(v[210].abs())
-           .max(v[239].abs()).max(v[275].abs()).max(v[306].abs()).max(v[329].abs())
-           .max(v[353].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[161].abs());
+    column_max = super::larger(column_max, v[185].abs());
+    column_max = super::larger(column_max, v[210].abs());
+    column_max = super::larger(column_max, v[239].abs());
+    column_max = super::larger(column_max, v[275].abs());
+    column_max = super::larger(column_max, v[306].abs());
+    column_max = super::larger(column_max, v[329].abs());
+    column_max = super::larger(column_max, v[353].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -437,9 +486,15 @@ pub(super) fn factor(
     v[307] = -0.0;
     v[330] = -0.0;
     v[354] = -0.0;
-    let column_max = pivot.abs().max(v[162].abs()).max(v[186].abs()).max(v[211].abs())
-           .max(v[240].abs()).max(v[276].abs()).max(v[307].abs()).max(v[330].abs())
-           .max(v[354].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[162].abs());
+    column_max = super::larger(column_max, v[186].abs());
+    column_max = super::larger(column_max, v[211].abs());
+    column_max = super::larger(column_max, v[240].abs());
+    column_max = super::larger(column_max, v[276].abs());
+    column_max = super::larger(column_max, v[307].abs());
+    column_max = super::larger(column_max, v[330].abs());
+    column_max = super::larger(column_max, v[354].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -471,9 +526,15 @@ pub(super) fn factor(
     v[308] = -0.0;
     v[331] = -0.0;
     v[355] = -0.0;
-    let column_max = pivot.abs().max(v[163].abs()).max(v[187].abs()).max(v[212].abs())
-           .max(v[241].abs()).max(v[277].abs()).max(v[308].abs()).max(v[331].abs())
-           .max(v[355].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[163].abs());
+    column_max = super::larger(column_max, v[187].abs());
+    column_max = super::larger(column_max, v[212].abs());
+    column_max = super::larger(column_max, v[241].abs());
+    column_max = super::larger(column_max, v[277].abs());
+    column_max = super::larger(column_max, v[308].abs());
+    column_max = super::larger(column_max, v[331].abs());
+    column_max = super::larger(column_max, v[355].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -507,9 +568,16 @@ pub(super) fn factor(
     v[51] = -j[990] - v[50] * v[519];
     v[137] = -0.0 - v[134] * v[519];
     v[242] = -j[980] - v[236] * v[491];
-    let column_max = pivot.abs().max(v[11].abs()).max(v[28].abs()).max(v[30].abs())
-           .max(v[34].abs()).max(v[38].abs()).max(v[44].abs()).max(v[51].abs()).max(v[137].abs())
-           .max(v[242].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[11].abs());
+    column_max = super::larger(column_max, v[28].abs());
+    column_max = super::larger(column_max, v[30].abs());
+    column_max = super::larger(column_max, v[34].abs());
+    column_max = super::larger(column_max, v[38].abs());
+    column_max = super::larger(column_max, v[44].abs());
+    column_max = super::larger(column_max, v[51].abs());
+    column_max = super::larger(column_max, v[137].abs());
+    column_max = super::larger(column_max, v[242].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -544,9 +612,16 @@ pub(super) fn factor(
     v[138] = -0.0 - v[134] * v[520] - v[137] * v[561];
     v[243] = -0.0 - v[242] * v[561];
     v[278] = -j[1042] - v[272] * v[493];
-    let column_max = pivot.abs().max(v[29].abs()).max(v[31].abs()).max(v[35].abs())
-           .max(v[39].abs()).max(v[45].abs()).max(v[52].abs()).max(v[138].abs()).max(v[243].abs())
-           .max(v[278].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[29].abs());
+    column_max = super::larger(column_max, v[31].abs());
+    column_max = super::larger(column_max, v[35].abs());
+    column_max = super::larger(column_max, v[39].abs());
+    column_max = super::larger(column_max, v[45].abs());
+    column_max = super::larger(column_max, v[52].abs());
+    column_max = super::larger(column_max, v[138].abs());
+    column_max = super::larger(column_max, v[243].abs());
+    column_max = super::larger(column_max, v[278].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -581,9 +656,16 @@ pub(super) fn factor(
     v[103] = -j[1920] - v[101] * v[512] - v[102] * v[525];
     v[139] = -0.0 - v[135] * v[525];
     v[244] = -j[1895] - v[237] * v[497];
-    let column_max = pivot.abs().max(v[19].abs()).max(v[79].abs()).max(v[81].abs())
-           .max(v[85].abs()).max(v[89].abs()).max(v[95].abs()).max(v[103].abs()).max(v[139].abs())
-           .max(v[244].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[19].abs());
+    column_max = super::larger(column_max, v[79].abs());
+    column_max = super::larger(column_max, v[81].abs());
+    column_max = super::larger(column_max, v[85].abs());
+    column_max = super::larger(column_max, v[89].abs());
+    column_max = super::larger(column_max, v[95].abs());
+    column_max = super::larger(column_max, v[103].abs());
+    column_max = super::larger(column_max, v[139].abs());
+    column_max = super::larger(column_max, v[244].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -619,9 +701,16 @@ pub(super) fn factor(
     v[140] = -0.0 - v[135] * v[526] - v[139] * v[579];
     v[245] = -0.0 - v[244] * v[579];
     v[279] = -j[1957] - v[273] * v[499];
-    let column_max = pivot.abs().max(v[80].abs()).max(v[82].abs()).max(v[86].abs())
-           .max(v[90].abs()).max(v[96].abs()).max(v[104].abs()).max(v[140].abs())
-           .max(v[245].abs()).max(v[279].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[80].abs());
+    column_max = super::larger(column_max, v[82].abs());
+    column_max = super::larger(column_max, v[86].abs());
+    column_max = super::larger(column_max, v[90].abs());
+    column_max = super::larger(column_max, v[96].abs());
+    column_max = super::larger(column_max, v[104].abs());
+    column_max = super::larger(column_max, v[140].abs());
+    column_max = super::larger(column_max, v[245].abs());
+    column_max = super::larger(column_max, v[279].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -657,9 +746,16 @@ pub(super) fn factor(
     v[423] = -j[2854];
     v[439] = -j[2855];
     v[457] = -j[2856] - v[456] * v[531];
-    let column_max = pivot.abs().max(v[27].abs()).max(v[141].abs()).max(v[246].abs())
-           .max(v[378].abs()).max(v[393].abs()).max(v[408].abs()).max(v[423].abs())
-           .max(v[439].abs()).max(v[457].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[27].abs());
+    column_max = super::larger(column_max, v[141].abs());
+    column_max = super::larger(column_max, v[246].abs());
+    column_max = super::larger(column_max, v[378].abs());
+    column_max = super::larger(column_max, v[393].abs());
+    column_max = super::larger(column_max, v[408].abs());
+    column_max = super::larger(column_max, v[423].abs());
+    column_max = super::larger(column_max, v[439].abs());
+    column_max = super::larger(column_max, v[457].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -695,9 +791,16 @@ pub(super) fn factor(
     v[424] = -j[2915] - v[423] * v[597];
     v[440] = -j[2916] - v[439] * v[597];
     v[458] = -j[2917] - v[456] * v[532] - v[457] * v[597];
-    let column_max = pivot.abs().max(v[142].abs()).max(v[247].abs()).max(v[280].abs())
-           .max(v[379].abs()).max(v[394].abs()).max(v[409].abs()).max(v[424].abs())
-           .max(v[440].abs()).max(v[458].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[142].abs());
+    column_max = super::larger(column_max, v[247].abs());
+    column_max = super::larger(column_max, v[280].abs());
+    column_max = super::larger(column_max, v[379].abs());
+    column_max = super::larger(column_max, v[394].abs());
+    column_max = super::larger(column_max, v[409].abs());
+    column_max = super::larger(column_max, v[424].abs());
+    column_max = super::larger(column_max, v[440].abs());
+    column_max = super::larger(column_max, v[458].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -742,10 +845,21 @@ pub(super) fn factor(
     v[213] = -j[1100];
     v[248] = -j[1102] - v[242] * v[562] - v[243] * v[570];
     v[281] = -j[1103] - v[278] * v[570];
-    let column_max = pivot.abs().max(v[32].abs()).max(v[36].abs()).max(v[40].abs())
-           .max(v[46].abs()).max(v[53].abs()).max(v[58].abs()).max(v[64].abs()).max(v[71].abs())
-           .max(v[143].abs()).max(v[164].abs()).max(v[188].abs()).max(v[213].abs())
-           .max(v[248].abs()).max(v[281].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[32].abs());
+    column_max = super::larger(column_max, v[36].abs());
+    column_max = super::larger(column_max, v[40].abs());
+    column_max = super::larger(column_max, v[46].abs());
+    column_max = super::larger(column_max, v[53].abs());
+    column_max = super::larger(column_max, v[58].abs());
+    column_max = super::larger(column_max, v[64].abs());
+    column_max = super::larger(column_max, v[71].abs());
+    column_max = super::larger(column_max, v[143].abs());
+    column_max = super::larger(column_max, v[164].abs());
+    column_max = super::larger(column_max, v[188].abs());
+    column_max = super::larger(column_max, v[213].abs());
+    column_max = super::larger(column_max, v[248].abs());
+    column_max = super::larger(column_max, v[281].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -793,10 +907,20 @@ pub(super) fn factor(
     v[214] = -j[1161] - v[213] * v[615];
     v[249] = -j[1163] - v[242] * v[563] - v[243] * v[571] - v[248] * v[615];
     v[282] = -j[1164] - v[278] * v[571] - v[281] * v[615];
-    let column_max = pivot.abs().max(v[37].abs()).max(v[41].abs()).max(v[47].abs())
-           .max(v[54].abs()).max(v[59].abs()).max(v[65].abs()).max(v[72].abs()).max(v[144].abs())
-           .max(v[165].abs()).max(v[189].abs()).max(v[214].abs()).max(v[249].abs())
-           .max(v[282].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[37].abs());
+    column_max = super::larger(column_max, v[41].abs());
+    column_max = super::larger(column_max, v[47].abs());
+    column_max = super::larger(column_max, v[54].abs());
+    column_max = super::larger(column_max, v[59].abs());
+    column_max = super::larger(column_max, v[65].abs());
+    column_max = super::larger(column_max, v[72].abs());
+    column_max = super::larger(column_max, v[144].abs());
+    column_max = super::larger(column_max, v[165].abs());
+    column_max = super::larger(column_max, v[189].abs());
+    column_max = super::larger(column_max, v[214].abs());
+    column_max = super::larger(column_max, v[249].abs());
+    column_max = super::larger(column_max, v[282].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -848,9 +972,19 @@ pub(super) fn factor(
     v[215] = -j[1222] - v[213] * v[616] - v[214] * v[629];
     v[250] = -j[1224] - v[242] * v[564] - v[243] * v[572] - v[248] * v[616] - v[249] * v[629];
     v[283] = -j[1225] - v[278] * v[572] - v[281] * v[616] - v[282] * v[629];
-    let column_max = pivot.abs().max(v[42].abs()).max(v[48].abs()).max(v[55].abs())
-           .max(v[60].abs()).max(v[66].abs()).max(v[73].abs()).max(v[145].abs()).max(v[166].abs())
-           .max(v[190].abs()).max(v[215].abs()).max(v[250].abs()).max(v[283].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[42].abs());
+    column_max = super::larger(column_max, v[48].abs());
+    column_max = super::larger(column_max, v[55].abs());
+    column_max = super::larger(column_max, v[60].abs());
+    column_max = super::larger(column_max, v[66].abs());
+    column_max = super::larger(column_max, v[73].abs());
+    column_max = super::larger(column_max, v[145].abs());
+    column_max = super::larger(column_max, v[166].abs());
+    column_max = super::larger(column_max, v[190].abs());
+    column_max = super::larger(column_max, v[215].abs());
+    column_max = super::larger(column_max, v[250].abs());
+    column_max = super::larger(column_max, v[283].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -907,10 +1041,21 @@ pub(super) fn factor(
     v[309] = -0.0;
     v[332] = -0.0;
     v[356] = -0.0;
-    let column_max = pivot.abs().max(v[49].abs()).max(v[56].abs()).max(v[61].abs())
-           .max(v[67].abs()).max(v[74].abs()).max(v[146].abs()).max(v[167].abs())
-           .max(v[191].abs()).max(v[216].abs()).max(v[251].abs()).max(v[284].abs())
-           .max(v[309].abs()).max(v[332].abs()).max(v[356].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[49].abs());
+    column_max = super::larger(column_max, v[56].abs());
+    column_max = super::larger(column_max, v[61].abs());
+    column_max = super::larger(column_max, v[67].abs());
+    column_max = super::larger(column_max, v[74].abs());
+    column_max = super::larger(column_max, v[146].abs());
+    column_max = super::larger(column_max, v[167].abs());
+    column_max = super::larger(column_max, v[191].abs());
+    column_max = super::larger(column_max, v[216].abs());
+    column_max = super::larger(column_max, v[251].abs());
+    column_max = super::larger(column_max, v[284].abs());
+    column_max = super::larger(column_max, v[309].abs());
+    column_max = super::larger(column_max, v[332].abs());
+    column_max = super::larger(column_max, v[356].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -967,10 +1112,20 @@ pub(super) fn factor(
     v[310] = -0.0 - v[309] * v[654];
     v[333] = -0.0 - v[332] * v[654];
     v[357] = -0.0 - v[356] * v[654];
-    let column_max = pivot.abs().max(v[57].abs()).max(v[62].abs()).max(v[68].abs())
-           .max(v[75].abs()).max(v[147].abs()).max(v[168].abs()).max(v[192].abs())
-           .max(v[217].abs()).max(v[252].abs()).max(v[285].abs()).max(v[310].abs())
-           .max(v[333].abs()).max(v[357].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[57].abs());
+    column_max = super::larger(column_max, v[62].abs());
+    column_max = super::larger(column_max, v[68].abs());
+    column_max = super::larger(column_max, v[75].abs());
+    column_max = super::larger(column_max, v[147].abs());
+    column_max = super::larger(column_max, v[168].abs());
+    column_max = super::larger(column_max, v[192].abs());
+    column_max = super::larger(column_max, v[217].abs());
+    column_max = super::larger(column_max, v[252].abs());
+    column_max = super::larger(column_max, v[285].abs());
+    column_max = super::larger(column_max, v[310].abs());
+    column_max = super::larger(column_max, v[333].abs());
+    column_max = super::larger(column_max, v[357].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1034,10 +1189,19 @@ pub(super) fn factor(
     v[311] = -0.0 - v[309] * v[655] - v[310] * v[668];
     v[334] = -0.0 - v[332] * v[655] - v[333] * v[668];
     v[358] = -0.0 - v[356] * v[655] - v[357] * v[668];
-    let column_max = pivot.abs().max(v[63].abs()).max(v[69].abs()).max(v[76].abs())
-           .max(v[148].abs()).max(v[169].abs()).max(v[193].abs()).max(v[218].abs())
-           .max(v[253].abs()).max(v[286].abs()).max(v[311].abs()).max(v[334].abs())
-           .max(v[358].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[63].abs());
+    column_max = super::larger(column_max, v[69].abs());
+    column_max = super::larger(column_max, v[76].abs());
+    column_max = super::larger(column_max, v[148].abs());
+    column_max = super::larger(column_max, v[169].abs());
+    column_max = super::larger(column_max, v[193].abs());
+    column_max = super::larger(column_max, v[218].abs());
+    column_max = super::larger(column_max, v[253].abs());
+    column_max = super::larger(column_max, v[286].abs());
+    column_max = super::larger(column_max, v[311].abs());
+    column_max = super::larger(column_max, v[334].abs());
+    column_max = super::larger(column_max, v[358].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1096,9 +1260,18 @@ pub(super) fn factor(
     v[312] = -0.0 - v[309] * v[656] - v[310] * v[669] - v[311] * v[681];
     v[335] = -0.0 - v[332] * v[656] - v[333] * v[669] - v[334] * v[681];
     v[359] = -0.0 - v[356] * v[656] - v[357] * v[669] - v[358] * v[681];
-    let column_max = pivot.abs().max(v[70].abs()).max(v[77].abs()).max(v[149].abs())
-           .max(v[170].abs()).max(v[194].abs()).max(v[219].abs()).max(v[254].abs())
-           .max(v[287].abs()).max(v[312].abs()).max(v[335].abs()).max(v[359].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[70].abs());
+    column_max = super::larger(column_max, v[77].abs());
+    column_max = super::larger(column_max, v[149].abs());
+    column_max = super::larger(column_max, v[170].abs());
+    column_max = super::larger(column_max, v[194].abs());
+    column_max = super::larger(column_max, v[219].abs());
+    column_max = super::larger(column_max, v[254].abs());
+    column_max = super::larger(column_max, v[287].abs());
+    column_max = super::larger(column_max, v[312].abs());
+    column_max = super::larger(column_max, v[335].abs());
+    column_max = super::larger(column_max, v[359].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1152,9 +1325,17 @@ pub(super) fn factor(
     v[313] = -0.0 - v[309] * v[657] - v[310] * v[670] - v[311] * v[682] - v[312] * v[693];
     v[336] = -0.0 - v[332] * v[657] - v[333] * v[670] - v[334] * v[682] - v[335] * v[693];
     v[360] = -0.0 - v[356] * v[657] - v[357] * v[670] - v[358] * v[682] - v[359] * v[693];
-    let column_max = pivot.abs().max(v[78].abs()).max(v[150].abs()).max(v[171].abs())
-           .max(v[195].abs()).max(v[220].abs()).max(v[255].abs()).max(v[288].abs())
-           .max(v[313].abs()).max(v[336].abs()).max(v[360].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[78].abs());
+    column_max = super::larger(column_max, v[150].abs());
+    column_max = super::larger(column_max, v[171].abs());
+    column_max = super::larger(column_max, v[195].abs());
+    column_max = super::larger(column_max, v[220].abs());
+    column_max = super::larger(column_max, v[255].abs());
+    column_max = super::larger(column_max, v[288].abs());
+    column_max = super::larger(column_max, v[313].abs());
+    column_max = super::larger(column_max, v[336].abs());
+    column_max = super::larger(column_max, v[360].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1209,9 +1390,16 @@ pub(super) fn factor(
             - v[336] * v[704];
     v[361] = -0.0 - v[356] * v[658] - v[357] * v[671] - v[358] * v[683] - v[359] * v[694]
             - v[360] * v[704];
-    let column_max = pivot.abs().max(v[151].abs()).max(v[172].abs()).max(v[196].abs())
-           .max(v[221].abs()).max(v[256].abs()).max(v[289].abs()).max(v[314].abs())
-           .max(v[337].abs()).max(v[361].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[151].abs());
+    column_max = super::larger(column_max, v[172].abs());
+    column_max = super::larger(column_max, v[196].abs());
+    column_max = super::larger(column_max, v[221].abs());
+    column_max = super::larger(column_max, v[256].abs());
+    column_max = super::larger(column_max, v[289].abs());
+    column_max = super::larger(column_max, v[314].abs());
+    column_max = super::larger(column_max, v[337].abs());
+    column_max = super::larger(column_max, v[361].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1256,10 +1444,21 @@ pub(super) fn factor(
     v[222] = -j[2015];
     v[257] = -j[2017] - v[244] * v[580] - v[245] * v[588];
     v[290] = -j[2018] - v[279] * v[588];
-    let column_max = pivot.abs().max(v[83].abs()).max(v[87].abs()).max(v[91].abs())
-           .max(v[97].abs()).max(v[105].abs()).max(v[110].abs()).max(v[116].abs())
-           .max(v[123].abs()).max(v[152].abs()).max(v[173].abs()).max(v[197].abs())
-           .max(v[222].abs()).max(v[257].abs()).max(v[290].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[83].abs());
+    column_max = super::larger(column_max, v[87].abs());
+    column_max = super::larger(column_max, v[91].abs());
+    column_max = super::larger(column_max, v[97].abs());
+    column_max = super::larger(column_max, v[105].abs());
+    column_max = super::larger(column_max, v[110].abs());
+    column_max = super::larger(column_max, v[116].abs());
+    column_max = super::larger(column_max, v[123].abs());
+    column_max = super::larger(column_max, v[152].abs());
+    column_max = super::larger(column_max, v[173].abs());
+    column_max = super::larger(column_max, v[197].abs());
+    column_max = super::larger(column_max, v[222].abs());
+    column_max = super::larger(column_max, v[257].abs());
+    column_max = super::larger(column_max, v[290].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1307,10 +1506,20 @@ pub(super) fn factor(
     v[223] = -j[2076] - v[222] * v[723];
     v[258] = -j[2078] - v[244] * v[581] - v[245] * v[589] - v[257] * v[723];
     v[291] = -j[2079] - v[279] * v[589] - v[290] * v[723];
-    let column_max = pivot.abs().max(v[88].abs()).max(v[92].abs()).max(v[98].abs())
-           .max(v[106].abs()).max(v[111].abs()).max(v[117].abs()).max(v[124].abs())
-           .max(v[153].abs()).max(v[174].abs()).max(v[198].abs()).max(v[223].abs())
-           .max(v[258].abs()).max(v[291].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[88].abs());
+    column_max = super::larger(column_max, v[92].abs());
+    column_max = super::larger(column_max, v[98].abs());
+    column_max = super::larger(column_max, v[106].abs());
+    column_max = super::larger(column_max, v[111].abs());
+    column_max = super::larger(column_max, v[117].abs());
+    column_max = super::larger(column_max, v[124].abs());
+    column_max = super::larger(column_max, v[153].abs());
+    column_max = super::larger(column_max, v[174].abs());
+    column_max = super::larger(column_max, v[198].abs());
+    column_max = super::larger(column_max, v[223].abs());
+    column_max = super::larger(column_max, v[258].abs());
+    column_max = super::larger(column_max, v[291].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1362,10 +1571,19 @@ pub(super) fn factor(
     v[224] = -j[2137] - v[222] * v[724] - v[223] * v[737];
     v[259] = -j[2139] - v[244] * v[582] - v[245] * v[590] - v[257] * v[724] - v[258] * v[737];
     v[292] = -j[2140] - v[279] * v[590] - v[290] * v[724] - v[291] * v[737];
-    let column_max = pivot.abs().max(v[93].abs()).max(v[99].abs()).max(v[107].abs())
-           .max(v[112].abs()).max(v[118].abs()).max(v[125].abs()).max(v[154].abs())
-           .max(v[175].abs()).max(v[199].abs()).max(v[224].abs()).max(v[259].abs())
-           .max(v[292].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[93].abs());
+    column_max = super::larger(column_max, v[99].abs());
+    column_max = super::larger(column_max, v[107].abs());
+    column_max = super::larger(column_max, v[112].abs());
+    column_max = super::larger(column_max, v[118].abs());
+    column_max = super::larger(column_max, v[125].abs());
+    column_max = super::larger(column_max, v[154].abs());
+    column_max = super::larger(column_max, v[175].abs());
+    column_max = super::larger(column_max, v[199].abs());
+    column_max = super::larger(column_max, v[224].abs());
+    column_max = super::larger(column_max, v[259].abs());
+    column_max = super::larger(column_max, v[292].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1422,10 +1640,21 @@ pub(super) fn factor(
     v[315] = -0.0;
     v[338] = -0.0;
     v[362] = -0.0;
-    let column_max = pivot.abs().max(v[100].abs()).max(v[108].abs()).max(v[113].abs())
-           .max(v[119].abs()).max(v[126].abs()).max(v[155].abs()).max(v[176].abs())
-           .max(v[200].abs()).max(v[225].abs()).max(v[260].abs()).max(v[293].abs())
-           .max(v[315].abs()).max(v[338].abs()).max(v[362].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[100].abs());
+    column_max = super::larger(column_max, v[108].abs());
+    column_max = super::larger(column_max, v[113].abs());
+    column_max = super::larger(column_max, v[119].abs());
+    column_max = super::larger(column_max, v[126].abs());
+    column_max = super::larger(column_max, v[155].abs());
+    column_max = super::larger(column_max, v[176].abs());
+    column_max = super::larger(column_max, v[200].abs());
+    column_max = super::larger(column_max, v[225].abs());
+    column_max = super::larger(column_max, v[260].abs());
+    column_max = super::larger(column_max, v[293].abs());
+    column_max = super::larger(column_max, v[315].abs());
+    column_max = super::larger(column_max, v[338].abs());
+    column_max = super::larger(column_max, v[362].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1482,10 +1711,20 @@ pub(super) fn factor(
     v[316] = -0.0 - v[315] * v[762];
     v[339] = -0.0 - v[338] * v[762];
     v[363] = -0.0 - v[362] * v[762];
-    let column_max = pivot.abs().max(v[109].abs()).max(v[114].abs()).max(v[120].abs())
-           .max(v[127].abs()).max(v[156].abs()).max(v[177].abs()).max(v[201].abs())
-           .max(v[226].abs()).max(v[261].abs()).max(v[294].abs()).max(v[316].abs())
-           .max(v[339].abs()).max(v[363].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[109].abs());
+    column_max = super::larger(column_max, v[114].abs());
+    column_max = super::larger(column_max, v[120].abs());
+    column_max = super::larger(column_max, v[127].abs());
+    column_max = super::larger(column_max, v[156].abs());
+    column_max = super::larger(column_max, v[177].abs());
+    column_max = super::larger(column_max, v[201].abs());
+    column_max = super::larger(column_max, v[226].abs());
+    column_max = super::larger(column_max, v[261].abs());
+    column_max = super::larger(column_max, v[294].abs());
+    column_max = super::larger(column_max, v[316].abs());
+    column_max = super::larger(column_max, v[339].abs());
+    column_max = super::larger(column_max, v[363].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1550,10 +1789,19 @@ pub(super) fn factor(
     v[317] = -0.0 - v[315] * v[763] - v[316] * v[776];
     v[340] = -0.0 - v[338] * v[763] - v[339] * v[776];
     v[364] = -0.0 - v[362] * v[763] - v[363] * v[776];
-    let column_max = pivot.abs().max(v[115].abs()).max(v[121].abs()).max(v[128].abs())
-           .max(v[157].abs()).max(v[178].abs()).max(v[202].abs()).max(v[227].abs())
-           .max(v[262].abs()).max(v[295].abs()).max(v[317].abs()).max(v[340].abs())
-           .max(v[364].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[115].abs());
+    column_max = super::larger(column_max, v[121].abs());
+    column_max = super::larger(column_max, v[128].abs());
+    column_max = super::larger(column_max, v[157].abs());
+    column_max = super::larger(column_max, v[178].abs());
+    column_max = super::larger(column_max, v[202].abs());
+    column_max = super::larger(column_max, v[227].abs());
+    column_max = super::larger(column_max, v[262].abs());
+    column_max = super::larger(column_max, v[295].abs());
+    column_max = super::larger(column_max, v[317].abs());
+    column_max = super::larger(column_max, v[340].abs());
+    column_max = super::larger(column_max, v[364].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1612,9 +1860,18 @@ pub(super) fn factor(
     v[318] = -0.0 - v[315] * v[764] - v[316] * v[777] - v[317] * v[789];
     v[341] = -0.0 - v[338] * v[764] - v[339] * v[777] - v[340] * v[789];
     v[365] = -0.0 - v[362] * v[764] - v[363] * v[777] - v[364] * v[789];
-    let column_max = pivot.abs().max(v[122].abs()).max(v[129].abs()).max(v[158].abs())
-           .max(v[179].abs()).max(v[203].abs()).max(v[228].abs()).max(v[263].abs())
-           .max(v[296].abs()).max(v[318].abs()).max(v[341].abs()).max(v[365].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[122].abs());
+    column_max = super::larger(column_max, v[129].abs());
+    column_max = super::larger(column_max, v[158].abs());
+    column_max = super::larger(column_max, v[179].abs());
+    column_max = super::larger(column_max, v[203].abs());
+    column_max = super::larger(column_max, v[228].abs());
+    column_max = super::larger(column_max, v[263].abs());
+    column_max = super::larger(column_max, v[296].abs());
+    column_max = super::larger(column_max, v[318].abs());
+    column_max = super::larger(column_max, v[341].abs());
+    column_max = super::larger(column_max, v[365].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1668,9 +1925,17 @@ pub(super) fn factor(
     v[319] = -0.0 - v[315] * v[765] - v[316] * v[778] - v[317] * v[790] - v[318] * v[801];
     v[342] = -0.0 - v[338] * v[765] - v[339] * v[778] - v[340] * v[790] - v[341] * v[801];
     v[366] = -0.0 - v[362] * v[765] - v[363] * v[778] - v[364] * v[790] - v[365] * v[801];
-    let column_max = pivot.abs().max(v[130].abs()).max(v[159].abs()).max(v[180].abs())
-           .max(v[204].abs()).max(v[229].abs()).max(v[264].abs()).max(v[297].abs())
-           .max(v[319].abs()).max(v[342].abs()).max(v[366].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[130].abs());
+    column_max = super::larger(column_max, v[159].abs());
+    column_max = super::larger(column_max, v[180].abs());
+    column_max = super::larger(column_max, v[204].abs());
+    column_max = super::larger(column_max, v[229].abs());
+    column_max = super::larger(column_max, v[264].abs());
+    column_max = super::larger(column_max, v[297].abs());
+    column_max = super::larger(column_max, v[319].abs());
+    column_max = super::larger(column_max, v[342].abs());
+    column_max = super::larger(column_max, v[366].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1726,9 +1991,16 @@ pub(super) fn factor(
             - v[342] * v[812];
     v[367] = -0.0 - v[362] * v[766] - v[363] * v[779] - v[364] * v[791] - v[365] * v[802]
             - v[366] * v[812];
-    let column_max = pivot.abs().max(v[160].abs()).max(v[181].abs()).max(v[205].abs())
-           .max(v[230].abs()).max(v[265].abs()).max(v[298].abs()).max(v[320].abs())
-           .max(v[343].abs()).max(v[367].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[160].abs());
+    column_max = super::larger(column_max, v[181].abs());
+    column_max = super::larger(column_max, v[205].abs());
+    column_max = super::larger(column_max, v[230].abs());
+    column_max = super::larger(column_max, v[265].abs());
+    column_max = super::larger(column_max, v[298].abs());
+    column_max = super::larger(column_max, v[320].abs());
+    column_max = super::larger(column_max, v[343].abs());
+    column_max = super::larger(column_max, v[367].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1836,10 +2108,21 @@ pub(super) fn factor(
     v[425] = -0.0 - v[423] * v[598] - v[424] * v[606];
     v[441] = -0.0 - v[439] * v[598] - v[440] * v[606];
     v[459] = -0.0 - v[456] * v[533] - v[457] * v[598] - v[458] * v[606];
-    let column_max = pivot.abs().max(v[182].abs()).max(v[206].abs()).max(v[231].abs())
-           .max(v[266].abs()).max(v[299].abs()).max(v[321].abs()).max(v[344].abs())
-           .max(v[368].abs()).max(v[380].abs()).max(v[395].abs()).max(v[410].abs())
-           .max(v[425].abs()).max(v[441].abs()).max(v[459].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[182].abs());
+    column_max = super::larger(column_max, v[206].abs());
+    column_max = super::larger(column_max, v[231].abs());
+    column_max = super::larger(column_max, v[266].abs());
+    column_max = super::larger(column_max, v[299].abs());
+    column_max = super::larger(column_max, v[321].abs());
+    column_max = super::larger(column_max, v[344].abs());
+    column_max = super::larger(column_max, v[368].abs());
+    column_max = super::larger(column_max, v[380].abs());
+    column_max = super::larger(column_max, v[395].abs());
+    column_max = super::larger(column_max, v[410].abs());
+    column_max = super::larger(column_max, v[425].abs());
+    column_max = super::larger(column_max, v[441].abs());
+    column_max = super::larger(column_max, v[459].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1889,10 +2172,21 @@ pub(super) fn factor(
     v[426] = -0.0;
     v[442] = -0.0;
     v[460] = -0.0;
-    let column_max = pivot.abs().max(v[183].abs()).max(v[207].abs()).max(v[232].abs())
-           .max(v[267].abs()).max(v[300].abs()).max(v[322].abs()).max(v[345].abs())
-           .max(v[369].abs()).max(v[381].abs()).max(v[396].abs()).max(v[411].abs())
-           .max(v[426].abs()).max(v[442].abs()).max(v[460].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[183].abs());
+    column_max = super::larger(column_max, v[207].abs());
+    column_max = super::larger(column_max, v[232].abs());
+    column_max = super::larger(column_max, v[267].abs());
+    column_max = super::larger(column_max, v[300].abs());
+    column_max = super::larger(column_max, v[322].abs());
+    column_max = super::larger(column_max, v[345].abs());
+    column_max = super::larger(column_max, v[369].abs());
+    column_max = super::larger(column_max, v[381].abs());
+    column_max = super::larger(column_max, v[396].abs());
+    column_max = super::larger(column_max, v[411].abs());
+    column_max = super::larger(column_max, v[426].abs());
+    column_max = super::larger(column_max, v[442].abs());
+    column_max = super::larger(column_max, v[460].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -1942,10 +2236,21 @@ pub(super) fn factor(
     v[427] = -0.0;
     v[443] = -0.0;
     v[461] = -0.0;
-    let column_max = pivot.abs().max(v[184].abs()).max(v[208].abs()).max(v[233].abs())
-           .max(v[268].abs()).max(v[301].abs()).max(v[323].abs()).max(v[346].abs())
-           .max(v[370].abs()).max(v[382].abs()).max(v[397].abs()).max(v[412].abs())
-           .max(v[427].abs()).max(v[443].abs()).max(v[461].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[184].abs());
+    column_max = super::larger(column_max, v[208].abs());
+    column_max = super::larger(column_max, v[233].abs());
+    column_max = super::larger(column_max, v[268].abs());
+    column_max = super::larger(column_max, v[301].abs());
+    column_max = super::larger(column_max, v[323].abs());
+    column_max = super::larger(column_max, v[346].abs());
+    column_max = super::larger(column_max, v[370].abs());
+    column_max = super::larger(column_max, v[382].abs());
+    column_max = super::larger(column_max, v[397].abs());
+    column_max = super::larger(column_max, v[412].abs());
+    column_max = super::larger(column_max, v[427].abs());
+    column_max = super::larger(column_max, v[443].abs());
+    column_max = super::larger(column_max, v[461].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2065,10 +2370,21 @@ pub(super) fn factor(
     v[444] = -0.0 - v[441] * v[831] - v[442] * v[845] - v[443] * v[859];
     v[462] = -0.0 - v[459] * v[831] - v[460] * v[845] - v[461] * v[859];
     v[475] = -j[55];
-    let column_max = pivot.abs().max(v[209].abs()).max(v[234].abs()).max(v[269].abs())
-           .max(v[302].abs()).max(v[324].abs()).max(v[347].abs()).max(v[371].abs())
-           .max(v[383].abs()).max(v[398].abs()).max(v[413].abs()).max(v[428].abs())
-           .max(v[444].abs()).max(v[462].abs()).max(v[475].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[209].abs());
+    column_max = super::larger(column_max, v[234].abs());
+    column_max = super::larger(column_max, v[269].abs());
+    column_max = super::larger(column_max, v[302].abs());
+    column_max = super::larger(column_max, v[324].abs());
+    column_max = super::larger(column_max, v[347].abs());
+    column_max = super::larger(column_max, v[371].abs());
+    column_max = super::larger(column_max, v[383].abs());
+    column_max = super::larger(column_max, v[398].abs());
+    column_max = super::larger(column_max, v[413].abs());
+    column_max = super::larger(column_max, v[428].abs());
+    column_max = super::larger(column_max, v[444].abs());
+    column_max = super::larger(column_max, v[462].abs());
+    column_max = super::larger(column_max, v[475].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2182,10 +2498,20 @@ pub(super) fn factor(
     v[445] = -0.0 - v[441] * v[832] - v[442] * v[846] - v[443] * v[860] - v[444] * v[873];
     v[463] = -0.0 - v[459] * v[832] - v[460] * v[846] - v[461] * v[860] - v[462] * v[873];
     v[476] = -j[116] - v[475] * v[873];
-    let column_max = pivot.abs().max(v[235].abs()).max(v[270].abs()).max(v[303].abs())
-           .max(v[325].abs()).max(v[348].abs()).max(v[372].abs()).max(v[384].abs())
-           .max(v[399].abs()).max(v[414].abs()).max(v[429].abs()).max(v[445].abs())
-           .max(v[463].abs()).max(v[476].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[235].abs());
+    column_max = super::larger(column_max, v[270].abs());
+    column_max = super::larger(column_max, v[303].abs());
+    column_max = super::larger(column_max, v[325].abs());
+    column_max = super::larger(column_max, v[348].abs());
+    column_max = super::larger(column_max, v[372].abs());
+    column_max = super::larger(column_max, v[384].abs());
+    column_max = super::larger(column_max, v[399].abs());
+    column_max = super::larger(column_max, v[414].abs());
+    column_max = super::larger(column_max, v[429].abs());
+    column_max = super::larger(column_max, v[445].abs());
+    column_max = super::larger(column_max, v[463].abs());
+    column_max = super::larger(column_max, v[476].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2296,10 +2622,19 @@ pub(super) fn factor(
     v[464] = -0.0 - v[459] * v[833] - v[460] * v[847] - v[461] * v[861] - v[462] * v[874]
             - v[463] * v[887];
     v[477] = -j[177] - v[475] * v[874] - v[476] * v[887];
-    let column_max = pivot.abs().max(v[271].abs()).max(v[304].abs()).max(v[326].abs())
-           .max(v[349].abs()).max(v[373].abs()).max(v[385].abs()).max(v[400].abs())
-           .max(v[415].abs()).max(v[430].abs()).max(v[446].abs()).max(v[464].abs())
-           .max(v[477].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[271].abs());
+    column_max = super::larger(column_max, v[304].abs());
+    column_max = super::larger(column_max, v[326].abs());
+    column_max = super::larger(column_max, v[349].abs());
+    column_max = super::larger(column_max, v[373].abs());
+    column_max = super::larger(column_max, v[385].abs());
+    column_max = super::larger(column_max, v[400].abs());
+    column_max = super::larger(column_max, v[415].abs());
+    column_max = super::larger(column_max, v[430].abs());
+    column_max = super::larger(column_max, v[446].abs());
+    column_max = super::larger(column_max, v[464].abs());
+    column_max = super::larger(column_max, v[477].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2406,9 +2741,18 @@ pub(super) fn factor(
     v[465] = -0.0 - v[457] * v[599] - v[458] * v[607] - v[459] * v[834] - v[460] * v[848]
             - v[461] * v[862] - v[462] * v[875] - v[463] * v[888] - v[464] * v[900];
     v[478] = -j[299] - v[475] * v[875] - v[476] * v[888] - v[477] * v[900];
-    let column_max = pivot.abs().max(v[305].abs()).max(v[327].abs()).max(v[350].abs())
-           .max(v[374].abs()).max(v[386].abs()).max(v[401].abs()).max(v[416].abs())
-           .max(v[431].abs()).max(v[447].abs()).max(v[465].abs()).max(v[478].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[305].abs());
+    column_max = super::larger(column_max, v[327].abs());
+    column_max = super::larger(column_max, v[350].abs());
+    column_max = super::larger(column_max, v[374].abs());
+    column_max = super::larger(column_max, v[386].abs());
+    column_max = super::larger(column_max, v[401].abs());
+    column_max = super::larger(column_max, v[416].abs());
+    column_max = super::larger(column_max, v[431].abs());
+    column_max = super::larger(column_max, v[447].abs());
+    column_max = super::larger(column_max, v[465].abs());
+    column_max = super::larger(column_max, v[478].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2497,9 +2841,17 @@ pub(super) fn factor(
     v[466] = -0.0 - v[458] * v[608] - v[459] * v[835] - v[460] * v[849] - v[461] * v[863]
             - v[462] * v[876] - v[463] * v[889] - v[464] * v[901] - v[465] * v[912];
     v[479] = -j[360] - v[475] * v[876] - v[476] * v[889] - v[477] * v[901] - v[478] * v[912];
-    let column_max = pivot.abs().max(v[328].abs()).max(v[351].abs()).max(v[375].abs())
-           .max(v[387].abs()).max(v[402].abs()).max(v[417].abs()).max(v[432].abs())
-           .max(v[448].abs()).max(v[466].abs()).max(v[479].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[328].abs());
+    column_max = super::larger(column_max, v[351].abs());
+    column_max = super::larger(column_max, v[375].abs());
+    column_max = super::larger(column_max, v[387].abs());
+    column_max = super::larger(column_max, v[402].abs());
+    column_max = super::larger(column_max, v[417].abs());
+    column_max = super::larger(column_max, v[432].abs());
+    column_max = super::larger(column_max, v[448].abs());
+    column_max = super::larger(column_max, v[466].abs());
+    column_max = super::larger(column_max, v[479].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2574,9 +2926,16 @@ pub(super) fn factor(
             - v[463] * v[890] - v[464] * v[902] - v[465] * v[913] - v[466] * v[923];
     v[480] = -j[421] - v[475] * v[877] - v[476] * v[890] - v[477] * v[902] - v[478] * v[913]
             - v[479] * v[923];
-    let column_max = pivot.abs().max(v[352].abs()).max(v[376].abs()).max(v[388].abs())
-           .max(v[403].abs()).max(v[418].abs()).max(v[433].abs()).max(v[449].abs())
-           .max(v[467].abs()).max(v[480].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[352].abs());
+    column_max = super::larger(column_max, v[376].abs());
+    column_max = super::larger(column_max, v[388].abs());
+    column_max = super::larger(column_max, v[403].abs());
+    column_max = super::larger(column_max, v[418].abs());
+    column_max = super::larger(column_max, v[433].abs());
+    column_max = super::larger(column_max, v[449].abs());
+    column_max = super::larger(column_max, v[467].abs());
+    column_max = super::larger(column_max, v[480].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2651,9 +3010,15 @@ pub(super) fn factor(
             - v[467] * v[933];
     v[481] = -j[482] - v[475] * v[878] - v[476] * v[891] - v[477] * v[903] - v[478] * v[914]
             - v[479] * v[924] - v[480] * v[933];
-    let column_max = pivot.abs().max(v[377].abs()).max(v[389].abs()).max(v[404].abs())
-           .max(v[419].abs()).max(v[434].abs()).max(v[450].abs()).max(v[468].abs())
-           .max(v[481].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[377].abs());
+    column_max = super::larger(column_max, v[389].abs());
+    column_max = super::larger(column_max, v[404].abs());
+    column_max = super::larger(column_max, v[419].abs());
+    column_max = super::larger(column_max, v[434].abs());
+    column_max = super::larger(column_max, v[450].abs());
+    column_max = super::larger(column_max, v[468].abs());
+    column_max = super::larger(column_max, v[481].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2715,8 +3080,14 @@ pub(super) fn factor(
             - v[467] * v[934] - v[468] * v[942];
     v[482] = -j[543] - v[475] * v[879] - v[476] * v[892] - v[477] * v[904] - v[478] * v[915]
             - v[479] * v[925] - v[480] * v[934] - v[481] * v[942];
-    let column_max = pivot.abs().max(v[390].abs()).max(v[405].abs()).max(v[420].abs())
-           .max(v[435].abs()).max(v[451].abs()).max(v[469].abs()).max(v[482].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[390].abs());
+    column_max = super::larger(column_max, v[405].abs());
+    column_max = super::larger(column_max, v[420].abs());
+    column_max = super::larger(column_max, v[435].abs());
+    column_max = super::larger(column_max, v[451].abs());
+    column_max = super::larger(column_max, v[469].abs());
+    column_max = super::larger(column_max, v[482].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2778,8 +3149,13 @@ pub(super) fn factor(
             - v[469] * v[950];
     v[483] = -j[2617] - v[475] * v[880] - v[476] * v[893] - v[477] * v[905] - v[478] * v[916]
             - v[479] * v[926] - v[480] * v[935] - v[481] * v[943] - v[482] * v[950];
-    let column_max = pivot.abs().max(v[406].abs()).max(v[421].abs()).max(v[436].abs())
-           .max(v[452].abs()).max(v[470].abs()).max(v[483].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[406].abs());
+    column_max = super::larger(column_max, v[421].abs());
+    column_max = super::larger(column_max, v[436].abs());
+    column_max = super::larger(column_max, v[452].abs());
+    column_max = super::larger(column_max, v[470].abs());
+    column_max = super::larger(column_max, v[483].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2835,8 +3211,12 @@ pub(super) fn factor(
     v[484] = -j[2678] - v[475] * v[881] - v[476] * v[894] - v[477] * v[906] - v[478] * v[917]
             - v[479] * v[927] - v[480] * v[936] - v[481] * v[944] - v[482] * v[951]
             - v[483] * v[957];
-    let column_max = pivot.abs().max(v[422].abs()).max(v[437].abs()).max(v[453].abs())
-           .max(v[471].abs()).max(v[484].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[422].abs());
+    column_max = super::larger(column_max, v[437].abs());
+    column_max = super::larger(column_max, v[453].abs());
+    column_max = super::larger(column_max, v[471].abs());
+    column_max = super::larger(column_max, v[484].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2883,8 +3263,11 @@ pub(super) fn factor(
     v[485] = -j[2739] - v[475] * v[882] - v[476] * v[895] - v[477] * v[907] - v[478] * v[918]
             - v[479] * v[928] - v[480] * v[937] - v[481] * v[945] - v[482] * v[952]
             - v[483] * v[958] - v[484] * v[963];
-    let column_max = pivot.abs().max(v[438].abs()).max(v[454].abs()).max(v[472].abs())
-           .max(v[485].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[438].abs());
+    column_max = super::larger(column_max, v[454].abs());
+    column_max = super::larger(column_max, v[472].abs());
+    column_max = super::larger(column_max, v[485].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2922,7 +3305,10 @@ pub(super) fn factor(
     v[486] = -j[2983] - v[475] * v[883] - v[476] * v[896] - v[477] * v[908] - v[478] * v[919]
             - v[479] * v[929] - v[480] * v[938] - v[481] * v[946] - v[482] * v[953]
             - v[483] * v[959] - v[484] * v[964] - v[485] * v[968];
-    let column_max = pivot.abs().max(v[455].abs()).max(v[473].abs()).max(v[486].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[455].abs());
+    column_max = super::larger(column_max, v[473].abs());
+    column_max = super::larger(column_max, v[486].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2953,7 +3339,9 @@ pub(super) fn factor(
     v[487] = -j[3044] - v[475] * v[884] - v[476] * v[897] - v[477] * v[909] - v[478] * v[920]
             - v[479] * v[930] - v[480] * v[939] - v[481] * v[947] - v[482] * v[954]
             - v[483] * v[960] - v[484] * v[965] - v[485] * v[969] - v[486] * v[972];
-    let column_max = pivot.abs().max(v[474].abs()).max(v[487].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[474].abs());
+    column_max = super::larger(column_max, v[487].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
@@ -2975,7 +3363,8 @@ pub(super) fn factor(
             - v[479] * v[931] - v[480] * v[940] - v[481] * v[948] - v[482] * v[955]
             - v[483] * v[961] - v[484] * v[966] - v[485] * v[970] - v[486] * v[973]
             - v[487] * v[975];
-    let column_max = pivot.abs().max(v[488].abs());
+    let mut column_max = pivot.abs();
+    column_max = super::larger(column_max, v[488].abs());
     if !super::pivot_accepted(pivot, column_max) {
         return false;
     }
