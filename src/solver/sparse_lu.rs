@@ -518,11 +518,13 @@ mod tests {
         let mut inverse = [0.0; M];
         for k in 0..M {
             inverse[k] = 1.0 / a[k][k];
-            for i in k + 1..M {
-                let m = a[i][k] * inverse[k];
-                a[i][k] = m;
-                for c in k + 1..M {
-                    a[i][c] -= m * a[k][c];
+            let (above, below) = a.split_at_mut(k + 1);
+            let pivot_row = &above[k];
+            for row in below {
+                let m = row[k] * inverse[k];
+                row[k] = m;
+                for (x, &u) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                    *x -= m * u;
                 }
             }
         }

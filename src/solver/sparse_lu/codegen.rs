@@ -246,14 +246,12 @@ v: &mut [f64; VALUES],\n    inverse: &mut [f64; N],\n) -> bool {{"
     let mut start_l = 0;
     for (&o, &end) in lu.order.iter().zip(&lu.lower_end) {
         let end = end as usize;
-        if end > start_l {
-            wrapped(
-                &mut out,
-                "    ",
-                &format!("b[{o}] = b[{o}]"),
-                &dot(start_l..end),
-                ";",
-            );
+        if end == start_l + 1 {
+            let a = start_l;
+            writeln!(out, "    b[{o}] -= v[{a}] * b[{}];", lu.columns[a]).unwrap();
+        } else if end > start_l {
+            let head = format!("b[{o}] = b[{o}]");
+            wrapped(&mut out, "    ", &head, &dot(start_l..end), ";");
         }
         start_l = end;
     }

@@ -3389,9 +3389,9 @@ pub(super) fn factor(
 #[rustfmt::skip]
 pub(super) fn solve(v: &[f64; VALUES], inverse: &[f64; N], b: &mut [f64; N]) {
     // L y = P b.
-    b[57] = b[57] - v[0] * b[59];
-    b[58] = b[58] - v[1] * b[60];
-    b[15] = b[15] - v[2] * b[22];
+    b[57] -= v[0] * b[59];
+    b[58] -= v[1] * b[60];
+    b[15] -= v[2] * b[22];
     b[30] = b[30] - v[3] * b[37] - v[4] * b[57];
     b[45] = b[45] - v[5] * b[52] - v[6] * b[58];
     b[16] = b[16] - v[7] * b[24] - v[8] * b[15];
