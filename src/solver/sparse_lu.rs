@@ -356,6 +356,11 @@ impl<const N: usize> SparseLu<N> {
     /// Jacobian over its pattern instead of all `N^2` entries.
     pub(crate) fn finite_on_pattern(&self, jacobian: &SMatrix<f64, N, N>) -> bool {
         let j = jacobian.as_slice();
+        if self.kernel == Kernel::FullTrms {
+            if let Ok(j) = j.try_into() {
+                return trms_pattern::finite(j);
+            }
+        }
         self.sources
             .iter()
             .fold(true, |ok, &p| ok & j[p as usize].is_finite())
@@ -629,7 +634,9 @@ mod tests {
     /// alike, and so is a non-finite one. The pivot at step `k` is affine
     /// in `A(k, k)` with slope one (no earlier step reads it), so moving
     /// `J(k, k)` by the pivot found first leaves a pivot of rounding
-    /// size, far below the threshold.
+    /// size, far below the threshold. The finiteness check sees an
+    /// infinite or NaN entry on the pattern (and reads none off it) on
+    /// both paths.
     #[test]
     fn refuses_a_vanishing_pivot_on_the_trms_pattern() {
         let pattern = full_trms_pattern();
@@ -649,6 +656,21 @@ mod tests {
                 j[(state, state)] = f64::NAN;
                 assert!(!lu.refactor_shifted(&j, shift), "step {k}, {:?}", lu.kernel);
                 assert!(!lu.finite_on_pattern(&j));
+                // An infinite entry anywhere on the pattern is seen, a NaN
+                // off it is not read.
+                j[(state, state)] = 1.0;
+                assert!(lu.finite_on_pattern(&j));
+                let (r, c) = pattern[(lcg(&mut seed).abs() * 700.0) as usize];
+                let kept = j[(r, c)];
+                j[(r, c)] = f64::NEG_INFINITY;
+                assert!(!lu.finite_on_pattern(&j), "({r}, {c}), {:?}", lu.kernel);
+                j[(r, c)] = kept;
+                let off = (0..M * M)
+                    .map(|p| (p / M, p % M))
+                    .find(|&(r, c)| r != c && !pattern.contains(&(r, c)))
+                    .expect("the pattern is sparse");
+                j[off] = f64::NAN;
+                assert!(lu.finite_on_pattern(&j), "{off:?}, {:?}", lu.kernel);
             }
         }
     }

@@ -224,6 +224,24 @@ v: &mut [f64; VALUES],\n    inverse: &mut [f64; N],\n) -> bool {{"
     }
     writeln!(out, "    true\n}}\n").unwrap();
 
+    // The finiteness check: `0 * x` is a zero for finite `x` and NaN
+    // otherwise, so the sum is zero exactly when every entry is finite.
+    comment(
+        &mut out,
+        "///",
+        "Whether every entry of `j` the factorization reads is finite: the sum of `0 * x` \
+         over them is a zero exactly then (NaN for an infinite or NaN `x`), two instructions \
+         an entry.",
+    );
+    writeln!(out, "#[rustfmt::skip]").unwrap();
+    writeln!(out, "pub(super) fn finite(j: &[f64; N * N]) -> bool {{").unwrap();
+    writeln!(out, "    let mut zero = 0.0;").unwrap();
+    for chunk in lu.sources.chunks(6) {
+        let terms: Vec<String> = chunk.iter().map(|p| format!("0.0 * j[{p}]")).collect();
+        writeln!(out, "    zero += {};", terms.join(" + ")).unwrap();
+    }
+    writeln!(out, "    zero == 0.0\n}}\n").unwrap();
+
     // The solves.
     writeln!(
         out,
