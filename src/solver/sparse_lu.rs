@@ -37,10 +37,11 @@
 //! factorization and 3,311 per solve (about 4.2 and 3.4 per multiply-add,
 //! loads, pivots and stores included; the right-looking elimination and
 //! the work-array solves before it took 110,768 and 11,151; callgrind,
-//! `benches/budget/run.sh`). The analysis selects it when the pattern
-//! and the order it computed are the ones the code was generated for (its
-//! structural fingerprint); any other pattern runs the product lists.
-//! Both give the same bits (tested on random matrices).
+//! `benches/budget/run.sh`; the index lists take about 94,000 and 11,400
+//! on that pattern). The analysis selects it for that pattern (its
+//! structural fingerprint), where both give the same bits (tested on
+//! random matrices), and for any part of it (an effect switched off),
+//! in the generated order; any other pattern runs the product lists.
 //!
 //! Why hand-written rather than a sparse crate (faer's sparse LU): the
 //! matrix is 61 x 61 with a fixed pattern, factored up to once per step
@@ -162,21 +163,21 @@ impl<const N: usize> SparseLu<N> {
             .collect();
         pattern.sort_unstable();
         pattern.dedup();
-        // Symmetrized pattern with the diagonal.
-        let mut adj = vec![false; N * N];
-        for &(i, j) in &pattern {
-            adj[i * N + j] = true;
-            adj[j * N + i] = true;
+        if N == trms_pattern::N && within_full_trms_pattern(&pattern) {
+            // The generated code's pattern and order: a Jacobian zero
+            // outside `pattern` is zero outside the generated pattern too.
+            let generated: Vec<(usize, usize)> = trms_pattern::PATTERN
+                .iter()
+                .map(|&(i, j)| (usize::from(i), usize::from(j)))
+                .collect();
+            let order = std::array::from_fn(|k| usize::from(trms_pattern::ORDER[k]));
+            let mut lu = Self::analyse(&generated, order);
+            if lu.values.len() == trms_pattern::VALUES {
+                lu.kernel = Kernel::FullTrms;
+                return lu;
+            }
         }
-        for i in 0..N {
-            adj[i * N + i] = true;
-        }
-        let order = minimum_degree_order::<N>(&adj);
-        let mut lu = Self::analyse(&pattern, order);
-        if is_full_trms_pattern(&pattern, &order) && lu.values.len() == trms_pattern::VALUES {
-            lu.kernel = Kernel::FullTrms;
-        }
-        lu
+        Self::analyse(&pattern, minimum_degree_order::<N>(&pattern))
     }
 
     /// The elimination program and the solves' layout for `pattern`
@@ -286,8 +287,8 @@ impl<const N: usize> SparseLu<N> {
     /// Factors `diagonal I - jacobian` with the analysis' static pivots;
     /// `false` if a pivot is not finite or below [`PIVOT_THRESHOLD`] of
     /// its column (then nothing usable is held). Entries of `jacobian`
-    /// outside the pattern given to [`SparseLu::new`] are ignored: they
-    /// must be zero.
+    /// outside the pattern given to [`SparseLu::new`] must be zero (the
+    /// factorization may read them or not).
     pub(crate) fn refactor_shifted(
         &mut self,
         jacobian: &SMatrix<f64, N, N>,
@@ -423,31 +424,37 @@ fn load(jacobian: &[f64], entry: &Entry) -> f64 {
     }
 }
 
-/// Whether `pattern` (sorted) and the `order` the analysis chose for it
-/// are those [`trms_pattern`] was generated for: then its straight-line
-/// code computes exactly what the product lists would.
-fn is_full_trms_pattern<const N: usize>(pattern: &[(usize, usize)], order: &[usize; N]) -> bool {
-    N == trms_pattern::N
-        && pattern.len() == trms_pattern::PATTERN.len()
-        && pattern
-            .iter()
-            .zip(&trms_pattern::PATTERN)
-            .all(|(&(i, j), &(gi, gj))| i == usize::from(gi) && j == usize::from(gj))
-        && order
-            .iter()
-            .zip(&trms_pattern::ORDER)
-            .all(|(&o, &g)| o == usize::from(g))
+/// Whether every pair of `pattern` (sorted, deduplicated) is one of
+/// the pattern [`trms_pattern`] was generated for: then its straight-line
+/// code factors the matrix (the missing entries as explicit zeros). For
+/// that pattern itself it computes exactly what the product lists would
+/// in the minimum-degree order (the generator's test checks that this
+/// order is the generated one); for a part of it (the full TRMS with an
+/// effect switched off) the generated order replaces the part's own,
+/// which changes the results at rounding level only.
+fn within_full_trms_pattern(pattern: &[(usize, usize)]) -> bool {
+    let mut generated = trms_pattern::PATTERN
+        .iter()
+        .map(|&(i, j)| (usize::from(i), usize::from(j)));
+    pattern.iter().all(|&pair| generated.any(|g| g == pair))
 }
 
-/// Minimum degree on the elimination graph of the symmetric pattern
-/// `adj` (`N x N`, row-major, the diagonal set), ties to the lowest
-/// index, filling in each eliminated node's neighbours as a clique.
+/// Minimum degree on the elimination graph of `pattern` symmetrized,
+/// with the diagonal, ties to the lowest index, filling in each
+/// eliminated node's neighbours as a clique.
 /// (Alternatives measured on the full TRMS's pattern: ties to the highest
 /// index, minimum fill, and minimum degree with ties by fill give 5,184,
 /// 5,082 and 5,026 multiply-adds against this order's 5,105: at most
 /// 1.5 % less, not worth results that change at rounding level.)
-fn minimum_degree_order<const N: usize>(adj: &[bool]) -> [usize; N] {
-    let mut graph = adj.to_vec();
+fn minimum_degree_order<const N: usize>(pattern: &[(usize, usize)]) -> [usize; N] {
+    let mut graph = vec![false; N * N];
+    for &(i, j) in pattern {
+        graph[i * N + j] = true;
+        graph[j * N + i] = true;
+    }
+    for i in 0..N {
+        graph[i * N + i] = true;
+    }
     let mut done = [false; N];
     let mut order = [0usize; N];
     for slot in order.iter_mut() {
@@ -476,9 +483,10 @@ fn minimum_degree_order<const N: usize>(adj: &[bool]) -> [usize; N] {
 
 #[cfg(test)]
 mod tests {
-    use super::codegen::full_trms_pattern;
+    use super::codegen::{full_trms_pattern, full_trms_pattern_with};
     use super::*;
     use crate::bond_graph::trms::FULL_STATES;
+    use crate::plant::{Effect, Effects};
     use crate::solver::lu::Lu;
 
     const M: usize = FULL_STATES;
@@ -625,6 +633,68 @@ mod tests {
                     xd[k]
                 );
             }
+        }
+    }
+
+    /// A part of the full TRMS's pattern (a tenth of its off-diagonal
+    /// entries dropped, as switching an effect off drops some) runs the
+    /// generated code, whose solutions solve random systems on it to
+    /// rounding against the dense partial-pivoting LU; a pattern with an
+    /// entry outside it runs the product lists, which do too.
+    #[test]
+    fn parts_of_the_trms_pattern_run_the_generated_code() {
+        let full = full_trms_pattern();
+        let mut seed = 3;
+        let part: Vec<(usize, usize)> = full
+            .iter()
+            .copied()
+            .filter(|&(r, c)| r == c || lcg(&mut seed).abs() > 0.1)
+            .collect();
+        assert!(part.len() < full.len() - 40);
+        let outside = (0..M * M)
+            .map(|p| (p / M, p % M))
+            .find(|pair| !full.contains(pair))
+            .expect("the pattern is sparse");
+        let mut more = full.clone();
+        more.push(outside);
+        for (pattern, kernel) in [(&part, Kernel::FullTrms), (&more, Kernel::General)] {
+            let mut lu = SparseLu::<M>::new(pattern.iter().copied());
+            assert_eq!(lu.kernel, kernel);
+            for trial in 0..10 {
+                let j = random_on(pattern, 100.0, &mut seed);
+                let shift = 4e3;
+                assert!(lu.refactor_shifted(&j, shift), "{kernel:?} trial {trial}");
+                assert!(lu.finite_on_pattern(&j));
+                let b: [f64; M] = std::array::from_fn(|_| lcg(&mut seed));
+                let (mut x, mut xd) = (b, b);
+                lu.solve_array(&mut x);
+                let mut dense = Lu::<M>::new();
+                assert!(dense.refactor_shifted(&j, shift));
+                dense.solve_array(&mut xd);
+                let a = SMatrix::<f64, M, M>::identity() * shift - j;
+                let residual =
+                    a * nalgebra::SVector::<f64, M>::from(x) - nalgebra::SVector::<f64, M>::from(b);
+                let size = a.abs().max() * x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(residual.amax() < 1e-10 * size, "{kernel:?} trial {trial}");
+                for k in 0..M {
+                    assert!(
+                        (x[k] - xd[k]).abs() < 1e-8 * xd[k].abs().max(1e-3 * size / a.abs().max()),
+                        "{kernel:?} trial {trial} k {k}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The full TRMS with any one effect switched (each a part of the
+    /// default pattern) runs the generated code.
+    #[test]
+    fn every_effect_switch_runs_the_generated_code() {
+        for effect in Effect::ALL {
+            let mut effects = Effects::default();
+            effects.set(effect, !effects.is_on(effect));
+            let lu = SparseLu::<M>::new(full_trms_pattern_with(effects));
+            assert_eq!(lu.kernel, Kernel::FullTrms, "{effect:?} switched");
         }
     }
 

@@ -7,7 +7,7 @@
 
 use std::fmt::Write;
 
-use super::{Entry, SparseLu, FILL};
+use super::{minimum_degree_order, Entry, SparseLu, FILL};
 use crate::bond_graph::trms::{FullTrms, PadValues, FULL_STATES};
 use crate::plant::{Effects, Parameters};
 
@@ -18,12 +18,13 @@ const REGENERATE: &str = "TRMS_BLESS=1 cargo test --profile test-release -p trms
 /// its states (default parameters, effects and pads), as the full
 /// simulation gives them to its integrators: the tape's supports.
 pub(super) fn full_trms_pattern() -> Vec<(usize, usize)> {
-    let model = FullTrms::new(
-        &Parameters::default(),
-        Effects::default(),
-        PadValues::default(),
-    )
-    .expect("the default full model builds");
+    full_trms_pattern_with(Effects::default())
+}
+
+/// [`full_trms_pattern`] with `effects`.
+pub(super) fn full_trms_pattern_with(effects: Effects) -> Vec<(usize, usize)> {
+    let model = FullTrms::new(&Parameters::default(), effects, PadValues::default())
+        .expect("the full model builds");
     let x = model.rest_state();
     let mut ws = model.equations().workspace();
     let mut pattern = Vec::new();
@@ -306,10 +307,8 @@ v: &mut [f64; VALUES],\n    inverse: &mut [f64; N],\n) -> bool {{"
 #[test]
 fn generated_kernel_is_current() {
     let pattern = full_trms_pattern();
-    let lu = SparseLu::<FULL_STATES>::analyse(&pattern, {
-        let selected = SparseLu::<FULL_STATES>::new(pattern.iter().copied());
-        selected.order
-    });
+    let order = minimum_degree_order::<FULL_STATES>(&pattern);
+    let lu = SparseLu::<FULL_STATES>::analyse(&pattern, order);
     let text = generate(&lu, &pattern);
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
