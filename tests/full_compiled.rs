@@ -14,7 +14,7 @@ use trms::plant::{Effect, Effects, Parameters};
 /// How to rewrite the checked-in module after a change of the tape's
 /// structure (quoted in its header and in the failure below).
 const REGENERATE: &str =
-    "cargo test --profile test-release -p trms-tests --test full_compiled -- --ignored regenerate";
+    "TRMS_BLESS=1 cargo test --profile test-release -p trms-tests --test full_compiled checked_in";
 
 fn module_path() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../src/bond_graph/compiled_trms.rs")
@@ -211,6 +211,11 @@ fn other_structures_keep_the_interpreter() {
 fn checked_in_module_is_what_the_generator_emits() {
     let emitted = codegen::generate(default_full().equations(), REGENERATE);
     let path = module_path();
+    if std::env::var_os("TRMS_BLESS").is_some() {
+        // The command REGENERATE: rewrite the module (review the diff).
+        std::fs::write(&path, emitted).unwrap();
+        return;
+    }
     let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
     if let Some((n, (a, b))) = checked_in
         .lines()
@@ -230,12 +235,4 @@ fn checked_in_module_is_what_the_generator_emits() {
         "{} is not the generator's output (its length differs); regenerate it with\n  {REGENERATE}",
         path.display()
     );
-}
-
-/// Writes the generated module (run by the command [`REGENERATE`]).
-#[test]
-#[ignore = "writes src/bond_graph/compiled_trms.rs; run after a change of the tape's structure"]
-fn regenerate() {
-    let emitted = codegen::generate(default_full().equations(), REGENERATE);
-    std::fs::write(module_path(), emitted).unwrap();
 }

@@ -237,7 +237,7 @@ impl<const N: usize> SolverSettings<N> {
 /// Whether the interval `[t0, t_end]` has a positive length: `Ok(true)`,
 /// or `Ok(false)` when it is empty (`t_end == t0`); a bound that is not
 /// finite or `t_end < t0` is [`SolverError::InvalidInterval`]. The one
-/// check of every integrator's entry points (an integrator that cannot take
+/// check of the Rosenbrock integrators' entry points (one that cannot take
 /// an empty interval refuses `Ok(false)` too).
 fn check_interval(t0: f64, t_end: f64) -> Result<bool, SolverError> {
     if t0.is_finite() && t_end.is_finite() && t_end >= t0 {
