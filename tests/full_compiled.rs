@@ -6,6 +6,8 @@
 //! keeps the interpreter; and the checked-in module is what the generator
 //! emits for today's tape.
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use trms::bond_graph::codegen;
 use trms::bond_graph::trms::{FullTrms, PadValues, FULL_STATES};
 use trms::bond_graph::{Equations, Workspace};
@@ -32,32 +34,20 @@ fn default_full() -> FullTrms {
     )
 }
 
-/// A small deterministic generator (xorshift64*), uniform in [-1, 1).
-struct Random(u64);
-
-impl Random {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let r = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
-        (r >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
+/// Uniform in [-1, 1) from a seeded generator (deterministic runs).
+fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    rng.random_range(-1.0..1.0)
 }
 
-/// A state near rest with every component moved by a random amount of a
-/// random scale (1e-6 to 10), so that signs flip (the reverse-thrust and
-/// drag branches) and the angles leave small values; inputs over and past
-/// the amplifiers' range.
-fn random_point(model: &FullTrms, rng: &mut Random) -> (Vec<f64>, [f64; 2]) {
+fn random_point(model: &FullTrms, rng: &mut ChaCha8Rng) -> (Vec<f64>, [f64; 2]) {
     let rest = model.rest_state();
     let x = (0..FULL_STATES)
         .map(|i| {
-            let scale = 10f64.powf(-6.0 + 7.0 * (rng.next() + 1.0) / 2.0);
-            rest[i] + scale * rng.next()
+            let scale = 10f64.powf(-6.0 + 7.0 * (uniform(rng) + 1.0) / 2.0);
+            rest[i] + scale * uniform(rng)
         })
         .collect();
-    (x, [3.0 * rng.next(), 3.0 * rng.next()])
+    (x, [3.0 * uniform(rng), 3.0 * uniform(rng)])
 }
 
 fn rates(eq: &Equations, ws: &mut Workspace, x: &[f64], u: &[f64]) -> Vec<u64> {
@@ -84,7 +74,7 @@ fn assert_bit_identical(model: &FullTrms, points: usize, seed: u64) -> usize {
     let interpreted = compiled.interpreted();
     assert!(!interpreted.is_compiled());
     let (mut wc, mut wi) = (compiled.workspace(), interpreted.workspace());
-    let mut rng = Random(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut compared = 0;
     for k in 0..points {
         let (x, u) = random_point(model, &mut rng);
@@ -145,7 +135,7 @@ fn other_parameter_values_run_the_compiled_code_with_their_own_numbers() {
         // The numbers are read at run time: the rates differ from the
         // default model's at the same point.
         let default = default_full();
-        let mut rng = Random(7);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
         let (x, u) = random_point(&default, &mut rng);
         let eq = model.equations();
         let d = default.equations();
