@@ -43,10 +43,10 @@ pub struct Rosenbrock<const N: usize> {
 
 /// A factorization of `I/(h gamma) - J` a step attempt solves with: the
 /// dense one with partial pivoting ([`Lu`]) or the sparse one with static
-/// pivots ([`SparseLu`]). A trait, so that each gets its own
-/// monomorphized stages (an enum dispatch cost the 8-state plant's
-/// inlined solves: +500 instructions per step).
-trait Factors<const N: usize> {
+/// pivots ([`SparseLu`]); Rodas4's and the W-method's. A trait, so that
+/// each gets its own monomorphized stages (an enum dispatch cost the
+/// 8-state plant's inlined solves: +500 instructions per step).
+pub(super) trait Factors<const N: usize> {
     /// Solves `A x = b` in place.
     fn solve_array(&self, b: &mut [f64; N]);
 }
@@ -193,7 +193,7 @@ impl<const N: usize> DenseStep<N> {
 /// exit: a branch-free `&`-reduction the compiler vectorises (nalgebra's
 /// matrix iterator with `all` cost about 24 instructions per entry, 800
 /// for the Jacobian alone).
-fn finite_slice(v: &[f64]) -> bool {
+pub(super) fn finite_slice(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, c| ok & c.is_finite())
 }
 
@@ -201,19 +201,21 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     finite_slice(v.as_slice())
 }
 
-/// Weighted RMS norm `sqrt(1/N sum (e_i / sc_i)^2)` with
+/// Weighted RMS norm `sqrt(1/N sum (scale e_i / sc_i)^2)` with
 /// `sc_i = atol_i + rtol max(|x_i|, |x_new_i|)` (Hairer-Nørsett-Wanner I,
-/// Sect. II.4); [`filtered_error`] applies it to the filtered estimate.
+/// Sect. II.4); [`filtered_error`] applies it to the filtered estimate
+/// (`scale` = `1/(h gamma)`, in the same pass).
 fn error_norm<const N: usize>(
     settings: &SolverSettings<N>,
-    x: &SVector<f64, N>,
-    x_new: &SVector<f64, N>,
-    e: &SVector<f64, N>,
+    x: &[f64; N],
+    x_new: &[f64; N],
+    e: &[f64; N],
+    scale: f64,
 ) -> f64 {
     let mut sum = 0.0;
     for i in 0..N {
         let sc = settings.atol[i] + settings.rtol * x[i].abs().max(x_new[i].abs());
-        let r = e[i] / sc;
+        let r = e[i] * scale / sc;
         sum += r * r;
     }
     (sum / N as f64).sqrt()
@@ -240,26 +242,19 @@ fn error_norm<const N: usize>(
 /// of the controller as in RADAU5; it removes the over-estimate of
 /// `z >= 4` steps on a stiff component that has not yet settled (the
 /// first step after an input jump, and the steps of a stiff component
-/// driven by a smooth input).
-fn filtered_error<const N: usize>(
+/// driven by a smooth input). `gamma` is the method's diagonal
+/// coefficient (Rodas4's, or ROS34PW2's with its `W` for `J`).
+pub(super) fn filtered_error<const N: usize>(
     settings: &SolverSettings<N>,
-    lu: &impl Factors<N>,
+    lu: &(impl Factors<N> + ?Sized),
+    gamma: f64,
     h: f64,
     x: &[f64; N],
     x_new: &[f64; N],
     mut estimate: [f64; N],
 ) -> f64 {
     lu.solve_array(&mut estimate);
-    let scale = 1.0 / (h * RODAS4.gamma);
-    for e in estimate.iter_mut() {
-        *e *= scale;
-    }
-    error_norm(
-        settings,
-        &SVector::from(*x),
-        &SVector::from(*x_new),
-        &SVector::from(estimate),
-    )
+    error_norm(settings, x, x_new, &estimate, 1.0 / (h * gamma))
 }
 
 /// Step actually attempted from the proposal `h` (already capped by
@@ -598,7 +593,7 @@ impl<const N: usize> Rosenbrock<N> {
         }
         // Shampine's stiff filter (see `filtered_error`): the norm of
         // (I - h gamma J)^-1 estimate instead of the raw estimate.
-        let err = filtered_error(&self.settings, lu, h, x, &x_new, estimate);
+        let err = filtered_error(&self.settings, lu, RODAS4.gamma, h, x, &x_new, estimate);
         if err.is_finite() {
             Attempt::Done {
                 x_new: SVector::from(x_new),
@@ -771,12 +766,13 @@ mod tests {
         assert!(lu.refactor_shifted(&j, 1.0 / (h * RODAS4.gamma)));
         let zero = [0.0; 2];
         let raw = [1.0, 2.0];
-        let filtered = filtered_error(&s, &lu, h, &zero, &zero, raw);
+        let filtered = filtered_error(&s, &lu, RODAS4.gamma, h, &zero, &zero, raw);
         let expected = error_norm(
             &s,
-            &SVector::zeros(),
-            &SVector::zeros(),
-            &SVector::from([1.0 / (1.0 + h * 0.25), 2.0 / (1.0 + 1e4 * h * 0.25)]),
+            &zero,
+            &zero,
+            &[1.0 / (1.0 + h * 0.25), 2.0 / (1.0 + 1e4 * h * 0.25)],
+            1.0,
         );
         assert!(
             (filtered - expected).abs() < 1e-14 * expected,
@@ -791,12 +787,12 @@ mod tests {
             atol: SVector::from([1.0, 2.0]),
             ..SolverSettings::default()
         };
-        let x = SVector::from([100.0, 0.0]);
-        let x_new = SVector::from([0.0, -200.0]);
+        let x = [100.0, 0.0];
+        let x_new = [0.0, -200.0];
         // Weights 1 + 1 = 2 and 2 + 2 = 4; errors 2 and 4 -> ratios 1, 1.
-        let e = SVector::from([2.0, -4.0]);
-        assert!((error_norm(&s, &x, &x_new, &e) - 1.0).abs() < 1e-15);
-        let e = SVector::from([0.0, 4.0 * 2f64.sqrt()]);
-        assert!((error_norm(&s, &x, &x_new, &e) - 1.0).abs() < 1e-15);
+        let e = [2.0, -4.0];
+        assert!((error_norm(&s, &x, &x_new, &e, 1.0) - 1.0).abs() < 1e-15);
+        let e = [0.0, 4.0 * 2f64.sqrt()];
+        assert!((error_norm(&s, &x, &x_new, &e, 1.0) - 1.0).abs() < 1e-15);
     }
 }

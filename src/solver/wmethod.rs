@@ -59,7 +59,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::controller::{accepted_step, step_divisor, MAX_SHRINK};
 use super::lu::Lu;
-use super::rosenbrock::choose_step;
+use super::rosenbrock::{choose_step, filtered_error, finite_slice, Factors};
 use super::sparse_lu::SparseLu;
 use super::{
     check_interval, starting_step, IntegratorMemory, OdeSystem, SolverError, SolverSettings,
@@ -283,10 +283,6 @@ enum Attempt<const N: usize> {
     NonFinite,
 }
 
-fn finite_slice(v: &[f64]) -> bool {
-    v.iter().fold(true, |ok, c| ok & c.is_finite())
-}
-
 impl<const N: usize> WMethod<N> {
     /// An integrator with validated `settings` for Jacobians zero outside
     /// `pattern` (row, column); allocates its factors once.
@@ -473,7 +469,7 @@ impl<const N: usize> WMethod<N> {
                 // One call through a trait object (ten solves per 10 ms
                 // of the full model: the dispatch is a few instructions
                 // against their 11,000 each).
-                let lu: &dyn Solve<N> = match self.factored {
+                let lu: &dyn Factors<N> = match self.factored {
                     Factored::Dense => &*self.dense,
                     _ => &self.sparse,
                 };
@@ -539,7 +535,7 @@ impl<const N: usize> WMethod<N> {
     fn attempt<S: OdeSystem<N>>(
         &self,
         system: &S,
-        lu: &dyn Solve<N>,
+        lu: &dyn Factors<N>,
         t: f64,
         x: &SVector<f64, N>,
         fx: &SVector<f64, N>,
@@ -582,7 +578,7 @@ impl<const N: usize> WMethod<N> {
                     *r += hd * d;
                 }
             }
-            lu.solve(ui);
+            lu.solve_array(ui);
         }
         let mut x_new = [0.0; N];
         let mut estimate = [0.0; N];
@@ -599,17 +595,8 @@ impl<const N: usize> WMethod<N> {
         if !finite {
             return Attempt::NonFinite;
         }
-        // Shampine's filter: (I - h gamma W)^-1 estimate.
-        lu.solve(&mut estimate);
-        let scale = 1.0 / (h * GAMMA);
-        let (atol, rtol) = (&self.settings.atol, self.settings.rtol);
-        let mut sum = 0.0;
-        for k in 0..N {
-            let sc = atol[k] + rtol * x0[k].abs().max(x_new[k].abs());
-            let r = estimate[k] * scale / sc;
-            sum += r * r;
-        }
-        let err = (sum / N as f64).sqrt();
+        // Shampine's filter: the norm of (I - h gamma W)^-1 estimate.
+        let err = filtered_error(&self.settings, lu, GAMMA, h, x0, &x_new, estimate);
         if err.is_finite() {
             Attempt::Done { x_new, err }
         } else {
@@ -707,25 +694,6 @@ fn combine<const N: usize>(out: &mut [f64; N], base: &[f64; N], w: &[f64], v: &[
                 }
             }
         }
-    }
-}
-
-/// A factorization the stages solve with (sparse or dense).
-trait Solve<const N: usize> {
-    fn solve(&self, b: &mut [f64; N]);
-}
-
-impl<const N: usize> Solve<N> for SparseLu<N> {
-    #[inline(always)]
-    fn solve(&self, b: &mut [f64; N]) {
-        self.solve_array(b)
-    }
-}
-
-impl<const N: usize> Solve<N> for Lu<N> {
-    #[inline(always)]
-    fn solve(&self, b: &mut [f64; N]) {
-        self.solve_array(b)
     }
 }
 
