@@ -11,11 +11,13 @@
 //! To regenerate the committed file after an interface change:
 //! `TRMS_BLESS=1 cargo test --test fmi3_model_description`.
 
+mod committed;
 mod xml;
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use xml::{assert_committed, parse, path_is, Element};
+use committed::assert_committed;
+use xml::{parse, path_is, Element};
 
 use trms::config::Config;
 use trms::variables::model_description::{guid, model_description_xml};
@@ -29,9 +31,9 @@ fn generated() -> String {
 #[test]
 fn generated_equals_committed() {
     assert_committed(
-        "modelDescription-fmi3.xml",
+        "modelDescription/modelDescription-fmi3.xml",
         &generated(),
-        "fmi3_model_description",
+        "TRMS_BLESS=1 cargo test --test fmi3_model_description",
     );
 }
 

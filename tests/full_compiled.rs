@@ -6,6 +6,9 @@
 //! keeps the interpreter; and the checked-in module is what the generator
 //! emits for today's tape.
 
+mod committed;
+
+use committed::assert_committed;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trms::bond_graph::codegen;
@@ -17,10 +20,6 @@ use trms::plant::{Effect, Effects, Parameters};
 /// structure (quoted in its header and in the failure below).
 const REGENERATE: &str =
     "TRMS_BLESS=1 cargo test --profile test-release -p trms-tests --test full_compiled checked_in";
-
-fn module_path() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../src/bond_graph/compiled_trms.rs")
-}
 
 fn full(p: &Parameters, effects: Effects, pads: PadValues) -> FullTrms {
     FullTrms::new(p, effects, pads).unwrap()
@@ -200,29 +199,5 @@ fn other_structures_keep_the_interpreter() {
 #[test]
 fn checked_in_module_is_what_the_generator_emits() {
     let emitted = codegen::generate(default_full().equations(), REGENERATE);
-    let path = module_path();
-    if std::env::var_os("TRMS_BLESS").is_some() {
-        // The command REGENERATE: rewrite the module (review the diff).
-        std::fs::write(&path, emitted).unwrap();
-        return;
-    }
-    let checked_in = std::fs::read_to_string(&path).unwrap_or_default();
-    if let Some((n, (a, b))) = checked_in
-        .lines()
-        .zip(emitted.lines())
-        .enumerate()
-        .find(|(_, (a, b))| a != b)
-    {
-        panic!(
-            "{} differs from the generator's output at line {}:\n  checked in: {a}\n  emitted:    {b}\nregenerate it with\n  {REGENERATE}",
-            path.display(),
-            n + 1
-        );
-    }
-    assert_eq!(
-        checked_in.lines().count(),
-        emitted.lines().count(),
-        "{} is not the generator's output (its length differs); regenerate it with\n  {REGENERATE}",
-        path.display()
-    );
+    assert_committed("src/bond_graph/compiled_trms.rs", &emitted, REGENERATE);
 }

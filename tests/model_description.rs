@@ -6,11 +6,13 @@
 //! To regenerate the committed file after an interface change:
 //! `TRMS_BLESS=1 cargo test --test model_description`.
 
+mod committed;
 mod xml;
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use xml::{assert_committed, parse, path_is, Element};
+use committed::assert_committed;
+use xml::{parse, path_is, Element};
 
 use trms::config::Config;
 use trms::variables::model_description::{guid, model_description_xml};
@@ -22,7 +24,11 @@ fn generated() -> String {
 
 #[test]
 fn generated_equals_committed() {
-    assert_committed("modelDescription.xml", &generated(), "model_description");
+    assert_committed(
+        "modelDescription/modelDescription.xml",
+        &generated(),
+        "TRMS_BLESS=1 cargo test --test model_description",
+    );
 }
 
 #[test]

@@ -8,23 +8,18 @@
 //! `TRMS_BLESS=1 cargo test --test pid_fmu`.
 
 use std::io::Read;
-use std::path::Path;
 
+mod committed;
+
+use committed::assert_committed;
 use trms::fmi2::pid::variables::{guid, model_description_xml, table, MODEL_IDENTIFIER};
 use trms_package::{host_platform, package_pid_with_binaries};
 
 fn committed(name: &str, text: &str) {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .join("modelDescription")
-        .join(name);
-    if std::env::var_os("TRMS_BLESS").is_some() {
-        std::fs::write(&path, text).unwrap();
-    }
-    let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        on_disk == text,
-        "modelDescription/{name} differs from the generator: regenerate it with \
-         `TRMS_BLESS=1 cargo test --test pid_fmu` and review the diff"
+    assert_committed(
+        &format!("modelDescription/{name}"),
+        text,
+        "TRMS_BLESS=1 cargo test --test pid_fmu",
     );
 }
 

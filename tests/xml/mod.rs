@@ -5,7 +5,6 @@
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use quick_xml::events::Event;
 use quick_xml::Reader;
@@ -64,23 +63,4 @@ pub fn parse(text: &str) -> Vec<Element> {
 /// Whether the element sits at path `p`.
 pub fn path_is(e: &Element, p: &[&str]) -> bool {
     e.path.len() == p.len() && e.path.iter().zip(p).all(|(a, b)| a == b)
-}
-
-/// Asserts that the committed file `name` under `modelDescription/` is
-/// `text`, the generator's output; with `TRMS_BLESS` set, writes it
-/// first (`test` names the test target that regenerates it).
-pub fn assert_committed(name: &str, text: &str, test: &str) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../modelDescription")
-        .join(name);
-    if std::env::var_os("TRMS_BLESS").is_some() {
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(&path, text).unwrap();
-    }
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        committed == text,
-        "modelDescription/{name} differs from the generator: \
-         regenerate it with `TRMS_BLESS=1 cargo test --test {test}` and review the diff"
-    );
 }
